@@ -1,0 +1,378 @@
+//! Feedback controller `Cfb` (11): a proportional position loop around a PI
+//! velocity loop, with the gain design (21) and torque saturation.
+//!
+//! ```text
+//! u_fb = -( k_v s + k_i integral(s) ),   s = e' + k_p e,   e = th_m - th_md   (11)
+//! C_fb(s) = (k_v + k_i/s)(s + k_p)
+//! k_p = h k_s / (Jm k_s + h),   k_v = Jm k_s + h                              (21)
+//! ```
+//!
+//! # Discretisation
+//! Forward Euler on the integrator, as in the paper: `I(k+1) = I(k) + dt s(k)`,
+//! `u_fb(k) = -(k_v s(k) + k_i I(k))`. `e'` is supplied by the caller (the
+//! [`crate::compensator`] differences `e` itself, so that the reference and
+//! the encoder are compared at the same instant).
+//!
+//! # Stability check
+//! [`ControllerConfig::try_build`] rejects gains whose sampled loop on the
+//! motor inertia alone is unstable: the loop `Jm th'' = u` (zero-order hold),
+//! with `e'` by backward difference, has a 4th-order characteristic
+//! polynomial whose roots must lie inside the unit circle (Schur-Cohn-Jury
+//! test). The motor inertia alone is the conservative case: above the
+//! anti-resonance the load decouples, and that is where the sample rate
+//! limits the gains.
+//!
+//! # At the torque limit
+//! `u = clamp(u_ff + u_fb, -u_max, u_max)`. While the command is clamped the
+//! integrator is held whenever integrating would push the command further
+//! into the limit (conditional integration; it still integrates out of the
+//! limit), and [`ControllerOutput::saturated`] is set. The
+//! [`crate::compensator`] then also freezes the adaptation of `Khat`: the
+//! applied torque is not the commanded one, so the error no longer measures
+//! the friction-estimation error, and adapting on it would drift `Khat`.
+
+use crate::error::{check, Error};
+use crate::Real;
+use nalgebra::Matrix4;
+
+/// Gains of (11) and the torque limit, in SI units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerConfig<T> {
+    /// Position-loop gain `k_p`, 1/s, positive (without it nothing drives `e`
+    /// itself to zero).
+    pub k_p: T,
+    /// Velocity-loop gain `k_v`, N m s/rad, positive.
+    pub k_v: T,
+    /// Velocity-loop integral gain `k_i`, N m/rad, `>= 0`.
+    pub k_i: T,
+    /// Motor torque limit `u_max`, N m, positive.
+    pub u_max: T,
+}
+
+impl<T: Real> ControllerConfig<T> {
+    /// Gains from the design (21): `k_p = h k_s / (Jm k_s + h)`,
+    /// `k_v = Jm k_s + h`, with `k_i` given (`0` in Theorem 1).
+    ///
+    /// ```
+    /// # use hafc_core::controller::ControllerConfig;
+    /// // Jm = 1e-4, k_s = 100, h = 0.01: k_v = 0.01 + 0.01 = 0.02, k_p = 1/0.02 = 50
+    /// let c = ControllerConfig::from_h_ks(0.01f64, 100.0, 1e-4, 0.0, 1.0);
+    /// assert!((c.k_v - 0.02).abs() < 1e-15 && (c.k_p - 50.0).abs() < 1e-12);
+    /// ```
+    pub fn from_h_ks(h: T, k_s: T, jm: T, k_i: T, u_max: T) -> Self {
+        let k_v = jm * k_s + h;
+        ControllerConfig {
+            k_p: h * k_s / k_v,
+            k_v,
+            k_i,
+            u_max,
+        }
+    }
+
+    /// Validates the gains and checks the sampled loop on `jm` (kg m^2) at
+    /// sample time `dt` (s) for stability.
+    ///
+    /// ```
+    /// # use hafc_core::{controller::ControllerConfig, Error};
+    /// let c = ControllerConfig { k_p: 50.0, k_v: 0.5, k_i: 0.0, u_max: 1.0 };
+    /// // k_v dt / Jm = 0.5 * 1e-3 / 1e-4 = 5: far too stiff for 1 kHz.
+    /// assert_eq!(c.try_build(1e-3, 1e-4), Err(Error::Unstable("controller: sampled loop on jm")));
+    /// assert!(ControllerConfig { k_v: 0.02, ..c }.try_build(1e-3, 1e-4).is_ok());
+    /// ```
+    pub fn try_build(&self, dt: T, jm: T) -> Result<Controller<T>, Error> {
+        let dt = check::positive(dt, "dt")?;
+        let jm = check::positive(jm, "jm")?;
+        let c = Controller {
+            k_p: check::positive(self.k_p, "controller.k_p")?,
+            k_v: check::positive(self.k_v, "controller.k_v")?,
+            k_i: check::non_negative(self.k_i, "controller.k_i")?,
+            u_max: check::positive(self.u_max, "controller.u_max")?,
+            dt,
+        };
+        if !sampled_loop_stable(&c, jm) {
+            return Err(Error::Unstable("controller: sampled loop on jm"));
+        }
+        Ok(c)
+    }
+}
+
+/// Validated controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Controller<T> {
+    k_p: T,
+    k_v: T,
+    k_i: T,
+    u_max: T,
+    dt: T,
+}
+
+/// Integrator state of (11).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ControllerState<T> {
+    /// `integral(s)`, rad.
+    pub integral: T,
+}
+
+/// Each term of one controller step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ControllerOutput<T> {
+    /// Applied torque `u = clamp(u_ff + u_fb)`, N m.
+    pub u: T,
+    /// Feedback torque `u_fb` of (11) (before clamping), N m.
+    pub u_fb: T,
+    /// `s = e' + k_p e`, rad/s.
+    pub s: T,
+    /// `true` when `|u_ff + u_fb| > u_max` and `u` was clamped.
+    pub saturated: bool,
+}
+
+impl<T: Real> Controller<T> {
+    /// Torque limit, N m.
+    pub fn u_max(&self) -> T {
+        self.u_max
+    }
+
+    /// One step of (11) plus the feedforward `u_ff`, with saturation and
+    /// conditional integration.
+    ///
+    /// ```
+    /// # use hafc_core::controller::{ControllerConfig, ControllerState};
+    /// let c = ControllerConfig { k_p: 10.0f64, k_v: 0.02, k_i: 1.0, u_max: 1.0 }
+    ///     .try_build(1e-3, 1e-4).unwrap();
+    /// let mut st = ControllerState::default();
+    /// // e = 0.01, e' = 0.1: s = 0.1 + 10*0.01 = 0.2; u_fb = -(0.02*0.2 + 1*0) = -0.004
+    /// let out = c.step(&mut st, 0.01, 0.1, 0.5);
+    /// assert!((out.u_fb + 0.004).abs() < 1e-15 && (out.u - 0.496).abs() < 1e-15);
+    /// assert!((st.integral - 2e-4).abs() < 1e-18); // dt * s
+    /// ```
+    #[inline]
+    pub fn step(
+        &self,
+        st: &mut ControllerState<T>,
+        e: T,
+        e_dot: T,
+        u_ff: T,
+    ) -> ControllerOutput<T> {
+        let s = e_dot + self.k_p * e;
+        let u_fb = -(self.k_v * s + self.k_i * st.integral);
+        let raw = u_ff + u_fb;
+        let u = raw.clamp(-self.u_max, self.u_max);
+        let saturated = raw.abs() > self.u_max;
+        // Integrating adds -k_i dt s to the command: skip it when that pushes
+        // further into the active limit.
+        if !(saturated && s * raw < T::zero()) {
+            st.integral += self.dt * s;
+        }
+        ControllerOutput {
+            u,
+            u_fb,
+            s,
+            saturated,
+        }
+    }
+}
+
+/// Schur-Cohn-Jury test of the sampled loop on a rigid inertia `jm`:
+/// state `[x(k), w(k), x(k-1), I(k)]` with zero-order-hold torque.
+fn sampled_loop_stable<T: Real>(c: &Controller<T>, jm: T) -> bool {
+    let dt = c.dt;
+    let b = dt / jm;
+    let cc = dt * dt / (jm + jm);
+    // u = -gx x(k) + gp x(k-1) - k_i I(k)
+    let gx = c.k_v * (T::one() / dt + c.k_p);
+    let gp = c.k_v / dt;
+    let one = T::one();
+    let a = Matrix4::new(
+        one - cc * gx,
+        dt,
+        cc * gp,
+        -cc * c.k_i,
+        -b * gx,
+        one,
+        b * gp,
+        -b * c.k_i,
+        one,
+        T::zero(),
+        T::zero(),
+        T::zero(),
+        one + dt * c.k_p,
+        T::zero(),
+        -one,
+        one,
+    );
+    let mut p = char_poly(&a);
+    if c.k_i == T::zero() {
+        // Without integral action I(k) does not feed back: its mode z = 1 is
+        // not part of the loop. Deflate it: p(z) = (z - 1) q(z).
+        let mut q = [T::zero(); 5];
+        q[3] = p[4];
+        for j in (1..=3usize).rev() {
+            q[j - 1] = p[j] + q[j];
+        }
+        p = q;
+        return schur_stable(p, 3);
+    }
+    schur_stable(p, 4)
+}
+
+/// Characteristic polynomial `det(z I - A)` by Faddeev-LeVerrier,
+/// coefficients lowest degree first (`c[4] = 1`).
+fn char_poly<T: Real>(a: &Matrix4<T>) -> [T; 5] {
+    let mut c = [T::zero(); 5];
+    c[4] = T::one();
+    let mut m = Matrix4::<T>::zeros();
+    for k in 1..=4usize {
+        m = a * m + Matrix4::identity() * c[5 - k];
+        c[4 - k] = -(a * m).trace() / T::of(k as f64);
+    }
+    c
+}
+
+/// `true` if every root of `c` (lowest degree first, degree `deg <= 4`)
+/// lies strictly inside the unit circle.
+fn schur_stable<T: Real>(mut c: [T; 5], deg: usize) -> bool {
+    for n in (1..=deg).rev() {
+        let (a0, an) = (c[0], c[n]);
+        // NaN coefficients fail this test too (comparisons with NaN are false).
+        if a0.abs() >= an.abs() || !a0.finite() || !an.finite() {
+            return false;
+        }
+        let mut next = [T::zero(); 5];
+        for j in 0..n {
+            next[j] = an * c[j + 1] - a0 * c[n - 1 - j];
+        }
+        // rescale to keep the coefficients in range
+        let scale = next[n - 1].abs();
+        if scale <= T::zero() || !scale.finite() {
+            return false;
+        }
+        for x in next.iter_mut().take(n) {
+            *x /= scale;
+        }
+        c = next;
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn schur_matches_known_polys() {
+        // (z - 0.5)(z + 0.9) = z^2 + 0.4 z - 0.45, padded with z^2 (roots at 0)
+        // -> z^4 + 0.4 z^3 - 0.45 z^2: roots 0, 0, 0.5, -0.9: stable
+        assert!(schur_stable([0.0, 0.0, -0.45, 0.4, 1.0f64], 4));
+        // (z - 1.1) z^3: unstable
+        assert!(!schur_stable([0.0, 0.0, 0.0, -1.1, 1.0f64], 4));
+        // z^2 - 0.25 as degree 2: stable; z^3 - 1.5 z^2 + 0.5 z: root at 1, not strictly stable
+        assert!(schur_stable([-0.25, 0.0, 1.0, 0.0, 0.0f64], 2));
+        assert!(!schur_stable([0.0, 0.5, -1.5, 1.0, 0.0f64], 3));
+        // (z^2 + 0.81)(z^2 - 0.25): |roots| 0.9, 0.5: stable
+        assert!(schur_stable([-0.2025, 0.0, 0.56, 0.0, 1.0f64], 4));
+        // (z^2 + 1.21)(z - 0.1)^2: unstable complex pair
+        let p = [0.0121, -0.242, 1.22, -0.2, 1.0f64];
+        assert!(!schur_stable(p, 4));
+    }
+
+    #[test]
+    fn char_poly_of_diagonal() {
+        let a = Matrix4::from_diagonal(&nalgebra::Vector4::new(1.0, 2.0, 3.0, 4.0f64));
+        // (z-1)(z-2)(z-3)(z-4) = z^4 - 10 z^3 + 35 z^2 - 50 z + 24
+        let c = char_poly(&a);
+        let want = [24.0, -50.0, 35.0, -10.0, 1.0];
+        for (x, y) in c.iter().zip(want) {
+            assert!((x - y).abs() < 1e-12);
+        }
+    }
+
+    fn saturation_and_antiwindup<T: Real>() {
+        let c = ControllerConfig {
+            k_p: T::of(10.0),
+            k_v: T::of(0.02),
+            k_i: T::of(1.0),
+            u_max: T::of(0.1),
+        }
+        .try_build(T::of(1e-3), T::of(1e-4))
+        .unwrap();
+        let mut st = ControllerState::default();
+        // Large negative error: s < 0, u_fb > 0, command far above +u_max.
+        for _ in 0..100 {
+            let out = c.step(&mut st, T::of(-1.0), T::zero(), T::zero());
+            assert!(out.saturated);
+            assert_eq!(out.u, T::of(0.1));
+        }
+        assert_eq!(st.integral, T::zero(), "integrator held at the limit");
+        // A large reversed error saturates the other way: integrating would
+        // push into that limit too, so the integrator still holds.
+        let out = c.step(&mut st, T::of(1.0), T::zero(), T::zero());
+        assert!(out.saturated && out.u == T::of(-0.1));
+        assert_eq!(st.integral, T::zero());
+        // Within the limit (s = 0.05, u_fb = -0.001) it integrates: dt s = 5e-5.
+        let out = c.step(&mut st, T::of(0.005), T::zero(), T::zero());
+        assert!(!out.saturated);
+        assert!((st.integral.to_f64() - 5e-5).abs() < 1e-9);
+    }
+    #[test]
+    fn antiwindup_f32() {
+        saturation_and_antiwindup::<f32>();
+    }
+    #[test]
+    fn antiwindup_f64() {
+        saturation_and_antiwindup::<f64>();
+    }
+
+    fn stability_boundary<T: Real>() {
+        // k_p = 10 on J = 1e-4 at dt = 1e-3. Spectral radius of the loop
+        // matrix (numerically, with and without k_i = 1): 0.990 at
+        // k_v = 0.14 (k_v dt/J = 1.4) and 1.005 at k_v = 0.2 (2.0).
+        for k_i in [0.0, 1.0] {
+            let mk = |kv: f64| ControllerConfig {
+                k_p: T::of(10.0),
+                k_v: T::of(kv),
+                k_i: T::of(k_i),
+                u_max: T::one(),
+            };
+            assert!(mk(0.14).try_build(T::of(1e-3), T::of(1e-4)).is_ok());
+            assert!(mk(0.2).try_build(T::of(1e-3), T::of(1e-4)).is_err());
+        }
+    }
+    #[test]
+    fn stability_f32() {
+        stability_boundary::<f32>();
+    }
+    #[test]
+    fn stability_f64() {
+        stability_boundary::<f64>();
+    }
+
+    #[test]
+    fn rejects_bad() {
+        let ok = ControllerConfig {
+            k_p: 1.0,
+            k_v: 0.01,
+            k_i: 0.0,
+            u_max: 1.0,
+        };
+        assert_eq!(
+            ControllerConfig { k_v: 0.0, ..ok }.try_build(1e-3, 1e-4),
+            Err(Error::NonPositive("controller.k_v"))
+        );
+        assert_eq!(
+            ControllerConfig { k_p: 0.0, ..ok }.try_build(1e-3, 1e-4),
+            Err(Error::NonPositive("controller.k_p"))
+        );
+        assert_eq!(
+            ControllerConfig { k_i: -1.0, ..ok }.try_build(1e-3, 1e-4),
+            Err(Error::Negative("controller.k_i"))
+        );
+        assert_eq!(
+            ControllerConfig {
+                u_max: f64::INFINITY,
+                ..ok
+            }
+            .try_build(1e-3, 1e-4),
+            Err(Error::NonFinite("controller.u_max"))
+        );
+    }
+}

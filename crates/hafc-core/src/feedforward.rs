@@ -1,0 +1,154 @@
+//! Feedforward friction compensation: the adaptive form FF-A (27) and the
+//! Coulomb baseline FF-C.
+//!
+//! ```text
+//! Phihat_d = [th_md', zhat_d, -|th_md'| zhat_d / g(th_md')]^T
+//! zhat_d'  = th_md' - beta |th_md'| / g(th_md') zhat_d               (27)
+//! Fhat     = Khat^T Phihat_d,  Khat adapted by (16) with Phihat_d
+//! FF-C:  Fhat = Fchat sgn(th_md')
+//! ```
+//!
+//! FF-A builds its regressor from the *desired* motor motion: it carries three
+//! adaptive variables instead of five, is free of encoder noise, and
+//! anticipates direction reversals instead of reacting to them. Its internal
+//! state uses the exact held-input step of [`crate::lugre`], so it keeps
+//! Property 1 at any speed.
+
+use crate::error::{check, Error};
+use crate::observer::{Estimate, Observer};
+use crate::Real;
+use nalgebra::Vector3;
+
+/// State of FF-A: `Khat` and the nominal internal state `zhat_d`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FeedforwardState<T> {
+    /// Parameter estimate `Khat`, adapted by (16).
+    pub k_hat: Vector3<T>,
+    /// Nominal internal state `zhat_d` of (27), rad.
+    pub z_d: T,
+}
+
+impl<T: Real> Observer<T> {
+    /// The FF-A state at start-up: `Khat(0)` and `zhat_d = 0`.
+    pub fn feedforward_state(&self) -> FeedforwardState<T> {
+        FeedforwardState {
+            k_hat: self.k_initial(),
+            z_d: T::zero(),
+        }
+    }
+
+    /// One FF-A step at desired motor speed `v_d = th_md'` (rad/s) and
+    /// sliding variable `p`: `Fhat` for this sample, then (16) and (27)
+    /// advance.
+    ///
+    /// ```
+    /// # use hafc_core::{lugre::{LuGreConfig, Sigma}, observer::ObserverConfig};
+    /// let m = LuGreConfig { beta: 1e4f64, fc: 0.1, fs: 0.2, vs: 0.5 }.try_build().unwrap();
+    /// let obs = ObserverConfig { gamma: [0.0; 3], gamma3: 0.0, gamma4: 0.0, k_s: 50.0,
+    ///     initial: Sigma { sigma0: 1e4, sigma1: 0.0, sigma2: 0.0 } }.try_build(m, 1e-3).unwrap();
+    /// let mut st = obs.feedforward_state();
+    /// obs.step_feedforward(&mut st, -2.0, 0.0, true);
+    /// // zhat_d jumped to its steady state -g(2)/beta: Fhat = -g(2).
+    /// let f = obs.step_feedforward(&mut st, -2.0, 0.0, true).f_hat;
+    /// assert!((f + m.g(2.0)).abs() < 1e-12);
+    /// ```
+    #[inline]
+    pub fn step_feedforward(
+        &self,
+        st: &mut FeedforwardState<T>,
+        v_d: T,
+        p: T,
+        adapt: bool,
+    ) -> Estimate<T> {
+        let step = self.lugre().internal_step(v_d, self.dt());
+        let phi = Vector3::new(v_d, st.z_d, -v_d.abs() * st.z_d / step.g);
+        let f_hat = st.k_hat.dot(&phi);
+        if adapt {
+            self.adapt(&mut st.k_hat, &phi, p);
+        }
+        st.z_d = step.apply(st.z_d, T::zero());
+        Estimate { f_hat, phi }
+    }
+}
+
+/// FF-C: non-adaptive Coulomb feedforward `Fhat = Fchat sgn(th_md')`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Coulomb<T> {
+    fc_hat: T,
+}
+
+impl<T: Real> Coulomb<T> {
+    /// From the identified Coulomb level `fc_hat` (N m, `>= 0`).
+    pub fn try_new(fc_hat: T) -> Result<Self, Error> {
+        Ok(Coulomb {
+            fc_hat: check::non_negative(fc_hat, "coulomb_fc")?,
+        })
+    }
+
+    /// `Fhat = Fchat sgn(v_d)`, with `sgn(0) = 0` (no torque at the dwells).
+    ///
+    /// ```
+    /// # use hafc_core::feedforward::Coulomb;
+    /// let c = Coulomb::try_new(0.3).unwrap();
+    /// assert_eq!((c.f_hat(-1e-9), c.f_hat(0.0), c.f_hat(5.0)), (-0.3, 0.0, 0.3));
+    /// ```
+    #[inline]
+    pub fn f_hat(&self, v_d: T) -> T {
+        self.fc_hat * v_d.sgn()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lugre::{LuGreConfig, Sigma};
+    use crate::observer::ObserverConfig;
+
+    fn ff_adapts_toward_sign<T: Real>() {
+        // With p > 0 (motor ahead of reference, too much torque) moving
+        // forwards, (16) must reduce the estimate: Khat' = -Gamma Phi p and
+        // Phi_0 = v > 0 gives k0' < 0.
+        let m = LuGreConfig {
+            beta: T::of(1e4),
+            fc: T::of(0.1),
+            fs: T::of(0.2),
+            vs: T::of(0.5),
+        }
+        .try_build()
+        .unwrap();
+        let o = ObserverConfig {
+            gamma: [T::of(1.0), T::of(0.0), T::of(0.0)],
+            gamma3: T::zero(),
+            gamma4: T::zero(),
+            k_s: T::of(10.0),
+            initial: Sigma::default(),
+        }
+        .try_build(m, T::of(1e-3))
+        .unwrap();
+        let mut st = o.feedforward_state();
+        o.step_feedforward(&mut st, T::of(2.0), T::of(0.5), true);
+        // k0 <- 0 - 1e-3 * 1 * 2 * 0.5 = -1e-3
+        assert!((st.k_hat[0].to_f64() + 1e-3).abs() < 1e-9);
+        // internal state is bounded by Fs/beta whatever the speed
+        for v in [1e-6, 1.0, 1e3, -1e5] {
+            o.step_feedforward(&mut st, T::of(v), T::zero(), false);
+            assert!(st.z_d.abs() <= m.z_bound());
+        }
+    }
+    #[test]
+    fn ff_f32() {
+        ff_adapts_toward_sign::<f32>();
+    }
+    #[test]
+    fn ff_f64() {
+        ff_adapts_toward_sign::<f64>();
+    }
+
+    #[test]
+    fn coulomb_rejects_negative() {
+        assert_eq!(
+            Coulomb::try_new(-0.1f32),
+            Err(Error::Negative("coulomb_fc"))
+        );
+    }
+}

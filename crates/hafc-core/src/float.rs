@@ -1,0 +1,65 @@
+//! The float type hafc is generic over.
+//!
+//! Every block is written once for `T: Real` and instantiated as `f32` on the
+//! target and `f64` on the host. Transcendental functions come from
+//! nalgebra's `RealField`, which `no_std` builds route through `libm`.
+
+use nalgebra::RealField;
+
+/// A real scalar: `f32` or `f64`.
+///
+/// `RealField` supplies arithmetic and `libm`-backed functions
+/// (`exp`, `sqrt`, `abs`, ...); this trait adds lossless-enough conversion
+/// of the literal constants used by the algorithms.
+pub trait Real: RealField + Copy + core::fmt::Debug + Default + 'static {
+    /// Converts an `f64` constant to `Self` (rounding for `f32`).
+    fn of(x: f64) -> Self;
+    /// Converts `self` to `f64` (exact for both implementations).
+    fn to_f64(self) -> f64;
+    /// `true` if the value is neither infinite nor NaN.
+    #[inline]
+    fn finite(self) -> bool {
+        self.to_f64().is_finite()
+    }
+    /// Sign with `sgn(0) = 0` (the convention of (4) and FF-C).
+    #[inline]
+    fn sgn(self) -> Self {
+        if self > Self::zero() {
+            Self::one()
+        } else if self < Self::zero() {
+            -Self::one()
+        } else {
+            Self::zero()
+        }
+    }
+}
+
+impl Real for f32 {
+    #[inline]
+    fn of(x: f64) -> Self {
+        x as f32
+    }
+    #[inline]
+    fn to_f64(self) -> f64 {
+        f64::from(self)
+    }
+    #[inline]
+    fn finite(self) -> bool {
+        self.is_finite()
+    }
+}
+
+impl Real for f64 {
+    #[inline]
+    fn of(x: f64) -> Self {
+        x
+    }
+    #[inline]
+    fn to_f64(self) -> f64 {
+        self
+    }
+    #[inline]
+    fn finite(self) -> bool {
+        self.is_finite()
+    }
+}

@@ -1,0 +1,25 @@
+#![doc = include_str!("../README.md")]
+#![no_std]
+#![forbid(unsafe_code)]
+
+#[cfg(any(test, feature = "std"))]
+extern crate std;
+
+pub mod compensator;
+pub mod controller;
+mod error;
+pub mod feedforward;
+mod float;
+pub mod load_compensation;
+pub mod lugre;
+pub mod observer;
+pub mod reference;
+pub mod supervisor;
+
+pub use compensator::{
+    Compensator, CompensatorConfig, CompensatorState, Flags, Input, LoadAcceleration, Output,
+    Scheme,
+};
+pub use error::Error;
+pub use float::Real;
+pub use nalgebra;

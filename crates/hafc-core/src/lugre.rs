@@ -1,0 +1,420 @@
+//! The compensator's friction model: the modified LuGre model (4)-(7).
+//!
+//! ```text
+//! z'   = v - beta |v| / g(v) * z                         (4)
+//! g(v) = Fc + (Fs - Fc) exp(-(v/vs)^2)                   (5)
+//! F    = sigma0 z + sigma1 z' + sigma2 v                 (6)
+//! F    = K^T Phi,  K   = [sigma1 + sigma2, sigma0, beta sigma1]^T
+//!                  Phi = [v, z, -|v| z / g(v)]^T          (7)
+//! ```
+//!
+//! `v` is the motor velocity (rad/s), `z` the internal (bristle) state (rad),
+//! `F` the total friction referred to the motor side (N m). `beta` (1/rad)
+//! is a fixed nominal micro-stiffness, which makes `F` linear in `K`.
+//!
+//! # Discretisation of (4)
+//!
+//! With `v` held over a sample of length `dt`, (4) is linear in `z` with rate
+//! `a = beta |v| / g(v)`. At motor speeds `a` reaches 10^4-10^6 1/s, far past
+//! explicit Euler's stability limit `a dt < 2` at any practical sample rate.
+//! hafc uses the exact solution of the held-input ODE instead
+//! (an exponential integrator):
+//!
+//! ```text
+//! z(k+1) = E z(k) + (1 - E) z_ss + D w,   E = exp(-a dt),
+//! z_ss   = sgn(v) g(v) / beta,            D = (1 - E) / a  (= dt when a = 0)
+//! ```
+//!
+//! where `w` is any additional forcing held over the sample (the observer
+//! corrections of (17)-(18)). It is unconditionally stable (`0 < E <= 1`),
+//! exact for constant `v`, and, because `z(k+1)` is a convex combination of
+//! `z(k)` and `z_ss` with `|z_ss| <= Fs/beta`, it keeps Property 1 in floating
+//! point for every speed and sample time. See [`InternalStep`].
+
+use crate::error::{check, Error};
+use crate::Real;
+use nalgebra::Vector3;
+
+/// Static-map parameters of the modified LuGre model, in SI units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LuGreConfig<T> {
+    /// Nominal micro-stiffness `beta` of (4), 1/rad. Positive.
+    pub beta: T,
+    /// Coulomb level `Fc` of (5), N m (motor side). Positive.
+    pub fc: T,
+    /// Static (breakaway) level `Fs` of (5), N m. `Fs >= Fc`.
+    pub fs: T,
+    /// Stribeck velocity `vs` of (5), rad/s. Positive.
+    pub vs: T,
+}
+
+/// Validated [`LuGreConfig`]: evaluates (4)-(7).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LuGre<T> {
+    beta: T,
+    fc: T,
+    dfs: T,
+    inv_vs2: T,
+    inv_beta: T,
+}
+
+impl<T: Real> LuGreConfig<T> {
+    /// Validates the parameters (`beta, fc, vs > 0`, `fs >= fc`).
+    ///
+    /// ```
+    /// use hafc_core::lugre::LuGreConfig;
+    /// use hafc_core::Error;
+    /// let bad = LuGreConfig { beta: 1e4, fc: 0.2, fs: 0.1, vs: 0.1 };
+    /// assert_eq!(bad.try_build(), Err(Error::OutOfRange("lugre: fs < fc")));
+    /// ```
+    pub fn try_build(&self) -> Result<LuGre<T>, Error> {
+        let beta = check::positive(self.beta, "lugre.beta")?;
+        let fc = check::positive(self.fc, "lugre.fc")?;
+        let fs = check::positive(self.fs, "lugre.fs")?;
+        let vs = check::positive(self.vs, "lugre.vs")?;
+        if fs < fc {
+            return Err(Error::OutOfRange("lugre: fs < fc"));
+        }
+        let inv_vs2 = T::one() / (vs * vs);
+        if !inv_vs2.finite() {
+            return Err(Error::OutOfRange("lugre.vs: too small, 1/vs^2 overflows"));
+        }
+        Ok(LuGre {
+            beta,
+            fc,
+            dfs: fs - fc,
+            inv_vs2,
+            inv_beta: T::one() / beta,
+        })
+    }
+}
+
+/// Physical parameters `(sigma0, sigma1, sigma2)` of (6).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sigma<T> {
+    /// Bristle stiffness `sigma0`, N m/rad.
+    pub sigma0: T,
+    /// Bristle damping `sigma1`, N m s/rad.
+    pub sigma1: T,
+    /// Viscous coefficient `sigma2`, N m s/rad.
+    pub sigma2: T,
+}
+
+impl<T: Real> Sigma<T> {
+    /// The parameter vector of (7): `K = [sigma1 + sigma2, sigma0, beta sigma1]`.
+    ///
+    /// ```
+    /// use hafc_core::lugre::Sigma;
+    /// let k = Sigma { sigma0: 2.0, sigma1: 0.5, sigma2: 0.25 }.to_k(10.0);
+    /// assert_eq!((k[0], k[1], k[2]), (0.75, 2.0, 5.0));
+    /// ```
+    pub fn to_k(&self, beta: T) -> Vector3<T> {
+        Vector3::new(self.sigma1 + self.sigma2, self.sigma0, beta * self.sigma1)
+    }
+
+    /// Inverse of [`Sigma::to_k`]: `sigma1 = k2/beta`, `sigma2 = k0 - sigma1`,
+    /// `sigma0 = k1`.
+    pub fn from_k(k: &Vector3<T>, beta: T) -> Self {
+        let sigma1 = k[2] / beta;
+        Sigma {
+            sigma0: k[1],
+            sigma1,
+            sigma2: k[0] - sigma1,
+        }
+    }
+}
+
+/// The exact one-sample solution of the internal-state ODE (4) with `v` held,
+/// as derived in the [module documentation](self).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InternalStep<T> {
+    /// `E = exp(-a dt)`, in `(0, 1]`.
+    pub decay: T,
+    /// `1 - E`, computed without cancellation.
+    pub gain: T,
+    /// `D = integral_0^dt exp(-a s) ds = (1 - E)/a`, s.
+    pub hold: T,
+    /// `z_ss = sgn(v) g(v) / beta`, the steady state of (4) at speed `v`.
+    pub z_ss: T,
+    /// `g(v)` of (5).
+    pub g: T,
+}
+
+impl<T: Real> InternalStep<T> {
+    /// `z(k+1)` of (4) from `z(k)`, with an extra held forcing `w` (rad/s):
+    /// `E z + (1 - E) z_ss + D w`.
+    #[inline]
+    pub fn apply(&self, z: T, w: T) -> T {
+        self.decay * z + self.gain * self.z_ss + self.hold * w
+    }
+}
+
+impl<T: Real> LuGre<T> {
+    /// `g(v) = Fc + (Fs - Fc) exp(-(v/vs)^2)`, (5), N m.
+    ///
+    /// ```
+    /// # use hafc_core::lugre::LuGreConfig;
+    /// let m = LuGreConfig { beta: 1e4, fc: 0.1, fs: 0.3, vs: 2.0 }.try_build().unwrap();
+    /// assert_eq!(m.g(0.0), 0.3);
+    /// // v = vs: 0.1 + 0.2 e^-1
+    /// assert!((m.g(2.0) - (0.1 + 0.2 * (-1.0f64).exp())).abs() < 1e-15);
+    /// ```
+    #[inline]
+    pub fn g(&self, v: T) -> T {
+        self.fc + self.dfs * (-(v * v) * self.inv_vs2).exp()
+    }
+
+    /// `z' = v - beta |v| z / g(v)`, (4), rad/s.
+    #[inline]
+    pub fn z_dot(&self, v: T, z: T) -> T {
+        v - self.beta * v.abs() * z / self.g(v)
+    }
+
+    /// The regressor `Phi = [v, z, -|v| z / g(v)]`, (7).
+    #[inline]
+    pub fn regressor(&self, v: T, z: T) -> Vector3<T> {
+        Vector3::new(v, z, -v.abs() * z / self.g(v))
+    }
+
+    /// Friction `F = sigma0 z + sigma1 z' + sigma2 v`, (6), N m.
+    #[inline]
+    pub fn friction(&self, s: &Sigma<T>, v: T, z: T) -> T {
+        s.sigma0 * z + s.sigma1 * self.z_dot(v, z) + s.sigma2 * v
+    }
+
+    /// The steady state of (4) at a constant speed `v`:
+    /// `z_ss = sgn(v) g(v) / beta`, rad. There `F = (sigma0/beta) g(v) sgn(v)
+    /// + sigma2 v`, the static map (31) when `sigma0 = beta`.
+    #[inline]
+    pub fn z_steady(&self, v: T) -> T {
+        v.sgn() * self.g(v) * self.inv_beta
+    }
+
+    /// Property 1's bound on the internal state: `|z| <= Fs/beta`, rad.
+    #[inline]
+    pub fn z_bound(&self) -> T {
+        (self.fc + self.dfs) * self.inv_beta
+    }
+
+    /// `beta`, 1/rad.
+    #[inline]
+    pub fn beta(&self) -> T {
+        self.beta
+    }
+
+    /// The exact step of (4) over `dt` seconds at held speed `v`.
+    ///
+    /// ```
+    /// # use hafc_core::lugre::LuGreConfig;
+    /// let m = LuGreConfig { beta: 1e4f64, fc: 0.1, fs: 0.1, vs: 1.0 }.try_build().unwrap();
+    /// // a = beta |v| / g = 1e4 * 1 / 0.1 = 1e5 1/s: Euler at 1 kHz (a dt = 100) would
+    /// // explode; the exact step lands on z_ss = g / beta = 1e-5 rad.
+    /// let s = m.internal_step(1.0, 1e-3);
+    /// assert!((s.apply(0.0, 0.0) - 1e-5).abs() < 1e-18);
+    /// ```
+    #[inline]
+    pub fn internal_step(&self, v: T, dt: T) -> InternalStep<T> {
+        let g = self.g(v);
+        let a = self.beta * v.abs() / g;
+        let x = a * dt;
+        let gain = -(-x).exp_m1();
+        let hold = if a > T::zero() { gain / a } else { dt };
+        InternalStep {
+            decay: T::one() - gain,
+            gain,
+            hold,
+            z_ss: v.sgn() * g * self.inv_beta,
+            g,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn model<T: Real>() -> LuGre<T> {
+        LuGreConfig {
+            beta: T::of(1e4),
+            fc: T::of(0.1),
+            fs: T::of(0.3),
+            vs: T::of(2.0),
+        }
+        .try_build()
+        .unwrap()
+    }
+
+    fn close(a: f64, b: f64, tol: f64) -> bool {
+        (a - b).abs() <= tol * (1.0 + b.abs())
+    }
+
+    fn hand_values<T: Real>(tol: f64) {
+        let m = model::<T>();
+        // g(1) = 0.1 + 0.2 exp(-1/4) = 0.1 + 0.2 * 0.778800783 = 0.255760157
+        assert!(close(m.g(T::of(1.0)).to_f64(), 0.255_760_156_7, tol));
+        assert!(close(m.g(T::of(-1.0)).to_f64(), 0.255_760_156_7, tol));
+        // z' at v = 1, z = 1e-5: 1 - 1e4 * 1 * 1e-5 / 0.255760157 = 1 - 0.390991 = 0.609009
+        assert!(close(
+            m.z_dot(T::of(1.0), T::of(1e-5)).to_f64(),
+            0.609_009_4,
+            tol.max(1e-6)
+        ));
+        // F with sigma = (1e4, 2, 0.05): 1e4*1e-5 + 2*0.609009 + 0.05 = 0.1 + 1.218019 + 0.05
+        let s = Sigma {
+            sigma0: T::of(1e4),
+            sigma1: T::of(2.0),
+            sigma2: T::of(0.05),
+        };
+        assert!(close(
+            m.friction(&s, T::of(1.0), T::of(1e-5)).to_f64(),
+            1.368_018_8,
+            tol.max(1e-6)
+        ));
+        // Property 1 bound: Fs / beta = 0.3 / 1e4
+        assert!(close(m.z_bound().to_f64(), 3e-5, tol));
+        // K <-> sigma round trip
+        let back = Sigma::from_k(&s.to_k(m.beta()), m.beta());
+        assert!(close(back.sigma1.to_f64(), 2.0, tol));
+        assert!(close(back.sigma2.to_f64(), 0.05, tol.max(1e-6)));
+    }
+
+    #[test]
+    fn hand_values_f32() {
+        hand_values::<f32>(1e-5);
+    }
+    #[test]
+    fn hand_values_f64() {
+        hand_values::<f64>(1e-9);
+    }
+
+    fn exact_step_matches_ode<T: Real>(tol: f64) {
+        // Slow case (a dt = 0.0391): compare with the closed form
+        // z(dt) = z_ss + (z0 - z_ss) exp(-a dt).
+        let m = model::<T>();
+        let (v, dt, z0) = (1e-3, 1e-3, -2e-5);
+        let g = 0.1 + 0.2 * (-(v * v) / 4.0f64).exp();
+        let a = 1e4 * v / g;
+        let zss = g / 1e4;
+        let want = zss + (z0 - zss) * (-a * dt).exp();
+        let got = m
+            .internal_step(T::of(v), T::of(dt))
+            .apply(T::of(z0), T::zero());
+        assert!(close(got.to_f64(), want, tol), "{got:?} vs {want}");
+        // At rest the state holds and a forcing integrates as w dt.
+        let s = m.internal_step(T::zero(), T::of(dt));
+        assert_eq!(s.decay, T::one());
+        assert!(close(
+            s.apply(T::of(z0), T::of(2.0)).to_f64(),
+            z0 + 2e-3,
+            tol
+        ));
+    }
+    #[test]
+    fn exact_step_f32() {
+        exact_step_matches_ode::<f32>(1e-5);
+    }
+    #[test]
+    fn exact_step_f64() {
+        exact_step_matches_ode::<f64>(1e-12);
+    }
+
+    #[test]
+    fn rejects_invalid() {
+        let ok = LuGreConfig {
+            beta: 1.0,
+            fc: 1.0,
+            fs: 1.0,
+            vs: 1.0,
+        };
+        assert!(ok.try_build().is_ok());
+        let cases = [
+            (
+                LuGreConfig { beta: 0.0, ..ok },
+                Error::NonPositive("lugre.beta"),
+            ),
+            (
+                LuGreConfig { fc: -1.0, ..ok },
+                Error::NonPositive("lugre.fc"),
+            ),
+            (
+                LuGreConfig { fs: f64::NAN, ..ok },
+                Error::NonFinite("lugre.fs"),
+            ),
+            (
+                LuGreConfig {
+                    vs: f64::INFINITY,
+                    ..ok
+                },
+                Error::NonFinite("lugre.vs"),
+            ),
+            (
+                LuGreConfig { fs: 0.5, ..ok },
+                Error::OutOfRange("lugre: fs < fc"),
+            ),
+        ];
+        for (c, e) in cases {
+            assert_eq!(c.try_build(), Err(e));
+        }
+    }
+
+    fn property1<T: Real>(v: f64, dt: f64, frac: f64, steps: usize) -> Result<(), TestCaseError> {
+        let m = model::<T>();
+        let bound = m.z_bound();
+        let mut z = T::of(frac) * bound;
+        for i in 0..steps {
+            // alternate speeds so the state is pushed both ways
+            let vi = if i % 3 == 2 { -v } else { v };
+            z = m.internal_step(T::of(vi), T::of(dt)).apply(z, T::zero());
+            prop_assert!(z.finite());
+            prop_assert!(z.abs() <= bound, "z = {:?} > {:?}", z, bound);
+        }
+        Ok(())
+    }
+
+    proptest! {
+        /// Property 1 survives the discrete update for any speed, sample time
+        /// and initial state within the bound, in f32 and f64.
+        #[test]
+        fn property1_discrete(v in -1e4f64..1e4, dt in 1e-7f64..1.0, frac in -1.0f64..=1.0, steps in 1usize..50) {
+            property1::<f64>(v, dt, frac, steps)?;
+            property1::<f32>(v, dt, frac, steps)?;
+        }
+
+        /// F = K^T Phi equals (6) for every state.
+        #[test]
+        fn k_phi_identity(v in -1e3f64..1e3, zf in -1.0f64..1.0,
+                          s0 in 0.0f64..1e5, s1 in 0.0f64..10.0, s2 in 0.0f64..1.0) {
+            let m = model::<f64>();
+            let z = zf * m.z_bound();
+            let s = Sigma { sigma0: s0, sigma1: s1, sigma2: s2 };
+            let f6 = m.friction(&s, v, z);
+            let f7 = s.to_k(m.beta()).dot(&m.regressor(v, z));
+            prop_assert!((f6 - f7).abs() <= 1e-9 * (1.0 + f6.abs()));
+            let m32 = model::<f32>();
+            let s32 = Sigma { sigma0: s0 as f32, sigma1: s1 as f32, sigma2: s2 as f32 };
+            let (v32, z32) = (v as f32, z as f32);
+            let a = m32.friction(&s32, v32, z32);
+            let b = s32.to_k(m32.beta()).dot(&m32.regressor(v32, z32));
+            prop_assert!((a - b).abs() <= 1e-3 * (1.0 + a.abs()));
+        }
+
+        /// Fc <= g(v) <= Fs everywhere.
+        #[test]
+        fn g_bounds(v in -1e6f64..1e6) {
+            let m = model::<f64>();
+            prop_assert!(m.g(v) >= 0.1 && m.g(v) <= 0.3);
+            let m = model::<f32>();
+            prop_assert!(m.g(v as f32) >= 0.1 && m.g(v as f32) <= 0.3);
+        }
+
+        /// Invalid configurations are always rejected.
+        #[test]
+        fn invalid_rejected(beta in -1.0f64..0.0, fc in 0.1f64..1.0, d in 1e-6f64..1.0) {
+            let c = LuGreConfig { beta, fc, fs: fc + d, vs: 1.0 };
+            prop_assert!(c.try_build().is_err());
+            let c = LuGreConfig { beta: 1.0, fc: fc + d, fs: fc, vs: 1.0 };
+            prop_assert!(c.try_build().is_err());
+        }
+    }
+}

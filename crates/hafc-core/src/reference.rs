@@ -1,0 +1,299 @@
+//! Reference generation: F1, the motor reference from the load reference
+//! (10), and F2, the torque feedforward (9).
+//!
+//! ```text
+//! th_md = (N/k_j) (Jl th_ld'' + fhat_l) + N th_ld                         (10)
+//! u_ff  = Jm th_md'' + (1/N) Jl th_ld'' + Fhat                            (9)
+//! ```
+//!
+//! (10) inverts the joint's compliance: the motor leads the load by the
+//! joint deflection that the load's inertia and friction torque cause.
+//!
+//! # Smoothness of `th_md`
+//! `th_md'` feeds the feedback loop and `th_md''` feeds (9), so `th_md` must be
+//! continuously differentiable with bounded second derivative. The load
+//! reference supplies `th_ld` through its fourth derivative (the snap-limited
+//! trajectory has them). The load-friction estimate `fhat_l = rhat_l Fhat`
+//! does not: `Fhat` changes sign at each reversal and `fhat_l` steps when the
+//! load compensation switches on. F1 therefore passes `fhat_l` through a
+//! critically damped second-order low-pass of natural frequency `w` and uses
+//! its output `f` and the filter's own exact derivatives,
+//!
+//! ```text
+//! f'' = w^2 (fhat_l - f) - 2 w f'
+//! ```
+//!
+//! so `f` is C1 with `|f''|` bounded by `w^2` times the input range: `th_md` is
+//! C1 with bounded `th_md''` whatever `fhat_l` does, including the instant the
+//! hybrid supervisor switches the load compensation on. The filter is
+//! discretised exactly (zero-order hold on `fhat_l`); the input takes effect
+//! from the next sample (the `fhat_l` of a sample depends, through `Fhat`, on
+//! that sample's `th_md'`).
+
+use crate::error::{check, Error};
+use crate::Real;
+
+/// The desired load motion and its derivatives at one sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LoadReference<T> {
+    /// `th_ld`, rad.
+    pub theta: T,
+    /// `th_ld'`, rad/s.
+    pub velocity: T,
+    /// `th_ld''`, rad/s^2.
+    pub acceleration: T,
+    /// `th_ld'''`, rad/s^3.
+    pub jerk: T,
+    /// `th_ld''''`, rad/s^4.
+    pub snap: T,
+}
+
+impl<T: Real> LoadReference<T> {
+    /// At rest at `theta` (rad).
+    pub fn at_rest(theta: T) -> Self {
+        LoadReference {
+            theta,
+            ..Default::default()
+        }
+    }
+
+    /// `true` if every entry is finite.
+    pub fn is_finite(&self) -> bool {
+        self.theta.finite()
+            && self.velocity.finite()
+            && self.acceleration.finite()
+            && self.jerk.finite()
+            && self.snap.finite()
+    }
+}
+
+/// The motor reference F1 produces.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct MotorReference<T> {
+    /// `th_md`, rad.
+    pub theta: T,
+    /// `th_md'`, rad/s.
+    pub velocity: T,
+    /// `th_md''`, rad/s^2.
+    pub acceleration: T,
+}
+
+/// Nominal drive-train parameters F1 and F2 use, in SI units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReferenceConfig<T> {
+    /// Gear ratio `N` (motor turns per load turn), positive.
+    pub n: T,
+    /// Joint stiffness `k_j`, N m/rad (load side), positive.
+    pub k_j: T,
+    /// Motor-side inertia `Jm`, kg m^2, positive.
+    pub j_m: T,
+    /// Load inertia `Jl`, kg m^2, positive.
+    pub j_l: T,
+    /// Natural frequency of the `fhat_l` smoothing filter, Hz, positive and
+    /// below a quarter of the sample rate.
+    pub filter_hz: T,
+}
+
+/// Validated F1/F2 with the precomputed filter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reference<T> {
+    n: T,
+    n_over_kj: T,
+    j_m: T,
+    j_l: T,
+    j_l_over_n: T,
+    w: T,
+    // exact ZOH discretisation of the filter, x = [f, f']
+    a11: T,
+    a12: T,
+    a21: T,
+    a22: T,
+    b1: T,
+    b2: T,
+}
+
+/// F1's state: the filtered load friction and its held input.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ReferenceState<T> {
+    /// Filter output `f`, N m (load side).
+    pub f: T,
+    /// Its derivative `f'`, N m/s.
+    pub f_dot: T,
+    /// Held input `fhat_l`, N m (set by [`Reference::hold_load_friction`]).
+    pub input: T,
+}
+
+impl<T: Real> ReferenceConfig<T> {
+    /// Validates and precomputes for sample time `dt` (s).
+    ///
+    /// ```
+    /// # use hafc_core::{reference::ReferenceConfig, Error};
+    /// let c = ReferenceConfig { n: 80.0, k_j: 4000.0, j_m: 1e-4, j_l: 0.5, filter_hz: 300.0 };
+    /// assert_eq!(c.try_build(1e-3), Err(Error::OutOfRange("reference.filter_hz: above a quarter of the sample rate")));
+    /// ```
+    pub fn try_build(&self, dt: T) -> Result<Reference<T>, Error> {
+        let dt = check::positive(dt, "dt")?;
+        let n = check::positive(self.n, "reference.n")?;
+        let k_j = check::positive(self.k_j, "reference.k_j")?;
+        let j_m = check::positive(self.j_m, "reference.j_m")?;
+        let j_l = check::positive(self.j_l, "reference.j_l")?;
+        let hz = check::positive(self.filter_hz, "reference.filter_hz")?;
+        if hz * dt > T::of(0.25) {
+            return Err(Error::OutOfRange(
+                "reference.filter_hz: above a quarter of the sample rate",
+            ));
+        }
+        let w = T::two_pi() * hz;
+        // e^{A dt}, A = [[0, 1], [-w^2, -2w]]: e^{-w dt} [[1 + w dt, dt], [-w^2 dt, 1 - w dt]]
+        let wt = w * dt;
+        let ex = (-wt).exp();
+        Ok(Reference {
+            n,
+            n_over_kj: n / k_j,
+            j_m,
+            j_l,
+            j_l_over_n: j_l / n,
+            w,
+            a11: ex * (T::one() + wt),
+            a12: ex * dt,
+            a21: -ex * w * w * dt,
+            a22: ex * (T::one() - wt),
+            b1: T::one() - ex * (T::one() + wt),
+            b2: ex * w * w * dt,
+        })
+    }
+}
+
+impl<T: Real> Reference<T> {
+    /// Gear ratio `N`.
+    pub fn n(&self) -> T {
+        self.n
+    }
+
+    /// F1 (10) at this sample from the load reference and the filtered load
+    /// friction; then the filter advances one sample on its held input.
+    ///
+    /// ```
+    /// # use hafc_core::reference::{LoadReference, ReferenceConfig, ReferenceState};
+    /// let f1 = ReferenceConfig { n: 80.0f64, k_j: 4000.0, j_m: 1e-4, j_l: 0.5, filter_hz: 5.0 }
+    ///     .try_build(1e-3).unwrap();
+    /// let mut st = ReferenceState::default();
+    /// let r = LoadReference { theta: 0.1, velocity: 0.0, acceleration: 2.0, jerk: 0.0, snap: 0.0 };
+    /// // th_md = (80/4000)(0.5*2 + 0) + 80*0.1 = 0.02 + 8
+    /// let m = f1.step(&mut st, &r);
+    /// assert!((m.theta - 8.02).abs() < 1e-12 && (m.acceleration - 160.0).abs() < 1e-12);
+    /// ```
+    #[inline]
+    pub fn step(&self, st: &mut ReferenceState<T>, r: &LoadReference<T>) -> MotorReference<T> {
+        let f_ddot = self.w * self.w * (st.input - st.f) - (self.w + self.w) * st.f_dot;
+        let m = MotorReference {
+            theta: self.n_over_kj * (self.j_l * r.acceleration + st.f) + self.n * r.theta,
+            velocity: self.n_over_kj * (self.j_l * r.jerk + st.f_dot) + self.n * r.velocity,
+            acceleration: self.n_over_kj * (self.j_l * r.snap + f_ddot) + self.n * r.acceleration,
+        };
+        let f = self.a11 * st.f + self.a12 * st.f_dot + self.b1 * st.input;
+        st.f_dot = self.a21 * st.f + self.a22 * st.f_dot + self.b2 * st.input;
+        st.f = f;
+        m
+    }
+
+    /// Sets the load-friction estimate `fhat_l` (N m) that F1 smooths from
+    /// the next sample on.
+    #[inline]
+    pub fn hold_load_friction(&self, st: &mut ReferenceState<T>, f_hat_l: T) {
+        st.input = f_hat_l;
+    }
+
+    /// F2 (9): `u_ff = Jm th_md'' + (1/N) Jl a_l + Fhat`, where `a_l` is
+    /// `th_ld''` or, with a load acceleration sensor, the measured `th_l''`.
+    ///
+    /// ```
+    /// # use hafc_core::reference::ReferenceConfig;
+    /// let f = ReferenceConfig { n: 80.0f64, k_j: 4000.0, j_m: 1e-4, j_l: 0.8, filter_hz: 5.0 }
+    ///     .try_build(1e-3).unwrap();
+    /// // 1e-4 * 100 + 0.8/80 * 2 + 0.3 = 0.01 + 0.02 + 0.3
+    /// assert!((f.torque_feedforward(100.0, 2.0, 0.3) - 0.33).abs() < 1e-15);
+    /// ```
+    #[inline]
+    pub fn torque_feedforward(&self, motor_accel: T, load_accel: T, f_hat: T) -> T {
+        self.j_m * motor_accel + self.j_l_over_n * load_accel + f_hat
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn f1<T: Real>() -> Reference<T> {
+        ReferenceConfig {
+            n: T::of(80.0),
+            k_j: T::of(4000.0),
+            j_m: T::of(1e-4),
+            j_l: T::of(0.5),
+            filter_hz: T::of(5.0),
+        }
+        .try_build(T::of(1e-3))
+        .unwrap()
+    }
+
+    /// A step in fhat_l gives a motor reference whose derivative is
+    /// continuous (C1) and whose second derivative stays within
+    /// (N/k_j) w^2 |step| (the filter's bound).
+    fn smooth_at_switch_on<T: Real>(tol: f64) {
+        let f = f1::<T>();
+        let mut st = ReferenceState::default();
+        let r = LoadReference::at_rest(T::zero());
+        let step = 0.2; // N m
+        let w = 2.0 * core::f64::consts::PI * 5.0;
+        let bound = 80.0 / 4000.0 * w * w * step;
+        let dt = 1e-3;
+        let mut prev = f.step(&mut st, &r);
+        f.hold_load_friction(&mut st, T::of(step));
+        let mut max_dv = 0.0f64;
+        for _ in 0..2000 {
+            let m = f.step(&mut st, &r);
+            assert!(m.acceleration.to_f64().abs() <= bound * (1.0 + tol));
+            // velocity increments are O(dt): no jump
+            max_dv = max_dv.max((m.velocity - prev.velocity).to_f64().abs());
+            // derivative consistency: (theta(k) - theta(k-1))/dt ~ mean velocity
+            let fd = (m.theta - prev.theta).to_f64() / dt;
+            let mean = 0.5 * (m.velocity + prev.velocity).to_f64();
+            assert!(
+                (fd - mean).abs() <= 1e-3 * bound * dt + 1e-4,
+                "{fd} vs {mean}"
+            );
+            prev = m;
+        }
+        assert!(max_dv <= bound * dt * 1.01, "velocity jumped by {max_dv}");
+        // settles on the static offset N/k_j * step
+        assert!((prev.theta.to_f64() - 80.0 / 4000.0 * step).abs() < 1e-6);
+    }
+    #[test]
+    fn smooth_f32() {
+        smooth_at_switch_on::<f32>(1e-4);
+    }
+    #[test]
+    fn smooth_f64() {
+        smooth_at_switch_on::<f64>(1e-9);
+    }
+
+    #[test]
+    fn rejects_bad() {
+        let ok = ReferenceConfig {
+            n: 80.0,
+            k_j: 4000.0,
+            j_m: 1e-4,
+            j_l: 0.5,
+            filter_hz: 5.0,
+        };
+        assert!(ok.try_build(1e-3).is_ok());
+        assert_eq!(
+            ReferenceConfig { k_j: 0.0, ..ok }.try_build(1e-3),
+            Err(Error::NonPositive("reference.k_j"))
+        );
+        assert_eq!(
+            ReferenceConfig { n: f64::NAN, ..ok }.try_build(1e-3),
+            Err(Error::NonFinite("reference.n"))
+        );
+    }
+}

@@ -1,0 +1,3 @@
+#![doc = include_str!("../README.md")]
+//! Workspace root: hosts the cross-crate tests in `tests/` and the benchmarks
+//! in `benches/`.

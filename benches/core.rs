@@ -11,6 +11,7 @@ use hafc_core::lugre::{LuGreConfig, Sigma};
 use hafc_core::observer::ObserverConfig;
 use hafc_core::reference::{LoadReference, ReferenceConfig, ReferenceState};
 use hafc_core::supervisor::{Mode, SupervisorConfig};
+use hafc_core::trajectory::{Limits, Profile, Task};
 use hafc_core::{CompensatorConfig, Input, LoadAcceleration, Real, Scheme};
 
 fn config<T: Real>(scheme: Scheme) -> CompensatorConfig<T> {
@@ -139,6 +140,26 @@ fn bench_type<T: Real>(c: &mut Criterion, ty: &str) {
         b.iter(|| {
             i += 1;
             sup.accumulate(&mut st, black_box(speed::<T>(i) * T::of(1e-5)))
+        })
+    });
+    let lim = Limits {
+        velocity: T::of(1.0),
+        acceleration: T::of(10.0),
+        jerk: T::of(200.0),
+        snap: T::of(1e4),
+    };
+    let task = Task::try_new(T::zero(), T::of(0.5), &lim, T::of(0.25)).unwrap();
+    g.bench_function("trajectory/sample", |b| {
+        let mut k = 0usize;
+        b.iter(|| {
+            k += 1;
+            black_box(task.sample(black_box(T::of((k % 2048) as f64 * 1e-3))))
+        })
+    });
+    g.bench_function("trajectory/plan", |b| {
+        b.iter(|| {
+            i += 1;
+            black_box(Profile::try_new(T::zero(), black_box(speed::<T>(i)), &lim))
         })
     });
     for (name, mode) in [

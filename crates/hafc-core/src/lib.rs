@@ -15,6 +15,7 @@ pub mod lugre;
 pub mod observer;
 pub mod reference;
 pub mod supervisor;
+pub mod trajectory;
 
 pub use compensator::{
     Compensator, CompensatorConfig, CompensatorState, Flags, Input, LoadAcceleration, Output,

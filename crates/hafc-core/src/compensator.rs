@@ -590,45 +590,60 @@ mod tests {
         nonfinite_policy::<f64>();
     }
 
-    #[test]
-    fn theorem1_setting() {
-        let c = config::<f64>(Scheme::FbA).theorem1(0.02);
+    fn theorem1_setting<T: Real>(tol: f64) {
+        let c = config::<T>(Scheme::FbA).theorem1(T::of(0.02));
         // (21): k_v = 1e-4 * 40 + 0.02 = 0.024, k_p = 0.02 * 40 / 0.024
-        assert!((c.controller.k_v - 0.024).abs() < 1e-15);
-        assert!((c.controller.k_p - 0.8 / 0.024).abs() < 1e-12);
-        assert_eq!(c.controller.k_i, 0.0);
+        assert!((c.controller.k_v.to_f64() - 0.024).abs() < tol);
+        assert!((c.controller.k_p.to_f64() - 0.8 / 0.024).abs() < tol * 1e3);
+        assert_eq!(c.controller.k_i, T::zero());
         assert_eq!(c.load_acceleration, LoadAcceleration::Measured);
         // the measured acceleration is used in (9): u_ff differs by Jl/N (a - a_d)
         let comp = c.try_build().unwrap();
         let mut st = comp.state();
-        let mut i = input::<f64>(0.0, 0.0);
-        let a = comp.step(&mut st.clone(), &i).u_ff;
-        i.load_acceleration = Some(2.0);
+        let mut i = input::<T>(0.0, 0.0);
+        let mut copy = st;
+        let a = comp.step(&mut copy, &i).u_ff;
+        i.load_acceleration = Some(T::of(2.0));
         let b = comp.step(&mut st, &i).u_ff;
-        assert!((b - a - 1.27 / 80.0 * 2.0).abs() < 1e-12);
+        assert!(((b - a).to_f64() - 1.27 / 80.0 * 2.0).abs() < tol);
+    }
+    #[test]
+    fn theorem1_setting_f32() {
+        theorem1_setting::<f32>(1e-6);
+    }
+    #[test]
+    fn theorem1_setting_f64() {
+        theorem1_setting::<f64>(1e-12);
     }
 
-    #[test]
-    fn hybrid_switches_load_compensation() {
-        let c = config::<f64>(Scheme::Hybrid).try_build().unwrap();
+    fn hybrid_switches_load_compensation<T: Real>() {
+        let c = config::<T>(Scheme::Hybrid).try_build().unwrap();
         let mut st = c.state();
         let o = c.step(&mut st, &input(0.0, 0.0));
-        assert_eq!((o.mode, o.f_hat_l), (Mode::Q0, 0.0));
+        assert_eq!((o.mode, o.f_hat_l), (Mode::Q0, T::zero()));
         st.supervisor.mode = Mode::Q1;
         let k_before = st.feedforward.k_hat;
         let o = c.step(&mut st, &input(0.0, 1e-3));
         // q1: Khat frozen; fhat_l = rhat_l Fhat with rhat_l(0) = 1
         assert_eq!(st.feedforward.k_hat, k_before);
-        assert!((o.f_hat_l - o.f_hat).abs() < 1e-15 && o.f_hat != 0.0);
+        assert!(o.f_hat_l == o.f_hat && o.f_hat != T::zero());
         // and F1 will smooth it in from the next sample
         assert_eq!(st.reference.input, o.f_hat_l);
         // other schemes ignore the supervisor
-        let c = config::<f64>(Scheme::FfA).try_build().unwrap();
+        let c = config::<T>(Scheme::FfA).try_build().unwrap();
         let mut st = c.state();
         st.supervisor.mode = Mode::Q1;
         let o = c.step(&mut st, &input(0.0, 0.0));
-        assert_eq!((o.mode, o.f_hat_l), (Mode::Q0, 0.0));
+        assert_eq!((o.mode, o.f_hat_l), (Mode::Q0, T::zero()));
         assert_eq!(c.end_execution(&mut st).to, Mode::Q0);
+    }
+    #[test]
+    fn hybrid_switches_f32() {
+        hybrid_switches_load_compensation::<f32>();
+    }
+    #[test]
+    fn hybrid_switches_f64() {
+        hybrid_switches_load_compensation::<f64>();
     }
 
     #[test]

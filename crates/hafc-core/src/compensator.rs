@@ -459,6 +459,66 @@ impl<T: Real> Compensator<T> {
     }
 }
 
+/// Owning convenience wrapper for hosts: one [`Compensator`] with its
+/// [`CompensatorState`].
+///
+/// ```
+/// # use hafc_core::{Drive, Input};
+/// # fn demo(config: hafc_core::CompensatorConfig<f64>) -> Result<(), hafc_core::Error> {
+/// let mut drive = Drive::try_new(&config)?;
+/// let out = drive.step(&Input { theta_m: 0.0, ..Default::default() });
+/// let snapshot = *drive.state();
+/// drive.reset();
+/// # let _ = (out, snapshot); Ok(()) }
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drive<T> {
+    compensator: Compensator<T>,
+    state: CompensatorState<T>,
+}
+
+impl<T: Real> Drive<T> {
+    /// Validates `config` and starts at rest.
+    pub fn try_new(config: &CompensatorConfig<T>) -> Result<Self, Error> {
+        let compensator = config.try_build()?;
+        Ok(Drive {
+            state: compensator.state(),
+            compensator,
+        })
+    }
+
+    /// [`Compensator::step`] on the owned state.
+    #[inline]
+    pub fn step(&mut self, input: &Input<T>) -> Output<T> {
+        self.compensator.step(&mut self.state, input)
+    }
+
+    /// [`Compensator::end_execution`] on the owned state.
+    pub fn end_execution(&mut self) -> Transition<T> {
+        self.compensator.end_execution(&mut self.state)
+    }
+
+    /// Back to the start-up state.
+    pub fn reset(&mut self) {
+        self.state = self.compensator.state();
+    }
+
+    /// The parameters.
+    pub fn compensator(&self) -> &Compensator<T> {
+        &self.compensator
+    }
+
+    /// The state (for logging and snapshots).
+    pub fn state(&self) -> &CompensatorState<T> {
+        &self.state
+    }
+
+    /// The state, to restore a snapshot.
+    pub fn state_mut(&mut self) -> &mut CompensatorState<T> {
+        &mut self.state
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -644,6 +704,22 @@ mod tests {
     #[test]
     fn hybrid_switches_f64() {
         hybrid_switches_load_compensation::<f64>();
+    }
+
+    #[test]
+    fn drive_matches_split_form() {
+        let cfg = config::<f64>(Scheme::Hybrid);
+        let mut drive = Drive::try_new(&cfg).unwrap();
+        let comp = cfg.try_build().unwrap();
+        let mut st = comp.state();
+        for k in 0..50 {
+            let i = input::<f64>(0.008 * k as f64, k as f64 * 1e-3);
+            assert_eq!(drive.step(&i), comp.step(&mut st, &i));
+        }
+        assert_eq!(drive.end_execution(), comp.end_execution(&mut st));
+        assert_eq!(*drive.state(), st);
+        drive.reset();
+        assert_eq!(*drive.state(), comp.state());
     }
 
     #[test]

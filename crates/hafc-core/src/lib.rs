@@ -18,8 +18,8 @@ pub mod supervisor;
 pub mod trajectory;
 
 pub use compensator::{
-    Compensator, CompensatorConfig, CompensatorState, Flags, Input, LoadAcceleration, Output,
-    Scheme,
+    Compensator, CompensatorConfig, CompensatorState, Drive, Flags, Input, LoadAcceleration,
+    Output, Scheme,
 };
 pub use error::Error;
 pub use float::Real;

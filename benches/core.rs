@@ -6,6 +6,7 @@
 
 use criterion::{black_box, criterion_main, Criterion};
 use hafc_core::controller::{ControllerConfig, ControllerState};
+use hafc_core::estimator::{EstimatorConfig, EstimatorInput, Gain};
 use hafc_core::load_compensation::LoadCompensationConfig;
 use hafc_core::lugre::{LuGreConfig, Sigma};
 use hafc_core::observer::ObserverConfig;
@@ -162,6 +163,42 @@ fn bench_type<T: Real>(c: &mut Criterion, ty: &str) {
             black_box(Profile::try_new(T::zero(), black_box(speed::<T>(i)), &lim))
         })
     });
+    for (name, gain) in [
+        ("estimator/full", Gain::Full),
+        ("estimator/steady_state", Gain::SteadyState),
+    ] {
+        let est = EstimatorConfig {
+            n: T::of(80.0),
+            k_j: T::of(6000.0),
+            j_l: T::of(1.27),
+            gyro_noise: T::of(8.7e-4),
+            gyro_bias_walk: T::of(1e-4),
+            accel_noise: T::of(5.2e-3),
+            encoder_resolution: T::of(3.14e-4),
+            offset_walk: T::of(1e-6),
+            gravity_angle_noise: T::of(2.4e-3),
+            initial_std: [T::of(1e-3), T::of(1e-2), T::of(1e-2), T::of(1e-3)],
+            gain,
+        }
+        .try_build(cfg.dt)
+        .unwrap();
+        g.bench_function(name, |b| {
+            let mut st = est.state(T::zero());
+            let mut k = 0usize;
+            b.iter(|| {
+                k += 1;
+                let t = T::of((k % 4096) as f64 * 1e-3);
+                let input = EstimatorInput {
+                    theta_m: black_box(T::of(8.0) * t),
+                    gyro: T::of(0.1),
+                    angular_acceleration: black_box(speed::<T>(k) * T::of(0.01)),
+                    friction_direction: T::one(),
+                    gravity_angle: Some(T::of(0.1) * t),
+                };
+                black_box(est.step(&mut st, &input))
+            })
+        });
+    }
     for (name, mode) in [
         ("compensator/hybrid_q0", Mode::Q0),
         ("compensator/hybrid_q1", Mode::Q1),

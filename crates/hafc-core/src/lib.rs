@@ -8,6 +8,7 @@ extern crate std;
 pub mod compensator;
 pub mod controller;
 mod error;
+pub mod estimator;
 pub mod feedforward;
 mod float;
 pub mod load_compensation;

@@ -1,0 +1,513 @@
+//! Load-side position estimator: a kinematic Kalman filter fusing payload
+//! accelerometers, a gyroscope and the motor encoder (the role of the
+//! paper's KKF-AG), for the estimated load angle `thhat_l` of (29).
+//!
+//! # Sensors and geometry
+//! Two accelerometers sit on the payload's long axis at `+r` and `-r` from
+//! the joint axis, mounted with the same orientation: `x` along the payload
+//! (radially outwards at `+r`), `y` tangential, towards increasing `th_l`.
+//! With gravity `g` in the plane of motion and `th_l = 0` where the payload's
+//! `x` axis is horizontal, each measures the specific force
+//!
+//! ```text
+//! f_i = ( -r_i th_l'^2 + g sin th_l ,  r_i th_l'' + g cos th_l ),  r_1 = +r, r_2 = -r
+//! ```
+//!
+//! so their difference gives `th_l'' = (f_1y - f_2y) / (2 r)` (and
+//! `-2 r th_l'^2`), and their half-sum the gravity vector in the payload frame,
+//! an absolute angle `atan2(sx, sy)` whenever the motion plane contains
+//! gravity (horizontal joint axis); see [`AccelerometerPair`]. A vertical
+//! axis (motion plane horizontal) gives no gravity reference.
+//!
+//! # Model
+//! State `x = [th_l, th_l', b_g, c]`: load angle, load rate, gyro bias, and the
+//! friction part of the joint deflection, `c = f_l / k_j` (rad), entering as
+//! `s c` with the friction direction `s` in `{-1, 0, +1}` supplied per sample
+//! (e.g. `sgn(th_ld')`; `s = 1` throughout makes `c` a plain slowly varying
+//! offset). The joint relation of section 7, `th_m/N - th_l = (Jl th_l'' +
+//! f_l) / k_j`, becomes the encoder measurement
+//!
+//! ```text
+//! y_e = th_m/N - (Jl/k_j) a = th_l + s c + v_e          (a: measured th_l'')
+//! y_g = th_l' + b_g + v_g                                 (gyroscope)
+//! y_a = th_l + v_a                                        (gravity angle, optional)
+//! th_l'' = a + w_a,  b_g' = w_b,  c' = w_c                (random walks)
+//! ```
+//!
+//! discretised exactly for `a` varying linearly between samples; the
+//! acceleration's sampled noise enters as the matching process noise.
+//!
+//! # Observability (what makes the offset visible)
+//! The encoder sees only `th_l + s c`. With `s` constant and no gravity
+//! reference the observability matrix has rank 3: `th_l` and `c` trade
+//! freely, and the offset is **not** observable. It becomes observable
+//! - through a gravity reference (horizontal axis): `th_l` is measured
+//!   absolutely, so `c = y_e - th_l` to the accuracy of the accelerometers'
+//!   angle noise, averaged over the task; or
+//! - through the friction structure: where `s` changes (a reversal, or the
+//!   start and end of a dwell for friction that relaxes at rest) the encoder
+//!   jumps by `c` or `2c` while `th_l` moves only as the accelerometers and the
+//!   gyro say. Over the few samples around the change the twice-integrated
+//!   acceleration is far more precise than the gyro's angle random walk (a
+//!   0.05 deg/s/sqrt(Hz) gyro walks about 9e-4 rad in one second, an offset is
+//!   a few 1e-4 rad), so each change measures `c`, and the estimate improves as
+//!   changes accumulate over the repeated task. Between changes `c` is not
+//!   observed and only its covariance grows. The accuracy then rests on the
+//!   direction model: a friction that does not change where `s` says (e.g.
+//!   stiction that keeps the joint deflected through a dwell while `s = 0` is
+//!   given) biases `c`.
+//!
+//! Bias `b_g` is observable through the encoder's rate whenever `s` is
+//! constant. Over long tasks without a gravity reference `th_l` can only be
+//! as good as the encoder's `th_l + s c`: the filter cannot drift beyond it,
+//! but a wrong `s` model (friction not of Coulomb shape) biases `c`.
+//!
+//! # Non-finite samples
+//! A non-finite gyro, encoder or gravity sample skips that measurement's
+//! update; a non-finite acceleration is replaced by the last valid one (held)
+//! for the prediction. The state never sees a non-finite value; the output
+//! flags say what was skipped.
+//!
+//! # Steady-state variant
+//! [`EstimatorConfig::try_build`] with [`Gain::SteadyState`] precomputes the
+//! converged gains of the sequential updates (encoder, gyro, and the gravity
+//! angle if configured) for a moving joint (`s = +1`) and for a joint at rest
+//! (`s = 0`): the step then costs a few multiply-adds. For `s = -1` the
+//! covariance is the `s = +1` one with `c` mirrored, so the gains of `c`
+//! change sign. Reported variances are the steady-state ones. Right after a
+//! change of `s` the true covariance is not yet the steady one, so the
+//! variant is a little less accurate than the full filter (figures in the
+//! tests).
+
+use crate::error::{check, Error};
+use crate::Real;
+use nalgebra::{Matrix4, Vector4};
+
+/// Decodes a pair of two-axis accelerometers at `+r` and `-r` on the payload
+/// (geometry in the [module documentation](self)).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AccelerometerPair<T> {
+    inv_2r: T,
+}
+
+/// What the accelerometer pair measures.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PairReading<T> {
+    /// Load angular acceleration `th_l''`, rad/s^2.
+    pub angular_acceleration: T,
+    /// `th_l'^2` from the radial difference, rad^2/s^2.
+    pub rate_squared: T,
+    /// Angle of the gravity vector in the payload frame, `atan2(sx, sy)`,
+    /// rad: the absolute load angle when the motion plane contains gravity.
+    pub gravity_angle: T,
+    /// Magnitude of the half-sum, m/s^2 (`g` when the plane contains gravity).
+    pub gravity_magnitude: T,
+}
+
+impl<T: Real> AccelerometerPair<T> {
+    /// Accelerometers at distance `radius` (m, positive) from the axis.
+    pub fn try_new(radius: T) -> Result<Self, Error> {
+        let r = check::positive(radius, "accelerometers.radius")?;
+        Ok(AccelerometerPair {
+            inv_2r: T::one() / (r + r),
+        })
+    }
+
+    /// From the specific forces `[x, y]` (m/s^2) of the accelerometers at
+    /// `+r` and `-r`.
+    ///
+    /// ```
+    /// # use hafc_core::estimator::AccelerometerPair;
+    /// let pair = AccelerometerPair::try_new(0.2f64).unwrap();
+    /// // th = 0.3 rad, th' = 2 rad/s, th'' = 5 rad/s^2, g = 9.81
+    /// let (g, th, w, a, r) = (9.81, 0.3f64, 2.0, 5.0, 0.2);
+    /// let f = |ri: f64| [-ri * w * w + g * th.sin(), ri * a + g * th.cos()];
+    /// let m = pair.decode(f(r), f(-r));
+    /// assert!((m.angular_acceleration - 5.0).abs() < 1e-12);
+    /// assert!((m.gravity_angle - 0.3).abs() < 1e-12 && (m.rate_squared - 4.0).abs() < 1e-12);
+    /// ```
+    pub fn decode(&self, plus: [T; 2], minus: [T; 2]) -> PairReading<T> {
+        let half = T::of(0.5);
+        let sx = (plus[0] + minus[0]) * half;
+        let sy = (plus[1] + minus[1]) * half;
+        PairReading {
+            angular_acceleration: (plus[1] - minus[1]) * self.inv_2r,
+            rate_squared: -(plus[0] - minus[0]) * self.inv_2r,
+            gravity_angle: sx.atan2(sy),
+            gravity_magnitude: (sx * sx + sy * sy).sqrt(),
+        }
+    }
+}
+
+/// Covariance handling.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Gain {
+    /// Full covariance propagation and update every sample.
+    #[default]
+    Full,
+    /// Precomputed steady-state gains (cheap on-target step).
+    SteadyState,
+}
+
+/// Sensor noise levels and model parameters, in SI units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EstimatorConfig<T> {
+    /// Gear ratio `N`, positive.
+    pub n: T,
+    /// Joint stiffness `k_j`, N m/rad, positive.
+    pub k_j: T,
+    /// Load inertia `Jl`, kg m^2, positive.
+    pub j_l: T,
+    /// Gyro rate noise density, (rad/s)/sqrt(Hz), positive. Sampled noise
+    /// has standard deviation `density * sqrt(fs / 2)`.
+    pub gyro_noise: T,
+    /// Gyro bias random walk, (rad/s)/sqrt(s), `>= 0`.
+    pub gyro_bias_walk: T,
+    /// Noise density of the decoded angular acceleration,
+    /// (rad/s^2)/sqrt(Hz), positive.
+    pub accel_noise: T,
+    /// Motor encoder resolution, rad per count (motor side), positive:
+    /// quantisation noise `resolution / (N sqrt(12))` on the load side.
+    pub encoder_resolution: T,
+    /// Random walk of the deflection offset `c`, rad/sqrt(s), `>= 0`.
+    pub offset_walk: T,
+    /// Standard deviation of one gravity-angle sample, rad (`0`: none is used).
+    pub gravity_angle_noise: T,
+    /// Initial standard deviations of `[th_l, th_l', b_g, c]`, positive.
+    pub initial_std: [T; 4],
+    /// Full or steady-state covariance.
+    pub gain: Gain,
+}
+
+/// Validated estimator with its discrete model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimator<T> {
+    dt: T,
+    inv_n: T,
+    jl_over_kj: T,
+    q: Matrix4<T>,
+    r_enc: T,
+    r_gyro: T,
+    r_grav: Option<T>,
+    p0: Matrix4<T>,
+    steady: Option<Steady<T>>,
+}
+
+/// Converged gains of the sequential updates (encoder, gyro, gravity) and
+/// the posterior covariance, for one friction direction held fixed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Gains<T> {
+    enc: Vector4<T>,
+    gyro: Vector4<T>,
+    grav: Vector4<T>,
+    p: Matrix4<T>,
+}
+
+/// Steady-state gains while moving (`s = +1`; mirrored for `s = -1`) and at
+/// rest (`s = 0`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Steady<T> {
+    moving: Gains<T>,
+    rest: Gains<T>,
+}
+
+/// Filter state: estimate and covariance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EstimatorState<T> {
+    /// `[th_l, th_l', b_g, c]`.
+    pub x: Vector4<T>,
+    /// Covariance of `x`.
+    pub p: Matrix4<T>,
+    /// Last valid angular acceleration, rad/s^2.
+    pub accel: T,
+}
+
+/// Measurements of one sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EstimatorInput<T> {
+    /// Motor encoder angle `th_m`, rad (motor side).
+    pub theta_m: T,
+    /// Gyroscope rate, rad/s.
+    pub gyro: T,
+    /// Load angular acceleration from the accelerometer pair, rad/s^2.
+    pub angular_acceleration: T,
+    /// Friction direction `s` in `{-1, 0, 1}` (other values are clamped).
+    pub friction_direction: T,
+    /// Absolute load angle from gravity, rad, where available.
+    pub gravity_angle: Option<T>,
+}
+
+/// Estimates after one sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EstimatorOutput<T> {
+    /// `thhat_l`, rad.
+    pub theta_l: T,
+    /// Load rate estimate, rad/s.
+    pub omega_l: T,
+    /// Gyro bias estimate, rad/s.
+    pub gyro_bias: T,
+    /// Deflection offset `c = f_l / k_j` estimate, rad.
+    pub offset: T,
+    /// Variance of `thhat_l`, rad^2.
+    pub var_theta_l: T,
+    /// Variance of the rate estimate, rad^2/s^2.
+    pub var_omega_l: T,
+    /// Variance of the offset, rad^2.
+    pub var_offset: T,
+    /// Measurements skipped as non-finite: encoder, gyro, acceleration, gravity.
+    pub skipped: [bool; 4],
+}
+
+impl<T: Real> EstimatorConfig<T> {
+    /// Validates and builds the discrete model for sample time `dt` (s).
+    pub fn try_build(&self, dt: T) -> Result<Estimator<T>, Error> {
+        let dt = check::positive(dt, "dt")?;
+        let n = check::positive(self.n, "estimator.n")?;
+        let k_j = check::positive(self.k_j, "estimator.k_j")?;
+        let j_l = check::positive(self.j_l, "estimator.j_l")?;
+        let gn = check::positive(self.gyro_noise, "estimator.gyro_noise")?;
+        let bw = check::non_negative(self.gyro_bias_walk, "estimator.gyro_bias_walk")?;
+        let an = check::positive(self.accel_noise, "estimator.accel_noise")?;
+        let res = check::positive(self.encoder_resolution, "estimator.encoder_resolution")?;
+        let cw = check::non_negative(self.offset_walk, "estimator.offset_walk")?;
+        let ga = check::non_negative(self.gravity_angle_noise, "estimator.gravity_angle_noise")?;
+        const NAMES: [&str; 4] = [
+            "estimator.initial_std[0]",
+            "estimator.initial_std[1]",
+            "estimator.initial_std[2]",
+            "estimator.initial_std[3]",
+        ];
+        let mut p0 = Matrix4::zeros();
+        for i in 0..4 {
+            let s = check::positive(self.initial_std[i], NAMES[i])?;
+            p0[(i, i)] = s * s;
+        }
+        let half = T::of(0.5);
+        // The decoded acceleration carries sampled noise of variance
+        // an^2 fs/2 per sample. Through the piecewise-linear prediction the
+        // noise of a(k-1) enters (th, th') with [dt^2/3, dt/2] and that of
+        // a(k) with [dt^2/6, dt/2]; their one-step covariance is Q (the
+        // correlation of consecutive steps through the shared sample is
+        // neglected).
+        let var_a = an * an * half / dt;
+        let g0 = [dt * dt / T::of(3.0), dt * half];
+        let g1 = [dt * dt / T::of(6.0), dt * half];
+        let mut q = Matrix4::zeros();
+        for i in 0..2 {
+            for j in 0..2 {
+                q[(i, j)] = var_a * (g0[i] * g0[j] + g1[i] * g1[j]);
+            }
+        }
+        q[(2, 2)] = bw * bw * dt;
+        q[(3, 3)] = cw * cw * dt;
+        let q_enc = res / n;
+        let jl_over_kj = j_l / k_j;
+        let mut est = Estimator {
+            dt,
+            inv_n: T::one() / n,
+            jl_over_kj,
+            q,
+            // quantisation, plus the acceleration noise that the joint
+            // correction (Jl/k_j) a carries into y_e
+            r_enc: q_enc * q_enc / T::of(12.0) + jl_over_kj * jl_over_kj * var_a,
+            r_gyro: gn * gn * half / dt,
+            r_grav: if ga > T::zero() { Some(ga * ga) } else { None },
+            p0,
+            steady: None,
+        };
+        if self.gain == Gain::SteadyState {
+            est.steady = Some(est.steady_gains()?);
+        }
+        Ok(est)
+    }
+}
+
+/// Wraps an angle difference to `(-pi, pi]`.
+fn wrap<T: Real>(x: T) -> T {
+    let two_pi = T::two_pi();
+    x - two_pi * (x / two_pi).round()
+}
+
+impl<T: Real> Estimator<T> {
+    /// The initial state, with the load angle taken from the encoder
+    /// (`th_m / N`) and the rest zero.
+    pub fn state(&self, theta_m: T) -> EstimatorState<T> {
+        let mut x = Vector4::zeros();
+        x[0] = theta_m * self.inv_n;
+        EstimatorState {
+            x,
+            p: self.steady.map_or(self.p0, |s| s.moving.p),
+            accel: T::zero(),
+        }
+    }
+
+    /// Prediction over one sample with the acceleration varying linearly
+    /// from `a0` (previous sample) to `a1` (this sample): exact for a
+    /// piecewise-linear acceleration, so a jerking motion leaves no
+    /// systematic error (a held `a0` would err by `dt^2 jerk / 2` in the rate
+    /// every sample).
+    fn predict(&self, x: &mut Vector4<T>, p: Option<&mut Matrix4<T>>, a0: T, a1: T) {
+        let dt = self.dt;
+        let w = x[1];
+        x[0] += dt * w + dt * dt * (a0 + a0 + a1) / T::of(6.0);
+        x[1] = w + dt * (a0 + a1) * T::of(0.5);
+        if let Some(p) = p {
+            let mut f = Matrix4::identity();
+            f[(0, 1)] = dt;
+            *p = f * *p * f.transpose() + self.q;
+        }
+    }
+
+    /// Scalar update with measurement row `h`, innovation `nu`, variance `r`;
+    /// returns the gain.
+    fn update(x: &mut Vector4<T>, p: &mut Matrix4<T>, h: &Vector4<T>, nu: T, r: T) -> Vector4<T> {
+        let ph = *p * h;
+        let s = h.dot(&ph) + r;
+        let k = ph / s;
+        *x += k * nu;
+        // (I - k h^T) P, symmetrised
+        *p -= k * ph.transpose();
+        *p = (*p + p.transpose()) * T::of(0.5);
+        k
+    }
+
+    /// One scalar correction: the full update, or the steady-state gain
+    /// with its `c` entry scaled by `s` (the covariance for `s = -1` is the
+    /// one for `s = 1` with `c` mirrored; for `s = 0` `c` is not observed).
+    #[allow(clippy::too_many_arguments)]
+    fn correct(
+        &self,
+        x: &mut Vector4<T>,
+        p: &mut Matrix4<T>,
+        h: &Vector4<T>,
+        nu: T,
+        r: T,
+        s: T,
+        pick: fn(&Gains<T>) -> Vector4<T>,
+    ) {
+        match &self.steady {
+            None => {
+                Self::update(x, p, h, nu, r);
+            }
+            Some(g) => {
+                let mut k = pick(if s == T::zero() { &g.rest } else { &g.moving });
+                k[3] *= s;
+                *x += k * nu;
+            }
+        }
+    }
+
+    fn steady_gains(&self) -> Result<Steady<T>, Error> {
+        Ok(Steady {
+            moving: self.converge(T::one())?,
+            rest: self.converge(T::zero())?,
+        })
+    }
+
+    /// Iterates the covariance recursion with friction direction `s` held
+    /// until the gains settle.
+    fn converge(&self, s: T) -> Result<Gains<T>, Error> {
+        let mut p = self.p0;
+        let mut x = Vector4::zeros();
+        let h_enc = Vector4::new(T::one(), T::zero(), T::zero(), s);
+        let h_gyro = Vector4::new(T::zero(), T::one(), T::one(), T::zero());
+        let h_grav = Vector4::new(T::one(), T::zero(), T::zero(), T::zero());
+        let mut last = [Vector4::zeros(); 3];
+        for i in 0..200_000u32 {
+            self.predict(&mut x, Some(&mut p), T::zero(), T::zero());
+            let ke = Self::update(&mut x, &mut p, &h_enc, T::zero(), self.r_enc);
+            let kg = Self::update(&mut x, &mut p, &h_gyro, T::zero(), self.r_gyro);
+            let ka = match self.r_grav {
+                Some(r) => Self::update(&mut x, &mut p, &h_grav, T::zero(), r),
+                None => Vector4::zeros(),
+            };
+            let k = [ke, kg, ka];
+            let change: T = (0..3)
+                .map(|j| (k[j] - last[j]).norm())
+                .fold(T::zero(), |a, b| a + b);
+            let scale: T = k.iter().map(|v| v.norm()).fold(T::zero(), |a, b| a + b);
+            last = k;
+            if i > 10 && change <= T::of(1e-9) * scale {
+                return Ok(Gains {
+                    enc: ke,
+                    gyro: kg,
+                    grav: ka,
+                    p,
+                });
+            }
+        }
+        Err(Error::OutOfRange(
+            "estimator: steady-state gains do not converge",
+        ))
+    }
+
+    /// One sample: predict with the measured acceleration, then update with
+    /// the encoder, the gyro and (if given) the gravity angle.
+    pub fn step(
+        &self,
+        st: &mut EstimatorState<T>,
+        input: &EstimatorInput<T>,
+    ) -> EstimatorOutput<T> {
+        let mut skipped = [false; 4];
+        let a = if input.angular_acceleration.finite() {
+            input.angular_acceleration
+        } else {
+            skipped[2] = true;
+            st.accel
+        };
+        let s = if input.friction_direction.finite() {
+            input.friction_direction.clamp(-T::one(), T::one())
+        } else {
+            T::zero()
+        };
+        let mut x = st.x;
+        let mut p = st.p;
+        let full = self.steady.is_none();
+        self.predict(&mut x, if full { Some(&mut p) } else { None }, st.accel, a);
+
+        let y_e = input.theta_m * self.inv_n - self.jl_over_kj * a;
+        let h_enc = Vector4::new(T::one(), T::zero(), T::zero(), s);
+        let h_gyro = Vector4::new(T::zero(), T::one(), T::one(), T::zero());
+        let h_grav = Vector4::new(T::one(), T::zero(), T::zero(), T::zero());
+        if y_e.finite() {
+            let nu = y_e - h_enc.dot(&x);
+            self.correct(&mut x, &mut p, &h_enc, nu, self.r_enc, s, |g| g.enc);
+        } else {
+            skipped[0] = true;
+        }
+        if input.gyro.finite() {
+            let nu = input.gyro - h_gyro.dot(&x);
+            self.correct(&mut x, &mut p, &h_gyro, nu, self.r_gyro, s, |g| g.gyro);
+        } else {
+            skipped[1] = true;
+        }
+        if let (Some(r), Some(y)) = (self.r_grav, input.gravity_angle) {
+            if y.finite() {
+                let nu = wrap(y - x[0]);
+                self.correct(&mut x, &mut p, &h_grav, nu, r, s, |g| g.grav);
+            } else {
+                skipped[3] = true;
+            }
+        }
+        if let Some(g) = &self.steady {
+            p = if s == T::zero() { g.rest.p } else { g.moving.p };
+        }
+        if x.iter().all(|v| v.finite()) && p.iter().all(|v| v.finite()) {
+            st.x = x;
+            st.p = p;
+            st.accel = a;
+        } else {
+            skipped = [true; 4];
+        }
+        EstimatorOutput {
+            theta_l: st.x[0],
+            omega_l: st.x[1],
+            gyro_bias: st.x[2],
+            offset: st.x[3],
+            var_theta_l: st.p[(0, 0)],
+            var_omega_l: st.p[(1, 1)],
+            var_offset: st.p[(3, 3)],
+            skipped,
+        }
+    }
+}

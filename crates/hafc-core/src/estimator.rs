@@ -22,9 +22,13 @@
 //! # Model
 //! State `x = [th_l, th_l', b_g, c]`: load angle, load rate, gyro bias, and the
 //! friction part of the joint deflection, `c = f_l / k_j` (rad), entering as
-//! `s c` with the friction direction `s` in `{-1, 0, +1}` supplied per sample
-//! (e.g. `sgn(th_ld')`; `s = 1` throughout makes `c` a plain slowly varying
-//! offset). The joint relation of section 7, `th_m/N - th_l = (Jl th_l'' +
+//! `s c` with the friction direction `s` in `{-1, +1}` supplied per sample
+//! (e.g. `sgn(th_ld')` while moving; `s = 1` throughout makes `c` a plain
+//! slowly varying offset). `s = 0` says the deflection is not known at that
+//! sample, as at rest, where stiction holds whatever deflection the last
+//! motion left: the encoder then does not inform the load angle and its
+//! update is skipped (the gyro, the accelerometers and gravity carry the
+//! estimate through the dwell). The joint relation of section 7, `th_m/N - th_l = (Jl th_l'' +
 //! f_l) / k_j`, becomes the encoder measurement
 //!
 //! ```text
@@ -52,10 +56,11 @@
 //!   0.05 deg/s/sqrt(Hz) gyro walks about 9e-4 rad in one second, an offset is
 //!   a few 1e-4 rad), so each change measures `c`, and the estimate improves as
 //!   changes accumulate over the repeated task. Between changes `c` is not
-//!   observed and only its covariance grows. The accuracy then rests on the
-//!   direction model: a friction that does not change where `s` says (e.g.
-//!   stiction that keeps the joint deflected through a dwell while `s = 0` is
-//!   given) biases `c`.
+//!   observed and only its covariance grows. Where the deflection is unknown
+//!   at rest (`s = 0` through a dwell) a reversal is bridged by integrating the
+//!   inertial sensors over the whole dwell, which is far less precise. The
+//!   accuracy rests on the direction model: a friction that does not change
+//!   where `s` says biases `c`.
 //!
 //! Bias `b_g` is observable through the encoder's rate whenever `s` is
 //! constant. Over long tasks without a gravity reference `th_l` can only be
@@ -231,7 +236,9 @@ pub struct EstimatorInput<T> {
     pub gyro: T,
     /// Load angular acceleration from the accelerometer pair, rad/s^2.
     pub angular_acceleration: T,
-    /// Friction direction `s` in `{-1, 0, 1}` (other values are clamped).
+    /// Friction direction `s` in `{-1, 1}`, or `0` where the deflection is
+    /// unknown (at rest): the encoder update is then skipped. Values in
+    /// between scale the offset; values outside are clamped.
     pub friction_direction: T,
     /// Absolute load angle from gravity, rad, where available.
     pub gravity_angle: Option<T>,
@@ -415,7 +422,11 @@ impl<T: Real> Estimator<T> {
         let mut last = [Vector4::zeros(); 3];
         for i in 0..200_000u32 {
             self.predict(&mut x, Some(&mut p), T::zero(), T::zero());
-            let ke = Self::update(&mut x, &mut p, &h_enc, T::zero(), self.r_enc);
+            let ke = if s == T::zero() {
+                Vector4::zeros()
+            } else {
+                Self::update(&mut x, &mut p, &h_enc, T::zero(), self.r_enc)
+            };
             let kg = Self::update(&mut x, &mut p, &h_gyro, T::zero(), self.r_gyro);
             let ka = match self.r_grav {
                 Some(r) => Self::update(&mut x, &mut p, &h_grav, T::zero(), r),
@@ -469,11 +480,11 @@ impl<T: Real> Estimator<T> {
         let h_enc = Vector4::new(T::one(), T::zero(), T::zero(), s);
         let h_gyro = Vector4::new(T::zero(), T::one(), T::one(), T::zero());
         let h_grav = Vector4::new(T::one(), T::zero(), T::zero(), T::zero());
-        if y_e.finite() {
+        if !y_e.finite() {
+            skipped[0] = true;
+        } else if s != T::zero() {
             let nu = y_e - h_enc.dot(&x);
             self.correct(&mut x, &mut p, &h_enc, nu, self.r_enc, s, |g| g.enc);
-        } else {
-            skipped[0] = true;
         }
         if input.gyro.finite() {
             let nu = input.gyro - h_gyro.dot(&x);

@@ -9,7 +9,7 @@
 //! ```
 //!
 //! `v` is the motor velocity (rad/s), `z` the internal (bristle) state (rad),
-//! `F` the total friction referred to the motor side (N m). `beta` (1/rad)
+//! `F` the total friction referred to the motor side (N m). `beta` (N m/rad)
 //! is a fixed nominal micro-stiffness, which makes `F` linear in `K`.
 //!
 //! # Discretisation of (4)
@@ -38,7 +38,8 @@ use nalgebra::Vector3;
 /// Static-map parameters of the modified LuGre model, in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LuGreConfig<T> {
-    /// Nominal micro-stiffness `beta` of (4), 1/rad. Positive.
+    /// Nominal micro-stiffness `beta` of (4), N m/rad (the standard LuGre's
+    /// `sigma0`). Positive.
     pub beta: T,
     /// Coulomb level `Fc` of (5), N m (motor side). Positive.
     pub fc: T,
@@ -196,7 +197,7 @@ impl<T: Real> LuGre<T> {
         (self.fc + self.dfs) * self.inv_beta
     }
 
-    /// `beta`, 1/rad.
+    /// `beta`, N m/rad.
     #[inline]
     pub fn beta(&self) -> T {
         self.beta

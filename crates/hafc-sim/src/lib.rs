@@ -1,6 +1,20 @@
-//! hafc-sim: the host-side virtual testbed of hafc.
+//! hafc-sim: the virtual testbed of hafc.
 //!
-//! Not yet available: the two-mass plant, sensors, experiments and the `hafc`
-//! command line are being built. The crate currently only re-exports the core.
+//! The two-mass plant (1)-(2) with three dynamic frictions ([`plant`]),
+//! seeded sensors ([`sensors`]), the paper's repeated-task experiment for
+//! each compensation scheme ([`experiment`]), the five-scheme reproduction
+//! with its table, logs and figures ([`reproduce`]), and the testbed
+//! configuration ([`testbed`]) that every one of them reads. The `hafc`
+//! command line drives it all.
 
-pub use hafc_core as core;
+pub mod error;
+pub mod experiment;
+pub mod figures;
+pub mod log;
+pub mod plant;
+pub mod reproduce;
+pub mod sensors;
+pub mod testbed;
+
+pub use error::SimError;
+pub use testbed::Testbed;

@@ -1,0 +1,384 @@
+//! The paper's experiment: repeated executions of the forward-and-back task
+//! for one compensation scheme on the testbed, with the load position from
+//! the load estimator (or the true load angle, `oracle`), per-execution
+//! metrics and the supervisor's transitions.
+
+use crate::error::SimError;
+use crate::plant::PlantState;
+use crate::sensors::SensorModel;
+use crate::testbed::Testbed;
+use hafc_core::estimator::{AccelerometerPair, EstimatorInput};
+use hafc_core::supervisor::Mode;
+use hafc_core::{Input, Scheme};
+use serde::Serialize;
+
+/// The four norms of one execution (30), rad.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct Norms {
+    /// `sqrt(sum (th_l - th_ld)^2)` over the execution, load encoder.
+    pub load_2norm: f64,
+    /// `max |th_l - th_ld|`.
+    pub load_infnorm: f64,
+    /// `sqrt(sum (th_m - th_md)^2)`, motor encoder.
+    pub motor_2norm: f64,
+    /// `max |th_m - th_md|`.
+    pub motor_infnorm: f64,
+}
+
+/// What one execution left behind.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Execution {
+    /// The four norms.
+    #[serde(flatten)]
+    pub norms: Norms,
+    /// `Theta_m,k` as the supervisor computed it, rad.
+    pub theta_m: f64,
+    /// Supervisor state during the execution.
+    pub mode: &'static str,
+    /// Supervisor state decided for the next one.
+    pub next_mode: &'static str,
+    /// `Khat` at the end.
+    pub k_hat: [f64; 3],
+    /// `rhat_l` at the end.
+    pub r_hat_l: f64,
+    /// RMS of the load-angle estimation error over the execution, rad.
+    pub estimator_rms: f64,
+}
+
+/// Every signal of one sample, as logged.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct Sample {
+    /// Time since the start of the run, s.
+    pub t: f64,
+    /// Execution index (from 0).
+    pub execution: u32,
+    /// Plant truth.
+    pub plant: PlantSignals,
+    /// Sensor readings.
+    pub sensors: SensorSignals,
+    /// References.
+    pub reference: ReferenceSignals,
+    /// Compensator terms.
+    pub compensator: CompensatorSignals,
+    /// Load estimator.
+    pub estimator: EstimatorSignals,
+}
+
+/// Plant truth at a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct PlantSignals {
+    /// Motor angle, rad.
+    pub theta_m: f64,
+    /// Motor speed, rad/s.
+    pub omega_m: f64,
+    /// Load angle, rad.
+    pub theta_l: f64,
+    /// Load speed, rad/s.
+    pub omega_l: f64,
+    /// Bristle states (motor, gear, load), rad.
+    pub z: [f64; 3],
+    /// Joint torque, N m.
+    pub tau_j: f64,
+    /// Frictions (motor, gear, load), N m.
+    pub friction: [f64; 3],
+    /// Total friction referred to the motor side `F` of (3), N m.
+    pub friction_total: f64,
+    /// Torque applied, N m.
+    pub u_applied: f64,
+}
+
+/// Sensor readings at a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct SensorSignals {
+    /// Motor encoder, rad.
+    pub encoder_m: f64,
+    /// Load encoder, rad.
+    pub encoder_l: f64,
+    /// Gyro, rad/s.
+    pub gyro: f64,
+    /// Accelerometer at +r, [x, y], m/s^2.
+    pub accel_plus: [f64; 2],
+    /// Accelerometer at -r, [x, y], m/s^2.
+    pub accel_minus: [f64; 2],
+}
+
+/// References at a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct ReferenceSignals {
+    /// `th_ld` and its derivatives up to snap.
+    pub th_ld: [f64; 5],
+    /// `th_md`, `th_md'`, `th_md''`.
+    pub th_md: [f64; 3],
+}
+
+/// Compensator terms at a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct CompensatorSignals {
+    /// Torque command, N m.
+    pub u: f64,
+    /// Feedforward (9), N m.
+    pub u_ff: f64,
+    /// Feedback (11), N m.
+    pub u_fb: f64,
+    /// Friction estimate, N m.
+    pub f_hat: f64,
+    /// `Khat`.
+    pub k_hat: [f64; 3],
+    /// `[zhat0, zhat1, zhat_d]`, rad.
+    pub z_hat: [f64; 3],
+    /// Sliding variable, rad/s.
+    pub p: f64,
+    /// Motor error `th_m - th_md`, rad.
+    pub e: f64,
+    /// Load friction estimate (28), N m.
+    pub f_hat_l: f64,
+    /// `rhat_l`.
+    pub r_hat_l: f64,
+    /// `thhat_l` used by (29), rad.
+    pub thhat_l: f64,
+    /// Supervisor state (0 = q0, 1 = q1).
+    pub mode: u8,
+    /// Torque clamped at the limit.
+    pub saturated: bool,
+}
+
+/// Load estimator at a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct EstimatorSignals {
+    /// Estimated load angle, rad.
+    pub theta_l: f64,
+    /// Estimated load rate, rad/s.
+    pub omega_l: f64,
+    /// Estimated gyro bias, rad/s.
+    pub gyro_bias: f64,
+    /// Estimated deflection offset, rad.
+    pub offset: f64,
+    /// Standard deviation of the angle estimate, rad.
+    pub std_theta_l: f64,
+}
+
+/// Traces of the last execution, for figures.
+#[derive(Debug, Clone, Default)]
+pub struct Traces {
+    /// Time within the execution, s.
+    pub t: Vec<f64>,
+    /// Load error, rad.
+    pub e_l: Vec<f64>,
+    /// Motor error, rad.
+    pub e_m: Vec<f64>,
+    /// Friction estimate, N m.
+    pub f_hat: Vec<f64>,
+    /// True total friction referred to the motor side, N m.
+    pub f_true: Vec<f64>,
+    /// Load friction estimate, N m.
+    pub f_hat_l: Vec<f64>,
+}
+
+/// One scheme's run.
+#[derive(Debug, Clone)]
+pub struct SchemeRun {
+    /// The scheme.
+    pub scheme: Scheme,
+    /// Every execution.
+    pub executions: Vec<Execution>,
+    /// The last execution's traces.
+    pub last: Traces,
+}
+
+impl SchemeRun {
+    /// Norms of the last execution.
+    pub fn final_norms(&self) -> Norms {
+        self.executions.last().map(|e| e.norms).unwrap_or_default()
+    }
+}
+
+fn mode_name(m: Mode) -> &'static str {
+    match m {
+        Mode::Q0 => "q0",
+        Mode::Q1 => "q1",
+    }
+}
+
+/// Options of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunOptions {
+    /// Executions of the task.
+    pub executions: u32,
+    /// Sensor noise seed.
+    pub seed: u64,
+}
+
+/// Runs `scheme` on the testbed; `sink` sees every sample (for logging);
+/// `progress` is called after each execution.
+pub fn run_scheme(
+    tb: &Testbed,
+    scheme: Scheme,
+    opts: RunOptions,
+    sink: &mut dyn FnMut(&Sample) -> Result<(), SimError>,
+    progress: &dyn Fn(),
+) -> Result<SchemeRun, SimError> {
+    let dt = tb.timing.dt;
+    let plant = tb.plant();
+    let task = tb.task()?;
+    let comp = tb.compensator(scheme)?.try_build()?;
+    let est = tb.estimator_config()?.try_build(dt)?;
+    let pair = AccelerometerPair::try_new(tb.sensors.accel_radius)?;
+    let mut sensors = SensorModel::new(tb, opts.seed);
+    let mut x = PlantState::default();
+    let mut cs = comp.state();
+    let mut es = est.state(0.0);
+    let per = (task.period() / dt).round() as usize;
+    let mut u_applied = 0.0;
+    let mut u_prev = 0.0;
+    let mut omega_hat = 0.0f64;
+
+    let mut run = SchemeRun {
+        scheme,
+        executions: Vec::with_capacity(opts.executions as usize),
+        last: Traces::default(),
+    };
+    let n = tb.drive.n;
+    for ex in 0..opts.executions {
+        let last = ex + 1 == opts.executions;
+        let mut acc = [0.0f64; 4];
+        let mut est_sq = 0.0;
+        if last {
+            run.last = Traces::default();
+        }
+        for i in 0..per {
+            let t_local = i as f64 * dt;
+            let t = (ex as usize * per + i) as f64 * dt;
+            let r = task.sample(t_local);
+            let forces = plant.forces(&x, u_applied);
+            let reading = sensors.read(&x, &forces);
+            let decoded = pair.decode(reading.accel_plus, reading.accel_minus);
+            let e_out = est.step(
+                &mut es,
+                &EstimatorInput {
+                    theta_m: reading.theta_m,
+                    gyro: reading.gyro,
+                    angular_acceleration: decoded.angular_acceleration,
+                    // While the load slides its friction opposes its motion;
+                    // nearly stopped, stiction holds an unknown deflection
+                    // (s = 0). The load's motion is the estimate's, from the
+                    // previous sample (the reference stops later than the load).
+                    friction_direction: if omega_hat.abs() > tb.estimator.sliding_speed {
+                        omega_hat.signum()
+                    } else {
+                        0.0
+                    },
+                    gravity_angle: tb.sensors.gravity_in_plane.then_some(decoded.gravity_angle),
+                },
+            );
+            omega_hat = e_out.omega_l;
+            let thhat_l = if tb.estimator.oracle {
+                x.theta_l
+            } else {
+                e_out.theta_l
+            };
+            let out = comp.step(
+                &mut cs,
+                &Input {
+                    theta_m: reading.theta_m,
+                    omega_m: None,
+                    reference: r,
+                    load_acceleration: Some(decoded.angular_acceleration),
+                    theta_l_hat: Some(thhat_l),
+                },
+            );
+            let u_cmd = out.u;
+            u_applied = if tb.drive.delay { u_prev } else { u_cmd };
+            u_prev = u_cmd;
+            let e_l = reading.theta_l - r.theta;
+            let e_m = out.e;
+            acc[0] += e_l * e_l;
+            acc[1] = acc[1].max(e_l.abs());
+            acc[2] += e_m * e_m;
+            acc[3] = acc[3].max(e_m.abs());
+            let de = e_out.theta_l - x.theta_l;
+            est_sq += de * de;
+            let f_total = forces.friction[0] + forces.friction[1] + forces.friction[2] / n;
+            if last {
+                let tr = &mut run.last;
+                tr.t.push(t_local);
+                tr.e_l.push(e_l);
+                tr.e_m.push(e_m);
+                tr.f_hat.push(out.f_hat);
+                tr.f_true.push(f_total);
+                tr.f_hat_l.push(out.f_hat_l);
+            }
+            let m = out.motor_reference;
+            sink(&Sample {
+                t,
+                execution: ex,
+                plant: PlantSignals {
+                    theta_m: x.theta_m,
+                    omega_m: x.omega_m,
+                    theta_l: x.theta_l,
+                    omega_l: x.omega_l,
+                    z: x.z,
+                    tau_j: forces.tau_j,
+                    friction: forces.friction,
+                    friction_total: f_total,
+                    u_applied,
+                },
+                sensors: SensorSignals {
+                    encoder_m: reading.theta_m,
+                    encoder_l: reading.theta_l,
+                    gyro: reading.gyro,
+                    accel_plus: reading.accel_plus,
+                    accel_minus: reading.accel_minus,
+                },
+                reference: ReferenceSignals {
+                    th_ld: [r.theta, r.velocity, r.acceleration, r.jerk, r.snap],
+                    th_md: [m.theta, m.velocity, m.acceleration],
+                },
+                compensator: CompensatorSignals {
+                    u: out.u,
+                    u_ff: out.u_ff,
+                    u_fb: out.u_fb,
+                    f_hat: out.f_hat,
+                    k_hat: [out.k_hat[0], out.k_hat[1], out.k_hat[2]],
+                    z_hat: out.z_hat,
+                    p: out.p,
+                    e: out.e,
+                    f_hat_l: out.f_hat_l,
+                    r_hat_l: out.r_hat_l,
+                    thhat_l,
+                    mode: (out.mode == Mode::Q1) as u8,
+                    saturated: out.flags.saturated,
+                },
+                estimator: EstimatorSignals {
+                    theta_l: e_out.theta_l,
+                    omega_l: e_out.omega_l,
+                    gyro_bias: e_out.gyro_bias,
+                    offset: e_out.offset,
+                    std_theta_l: e_out.var_theta_l.sqrt(),
+                },
+            })?;
+            plant.advance(&mut x, u_applied, dt, tb.timing.substeps);
+        }
+        let k = comp.end_execution(&mut cs);
+        let k_hat = match scheme {
+            Scheme::FbA => cs.feedback.k_hat,
+            Scheme::FfA | Scheme::Hybrid => cs.feedforward.k_hat,
+            _ => comp.observer().k_initial(),
+        };
+        run.executions.push(Execution {
+            norms: Norms {
+                load_2norm: acc[0].sqrt(),
+                load_infnorm: acc[1],
+                motor_2norm: acc[2].sqrt(),
+                motor_infnorm: acc[3],
+            },
+            theta_m: k.theta,
+            mode: mode_name(k.from),
+            next_mode: mode_name(k.to),
+            k_hat: [k_hat[0], k_hat[1], k_hat[2]],
+            r_hat_l: cs.load.r_hat,
+            estimator_rms: (est_sq / per as f64).sqrt(),
+        });
+        progress();
+    }
+    Ok(run)
+}

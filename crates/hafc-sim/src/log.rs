@@ -1,0 +1,120 @@
+//! MCAP logs that Foxglove plots directly: one JSON-schema channel `/hafc`
+//! carrying every signal of every sample ([`crate::experiment::Sample`]),
+//! log time in ns, zstd-compressed chunks.
+
+use crate::error::SimError;
+use crate::experiment::Sample;
+use mcap::records::MessageHeader;
+use mcap::{Channel, Schema, WriteOptions, Writer};
+use serde_json::{json, Value};
+use std::borrow::Cow;
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// The MCAP topic of the samples.
+pub const TOPIC: &str = "/hafc";
+
+/// JSON schema of a value's shape (numbers, booleans, arrays, objects).
+fn schema_of(v: &Value) -> Value {
+    match v {
+        Value::Object(m) => {
+            let props: serde_json::Map<String, Value> =
+                m.iter().map(|(k, v)| (k.clone(), schema_of(v))).collect();
+            json!({"type": "object", "properties": props})
+        }
+        Value::Array(a) => {
+            json!({"type": "array", "items": a.first().map(schema_of).unwrap_or(json!({}))})
+        }
+        Value::Bool(_) => json!({"type": "boolean"}),
+        Value::Number(n) if n.is_u64() || n.is_i64() => json!({"type": "integer"}),
+        Value::Number(_) => json!({"type": "number"}),
+        Value::String(_) => json!({"type": "string"}),
+        Value::Null => json!({}),
+    }
+}
+
+/// A log being written.
+pub struct McapLog {
+    writer: Writer<'static, BufWriter<File>>,
+    channel: u16,
+    sequence: u32,
+    path: PathBuf,
+    buf: Vec<u8>,
+}
+
+impl McapLog {
+    /// Creates `path` and writes the header, schema and channel.
+    pub fn create(path: &Path, metadata: BTreeMap<String, String>) -> Result<Self, SimError> {
+        let err = |e: mcap::McapError| SimError::Log {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        };
+        let file = File::create(path).map_err(|source| SimError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mut writer = WriteOptions::new()
+            .profile("")
+            .create(BufWriter::new(file))
+            .map_err(err)?;
+        let mut schema = schema_of(&serde_json::to_value(Sample::default()).expect("serialisable"));
+        schema["title"] = json!("hafc.Sample");
+        let schema = Arc::new(Schema {
+            name: "hafc.Sample".into(),
+            encoding: "jsonschema".into(),
+            data: Cow::Owned(serde_json::to_vec(&schema).expect("serialisable")),
+        });
+        let channel = writer
+            .add_channel(&Channel {
+                topic: TOPIC.into(),
+                schema: Some(schema),
+                message_encoding: "json".into(),
+                metadata,
+            })
+            .map_err(err)?;
+        Ok(McapLog {
+            writer,
+            channel,
+            sequence: 0,
+            path: path.to_path_buf(),
+            buf: Vec::with_capacity(2048),
+        })
+    }
+
+    /// Appends one sample at log time `t` (s).
+    pub fn write(&mut self, s: &Sample) -> Result<(), SimError> {
+        self.buf.clear();
+        serde_json::to_writer(&mut self.buf, s).map_err(|e| SimError::Log {
+            path: self.path.clone(),
+            message: e.to_string(),
+        })?;
+        let ns = (s.t * 1e9).round() as u64;
+        self.writer
+            .write_to_known_channel(
+                &MessageHeader {
+                    channel_id: self.channel,
+                    sequence: self.sequence,
+                    log_time: ns,
+                    publish_time: ns,
+                },
+                &self.buf,
+            )
+            .map_err(|e| SimError::Log {
+                path: self.path.clone(),
+                message: e.to_string(),
+            })?;
+        self.sequence = self.sequence.wrapping_add(1);
+        Ok(())
+    }
+
+    /// Writes the summary section and flushes.
+    pub fn finish(mut self) -> Result<(), SimError> {
+        self.writer.finish().map_err(|e| SimError::Log {
+            path: self.path.clone(),
+            message: e.to_string(),
+        })
+    }
+}

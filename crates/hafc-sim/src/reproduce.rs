@@ -1,0 +1,258 @@
+//! The five-scheme reproduction of the paper's comparison: the table
+//! (Table 2 for this testbed), `summary.json`, one MCAP log per scheme and
+//! the figures, all written atomically.
+//!
+//! # Atomic output
+//! Everything is written into a fresh hidden directory beside `DIR` (same
+//! file system); only when every file is complete is each one renamed into
+//! `DIR`. A crash or Ctrl-C leaves `DIR` as it was (at worst, the hidden
+//! directory `.hafc-*` beside it), never a half-written file in `DIR`.
+
+use crate::error::SimError;
+use crate::experiment::{run_scheme, Norms, RunOptions, SchemeRun};
+use crate::log::McapLog;
+use crate::testbed::Testbed;
+use hafc_core::Scheme;
+use serde_json::{json, Map, Value};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Options of a reproduction.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Executions per scheme.
+    pub executions: u32,
+    /// Sensor noise seed.
+    pub seed: u64,
+    /// Output directory; `None` runs without writing anything.
+    pub out: Option<PathBuf>,
+    /// Show a progress bar.
+    pub progress: bool,
+}
+
+/// A finished reproduction.
+#[derive(Debug, Clone)]
+pub struct Reproduction {
+    /// The testbed used.
+    pub testbed: Testbed,
+    /// Seed used.
+    pub seed: u64,
+    /// One run per scheme, in the paper's order.
+    pub runs: Vec<SchemeRun>,
+    /// Files written into the output directory.
+    pub files: Vec<String>,
+}
+
+fn improvement(x: f64, base: f64) -> f64 {
+    100.0 * (1.0 - x / base)
+}
+
+fn norms_json(n: &Norms) -> Value {
+    json!({
+        "load_2norm": n.load_2norm,
+        "load_infnorm": n.load_infnorm,
+        "motor_2norm": n.motor_2norm,
+        "motor_infnorm": n.motor_infnorm,
+    })
+}
+
+impl Reproduction {
+    /// The run of `scheme`.
+    pub fn run(&self, scheme: Scheme) -> &SchemeRun {
+        self.runs
+            .iter()
+            .find(|r| r.scheme == scheme)
+            .expect("every scheme runs")
+    }
+
+    /// Improvement over No-Comp of the last execution's four norms, %.
+    pub fn improvement(&self, scheme: Scheme) -> [f64; 4] {
+        let b = self.run(Scheme::NoComp).final_norms();
+        let n = self.run(scheme).final_norms();
+        [
+            improvement(n.load_2norm, b.load_2norm),
+            improvement(n.load_infnorm, b.load_infnorm),
+            improvement(n.motor_2norm, b.motor_2norm),
+            improvement(n.motor_infnorm, b.motor_infnorm),
+        ]
+    }
+
+    /// `summary.json`'s content.
+    pub fn summary(&self) -> Value {
+        let mut schemes = Map::new();
+        for r in &self.runs {
+            let mut s = norms_json(&r.final_norms())
+                .as_object()
+                .cloned()
+                .expect("object");
+            if r.scheme != Scheme::NoComp {
+                let i = self.improvement(r.scheme);
+                s.insert(
+                    "improvement_percent".into(),
+                    json!({"load_2norm": i[0], "load_infnorm": i[1], "motor_2norm": i[2], "motor_infnorm": i[3]}),
+                );
+            }
+            s.insert(
+                "per_execution".into(),
+                Value::Array(
+                    r.executions
+                        .iter()
+                        .map(|e| serde_json::to_value(e).expect("serialisable"))
+                        .collect(),
+                ),
+            );
+            if r.scheme == Scheme::Hybrid {
+                s.insert(
+                    "supervisor_states".into(),
+                    Value::Array(r.executions.iter().map(|e| json!(e.mode)).collect()),
+                );
+            }
+            schemes.insert(r.scheme.name().into(), Value::Object(s));
+        }
+        json!({
+            "schemes": schemes,
+            "testbed": serde_json::to_value(self.testbed).expect("serialisable"),
+            "seed": self.seed,
+            "executions": self.runs.first().map_or(0, |r| r.executions.len()),
+        })
+    }
+
+    /// The paper's Table 2 for this testbed, as text.
+    pub fn table(&self) -> String {
+        let mut t = String::new();
+        t.push_str(&format!(
+            "{:<8} {:>24} {:>24} {:>24} {:>24}\n",
+            "scheme",
+            "load 2-norm (rad)",
+            "load inf-norm (rad)",
+            "motor 2-norm (rad)",
+            "motor inf-norm (rad)"
+        ));
+        for r in &self.runs {
+            let n = r.final_norms();
+            let v = [n.load_2norm, n.load_infnorm, n.motor_2norm, n.motor_infnorm];
+            let cells: Vec<String> = if r.scheme == Scheme::NoComp {
+                v.iter().map(|x| format!("{x:.3e}")).collect()
+            } else {
+                let i = self.improvement(r.scheme);
+                v.iter()
+                    .zip(i)
+                    .map(|(x, p)| format!("{x:.3e} ({p:+6.1} %)"))
+                    .collect()
+            };
+            t.push_str(&format!(
+                "{:<8} {:>24} {:>24} {:>24} {:>24}\n",
+                r.scheme.name(),
+                cells[0],
+                cells[1],
+                cells[2],
+                cells[3]
+            ));
+        }
+        t.push_str("(percentages: improvement over No-Comp in the last execution)\n");
+        t
+    }
+}
+
+fn io(path: &Path) -> impl Fn(std::io::Error) -> SimError + '_ {
+    move |source| SimError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Runs the five schemes (two at a time on two cores) and, with an output
+/// directory, writes everything there atomically.
+pub fn reproduce(tb: &Testbed, opts: &Options) -> Result<Reproduction, SimError> {
+    tb.validate()?;
+    // Prepare the output first, so that an unwritable DIR fails before the run.
+    let staging = match &opts.out {
+        Some(out) => {
+            std::fs::create_dir_all(out).map_err(io(out))?;
+            let parent = out.canonicalize().map_err(io(out))?;
+            let parent = parent.parent().unwrap_or(Path::new("/")).to_path_buf();
+            let tmp = tempfile::Builder::new()
+                .prefix(".hafc-")
+                .tempdir_in(&parent)
+                .map_err(io(&parent))?;
+            // probe that DIR itself accepts files
+            let probe = out.join(".hafc-write-probe");
+            std::fs::write(&probe, b"").map_err(io(out))?;
+            std::fs::remove_file(&probe).map_err(io(out))?;
+            Some(tmp)
+        }
+        None => None,
+    };
+    let bar = indicatif::ProgressBar::new(u64::from(opts.executions) * Scheme::ALL.len() as u64);
+    if opts.progress {
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} executions ({eta} left)")
+                .expect("valid template"),
+        );
+    } else {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let run_opts = RunOptions {
+        executions: opts.executions,
+        seed: opts.seed,
+    };
+    let stage_dir = staging.as_ref().map(|t| t.path().to_path_buf());
+    let one = |scheme: Scheme| -> Result<SchemeRun, SimError> {
+        let tick = || bar.inc(1);
+        match &stage_dir {
+            Some(dir) => {
+                let path = dir.join(format!("{}.mcap", scheme.name()));
+                let mut meta = BTreeMap::new();
+                meta.insert("scheme".to_string(), scheme.name().to_string());
+                meta.insert("seed".to_string(), opts.seed.to_string());
+                let mut log = McapLog::create(&path, meta)?;
+                let run = run_scheme(tb, scheme, run_opts, &mut |s| log.write(s), &tick)?;
+                log.finish()?;
+                Ok(run)
+            }
+            None => run_scheme(tb, scheme, run_opts, &mut |_| Ok(()), &tick),
+        }
+    };
+    let mut results: Vec<Option<Result<SchemeRun, SimError>>> =
+        (0..Scheme::ALL.len()).map(|_| None).collect();
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let slots = std::sync::Mutex::new(&mut results);
+    std::thread::scope(|s| {
+        for _ in 0..2 {
+            s.spawn(|| loop {
+                let i = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                if i >= Scheme::ALL.len() {
+                    break;
+                }
+                let r = one(Scheme::ALL[i]);
+                slots.lock().expect("no panics while holding it")[i] = Some(r);
+            });
+        }
+    });
+    bar.finish_and_clear();
+    let runs = results
+        .into_iter()
+        .map(|r| r.expect("every scheme ran"))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut rep = Reproduction {
+        testbed: *tb,
+        seed: opts.seed,
+        runs,
+        files: Vec::new(),
+    };
+    if let (Some(out), Some(tmp)) = (&opts.out, staging) {
+        let dir = tmp.path();
+        let summary = serde_json::to_string_pretty(&rep.summary()).expect("serialisable") + "\n";
+        let summary_path = dir.join("summary.json");
+        std::fs::write(&summary_path, summary).map_err(io(&summary_path))?;
+        let mut files = vec!["summary.json".to_string()];
+        files.extend(Scheme::ALL.iter().map(|s| format!("{}.mcap", s.name())));
+        files.extend(crate::figures::write_all(dir, &rep.runs)?);
+        for f in &files {
+            let dst = out.join(f);
+            std::fs::rename(dir.join(f), &dst).map_err(io(&dst))?;
+        }
+        rep.files = files;
+    }
+    Ok(rep)
+}

@@ -1,0 +1,122 @@
+//! Sensors of the testbed, seeded and reproducible: motor encoder, load
+//! encoder (evaluation only), load gyroscope, and two accelerometers at the
+//! payload's ends (geometry of `hafc_core::estimator`).
+//!
+//! Noise densities are one-sided, per sqrt(Hz), sampled at the control rate
+//! with bandwidth `fs/2`: a sample's standard deviation is
+//! `density * sqrt(fs / 2)`. Encoders count whole increments (`floor`).
+
+use crate::plant::{PlantForces, PlantState};
+use crate::testbed::Testbed;
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
+
+/// Standard gravity, m/s^2.
+pub const GRAVITY: f64 = 9.806_65;
+
+/// What the sensors read at one sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Reading {
+    /// Motor encoder angle, rad.
+    pub theta_m: f64,
+    /// Load encoder angle, rad (evaluation only).
+    pub theta_l: f64,
+    /// Gyro rate, rad/s.
+    pub gyro: f64,
+    /// Specific force `[x, y]` of the accelerometer at `+r`, m/s^2.
+    pub accel_plus: [f64; 2],
+    /// Specific force `[x, y]` of the accelerometer at `-r`, m/s^2.
+    pub accel_minus: [f64; 2],
+    /// True gyro bias at this sample, rad/s (for evaluation).
+    pub gyro_bias: f64,
+}
+
+/// The sensor models and their random state.
+#[derive(Debug, Clone)]
+pub struct SensorModel {
+    res_m: f64,
+    res_l: f64,
+    gyro: Normal<f64>,
+    walk: Normal<f64>,
+    accel: Normal<f64>,
+    radius: f64,
+    gravity: bool,
+    ideal: bool,
+    bias: f64,
+    rng: StdRng,
+}
+
+impl SensorModel {
+    /// The testbed's sensors with random seed `seed`.
+    pub fn new(tb: &Testbed, seed: u64) -> Self {
+        let s = &tb.sensors;
+        let fs2 = (0.5 / tb.timing.dt).sqrt();
+        let tau = 2.0 * std::f64::consts::PI;
+        SensorModel {
+            res_m: tau / f64::from(s.encoder_counts),
+            res_l: tau / f64::from(s.load_encoder_counts),
+            gyro: Normal::new(0.0, s.gyro_noise * fs2).expect("validated"),
+            walk: Normal::new(0.0, s.gyro_bias_walk * tb.timing.dt.sqrt()).expect("validated"),
+            accel: Normal::new(0.0, s.accel_noise * fs2).expect("validated"),
+            radius: s.accel_radius,
+            gravity: s.gravity_in_plane,
+            ideal: s.ideal,
+            bias: if s.ideal { 0.0 } else { s.gyro_bias },
+            rng: StdRng::seed_from_u64(seed),
+        }
+    }
+
+    /// Motor encoder resolution, rad.
+    pub fn motor_resolution(&self) -> f64 {
+        self.res_m
+    }
+
+    /// Reads every sensor at the plant state `x` with accelerations `f`.
+    pub fn read(&mut self, x: &PlantState, f: &PlantForces) -> Reading {
+        if self.ideal {
+            return self.read_ideal(x, f);
+        }
+        self.bias += self.walk.sample(&mut self.rng);
+        let (w, a, th) = (x.omega_l, f.alpha_l, x.theta_l);
+        let (gx, gy) = if self.gravity {
+            (GRAVITY * th.sin(), GRAVITY * th.cos())
+        } else {
+            (0.0, 0.0)
+        };
+        let mut accel = |r: f64| {
+            [
+                -r * w * w + gx + self.accel.sample(&mut self.rng),
+                r * a + gy + self.accel.sample(&mut self.rng),
+            ]
+        };
+        let accel_plus = accel(self.radius);
+        let accel_minus = accel(-self.radius);
+        Reading {
+            theta_m: (x.theta_m / self.res_m).floor() * self.res_m,
+            theta_l: (x.theta_l / self.res_l).floor() * self.res_l,
+            gyro: w + self.bias + self.gyro.sample(&mut self.rng),
+            accel_plus,
+            accel_minus,
+            gyro_bias: self.bias,
+        }
+    }
+
+    fn read_ideal(&self, x: &PlantState, f: &PlantForces) -> Reading {
+        let (w, a, th) = (x.omega_l, f.alpha_l, x.theta_l);
+        let (gx, gy) = if self.gravity {
+            (GRAVITY * th.sin(), GRAVITY * th.cos())
+        } else {
+            (0.0, 0.0)
+        };
+        let r = self.radius;
+        Reading {
+            theta_m: x.theta_m,
+            theta_l: x.theta_l,
+            gyro: w,
+            accel_plus: [-r * w * w + gx, r * a + gy],
+            accel_minus: [r * w * w + gx, -r * a + gy],
+            gyro_bias: 0.0,
+        }
+    }
+}

@@ -1,0 +1,675 @@
+//! The virtual testbed: every parameter of the plant, the sensors, the task
+//! and the compensator, with a default that mirrors the paper's setup.
+//!
+//! `hafc testbed` prints the complete default as TOML; any subset of keys
+//! can be overridden from a file (`hafc reproduce --testbed FILE`); unknown
+//! keys are rejected.
+//!
+//! # Where the default values come from
+//! - **Drive**: gear ratio 80 and 1 kHz control as in the paper. Motor-side
+//!   inertia `Jm = 1e-4 kg m^2` (a 400 W servo motor with a harmonic drive's
+//!   wave generator). The load inertia and joint stiffness follow from the
+//!   paper's anti-resonance (11 Hz) and resonance (19 Hz):
+//!   `w_a^2 = k_j / Jl` and `w_r^2 = w_a^2 (1 + Jl / (N^2 Jm))`, so
+//!   `Jl = N^2 Jm ((19/11)^2 - 1) = 1.2694 kg m^2` and
+//!   `k_j = Jl (2 pi 11)^2 = 6064 N m/rad` (a harmonic drive of the 25 size
+//!   class in its low-torque range, in series with the payload's structure).
+//!   Joint damping `d_j = 2 * 0.05 * sqrt(k_j Jl) = 8.8 N m s/rad` (5 %).
+//!   Torque limit 2 N m (peak torque of such a motor).
+//! - **Friction**: motor bearing `Fc = 0.01 N m` (datasheet friction torque of
+//!   a 400 W servo), gear meshing `Fc = 0.055 N m` at the input (the no-load
+//!   running torque of a harmonic drive of that size), load bearing
+//!   `Fc = 1.2 N m` on the load side (a crossed-roller bearing with seals);
+//!   static levels 1.5 times the Coulomb levels; Stribeck velocities of a few
+//!   rad/s on the motor side; bristle stiffnesses giving pre-sliding
+//!   displacements of 1e-5 to 5e-5 rad; bristle damping well below critical.
+//!   The load friction deflects the joint by `1.2 / 6064 = 2e-4 rad`: the
+//!   offset the load-side compensation removes.
+//! - **Sensors**: 20,000 count/rev motor encoder and 1,440,000 count/rev load
+//!   encoder (the paper's); MEMS gyroscope with 0.05 deg/s/sqrt(Hz) noise,
+//!   0.5 deg/s bias, 1e-4 rad/s/sqrt(s) bias random walk; low-noise MEMS
+//!   accelerometers (25 ug/sqrt(Hz), the ADXL355 class) at 0.2 m from the axis; horizontal joint axis, so the
+//!   accelerometers see gravity in the plane of motion.
+//! - **Task**: a 0.5 rad forward move and back with 0.3 s dwells, at
+//!   0.8 rad/s, 8 rad/s^2, 150 rad/s^3, 5000 rad/s^4 (load side).
+//! - **Compensator**: gains chosen for this plant (velocity loop well below the
+//!   19 Hz resonance) and the observer initialised at half the identified
+//!   values, as in the paper (see [`Testbed::identified`]).
+
+use crate::error::SimError;
+use crate::plant::{LuGre, PlantParams};
+use hafc_core::controller::ControllerConfig;
+use hafc_core::estimator::{EstimatorConfig, Gain};
+use hafc_core::load_compensation::LoadCompensationConfig;
+use hafc_core::lugre::{LuGreConfig, Sigma};
+use hafc_core::observer::ObserverConfig;
+use hafc_core::reference::ReferenceConfig;
+use hafc_core::supervisor::SupervisorConfig;
+use hafc_core::trajectory::{Limits, Task};
+use hafc_core::{CompensatorConfig, LoadAcceleration, Scheme};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Sample time and plant integration.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Timing {
+    /// Control period, s.
+    pub dt: f64,
+    /// Plant integration substeps per control period.
+    pub substeps: u32,
+}
+
+/// The drive train.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Drive {
+    /// Gear ratio `N`.
+    pub n: f64,
+    /// Motor-side inertia `Jm`, kg m^2.
+    pub j_m: f64,
+    /// Load inertia `Jl`, kg m^2.
+    pub j_l: f64,
+    /// Joint stiffness `k_j`, N m/rad (load side).
+    pub k_j: f64,
+    /// Joint damping `d_j`, N m s/rad.
+    pub d_j: f64,
+    /// Motor torque limit, N m.
+    pub u_max: f64,
+    /// One-sample computation delay between measurement and torque.
+    pub delay: bool,
+}
+
+/// The three frictions of the plant.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Friction {
+    /// Motor bearing (motor side).
+    pub motor: LuGre,
+    /// Gear meshing (motor side).
+    pub gear: LuGre,
+    /// Load bearing (load side).
+    pub load: LuGre,
+    /// Ratio of the friction levels for negative over positive velocities.
+    pub asymmetry: f64,
+}
+
+/// Harmonic-drive transmission error `A sin(h th_m + phi)` (load side).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransmissionError {
+    /// Amplitude `A`, rad (0 disables it).
+    pub amplitude: f64,
+    /// Harmonic `h` of the motor angle (2: twice the wave generator's).
+    pub harmonic: f64,
+    /// Phase `phi`, rad.
+    pub phase: f64,
+}
+
+/// Sensors.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sensors {
+    /// Motor encoder counts per revolution.
+    pub encoder_counts: u32,
+    /// Load encoder counts per revolution (evaluation only).
+    pub load_encoder_counts: u32,
+    /// Gyro noise density, (rad/s)/sqrt(Hz).
+    pub gyro_noise: f64,
+    /// Gyro bias at start, rad/s.
+    pub gyro_bias: f64,
+    /// Gyro bias random walk, (rad/s)/sqrt(s).
+    pub gyro_bias_walk: f64,
+    /// Accelerometer noise density per axis, (m/s^2)/sqrt(Hz).
+    pub accel_noise: f64,
+    /// Distance of each accelerometer from the axis, m.
+    pub accel_radius: f64,
+    /// Horizontal joint axis: gravity lies in the plane of motion.
+    pub gravity_in_plane: bool,
+    /// Ideal sensors: no quantisation, noise or bias (for numerical studies;
+    /// the estimator keeps the configured noise levels as its model).
+    pub ideal: bool,
+}
+
+/// The repeated task (load side).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskSpec {
+    /// Move distance, rad.
+    pub distance: f64,
+    /// Velocity limit, rad/s.
+    pub velocity: f64,
+    /// Acceleration limit, rad/s^2.
+    pub acceleration: f64,
+    /// Jerk limit, rad/s^3.
+    pub jerk: f64,
+    /// Snap limit, rad/s^4.
+    pub snap: f64,
+    /// Dwell at each end, s.
+    pub dwell: f64,
+}
+
+/// Feedback gains of (11).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Controller {
+    /// `k_p`, 1/s.
+    pub k_p: f64,
+    /// `k_v`, N m s/rad.
+    pub k_v: f64,
+    /// `k_i`, N m/rad.
+    pub k_i: f64,
+}
+
+/// Observer gains (the initial values come from the identification).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Observer {
+    /// Nominal micro-stiffness `beta`, N m/rad.
+    pub beta: f64,
+    /// `Gamma = diag(gamma0, gamma1, gamma2)`.
+    pub gamma: [f64; 3],
+    /// `gamma3` of (17).
+    pub gamma3: f64,
+    /// `gamma4` of (18).
+    pub gamma4: f64,
+    /// `k_s`, 1/s.
+    pub k_s: f64,
+}
+
+/// Load-side compensation and supervisor.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Hybrid {
+    /// `gamma_rl` of (29).
+    pub gamma_rl: f64,
+    /// Smoothing filter of `fhat_l` in F1, Hz.
+    pub filter_hz: f64,
+    /// Supervisor threshold `delta`, rad.
+    pub delta: f64,
+}
+
+/// Load-position estimator tuning.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EstimatorTuning {
+    /// Random walk of the deflection offset, rad/sqrt(s).
+    pub offset_walk: f64,
+    /// Load speed above which the load counts as sliding, so that its
+    /// friction has the direction of its motion, rad/s (the load bearing's
+    /// Stribeck velocity); below it the deflection counts as unknown.
+    pub sliding_speed: f64,
+    /// Use the true load angle instead of the estimate (separates estimator
+    /// error from compensation error).
+    pub oracle: bool,
+}
+
+/// The complete testbed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Testbed {
+    /// Sample time and integration.
+    pub timing: Timing,
+    /// Drive train.
+    pub drive: Drive,
+    /// Frictions.
+    pub friction: Friction,
+    /// Transmission error.
+    pub transmission_error: TransmissionError,
+    /// Sensors.
+    pub sensors: Sensors,
+    /// Task.
+    pub task: TaskSpec,
+    /// Feedback gains.
+    pub controller: Controller,
+    /// Observer gains.
+    pub observer: Observer,
+    /// Hybrid scheme.
+    pub hybrid: Hybrid,
+    /// Load estimator.
+    pub estimator: EstimatorTuning,
+}
+
+/// The lumped static friction map referred to the motor side, (31).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StaticMap {
+    /// Coulomb level, N m.
+    pub fc: f64,
+    /// Static level, N m.
+    pub fs: f64,
+    /// Stribeck velocity, rad/s (motor side).
+    pub vs: f64,
+    /// Viscous coefficient, N m s/rad.
+    pub sigma2: f64,
+}
+
+impl Default for Testbed {
+    fn default() -> Self {
+        let n = 80.0;
+        let j_m = 1e-4;
+        // (x * x, not powi: powi's result may differ between optimisation levels)
+        let ratio = (19.0f64 / 11.0) * (19.0 / 11.0) - 1.0;
+        let j_l = n * n * j_m * ratio;
+        let w_a = 2.0 * std::f64::consts::PI * 11.0;
+        let k_j = j_l * w_a * w_a;
+        Testbed {
+            timing: Timing {
+                dt: 1e-3,
+                substeps: 8,
+            },
+            drive: Drive {
+                n,
+                j_m,
+                j_l,
+                k_j,
+                d_j: 2.0 * 0.05 * (k_j * j_l).sqrt(),
+                u_max: 2.0,
+                delay: false,
+            },
+            friction: Friction {
+                motor: LuGre {
+                    fc: 0.010,
+                    fs: 0.015,
+                    vs: 10.0,
+                    sigma0: 1000.0,
+                    sigma1: 0.05,
+                    sigma2: 2e-5,
+                },
+                gear: LuGre {
+                    fc: 0.055,
+                    fs: 0.085,
+                    vs: 4.0,
+                    sigma0: 2000.0,
+                    sigma1: 0.1,
+                    sigma2: 1.5e-4,
+                },
+                load: LuGre {
+                    fc: 1.2,
+                    fs: 1.8,
+                    vs: 0.05,
+                    sigma0: 2e5,
+                    sigma1: 100.0,
+                    sigma2: 0.3,
+                },
+                asymmetry: 1.0,
+            },
+            transmission_error: TransmissionError {
+                amplitude: 0.0,
+                harmonic: 2.0,
+                phase: 0.0,
+            },
+            sensors: Sensors {
+                encoder_counts: 20_000,
+                load_encoder_counts: 1_440_000,
+                gyro_noise: 8.7e-4,
+                gyro_bias: 8.7e-3,
+                gyro_bias_walk: 1e-4,
+                accel_noise: 2.5e-4,
+                accel_radius: 0.2,
+                gravity_in_plane: true,
+                ideal: false,
+            },
+            task: TaskSpec {
+                distance: 0.5,
+                velocity: 0.8,
+                acceleration: 8.0,
+                jerk: 150.0,
+                snap: 5000.0,
+                dwell: 0.3,
+            },
+            controller: Controller {
+                k_p: 40.0,
+                k_v: 0.05,
+                k_i: 1.0,
+            },
+            observer: Observer {
+                beta: 2000.0,
+                gamma: [1e-3, 2e7, 0.0],
+                gamma3: 0.0,
+                gamma4: 0.0,
+                k_s: 30.0,
+            },
+            hybrid: Hybrid {
+                gamma_rl: 1e5,
+                filter_hz: 3.0,
+                delta: 0.03,
+            },
+            estimator: EstimatorTuning {
+                offset_walk: 3e-5,
+                sliding_speed: 0.05,
+                oracle: false,
+            },
+        }
+    }
+}
+
+fn positive(key: &str, x: f64) -> Result<(), SimError> {
+    if !x.is_finite() {
+        Err(SimError::invalid(key, "must be finite"))
+    } else if x <= 0.0 {
+        Err(SimError::invalid(key, "must be positive"))
+    } else {
+        Ok(())
+    }
+}
+
+fn non_negative(key: &str, x: f64) -> Result<(), SimError> {
+    if !x.is_finite() {
+        Err(SimError::invalid(key, "must be finite"))
+    } else if x < 0.0 {
+        Err(SimError::invalid(key, "must not be negative"))
+    } else {
+        Ok(())
+    }
+}
+
+fn lugre(key: &str, f: &LuGre, allow_zero: bool) -> Result<(), SimError> {
+    let k = |s: &str| format!("{key}.{s}");
+    if allow_zero && f.fs == 0.0 && f.fc == 0.0 {
+        non_negative(&k("sigma2"), f.sigma2)?;
+        return Ok(());
+    }
+    positive(&k("fc"), f.fc)?;
+    positive(&k("fs"), f.fs)?;
+    if f.fs < f.fc {
+        return Err(SimError::invalid(k("fs"), "must not be below fc"));
+    }
+    positive(&k("vs"), f.vs)?;
+    positive(&k("sigma0"), f.sigma0)?;
+    non_negative(&k("sigma1"), f.sigma1)?;
+    non_negative(&k("sigma2"), f.sigma2)
+}
+
+impl Testbed {
+    /// Reads a testbed TOML file over the default (every key optional).
+    pub fn from_file(path: &Path) -> Result<Self, SimError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_toml(&text).map_err(|e| match e {
+            SimError::Toml { message, .. } => SimError::Toml {
+                path: path.to_path_buf(),
+                message,
+            },
+            other => other.in_file(path),
+        })
+    }
+
+    /// Parses TOML over the default: keys present override, unknown keys are
+    /// an error, and the result is validated.
+    pub fn from_toml(text: &str) -> Result<Self, SimError> {
+        let toml_err = |message: String| SimError::Toml {
+            path: "<testbed>".into(),
+            message,
+        };
+        let user: toml::Value = toml::from_str(text).map_err(|e| toml_err(e.to_string()))?;
+        let mut base =
+            toml::Value::try_from(Testbed::default()).map_err(|e| toml_err(e.to_string()))?;
+        merge(&mut base, user, "").map_err(toml_err)?;
+        let tb: Testbed = base
+            .try_into()
+            .map_err(|e: toml::de::Error| toml_err(e.to_string()))?;
+        tb.validate()?;
+        Ok(tb)
+    }
+
+    /// The complete testbed as TOML.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a testbed always serialises")
+    }
+
+    /// Checks every parameter; the error names the key.
+    pub fn validate(&self) -> Result<(), SimError> {
+        positive("timing.dt", self.timing.dt)?;
+        if self.timing.substeps == 0 {
+            return Err(SimError::invalid("timing.substeps", "must be at least 1"));
+        }
+        let d = &self.drive;
+        positive("drive.n", d.n)?;
+        positive("drive.j_m", d.j_m)?;
+        positive("drive.j_l", d.j_l)?;
+        positive("drive.k_j", d.k_j)?;
+        non_negative("drive.d_j", d.d_j)?;
+        positive("drive.u_max", d.u_max)?;
+        lugre("friction.motor", &self.friction.motor, true)?;
+        lugre("friction.gear", &self.friction.gear, true)?;
+        lugre("friction.load", &self.friction.load, true)?;
+        positive("friction.asymmetry", self.friction.asymmetry)?;
+        let te = &self.transmission_error;
+        non_negative("transmission_error.amplitude", te.amplitude)?;
+        non_negative("transmission_error.harmonic", te.harmonic)?;
+        if !te.phase.is_finite() {
+            return Err(SimError::invalid(
+                "transmission_error.phase",
+                "must be finite",
+            ));
+        }
+        let s = &self.sensors;
+        if s.encoder_counts == 0 {
+            return Err(SimError::invalid(
+                "sensors.encoder_counts",
+                "must be positive",
+            ));
+        }
+        if s.load_encoder_counts == 0 {
+            return Err(SimError::invalid(
+                "sensors.load_encoder_counts",
+                "must be positive",
+            ));
+        }
+        positive("sensors.gyro_noise", s.gyro_noise)?;
+        if !s.gyro_bias.is_finite() {
+            return Err(SimError::invalid("sensors.gyro_bias", "must be finite"));
+        }
+        non_negative("sensors.gyro_bias_walk", s.gyro_bias_walk)?;
+        positive("sensors.accel_noise", s.accel_noise)?;
+        positive("sensors.accel_radius", s.accel_radius)?;
+        let t = &self.task;
+        positive("task.distance", t.distance)?;
+        positive("task.velocity", t.velocity)?;
+        positive("task.acceleration", t.acceleration)?;
+        positive("task.jerk", t.jerk)?;
+        positive("task.snap", t.snap)?;
+        non_negative("task.dwell", t.dwell)?;
+        non_negative("estimator.offset_walk", self.estimator.offset_walk)?;
+        non_negative("estimator.sliding_speed", self.estimator.sliding_speed)?;
+        for scheme in Scheme::ALL {
+            self.compensator(scheme)?.try_build()?;
+        }
+        self.estimator_config()?.try_build(self.timing.dt)?;
+        self.task()?;
+        Ok(())
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> PlantParams {
+        let d = &self.drive;
+        let te = &self.transmission_error;
+        PlantParams {
+            n: d.n,
+            j_m: d.j_m,
+            j_l: d.j_l,
+            k_j: d.k_j,
+            d_j: d.d_j,
+            motor: self.friction.motor,
+            gear: self.friction.gear,
+            load: self.friction.load,
+            asymmetry: self.friction.asymmetry,
+            te_amplitude: te.amplitude,
+            te_harmonic: te.harmonic,
+            te_phase: te.phase,
+            u_max: d.u_max,
+        }
+    }
+
+    /// Anti-resonance and resonance frequencies of the rigid-body-free
+    /// two-mass model, Hz.
+    pub fn resonances(&self) -> (f64, f64) {
+        let d = &self.drive;
+        let w_a = (d.k_j / d.j_l).sqrt();
+        let w_r = w_a * (1.0 + d.j_l / (d.n * d.n * d.j_m)).sqrt();
+        let tau = 2.0 * std::f64::consts::PI;
+        (w_a / tau, w_r / tau)
+    }
+
+    /// The task.
+    pub fn task(&self) -> Result<Task<f64>, SimError> {
+        let t = &self.task;
+        let lim = Limits {
+            velocity: t.velocity,
+            acceleration: t.acceleration,
+            jerk: t.jerk,
+            snap: t.snap,
+        };
+        Ok(Task::try_new(0.0, t.distance, &lim, t.dwell)?)
+    }
+
+    /// The static identification that initialises the observers.
+    ///
+    /// Until an identification from experiments is available, this is the
+    /// plant's exact lumped static map referred to the motor side, what a
+    /// noise-free velocity sweep (31) would find: `Fc` and `Fs` are the sums
+    /// of the three frictions' levels (the load's divided by `N`), `sigma2` the
+    /// sum of the viscous coefficients (the load's divided by `N^2`), and `vs`
+    /// the mean of the motor-referred Stribeck velocities weighted by each
+    /// friction's Stribeck drop `Fs - Fc`.
+    pub fn identified(&self) -> StaticMap {
+        let n = self.drive.n;
+        let f = &self.friction;
+        let parts = [
+            (f.motor, 1.0, 1.0),
+            (f.gear, 1.0, 1.0),
+            (f.load, 1.0 / n, n),
+        ];
+        let mut m = StaticMap {
+            fc: 0.0,
+            fs: 0.0,
+            vs: 0.0,
+            sigma2: 0.0,
+        };
+        let mut drop = 0.0;
+        for (p, scale, vscale) in parts {
+            m.fc += p.fc * scale;
+            m.fs += p.fs * scale;
+            m.sigma2 += p.sigma2 * scale / vscale;
+            let d = (p.fs - p.fc) * scale;
+            m.vs += d * p.vs * vscale;
+            drop += d;
+        }
+        m.vs = if drop > 0.0 { m.vs / drop } else { 1.0 };
+        m
+    }
+
+    /// The compensator for `scheme`: the controller gains, the compensator's
+    /// friction model `g(v)` from the identified static map, and the observer
+    /// initialised at half the identified values (`sigma0 = beta / 2`,
+    /// `sigma2 / 2`, `sigma1 = 0`, which the encoder cannot identify). FF-C
+    /// uses the identified Coulomb level.
+    pub fn compensator(&self, scheme: Scheme) -> Result<CompensatorConfig<f64>, SimError> {
+        let id = self.identified();
+        let d = &self.drive;
+        let o = &self.observer;
+        let c = &self.controller;
+        if id.fc <= 0.0 {
+            return Err(SimError::invalid(
+                "friction",
+                "the lumped Coulomb level must be positive",
+            ));
+        }
+        Ok(CompensatorConfig {
+            dt: self.timing.dt,
+            scheme,
+            reference: ReferenceConfig {
+                n: d.n,
+                k_j: d.k_j,
+                j_m: d.j_m,
+                j_l: d.j_l,
+                filter_hz: self.hybrid.filter_hz,
+            },
+            controller: ControllerConfig {
+                k_p: c.k_p,
+                k_v: c.k_v,
+                k_i: c.k_i,
+                u_max: d.u_max,
+            },
+            lugre: LuGreConfig {
+                beta: o.beta,
+                fc: id.fc,
+                fs: id.fs.max(id.fc),
+                vs: id.vs,
+            },
+            observer: ObserverConfig {
+                gamma: o.gamma,
+                gamma3: o.gamma3,
+                gamma4: o.gamma4,
+                k_s: o.k_s,
+                initial: Sigma {
+                    sigma0: o.beta / 2.0,
+                    sigma1: 0.0,
+                    sigma2: id.sigma2 / 2.0,
+                },
+            },
+            coulomb_fc: id.fc,
+            load: LoadCompensationConfig {
+                gamma_rl: self.hybrid.gamma_rl,
+                r_l_initial: 0.0,
+            },
+            supervisor: SupervisorConfig {
+                delta: self.hybrid.delta,
+            },
+            load_acceleration: LoadAcceleration::Desired,
+        })
+    }
+
+    /// The load estimator matched to the sensors.
+    pub fn estimator_config(&self) -> Result<EstimatorConfig<f64>, SimError> {
+        let s = &self.sensors;
+        let g = crate::sensors::GRAVITY;
+        // decoded angular acceleration: difference of two tangential axes / 2r
+        let accel = s.accel_noise * std::f64::consts::SQRT_2 / (2.0 * s.accel_radius);
+        // gravity angle: half-sum of two axes / g, per sample
+        let grav = s.accel_noise / std::f64::consts::SQRT_2 * (0.5 / self.timing.dt).sqrt() / g;
+        Ok(EstimatorConfig {
+            n: self.drive.n,
+            k_j: self.drive.k_j,
+            j_l: self.drive.j_l,
+            gyro_noise: s.gyro_noise,
+            gyro_bias_walk: s.gyro_bias_walk,
+            accel_noise: accel,
+            encoder_resolution: 2.0 * std::f64::consts::PI / f64::from(s.encoder_counts),
+            offset_walk: self.estimator.offset_walk,
+            gravity_angle_noise: if s.gravity_in_plane { grav } else { 0.0 },
+            initial_std: [1e-3, 1e-2, (s.gyro_bias.abs() * 2.0).max(1e-3), 1e-3],
+            gain: Gain::Full,
+        })
+    }
+}
+
+/// Overlays `user` on `base`; a key absent from `base` is an error naming it.
+fn merge(base: &mut toml::Value, user: toml::Value, path: &str) -> Result<(), String> {
+    match (base, user) {
+        (toml::Value::Table(b), toml::Value::Table(u)) => {
+            for (k, v) in u {
+                let key = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
+                match b.get_mut(&k) {
+                    Some(slot) => merge(slot, v, &key)?,
+                    None => return Err(format!("unknown key `{key}`")),
+                }
+            }
+            Ok(())
+        }
+        (slot, v) => {
+            // integers where floats are expected are fine
+            *slot = match (&slot, v) {
+                (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
+                (_, v) => v,
+            };
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,355 @@
+//! The virtual testbed end to end: the paper's qualitative results with
+//! margins, Theorem 1 on the two-mass plant, reproducibility, integration
+//! convergence, the testbed file format and the command line's errors.
+
+use hafc_core::lugre::Sigma;
+use hafc_core::nalgebra::Vector3;
+use hafc_core::{Input, Scheme};
+use hafc_sim::plant::{LuGre, PlantState};
+use hafc_sim::reproduce::{reproduce, Options, Reproduction};
+use hafc_sim::Testbed;
+use std::sync::OnceLock;
+
+fn default_run() -> &'static Reproduction {
+    static RUN: OnceLock<Reproduction> = OnceLock::new();
+    RUN.get_or_init(|| {
+        reproduce(
+            &Testbed::default(),
+            &Options {
+                executions: 40,
+                seed: 1,
+                out: None,
+                progress: false,
+            },
+        )
+        .unwrap()
+    })
+}
+
+#[test]
+fn default_testbed_mirrors_the_paper() {
+    let tb = Testbed::default();
+    let (fa, fr) = tb.resonances();
+    assert!(
+        (fa - 11.0).abs() < 1e-9 && (fr - 19.0).abs() < 1e-9,
+        "{fa} {fr}"
+    );
+    assert_eq!(tb.drive.n, 80.0);
+    assert_eq!(tb.timing.dt, 1e-3);
+    // the load friction deflects the joint by a few 1e-4 rad
+    let offset = tb.friction.load.fc / tb.drive.k_j;
+    assert!(offset > 1e-4 && offset < 5e-4);
+}
+
+/// The paper's qualitative results (end of section 10 of the method).
+#[test]
+fn qualitative_results_hold() {
+    let rep = default_run();
+    println!("{}", rep.table());
+    let n = |s| rep.run(s).final_norms();
+    let imp = |s| rep.improvement(s);
+    // the adaptive schemes remove most of the motor error
+    for s in [Scheme::FbA, Scheme::FfA, Scheme::Hybrid] {
+        assert!(
+            imp(s)[2] > 55.0,
+            "{}: motor 2-norm improvement {:.1} %",
+            s.name(),
+            imp(s)[2]
+        );
+    }
+    // FF-A at least matches FB-A
+    assert!(n(Scheme::FfA).motor_2norm <= n(Scheme::FbA).motor_2norm);
+    assert!(n(Scheme::FfA).load_2norm <= n(Scheme::FbA).load_2norm);
+    // FF-C is clearly worse than both adaptive schemes on the motor side
+    assert!(n(Scheme::FfC).motor_2norm > 1.3 * n(Scheme::FbA).motor_2norm);
+    assert!(n(Scheme::FfC).motor_2norm > 2.0 * n(Scheme::FfA).motor_2norm);
+    // a large load-side offset remains with FF-A ...
+    assert!(imp(Scheme::FfA)[0] < 45.0);
+    // ... which Hybrid removes much more of, keeping the motor side
+    assert!(n(Scheme::Hybrid).load_2norm < 0.7 * n(Scheme::FfA).load_2norm);
+    assert!(n(Scheme::Hybrid).motor_2norm < 1.6 * n(Scheme::FfA).motor_2norm);
+    assert!(imp(Scheme::Hybrid)[2] > 70.0);
+    // and Hybrid reaches q1 and stays there at the end
+    let h = &rep.run(Scheme::Hybrid).executions;
+    assert!(
+        h.iter().rev().take(10).all(|e| e.mode == "q1"),
+        "Hybrid not settled in q1"
+    );
+    // rhat_l converged: the last five executions change it by < 5 %
+    let r: Vec<f64> = h.iter().rev().take(5).map(|e| e.r_hat_l).collect();
+    assert!(r[0] > 1.0 && (r[0] - r[4]).abs() < 0.05 * r[0], "{r:?}");
+}
+
+#[test]
+fn same_seed_same_summary() {
+    let opts = Options {
+        executions: 3,
+        seed: 7,
+        out: None,
+        progress: false,
+    };
+    let a = reproduce(&Testbed::default(), &opts).unwrap();
+    let b = reproduce(&Testbed::default(), &opts).unwrap();
+    assert_eq!(a.summary().to_string(), b.summary().to_string());
+    let c = reproduce(&Testbed::default(), &Options { seed: 8, ..opts }).unwrap();
+    assert_ne!(a.summary().to_string(), c.summary().to_string());
+}
+
+#[test]
+fn output_files_are_complete_and_reproducible() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let opts = |out| Options {
+        executions: 2,
+        seed: 3,
+        out: Some(out),
+        progress: false,
+    };
+    let rep = reproduce(&Testbed::default(), &opts(out.clone())).unwrap();
+    for f in &rep.files {
+        assert!(out.join(f).metadata().unwrap().len() > 0, "{f} empty");
+    }
+    for f in [
+        "summary.json",
+        "No-Comp.mcap",
+        "Hybrid.mcap",
+        "load_error.svg",
+        "supervisor.svg",
+    ] {
+        assert!(rep.files.iter().any(|x| x == f), "{f} missing");
+    }
+    let first = std::fs::read(out.join("summary.json")).unwrap();
+    let out2 = dir.path().join("run2");
+    reproduce(&Testbed::default(), &opts(out2.clone())).unwrap();
+    assert_eq!(
+        first,
+        std::fs::read(out2.join("summary.json")).unwrap(),
+        "summary.json differs"
+    );
+    // the summary has the documented shape
+    let v: serde_json::Value = serde_json::from_slice(&first).unwrap();
+    for s in ["No-Comp", "FF-C", "FB-A", "FF-A", "Hybrid"] {
+        let e = &v["schemes"][s];
+        for k in [
+            "load_2norm",
+            "load_infnorm",
+            "motor_2norm",
+            "motor_infnorm",
+            "per_execution",
+        ] {
+            assert!(!e[k].is_null(), "{s}.{k}");
+        }
+        assert_eq!(e["improvement_percent"].is_null(), s == "No-Comp");
+        assert_eq!(e["supervisor_states"].is_null(), s != "Hybrid");
+    }
+    assert_eq!(v["seed"], 3);
+    // no staging directory is left beside the output
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().starts_with(".hafc-"))
+        .collect();
+    assert!(leftovers.is_empty());
+}
+
+/// Halving the integration substep changes the error 2-norms by less than
+/// 0.1 % (ideal sensors: the comparison measures the integration, not the
+/// closed loop's sensitivity to encoder quantisation).
+#[test]
+fn integration_converges() {
+    let run = |substeps| {
+        let mut tb = Testbed::default();
+        tb.sensors.ideal = true;
+        tb.timing.substeps = substeps;
+        reproduce(
+            &tb,
+            &Options {
+                executions: 10,
+                seed: 1,
+                out: None,
+                progress: false,
+            },
+        )
+        .unwrap()
+    };
+    let (a, b) = (run(16), run(32));
+    for s in [Scheme::NoComp, Scheme::FfC, Scheme::FfA] {
+        let (x, y) = (a.run(s).final_norms(), b.run(s).final_norms());
+        for (p, q, what) in [
+            (x.load_2norm, y.load_2norm, "load"),
+            (x.motor_2norm, y.motor_2norm, "motor"),
+        ] {
+            let rel = (p - q).abs() / q;
+            println!(
+                "{} {what} 2-norm: {p:.6e} vs {q:.6e}: {:.3} %",
+                s.name(),
+                100.0 * rel
+            );
+            assert!(rel < 1e-3, "{} {what}: {rel}", s.name());
+        }
+    }
+}
+
+/// Theorem 1 on the two-mass plant: friction exactly the modified LuGre on
+/// the motor side (the plant's motor friction with sigma0 = beta, no other
+/// friction), k_i = 0, gains (21), measured load acceleration in (9). The
+/// Lyapunov function (24) does not rise beyond discretisation error and
+/// e -> 0.
+#[test]
+fn theorem1_on_the_two_mass_plant() {
+    let mut tb = Testbed::default();
+    let beta = tb.observer.beta;
+    let id = tb.identified();
+    let sigma = Sigma {
+        sigma0: beta,
+        sigma1: 0.01,
+        sigma2: 2e-4,
+    };
+    tb.friction.motor = LuGre {
+        fc: id.fc,
+        fs: id.fs,
+        vs: id.vs,
+        sigma0: beta,
+        sigma1: sigma.sigma1,
+        sigma2: sigma.sigma2,
+    };
+    let none = LuGre {
+        fc: 0.0,
+        fs: 0.0,
+        vs: 1.0,
+        sigma0: 1.0,
+        sigma1: 0.0,
+        sigma2: 0.0,
+    };
+    tb.friction.gear = none;
+    tb.friction.load = none;
+    let dt = 1e-4;
+    tb.timing.dt = dt;
+    let plant = tb.plant();
+    let mut cfg = tb.compensator(Scheme::FbA).unwrap().theorem1(0.02);
+    cfg.observer.gamma = [1e-2, 1e7, 50.0];
+    cfg.observer.gamma3 = 0.1;
+    cfg.observer.gamma4 = 0.1;
+    let g = [1e-2, 1e7, 50.0, 0.1, 0.1];
+    let comp = cfg.try_build().unwrap();
+    let mut st = comp.state();
+    let mut x = PlantState::default();
+    let task = tb.task().unwrap();
+    let k_true = sigma.to_k(beta);
+    let lyap = |p: f64, k: &Vector3<f64>, z: f64, z0: f64, z1: f64| {
+        let kt = k_true - k;
+        0.5 * tb.drive.j_m * p * p
+            + 0.5 * (kt[0] * kt[0] / g[0] + kt[1] * kt[1] / g[1] + kt[2] * kt[2] / g[2])
+            + beta / (2.0 * g[3]) * (z - z0).powi(2)
+            + beta * sigma.sigma1 / (2.0 * g[4]) * (z - z1).powi(2)
+    };
+    let per = (task.period() / dt).round() as usize;
+    let mut v = Vec::new();
+    let mut rms = Vec::new();
+    let mut u = 0.0;
+    for _ in 0..6 {
+        let mut sum = 0.0;
+        for i in 0..per {
+            let f = plant.forces(&x, u);
+            let out = comp.step(
+                &mut st,
+                &Input {
+                    theta_m: x.theta_m,
+                    omega_m: Some(x.omega_m),
+                    reference: task.sample(i as f64 * dt),
+                    load_acceleration: Some(f.alpha_l),
+                    theta_l_hat: None,
+                },
+            );
+            assert!(!out.flags.saturated && !out.flags.rejected);
+            u = out.u;
+            v.push(lyap(out.p, &out.k_hat, x.z[0], out.z_hat[0], out.z_hat[1]));
+            sum += out.e * out.e;
+            plant.advance(&mut x, u, dt, 1);
+        }
+        rms.push((sum / per as f64).sqrt());
+        comp.end_execution(&mut st);
+    }
+    let mut min = v[0];
+    let mut rise = 0.0f64;
+    for &x in &v {
+        rise = rise.max(x - min);
+        min = min.min(x);
+    }
+    println!(
+        "V {:.4e} -> {:.4e}, worst rise {:.2e} V(0); RMS e per execution {:?}",
+        v[0],
+        v.last().unwrap(),
+        rise / v[0],
+        rms
+    );
+    assert!(rise < 1e-3 * v[0], "V rose by {:.3e} V(0)", rise / v[0]);
+    assert!(*v.last().unwrap() < v[0]);
+    assert!(rms[5] < 0.25 * rms[0], "e does not go to zero: {rms:?}");
+}
+
+#[test]
+fn testbed_toml_round_trip_and_errors() {
+    let tb = Testbed::default();
+    assert_eq!(Testbed::from_toml(&tb.to_toml()).unwrap(), tb);
+    // a subset overrides, integers where floats are expected are fine
+    let t = Testbed::from_toml("[drive]\nn = 100\n").unwrap();
+    assert_eq!(t.drive.n, 100.0);
+    let err = |text: &str| Testbed::from_toml(text).unwrap_err().to_string();
+    assert!(err("[drive]\nstiffness = 1.0\n").contains("unknown key `drive.stiffness`"));
+    assert!(err("[drive]\nk_j = -1.0\n").contains("drive.k_j: must be positive"));
+    assert!(err("[friction.gear]\nfs = 0.01\n").contains("friction.gear.fs: must not be below fc"));
+    assert!(err("[controller]\nk_v = 10.0\n").contains("unstable"));
+    assert!(err("[drive\n").contains("<testbed>"));
+    let e = err("[task]\ndistance = \"far\"\n");
+    assert!(e.contains("distance"), "{e}");
+}
+
+#[test]
+fn command_line_errors_name_file_key_and_reason() {
+    let exe = env!("CARGO_BIN_EXE_hafc");
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "[sensors]\ngyro_noise = 0.0\n").unwrap();
+    let out = dir.path().join("out");
+    let run = |args: &[&str]| std::process::Command::new(exe).args(args).output().unwrap();
+    let r = run(&[
+        "reproduce",
+        "--testbed",
+        bad.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--executions",
+        "1",
+    ]);
+    let msg = String::from_utf8_lossy(&r.stderr);
+    assert!(!r.status.success());
+    assert!(
+        msg.contains("bad.toml") && msg.contains("sensors.gyro_noise: must be positive"),
+        "{msg}"
+    );
+    assert!(!out.exists(), "partial output left");
+    let r = run(&["reproduce", "--testbed", "/nonexistent/t.toml"]);
+    assert!(
+        !r.status.success() && String::from_utf8_lossy(&r.stderr).contains("/nonexistent/t.toml")
+    );
+    // an unwritable output directory (a file in the way)
+    let blocker = dir.path().join("file");
+    std::fs::write(&blocker, "x").unwrap();
+    let r = run(&[
+        "reproduce",
+        "--out",
+        blocker.join("sub").to_str().unwrap(),
+        "--executions",
+        "1",
+    ]);
+    assert!(!r.status.success());
+    assert!(String::from_utf8_lossy(&r.stderr).contains("file/sub"));
+    // `hafc testbed` prints a TOML that parses back to the default
+    let r = run(&["testbed"]);
+    assert!(r.status.success());
+    assert_eq!(
+        Testbed::from_toml(&String::from_utf8_lossy(&r.stdout)).unwrap(),
+        Testbed::default()
+    );
+}

@@ -291,18 +291,18 @@ impl<T: Real> EstimatorConfig<T> {
         }
         let half = T::of(0.5);
         // The decoded acceleration carries sampled noise of variance
-        // an^2 fs/2 per sample. Through the piecewise-linear prediction the
-        // noise of a(k-1) enters (th, th') with [dt^2/3, dt/2] and that of
-        // a(k) with [dt^2/6, dt/2]; their one-step covariance is Q (the
-        // correlation of consecutive steps through the shared sample is
-        // neglected).
+        // an^2 fs/2 per sample. Through the piecewise-linear prediction each
+        // sample's noise enters two consecutive steps with half weight; over
+        // many steps (a dwell bridged by the inertial sensors alone) that
+        // adds up like one full-weight entry per step, [dt^2/2, dt], which is
+        // the process noise used (the filter has no state for the shared
+        // sample, so the short-term correlation is not modelled).
         let var_a = an * an * half / dt;
-        let g0 = [dt * dt / T::of(3.0), dt * half];
-        let g1 = [dt * dt / T::of(6.0), dt * half];
+        let g = [dt * dt * half, dt];
         let mut q = Matrix4::zeros();
         for i in 0..2 {
             for j in 0..2 {
-                q[(i, j)] = var_a * (g0[i] * g0[j] + g1[i] * g1[j]);
+                q[(i, j)] = var_a * g[i] * g[j];
             }
         }
         q[(2, 2)] = bw * bw * dt;

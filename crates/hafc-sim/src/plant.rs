@@ -77,11 +77,17 @@ impl LuGre {
     /// Friction torque for speed `v` and bristle state `z`.
     #[inline]
     pub fn force(&self, v: f64, z: f64, asym: f64) -> f64 {
+        self.eval(v, z, asym).0
+    }
+
+    /// Friction torque and `z'` together (one evaluation of `g`).
+    #[inline]
+    pub fn eval(&self, v: f64, z: f64, asym: f64) -> (f64, f64) {
         if !self.has_bristles() {
-            return self.sigma2 * v;
+            return (self.sigma2 * v, 0.0);
         }
         let zd = v - self.sigma0 * v.abs() * z / self.g(v, asym);
-        self.sigma0 * z + self.sigma1 * zd + self.sigma2 * v
+        (self.sigma0 * z + self.sigma1 * zd + self.sigma2 * v, zd)
     }
 
     /// Exact solution of `z' = v - sigma0 |v| / g z` over `h` with `v` held.
@@ -174,20 +180,29 @@ impl PlantParams {
     /// Accelerations at a state with torque `u` (N m, already limited).
     #[inline]
     pub fn forces(&self, s: &PlantState, u: f64) -> PlantForces {
+        self.forces_and_rates(s, u).0
+    }
+
+    /// [`PlantParams::forces`] and the bristle rates `z'`.
+    #[inline]
+    fn forces_and_rates(&self, s: &PlantState, u: f64) -> (PlantForces, [f64; 3]) {
         let (e, de) = self.te(s.theta_m);
         let ratio = 1.0 / self.n + de;
         let defl = s.theta_m / self.n + e - s.theta_l;
         let rate = ratio * s.omega_m - s.omega_l;
         let tau_j = self.k_j * defl + self.d_j * rate;
-        let f_m = self.motor.force(s.omega_m, s.z[0], self.asymmetry);
-        let f_h = self.gear.force(s.omega_m, s.z[1], self.asymmetry);
-        let f_l = self.load.force(s.omega_l, s.z[2], self.asymmetry);
-        PlantForces {
-            alpha_m: (u - f_m - f_h - ratio * tau_j) / self.j_m,
-            alpha_l: (tau_j - f_l) / self.j_l,
-            tau_j,
-            friction: [f_m, f_h, f_l],
-        }
+        let (f_m, zd_m) = self.motor.eval(s.omega_m, s.z[0], self.asymmetry);
+        let (f_h, zd_h) = self.gear.eval(s.omega_m, s.z[1], self.asymmetry);
+        let (f_l, zd_l) = self.load.eval(s.omega_l, s.z[2], self.asymmetry);
+        (
+            PlantForces {
+                alpha_m: (u - f_m - f_h - ratio * tau_j) / self.j_m,
+                alpha_l: (tau_j - f_l) / self.j_l,
+                tau_j,
+                friction: [f_m, f_h, f_l],
+            },
+            [zd_m, zd_h, zd_l],
+        )
     }
 
     fn elements(&self) -> [(&LuGre, bool); 3] {
@@ -206,12 +221,11 @@ impl PlantParams {
             omega_l: y[3],
             z: [y[4], y[5], y[6]],
         };
-        let f = self.forces(&x, u);
+        let (f, zd) = self.forces_and_rates(&x, u);
         let mut d = [y[1], f.alpha_m, y[3], f.alpha_l, 0.0, 0.0, 0.0];
-        for (i, (e, motor_side)) in self.elements().into_iter().enumerate() {
-            if !frozen[i] && e.has_bristles() {
-                let v = if motor_side { y[1] } else { y[3] };
-                d[4 + i] = v - e.sigma0 * v.abs() * y[4 + i] / e.g(v, self.asymmetry);
+        for i in 0..3 {
+            if !frozen[i] {
+                d[4 + i] = zd[i];
             }
         }
         d

@@ -65,7 +65,13 @@ impl LuGre {
     pub fn g(&self, v: f64, asym: f64) -> f64 {
         let s = if v < 0.0 { asym } else { 1.0 };
         let r = v / self.vs;
-        s * (self.fc + (self.fs - self.fc) * (-r * r).exp())
+        let r2 = r * r;
+        // Beyond r^2 = 50 the Stribeck term is below 2e-22 of Fs: no longer
+        // representable next to Fc, so skip the exp (the result is the same).
+        if r2 > 50.0 {
+            return s * self.fc;
+        }
+        s * (self.fc + (self.fs - self.fc) * (-r2).exp())
     }
 
     /// `false` for a purely viscous element (`Fc = Fs = 0`: no bristles).
@@ -99,8 +105,12 @@ impl LuGre {
         let g = self.g(v, asym);
         let a = self.sigma0 * v.abs() / g;
         let z_ss = v.signum() * g / self.sigma0;
-        let decay = (-a * h).exp();
-        z_ss + (z - z_ss) * decay
+        let x = a * h;
+        // exp(-50) < 2e-22: the state has settled on z_ss to the last bit
+        if x > 50.0 {
+            return z_ss;
+        }
+        z_ss + (z - z_ss) * (-x).exp()
     }
 }
 

@@ -63,15 +63,7 @@ impl LuGre {
     /// `g(v)`, with the levels scaled by `asym` for `v < 0`.
     #[inline]
     pub fn g(&self, v: f64, asym: f64) -> f64 {
-        let s = if v < 0.0 { asym } else { 1.0 };
-        let r = v / self.vs;
-        let r2 = r * r;
-        // Beyond r^2 = 50 the Stribeck term is below 2e-22 of Fs: no longer
-        // representable next to Fc, so skip the exp (the result is the same).
-        if r2 > 50.0 {
-            return s * self.fc;
-        }
-        s * (self.fc + (self.fs - self.fc) * (-r2).exp())
+        FastLuGre::new(self).g(v, asym)
     }
 
     /// `false` for a purely viscous element (`Fc = Fs = 0`: no bristles).
@@ -83,23 +75,67 @@ impl LuGre {
     /// Friction torque for speed `v` and bristle state `z`.
     #[inline]
     pub fn force(&self, v: f64, z: f64, asym: f64) -> f64 {
-        self.eval(v, z, asym).0
+        FastLuGre::new(self).eval(v, z, asym).0
     }
 
-    /// Friction torque and `z'` together (one evaluation of `g`).
+    /// Exact solution of `z' = v - sigma0 |v| / g z` over `h` with `v` held.
     #[inline]
-    pub fn eval(&self, v: f64, z: f64, asym: f64) -> (f64, f64) {
-        if !self.has_bristles() {
+    pub fn advance_z(&self, z: f64, v: f64, h: f64, asym: f64) -> f64 {
+        FastLuGre::new(self).advance_z(z, v, h, asym)
+    }
+}
+
+/// A LuGre element with its divisions precomputed (the integrator's hot
+/// path evaluates each element 32 times per control period).
+#[derive(Debug, Clone, Copy)]
+struct FastLuGre {
+    fc: f64,
+    dfs: f64,
+    inv_vs: f64,
+    sigma0: f64,
+    sigma1: f64,
+    sigma2: f64,
+    bristles: bool,
+}
+
+impl FastLuGre {
+    fn new(e: &LuGre) -> Self {
+        FastLuGre {
+            fc: e.fc,
+            dfs: e.fs - e.fc,
+            inv_vs: 1.0 / e.vs,
+            sigma0: e.sigma0,
+            sigma1: e.sigma1,
+            sigma2: e.sigma2,
+            bristles: e.has_bristles(),
+        }
+    }
+
+    #[inline]
+    fn g(&self, v: f64, asym: f64) -> f64 {
+        let s = if v < 0.0 { asym } else { 1.0 };
+        let r = v * self.inv_vs;
+        let r2 = r * r;
+        // Beyond r^2 = 50 the Stribeck term is below 2e-22 of Fs: no longer
+        // representable next to Fc, so skip the exp (the result is the same).
+        if r2 > 50.0 {
+            return s * self.fc;
+        }
+        s * (self.fc + self.dfs * (-r2).exp())
+    }
+
+    #[inline]
+    fn eval(&self, v: f64, z: f64, asym: f64) -> (f64, f64) {
+        if !self.bristles {
             return (self.sigma2 * v, 0.0);
         }
         let zd = v - self.sigma0 * v.abs() * z / self.g(v, asym);
         (self.sigma0 * z + self.sigma1 * zd + self.sigma2 * v, zd)
     }
 
-    /// Exact solution of `z' = v - sigma0 |v| / g z` over `h` with `v` held.
     #[inline]
-    pub fn advance_z(&self, z: f64, v: f64, h: f64, asym: f64) -> f64 {
-        if v == 0.0 || !self.has_bristles() {
+    fn advance_z(&self, z: f64, v: f64, h: f64, asym: f64) -> f64 {
+        if v == 0.0 || !self.bristles {
             return z;
         }
         let g = self.g(v, asym);
@@ -112,6 +148,22 @@ impl LuGre {
         }
         z_ss + (z - z_ss) * (-x).exp()
     }
+
+    #[inline]
+    fn stiff(&self, v: f64, h: f64, asym: f64) -> bool {
+        self.bristles && self.sigma0 * v.abs() * h > self.g(v, asym)
+    }
+}
+
+/// The plant with its divisions precomputed.
+#[derive(Debug, Clone, Copy)]
+struct Fast<'a> {
+    p: &'a PlantParams,
+    inv_n: f64,
+    inv_jm: f64,
+    inv_jl: f64,
+    // motor bearing, gear meshing (at th_m'), load bearing (at th_l')
+    el: [FastLuGre; 3],
 }
 
 /// Plant parameters (validated by the testbed).
@@ -187,37 +239,95 @@ impl PlantParams {
         )
     }
 
+    fn fast(&self) -> Fast<'_> {
+        Fast {
+            p: self,
+            inv_n: 1.0 / self.n,
+            inv_jm: 1.0 / self.j_m,
+            inv_jl: 1.0 / self.j_l,
+            el: [
+                FastLuGre::new(&self.motor),
+                FastLuGre::new(&self.gear),
+                FastLuGre::new(&self.load),
+            ],
+        }
+    }
+
     /// Accelerations at a state with torque `u` (N m, already limited).
     #[inline]
     pub fn forces(&self, s: &PlantState, u: f64) -> PlantForces {
-        self.forces_and_rates(s, u).0
+        self.fast().forces_and_rates(s, u).0
     }
 
-    /// [`PlantParams::forces`] and the bristle rates `z'`.
+    /// Advances by `dt` with the torque `u` held (clamped to the limit), in
+    /// `substeps` substeps (see the module documentation).
+    pub fn advance(&self, s: &mut PlantState, u: f64, dt: f64, substeps: u32) {
+        let u = u.clamp(-self.u_max, self.u_max);
+        let h = dt / f64::from(substeps);
+        let k = self.fast();
+        for _ in 0..substeps {
+            // Which bristle states are stiff over this substep: rate
+            // sigma0 |v| / g above 1/h. Those take exact half steps at the
+            // current speed around an RK4 step in which they are frozen; the
+            // others are integrated by RK4 with the mechanics, which keeps
+            // the bristle-inertia coupling of pre-sliding accurate.
+            let speeds = [s.omega_m, s.omega_m, s.omega_l];
+            let frozen: [bool; 3] =
+                std::array::from_fn(|i| k.el[i].stiff(speeds[i], h, self.asymmetry));
+            k.exact_half_steps(s, 0.5 * h, frozen);
+            let y = [
+                s.theta_m, s.omega_m, s.theta_l, s.omega_l, s.z[0], s.z[1], s.z[2],
+            ];
+            let at =
+                |d: &[f64; 7], c: f64| -> [f64; 7] { std::array::from_fn(|i| y[i] + c * d[i]) };
+            let k1 = k.deriv(&y, u, frozen);
+            let k2 = k.deriv(&at(&k1, 0.5 * h), u, frozen);
+            let k3 = k.deriv(&at(&k2, 0.5 * h), u, frozen);
+            let k4 = k.deriv(&at(&k3, h), u, frozen);
+            let y1: [f64; 7] = std::array::from_fn(|i| {
+                y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            });
+            s.theta_m = y1[0];
+            s.omega_m = y1[1];
+            s.theta_l = y1[2];
+            s.omega_l = y1[3];
+            s.z = [y1[4], y1[5], y1[6]];
+            k.exact_half_steps(s, 0.5 * h, frozen);
+        }
+    }
+
+    /// Total energy (kinetic plus joint spring), J, for tests.
+    pub fn energy(&self, s: &PlantState) -> f64 {
+        let (e, _) = self.te(s.theta_m);
+        let defl = s.theta_m / self.n + e - s.theta_l;
+        0.5 * self.j_m * s.omega_m * s.omega_m
+            + 0.5 * self.j_l * s.omega_l * s.omega_l
+            + 0.5 * self.k_j * defl * defl
+    }
+}
+
+impl Fast<'_> {
+    /// Accelerations and the bristle rates `z'`.
     #[inline]
     fn forces_and_rates(&self, s: &PlantState, u: f64) -> (PlantForces, [f64; 3]) {
-        let (e, de) = self.te(s.theta_m);
-        let ratio = 1.0 / self.n + de;
-        let defl = s.theta_m / self.n + e - s.theta_l;
+        let p = self.p;
+        let (e, de) = p.te(s.theta_m);
+        let ratio = self.inv_n + de;
+        let defl = s.theta_m * self.inv_n + e - s.theta_l;
         let rate = ratio * s.omega_m - s.omega_l;
-        let tau_j = self.k_j * defl + self.d_j * rate;
-        let (f_m, zd_m) = self.motor.eval(s.omega_m, s.z[0], self.asymmetry);
-        let (f_h, zd_h) = self.gear.eval(s.omega_m, s.z[1], self.asymmetry);
-        let (f_l, zd_l) = self.load.eval(s.omega_l, s.z[2], self.asymmetry);
+        let tau_j = p.k_j * defl + p.d_j * rate;
+        let (f_m, zd_m) = self.el[0].eval(s.omega_m, s.z[0], p.asymmetry);
+        let (f_h, zd_h) = self.el[1].eval(s.omega_m, s.z[1], p.asymmetry);
+        let (f_l, zd_l) = self.el[2].eval(s.omega_l, s.z[2], p.asymmetry);
         (
             PlantForces {
-                alpha_m: (u - f_m - f_h - ratio * tau_j) / self.j_m,
-                alpha_l: (tau_j - f_l) / self.j_l,
+                alpha_m: (u - f_m - f_h - ratio * tau_j) * self.inv_jm,
+                alpha_l: (tau_j - f_l) * self.inv_jl,
                 tau_j,
                 friction: [f_m, f_h, f_l],
             },
             [zd_m, zd_h, zd_l],
         )
-    }
-
-    fn elements(&self) -> [(&LuGre, bool); 3] {
-        // (friction, acts at the motor speed)
-        [(&self.motor, true), (&self.gear, true), (&self.load, false)]
     }
 
     /// Derivative of `[th_m, th_m', th_l, th_l', z0, z1, z2]`; the bristle
@@ -241,65 +351,12 @@ impl PlantParams {
         d
     }
 
-    /// Advances by `dt` with the torque `u` held (clamped to the limit), in
-    /// `substeps` substeps (see the module documentation).
-    pub fn advance(&self, s: &mut PlantState, u: f64, dt: f64, substeps: u32) {
-        let u = u.clamp(-self.u_max, self.u_max);
-        let h = dt / f64::from(substeps);
-        for _ in 0..substeps {
-            // Which bristle states are stiff over this substep: rate
-            // sigma0 |v| / g above 1/h. Those take exact half steps at the
-            // current speed around an RK4 step in which they are frozen; the
-            // others are integrated by RK4 with the mechanics, which keeps
-            // the bristle-inertia coupling of pre-sliding accurate.
-            let mut frozen = [false; 3];
-            for (i, (e, motor_side)) in self.elements().into_iter().enumerate() {
-                let v = if motor_side { s.omega_m } else { s.omega_l };
-                frozen[i] = e.has_bristles() && e.sigma0 * v.abs() * h > e.g(v, self.asymmetry);
-            }
-            self.exact_half_steps(s, 0.5 * h, frozen);
-            let y = [
-                s.theta_m, s.omega_m, s.theta_l, s.omega_l, s.z[0], s.z[1], s.z[2],
-            ];
-            let at = |k: &[f64; 7], c: f64| {
-                let mut out = y;
-                for i in 0..7 {
-                    out[i] += c * k[i];
-                }
-                out
-            };
-            let k1 = self.deriv(&y, u, frozen);
-            let k2 = self.deriv(&at(&k1, 0.5 * h), u, frozen);
-            let k3 = self.deriv(&at(&k2, 0.5 * h), u, frozen);
-            let k4 = self.deriv(&at(&k3, h), u, frozen);
-            let mut y1 = y;
-            for i in 0..7 {
-                y1[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-            }
-            s.theta_m = y1[0];
-            s.omega_m = y1[1];
-            s.theta_l = y1[2];
-            s.omega_l = y1[3];
-            s.z = [y1[4], y1[5], y1[6]];
-            self.exact_half_steps(s, 0.5 * h, frozen);
-        }
-    }
-
     fn exact_half_steps(&self, s: &mut PlantState, h: f64, frozen: [bool; 3]) {
-        for (i, (e, motor_side)) in self.elements().into_iter().enumerate() {
+        let speeds = [s.omega_m, s.omega_m, s.omega_l];
+        for i in 0..3 {
             if frozen[i] {
-                let v = if motor_side { s.omega_m } else { s.omega_l };
-                s.z[i] = e.advance_z(s.z[i], v, h, self.asymmetry);
+                s.z[i] = self.el[i].advance_z(s.z[i], speeds[i], h, self.p.asymmetry);
             }
         }
-    }
-
-    /// Total energy (kinetic plus joint spring), J, for tests.
-    pub fn energy(&self, s: &PlantState) -> f64 {
-        let (e, _) = self.te(s.theta_m);
-        let defl = s.theta_m / self.n + e - s.theta_l;
-        0.5 * self.j_m * s.omega_m * s.omega_m
-            + 0.5 * self.j_l * s.omega_l * s.omega_l
-            + 0.5 * self.k_j * defl * defl
     }
 }

@@ -64,6 +64,245 @@ pub struct Sample {
     pub estimator: EstimatorSignals,
 }
 
+impl Sample {
+    /// Flattened signal names, in the order of [`Sample::flatten`]: the
+    /// JSON field paths joined by `.`, array entries with `[i]`, e.g.
+    /// `plant.theta_m`, `plant.z[0]`. They match the MCAP log's fields.
+    pub fn field_names() -> Vec<String> {
+        let mut names = Vec::new();
+        let v = serde_json::to_value(Sample::default()).expect("serialisable");
+        fn walk(prefix: &str, v: &serde_json::Value, out: &mut Vec<String>) {
+            match v {
+                serde_json::Value::Object(m) => {
+                    for (k, x) in m {
+                        let p = if prefix.is_empty() {
+                            k.clone()
+                        } else {
+                            format!("{prefix}.{k}")
+                        };
+                        walk(&p, x, out);
+                    }
+                }
+                serde_json::Value::Array(a) => {
+                    for (i, x) in a.iter().enumerate() {
+                        walk(&format!("{prefix}[{i}]"), x, out);
+                    }
+                }
+                _ => out.push(prefix.to_string()),
+            }
+        }
+        walk("", &v, &mut names);
+        names
+    }
+
+    /// Appends every signal, in the order of [`Sample::field_names`]
+    /// (booleans as 0/1), without allocating per sample.
+    pub fn flatten(&self, out: &mut Vec<f64>) {
+        struct Flat<'a>(&'a mut Vec<f64>);
+        impl<'a> serde::Serializer for Flat<'a> {
+            type Ok = ();
+            type Error = serde::de::value::Error;
+            type SerializeSeq = Self;
+            type SerializeTuple = Self;
+            type SerializeTupleStruct = Self;
+            type SerializeTupleVariant = Self;
+            type SerializeMap = Self;
+            type SerializeStruct = Self;
+            type SerializeStructVariant = Self;
+            fn serialize_bool(self, v: bool) -> Result<(), Self::Error> {
+                self.0.push(if v { 1.0 } else { 0.0 });
+                Ok(())
+            }
+            fn serialize_i8(self, v: i8) -> Result<(), Self::Error> {
+                self.serialize_f64(f64::from(v))
+            }
+            fn serialize_i16(self, v: i16) -> Result<(), Self::Error> {
+                self.serialize_f64(f64::from(v))
+            }
+            fn serialize_i32(self, v: i32) -> Result<(), Self::Error> {
+                self.serialize_f64(f64::from(v))
+            }
+            fn serialize_i64(self, v: i64) -> Result<(), Self::Error> {
+                self.serialize_f64(v as f64)
+            }
+            fn serialize_u8(self, v: u8) -> Result<(), Self::Error> {
+                self.serialize_f64(f64::from(v))
+            }
+            fn serialize_u16(self, v: u16) -> Result<(), Self::Error> {
+                self.serialize_f64(f64::from(v))
+            }
+            fn serialize_u32(self, v: u32) -> Result<(), Self::Error> {
+                self.serialize_f64(f64::from(v))
+            }
+            fn serialize_u64(self, v: u64) -> Result<(), Self::Error> {
+                self.serialize_f64(v as f64)
+            }
+            fn serialize_f32(self, v: f32) -> Result<(), Self::Error> {
+                self.serialize_f64(f64::from(v))
+            }
+            fn serialize_f64(self, v: f64) -> Result<(), Self::Error> {
+                self.0.push(v);
+                Ok(())
+            }
+            fn serialize_char(self, _: char) -> Result<(), Self::Error> {
+                Err(unsupported())
+            }
+            fn serialize_str(self, _: &str) -> Result<(), Self::Error> {
+                Err(unsupported())
+            }
+            fn serialize_bytes(self, _: &[u8]) -> Result<(), Self::Error> {
+                Err(unsupported())
+            }
+            fn serialize_none(self) -> Result<(), Self::Error> {
+                Err(unsupported())
+            }
+            fn serialize_some<T: ?Sized + Serialize>(self, v: &T) -> Result<(), Self::Error> {
+                v.serialize(self)
+            }
+            fn serialize_unit(self) -> Result<(), Self::Error> {
+                Ok(())
+            }
+            fn serialize_unit_struct(self, _: &'static str) -> Result<(), Self::Error> {
+                Ok(())
+            }
+            fn serialize_unit_variant(
+                self,
+                _: &'static str,
+                _: u32,
+                _: &'static str,
+            ) -> Result<(), Self::Error> {
+                Err(unsupported())
+            }
+            fn serialize_newtype_struct<T: ?Sized + Serialize>(
+                self,
+                _: &'static str,
+                v: &T,
+            ) -> Result<(), Self::Error> {
+                v.serialize(self)
+            }
+            fn serialize_newtype_variant<T: ?Sized + Serialize>(
+                self,
+                _: &'static str,
+                _: u32,
+                _: &'static str,
+                _: &T,
+            ) -> Result<(), Self::Error> {
+                Err(unsupported())
+            }
+            fn serialize_seq(self, _: Option<usize>) -> Result<Self, Self::Error> {
+                Ok(self)
+            }
+            fn serialize_tuple(self, _: usize) -> Result<Self, Self::Error> {
+                Ok(self)
+            }
+            fn serialize_tuple_struct(
+                self,
+                _: &'static str,
+                _: usize,
+            ) -> Result<Self, Self::Error> {
+                Ok(self)
+            }
+            fn serialize_tuple_variant(
+                self,
+                _: &'static str,
+                _: u32,
+                _: &'static str,
+                _: usize,
+            ) -> Result<Self, Self::Error> {
+                Err(unsupported())
+            }
+            fn serialize_map(self, _: Option<usize>) -> Result<Self, Self::Error> {
+                Err(unsupported())
+            }
+            fn serialize_struct(self, _: &'static str, _: usize) -> Result<Self, Self::Error> {
+                Ok(self)
+            }
+            fn serialize_struct_variant(
+                self,
+                _: &'static str,
+                _: u32,
+                _: &'static str,
+                _: usize,
+            ) -> Result<Self, Self::Error> {
+                Err(unsupported())
+            }
+        }
+        fn unsupported() -> serde::de::value::Error {
+            serde::de::Error::custom("a sample holds numbers and booleans only")
+        }
+        macro_rules! compound {
+            ($tr:ident, $m:ident) => {
+                impl<'a> serde::ser::$tr for Flat<'a> {
+                    type Ok = ();
+                    type Error = serde::de::value::Error;
+                    fn $m<T: ?Sized + Serialize>(&mut self, v: &T) -> Result<(), Self::Error> {
+                        v.serialize(Flat(self.0))
+                    }
+                    fn end(self) -> Result<(), Self::Error> {
+                        Ok(())
+                    }
+                }
+            };
+        }
+        compound!(SerializeSeq, serialize_element);
+        compound!(SerializeTuple, serialize_element);
+        compound!(SerializeTupleStruct, serialize_field);
+        impl<'a> serde::ser::SerializeStruct for Flat<'a> {
+            type Ok = ();
+            type Error = serde::de::value::Error;
+            fn serialize_field<T: ?Sized + Serialize>(
+                &mut self,
+                _: &'static str,
+                v: &T,
+            ) -> Result<(), Self::Error> {
+                v.serialize(Flat(self.0))
+            }
+            fn end(self) -> Result<(), Self::Error> {
+                Ok(())
+            }
+        }
+        impl<'a> serde::ser::SerializeTupleVariant for Flat<'a> {
+            type Ok = ();
+            type Error = serde::de::value::Error;
+            fn serialize_field<T: ?Sized + Serialize>(&mut self, _: &T) -> Result<(), Self::Error> {
+                Err(unsupported())
+            }
+            fn end(self) -> Result<(), Self::Error> {
+                Ok(())
+            }
+        }
+        impl<'a> serde::ser::SerializeStructVariant for Flat<'a> {
+            type Ok = ();
+            type Error = serde::de::value::Error;
+            fn serialize_field<T: ?Sized + Serialize>(
+                &mut self,
+                _: &'static str,
+                _: &T,
+            ) -> Result<(), Self::Error> {
+                Err(unsupported())
+            }
+            fn end(self) -> Result<(), Self::Error> {
+                Ok(())
+            }
+        }
+        impl<'a> serde::ser::SerializeMap for Flat<'a> {
+            type Ok = ();
+            type Error = serde::de::value::Error;
+            fn serialize_key<T: ?Sized + Serialize>(&mut self, _: &T) -> Result<(), Self::Error> {
+                Err(unsupported())
+            }
+            fn serialize_value<T: ?Sized + Serialize>(&mut self, _: &T) -> Result<(), Self::Error> {
+                Err(unsupported())
+            }
+            fn end(self) -> Result<(), Self::Error> {
+                Ok(())
+            }
+        }
+        self.serialize(Flat(out))
+            .expect("a sample holds numbers and booleans only");
+    }
+}
+
 /// Plant truth at a sample.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct PlantSignals {
@@ -381,4 +620,45 @@ pub fn run_scheme(
         progress();
     }
     Ok(run)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `flatten` and `field_names` agree with the JSON the logs carry.
+    #[test]
+    fn flattening_matches_the_logged_json() {
+        let mut s = Sample {
+            t: 1.5,
+            execution: 3,
+            ..Default::default()
+        };
+        s.plant.z = [1.0, 2.0, 3.0];
+        s.compensator.saturated = true;
+        s.reference.th_ld[4] = -7.0;
+        let names = Sample::field_names();
+        let mut values = Vec::new();
+        s.flatten(&mut values);
+        assert_eq!(names.len(), values.len());
+        let json = serde_json::to_value(s).unwrap();
+        for (n, v) in names.iter().zip(&values) {
+            let mut x = &json;
+            for part in n.split('.') {
+                match part.split_once('[') {
+                    Some((key, idx)) => {
+                        let i: usize = idx.trim_end_matches(']').parse().unwrap();
+                        x = &x[key][i];
+                    }
+                    None => x = &x[part],
+                }
+            }
+            let want = x
+                .as_f64()
+                .unwrap_or_else(|| if x.as_bool().unwrap() { 1.0 } else { 0.0 });
+            assert_eq!(want, *v, "{n}");
+        }
+        assert_eq!(names[0], "t");
+        assert!(names.contains(&"plant.z[2]".to_string()));
+    }
 }

@@ -404,8 +404,18 @@ impl Testbed {
             message,
         };
         let user: toml::Value = toml::from_str(text).map_err(|e| toml_err(e.to_string()))?;
-        let mut base =
-            toml::Value::try_from(Testbed::default()).map_err(|e| toml_err(e.to_string()))?;
+        Testbed::default().overridden(user)
+    }
+
+    /// This testbed with the keys present in `user` (a TOML table of any
+    /// subset of the sections) replaced, validated. Unknown keys and values of
+    /// the wrong type are [`SimError::Toml`] errors naming the key.
+    pub fn overridden(&self, user: toml::Value) -> Result<Self, SimError> {
+        let toml_err = |message: String| SimError::Toml {
+            path: "<testbed>".into(),
+            message,
+        };
+        let mut base = toml::Value::try_from(self).map_err(|e| toml_err(e.to_string()))?;
         merge(&mut base, user, "").map_err(toml_err)?;
         let tb: Testbed = base
             .try_into()

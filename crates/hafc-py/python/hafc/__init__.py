@@ -1,0 +1,70 @@
+"""hafc: hybrid adaptive friction compensation of indirect drive trains.
+
+The compiled module ``hafc._hafc`` does the work; this package re-exports it
+and adds :func:`read_mcap` and the plot helpers in :mod:`hafc.plot`
+(``pip install hafc[plot]``).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Dict, Union
+
+import numpy as np
+
+from ._hafc import (
+    AdaptiveObserver,
+    Compensator,
+    Controller,
+    FrictionModel,
+    HafcError,
+    LoadEstimator,
+    Plant,
+    ReferenceGenerator,
+    Supervisor,
+    Testbed,
+    Trajectory,
+    reproduce,
+    simulate,
+)
+
+__all__ = [
+    "AdaptiveObserver",
+    "Compensator",
+    "Controller",
+    "FrictionModel",
+    "HafcError",
+    "LoadEstimator",
+    "Plant",
+    "ReferenceGenerator",
+    "Supervisor",
+    "Testbed",
+    "Trajectory",
+    "read_mcap",
+    "reproduce",
+    "simulate",
+]
+
+
+def _flatten(prefix: str, value: object, out: Dict[str, list]) -> None:
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _flatten(f"{prefix}.{k}" if prefix else k, v, out)
+    elif isinstance(value, list):
+        out.setdefault(prefix, []).append([float(x) for x in value])
+    else:
+        out.setdefault(prefix, []).append(float(value))  # type: ignore[arg-type]
+
+
+def read_mcap(path: Union[str, Path]) -> Dict[str, np.ndarray]:
+    """A log written by ``hafc reproduce`` as numpy arrays, one per signal,
+    with the names :func:`simulate` uses for its ``signals``."""
+    from mcap.reader import make_reader
+
+    columns: Dict[str, list] = {}
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        for _schema, channel, message in reader.iter_messages(topics=["/hafc"]):
+            _flatten("", json.loads(message.data), columns)
+    return {k: np.asarray(v, dtype=np.float64) for k, v in columns.items()}

@@ -1,0 +1,220 @@
+"""The Python bindings: equality with the Rust CLI, validation errors, the
+MCAP round trip, step-level classes against ``simulate``, the stub, the GIL."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose, assert_array_equal
+
+import hafc
+
+ROOT = Path(__file__).resolve().parents[3]
+
+
+def cli() -> list:
+    exe = os.environ.get("HAFC_CLI")
+    if exe:
+        return [exe]
+    return ["cargo", "run", "-q", "--release", "-p", "hafc-sim", "--"]
+
+
+def test_results_equal_the_cli(tmp_path: Path) -> None:
+    out = tmp_path / "cli"
+    subprocess.run(
+        cli() + ["reproduce", "--executions", "3", "--seed", "5", "--out", str(out)],
+        check=True,
+        cwd=ROOT,
+        capture_output=True,
+    )
+    from_cli = json.loads((out / "summary.json").read_text())
+    from_py = hafc.reproduce(executions=3, seed=5)
+    from_py.pop("table")
+    assert from_py == from_cli
+
+
+def test_reproduce_table_is_plain_and_complete() -> None:
+    r = hafc.reproduce(executions=2, seed=1)
+    table = r["table"]
+    assert list(table) == ["No-Comp", "FF-C", "FB-A", "FF-A", "Hybrid"]
+    assert "load_2norm_improvement_percent" not in table["No-Comp"]
+    for row in table.values():
+        assert all(isinstance(v, float) for v in row.values())
+    base = table["No-Comp"]["motor_2norm"]
+    ffa = table["FF-A"]
+    assert ffa["motor_2norm_improvement_percent"] == pytest.approx(100 * (1 - ffa["motor_2norm"] / base))
+
+
+def test_testbed_round_trips_and_validates(tmp_path: Path) -> None:
+    tb = hafc.Testbed()
+    assert hafc.Testbed.from_toml(tb.to_toml()) == tb
+    assert hafc.Testbed.from_dict(tb.to_dict()) == tb
+    fa, fr = tb.resonances()
+    assert fa == pytest.approx(11.0) and fr == pytest.approx(19.0)
+    tb.set("drive.k_j", 5000)
+    assert tb.get("drive.k_j") == 5000.0
+    with pytest.raises(hafc.HafcError, match=r"drive\.k_j: must be positive"):
+        tb.set("drive.k_j", -1.0)
+    assert tb.get("drive.k_j") == 5000.0, "an invalid value must leave the testbed unchanged"
+    with pytest.raises(TypeError, match="k_j"):
+        tb.set("drive.k_j", "stiff")
+    with pytest.raises(hafc.HafcError, match=r"unknown key `drive\.stiffness`"):
+        tb.set("drive.stiffness", 1.0)
+    with pytest.raises(KeyError):
+        tb.get("drive.nothing")
+    assert issubclass(hafc.HafcError, ValueError)
+    f = tmp_path / "t.toml"
+    f.write_text("[task]\ndistance = 0.3\n")
+    assert hafc.Testbed.from_file(f).get("task.distance") == 0.3
+    with pytest.raises(OSError, match="missing.toml"):
+        hafc.Testbed.from_file(tmp_path / "missing.toml")
+
+
+def test_bad_arguments_raise_clear_errors() -> None:
+    with pytest.raises(hafc.HafcError, match="scheme"):
+        hafc.simulate(scheme="PID")
+    with pytest.raises(hafc.HafcError, match="executions"):
+        hafc.simulate(executions=0)
+    with pytest.raises(hafc.HafcError, match=r"trajectory\.velocity: must be positive"):
+        hafc.Trajectory(0.0, 1.0, velocity=0.0, acceleration=1.0, jerk=1.0, snap=1.0)
+    with pytest.raises(hafc.HafcError, match=r"lugre: fs < fc"):
+        hafc.FrictionModel(beta=1e3, fc=0.2, fs=0.1, vs=1.0)
+    with pytest.raises(hafc.HafcError, match="unstable"):
+        hafc.Controller(k_p=40.0, k_v=10.0, k_i=0.0, u_max=1.0, dt=1e-3, j_m=1e-4)
+    traj = hafc.Trajectory(0.0, 1.0, velocity=1.0, acceleration=10.0, jerk=200.0, snap=1e4)
+    with pytest.raises(TypeError):
+        traj.sample_many(np.arange(5))  # integers, not float64
+    with pytest.raises((TypeError, ValueError)):
+        traj.sample_many(np.zeros((2, 2)))
+    with pytest.raises(TypeError):
+        hafc.simulate(executions="many")  # type: ignore[arg-type]
+
+
+def test_simulate_returns_every_logged_signal() -> None:
+    r = hafc.simulate(scheme="FF-A", executions=2, seed=3)
+    s = r["signals"]
+    n = len(s["t"])
+    for name in ["plant.theta_l", "sensors.encoder_m", "compensator.u", "estimator.theta_l"]:
+        assert s[name].shape == (n,)
+    assert s["compensator.k_hat"].shape == (n, 3)
+    assert s["reference.th_ld"].shape == (n, 5)
+    assert r["executions"]["k_hat"].shape == (2, 3)
+    assert r["supervisor_states"] == ["q0", "q0"]
+    assert_array_equal(np.unique(s["execution"]), [0, 1])
+
+
+def test_mcap_round_trip(tmp_path: Path) -> None:
+    hafc.reproduce(executions=2, seed=4, out=tmp_path)
+    log = hafc.read_mcap(tmp_path / "FF-A.mcap")
+    sim = hafc.simulate(scheme="FF-A", executions=2, seed=4)["signals"]
+    assert set(log) == set(sim)
+    for k in sim:
+        assert_array_equal(log[k], sim[k], err_msg=k)
+
+
+def test_step_level_classes_reproduce_simulate() -> None:
+    """The experiment's loop written in Python with the step-level classes
+    gives the same torques and errors as ``simulate``."""
+    tb = hafc.Testbed()
+    sim = hafc.simulate(tb, scheme="Hybrid", executions=1, seed=2)["signals"]
+    plant = hafc.Plant(tb, seed=2)
+    est = hafc.LoadEstimator(tb)
+    comp = hafc.Compensator(tb, "Hybrid")
+    task = hafc.Trajectory.task(tb)
+    dt = tb.get("timing.dt")
+    sliding = tb.get("estimator.sliding_speed")
+    n = len(sim["t"])
+    u, e, th = np.empty(n), np.empty(n), np.empty(n)
+    omega_hat = 0.0
+    for i in range(n):
+        ref = task.sample(i * dt)
+        m = plant.read()
+        s = np.sign(omega_hat) if abs(omega_hat) > sliding else 0.0
+        o = est.step(m["encoder_m"], m["gyro"], m["angular_acceleration"], s, m["gravity_angle"])
+        omega_hat = o["omega_l"]
+        out = comp.step(
+            m["encoder_m"],
+            ref,
+            load_acceleration=m["angular_acceleration"],
+            theta_l_hat=o["theta_l"],
+        )
+        u[i], e[i], th[i] = out["u"], out["e"], o["theta_l"]
+        plant.advance(out["u"])
+    assert_allclose(u, sim["compensator.u"], rtol=0, atol=1e-12)
+    assert_allclose(e, sim["compensator.e"], rtol=0, atol=1e-12)
+    assert_allclose(th, sim["estimator.theta_l"], rtol=0, atol=1e-12)
+
+
+def test_blocks_compute_the_equations() -> None:
+    m = hafc.FrictionModel(beta=1e4, fc=0.1, fs=0.3, vs=2.0)
+    assert m.g(0.0) == pytest.approx(0.3)
+    assert m.g(2.0) == pytest.approx(0.1 + 0.2 * np.exp(-1.0))
+    # Property 1 under the exact step at any speed
+    z = 0.0
+    for v in [1e-3, 10.0, -1e4, 5.0]:
+        z = m.step_z(z, v, 1e-3)
+        assert abs(z) <= m.z_bound()
+    sup = hafc.Supervisor(delta=0.01)
+    for theta in [0.5, 0.2, 0.195]:
+        sup.accumulate(theta)
+        result = sup.end_execution()
+    assert result == (pytest.approx(0.195), "q0", "q1")
+    traj = hafc.Trajectory(0.0, 2.0, velocity=1.0, acceleration=10.0, jerk=200.0, snap=1e4)
+    assert traj.duration() == pytest.approx(2.17)
+    t = np.linspace(0.0, traj.duration(), 101)
+    many = traj.sample_many(t)
+    assert many.shape == (101, 5)
+    assert_allclose(many[37], traj.sample(float(t[37])))
+    assert many[-1, 0] == 2.0
+    obs = hafc.AdaptiveObserver(
+        form="feedforward", beta=1e4, fc=0.1, fs=0.2, vs=0.5, gamma=(1.0, 0.0, 0.0),
+        gamma3=0.0, gamma4=0.0, k_s=10.0, sigma0=0.0, sigma1=0.0, sigma2=0.0, dt=1e-3,
+    )
+    obs.step(2.0, 0.5)
+    assert obs.k_hat[0] == pytest.approx(-1e-3)  # (16): -dt * gamma0 * v * p
+
+
+def test_simulate_releases_the_gil() -> None:
+    """While ``simulate`` runs in a thread, Python code keeps running."""
+    ticks = 0
+    done = threading.Event()
+
+    def work() -> None:
+        hafc.simulate(executions=4)
+        done.set()
+
+    th = threading.Thread(target=work)
+    th.start()
+    while not done.is_set():
+        ticks += 1
+    th.join()
+    assert ticks > 1000
+
+
+def test_stub_matches_the_module() -> None:
+    r = subprocess.run(
+        [sys.executable, "-m", "mypy.stubtest", "hafc._hafc", "--ignore-missing-stub"],
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_plot_helpers_draw() -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import hafc.plot
+
+    r = hafc.simulate(scheme="Hybrid", executions=2)
+    hafc.plot.errors(r)
+    hafc.plot.friction(r)
+    hafc.plot.convergence(r)
+    hafc.plot.improvements(hafc.reproduce(executions=1))

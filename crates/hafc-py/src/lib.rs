@@ -192,14 +192,14 @@ fn testbed_or_default(t: Option<&Testbed>) -> SimTestbed {
     t.map_or_else(SimTestbed::default, |t| t.inner)
 }
 
-/// Groups flattened names `a.b[i]` into arrays `a.b` of shape (n, k).
+/// Groups flattened names `a.b[i]` into arrays `a.b` of shape (n, k), from
+/// one column per flattened name.
 fn signals_dict<'py>(
     py: Python<'py>,
     names: &[String],
-    rows: &[f64],
+    mut columns: Vec<Vec<f64>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = names.len();
-    let n = rows.len() / m.max(1);
     let d = PyDict::new(py);
     let mut i = 0;
     while i < m {
@@ -208,15 +208,20 @@ fn signals_dict<'py>(
         while i + k < m && names[i + k].starts_with(&format!("{base}[")) {
             k += 1;
         }
-        let mut col = Vec::with_capacity(n * k);
-        for r in 0..n {
-            col.extend_from_slice(&rows[r * m + i..r * m + i + k]);
-        }
-        let arr = PyArray1::from_vec(py, col);
         if names[i].contains('[') {
-            d.set_item(&base, arr.reshape([n, k])?)?;
+            let n = columns[i].len();
+            let mut inter = Vec::with_capacity(n * k);
+            for r in 0..n {
+                for c in &columns[i..i + k] {
+                    inter.push(c[r]);
+                }
+            }
+            d.set_item(&base, PyArray1::from_vec(py, inter).reshape([n, k])?)?;
         } else {
-            d.set_item(&base, arr)?;
+            d.set_item(
+                &base,
+                PyArray1::from_vec(py, std::mem::take(&mut columns[i])),
+            )?;
         }
         i += k;
     }
@@ -241,25 +246,30 @@ fn simulate<'py>(
         return Err(HafcError::new_err("executions: must be at least 1"));
     }
     let names = Sample::field_names();
-    let (rows, run) = py.detach(|| {
-        let mut rows = Vec::new();
+    let (columns, run) = py.detach(|| {
+        let mut columns: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+        let mut row = Vec::with_capacity(names.len());
         let run = run_scheme(
             &tb,
             scheme,
             RunOptions { executions, seed },
             &mut |s| {
-                s.flatten(&mut rows);
+                row.clear();
+                s.flatten(&mut row);
+                for (c, v) in columns.iter_mut().zip(&row) {
+                    c.push(*v);
+                }
                 Ok(())
             },
             &|| {},
         );
-        (rows, run)
+        (columns, run)
     });
     let run = run.map_err(sim_err)?;
     let out = PyDict::new(py);
     out.set_item("scheme", scheme.name())?;
     out.set_item("seed", seed)?;
-    out.set_item("signals", signals_dict(py, &names, &rows)?)?;
+    out.set_item("signals", signals_dict(py, &names, columns)?)?;
     let ex = PyDict::new(py);
     let col = |f: &dyn Fn(&hafc_sim::experiment::Execution) -> f64| -> Vec<f64> {
         run.executions.iter().map(f).collect()

@@ -357,6 +357,30 @@ fn reproduce<'py>(
     json(py, &summary)
 }
 
+/// Fits the static friction map (31) to measured `(velocity, torque)`
+/// points (float64 arrays, rad/s and N m): a dict with `fc, fs, vs, sigma2`,
+/// their `std_err`, `rms`, `r2` and `points`; with `asymmetric`, a dict of
+/// `positive` and `negative` fits. Data that cannot identify the model raises
+/// `HafcError` naming what is missing.
+#[pyfunction]
+#[pyo3(signature = (velocity, torque, asymmetric=false))]
+fn identify_static_map<'py>(
+    py: Python<'py>,
+    velocity: PyReadonlyArray1<'py, f64>,
+    torque: PyReadonlyArray1<'py, f64>,
+    asymmetric: bool,
+) -> PyResult<Bound<'py, PyAny>> {
+    let (v, u) = (velocity.as_slice()?, torque.as_slice()?);
+    let value = if asymmetric {
+        let (p, n) = hafc_sim::identify::fit_asymmetric(v, u).map_err(sim_err)?;
+        serde_json::json!({"positive": p, "negative": n})
+    } else {
+        serde_json::to_value(hafc_sim::identify::fit_static_map(v, u).map_err(sim_err)?)
+            .expect("serialisable")
+    };
+    json(py, &value)
+}
+
 // ---------------------------------------------------------------- step level
 
 fn reference_of(r: (f64, f64, f64, f64, f64)) -> LoadReference<f64> {
@@ -883,5 +907,6 @@ fn _hafc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Plant>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(reproduce, m)?)?;
+    m.add_function(wrap_pyfunction!(identify_static_map, m)?)?;
     Ok(())
 }

@@ -218,3 +218,17 @@ def test_plot_helpers_draw() -> None:
     hafc.plot.friction(r)
     hafc.plot.convergence(r)
     hafc.plot.improvements(hafc.reproduce(executions=1))
+
+
+def test_identify_static_map_from_arrays() -> None:
+    v = np.concatenate([np.geomspace(0.2, 80, 16), -np.geomspace(0.2, 80, 16)])
+    p = (0.08, 0.12, 3.0, 2e-4)
+    u = (p[0] + (p[1] - p[0]) * np.exp(-((v / p[2]) ** 2))) * np.sign(v) + p[3] * v
+    f = hafc.identify_static_map(v, u)
+    assert_allclose([f["fc"], f["fs"], f["vs"], f["sigma2"]], p, rtol=1e-6)
+    both = hafc.identify_static_map(v, u, asymmetric=True)
+    assert both["negative"]["fc"] == pytest.approx(0.08, rel=1e-6)
+    with pytest.raises(hafc.HafcError, match="one direction only"):
+        hafc.identify_static_map(v[v > 0], u[v > 0])
+    with pytest.raises(TypeError):
+        hafc.identify_static_map(v.astype(np.float32), u)

@@ -10,6 +10,7 @@
 pub mod error;
 pub mod experiment;
 pub mod figures;
+pub mod identify;
 pub mod log;
 pub mod plant;
 pub mod reproduce;

@@ -32,6 +32,26 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
+    /// Identifies the static friction map (31) and sigma0: from experiments
+    /// on the testbed, or from recorded data with --data.
+    Identify {
+        /// Testbed TOML overriding the default.
+        #[arg(long)]
+        testbed: Option<PathBuf>,
+        /// Fit recorded data instead: a CSV of `velocity,torque` lines
+        /// (rad/s, N m; optional header, `#` comments).
+        #[arg(long)]
+        data: Option<PathBuf>,
+        /// Fit each direction on its own.
+        #[arg(long)]
+        asymmetric: bool,
+        /// Output directory for identification.json and identification.svg.
+        #[arg(long, default_value = "hafc-out")]
+        out: PathBuf,
+        /// Sensor noise seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
     /// Prints the complete default testbed as TOML.
     Testbed,
 }
@@ -43,9 +63,109 @@ fn load(path: &Option<PathBuf>) -> Result<Testbed, SimError> {
     }
 }
 
+fn print_fit(
+    name: &str,
+    f: &hafc_sim::identify::StaticFit,
+    truth: Option<&hafc_sim::testbed::StaticMap>,
+) {
+    println!(
+        "{name}: {} points, RMS residual {:.3e} N m, R^2 {:.6}",
+        f.points, f.rms, f.r2
+    );
+    println!(
+        "{:<8} {:>12} {:>12} {:>14}",
+        "", "identified", "std. error", "true (lumped)"
+    );
+    let t = truth.map(|t| [t.fc, t.fs, t.vs, t.sigma2]);
+    for (i, (k, v)) in [
+        ("Fc", f.fc),
+        ("Fs", f.fs),
+        ("vs", f.vs),
+        ("sigma2", f.sigma2),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let tv = t.map_or(String::from("-"), |t| format!("{:.4e}", t[i]));
+        println!("{k:<8} {v:>12.4e} {:>12.2e} {tv:>14}", f.std_err[i]);
+    }
+}
+
+fn identify(
+    testbed: Option<PathBuf>,
+    data: Option<PathBuf>,
+    asymmetric: bool,
+    out: PathBuf,
+    seed: u64,
+) -> Result<(), SimError> {
+    use hafc_sim::identify::*;
+    let (velocity, torque, truth, presliding, origin) = match &data {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
+                path: path.clone(),
+                source,
+            })?;
+            let (v, u) = read_csv(&text, &path.display().to_string())?;
+            (v, u, None, None, path.display().to_string())
+        }
+        None => {
+            let tb = load(&testbed)?;
+            eprintln!("running the velocity sweep and the pre-sliding ramps on the testbed");
+            let id = identify_testbed(&tb, SweepSpec::default(), seed)?;
+            (
+                id.velocity,
+                id.torque,
+                Some(tb.identified()),
+                Some(id.presliding),
+                "testbed".into(),
+            )
+        }
+    };
+    let fit = fit_static_map(&velocity, &torque).map_err(|e| match (&data, e) {
+        (Some(p), e) => e.in_file(p),
+        (None, e) => e,
+    })?;
+    print_fit("static map (31)", &fit, truth.as_ref());
+    let mut report = serde_json::json!({
+        "source": origin,
+        "fit": fit,
+        "points": {"velocity": velocity, "torque": torque},
+    });
+    if let Some(t) = &truth {
+        report["true_lumped_map"] = serde_json::to_value(t).expect("serialisable");
+    }
+    if let Some(p) = &presliding {
+        report["presliding"] = serde_json::to_value(p).expect("serialisable");
+        match p.sigma0 {
+            Some(s) => println!("sigma0 (pre-sliding stiffness): {s:.4e} N m/rad"),
+            None => println!(
+                "sigma0: not resolved by the encoder (pre-sliding moved {:.2e} rad, one count is {:.2e} rad); sigma0 > {:.3e} N m/rad",
+                p.displacement, p.resolution, p.sigma0_lower_bound
+            ),
+        }
+    }
+    if asymmetric {
+        let (pos, neg) = fit_asymmetric(&velocity, &torque)?;
+        print_fit("positive direction", &pos, None);
+        print_fit("negative direction", &neg, None);
+        report["positive"] = serde_json::to_value(pos).expect("serialisable");
+        report["negative"] = serde_json::to_value(neg).expect("serialisable");
+    }
+    let files = write_outputs(&out, &velocity, &torque, &report, &fit, truth.as_ref())?;
+    println!("wrote {} to {}", files.join(", "), out.display());
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Identify {
+            testbed,
+            data,
+            asymmetric,
+            out,
+            seed,
+        } => identify(testbed, data, asymmetric, out, seed),
         Command::Testbed => {
             print!("{}", Testbed::default().to_toml());
             Ok(())

@@ -25,6 +25,7 @@ from ._hafc import (
     Supervisor,
     Testbed,
     Trajectory,
+    identify_static_map,
     reproduce,
     simulate,
 )
@@ -41,6 +42,7 @@ __all__ = [
     "Supervisor",
     "Testbed",
     "Trajectory",
+    "identify_static_map",
     "read_mcap",
     "reproduce",
     "simulate",

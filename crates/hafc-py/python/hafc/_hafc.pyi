@@ -41,6 +41,12 @@ def reproduce(
     out: Optional[Union[str, PathLike[str]]] = None,
 ) -> Dict[str, Any]: ...
 
+def identify_static_map(
+    velocity: npt.NDArray[np.float64],
+    torque: npt.NDArray[np.float64],
+    asymmetric: bool = False,
+) -> Dict[str, Any]: ...
+
 @final
 class FrictionModel:
     def __new__(cls, *, beta: float, fc: float, fs: float, vs: float) -> FrictionModel: ...

@@ -1,0 +1,587 @@
+//! Friction identification (section 9 of the method): the static map (31)
+//! from a velocity sweep, `sigma0` from pre-sliding, and the experiments that
+//! produce both on the testbed.
+//!
+//! ```text
+//! u = [Fc + (Fs - Fc) exp(-(v/vs)^2)] sgn(v) + sigma2 v               (31)
+//! ```
+//!
+//! # Static map
+//! Nonlinear least squares (Levenberg-Marquardt) for `Fc, Fs, vs, sigma2` on
+//! points `(v, u)` from both directions, started from a linear fit of the
+//! fast points (`Fc`, `sigma2`) and the slowest points (`Fs`). Standard
+//! errors come from `s^2 (J^T J)^-1` at the optimum, `s^2 = RSS / (m - 4)`;
+//! goodness of fit is the RMS residual and `R^2`. The asymmetric option fits
+//! each direction on its own.
+//!
+//! Data that cannot identify the model is refused, naming what is missing:
+//! fewer than 8 points, points in one direction only, no slow points (the
+//! slowest speed must be below a tenth of the fastest), or a fitted Stribeck
+//! velocity below the slowest point (the drop was never measured).
+//!
+//! # Pre-sliding (`sigma0`)
+//! At rest a slowly rising torque deflects the bristles before anything
+//! slides: for small displacements `z` follows the motor angle and
+//! `F = sigma0 z`, so the initial slope of torque over motor displacement is
+//! the lumped bristle stiffness. [`presliding_stiffness`] fits that slope over
+//! the ramp's first part (below 30 % of the static level), in both
+//! directions, and averages them.
+
+use crate::error::SimError;
+use crate::plant::PlantState;
+use crate::sensors::SensorModel;
+use crate::testbed::Testbed;
+use hafc_core::trajectory::{Limits, Profile};
+use hafc_core::{Input, Scheme};
+use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
+use nalgebra::{DVector, Dyn, Owned, Vector4, U4};
+use serde::Serialize;
+
+/// One fitted static map with its uncertainty.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct StaticFit {
+    /// Coulomb level, N m.
+    pub fc: f64,
+    /// Static level, N m.
+    pub fs: f64,
+    /// Stribeck velocity, rad/s.
+    pub vs: f64,
+    /// Viscous coefficient, N m s/rad.
+    pub sigma2: f64,
+    /// Standard errors of `[fc, fs, vs, sigma2]`.
+    pub std_err: [f64; 4],
+    /// RMS residual, N m.
+    pub rms: f64,
+    /// Coefficient of determination.
+    pub r2: f64,
+    /// Points used.
+    pub points: usize,
+}
+
+impl StaticFit {
+    /// The map (31) at speed `v`.
+    pub fn torque(&self, v: f64) -> f64 {
+        map(&Vector4::new(self.fc, self.fs, self.vs, self.sigma2), v)
+    }
+}
+
+fn map(p: &Vector4<f64>, v: f64) -> f64 {
+    let e = (-(v / p[2]) * (v / p[2])).exp();
+    (p[0] + (p[1] - p[0]) * e) * v.signum() + p[3] * v
+}
+
+struct Problem<'a> {
+    v: &'a [f64],
+    u: &'a [f64],
+    p: Vector4<f64>,
+}
+
+impl LeastSquaresProblem<f64, Dyn, U4> for Problem<'_> {
+    type ResidualStorage = Owned<f64, Dyn>;
+    type JacobianStorage = Owned<f64, Dyn, U4>;
+    type ParameterStorage = Owned<f64, U4>;
+
+    fn set_params(&mut self, x: &Vector4<f64>) {
+        self.p = *x;
+    }
+    fn params(&self) -> Vector4<f64> {
+        self.p
+    }
+    fn residuals(&self) -> Option<DVector<f64>> {
+        Some(DVector::from_iterator(
+            self.v.len(),
+            self.v
+                .iter()
+                .zip(self.u)
+                .map(|(&v, &u)| map(&self.p, v) - u),
+        ))
+    }
+    fn jacobian(&self) -> Option<nalgebra::OMatrix<f64, Dyn, U4>> {
+        let p = &self.p;
+        let mut j = nalgebra::OMatrix::<f64, Dyn, U4>::zeros(self.v.len());
+        for (i, &v) in self.v.iter().enumerate() {
+            let r = v / p[2];
+            let e = (-r * r).exp();
+            let s = v.signum();
+            j[(i, 0)] = (1.0 - e) * s;
+            j[(i, 1)] = e * s;
+            j[(i, 2)] = (p[1] - p[0]) * e * 2.0 * r * r / p[2] * s;
+            j[(i, 3)] = v;
+        }
+        Some(j)
+    }
+}
+
+fn bad(reason: impl Into<String>) -> SimError {
+    SimError::invalid("identification data", reason)
+}
+
+/// Fits (31) to `(v, u)` points from both directions.
+pub fn fit_static_map(v: &[f64], u: &[f64]) -> Result<StaticFit, SimError> {
+    if v.len() != u.len() {
+        return Err(bad(format!(
+            "{} velocities but {} torques",
+            v.len(),
+            u.len()
+        )));
+    }
+    if let Some(i) = (0..v.len()).find(|&i| !v[i].is_finite() || !u[i].is_finite()) {
+        return Err(bad(format!("point {i} is not finite")));
+    }
+    let m = v.iter().filter(|x| **x != 0.0).count();
+    if m < 8 {
+        return Err(bad(format!(
+            "too few points: {m} at non-zero velocity, at least 8 are needed"
+        )));
+    }
+    let pos = v.iter().filter(|x| **x > 0.0).count();
+    let neg = v.iter().filter(|x| **x < 0.0).count();
+    if pos == 0 || neg == 0 {
+        return Err(bad(format!(
+            "one direction only ({pos} positive, {neg} negative velocities): the fit needs both"
+        )));
+    }
+    let speeds: Vec<f64> = v.iter().filter(|x| **x != 0.0).map(|x| x.abs()).collect();
+    let (lo, hi) = speeds
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+    if lo > 0.1 * hi {
+        return Err(bad(format!(
+            "no points near the Stribeck velocity: the slowest speed {lo:.3e} rad/s is above a tenth of the fastest {hi:.3e} rad/s"
+        )));
+    }
+    let (vv, uu): (Vec<f64>, Vec<f64>) = v
+        .iter()
+        .zip(u)
+        .filter(|(x, _)| **x != 0.0)
+        .map(|(a, b)| (*a, *b))
+        .unzip();
+    // start: Coulomb and viscous from the faster half, static level from the slowest points
+    let mut sorted = speeds.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2];
+    let (mut sxx, mut sx, mut sy, mut sxy, mut n) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for (&x, &y) in vv.iter().zip(&uu) {
+        if x.abs() >= median {
+            let (a, b) = (x.abs(), y * x.signum());
+            sxx += a * a;
+            sx += a;
+            sy += b;
+            sxy += a * b;
+            n += 1.0;
+        }
+    }
+    let det = n * sxx - sx * sx;
+    let (sigma2, fc) = if det > 0.0 {
+        let s2 = (n * sxy - sx * sy) / det;
+        (s2.max(0.0), ((sy - s2.max(0.0) * sx) / n).max(1e-9))
+    } else {
+        (0.0, sy / n.max(1.0))
+    };
+    let slow = vv
+        .iter()
+        .zip(&uu)
+        .filter(|(x, _)| x.abs() <= sorted[(sorted.len() / 8).max(1)])
+        .map(|(x, y)| y * x.signum())
+        .fold(0.0f64, f64::max);
+    let p0 = Vector4::new(fc, slow.max(fc * 1.01), (lo * hi).sqrt(), sigma2);
+    let (problem, report) = LevenbergMarquardt::new()
+        .with_patience(200)
+        .minimize(Problem {
+            v: &vv,
+            u: &uu,
+            p: p0,
+        });
+    if !report.termination.was_successful() {
+        return Err(bad(format!(
+            "the fit did not converge ({:?})",
+            report.termination
+        )));
+    }
+    let p = problem.p;
+    let res = problem.residuals().expect("finite");
+    let rss = res.norm_squared();
+    let mean = uu.iter().sum::<f64>() / uu.len() as f64;
+    let tss: f64 = uu.iter().map(|y| (y - mean) * (y - mean)).sum();
+    let j = problem.jacobian().expect("finite");
+    let dof = (vv.len() as f64 - 4.0).max(1.0);
+    let cov = (j.transpose() * &j).try_inverse().map(|c| c * (rss / dof));
+    let std_err = match cov {
+        Some(c) => [
+            c[(0, 0)].sqrt(),
+            c[(1, 1)].sqrt(),
+            c[(2, 2)].sqrt(),
+            c[(3, 3)].sqrt(),
+        ],
+        None => [f64::NAN; 4],
+    };
+    let fit = StaticFit {
+        fc: p[0],
+        fs: p[1],
+        vs: p[2].abs(),
+        sigma2: p[3],
+        std_err,
+        rms: (rss / vv.len() as f64).sqrt(),
+        r2: 1.0 - rss / tss,
+        points: vv.len(),
+    };
+    if fit.vs < lo {
+        return Err(bad(format!(
+            "no points near the Stribeck velocity: the fitted vs {:.3e} rad/s is below the slowest point {lo:.3e} rad/s",
+            fit.vs
+        )));
+    }
+    Ok(fit)
+}
+
+/// Fits each direction on its own (the negative one on `(-v, -u)`), using
+/// both directions only for the checks on the data.
+pub fn fit_asymmetric(v: &[f64], u: &[f64]) -> Result<(StaticFit, StaticFit), SimError> {
+    fit_static_map(v, u)?;
+    let side = |sign: f64| -> Result<StaticFit, SimError> {
+        // mirror the side to both directions so the symmetric model applies
+        let (mut vv, mut uu) = (Vec::new(), Vec::new());
+        for (&x, &y) in v.iter().zip(u) {
+            if x * sign > 0.0 {
+                vv.extend([x.abs(), -x.abs()]);
+                uu.extend([y * sign, -y * sign]);
+            }
+        }
+        let mut f = fit_static_map(&vv, &uu)?;
+        f.points /= 2;
+        Ok(f)
+    };
+    Ok((side(1.0)?, side(-1.0)?))
+}
+
+/// Reads `velocity,torque` pairs (rad/s, N m) from CSV text: one pair per
+/// line, an optional header line, `#` comments.
+pub fn read_csv(text: &str, origin: &str) -> Result<(Vec<f64>, Vec<f64>), SimError> {
+    let (mut v, mut u) = (Vec::new(), Vec::new());
+    for (i, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let cols: Vec<&str> = line.split(',').map(str::trim).collect();
+        let parsed = (cols.len() == 2).then(|| (cols[0].parse::<f64>(), cols[1].parse::<f64>()));
+        match parsed {
+            Some((Ok(a), Ok(b))) => {
+                v.push(a);
+                u.push(b);
+            }
+            _ if i == 0
+                || v.is_empty()
+                    && cols.iter().any(|c| c.parse::<f64>().is_err())
+                    && cols.len() == 2 => {}
+            _ => {
+                return Err(SimError::invalid(
+                    format!("{origin} line {}", i + 1),
+                    "expected two numbers: velocity (rad/s), torque (N m)",
+                ))
+            }
+        }
+    }
+    Ok((v, u))
+}
+
+/// The sweep's velocity grid (motor side, rad/s): log-spaced, dense near
+/// zero, both directions.
+pub fn velocity_grid(slowest: f64, fastest: f64, per_direction: usize) -> Vec<f64> {
+    let mut g = Vec::with_capacity(2 * per_direction);
+    for i in 0..per_direction {
+        let x = slowest * (fastest / slowest).powf(i as f64 / (per_direction - 1).max(1) as f64);
+        g.push(x);
+        g.push(-x);
+    }
+    g
+}
+
+/// One point of the sweep: the testbed's controller (no compensation) holds
+/// the motor at speed `v` (rad/s) over `distance` (rad, motor side); returns
+/// the motor speed measured by the encoder and the torque, both averaged over
+/// the middle of the constant-velocity part.
+pub fn sweep_point(tb: &Testbed, v: f64, distance: f64, seed: u64) -> Result<(f64, f64), SimError> {
+    let dt = tb.timing.dt;
+    let n = tb.drive.n;
+    let plant = tb.plant();
+    let comp = tb.compensator(Scheme::NoComp)?.try_build()?;
+    let mut cs = comp.state();
+    let mut sensors = SensorModel::new(tb, seed);
+    let vl = v.abs() / n;
+    let lim = Limits {
+        velocity: vl,
+        acceleration: tb.task.acceleration,
+        jerk: tb.task.jerk,
+        snap: tb.task.snap,
+    };
+    let target = distance / n * v.signum();
+    let prof = Profile::try_new(0.0, target, &lim)?;
+    let [t1, t2, t3, t4] = prof.durations();
+    let ramp = 4.0 * t1 + 2.0 * t2 + t3;
+    let (a, b) = (ramp + 0.2 * t4, ramp + 0.8 * t4);
+    let mut x = PlantState::default();
+    let mut u = 0.0;
+    let (mut sum_u, mut count) = (0.0, 0usize);
+    let (mut th_a, mut th_b, mut ta, mut tbb) = (None, 0.0, 0.0, 0.0);
+    let steps = ((prof.duration() + 0.2) / dt).ceil() as usize;
+    for k in 0..steps {
+        let t = k as f64 * dt;
+        let f = plant.forces(&x, u);
+        let r = sensors.read(&x, &f);
+        let out = comp.step(
+            &mut cs,
+            &Input {
+                theta_m: r.theta_m,
+                reference: prof.sample(t),
+                ..Default::default()
+            },
+        );
+        u = out.u;
+        if t >= a && t <= b {
+            sum_u += u;
+            count += 1;
+            if th_a.is_none() {
+                th_a = Some(r.theta_m);
+                ta = t;
+            }
+            th_b = r.theta_m;
+            tbb = t;
+        }
+        plant.advance(&mut x, u, dt, tb.timing.substeps);
+    }
+    match (th_a, count) {
+        (Some(th0), c) if c > 10 && tbb > ta => Ok(((th_b - th0) / (tbb - ta), sum_u / c as f64)),
+        _ => Err(SimError::invalid(
+            "identify.distance",
+            "too short for a constant-velocity part at this speed",
+        )),
+    }
+}
+
+/// What the pre-sliding experiment found.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Presliding {
+    /// Lumped bristle stiffness from the initial slope, N m/rad, when the
+    /// encoder resolved the pre-sliding displacement.
+    pub sigma0: Option<f64>,
+    /// Largest displacement seen before 30 % of the static level, rad.
+    pub displacement: f64,
+    /// Encoder resolution, rad.
+    pub resolution: f64,
+    /// Lower bound on the stiffness when unresolved: torque / one count.
+    pub sigma0_lower_bound: f64,
+}
+
+/// The pre-sliding experiment: from rest, a slow open-loop torque ramp to
+/// 30 % of the static level `fs` in each direction. The stiffness is the
+/// slope of torque over encoder angle (least squares through the origin),
+/// averaged over the directions, provided the encoder moved by at least 5
+/// counts; otherwise only a lower bound (torque / one count) is known, the
+/// case of a coarse motor encoder.
+pub fn presliding(tb: &Testbed, fs: f64, seed: u64) -> Result<Presliding, SimError> {
+    let dt = tb.timing.dt;
+    let plant = tb.plant();
+    let mut sensors = SensorModel::new(tb, seed);
+    let res = sensors.motor_resolution();
+    let mut slopes = Vec::new();
+    let mut moved = 0.0f64;
+    let peak = 0.3 * fs;
+    for sign in [1.0, -1.0] {
+        let mut x = PlantState::default();
+        let steps = (2.0 / dt) as usize;
+        let (mut sxx, mut sxy) = (0.0, 0.0);
+        for k in 0..steps {
+            let u = sign * peak * k as f64 / steps as f64;
+            let f = plant.forces(&x, u);
+            let r = sensors.read(&x, &f);
+            sxx += r.theta_m * r.theta_m;
+            sxy += r.theta_m * u;
+            moved = moved.max(r.theta_m.abs());
+            plant.advance(&mut x, u, dt, tb.timing.substeps);
+        }
+        if sxx > 0.0 {
+            slopes.push(sxy / sxx);
+        }
+    }
+    let resolved = moved >= 5.0 * res && slopes.len() == 2;
+    Ok(Presliding {
+        sigma0: resolved.then(|| 0.5 * (slopes[0] + slopes[1])),
+        displacement: moved,
+        resolution: res,
+        sigma0_lower_bound: peak / res,
+    })
+}
+
+/// Settings of the identification experiments.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SweepSpec {
+    /// Slowest motor speed of the grid, rad/s.
+    pub slowest: f64,
+    /// Fastest motor speed, rad/s.
+    pub fastest: f64,
+    /// Grid points per direction.
+    pub per_direction: usize,
+    /// Distance of each point, rad (motor side).
+    pub distance: f64,
+}
+
+impl Default for SweepSpec {
+    fn default() -> Self {
+        // motor speeds of the task reach 64 rad/s; the Stribeck drop lives
+        // below a few rad/s
+        SweepSpec {
+            slowest: 0.2,
+            fastest: 80.0,
+            per_direction: 16,
+            distance: 100.0,
+        }
+    }
+}
+
+/// The identification of a testbed: sweep points, fitted map, pre-sliding.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Identification {
+    /// Motor speeds measured at each sweep point, rad/s.
+    pub velocity: Vec<f64>,
+    /// Mean torques, N m.
+    pub torque: Vec<f64>,
+    /// The fit of (31).
+    pub fit: StaticFit,
+    /// The pre-sliding experiment.
+    pub presliding: Presliding,
+    /// The experiment's settings.
+    pub sweep: SweepSpec,
+}
+
+/// Runs the sweep (the points in parallel on two threads) and the
+/// pre-sliding ramps on the testbed, and fits.
+pub fn identify_testbed(
+    tb: &Testbed,
+    spec: SweepSpec,
+    seed: u64,
+) -> Result<Identification, SimError> {
+    tb.validate()?;
+    let grid = velocity_grid(spec.slowest, spec.fastest, spec.per_direction);
+    // two threads, every other point each (the grid alternates directions,
+    // so both get the same mix of slow and fast points)
+    let mut results: Vec<Option<Result<(f64, f64), SimError>>> =
+        (0..grid.len()).map(|_| None).collect();
+    std::thread::scope(|s| {
+        let handles: Vec<_> = (0..2)
+            .map(|c| {
+                let grid = &grid;
+                s.spawn(move || {
+                    (c..grid.len())
+                        .step_by(2)
+                        .map(|i| (i, sweep_point(tb, grid[i], spec.distance, seed + i as u64)))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        for h in handles {
+            for (i, r) in h.join().expect("no panics") {
+                results[i] = Some(r);
+            }
+        }
+    });
+    let (mut velocity, mut torque) = (Vec::new(), Vec::new());
+    for r in results {
+        let (v, u) = r.expect("every point ran")?;
+        velocity.push(v);
+        torque.push(u);
+    }
+    let fit = fit_static_map(&velocity, &torque)?;
+    let presliding = presliding(tb, fit.fs, seed)?;
+    Ok(Identification {
+        velocity,
+        torque,
+        fit,
+        presliding,
+        sweep: spec,
+    })
+}
+
+/// Writes `identification.json` and `identification.svg` (data, fitted map
+/// and, for a testbed, its true lumped map) into `dir`, atomically per file.
+pub fn write_outputs(
+    dir: &std::path::Path,
+    velocity: &[f64],
+    torque: &[f64],
+    report: &serde_json::Value,
+    fit: &StaticFit,
+    truth: Option<&crate::testbed::StaticMap>,
+) -> Result<Vec<String>, SimError> {
+    use crate::figures::{line_chart, Series};
+    let io = |p: &std::path::Path| {
+        let p = p.to_path_buf();
+        move |source| SimError::Io {
+            path: p.clone(),
+            source,
+        }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let tmp = tempfile::Builder::new()
+        .prefix(".hafc-")
+        .tempdir_in(dir)
+        .map_err(io(dir))?;
+    let json_path = tmp.path().join("identification.json");
+    std::fs::write(
+        &json_path,
+        serde_json::to_string_pretty(report).expect("serialisable") + "\n",
+    )
+    .map_err(io(&json_path))?;
+    let hi = velocity.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let xs: Vec<f64> = (0..=400)
+        .map(|i| -hi + 2.0 * hi * f64::from(i) / 400.0)
+        .collect();
+    let mut series = vec![
+        Series {
+            name: "measured".into(),
+            x: velocity.to_vec(),
+            y: torque.to_vec(),
+            markers: true,
+        },
+        Series {
+            name: "fit (31)".into(),
+            x: xs.clone(),
+            y: xs.iter().map(|&v| fit.torque(v)).collect(),
+            markers: false,
+        },
+    ];
+    if let Some(t) = truth {
+        let tf = StaticFit {
+            fc: t.fc,
+            fs: t.fs,
+            vs: t.vs,
+            sigma2: t.sigma2,
+            std_err: [0.0; 4],
+            rms: 0.0,
+            r2: 1.0,
+            points: 0,
+        };
+        series.push(Series {
+            name: "true lumped map".into(),
+            x: xs.clone(),
+            y: xs.iter().map(|&v| tf.torque(v)).collect(),
+            markers: false,
+        });
+    }
+    let svg = tmp.path().join("identification.svg");
+    line_chart(
+        &svg,
+        "Static friction map (31): steady torque over motor speed",
+        "motor speed (rad/s)",
+        "N m",
+        &series,
+    )?;
+    let files = vec![
+        "identification.json".to_string(),
+        "identification.svg".to_string(),
+    ];
+    for f in &files {
+        let dst = dir.join(f);
+        std::fs::rename(tmp.path().join(f), &dst).map_err(io(&dst))?;
+    }
+    Ok(files)
+}

@@ -1,0 +1,175 @@
+//! Friction identification: exact recovery on noise-free data from (31),
+//! the default testbed with its sensor noise, and refusals of data that
+//! cannot identify the model.
+
+use hafc_sim::identify::*;
+use hafc_sim::plant::LuGre;
+use hafc_sim::Testbed;
+
+fn map(p: [f64; 4], v: f64) -> f64 {
+    (p[0] + (p[1] - p[0]) * (-(v / p[2]) * (v / p[2])).exp()) * v.signum() + p[3] * v
+}
+
+fn grid() -> Vec<f64> {
+    velocity_grid(0.2, 80.0, 16)
+}
+
+#[test]
+fn noise_free_map_recovered_to_1e_6() {
+    let p = [0.08, 0.12, 3.0, 2e-4];
+    let v = grid();
+    let u: Vec<f64> = v.iter().map(|&x| map(p, x)).collect();
+    let f = fit_static_map(&v, &u).unwrap();
+    let got = [f.fc, f.fs, f.vs, f.sigma2];
+    for (g, w) in got.iter().zip(p) {
+        assert!(((g - w) / w).abs() < 1e-6, "{got:?} vs {p:?}");
+    }
+    assert!(f.r2 > 1.0 - 1e-12);
+    // asymmetric: the negative side 1.3 times stronger
+    let u: Vec<f64> = v
+        .iter()
+        .map(|&x| if x < 0.0 { 1.3 * map(p, x) } else { map(p, x) })
+        .collect();
+    let (pos, neg) = fit_asymmetric(&v, &u).unwrap();
+    assert!(((pos.fc - 0.08) / 0.08).abs() < 1e-6 && ((neg.fc - 0.104) / 0.104).abs() < 1e-6);
+    assert!(((neg.sigma2 - 2.6e-4) / 2.6e-4).abs() < 1e-6);
+}
+
+/// A plant whose friction is exactly (31) (one LuGre element, the others
+/// absent) with ideal sensors: the closed-loop sweep recovers the map to
+/// 5e-3 relative (measured: 8e-6 Fc, 5e-6 Fs, 1.3e-4 vs, 1.9e-3 sigma2). The
+/// limit is the experiment's settling (the joint's 11 Hz mode rings through
+/// the constant-velocity window), not the fit, which recovers noise-free
+/// points of (31) to 1e-6 (above).
+#[test]
+fn sweep_on_an_exact_plant() {
+    let mut tb = Testbed::default();
+    let none = LuGre {
+        fc: 0.0,
+        fs: 0.0,
+        vs: 1.0,
+        sigma0: 1.0,
+        sigma1: 0.0,
+        sigma2: 0.0,
+    };
+    tb.friction.motor = LuGre {
+        fc: 0.08,
+        fs: 0.12,
+        vs: 3.0,
+        sigma0: 2000.0,
+        sigma1: 0.05,
+        sigma2: 2e-4,
+    };
+    tb.friction.gear = none;
+    tb.friction.load = none;
+    tb.sensors.ideal = true;
+    let id = identify_testbed(&tb, SweepSpec::default(), 1).unwrap();
+    let f = id.fit;
+    println!("exact plant: {f:?}");
+    for (g, w) in [(f.fc, 0.08), (f.fs, 0.12), (f.vs, 3.0), (f.sigma2, 2e-4)] {
+        assert!(((g - w) / w).abs() < 5e-3, "{g} vs {w}");
+    }
+}
+
+/// The default testbed with its sensor noise and three frictions: the fit
+/// recovers the lumped static map. Fc and Fs are the lumped levels exactly
+/// in the limits of high and low speed, so they come within 2 % and 5 %;
+/// sigma2 within 15 % (the load bearing's Stribeck tail at motor speeds of a
+/// few rad/s leaks into the viscous slope). The lumped Stribeck curve is a
+/// sum of three Gaussians (motor-referred vs of 10, 4 and 4 rad/s), not one,
+/// so vs is an approximation: within 40 % of the drop-weighted mean.
+#[test]
+fn default_testbed_identification() {
+    let tb = Testbed::default();
+    let truth = tb.identified();
+    let id = identify_testbed(&tb, SweepSpec::default(), 1).unwrap();
+    let f = id.fit;
+    println!(
+        "identified {f:?}\ntrue lumped {truth:?}\npresliding {:?}",
+        id.presliding
+    );
+    assert!(((f.fc - truth.fc) / truth.fc).abs() < 0.02);
+    assert!(((f.fs - truth.fs) / truth.fs).abs() < 0.05);
+    assert!(((f.sigma2 - truth.sigma2) / truth.sigma2).abs() < 0.15);
+    assert!(((f.vs - truth.vs) / truth.vs).abs() < 0.40);
+    assert!(f.r2 > 0.99);
+    // the coarse motor encoder cannot resolve the pre-sliding displacement
+    assert!(id.presliding.sigma0.is_none());
+    assert!(id.presliding.sigma0_lower_bound > 50.0);
+}
+
+#[test]
+fn degenerate_data_is_refused_naming_what_is_missing() {
+    let p = [0.08, 0.12, 3.0, 2e-4];
+    let v = grid();
+    let u: Vec<f64> = v.iter().map(|&x| map(p, x)).collect();
+    let err = |v: &[f64], u: &[f64]| fit_static_map(v, u).unwrap_err().to_string();
+    assert!(err(&v[..6], &u[..6]).contains("too few points"));
+    let (vp, up): (Vec<f64>, Vec<f64>) = v
+        .iter()
+        .zip(&u)
+        .filter(|(x, _)| **x > 0.0)
+        .map(|(a, b)| (*a, *b))
+        .unzip();
+    assert!(err(&vp, &up).contains("one direction only"));
+    let (vf, uf): (Vec<f64>, Vec<f64>) = v
+        .iter()
+        .zip(&u)
+        .filter(|(x, _)| x.abs() > 20.0)
+        .map(|(a, b)| (*a, *b))
+        .unzip();
+    let mut vf = vf;
+    let mut uf = uf;
+    vf.extend([30.0, -30.0, 40.0, -40.0]);
+    uf.extend([map(p, 30.0), map(p, -30.0), map(p, 40.0), map(p, -40.0)]);
+    assert!(err(&vf, &uf).contains("no points near the Stribeck velocity"));
+    assert!(err(&v, &u[..5]).contains("velocities but"));
+    let mut un = u.clone();
+    un[3] = f64::NAN;
+    assert!(err(&v, &un).contains("point 3 is not finite"));
+}
+
+#[test]
+fn csv_format() {
+    let (v, u) = read_csv(
+        "velocity,torque\n# comment\n1.0, 0.1\n-1.0,-0.1\n\n",
+        "f.csv",
+    )
+    .unwrap();
+    assert_eq!((v, u), (vec![1.0, -1.0], vec![0.1, -0.1]));
+    let e = read_csv("velocity,torque\n1.0,0.1\n2.0\n", "f.csv")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("f.csv line 3"), "{e}");
+}
+
+#[test]
+fn identify_command_fits_user_data() {
+    let exe = env!("CARGO_BIN_EXE_hafc");
+    let dir = tempfile::tempdir().unwrap();
+    let p = [0.08, 0.12, 3.0, 2e-4];
+    let mut csv = String::from("velocity,torque\n");
+    for v in grid() {
+        csv.push_str(&format!("{v},{}\n", map(p, v)));
+    }
+    let data = dir.path().join("sweep.csv");
+    std::fs::write(&data, csv).unwrap();
+    let out = dir.path().join("out");
+    let r = std::process::Command::new(exe)
+        .args(["identify", "--data", data.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("identification.json")).unwrap()).unwrap();
+    assert!((report["fit"]["fc"].as_f64().unwrap() - 0.08).abs() < 1e-7);
+    assert!(out.join("identification.svg").exists());
+    // data that cannot identify the model: the file and the reason
+    std::fs::write(&data, "1.0,0.1\n2.0,0.11\n").unwrap();
+    let r = std::process::Command::new(exe)
+        .args(["identify", "--data", data.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let msg = String::from_utf8_lossy(&r.stderr);
+    assert!(!r.status.success() && msg.contains("sweep.csv") && msg.contains("too few points"), "{msg}");
+}

@@ -23,9 +23,9 @@
 //! At rest a slowly rising torque deflects the bristles before anything
 //! slides: for small displacements `z` follows the motor angle and
 //! `F = sigma0 z`, so the initial slope of torque over motor displacement is
-//! the lumped bristle stiffness. [`presliding_stiffness`] fits that slope over
-//! the ramp's first part (below 30 % of the static level), in both
-//! directions, and averages them.
+//! the lumped bristle stiffness. [`presliding`] fits that slope over a ramp
+//! to 10 % of the static level, in both directions, and averages them; a
+//! coarse encoder that cannot resolve the displacement yields a lower bound.
 
 use crate::error::SimError;
 use crate::plant::PlantState;
@@ -369,16 +369,18 @@ pub struct Presliding {
     pub displacement: f64,
     /// Encoder resolution, rad.
     pub resolution: f64,
-    /// Lower bound on the stiffness when unresolved: torque / one count.
+    /// Lower bound on the stiffness: the ramp's peak torque over the largest
+    /// displacement the encoder could have missed (reading plus one count).
     pub sigma0_lower_bound: f64,
 }
 
 /// The pre-sliding experiment: from rest, a slow open-loop torque ramp to
-/// 30 % of the static level `fs` in each direction. The stiffness is the
+/// 10 % of the static level `fs` in each direction (small enough that the
+/// bristles stay in their linear range, `sigma0 z << g`). The stiffness is the
 /// slope of torque over encoder angle (least squares through the origin),
 /// averaged over the directions, provided the encoder moved by at least 5
-/// counts; otherwise only a lower bound (torque / one count) is known, the
-/// case of a coarse motor encoder.
+/// counts; otherwise only a lower bound is known, the case of a coarse motor
+/// encoder.
 pub fn presliding(tb: &Testbed, fs: f64, seed: u64) -> Result<Presliding, SimError> {
     let dt = tb.timing.dt;
     let plant = tb.plant();
@@ -386,7 +388,7 @@ pub fn presliding(tb: &Testbed, fs: f64, seed: u64) -> Result<Presliding, SimErr
     let res = sensors.motor_resolution();
     let mut slopes = Vec::new();
     let mut moved = 0.0f64;
-    let peak = 0.3 * fs;
+    let peak = 0.1 * fs;
     for sign in [1.0, -1.0] {
         let mut x = PlantState::default();
         let steps = (2.0 / dt) as usize;
@@ -395,8 +397,11 @@ pub fn presliding(tb: &Testbed, fs: f64, seed: u64) -> Result<Presliding, SimErr
             let u = sign * peak * k as f64 / steps as f64;
             let f = plant.forces(&x, u);
             let r = sensors.read(&x, &f);
-            sxx += r.theta_m * r.theta_m;
-            sxy += r.theta_m * u;
+            // an encoder counts whole increments: the angle lies in
+            // [reading, reading + one count), centred half a count above
+            let th = r.theta_m + 0.5 * res;
+            sxx += th * th;
+            sxy += th * u;
             moved = moved.max(r.theta_m.abs());
             plant.advance(&mut x, u, dt, tb.timing.substeps);
         }
@@ -409,7 +414,7 @@ pub fn presliding(tb: &Testbed, fs: f64, seed: u64) -> Result<Presliding, SimErr
         sigma0: resolved.then(|| 0.5 * (slopes[0] + slopes[1])),
         displacement: moved,
         resolution: res,
-        sigma0_lower_bound: peak / res,
+        sigma0_lower_bound: peak / (moved + res),
     })
 }
 

@@ -95,7 +95,8 @@ fn default_testbed_identification() {
     assert!(f.r2 > 0.99);
     // the coarse motor encoder cannot resolve the pre-sliding displacement
     assert!(id.presliding.sigma0.is_none());
-    assert!(id.presliding.sigma0_lower_bound > 50.0);
+    assert!(id.presliding.sigma0_lower_bound > 10.0);
+    assert!(id.presliding.sigma0_lower_bound < tb.friction.motor.sigma0 + tb.friction.gear.sigma0);
 }
 
 #[test]
@@ -156,7 +157,13 @@ fn identify_command_fits_user_data() {
     std::fs::write(&data, csv).unwrap();
     let out = dir.path().join("out");
     let r = std::process::Command::new(exe)
-        .args(["identify", "--data", data.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .args([
+            "identify",
+            "--data",
+            data.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
@@ -167,9 +174,37 @@ fn identify_command_fits_user_data() {
     // data that cannot identify the model: the file and the reason
     std::fs::write(&data, "1.0,0.1\n2.0,0.11\n").unwrap();
     let r = std::process::Command::new(exe)
-        .args(["identify", "--data", data.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .args([
+            "identify",
+            "--data",
+            data.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     let msg = String::from_utf8_lossy(&r.stderr);
-    assert!(!r.status.success() && msg.contains("sweep.csv") && msg.contains("too few points"), "{msg}");
+    assert!(
+        !r.status.success() && msg.contains("sweep.csv") && msg.contains("too few points"),
+        "{msg}"
+    );
+}
+
+/// With an encoder fine enough to resolve pre-sliding (2^24 counts/rev) the
+/// ramp recovers the lumped bristle stiffness of the motor side (motor
+/// bearing plus gear meshing, 3000 N m/rad) within 20 %: the secant over the
+/// ramp sits below the initial slope as the weaker element (Fs = 0.015 N m)
+/// leaves its linear range. With the default 20,000 counts only a lower
+/// bound results, and it holds.
+#[test]
+fn presliding_stiffness_with_a_fine_encoder() {
+    let mut tb = Testbed::default();
+    let truth = tb.friction.motor.sigma0 + tb.friction.gear.sigma0;
+    tb.sensors.encoder_counts = 1 << 24;
+    let p = presliding(&tb, tb.identified().fs, 1).unwrap();
+    let s = p.sigma0.expect("resolved");
+    println!("fine encoder: sigma0 {s:.1} (initial slope {truth})");
+    assert!((s - truth).abs() < 0.2 * truth);
+    let coarse = presliding(&Testbed::default(), tb.identified().fs, 1).unwrap();
+    assert!(coarse.sigma0.is_none() && coarse.sigma0_lower_bound < truth);
 }

@@ -167,12 +167,23 @@ impl Testbed {
         self.inner.resonances()
     }
 
-    /// The identified static map (the observers start at half of it).
-    fn identified<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+    /// The plant's exact lumped static map (the truth an identification is
+    /// compared with).
+    fn lumped_static_map<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         json(
             py,
-            &serde_json::to_value(self.inner.identified()).expect("serialisable"),
+            &serde_json::to_value(self.inner.lumped_static_map()).expect("serialisable"),
         )
+    }
+
+    /// The static map identified on this testbed, which the observers start
+    /// from (at half of it); runs the identification once per testbed.
+    fn identified<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let tb = self.inner;
+        let m = py
+            .detach(|| hafc_sim::identify::identified_map(&tb))
+            .map_err(sim_err)?;
+        json(py, &serde_json::to_value(m).expect("serialisable"))
     }
 
     fn __eq__(&self, other: &Testbed) -> bool {

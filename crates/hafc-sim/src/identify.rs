@@ -305,7 +305,10 @@ pub fn sweep_point(tb: &Testbed, v: f64, distance: f64, seed: u64) -> Result<(f6
     let dt = tb.timing.dt;
     let n = tb.drive.n;
     let plant = tb.plant();
-    let comp = tb.compensator(Scheme::NoComp)?.try_build()?;
+    // No-Comp uses no friction model: the lumped map only completes the config
+    let comp = tb
+        .compensator_from(Scheme::NoComp, &tb.lumped_static_map())?
+        .try_build()?;
     let mut cs = comp.state();
     let mut sensors = SensorModel::new(tb, seed);
     let vl = v.abs() / n;
@@ -589,4 +592,34 @@ pub fn write_outputs(
         std::fs::rename(tmp.path().join(f), &dst).map_err(io(&dst))?;
     }
     Ok(files)
+}
+
+/// The static map from the identification experiment on `tb` (sweep with
+/// [`SweepSpec::default`], sensor seed 0), what the observers start from.
+/// The identification is done once per testbed and cached for the process:
+/// every run on the same testbed starts from the same identified values, as
+/// on a real joint identified once.
+pub fn identified_map(tb: &Testbed) -> Result<crate::testbed::StaticMap, SimError> {
+    use std::collections::HashMap;
+    use std::sync::{Mutex, OnceLock};
+    type Cache = Mutex<HashMap<String, Result<crate::testbed::StaticMap, String>>>;
+    static CACHE: OnceLock<Cache> = OnceLock::new();
+    let key = tb.to_toml();
+    let mut cache = CACHE
+        .get_or_init(Default::default)
+        .lock()
+        .unwrap_or_else(|e| e.into_inner());
+    let entry = cache.entry(key).or_insert_with(|| {
+        identify_testbed(tb, SweepSpec::default(), 0)
+            .map(|id| crate::testbed::StaticMap {
+                fc: id.fit.fc,
+                fs: id.fit.fs.max(id.fit.fc),
+                vs: id.fit.vs,
+                sigma2: id.fit.sigma2.max(0.0),
+            })
+            .map_err(|e| e.to_string())
+    });
+    entry
+        .clone()
+        .map_err(|reason| SimError::invalid("identification", reason))
 }

@@ -115,7 +115,7 @@ fn identify(
             (
                 id.velocity,
                 id.torque,
-                Some(tb.identified()),
+                Some(tb.lumped_static_map()),
                 Some(id.presliding),
                 "testbed".into(),
             )

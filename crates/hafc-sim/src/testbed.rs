@@ -34,7 +34,7 @@
 //!   0.8 rad/s, 8 rad/s^2, 150 rad/s^3, 5000 rad/s^4 (load side).
 //! - **Compensator**: gains chosen for this plant (velocity loop well below the
 //!   19 Hz resonance) and the observer initialised at half the identified
-//!   values, as in the paper (see [`Testbed::identified`]).
+//!   values, as in the paper (see [`Testbed::compensator`]).
 
 use crate::error::SimError;
 use crate::plant::{LuGre, PlantParams};
@@ -484,8 +484,11 @@ impl Testbed {
         non_negative("task.dwell", t.dwell)?;
         non_negative("estimator.offset_walk", self.estimator.offset_walk)?;
         non_negative("estimator.sliding_speed", self.estimator.sliding_speed)?;
+        // the configuration alone: checked with the exact lumped map (the
+        // identification is an experiment, run when a compensator is built)
         for scheme in Scheme::ALL {
-            self.compensator(scheme)?.try_build()?;
+            self.compensator_from(scheme, &self.lumped_static_map())?
+                .try_build()?;
         }
         self.estimator_config()?.try_build(self.timing.dt)?;
         self.task()?;
@@ -535,16 +538,13 @@ impl Testbed {
         Ok(Task::try_new(0.0, t.distance, &lim, t.dwell)?)
     }
 
-    /// The static identification that initialises the observers.
-    ///
-    /// Until an identification from experiments is available, this is the
-    /// plant's exact lumped static map referred to the motor side, what a
-    /// noise-free velocity sweep (31) would find: `Fc` and `Fs` are the sums
+    /// The plant's exact lumped static map referred to the motor side, the
+    /// truth an identification is compared with: `Fc` and `Fs` are the sums
     /// of the three frictions' levels (the load's divided by `N`), `sigma2` the
     /// sum of the viscous coefficients (the load's divided by `N^2`), and `vs`
     /// the mean of the motor-referred Stribeck velocities weighted by each
     /// friction's Stribeck drop `Fs - Fc`.
-    pub fn identified(&self) -> StaticMap {
+    pub fn lumped_static_map(&self) -> StaticMap {
         let n = self.drive.n;
         let f = &self.friction;
         let parts = [
@@ -571,13 +571,26 @@ impl Testbed {
         m
     }
 
-    /// The compensator for `scheme`: the controller gains, the compensator's
-    /// friction model `g(v)` from the identified static map, and the observer
-    /// initialised at half the identified values (`sigma0 = beta / 2`,
-    /// `sigma2 / 2`, `sigma1 = 0`, which the encoder cannot identify). FF-C
-    /// uses the identified Coulomb level.
+    /// The compensator for `scheme`, initialised as the paper does from the
+    /// friction identification on this testbed
+    /// ([`crate::identify::identified_map`]: the velocity sweep and fit of
+    /// (31), run once per testbed and cached).
     pub fn compensator(&self, scheme: Scheme) -> Result<CompensatorConfig<f64>, SimError> {
-        let id = self.identified();
+        self.compensator_from(scheme, &crate::identify::identified_map(self)?)
+    }
+
+    /// The compensator for `scheme` from the static map `id`: the controller
+    /// gains, the compensator's friction model `g(v)` from `id`, and the
+    /// observer initialised at half of it (`sigma0 = beta / 2`, `sigma2 / 2`,
+    /// `sigma1 = 0`: a coarse motor encoder resolves neither the pre-sliding
+    /// stiffness nor the bristle damping, so `sigma0` takes the nominal
+    /// `beta`). FF-C uses the identified Coulomb level.
+    pub fn compensator_from(
+        &self,
+        scheme: Scheme,
+        id: &StaticMap,
+    ) -> Result<CompensatorConfig<f64>, SimError> {
+        let id = *id;
         let d = &self.drive;
         let o = &self.observer;
         let c = &self.controller;

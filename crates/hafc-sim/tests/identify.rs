@@ -81,7 +81,7 @@ fn sweep_on_an_exact_plant() {
 #[test]
 fn default_testbed_identification() {
     let tb = Testbed::default();
-    let truth = tb.identified();
+    let truth = tb.lumped_static_map();
     let id = identify_testbed(&tb, SweepSpec::default(), 1).unwrap();
     let f = id.fit;
     println!(
@@ -201,10 +201,10 @@ fn presliding_stiffness_with_a_fine_encoder() {
     let mut tb = Testbed::default();
     let truth = tb.friction.motor.sigma0 + tb.friction.gear.sigma0;
     tb.sensors.encoder_counts = 1 << 24;
-    let p = presliding(&tb, tb.identified().fs, 1).unwrap();
+    let p = presliding(&tb, tb.lumped_static_map().fs, 1).unwrap();
     let s = p.sigma0.expect("resolved");
     println!("fine encoder: sigma0 {s:.1} (initial slope {truth})");
     assert!((s - truth).abs() < 0.2 * truth);
-    let coarse = presliding(&Testbed::default(), tb.identified().fs, 1).unwrap();
+    let coarse = presliding(&Testbed::default(), tb.lumped_static_map().fs, 1).unwrap();
     assert!(coarse.sigma0.is_none() && coarse.sigma0_lower_bound < truth);
 }

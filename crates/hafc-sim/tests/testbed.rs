@@ -199,7 +199,7 @@ fn integration_converges() {
 fn theorem1_on_the_two_mass_plant() {
     let mut tb = Testbed::default();
     let beta = tb.observer.beta;
-    let id = tb.identified();
+    let id = tb.lumped_static_map();
     let sigma = Sigma {
         sigma0: beta,
         sigma1: 0.01,

@@ -48,8 +48,8 @@ enum Command {
         /// Output directory for identification.json and identification.svg.
         #[arg(long, default_value = "hafc-out")]
         out: PathBuf,
-        /// Sensor noise seed.
-        #[arg(long, default_value_t = 1)]
+        /// Sensor noise seed (0: the identification `reproduce` starts from).
+        #[arg(long, default_value_t = 0)]
         seed: u64,
     },
     /// Prints the complete default testbed as TOML.

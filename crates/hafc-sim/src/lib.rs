@@ -3,9 +3,10 @@
 //! The two-mass plant (1)-(2) with three dynamic frictions ([`plant`]),
 //! seeded sensors ([`sensors`]), the paper's repeated-task experiment for
 //! each compensation scheme ([`experiment`]), the five-scheme reproduction
-//! with its table, logs and figures ([`reproduce`]), and the testbed
-//! configuration ([`testbed`]) that every one of them reads. The `hafc`
-//! command line drives it all.
+//! with its table, logs and figures ([`reproduce`]), the friction
+//! identification that initialises the observers ([`identify`]), and the
+//! testbed configuration ([`testbed`]) that every one of them reads. The
+//! `hafc` command line drives it all.
 
 pub mod error;
 pub mod experiment;

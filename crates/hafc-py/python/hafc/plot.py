@@ -21,14 +21,18 @@ def _signals(result: Mapping[str, Any]) -> Mapping[str, np.ndarray]:
     return result["signals"] if "signals" in result else result
 
 
+def _one_execution(s: Mapping[str, np.ndarray], execution: Optional[int]) -> Any:
+    """The samples of one execution (default: the last) and their time in it."""
+    ex = s["execution"]
+    sel = ex == (int(ex.max()) if execution is None else execution)
+    return sel, s["t"][sel] - s["t"][sel][0]
+
+
 def errors(result: Mapping[str, Any], execution: Optional[int] = None, ax: Any = None) -> Any:
     """Load and motor position errors of one execution (default: the last)."""
     plt = _plt()
     s = _signals(result)
-    ex = s["execution"]
-    k = int(ex.max()) if execution is None else execution
-    sel = ex == k
-    t = s["t"][sel] - s["t"][sel][0]
+    sel, t = _one_execution(s, execution)
     if ax is None:
         _, ax = plt.subplots(2, 1, sharex=True)
     ax[0].plot(t, s["sensors.encoder_l"][sel] - s["reference.th_ld"][sel, 0])
@@ -43,10 +47,7 @@ def friction(result: Mapping[str, Any], execution: Optional[int] = None, ax: Any
     """True motor-referred friction and its estimate over one execution."""
     plt = _plt()
     s = _signals(result)
-    ex = s["execution"]
-    k = int(ex.max()) if execution is None else execution
-    sel = ex == k
-    t = s["t"][sel] - s["t"][sel][0]
+    sel, t = _one_execution(s, execution)
     if ax is None:
         _, ax = plt.subplots()
     ax.plot(t, s["plant.friction_total"][sel], label="F (true)")

@@ -118,6 +118,13 @@ fn bad(reason: impl Into<String>) -> SimError {
 
 /// Fits (31) to `(v, u)` points from both directions.
 pub fn fit_static_map(v: &[f64], u: &[f64]) -> Result<StaticFit, SimError> {
+    let (lo, hi) = check_points(v, u)?;
+    fit_checked(v, u, lo, hi)
+}
+
+/// The refusals of data that cannot identify (31); returns the slowest and
+/// fastest non-zero speeds.
+fn check_points(v: &[f64], u: &[f64]) -> Result<(f64, f64), SimError> {
     if v.len() != u.len() {
         return Err(bad(format!(
             "{} velocities but {} torques",
@@ -141,15 +148,23 @@ pub fn fit_static_map(v: &[f64], u: &[f64]) -> Result<StaticFit, SimError> {
             "one direction only ({pos} positive, {neg} negative velocities): the fit needs both"
         )));
     }
-    let speeds: Vec<f64> = v.iter().filter(|x| **x != 0.0).map(|x| x.abs()).collect();
-    let (lo, hi) = speeds
+    let (lo, hi) = v
         .iter()
-        .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+        .filter(|x| **x != 0.0)
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &x| {
+            (a.min(x.abs()), b.max(x.abs()))
+        });
     if lo > 0.1 * hi {
         return Err(bad(format!(
             "no points near the Stribeck velocity: the slowest speed {lo:.3e} rad/s is above a tenth of the fastest {hi:.3e} rad/s"
         )));
     }
+    Ok((lo, hi))
+}
+
+/// The fit itself, on data that passed [`check_points`].
+fn fit_checked(v: &[f64], u: &[f64], lo: f64, hi: f64) -> Result<StaticFit, SimError> {
+    let speeds: Vec<f64> = v.iter().filter(|x| **x != 0.0).map(|x| x.abs()).collect();
     let (vv, uu): (Vec<f64>, Vec<f64>) = v
         .iter()
         .zip(u)
@@ -237,7 +252,7 @@ pub fn fit_static_map(v: &[f64], u: &[f64]) -> Result<StaticFit, SimError> {
 /// Fits each direction on its own (the negative one on `(-v, -u)`), using
 /// both directions only for the checks on the data.
 pub fn fit_asymmetric(v: &[f64], u: &[f64]) -> Result<(StaticFit, StaticFit), SimError> {
-    fit_static_map(v, u)?;
+    check_points(v, u)?;
     let side = |sign: f64| -> Result<StaticFit, SimError> {
         // mirror the side to both directions so the symmetric model applies
         let (mut vv, mut uu) = (Vec::new(), Vec::new());

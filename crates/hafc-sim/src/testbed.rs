@@ -399,10 +399,6 @@ impl Testbed {
     /// Parses TOML over the default: keys present override, unknown keys are
     /// an error, and the result is validated.
     pub fn from_toml(text: &str) -> Result<Self, SimError> {
-        let toml_err = |message: String| SimError::Toml {
-            path: "<testbed>".into(),
-            message,
-        };
         let user: toml::Value = toml::from_str(text).map_err(|e| toml_err(e.to_string()))?;
         Testbed::default().overridden(user)
     }
@@ -411,10 +407,6 @@ impl Testbed {
     /// subset of the sections) replaced, validated. Unknown keys and values of
     /// the wrong type are [`SimError::Toml`] errors naming the key.
     pub fn overridden(&self, user: toml::Value) -> Result<Self, SimError> {
-        let toml_err = |message: String| SimError::Toml {
-            path: "<testbed>".into(),
-            message,
-        };
         let mut base = toml::Value::try_from(self).map_err(|e| toml_err(e.to_string()))?;
         merge(&mut base, user, "").map_err(toml_err)?;
         let tb: Testbed = base
@@ -666,6 +658,15 @@ impl Testbed {
             initial_std: [1e-3, 1e-2, (s.gyro_bias.abs() * 2.0).max(1e-3), 1e-3],
             gain: Gain::Full,
         })
+    }
+}
+
+/// A TOML error of text that did not come from a file (`from_file` puts the
+/// file's name in its place).
+fn toml_err(message: String) -> SimError {
+    SimError::Toml {
+        path: "<testbed>".into(),
+        message,
     }
 }
 

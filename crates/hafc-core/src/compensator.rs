@@ -327,6 +327,21 @@ impl<T: Real> Compensator<T> {
         &self.reference
     }
 
+    /// The feedback law (11) in use.
+    pub fn controller(&self) -> &Controller<T> {
+        &self.controller
+    }
+
+    /// The load-side compensation (28)-(29) in use.
+    pub fn load_compensation(&self) -> &LoadCompensation<T> {
+        &self.load
+    }
+
+    /// The supervisor in use.
+    pub fn supervisor(&self) -> &Supervisor<T> {
+        &self.supervisor
+    }
+
     /// The state at start-up: at rest, `Khat(0)` from the configuration,
     /// supervisor in `q0`.
     pub fn state(&self) -> CompensatorState<T> {
@@ -369,7 +384,7 @@ impl<T: Real> Compensator<T> {
         let r = &input.reference;
         let m = self.reference.step(&mut next.reference, r);
         let e = input.theta_m - m.theta;
-        let span = self.dt * T::of(f64::from(st.skipped) + 1.0);
+        let span = self.dt * T::of_u32(st.skipped.saturating_add(1));
         let (e_dot, v) = match (omega_m, st.last) {
             (Some(w), _) => (w - m.velocity, w),
             (None, Some((e0, th0))) => ((e - e0) / span, (input.theta_m - th0) / span),
@@ -520,12 +535,13 @@ impl<T: Real> Drive<T> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::lugre::Sigma;
     use proptest::prelude::*;
 
-    fn config<T: Real>(scheme: Scheme) -> CompensatorConfig<T> {
+    /// A paper-like configuration for the unit tests.
+    pub(crate) fn config<T: Real>(scheme: Scheme) -> CompensatorConfig<T> {
         CompensatorConfig {
             dt: T::of(1e-3),
             scheme,

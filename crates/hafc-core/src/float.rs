@@ -16,6 +16,12 @@ pub trait Real: RealField + Copy + core::fmt::Debug + Default + 'static {
     fn of(x: f64) -> Self;
     /// Converts `self` to `f64` (exact for both implementations).
     fn to_f64(self) -> f64;
+    /// Converts a small integer (a count or a sign) to `Self`: a single
+    /// conversion instruction on an FPU, where going through `f64` would call
+    /// the soft-float library. Exact for `|n| <= 2^24` in `f32`.
+    fn of_i32(n: i32) -> Self;
+    /// Converts a count to `Self` (rounding above `2^24` in `f32`).
+    fn of_u32(n: u32) -> Self;
     /// `true` if the value is neither infinite nor NaN.
     #[inline]
     fn finite(self) -> bool {
@@ -36,6 +42,14 @@ pub trait Real: RealField + Copy + core::fmt::Debug + Default + 'static {
 
 impl Real for f32 {
     #[inline]
+    fn of_i32(n: i32) -> Self {
+        n as f32
+    }
+    #[inline]
+    fn of_u32(n: u32) -> Self {
+        n as f32
+    }
+    #[inline]
     fn of(x: f64) -> Self {
         x as f32
     }
@@ -50,6 +64,14 @@ impl Real for f32 {
 }
 
 impl Real for f64 {
+    #[inline]
+    fn of_i32(n: i32) -> Self {
+        n as f64
+    }
+    #[inline]
+    fn of_u32(n: u32) -> Self {
+        n as f64
+    }
     #[inline]
     fn of(x: f64) -> Self {
         x

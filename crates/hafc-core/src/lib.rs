@@ -5,6 +5,7 @@
 #[cfg(test)]
 extern crate std;
 
+pub mod axis;
 pub mod compensator;
 pub mod controller;
 mod error;
@@ -18,6 +19,7 @@ pub mod reference;
 pub mod supervisor;
 pub mod trajectory;
 
+pub use axis::{Axis, AxisConfig, AxisOutput, AxisState, Sensors};
 pub use compensator::{
     Compensator, CompensatorConfig, CompensatorState, Drive, Flags, Input, LoadAcceleration,
     Output, Scheme,
@@ -25,3 +27,4 @@ pub use compensator::{
 pub use error::Error;
 pub use float::Real;
 pub use nalgebra;
+pub use trajectory::TaskConfig;

@@ -235,7 +235,7 @@ impl<T: Real> Profile<T> {
             }
             starts[k] = x;
             let h = durations[seg];
-            x = advance(x, T::of(f64::from(sign)) * snap, h);
+            x = advance(x, T::of_i32(i32::from(sign)) * snap, h);
             t += h;
             ends[k] = t;
         }
@@ -301,7 +301,7 @@ impl<T: Real> Profile<T> {
             k += 1;
         }
         let t0 = if k == 0 { T::zero() } else { self.ends[k - 1] };
-        let s = T::of(f64::from(PATTERN[k].1)) * self.snap;
+        let s = T::of_i32(i32::from(PATTERN[k].1)) * self.snap;
         // Clamped to the segment's own duration: in f32 the accumulated
         // boundary times carry rounding that, times a large snap, would push
         // the jerk past its limit in a very short segment.
@@ -341,6 +341,26 @@ fn advance<T: Real>(x: [T; 4], s: T, h: T) -> [T; 4] {
         x[2] + x[3] * h + s * h2,
         x[3] + s * h,
     ]
+}
+
+/// Parameters of a [`Task`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TaskConfig<T> {
+    /// Start (and end) of each execution, rad.
+    pub start: T,
+    /// Target of the forward move, rad.
+    pub target: T,
+    /// Limits of both moves.
+    pub limits: Limits<T>,
+    /// Dwell at each end, s, `>= 0`.
+    pub dwell: T,
+}
+
+impl<T: Real> TaskConfig<T> {
+    /// [`Task::try_new`] on these parameters.
+    pub fn try_build(&self) -> Result<Task<T>, Error> {
+        Task::try_new(self.start, self.target, &self.limits, self.dwell)
+    }
 }
 
 /// The experiments' repeated task: forward move, dwell, move back, dwell.

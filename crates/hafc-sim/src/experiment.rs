@@ -7,9 +7,8 @@ use crate::error::SimError;
 use crate::plant::PlantState;
 use crate::sensors::SensorModel;
 use crate::testbed::Testbed;
-use hafc_core::estimator::{AccelerometerPair, EstimatorInput};
 use hafc_core::supervisor::Mode;
-use hafc_core::{Input, Scheme};
+use hafc_core::{Scheme, Sensors};
 use serde::Serialize;
 
 /// The four norms of one execution (30), rad.
@@ -458,18 +457,14 @@ pub fn run_scheme(
 ) -> Result<SchemeRun, SimError> {
     let dt = tb.timing.dt;
     let plant = tb.plant();
-    let task = tb.task()?;
-    let comp = tb.compensator(scheme)?.try_build()?;
-    let est = tb.estimator_config()?.try_build(dt)?;
-    let pair = AccelerometerPair::try_new(tb.sensors.accel_radius)?;
+    let axis = tb.axis(scheme)?.try_build()?;
+    let comp = axis.compensator();
     let mut sensors = SensorModel::new(tb, opts.seed);
     let mut x = PlantState::default();
-    let mut cs = comp.state();
-    let mut es = est.state(0.0);
-    let per = (task.period() / dt).round() as usize;
+    let mut st = axis.state(0.0);
+    let per = axis.samples_per_execution() as usize;
     let mut u_applied = 0.0;
     let mut u_prev = 0.0;
-    let mut omega_hat = 0.0f64;
 
     let mut run = SchemeRun {
         scheme,
@@ -484,47 +479,24 @@ pub fn run_scheme(
         if last {
             run.last = Traces::default();
         }
+        let mut end = None;
         for i in 0..per {
-            let t_local = i as f64 * dt;
             let t = (ex as usize * per + i) as f64 * dt;
-            let r = task.sample(t_local);
             let forces = plant.forces(&x, u_applied);
             let reading = sensors.read(&x, &forces);
-            let decoded = pair.decode(reading.accel_plus, reading.accel_minus);
-            let e_out = est.step(
-                &mut es,
-                &EstimatorInput {
+            let a = axis.step(
+                &mut st,
+                &Sensors {
                     theta_m: reading.theta_m,
                     gyro: reading.gyro,
-                    angular_acceleration: decoded.angular_acceleration,
-                    // While the load slides its friction opposes its motion;
-                    // nearly stopped, stiction holds an unknown deflection
-                    // (s = 0). The load's motion is the estimate's, from the
-                    // previous sample (the reference stops later than the load).
-                    friction_direction: if omega_hat.abs() > tb.estimator.sliding_speed {
-                        omega_hat.signum()
-                    } else {
-                        0.0
-                    },
-                    gravity_angle: tb.sensors.gravity_in_plane.then_some(decoded.gravity_angle),
+                    accel_plus: reading.accel_plus,
+                    accel_minus: reading.accel_minus,
+                    theta_l: tb.estimator.oracle.then_some(x.theta_l),
                 },
             );
-            omega_hat = e_out.omega_l;
-            let thhat_l = if tb.estimator.oracle {
-                x.theta_l
-            } else {
-                e_out.theta_l
-            };
-            let out = comp.step(
-                &mut cs,
-                &Input {
-                    theta_m: reading.theta_m,
-                    omega_m: None,
-                    reference: r,
-                    load_acceleration: Some(decoded.angular_acceleration),
-                    theta_l_hat: Some(thhat_l),
-                },
-            );
+            end = a.end.or(end);
+            let (r, e_out, out, thhat_l) = (a.reference, a.estimate, a.compensator, a.theta_l_hat);
+            let t_local = i as f64 * dt;
             let u_cmd = out.u;
             u_applied = if tb.drive.delay { u_prev } else { u_cmd };
             u_prev = u_cmd;
@@ -597,7 +569,8 @@ pub fn run_scheme(
             })?;
             plant.advance(&mut x, u_applied, dt, tb.timing.substeps);
         }
-        let k = comp.end_execution(&mut cs);
+        let k = end.expect("the axis ends an execution every samples_per_execution samples");
+        let cs = &st.compensator;
         let k_hat = match scheme {
             Scheme::FbA => cs.feedback.k_hat,
             Scheme::FfA | Scheme::Hybrid => cs.feedforward.k_hat,

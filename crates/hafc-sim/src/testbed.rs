@@ -45,8 +45,8 @@ use hafc_core::lugre::{LuGreConfig, Sigma};
 use hafc_core::observer::ObserverConfig;
 use hafc_core::reference::ReferenceConfig;
 use hafc_core::supervisor::SupervisorConfig;
-use hafc_core::trajectory::{Limits, Task};
-use hafc_core::{CompensatorConfig, LoadAcceleration, Scheme};
+use hafc_core::trajectory::{Limits, Task, TaskConfig};
+use hafc_core::{AxisConfig, CompensatorConfig, LoadAcceleration, Scheme};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -518,16 +518,25 @@ impl Testbed {
         (w_a / tau, w_r / tau)
     }
 
+    /// The task's parameters.
+    pub fn task_config(&self) -> TaskConfig<f64> {
+        let t = &self.task;
+        TaskConfig {
+            start: 0.0,
+            target: t.distance,
+            limits: Limits {
+                velocity: t.velocity,
+                acceleration: t.acceleration,
+                jerk: t.jerk,
+                snap: t.snap,
+            },
+            dwell: t.dwell,
+        }
+    }
+
     /// The task.
     pub fn task(&self) -> Result<Task<f64>, SimError> {
-        let t = &self.task;
-        let lim = Limits {
-            velocity: t.velocity,
-            acceleration: t.acceleration,
-            jerk: t.jerk,
-            snap: t.snap,
-        };
-        Ok(Task::try_new(0.0, t.distance, &lim, t.dwell)?)
+        Ok(self.task_config().try_build()?)
     }
 
     /// The plant's exact lumped static map referred to the motor side, the
@@ -634,6 +643,20 @@ impl Testbed {
                 delta: self.hybrid.delta,
             },
             load_acceleration: LoadAcceleration::Desired,
+        })
+    }
+
+    /// The whole controller of one joint for `scheme`: [`Self::compensator`],
+    /// [`Self::estimator_config`] and [`Self::task`] with the sensors'
+    /// geometry.
+    pub fn axis(&self, scheme: Scheme) -> Result<AxisConfig<f64>, SimError> {
+        Ok(AxisConfig {
+            compensator: self.compensator(scheme)?,
+            estimator: self.estimator_config()?,
+            task: self.task_config(),
+            accel_radius: self.sensors.accel_radius,
+            sliding_speed: self.estimator.sliding_speed,
+            gravity_in_plane: self.sensors.gravity_in_plane,
         })
     }
 

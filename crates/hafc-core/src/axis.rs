@@ -1,0 +1,377 @@
+//! One joint's controller, sample by sample: the repeated task's reference
+//! ([`crate::trajectory`]), the load estimator ([`crate::estimator`]) and the
+//! compensator ([`crate::compensator`]), wired as a drive runs them.
+//!
+//! # One sample
+//! 1. The task's reference `th_ld` at `t = i dt` within the execution.
+//! 2. The accelerometer pair is decoded into `th_l''` (and, where the motion
+//!    plane contains gravity, the absolute load angle).
+//! 3. The estimator updates `thhat_l`. Its friction direction `s` is the sign
+//!    of the previous sample's load-rate estimate while that exceeds
+//!    [`AxisConfig::sliding_speed`] in magnitude, and `0` below it, where
+//!    stiction holds an unknown deflection.
+//! 4. The compensator runs on `th_m`, the reference, the decoded `th_l''` and
+//!    `thhat_l` (or a load angle supplied in [`Sensors::theta_l`]).
+//! 5. After the last sample of an execution, the supervisor's decision
+//!    ([`Compensator::end_execution`]) is taken and reported, and the next
+//!    sample starts the next execution.
+//!
+//! Non-finite sensor values are handled by the blocks themselves: the
+//! estimator skips the affected update and the compensator ignores or rejects
+//! the sample as its documentation says.
+
+use crate::compensator::{Compensator, CompensatorConfig, CompensatorState, Input, Output};
+use crate::error::{check, Error};
+use crate::estimator::{
+    AccelerometerPair, Estimator, EstimatorConfig, EstimatorInput, EstimatorOutput, EstimatorState,
+    PairReading,
+};
+use crate::reference::LoadReference;
+use crate::supervisor::Transition;
+use crate::trajectory::{Task, TaskConfig};
+use crate::Real;
+
+/// Everything one joint's controller needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxisConfig<T> {
+    /// The compensator; its sample time is the axis's.
+    pub compensator: CompensatorConfig<T>,
+    /// The load estimator.
+    pub estimator: EstimatorConfig<T>,
+    /// The repeated task.
+    pub task: TaskConfig<T>,
+    /// Distance of the accelerometers from the axis, m, positive.
+    pub accel_radius: T,
+    /// Load-rate estimate, rad/s (`>= 0`), above which the load is taken to
+    /// slide (friction direction known).
+    pub sliding_speed: T,
+    /// The motion plane contains gravity: the accelerometers' half-sum gives
+    /// the absolute load angle to the estimator.
+    pub gravity_in_plane: bool,
+}
+
+/// Validated axis: the built blocks and the task's length in samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Axis<T> {
+    compensator: Compensator<T>,
+    estimator: Estimator<T>,
+    pair: AccelerometerPair<T>,
+    task: Task<T>,
+    sliding_speed: T,
+    gravity_in_plane: bool,
+    samples: u32,
+}
+
+/// State of an axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxisState<T> {
+    /// Compensator.
+    pub compensator: CompensatorState<T>,
+    /// Load estimator.
+    pub estimator: EstimatorState<T>,
+    /// Load-rate estimate of the last sample, rad/s.
+    pub omega_l_hat: T,
+    /// Index of the next sample within the execution.
+    pub sample: u32,
+}
+
+/// Measurements of one sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sensors<T> {
+    /// Motor encoder angle `th_m`, rad (motor side).
+    pub theta_m: T,
+    /// Load gyroscope rate, rad/s.
+    pub gyro: T,
+    /// Specific force `[x, y]` of the accelerometer at `+r`, m/s^2.
+    pub accel_plus: [T; 2],
+    /// Specific force `[x, y]` of the accelerometer at `-r`, m/s^2.
+    pub accel_minus: [T; 2],
+    /// A load angle measured directly (a load encoder, or a simulation's
+    /// true angle), rad: replaces the estimate in (29) when present.
+    pub theta_l: Option<T>,
+}
+
+/// Every result of one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxisOutput<T> {
+    /// The task's reference at this sample.
+    pub reference: LoadReference<T>,
+    /// The decoded accelerometer pair.
+    pub accel: PairReading<T>,
+    /// The load estimator's results.
+    pub estimate: EstimatorOutput<T>,
+    /// The load angle given to the compensator, rad.
+    pub theta_l_hat: T,
+    /// The compensator's results; `compensator.u` is the torque command.
+    pub compensator: Output<T>,
+    /// The supervisor's decision, after the last sample of an execution.
+    pub end: Option<Transition<T>>,
+}
+
+impl<T: Real> AxisConfig<T> {
+    /// Validates and builds every block at the compensator's sample time.
+    ///
+    /// # Errors
+    /// The first block's [`Error`]; `"task.period < dt"` or
+    /// `"task.period / dt > u32::MAX"` when the task is not a usable number
+    /// of samples.
+    pub fn try_build(&self) -> Result<Axis<T>, Error> {
+        let compensator = self.compensator.try_build()?;
+        let task = self.task.try_build()?;
+        let dt = compensator.dt();
+        if task.period() < dt {
+            return Err(Error::OutOfRange("task.period < dt"));
+        }
+        let per = (task.period() / dt).round();
+        if per.to_f64() > f64::from(u32::MAX) {
+            return Err(Error::OutOfRange("task.period / dt > u32::MAX"));
+        }
+        Ok(Axis {
+            compensator,
+            estimator: self.estimator.try_build(dt)?,
+            pair: AccelerometerPair::try_new(self.accel_radius)?,
+            task,
+            sliding_speed: check::non_negative(self.sliding_speed, "axis.sliding_speed")?,
+            gravity_in_plane: self.gravity_in_plane,
+            samples: per.to_f64() as u32,
+        })
+    }
+}
+
+impl<T: Real> Axis<T> {
+    /// Samples in one execution of the task: `round(period / dt)`.
+    pub fn samples_per_execution(&self) -> u32 {
+        self.samples
+    }
+
+    /// The compensator.
+    pub fn compensator(&self) -> &Compensator<T> {
+        &self.compensator
+    }
+
+    /// The load estimator.
+    pub fn estimator(&self) -> &Estimator<T> {
+        &self.estimator
+    }
+
+    /// The task.
+    pub fn task(&self) -> &Task<T> {
+        &self.task
+    }
+
+    /// The state at start-up, at rest with the motor encoder at `theta_m`:
+    /// the first execution's first sample comes next.
+    pub fn state(&self, theta_m: T) -> AxisState<T> {
+        AxisState {
+            compensator: self.compensator.state(),
+            estimator: self.estimator.state(theta_m),
+            omega_l_hat: T::zero(),
+            sample: 0,
+        }
+    }
+
+    /// Step 1: the task's reference at sample `sample` of an execution.
+    #[inline]
+    pub fn reference(&self, sample: u32) -> LoadReference<T> {
+        self.task.sample(T::of_u32(sample) * self.compensator.dt())
+    }
+
+    /// Steps 2 and 3 up to the filter: the decoded accelerometer pair and
+    /// the estimator's input, given the previous sample's load-rate estimate.
+    #[inline]
+    pub fn estimator_input(
+        &self,
+        omega_l_hat: T,
+        sensors: &Sensors<T>,
+    ) -> (PairReading<T>, EstimatorInput<T>) {
+        let accel = self.pair.decode(sensors.accel_plus, sensors.accel_minus);
+        let friction_direction = if omega_l_hat.abs() > self.sliding_speed {
+            omega_l_hat.sgn()
+        } else {
+            T::zero()
+        };
+        let input = EstimatorInput {
+            theta_m: sensors.theta_m,
+            gyro: sensors.gyro,
+            angular_acceleration: accel.angular_acceleration,
+            friction_direction,
+            gravity_angle: self.gravity_in_plane.then_some(accel.gravity_angle),
+        };
+        (accel, input)
+    }
+
+    /// One sample; see the [module documentation](self).
+    pub fn step(&self, st: &mut AxisState<T>, sensors: &Sensors<T>) -> AxisOutput<T> {
+        let reference = self.reference(st.sample);
+        let (accel, input) = self.estimator_input(st.omega_l_hat, sensors);
+        let estimate = self.estimator.step(&mut st.estimator, &input);
+        st.omega_l_hat = estimate.omega_l;
+        let theta_l_hat = sensors.theta_l.unwrap_or(estimate.theta_l);
+        let compensator = self.compensator.step(
+            &mut st.compensator,
+            &Input {
+                theta_m: sensors.theta_m,
+                omega_m: None,
+                reference,
+                load_acceleration: Some(accel.angular_acceleration),
+                theta_l_hat: Some(theta_l_hat),
+            },
+        );
+        st.sample += 1;
+        let end = if st.sample >= self.samples {
+            st.sample = 0;
+            Some(self.compensator.end_execution(&mut st.compensator))
+        } else {
+            None
+        };
+        AxisOutput {
+            reference,
+            accel,
+            estimate,
+            theta_l_hat,
+            compensator,
+            end,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::compensator::{tests::config as compensator, Scheme};
+    use crate::estimator::Gain;
+    use crate::trajectory::Limits;
+
+    fn config<T: Real>() -> AxisConfig<T> {
+        AxisConfig {
+            compensator: compensator(Scheme::Hybrid),
+            estimator: EstimatorConfig {
+                n: T::of(80.0),
+                k_j: T::of(6000.0),
+                j_l: T::of(1.27),
+                gyro_noise: T::of(8.7e-4),
+                gyro_bias_walk: T::of(1e-4),
+                accel_noise: T::of(8.7e-4),
+                encoder_resolution: T::of(3.1e-4),
+                offset_walk: T::of(1e-6),
+                gravity_angle_noise: T::of(4e-4),
+                initial_std: [T::of(1e-3), T::of(1e-2), T::of(1e-2), T::of(1e-3)],
+                gain: Gain::Full,
+            },
+            task: TaskConfig {
+                start: T::zero(),
+                target: T::of(0.05),
+                limits: Limits {
+                    velocity: T::of(0.5),
+                    acceleration: T::of(20.0),
+                    jerk: T::of(1e3),
+                    snap: T::of(1e5),
+                },
+                dwell: T::of(0.02),
+            },
+            accel_radius: T::of(0.2),
+            sliding_speed: T::of(0.05),
+            gravity_in_plane: true,
+        }
+    }
+
+    /// The load at rest at angle `th` (rad), as the sensors see it.
+    fn at_rest<T: Real>(th: f64) -> Sensors<T> {
+        let f = [T::of(9.81 * th.sin()), T::of(9.81 * th.cos())];
+        Sensors {
+            theta_m: T::of(80.0 * th),
+            accel_plus: f,
+            accel_minus: f,
+            ..Default::default()
+        }
+    }
+
+    fn executions_and_reference<T: Real>() {
+        let axis = config::<T>().try_build().unwrap();
+        let per = axis.samples_per_execution();
+        let want = (axis.task().period() / axis.compensator().dt())
+            .round()
+            .to_f64();
+        assert_eq!(f64::from(per), want);
+        let mut st = axis.state(T::zero());
+        let mut ends = 0;
+        for i in 0..3 * per {
+            let o = axis.step(&mut st, &at_rest(0.0));
+            let t = T::of_u32(i % per) * axis.compensator().dt();
+            assert_eq!(o.reference, axis.task().sample(t));
+            if let Some(tr) = o.end {
+                ends += 1;
+                assert_eq!((i + 1) % per, 0);
+                assert_eq!(tr.samples, per);
+            }
+        }
+        assert_eq!(ends, 3);
+        assert_eq!(st.sample, 0);
+    }
+
+    #[test]
+    fn an_execution_ends_every_period_and_the_reference_follows_the_task() {
+        executions_and_reference::<f32>();
+        executions_and_reference::<f64>();
+    }
+
+    #[test]
+    fn a_given_load_angle_replaces_the_estimate() {
+        let axis = config::<f64>().try_build().unwrap();
+        let mut st = axis.state(0.0);
+        let mut s = at_rest(0.0);
+        let o = axis.step(&mut st, &s);
+        assert_eq!(o.theta_l_hat, o.estimate.theta_l);
+        s.theta_l = Some(0.25);
+        assert_eq!(axis.step(&mut st, &s).theta_l_hat, 0.25);
+    }
+
+    #[test]
+    fn the_friction_direction_follows_the_estimated_load_rate() {
+        let axis = config::<f64>().try_build().unwrap();
+        let s = at_rest(0.0);
+        for (w, want) in [(0.2, 1.0), (-0.2, -1.0), (0.04, 0.0), (-0.05, 0.0)] {
+            assert_eq!(axis.estimator_input(w, &s).1.friction_direction, want);
+        }
+    }
+
+    #[test]
+    fn non_finite_sensors_never_enter_the_state() {
+        let axis = config::<f32>().try_build().unwrap();
+        let mut st = axis.state(0.0);
+        for _ in 0..20 {
+            axis.step(&mut st, &at_rest(0.01));
+        }
+        let mut bad = at_rest(0.01);
+        bad.gyro = f32::NAN;
+        bad.accel_plus[1] = f32::INFINITY;
+        let o = axis.step(&mut st, &bad);
+        assert!(o.estimate.skipped[1] && o.estimate.skipped[2]);
+        assert!(o.compensator.u.is_finite() && o.theta_l_hat.is_finite());
+        bad.theta_m = f32::NAN;
+        let o = axis.step(&mut st, &bad);
+        assert!(o.compensator.flags.rejected && o.compensator.u == 0.0);
+        let ok = |x: &f32| x.is_finite();
+        assert!(st.estimator.x.iter().all(ok) && st.estimator.p.iter().all(ok));
+    }
+
+    #[test]
+    fn bad_configurations_name_the_field() {
+        let mut c = config::<f64>();
+        c.sliding_speed = -1.0;
+        assert_eq!(c.try_build(), Err(Error::Negative("axis.sliding_speed")));
+        let mut c = config::<f64>();
+        c.accel_radius = 0.0;
+        assert_eq!(
+            c.try_build(),
+            Err(Error::NonPositive("accelerometers.radius"))
+        );
+        let mut c = config::<f64>();
+        c.task.target = 1e-12;
+        c.task.dwell = 0.0;
+        assert_eq!(c.try_build(), Err(Error::OutOfRange("task.period < dt")));
+        let mut c = config::<f64>();
+        c.task.dwell = f64::NAN;
+        assert_eq!(c.try_build(), Err(Error::NonFinite("trajectory.dwell")));
+    }
+}

@@ -291,18 +291,24 @@ fn valid<T: Real>(x: Option<T>, ignored: &mut bool) -> Option<T> {
 
 impl<T: Real> CompensatorState<T> {
     fn is_finite(&self) -> bool {
-        let v3 = |k: &Vector3<T>| k.iter().all(|x| x.finite());
-        v3(&self.feedback.k_hat)
-            && v3(&self.feedforward.k_hat)
-            && self.feedback.z0.finite()
-            && self.feedback.z1.finite()
-            && self.feedforward.z_d.finite()
-            && self.controller.integral.finite()
-            && self.reference.f.finite()
-            && self.reference.f_dot.finite()
-            && self.reference.input.finite()
-            && self.load.r_hat.finite()
-            && self.supervisor.sum_sq.finite()
+        let (b, f) = (&self.feedback.k_hat, &self.feedforward.k_hat);
+        crate::all_finite([
+            b[0],
+            b[1],
+            b[2],
+            f[0],
+            f[1],
+            f[2],
+            self.feedback.z0,
+            self.feedback.z1,
+            self.feedforward.z_d,
+            self.controller.integral,
+            self.reference.f,
+            self.reference.f_dot,
+            self.reference.input,
+            self.load.r_hat,
+            self.supervisor.sum_sq,
+        ])
     }
 }
 
@@ -436,7 +442,7 @@ impl<T: Real> Compensator<T> {
         next.skipped = 0;
         flags.saturated = c.saturated;
 
-        if !(next.is_finite() && c.u.finite() && u_ff.finite() && p.finite()) {
+        if !(next.is_finite() && crate::all_finite([c.u, u_ff, p])) {
             st.skipped = st.skipped.saturating_add(1);
             return Output::rejected(st, self.k_hat(st), flags);
         }

@@ -105,8 +105,18 @@ pub struct PairReading<T> {
     /// Angle of the gravity vector in the payload frame, `atan2(sx, sy)`,
     /// rad: the absolute load angle when the motion plane contains gravity.
     pub gravity_angle: T,
-    /// Magnitude of the half-sum, m/s^2 (`g` when the plane contains gravity).
-    pub gravity_magnitude: T,
+    /// The half-sum `[x, y]`, m/s^2: gravity in the payload frame when the
+    /// motion plane contains it.
+    pub gravity: [T; 2],
+}
+
+impl<T: Real> PairReading<T> {
+    /// Magnitude of the half-sum, m/s^2 (`g` when the plane contains
+    /// gravity); a square root, computed only when asked for.
+    pub fn gravity_magnitude(&self) -> T {
+        let [sx, sy] = self.gravity;
+        (sx * sx + sy * sy).sqrt()
+    }
 }
 
 impl<T: Real> AccelerometerPair<T> {
@@ -130,6 +140,7 @@ impl<T: Real> AccelerometerPair<T> {
     /// let m = pair.decode(f(r), f(-r));
     /// assert!((m.angular_acceleration - 5.0).abs() < 1e-12);
     /// assert!((m.gravity_angle - 0.3).abs() < 1e-12 && (m.rate_squared - 4.0).abs() < 1e-12);
+    /// assert!((m.gravity_magnitude() - 9.81).abs() < 1e-12);
     /// ```
     pub fn decode(&self, plus: [T; 2], minus: [T; 2]) -> PairReading<T> {
         let half = T::of(0.5);
@@ -139,7 +150,7 @@ impl<T: Real> AccelerometerPair<T> {
             angular_acceleration: (plus[1] - minus[1]) * self.inv_2r,
             rate_squared: -(plus[0] - minus[0]) * self.inv_2r,
             gravity_angle: sx.atan2(sy),
-            gravity_magnitude: (sx * sx + sy * sy).sqrt(),
+            gravity: [sx, sy],
         }
     }
 }
@@ -500,10 +511,15 @@ impl<T: Real> Estimator<T> {
                 skipped[3] = true;
             }
         }
-        if let Some(g) = &self.steady {
-            p = if s == T::zero() { g.rest.p } else { g.moving.p };
-        }
-        if x.iter().all(|v| v.finite()) && p.iter().all(|v| v.finite()) {
+        // steady-state covariances are finite by construction
+        let finite = match &self.steady {
+            Some(g) => {
+                p = if s == T::zero() { g.rest.p } else { g.moving.p };
+                crate::all_finite(x.iter().copied())
+            }
+            None => crate::all_finite(x.iter().chain(p.iter()).copied()),
+        };
+        if finite {
             st.x = x;
             st.p = p;
             st.accel = a;

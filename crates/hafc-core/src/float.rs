@@ -85,3 +85,29 @@ impl Real for f64 {
         self.is_finite()
     }
 }
+
+/// `true` if every value is finite, with one comparison: `x * 0` is `0`
+/// for a finite `x` and NaN otherwise, and a NaN survives the sum. Exact (no
+/// overflow for large finite values) and branch-free, where one test per
+/// value would cost a compare and a branch each on a small core.
+#[inline]
+pub(crate) fn all_finite<T: Real>(xs: impl IntoIterator<Item = T>) -> bool {
+    let zero = T::zero();
+    xs.into_iter().fold(zero, |acc, x| acc + x * zero) == zero
+}
+
+#[cfg(test)]
+mod tests {
+    use super::all_finite;
+
+    #[test]
+    fn all_finite_finds_any_nan_or_infinity() {
+        assert!(all_finite([0.0f32, -1.0, f32::MAX, f32::MIN_POSITIVE]));
+        assert!(all_finite([f64::MAX, f64::MAX]));
+        assert!(all_finite::<f64>([]));
+        for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            assert!(!all_finite([1.0, bad, 2.0]));
+        }
+        assert!(!all_finite([f64::INFINITY, f64::NEG_INFINITY]));
+    }
+}

@@ -12,6 +12,7 @@ mod error;
 pub mod estimator;
 pub mod feedforward;
 mod float;
+pub(crate) use float::all_finite;
 pub mod load_compensation;
 pub mod lugre;
 pub mod observer;

@@ -407,9 +407,14 @@ impl<T: Real> Task<T> {
     #[inline]
     pub fn sample(&self, t: T) -> LoadReference<T> {
         let p = self.period();
-        let mut t = t % p;
-        if t < T::zero() {
-            t += p;
+        let mut t = t;
+        // `%` is a software loop on an FPU without a remainder instruction:
+        // only for times outside the execution
+        if !(t >= T::zero() && t < p) {
+            t %= p;
+            if t < T::zero() {
+                t += p;
+            }
         }
         let half = p / T::of(2.0);
         if t < half {

@@ -1,0 +1,215 @@
+//! Replays the recorded sensor readings through the `f32` Hybrid axis and
+//! counts SysTick ticks per block; prints everything over semihosting.
+//!
+//! Output lines (parsed by `tests/firmware.rs` of the workspace root):
+//! - `calibration <instructions> <ticks>`: a straight run of `nop`s;
+//! - `probe <ticks> <calls>`: two back-to-back SysTick reads (subtracted);
+//! - `bytes <name> <n>`: sizes of the state and parameter structs;
+//! - `stack <bytes>`: the deepest stack use seen;
+//! - `block <run> <name> <calls> <ticks>`;
+//! - `out <run> <i> <u> <thhat_l> <f_hat>`, `f32` bit patterns in hex;
+//!
+//! A run is the estimator's gain (`full` or `steady`) and the supervisor's
+//! mode, held (`q0` or `q1`): `full-q0`, `full-q1`, `steady-q0`, `steady-q1`.
+//! - `end`.
+#![no_std]
+#![no_main]
+
+use core::fmt::Write;
+use core::hint::black_box;
+use cortex_m::peripheral::syst::SystClkSource;
+use cortex_m::peripheral::SYST;
+use cortex_m_rt::entry;
+use cortex_m_semihosting::{debug, hio};
+use hafc_core::estimator::Gain;
+use hafc_core::supervisor::Mode;
+use hafc_core::{Axis, AxisState, Input};
+use hafc_firmware::{axis_config, exit, paint_stack, samples, sensors, stack_used};
+use panic_semihosting as _;
+
+/// SysTick ticks counted down from `t0` to `t1` (24-bit counter).
+#[inline(always)]
+fn elapsed(t0: u32, t1: u32) -> u64 {
+    u64::from(t0.wrapping_sub(t1) & 0x00FF_FFFF)
+}
+
+/// Ticks spent in each timed block.
+#[derive(Default, Clone, Copy)]
+struct Acc {
+    ticks: u64,
+    calls: u32,
+}
+
+impl Acc {
+    /// Ticks of `f()`. The two `black_box` calls are compiler barriers for
+    /// memory: nothing `f` reads can be loaded before the first, nothing it
+    /// computes can be left for after the second, so the optimiser cannot
+    /// move the block's work outside the two SysTick reads.
+    #[inline(always)]
+    fn time<R>(&mut self, f: impl FnOnce() -> R) -> R {
+        let t0 = SYST::get_current();
+        black_box(());
+        let r = black_box(f());
+        let t1 = SYST::get_current();
+        self.ticks += elapsed(t0, t1);
+        self.calls += 1;
+        r
+    }
+}
+
+const BLOCKS: [&str; 12] = [
+    "step",
+    "compensator",
+    "accelerometers",
+    "trajectory",
+    "estimator",
+    "reference",
+    "observer",
+    "controller",
+    "load_compensation",
+    "supervisor",
+    "loop",
+    "step_torque",
+];
+
+fn run(axis: &Axis<f32>, gain: &str, mode: Mode, out: &mut hio::HostStream) {
+    let comp = axis.compensator();
+    let mut st: AxisState<f32> = axis.state(sensors(0).theta_m);
+    // the blocks again, each on its own copy of its state
+    let mut shadow = st;
+    let mut whole = st.compensator;
+    let mut acc = [Acc::default(); BLOCKS.len()];
+    let q1 = mode == Mode::Q1;
+    let tag = if q1 { "q1" } else { "q0" };
+    let tag = (gain, tag);
+    let mut omega_prev = 0.0f32;
+    for i in 0..samples() {
+        let s = sensors(i);
+        if q1 {
+            st.compensator.supervisor.mode = Mode::Q1;
+            whole.supervisor.mode = Mode::Q1;
+        }
+        let sample = st.sample;
+        // the whole step as a drive's interrupt runs it: the torque goes out
+        let before = st;
+        acc[11].time(|| axis.step(&mut st, &s).compensator.u);
+        st = before;
+        // again, keeping every output (for logging)
+        let o = acc[0].time(|| axis.step(&mut st, &s));
+        let c = &o.compensator;
+        let m = c.motor_reference;
+
+        acc[1].time(|| {
+            comp.step(
+                &mut whole,
+                &Input {
+                    theta_m: s.theta_m,
+                    omega_m: None,
+                    reference: o.reference,
+                    load_acceleration: Some(o.accel.angular_acceleration),
+                    theta_l_hat: Some(o.theta_l_hat),
+                },
+            )
+        });
+        let (_, input) = acc[2].time(|| axis.estimator_input(omega_prev, &s));
+        acc[3].time(|| axis.reference(sample));
+        acc[4].time(|| axis.estimator().step(&mut shadow.estimator, &input));
+        omega_prev = o.estimate.omega_l;
+        let r = comp.reference();
+        let sh = &mut shadow.compensator;
+        acc[5].time(|| {
+            let mm = r.step(&mut sh.reference, &o.reference);
+            r.hold_load_friction(&mut sh.reference, c.f_hat_l);
+            let ff = r.torque_feedforward(mm.acceleration, o.accel.angular_acceleration, c.f_hat);
+            (mm, ff)
+        });
+        acc[6].time(|| {
+            comp.observer()
+                .step_feedforward(&mut sh.feedforward, m.velocity, c.p, !q1)
+        });
+        acc[7].time(|| {
+            comp.controller()
+                .step(&mut sh.controller, c.e, c.e_dot, c.u_ff)
+        });
+        acc[8].time(|| {
+            comp.load_compensation().step(
+                &mut sh.load,
+                c.f_hat,
+                Some(o.theta_l_hat),
+                o.reference.theta,
+                q1,
+            )
+        });
+        acc[9].time(|| comp.supervisor().accumulate(&mut sh.supervisor, c.e));
+
+        acc[10].time(|| ());
+        let _ = writeln!(
+            out,
+            "out {}-{} {i} {:08x} {:08x} {:08x}",
+            tag.0,
+            tag.1,
+            c.u.to_bits(),
+            o.theta_l_hat.to_bits(),
+            c.f_hat.to_bits()
+        );
+    }
+    for (name, a) in BLOCKS.iter().zip(acc) {
+        let _ = writeln!(
+            out,
+            "block {}-{} {name} {} {}",
+            tag.0, tag.1, a.calls, a.ticks
+        );
+    }
+}
+
+#[entry]
+fn main() -> ! {
+    let bottom = paint_stack();
+    let mut out = match hio::hstdout() {
+        Ok(o) => o,
+        Err(()) => exit(debug::EXIT_FAILURE),
+    };
+    let Some(mut p) = cortex_m::Peripherals::take() else {
+        exit(debug::EXIT_FAILURE);
+    };
+    p.SYST.set_clock_source(SystClkSource::Core);
+    p.SYST.set_reload(0x00FF_FFFF);
+    p.SYST.clear_current();
+    p.SYST.enable_counter();
+
+    // 40,000 nops: the ticks-per-instruction factor
+    let t0 = SYST::get_current();
+    // SAFETY: `nop` has no effect.
+    unsafe { core::arch::asm!(".rept 40000", "nop", ".endr", options(nomem, nostack)) };
+    let t1 = SYST::get_current();
+    let _ = writeln!(out, "calibration 40000 {}", elapsed(t0, t1));
+    let mut probe = Acc::default();
+    for _ in 0..1000 {
+        probe.time(|| ());
+    }
+    let _ = writeln!(out, "probe {} {}", probe.ticks, probe.calls);
+
+    let _ = writeln!(out, "samples {}", samples());
+    let _ = writeln!(
+        out,
+        "bytes AxisState {}",
+        core::mem::size_of::<AxisState<f32>>()
+    );
+    let _ = writeln!(out, "bytes Axis {}", core::mem::size_of::<Axis<f32>>());
+    for (name, gain) in [("full", Gain::Full), ("steady", Gain::SteadyState)] {
+        let mut config = axis_config();
+        config.estimator.gain = gain;
+        let axis = match config.try_build() {
+            Ok(a) => a,
+            Err(e) => {
+                let _ = writeln!(out, "error {e}");
+                exit(debug::EXIT_FAILURE);
+            }
+        };
+        run(&axis, name, Mode::Q0, &mut out);
+        run(&axis, name, Mode::Q1, &mut out);
+    }
+    let _ = writeln!(out, "stack {}", stack_used(bottom));
+    let _ = writeln!(out, "end");
+    exit(debug::EXIT_SUCCESS)
+}

@@ -1,0 +1,123 @@
+//! hafc-core on a Cortex-M4F, measured under QEMU.
+//!
+//! The configuration is `src/config.rs`, the default testbed's Hybrid axis
+//! as a generic function, written by
+//! `cargo run -p hafc-sim --example firmware_replay -- DIR` (DIR/config.rs);
+//! the workspace test `tests/firmware.rs` checks that it still equals the
+//! testbed's. The input sequence is `$HAFC_REPLAY_DIR/inputs.bin` from the
+//! same command: the sensor readings of a closed-loop run on the testbed,
+//! six little-endian `f32` per sample (motor encoder angle, gyro,
+//! accelerometer `+r` `[x, y]`, accelerometer `-r` `[x, y]`).
+//!
+//! Binaries:
+//! - `replay`: every sample through [`hafc_core::Axis::step`] in `f32`,
+//!   timed with SysTick, each block timed again in isolation on the inputs
+//!   the whole step gave it; prints counts and the outputs.
+//! - `footprint` and `baseline`: one axis driven from volatile inputs, and
+//!   the same program without it; their section sizes differ by the
+//!   compensator's flash and RAM.
+#![no_std]
+
+use cortex_m_semihosting::debug;
+use hafc_core::{AxisConfig, Sensors};
+
+mod generated {
+    use hafc_core::controller::ControllerConfig;
+    use hafc_core::estimator::{EstimatorConfig, Gain};
+    use hafc_core::load_compensation::LoadCompensationConfig;
+    use hafc_core::lugre::{LuGreConfig, Sigma};
+    use hafc_core::observer::ObserverConfig;
+    use hafc_core::reference::ReferenceConfig;
+    use hafc_core::supervisor::SupervisorConfig;
+    use hafc_core::trajectory::{Limits, TaskConfig};
+    use hafc_core::{AxisConfig, Real};
+    use hafc_core::{CompensatorConfig, LoadAcceleration, Scheme};
+    include!("config.rs");
+}
+
+pub use generated::config;
+
+/// The recorded sensor readings.
+pub static INPUTS: &[u8] = include_bytes!(concat!(env!("HAFC_REPLAY_DIR"), "/inputs.bin"));
+
+/// Bytes per recorded sample.
+pub const SAMPLE_BYTES: usize = 24;
+
+/// Recorded samples.
+pub fn samples() -> usize {
+    INPUTS.len() / SAMPLE_BYTES
+}
+
+/// Sample `i` (`< samples()`), as the axis reads it.
+pub fn sensors(i: usize) -> Sensors<f32> {
+    let w = |k: usize| {
+        let at = i * SAMPLE_BYTES + 4 * k;
+        match INPUTS.get(at..at + 4) {
+            Some(b) => f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
+            None => f32::NAN,
+        }
+    };
+    Sensors {
+        theta_m: w(0),
+        gyro: w(1),
+        accel_plus: [w(2), w(3)],
+        accel_minus: [w(4), w(5)],
+        theta_l: None,
+    }
+}
+
+/// The axis configuration in `f32`.
+pub fn axis_config() -> AxisConfig<f32> {
+    config::<f32>()
+}
+
+const STACK_PAINT: u32 = 0xDEAD_BEEF;
+
+extern "C" {
+    static __sheap: u32;
+    static _stack_start: u32;
+}
+
+/// Stack depth the measurement can see, bytes.
+pub const STACK_WINDOW: usize = 64 * 1024;
+
+/// Fills the [`STACK_WINDOW`] below the current frame with a pattern (less
+/// where `.bss` ends sooner); returns its bottom, for [`stack_used`].
+pub fn paint_stack() -> usize {
+    let sp = cortex_m::register::msp::read() as usize;
+    let floor = core::ptr::addr_of!(__sheap) as usize;
+    let bottom = sp.saturating_sub(STACK_WINDOW).max(floor) & !3;
+    let mut p = bottom as *mut u32;
+    // SAFETY: the words from `bottom` (at or above the end of .bss/.data,
+    // `__sheap`) to 256 bytes below the stack pointer are unused RAM: there
+    // is no heap, and the stack above has not grown there yet.
+    unsafe {
+        while (p as usize) < sp - 256 {
+            p.write_volatile(STACK_PAINT);
+            p = p.add(1);
+        }
+    }
+    bottom
+}
+
+/// Deepest stack use since [`paint_stack`] returned `bottom`, bytes from the
+/// top of the stack.
+pub fn stack_used(bottom: usize) -> usize {
+    let top = core::ptr::addr_of!(_stack_start) as usize;
+    let mut p = bottom as *const u32;
+    // SAFETY: reads back the words `paint_stack` wrote, below the stack top.
+    unsafe {
+        while (p as usize) < top && p.read_volatile() == STACK_PAINT {
+            p = p.add(1);
+        }
+    }
+    top - p as usize
+}
+
+/// Ends the QEMU run with `code`.
+pub fn exit(code: debug::ExitStatus) -> ! {
+    debug::exit(code);
+    loop {
+        cortex_m::asm::wfi();
+    }
+}

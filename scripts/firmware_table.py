@@ -1,0 +1,89 @@
+"""Prints the Cortex-M4F table from the files scripts/firmware-report wrote."""
+
+import sys
+from pathlib import Path
+
+BLOCKS = [
+    ("step_torque", "whole step (trajectory + estimator + compensator), torque out"),
+    ("step", "whole step, every output kept (logging)"),
+    ("trajectory", "trajectory: task reference"),
+    ("accelerometers", "accelerometer pair decoding + estimator input"),
+    ("estimator", "load estimator (Kalman filter)"),
+    ("compensator", "compensator step (F1, observer, Cfb, (28)-(29), supervisor)"),
+    ("reference", "  F1 (10) + F2 (9)"),
+    ("observer", "  FF-A observer (27)"),
+    ("controller", "  Cfb (11)"),
+    ("load_compensation", "  load-side compensation (28)-(29)"),
+    ("supervisor", "  supervisor accumulation (30)"),
+]
+
+
+def sections(path: Path) -> dict[str, int]:
+    out = {}
+    for line in path.read_text().splitlines():
+        f = line.split()
+        if len(f) >= 2 and f[0].startswith(".") and f[1].isdigit():
+            out[f[0]] = int(f[1])
+    return out
+
+
+def main(out: Path) -> None:
+    log = out / "target.log"
+    lines = [l.split() for l in log.read_text().splitlines()]
+    if ["end"] not in lines:
+        sys.exit(f"{log}: the firmware did not finish")
+    insns, ticks = next((int(l[1]), int(l[2])) for l in lines if l[0] == "calibration")
+    per_tick = insns / ticks
+    probe = next(int(l[1]) / int(l[2]) for l in lines if l[0] == "probe")
+    blocks: dict[tuple[str, str], float] = {}
+    for l in lines:
+        if l[0] == "block":
+            run, name, calls, t = l[1], l[2], int(l[3]), int(l[4])
+            blocks[(run, name)] = (t / calls - probe) * per_tick
+    samples = next(int(l[1]) for l in lines if l[0] == "samples")
+    size = {l[1]: int(l[2]) for l in lines if l[0] == "bytes"}
+    stack_replay = next(int(l[1]) for l in lines if l[0] == "stack")
+
+    fp, base = sections(out / "footprint.size"), sections(out / "baseline.size")
+    flash = lambda s: s.get(".text", 0) + s.get(".rodata", 0) + s.get(".data", 0)
+    stack = {
+        b: int((out / f"{b}.log").read_text().split()[1]) for b in ("footprint", "baseline")
+    }
+
+    runs = ["full-q0", "full-q1", "steady-q0", "steady-q1"]
+    print()
+    print(f"Cortex-M4F (QEMU mps2-an386, -icount shift=0): {per_tick:.1f} instructions per "
+          f"SysTick tick, {samples} recorded samples per run, averages per call")
+    print()
+    print("| block | " + " | ".join(runs) + " |")
+    print("|---|" + "---:|" * len(runs))
+    for key, label in BLOCKS:
+        vals = [blocks.get((r, key)) for r in runs]
+        print(f"| {label} | " + " | ".join("-" if v is None else f"{v:.0f}" for v in vals) + " |")
+    print()
+    print("runs: estimator gain `full` (covariance propagated) or `steady` (precomputed gains);")
+    print("supervisor held in q0 (FF-A adapting) or q1 (load-side compensation on)")
+    print()
+    print("| footprint | bytes |")
+    print("|---|---:|")
+    print(f"| flash: hafc (footprint image - baseline image, .text+.rodata+.data) | "
+          f"{flash(fp) - flash(base)} |")
+    print(f"| RAM: axis state (`AxisState<f32>`) | {size['AxisState']} |")
+    print(f"| RAM: axis parameters (`Axis<f32>`, built at start-up) | {size['Axis']} |")
+    print(f"| stack: build + step (footprint - baseline) | "
+          f"{stack['footprint'] - stack['baseline']} |")
+    print(f"| stack: whole replay harness | {stack_replay} |")
+    print()
+    dev = (out / "deviation.txt").read_text().split("\n")
+    print("| f32 target vs f64 host | max abs(du) N m | rms du | ties | max abs(du) at ties |"
+          " max abs(dthhat_l) rad | f32 host vs target, max abs(du) |")
+    print("|---|---:|---:|---:|---:|---:|---:|")
+    for l in filter(None, dev):
+        f = l.split()
+        kv = dict(zip(f[2::2], f[3::2]))
+        print(f"| {f[1]} | {kv['u']} | {kv['rms']} | {kv['boundary_ties']} | {kv['u_tie']} | "
+              f"{kv['theta_l_hat']} | {kv['host_f32_u']} |")
+
+
+if __name__ == "__main__":
+    main(Path(sys.argv[1]))

@@ -1,0 +1,232 @@
+//! The Cortex-M4F run against the host: the `f32` outputs that
+//! `crates/hafc-firmware` printed under QEMU, against the same input
+//! sequence through the `f64` host build.
+//!
+//! Needs the QEMU run, so it is ignored by default; `scripts/firmware-report`
+//! runs it with `HAFC_REPLAY_DIR` naming the directory that holds
+//! `inputs.bin` (the recorded sensors) and `target.log` (the firmware's
+//! output):
+//!
+//! ```text
+//! HAFC_REPLAY_DIR=DIR cargo test --release --test firmware -- --ignored --nocapture
+//! ```
+
+use hafc_core::estimator::Gain;
+use hafc_core::supervisor::Mode;
+use hafc_core::{AxisConfig, Real, Scheme, Sensors};
+use hafc_sim::Testbed;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// The firmware's configuration, `config::<T>()`, as committed.
+mod firmware {
+    use hafc_core::controller::ControllerConfig;
+    use hafc_core::estimator::{EstimatorConfig, Gain};
+    use hafc_core::load_compensation::LoadCompensationConfig;
+    use hafc_core::lugre::{LuGreConfig, Sigma};
+    use hafc_core::observer::ObserverConfig;
+    use hafc_core::reference::ReferenceConfig;
+    use hafc_core::supervisor::SupervisorConfig;
+    use hafc_core::trajectory::{Limits, TaskConfig};
+    use hafc_core::{AxisConfig, CompensatorConfig, LoadAcceleration, Real, Scheme};
+    include!("../crates/hafc-firmware/src/config.rs");
+}
+
+/// The committed firmware configuration is the default testbed's Hybrid
+/// axis, value for value (regenerate it with
+/// `cargo run --release -p hafc-sim --example firmware_replay -- DIR`).
+#[test]
+fn the_firmware_configuration_is_the_default_testbeds() {
+    let tb = Testbed::default();
+    assert_eq!(firmware::config::<f64>(), tb.axis(Scheme::Hybrid).unwrap());
+}
+
+/// The four runs of the firmware: estimator gain and held supervisor mode.
+fn configured<T: Real>(run: &str) -> (AxisConfig<T>, Mode) {
+    let (gain, mode) = run.split_once('-').expect("run names are gain-mode");
+    let mut config = firmware::config::<T>();
+    config.estimator.gain = match gain {
+        "full" => Gain::Full,
+        "steady" => Gain::SteadyState,
+        _ => panic!("unknown estimator gain in run {run}"),
+    };
+    let mode = match mode {
+        "q0" => Mode::Q0,
+        "q1" => Mode::Q1,
+        _ => panic!("unknown mode in run {run}"),
+    };
+    (config, mode)
+}
+
+/// `(u, thhat_l, f_hat, snap of th_ld)` of every sample, the supervisor held
+/// in `mode`.
+fn replay<T: Real>(config: &AxisConfig<T>, mode: Mode, sensors: &[Sensors<f64>]) -> Vec<[f64; 4]> {
+    let axis = config
+        .try_build()
+        .expect("the firmware configuration builds");
+    let of = |x: Option<f64>| x.map(T::of);
+    let mut st = axis.state(T::of(sensors[0].theta_m));
+    sensors
+        .iter()
+        .map(|s| {
+            st.compensator.supervisor.mode = if mode == Mode::Q1 {
+                Mode::Q1
+            } else {
+                st.compensator.supervisor.mode
+            };
+            let o = axis.step(
+                &mut st,
+                &Sensors {
+                    theta_m: T::of(s.theta_m),
+                    gyro: T::of(s.gyro),
+                    accel_plus: s.accel_plus.map(T::of),
+                    accel_minus: s.accel_minus.map(T::of),
+                    theta_l: of(s.theta_l),
+                },
+            );
+            [
+                o.compensator.u.to_f64(),
+                o.theta_l_hat.to_f64(),
+                o.compensator.f_hat.to_f64(),
+                o.reference.snap.to_f64(),
+            ]
+        })
+        .collect()
+}
+
+/// Bounds on `max |f32 target - f64 host|` over the whole sequence, with
+/// their reasons.
+///
+/// - Torque: `f32` carries the motor angle (up to 40 rad) to 4e-6 rad, and
+///   the error derivative `e'`, differenced over 1 ms, to about 4e-3 rad/s;
+///   through `k_p`, the velocity gain and the adaptive observer's sliding
+///   variable this is a few 1e-4 N m, against a 2 N m limit.
+///
+/// The reference's snap jumps between `0` and `+-S` at the move's segment
+/// boundaries. Where a boundary falls on a sample instant, the two
+/// precisions' rounding of the sample time can put it on opposite sides:
+/// both are right, and F1 (10) turns the snap difference into a one-sample
+/// torque difference of `Jm N Jl S / k_j` (8.4e-3 N m on the default
+/// testbed). Such samples are counted and checked against that jump instead.
+const U_BOUND: f64 = 2e-3;
+/// Load angle estimate: `f32` resolution at 0.5 rad is 3e-8 rad; the
+/// filter's accumulated rounding stays within a few of the encoder's 4e-6
+/// rad load-side quantum.
+const THETA_L_BOUND: f64 = 2e-5;
+
+fn replay_dir() -> PathBuf {
+    PathBuf::from(std::env::var_os("HAFC_REPLAY_DIR").expect(
+        "HAFC_REPLAY_DIR names the directory scripts/firmware-report wrote (inputs.bin, target.log)",
+    ))
+}
+
+fn inputs(dir: &std::path::Path) -> Vec<Sensors<f64>> {
+    let bytes = std::fs::read(dir.join("inputs.bin")).expect("inputs.bin is readable");
+    assert_eq!(bytes.len() % 24, 0, "inputs.bin: whole samples of 24 bytes");
+    bytes
+        .chunks_exact(24)
+        .map(|c| {
+            let w = |k: usize| {
+                f64::from(f32::from_le_bytes([
+                    c[4 * k],
+                    c[4 * k + 1],
+                    c[4 * k + 2],
+                    c[4 * k + 3],
+                ]))
+            };
+            Sensors {
+                theta_m: w(0),
+                gyro: w(1),
+                accel_plus: [w(2), w(3)],
+                accel_minus: [w(4), w(5)],
+                theta_l: None,
+            }
+        })
+        .collect()
+}
+
+/// `out <run> <i> <u> <thhat_l> <f_hat>` lines of the firmware log, by run.
+fn target_outputs(dir: &std::path::Path) -> BTreeMap<String, Vec<[f64; 3]>> {
+    let log = std::fs::read_to_string(dir.join("target.log")).expect("target.log is readable");
+    assert!(
+        log.lines().any(|l| l == "end"),
+        "target.log: the firmware did not finish"
+    );
+    let mut runs: BTreeMap<String, Vec<[f64; 3]>> = BTreeMap::new();
+    for line in log.lines().filter(|l| l.starts_with("out ")) {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        assert_eq!(f.len(), 6, "target.log: {line}");
+        let v = |k: usize| {
+            f64::from(f32::from_bits(
+                u32::from_str_radix(f[k], 16).expect("hex f32 bits"),
+            ))
+        };
+        let i: usize = f[2].parse().expect("sample index");
+        let run = runs.entry(f[1].to_string()).or_default();
+        assert_eq!(run.len(), i, "target.log: samples in order");
+        run.push([v(3), v(4), v(5)]);
+    }
+    runs
+}
+
+#[test]
+#[ignore = "needs the QEMU run of scripts/firmware-report (HAFC_REPLAY_DIR)"]
+fn f32_on_the_target_follows_the_f64_host() {
+    let dir = replay_dir();
+    let sensors = inputs(&dir);
+    let target = target_outputs(&dir);
+    assert_eq!(
+        target.keys().map(String::as_str).collect::<Vec<_>>(),
+        ["full-q0", "full-q1", "steady-q0", "steady-q1"]
+    );
+    let mut report = String::new();
+    for (run, got) in &target {
+        assert_eq!(got.len(), sensors.len(), "{run}: one output per sample");
+        let (c64, mode) = configured::<f64>(run);
+        let (c32, _) = configured::<f32>(run);
+        let host64 = replay(&c64, mode, &sensors);
+        let host32 = replay(&c32, mode, &sensors);
+        let identical = host32.iter().zip(got).all(|(h, g)| h[..3] == g[..]);
+        let d32 = host32
+            .iter()
+            .zip(got)
+            .map(|(h, g)| (h[0] - g[0]).abs())
+            .fold(0.0, f64::max);
+        let c = &c64.compensator;
+        let snap = c64.task.limits.snap;
+        let jump = c.reference.j_m * c.reference.n * c.reference.j_l * snap / c.reference.k_j;
+        let (mut du, mut dth, mut df, mut u_peak, mut ss) =
+            (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        let (mut ties, mut du_tie) = (0, 0.0f64);
+        for ((h, g), h32) in host64.iter().zip(got).zip(&host32) {
+            let d = (h[0] - g[0]).abs();
+            if (h[3] - h32[3]).abs() > 1e-3 * snap {
+                ties += 1;
+                du_tie = du_tie.max(d);
+                continue;
+            }
+            ss += d * d;
+            du = du.max(d);
+            dth = dth.max((h[1] - g[1]).abs());
+            df = df.max((h[2] - g[2]).abs());
+            u_peak = u_peak.max(h[0].abs());
+        }
+        let rms = (ss / sensors.len() as f64).sqrt();
+        report.push_str(&format!(
+            "deviation {run} u {du:.3e} rms {rms:.2e} theta_l_hat {dth:.3e} f_hat {df:.3e} \
+             u_peak {u_peak:.3} boundary_ties {ties} u_tie {du_tie:.3e} jump {jump:.3e} \
+             host_f32_u {d32:.3e} host_f32_identical {identical}\n"
+        ));
+        assert!(du <= U_BOUND, "{run}: max |du| = {du:.3e} N m");
+        assert!(
+            dth <= THETA_L_BOUND,
+            "{run}: max |dthhat_l| = {dth:.3e} rad"
+        );
+        assert!(
+            du_tie <= jump + U_BOUND,
+            "{run}: max |du| at a segment boundary = {du_tie:.3e} N m"
+        );
+    }
+    print!("{report}");
+    std::fs::write(dir.join("deviation.txt"), report).expect("deviation.txt is writable");
+}

@@ -494,11 +494,12 @@ impl<T: Real> Estimator<T> {
         if !y_e.finite() {
             skipped[0] = true;
         } else if s != T::zero() {
-            let nu = y_e - h_enc.dot(&x);
+            // h_enc . x, without the multiplications by the zeros of h_enc
+            let nu = y_e - (x[0] + s * x[3]);
             self.correct(&mut x, &mut p, &h_enc, nu, self.r_enc, s, |g| g.enc);
         }
         if input.gyro.finite() {
-            let nu = input.gyro - h_gyro.dot(&x);
+            let nu = input.gyro - (x[1] + x[2]);
             self.correct(&mut x, &mut p, &h_gyro, nu, self.r_gyro, s, |g| g.gyro);
         } else {
             skipped[1] = true;

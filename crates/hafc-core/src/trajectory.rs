@@ -363,6 +363,21 @@ impl<T: Real> TaskConfig<T> {
     }
 }
 
+/// `t` wrapped into `[0, p)`. Out of line and cold: `%` is a software loop
+/// on an FPU without a remainder instruction, and inlined, the optimiser
+/// would compute it for every sample rather than for the rare time outside
+/// the execution.
+#[cold]
+#[inline(never)]
+fn wrapped<T: Real>(t: T, p: T) -> T {
+    let r = t % p;
+    if r < T::zero() {
+        r + p
+    } else {
+        r
+    }
+}
+
 /// The experiments' repeated task: forward move, dwell, move back, dwell.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Task<T> {
@@ -407,15 +422,11 @@ impl<T: Real> Task<T> {
     #[inline]
     pub fn sample(&self, t: T) -> LoadReference<T> {
         let p = self.period();
-        let mut t = t;
-        // `%` is a software loop on an FPU without a remainder instruction:
-        // only for times outside the execution
-        if !(t >= T::zero() && t < p) {
-            t %= p;
-            if t < T::zero() {
-                t += p;
-            }
-        }
+        let t = if t >= T::zero() && t < p {
+            t
+        } else {
+            wrapped(t, p)
+        };
         let half = p / T::of(2.0);
         if t < half {
             self.forward.sample(t)

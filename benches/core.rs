@@ -1,63 +1,18 @@
-//! Per-sample cost of every hafc-core step function, in `f32` and `f64`.
+//! Per-sample cost of every hafc-core step function, in `f32` and `f64`,
+//! with the default testbed's configuration (the firmware's,
+//! [`hafc::firmware`]).
 //!
 //! `cargo bench --bench core`. Inputs are varied per iteration (a sweep over
 //! motor speed) and passed through `black_box`, so nothing is folded at
 //! compile time.
 
 use criterion::{black_box, criterion_main, Criterion};
-use hafc_core::controller::{ControllerConfig, ControllerState};
+use hafc_core::controller::ControllerState;
 use hafc_core::estimator::{EstimatorConfig, EstimatorInput, Gain};
-use hafc_core::load_compensation::LoadCompensationConfig;
-use hafc_core::lugre::{LuGreConfig, Sigma};
-use hafc_core::observer::ObserverConfig;
-use hafc_core::reference::{LoadReference, ReferenceConfig, ReferenceState};
-use hafc_core::supervisor::{Mode, SupervisorConfig};
-use hafc_core::trajectory::{Limits, Profile, Task};
-use hafc_core::{CompensatorConfig, Input, LoadAcceleration, Real, Scheme};
-
-fn config<T: Real>(scheme: Scheme) -> CompensatorConfig<T> {
-    CompensatorConfig {
-        dt: T::of(1e-3),
-        scheme,
-        reference: ReferenceConfig {
-            n: T::of(80.0),
-            k_j: T::of(6000.0),
-            j_m: T::of(1e-4),
-            j_l: T::of(1.27),
-            filter_hz: T::of(5.0),
-        },
-        controller: ControllerConfig {
-            k_p: T::of(40.0),
-            k_v: T::of(0.03),
-            k_i: T::of(0.3),
-            u_max: T::of(2.5),
-        },
-        lugre: LuGreConfig {
-            beta: T::of(1e3),
-            fc: T::of(0.08),
-            fs: T::of(0.12),
-            vs: T::of(5.0),
-        },
-        observer: ObserverConfig {
-            gamma: [T::of(1e-2), T::of(1e5), T::of(0.0)],
-            gamma3: T::of(0.01),
-            gamma4: T::of(0.01),
-            k_s: T::of(40.0),
-            initial: Sigma {
-                sigma0: T::of(500.0),
-                sigma1: T::of(0.0),
-                sigma2: T::of(1e-4),
-            },
-        },
-        coulomb_fc: T::of(0.04),
-        load: LoadCompensationConfig {
-            gamma_rl: T::of(1e4),
-            r_l_initial: T::of(0.5),
-        },
-        supervisor: SupervisorConfig { delta: T::of(1e-3) },
-        load_acceleration: LoadAcceleration::Desired,
-    }
-}
+use hafc_core::reference::{LoadReference, ReferenceState};
+use hafc_core::supervisor::Mode;
+use hafc_core::trajectory::Profile;
+use hafc_core::{Input, Real, Sensors};
 
 /// Speeds swept by the benches: -50..50 rad/s in 1024 steps.
 fn speed<T: Real>(i: usize) -> T {
@@ -65,7 +20,8 @@ fn speed<T: Real>(i: usize) -> T {
 }
 
 fn bench_type<T: Real>(c: &mut Criterion, ty: &str) {
-    let cfg = config::<T>(Scheme::Hybrid);
+    let axis_cfg = hafc::firmware::config::<T>();
+    let cfg = axis_cfg.compensator;
     let lugre = cfg.lugre.try_build().unwrap();
     let obs = cfg.observer.try_build(lugre, cfg.dt).unwrap();
     let mut g = c.benchmark_group(ty);
@@ -143,18 +99,14 @@ fn bench_type<T: Real>(c: &mut Criterion, ty: &str) {
             sup.accumulate(&mut st, black_box(speed::<T>(i) * T::of(1e-5)))
         })
     });
-    let lim = Limits {
-        velocity: T::of(1.0),
-        acceleration: T::of(10.0),
-        jerk: T::of(200.0),
-        snap: T::of(1e4),
-    };
-    let task = Task::try_new(T::zero(), T::of(0.5), &lim, T::of(0.25)).unwrap();
+    let lim = axis_cfg.task.limits;
+    let task = axis_cfg.task.try_build().unwrap();
+    let period = task.period().to_f64();
     g.bench_function("trajectory/sample", |b| {
         let mut k = 0usize;
         b.iter(|| {
             k += 1;
-            black_box(task.sample(black_box(T::of((k % 2048) as f64 * 1e-3))))
+            black_box(task.sample(black_box(T::of((k as f64 * 1e-3) % period))))
         })
     });
     g.bench_function("trajectory/plan", |b| {
@@ -168,17 +120,8 @@ fn bench_type<T: Real>(c: &mut Criterion, ty: &str) {
         ("estimator/steady_state", Gain::SteadyState),
     ] {
         let est = EstimatorConfig {
-            n: T::of(80.0),
-            k_j: T::of(6000.0),
-            j_l: T::of(1.27),
-            gyro_noise: T::of(8.7e-4),
-            gyro_bias_walk: T::of(1e-4),
-            accel_noise: T::of(5.2e-3),
-            encoder_resolution: T::of(3.14e-4),
-            offset_walk: T::of(1e-6),
-            gravity_angle_noise: T::of(2.4e-3),
-            initial_std: [T::of(1e-3), T::of(1e-2), T::of(1e-2), T::of(1e-3)],
             gain,
+            ..axis_cfg.estimator
         }
         .try_build(cfg.dt)
         .unwrap();
@@ -223,6 +166,31 @@ fn bench_type<T: Real>(c: &mut Criterion, ty: &str) {
                     theta_l_hat: Some(T::of(0.1) * t),
                 };
                 black_box(comp.step(&mut st, &input))
+            })
+        });
+    }
+    for (name, gain) in [
+        ("axis/step_full", Gain::Full),
+        ("axis/step_steady_state", Gain::SteadyState),
+    ] {
+        let mut c = axis_cfg;
+        c.estimator.gain = gain;
+        let axis = c.try_build().unwrap();
+        g.bench_function(name, |b| {
+            let mut st = axis.state(T::zero());
+            let mut k = 0usize;
+            b.iter(|| {
+                k += 1;
+                let r = axis.reference(st.sample);
+                let f = [T::of(9.81) * r.theta, T::of(9.81)];
+                let s = Sensors {
+                    theta_m: black_box(T::of(80.0) * r.theta),
+                    gyro: r.velocity,
+                    accel_plus: f,
+                    accel_minus: f,
+                    theta_l: None,
+                };
+                black_box(axis.step(&mut st, &s).compensator.u)
             })
         });
     }

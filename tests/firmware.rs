@@ -18,19 +18,7 @@ use hafc_sim::Testbed;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-/// The firmware's configuration, `config::<T>()`, as committed.
-mod firmware {
-    use hafc_core::controller::ControllerConfig;
-    use hafc_core::estimator::{EstimatorConfig, Gain};
-    use hafc_core::load_compensation::LoadCompensationConfig;
-    use hafc_core::lugre::{LuGreConfig, Sigma};
-    use hafc_core::observer::ObserverConfig;
-    use hafc_core::reference::ReferenceConfig;
-    use hafc_core::supervisor::SupervisorConfig;
-    use hafc_core::trajectory::{Limits, TaskConfig};
-    use hafc_core::{AxisConfig, CompensatorConfig, LoadAcceleration, Real, Scheme};
-    include!("../crates/hafc-firmware/src/config.rs");
-}
+use hafc::firmware;
 
 /// The committed firmware configuration is the default testbed's Hybrid
 /// axis, value for value (regenerate it with

@@ -1,0 +1,84 @@
+//! Cost of the virtual testbed: one control period of the plant (its RK4
+//! substeps), one execution of the task in closed loop (plant, sensors,
+//! estimator, Hybrid compensator), and the default five-scheme reproduction
+//! (`hafc reproduce` without writing files).
+//!
+//! `cargo bench --bench sim`.
+
+use criterion::{black_box, criterion_main, Criterion};
+use hafc_core::Scheme;
+use hafc_sim::experiment::{run_scheme, RunOptions};
+use hafc_sim::plant::PlantState;
+use hafc_sim::reproduce::{reproduce, Options};
+use hafc_sim::Testbed;
+use std::time::Duration;
+
+fn benches(c: &mut Criterion) {
+    let tb = Testbed::default();
+    // the friction identification every compensator starts from runs once
+    // per process; do it before timing
+    tb.compensator(Scheme::Hybrid).unwrap();
+    let plant = tb.plant();
+    let (dt, substeps) = (tb.timing.dt, tb.timing.substeps);
+
+    let mut g = c.benchmark_group("plant");
+    g.bench_function(format!("advance_one_period_{substeps}_rk4_substeps"), |b| {
+        // a slow sliding motion and a reversal: both integration branches
+        let mut x = PlantState::default();
+        let mut k = 0u32;
+        b.iter(|| {
+            k = k.wrapping_add(1);
+            let u = if k % 2000 < 1000 { 0.3 } else { -0.3 };
+            plant.advance(&mut x, black_box(u), dt, substeps);
+            black_box(x.omega_m)
+        })
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("experiment");
+    g.sample_size(20);
+    g.measurement_time(Duration::from_secs(10));
+    let per = (tb.task().unwrap().period() / dt).round();
+    g.bench_function(format!("one_execution_hybrid_{per}_samples"), |b| {
+        b.iter(|| {
+            run_scheme(
+                &tb,
+                Scheme::Hybrid,
+                RunOptions {
+                    executions: 1,
+                    seed: 1,
+                },
+                &mut |_| Ok(()),
+                &|| {},
+            )
+            .unwrap()
+        })
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("reproduce");
+    g.sample_size(10);
+    g.measurement_time(Duration::from_secs(40));
+    g.bench_function("five_schemes_40_executions_2_threads", |b| {
+        b.iter(|| {
+            reproduce(
+                &tb,
+                &Options {
+                    executions: 40,
+                    seed: 1,
+                    out: None,
+                    progress: false,
+                },
+            )
+            .unwrap()
+        })
+    });
+    g.finish();
+}
+
+// criterion's macro generates an undocumented `fn sim()`.
+#[allow(missing_docs)]
+mod group {
+    criterion::criterion_group!(sim, super::benches);
+}
+criterion_main!(group::sim);

@@ -35,7 +35,7 @@ use hafc_core::trajectory::{Limits, Profile};
 use hafc_core::{Input, Scheme};
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::{DVector, Dyn, Owned, Vector4, U4};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// One fitted static map with its uncertainty.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -316,7 +316,12 @@ pub fn velocity_grid(slowest: f64, fastest: f64, per_direction: usize) -> Vec<f6
 /// the motor at speed `v` (rad/s) over `distance` (rad, motor side); returns
 /// the motor speed measured by the encoder and the torque, both averaged over
 /// the middle of the constant-velocity part.
-pub fn sweep_point(tb: &Testbed, v: f64, distance: f64, seed: u64) -> Result<(f64, f64), SimError> {
+pub fn sweep_point(
+    tb: &Testbed,
+    v: f64,
+    spec: &SweepSpec,
+    seed: u64,
+) -> Result<(f64, f64), SimError> {
     let dt = tb.timing.dt;
     let n = tb.drive.n;
     let plant = tb.plant();
@@ -333,11 +338,11 @@ pub fn sweep_point(tb: &Testbed, v: f64, distance: f64, seed: u64) -> Result<(f6
         jerk: tb.task.jerk,
         snap: tb.task.snap,
     };
-    let target = distance / n * v.signum();
+    let target = spec.distance / n * v.signum();
     let prof = Profile::try_new(0.0, target, &lim)?;
     let [t1, t2, t3, t4] = prof.durations();
     let ramp = 4.0 * t1 + 2.0 * t2 + t3;
-    let (a, b) = (ramp + 0.2 * t4, ramp + 0.8 * t4);
+    let (a, b) = (ramp + (0.2 * t4).max(spec.settle), ramp + 0.8 * t4);
     let mut x = PlantState::default();
     let mut u = 0.0;
     let (mut sum_u, mut count) = (0.0, 0usize);
@@ -372,13 +377,13 @@ pub fn sweep_point(tb: &Testbed, v: f64, distance: f64, seed: u64) -> Result<(f6
         (Some(th0), c) if c > 10 && tbb > ta => Ok(((th_b - th0) / (tbb - ta), sum_u / c as f64)),
         _ => Err(SimError::invalid(
             "identify.distance",
-            "too short for a constant-velocity part at this speed",
+            "too short for a constant-velocity part (after identify.settle) at this speed",
         )),
     }
 }
 
 /// What the pre-sliding experiment found.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Presliding {
     /// Lumped bristle stiffness from the initial slope, N m/rad, when the
     /// encoder resolved the pre-sliding displacement.
@@ -390,15 +395,32 @@ pub struct Presliding {
     /// Lower bound on the stiffness: the ramp's peak torque over the largest
     /// displacement the encoder could have missed (reading plus one count).
     pub sigma0_lower_bound: f64,
+    /// Lumped bristle stiffness from the small torque steps, N m/rad, when
+    /// the encoder resolved their displacements.
+    pub sigma0_steps: Option<f64>,
+    /// The steps: torque, N m, and settled encoder angle, rad.
+    pub steps: Vec<[f64; 2]>,
 }
 
-/// The pre-sliding experiment: from rest, a slow open-loop torque ramp to
-/// 10 % of the static level `fs` in each direction (small enough that the
-/// bristles stay in their linear range, `sigma0 z << g`). The stiffness is the
-/// slope of torque over encoder angle (least squares through the origin),
-/// averaged over the directions, provided the encoder moved by at least 5
-/// counts; otherwise only a lower bound is known, the case of a coarse motor
-/// encoder.
+/// The pre-sliding experiments, open loop from rest, in each direction, at
+/// torques up to 10 % of the static level `fs` (small enough that the
+/// bristles stay in their linear range, `sigma0 z << g`):
+///
+/// - a slow torque ramp over 2 s: the stiffness is the slope of torque over
+///   encoder angle (least squares through the origin), averaged over the
+///   directions;
+/// - small torque steps (1.25, 2.5, 3.75 and 5 % of `fs`, each held 0.5 s):
+///   the stiffness is the slope of the step torques over the settled angles
+///   (mean over the last half of each hold), again through the origin. The
+///   steps stop at half the ramp's peak because each overshoots (the
+///   bristles' damping ratio on the motor inertia is about 0.14), carrying
+///   the bristles further into their nonlinear range than the settled angle
+///   shows.
+///
+/// Either is reported when the encoder moved by at least 5 counts; otherwise
+/// only a lower bound is known, the case of a coarse motor encoder. Angles
+/// are read half a count above the encoder's reading (the centre of the
+/// interval the true angle lies in).
 pub fn presliding(tb: &Testbed, fs: f64, seed: u64) -> Result<Presliding, SimError> {
     let dt = tb.timing.dt;
     let plant = tb.plant();
@@ -428,16 +450,59 @@ pub fn presliding(tb: &Testbed, fs: f64, seed: u64) -> Result<Presliding, SimErr
         }
     }
     let resolved = moved >= 5.0 * res && slopes.len() == 2;
+
+    let hold = (0.5 / dt) as usize;
+    let mut steps = Vec::new();
+    let mut moved_steps = 0.0f64;
+    for sign in [1.0, -1.0] {
+        let mut x = PlantState::default();
+        for level in 1..=4 {
+            let u = sign * 0.5 * peak * f64::from(level) / 4.0; // 1.25 % .. 5 % of fs
+            let (mut sum, mut count) = (0.0, 0usize);
+            for k in 0..hold {
+                let f = plant.forces(&x, u);
+                let r = sensors.read(&x, &f);
+                if k >= hold / 2 {
+                    sum += r.theta_m + 0.5 * res;
+                    count += 1;
+                }
+                moved_steps = moved_steps.max(r.theta_m.abs());
+                plant.advance(&mut x, u, dt, tb.timing.substeps);
+            }
+            steps.push([u, sum / count.max(1) as f64]);
+        }
+    }
+    let (suu, sth) = steps
+        .iter()
+        .fold((0.0, 0.0), |(a, b), [u, th]| (a + u * th, b + th * th));
+    let steps_resolved = moved_steps >= 5.0 * res && sth > 0.0;
     Ok(Presliding {
         sigma0: resolved.then(|| 0.5 * (slopes[0] + slopes[1])),
         displacement: moved,
         resolution: res,
         sigma0_lower_bound: peak / (moved + res),
+        sigma0_steps: steps_resolved.then(|| suu / sth),
+        steps,
     })
 }
 
-/// Settings of the identification experiments.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+/// The best (31) for the testbed at the speeds `velocity`: the fit to its
+/// exact steady-state friction there ([`Testbed::steady_friction`]), what a
+/// noise-free, fully settled sweep at those speeds would identify. Where
+/// the plant's friction is of the form (31) these are its parameters; the
+/// default testbed's is a sum of three Stribeck curves, which (31) can only
+/// approximate, and this is the approximation the identification estimates:
+/// its standard errors are to be read against these values, not against the
+/// lumped sums of [`Testbed::lumped_static_map`].
+pub fn best_static_map(tb: &Testbed, velocity: &[f64]) -> Result<StaticFit, SimError> {
+    let torque: Vec<f64> = velocity.iter().map(|&v| tb.steady_friction(v)).collect();
+    fit_static_map(velocity, &torque)
+}
+
+/// Settings of the identification experiments: the `[identify]` section of
+/// the testbed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SweepSpec {
     /// Slowest motor speed of the grid, rad/s.
     pub slowest: f64,
@@ -447,6 +512,42 @@ pub struct SweepSpec {
     pub per_direction: usize,
     /// Distance of each point, rad (motor side).
     pub distance: f64,
+    /// Time after the end of the acceleration, s, before the torque is
+    /// averaged (at least 20 % of the constant-velocity part is skipped in
+    /// any case): the joint's resonance, excited by the acceleration, rings
+    /// through the window until it has decayed (time constant
+    /// `2 Jl / d_j`, 0.29 s on the default testbed).
+    pub settle: f64,
+}
+
+impl SweepSpec {
+    /// Checks the settings; the error names the key (`identify.*`).
+    pub fn validate(&self) -> Result<(), SimError> {
+        let bad =
+            |key: &str, reason: &str| Err(SimError::invalid(format!("identify.{key}"), reason));
+        for (key, x) in [
+            ("slowest", self.slowest),
+            ("fastest", self.fastest),
+            ("distance", self.distance),
+        ] {
+            if !(x.is_finite() && x > 0.0) {
+                return bad(key, "must be positive and finite");
+            }
+        }
+        if !(self.settle.is_finite() && self.settle >= 0.0) {
+            return bad("settle", "must be finite and not negative");
+        }
+        if self.fastest <= self.slowest {
+            return bad("fastest", "must exceed identify.slowest");
+        }
+        if self.per_direction < 4 {
+            return bad(
+                "per_direction",
+                "at least 4 points per direction fit four parameters",
+            );
+        }
+        Ok(())
+    }
 }
 
 impl Default for SweepSpec {
@@ -458,6 +559,7 @@ impl Default for SweepSpec {
             fastest: 80.0,
             per_direction: 16,
             distance: 100.0,
+            settle: 0.0,
         }
     }
 }
@@ -471,6 +573,9 @@ pub struct Identification {
     pub torque: Vec<f64>,
     /// The fit of (31).
     pub fit: StaticFit,
+    /// The reference the fit is compared with: [`best_static_map`] at the
+    /// measured speeds.
+    pub best: StaticFit,
     /// The pre-sliding experiment.
     pub presliding: Presliding,
     /// The experiment's settings.
@@ -485,6 +590,7 @@ pub fn identify_testbed(
     seed: u64,
 ) -> Result<Identification, SimError> {
     tb.validate()?;
+    spec.validate()?;
     let grid = velocity_grid(spec.slowest, spec.fastest, spec.per_direction);
     // two threads, every other point each (the grid alternates directions,
     // so both get the same mix of slow and fast points)
@@ -497,7 +603,7 @@ pub fn identify_testbed(
                 s.spawn(move || {
                     (c..grid.len())
                         .step_by(2)
-                        .map(|i| (i, sweep_point(tb, grid[i], spec.distance, seed + i as u64)))
+                        .map(|i| (i, sweep_point(tb, grid[i], &spec, seed + i as u64)))
                         .collect::<Vec<_>>()
                 })
             })
@@ -516,10 +622,12 @@ pub fn identify_testbed(
     }
     let fit = fit_static_map(&velocity, &torque)?;
     let presliding = presliding(tb, fit.fs, seed)?;
+    let best = best_static_map(tb, &velocity)?;
     Ok(Identification {
         velocity,
         torque,
         fit,
+        best,
         presliding,
         sweep: spec,
     })
@@ -625,7 +733,7 @@ pub fn identified_map(tb: &Testbed) -> Result<crate::testbed::StaticMap, SimErro
         .lock()
         .unwrap_or_else(|e| e.into_inner());
     let entry = cache.entry(key).or_insert_with(|| {
-        identify_testbed(tb, SweepSpec::default(), 0)
+        identify_testbed(tb, tb.identify, 0)
             .map(|id| crate::testbed::StaticMap {
                 fc: id.fit.fc,
                 fs: id.fit.fs.max(id.fit.fc),

@@ -63,20 +63,17 @@ fn load(path: &Option<PathBuf>) -> Result<Testbed, SimError> {
     }
 }
 
-fn print_fit(
-    name: &str,
-    f: &hafc_sim::identify::StaticFit,
-    truth: Option<&hafc_sim::testbed::StaticMap>,
-) {
+/// The fit, with columns of reference values (name, `[Fc, Fs, vs, sigma2]`).
+fn print_fit(name: &str, f: &hafc_sim::identify::StaticFit, refs: &[(&str, [f64; 4])]) {
     println!(
         "{name}: {} points, RMS residual {:.3e} N m, R^2 {:.6}",
         f.points, f.rms, f.r2
     );
-    println!(
-        "{:<8} {:>12} {:>12} {:>14}",
-        "", "identified", "std. error", "true (lumped)"
-    );
-    let t = truth.map(|t| [t.fc, t.fs, t.vs, t.sigma2]);
+    let mut head = format!("{:<8} {:>12} {:>12}", "", "identified", "std. error");
+    for (r, _) in refs {
+        head.push_str(&format!(" {r:>16}"));
+    }
+    println!("{head}");
     for (i, (k, v)) in [
         ("Fc", f.fc),
         ("Fs", f.fs),
@@ -86,8 +83,11 @@ fn print_fit(
     .iter()
     .enumerate()
     {
-        let tv = t.map_or(String::from("-"), |t| format!("{:.4e}", t[i]));
-        println!("{k:<8} {v:>12.4e} {:>12.2e} {tv:>14}", f.std_err[i]);
+        let mut line = format!("{k:<8} {v:>12.4e} {:>12.2e}", f.std_err[i]);
+        for (_, t) in refs {
+            line.push_str(&format!(" {:>16.4e}", t[i]));
+        }
+        println!("{line}");
     }
 }
 
@@ -99,23 +99,26 @@ fn identify(
     seed: u64,
 ) -> Result<(), SimError> {
     use hafc_sim::identify::*;
-    let (velocity, torque, truth, presliding, origin) = match &data {
+    let (velocity, torque, truth, best, presliding, origin) = match &data {
         Some(path) => {
             let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
                 path: path.clone(),
                 source,
             })?;
             let (v, u) = read_csv(&text, &path.display().to_string())?;
-            (v, u, None, None, path.display().to_string())
+            (v, u, None, None, None, path.display().to_string())
         }
         None => {
             let tb = load(&testbed)?;
-            eprintln!("running the velocity sweep and the pre-sliding ramps on the testbed");
-            let id = identify_testbed(&tb, SweepSpec::default(), seed)?;
+            eprintln!(
+                "running the velocity sweep and the pre-sliding ramps and steps on the testbed"
+            );
+            let id = identify_testbed(&tb, tb.identify, seed)?;
             (
                 id.velocity,
                 id.torque,
                 Some(tb.lumped_static_map()),
+                Some(id.best),
                 Some(id.presliding),
                 "testbed".into(),
             )
@@ -125,7 +128,20 @@ fn identify(
         (Some(p), e) => e.in_file(p),
         (None, e) => e,
     })?;
-    print_fit("static map (31)", &fit, truth.as_ref());
+    let mut refs = Vec::new();
+    if let Some(b) = &best {
+        refs.push(("best (31)", [b.fc, b.fs, b.vs, b.sigma2]));
+    }
+    if let Some(t) = &truth {
+        refs.push(("lumped sums", [t.fc, t.fs, t.vs, t.sigma2]));
+    }
+    print_fit("static map (31)", &fit, &refs);
+    if best.is_some() {
+        println!(
+            "(best (31): the fit to the plant's exact steady-state friction at the same speeds, \
+             what the standard errors refer to; lumped sums: the three frictions' levels added)"
+        );
+    }
     let mut report = serde_json::json!({
         "source": origin,
         "fit": fit,
@@ -134,20 +150,26 @@ fn identify(
     if let Some(t) = &truth {
         report["true_lumped_map"] = serde_json::to_value(t).expect("serialisable");
     }
+    if let Some(b) = &best {
+        report["best_static_map"] = serde_json::to_value(b).expect("serialisable");
+    }
     if let Some(p) = &presliding {
         report["presliding"] = serde_json::to_value(p).expect("serialisable");
         match p.sigma0 {
-            Some(s) => println!("sigma0 (pre-sliding stiffness): {s:.4e} N m/rad"),
+            Some(s) => println!("sigma0 (pre-sliding stiffness, torque ramp): {s:.4e} N m/rad"),
             None => println!(
                 "sigma0: not resolved by the encoder (pre-sliding moved {:.2e} rad, one count is {:.2e} rad); sigma0 > {:.3e} N m/rad",
                 p.displacement, p.resolution, p.sigma0_lower_bound
             ),
         }
+        if let Some(s) = p.sigma0_steps {
+            println!("sigma0 (pre-sliding stiffness, torque steps): {s:.4e} N m/rad");
+        }
     }
     if asymmetric {
         let (pos, neg) = fit_asymmetric(&velocity, &torque)?;
-        print_fit("positive direction", &pos, None);
-        print_fit("negative direction", &neg, None);
+        print_fit("positive direction", &pos, &[]);
+        print_fit("negative direction", &neg, &[]);
         report["positive"] = serde_json::to_value(pos).expect("serialisable");
         report["negative"] = serde_json::to_value(neg).expect("serialisable");
     }

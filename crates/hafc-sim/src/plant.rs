@@ -78,6 +78,18 @@ impl LuGre {
         FastLuGre::new(self).eval(v, z, asym).0
     }
 
+    /// Steady-state friction at the constant speed `v`, the element's static
+    /// map: `g(v) sgn(v) + sigma2 v` (`sigma2 v` without bristles).
+    #[inline]
+    pub fn steady(&self, v: f64, asym: f64) -> f64 {
+        let coulomb = if self.has_bristles() && v != 0.0 {
+            self.g(v, asym) * v.signum()
+        } else {
+            0.0
+        };
+        coulomb + self.sigma2 * v
+    }
+
     /// Exact solution of `z' = v - sigma0 |v| / g z` over `h` with `v` held.
     #[inline]
     pub fn advance_z(&self, z: f64, v: f64, h: f64, asym: f64) -> f64 {

@@ -32,6 +32,10 @@
 //!   accelerometers see gravity in the plane of motion.
 //! - **Task**: a 0.5 rad forward move and back with 0.3 s dwells, at
 //!   0.8 rad/s, 8 rad/s^2, 150 rad/s^3, 5000 rad/s^4 (load side).
+//! - **Identification** (`[identify]`): the velocity sweep of 16 speeds per
+//!   direction from 0.2 to 80 rad/s over 100 rad each, no settling time
+//!   beyond the 20 % of each constant-velocity part that is always skipped
+//!   (see [`crate::identify::SweepSpec`]).
 //! - **Compensator**: gains chosen for this plant (velocity loop well below the
 //!   19 Hz resonance) and the observer initialised at half the identified
 //!   values, as in the paper (see [`Testbed::compensator`]).
@@ -228,6 +232,8 @@ pub struct Testbed {
     pub hybrid: Hybrid,
     /// Load estimator.
     pub estimator: EstimatorTuning,
+    /// The friction identification the compensators start from.
+    pub identify: crate::identify::SweepSpec,
 }
 
 /// The lumped static friction map referred to the motor side, (31).
@@ -339,6 +345,7 @@ impl Default for Testbed {
                 sliding_speed: 0.05,
                 oracle: false,
             },
+            identify: crate::identify::SweepSpec::default(),
         }
     }
 }
@@ -476,6 +483,7 @@ impl Testbed {
         non_negative("task.dwell", t.dwell)?;
         non_negative("estimator.offset_walk", self.estimator.offset_walk)?;
         non_negative("estimator.sliding_speed", self.estimator.sliding_speed)?;
+        self.identify.validate()?;
         // the configuration alone: checked with the exact lumped map (the
         // identification is an experiment, run when a compensator is built)
         for scheme in Scheme::ALL {
@@ -570,6 +578,17 @@ impl Testbed {
         }
         m.vs = if drop > 0.0 { m.vs / drop } else { 1.0 };
         m
+    }
+
+    /// The torque that holds the motor at the constant speed `v` (rad/s) in
+    /// steady state: the static maps of the motor bearing and the gear at
+    /// `v`, and the load bearing's at `v / N` referred to the motor side
+    /// (transmission error left out). What the velocity sweep measures,
+    /// without noise or settling.
+    pub fn steady_friction(&self, v: f64) -> f64 {
+        let n = self.drive.n;
+        let (f, a) = (&self.friction, self.friction.asymmetry);
+        f.motor.steady(v, a) + f.gear.steady(v, a) + f.load.steady(v / n, a) / n
     }
 
     /// The compensator for `scheme`, initialised as the paper does from the

@@ -37,10 +37,10 @@ fn noise_free_map_recovered_to_1e_6() {
 
 /// A plant whose friction is exactly (31) (one LuGre element, the others
 /// absent) with ideal sensors: the closed-loop sweep recovers the map to
-/// 5e-3 relative (measured: 8e-6 Fc, 5e-6 Fs, 1.3e-4 vs, 1.9e-3 sigma2). The
-/// limit is the experiment's settling (the joint's 11 Hz mode rings through
-/// the constant-velocity window), not the fit, which recovers noise-free
-/// points of (31) to 1e-6 (above).
+/// 1e-6 relative once the joint's resonance has settled before the torque is
+/// averaged (`settle` = 3 s, ten decay times of the 11 Hz mode; measured:
+/// 4e-13 to 7e-12). Without settling (the default sweep) the mode rings
+/// through the window of the fastest points and limits sigma2 to 2e-3.
 #[test]
 fn sweep_on_an_exact_plant() {
     let mut tb = Testbed::default();
@@ -63,16 +63,29 @@ fn sweep_on_an_exact_plant() {
     tb.friction.gear = none;
     tb.friction.load = none;
     tb.sensors.ideal = true;
-    let id = identify_testbed(&tb, SweepSpec::default(), 1).unwrap();
+    let spec = SweepSpec {
+        slowest: 0.5,
+        fastest: 80.0,
+        per_direction: 12,
+        distance: 400.0,
+        settle: 3.0,
+    };
+    let id = identify_testbed(&tb, spec, 1).unwrap();
     let f = id.fit;
     println!("exact plant: {f:?}");
     for (g, w) in [(f.fc, 0.08), (f.fs, 0.12), (f.vs, 3.0), (f.sigma2, 2e-4)] {
-        assert!(((g - w) / w).abs() < 5e-3, "{g} vs {w}");
+        assert!(((g - w) / w).abs() < 1e-6, "{g} vs {w}");
+    }
+    // on such a plant the best (31) is the plant's own map
+    let b = id.best;
+    for (g, w) in [(b.fc, 0.08), (b.fs, 0.12), (b.vs, 3.0), (b.sigma2, 2e-4)] {
+        assert!(((g - w) / w).abs() < 1e-9, "{g} vs {w}");
     }
 }
 
 /// The default testbed with its sensor noise and three frictions: the fit
-/// recovers the lumped static map. Fc and Fs are the lumped levels exactly
+/// recovers the lumped static map, and its standard errors cover the best
+/// (31) for the plant. Fc and Fs are the lumped levels exactly
 /// in the limits of high and low speed, so they come within 2 % and 5 %;
 /// sigma2 within 15 % (the load bearing's Stribeck tail at motor speeds of a
 /// few rad/s leaks into the viscous slope). The lumped Stribeck curve is a
@@ -93,6 +106,25 @@ fn default_testbed_identification() {
     assert!(((f.sigma2 - truth.sigma2) / truth.sigma2).abs() < 0.15);
     assert!(((f.vs - truth.vs) / truth.vs).abs() < 0.40);
     assert!(f.r2 > 0.99);
+    // The standard errors cover the best (31) for this plant (the fit to its
+    // exact steady-state friction at the same speeds): measured within 0.2
+    // standard errors, because the errors are computed from residuals that
+    // the three-curve friction's misfit to (31) dominates (4e-4 N m, against
+    // 5e-6 N m of measurement noise), so they are conservative.
+    let b = id.best;
+    for (i, (g, w)) in [
+        (f.fc, b.fc),
+        (f.fs, b.fs),
+        (f.vs, b.vs),
+        (f.sigma2, b.sigma2),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let z = (g - w) / f.std_err[i];
+        println!("parameter {i}: {z:.2} standard errors from the best (31)");
+        assert!(z.abs() < 2.0, "parameter {i}: {z:.2} standard errors");
+    }
     // the coarse motor encoder cannot resolve the pre-sliding displacement
     assert!(id.presliding.sigma0.is_none());
     assert!(id.presliding.sigma0_lower_bound > 10.0);
@@ -203,8 +235,13 @@ fn presliding_stiffness_with_a_fine_encoder() {
     tb.sensors.encoder_counts = 1 << 24;
     let p = presliding(&tb, tb.lumped_static_map().fs, 1).unwrap();
     let s = p.sigma0.expect("resolved");
-    println!("fine encoder: sigma0 {s:.1} (initial slope {truth})");
+    let st = p.sigma0_steps.expect("steps resolved");
+    println!(
+        "fine encoder: sigma0 {s:.1} by the ramp, {st:.1} by the steps (initial slope {truth})"
+    );
     assert!((s - truth).abs() < 0.2 * truth);
+    assert!((st - truth).abs() < 0.2 * truth);
     let coarse = presliding(&Testbed::default(), tb.lumped_static_map().fs, 1).unwrap();
     assert!(coarse.sigma0.is_none() && coarse.sigma0_lower_bound < truth);
+    assert!(coarse.sigma0_steps.is_none() && coarse.steps.len() == 8);
 }

@@ -303,6 +303,15 @@ fn testbed_toml_round_trip_and_errors() {
     assert!(err("[drive\n").contains("<testbed>"));
     let e = err("[task]\ndistance = \"far\"\n");
     assert!(e.contains("distance"), "{e}");
+    // the identification's settings
+    let t = Testbed::from_toml("[identify]\nsettle = 1.5\ndistance = 300\n").unwrap();
+    assert_eq!((t.identify.settle, t.identify.distance), (1.5, 300.0));
+    assert!(err("[identify]\nsettle = -1.0\n")
+        .contains("identify.settle: must be finite and not negative"));
+    assert!(err("[identify]\nfastest = 0.1\n")
+        .contains("identify.fastest: must exceed identify.slowest"));
+    assert!(err("[identify]\nper_direction = 3\n").contains("identify.per_direction"));
+    assert!(err("[identify]\nwindow = 1.0\n").contains("unknown key `identify.window`"));
 }
 
 #[test]

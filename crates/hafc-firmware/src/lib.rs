@@ -18,7 +18,8 @@
 //!   compensator's flash and RAM.
 #![no_std]
 
-use cortex_m_semihosting::debug;
+use core::ptr::{addr_of, addr_of_mut, read_volatile, write_volatile};
+use cortex_m_semihosting::{debug, hprintln};
 use hafc_core::{AxisConfig, Sensors};
 
 mod generated {
@@ -120,4 +121,32 @@ pub fn exit(code: debug::ExitStatus) -> ! {
     loop {
         cortex_m::asm::wfi();
     }
+}
+
+/// Stand-in for the sensor registers of a drive.
+static mut SENSORS: [f32; 6] = [0.0; 6];
+/// Stand-in for the torque command register.
+static mut TORQUE: f32 = 0.0;
+
+/// The control loop of the `footprint` and `baseline` images: 1000 samples
+/// of `step` on sensors read from volatile memory, each torque written to
+/// volatile memory; then the stack use since [`paint_stack`] returned
+/// `bottom` is printed and QEMU exits.
+pub fn drive(bottom: usize, step: &mut dyn FnMut(&Sensors<f32>) -> f32) -> ! {
+    for k in 0..1000u16 {
+        // SAFETY: single-threaded, and no interrupt touches these statics.
+        let r = unsafe { read_volatile(addr_of!(SENSORS)) };
+        let s = Sensors {
+            theta_m: r[0] + f32::from(k) * 1e-3,
+            gyro: r[1],
+            accel_plus: [r[2], r[3] + 9.81],
+            accel_minus: [r[4], r[5] + 9.81],
+            theta_l: None,
+        };
+        let u = step(&s);
+        // SAFETY: as above.
+        unsafe { write_volatile(addr_of_mut!(TORQUE), u) };
+    }
+    hprintln!("stack {}", stack_used(bottom));
+    exit(debug::EXIT_SUCCESS)
 }

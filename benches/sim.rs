@@ -1,5 +1,5 @@
-//! Cost of the virtual testbed: one control period of the plant (its RK4
-//! substeps), one execution of the task in closed loop (plant, sensors,
+//! Cost of the virtual testbed: one RK4 substep of the plant, one control
+//! period (its substeps), one execution of the task in closed loop (plant, sensors,
 //! estimator, Hybrid compensator), and the default five-scheme reproduction
 //! (`hafc reproduce` without writing files).
 //!
@@ -30,6 +30,17 @@ fn benches(c: &mut Criterion) {
             k = k.wrapping_add(1);
             let u = if k % 2000 < 1000 { 0.3 } else { -0.3 };
             plant.advance(&mut x, black_box(u), dt, substeps);
+            black_box(x.omega_m)
+        })
+    });
+    g.bench_function("one_rk4_substep", |b| {
+        let mut x = PlantState::default();
+        let h = dt / f64::from(substeps);
+        let mut k = 0u32;
+        b.iter(|| {
+            k = k.wrapping_add(1);
+            let u = if k % 16000 < 8000 { 0.3 } else { -0.3 };
+            plant.advance(&mut x, black_box(u), h, 1);
             black_box(x.omega_m)
         })
     });

@@ -514,12 +514,12 @@ impl<T: Real> Estimator<T> {
         }
         // steady-state covariances are finite by construction
         let finite = match &self.steady {
-            Some(g) => {
-                p = if s == T::zero() { g.rest.p } else { g.moving.p };
-                crate::all_finite(x.iter().copied())
-            }
+            Some(_) => crate::all_finite(x.iter().copied()),
             None => crate::all_finite(x.iter().chain(p.iter()).copied()),
         };
+        if let Some(g) = &self.steady {
+            p = if s == T::zero() { g.rest.p } else { g.moving.p };
+        }
         if finite {
             st.x = x;
             st.p = p;

@@ -229,42 +229,31 @@ fn gravity_reference_f32() {
 #[test]
 fn observability_without_gravity() {
     let est = config::<f64>(false, Gain::Full).try_build(DT).unwrap();
-    let mut last = EstimatorOutput::default();
-    run(
-        &est,
-        3,
-        8,
-        false,
-        Friction::Coulomb,
-        |_, _| {},
-        |_, _, o, _| last = *o,
-    );
-    let c_err = (last.offset - C).abs();
-    println!(
-        "Coulomb structure, no gravity: offset {:.4e} (error {c_err:.2e}, 1-sigma {:.2e})",
-        last.offset,
-        last.var_offset.sqrt()
-    );
-    assert!(c_err < 0.3 * C && c_err < 4.0 * last.var_offset.sqrt());
-    // stiction: the deflection stays through the dwells and reverses at the
-    // start of the next move; the jump of 2c there is what reveals it
-    let mut last = EstimatorOutput::default();
-    run(
-        &est,
-        3,
-        8,
-        false,
-        Friction::Held,
-        |_, _| {},
-        |_, _, o, _| last = *o,
-    );
-    let c_err = (last.offset - C).abs();
-    println!(
-        "held direction (stiction), no gravity: offset {:.4e} (error {c_err:.2e}, 1-sigma {:.2e})",
-        last.offset,
-        last.var_offset.sqrt()
-    );
-    assert!(c_err < 0.3 * C && c_err < 4.0 * last.var_offset.sqrt());
+    // Coulomb structure: the offset shows at the reversals. Stiction: the
+    // deflection stays through the dwells and reverses at the start of the
+    // next move; the jump of 2c there is what reveals it.
+    for (friction, name) in [
+        (Friction::Coulomb, "Coulomb structure"),
+        (Friction::Held, "held direction (stiction)"),
+    ] {
+        let mut last = EstimatorOutput::default();
+        run(
+            &est,
+            3,
+            8,
+            false,
+            friction,
+            |_, _| {},
+            |_, _, o, _| last = *o,
+        );
+        let c_err = (last.offset - C).abs();
+        println!(
+            "{name}, no gravity: offset {:.4e} (error {c_err:.2e}, 1-sigma {:.2e})",
+            last.offset,
+            last.var_offset.sqrt()
+        );
+        assert!(c_err < 0.3 * C && c_err < 4.0 * last.var_offset.sqrt());
+    }
     // constant direction: th_l and c trade freely; the offset's variance
     // cannot shrink much below its prior (1e-3 rad)
     let mut last = EstimatorOutput::default();

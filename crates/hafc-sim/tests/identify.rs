@@ -188,16 +188,19 @@ fn identify_command_fits_user_data() {
     let data = dir.path().join("sweep.csv");
     std::fs::write(&data, csv).unwrap();
     let out = dir.path().join("out");
-    let r = std::process::Command::new(exe)
-        .args([
-            "identify",
-            "--data",
-            data.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    let identify = || {
+        std::process::Command::new(exe)
+            .args([
+                "identify",
+                "--data",
+                data.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap()
+    };
+    let r = identify();
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let report: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("identification.json")).unwrap()).unwrap();
@@ -205,16 +208,7 @@ fn identify_command_fits_user_data() {
     assert!(out.join("identification.svg").exists());
     // data that cannot identify the model: the file and the reason
     std::fs::write(&data, "1.0,0.1\n2.0,0.11\n").unwrap();
-    let r = std::process::Command::new(exe)
-        .args([
-            "identify",
-            "--data",
-            data.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    let r = identify();
     let msg = String::from_utf8_lossy(&r.stderr);
     assert!(
         !r.status.success() && msg.contains("sweep.csv") && msg.contains("too few points"),

@@ -61,6 +61,7 @@ fn bench_type<T: Real>(c: &mut Criterion, ty: &str) {
                 black_box(speed::<T>(i) * T::of(1e-4)),
                 T::of(1e-2),
                 T::of(0.1),
+                ctrl.u_max(),
             ))
         })
     });

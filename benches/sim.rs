@@ -79,6 +79,7 @@ fn benches(c: &mut Criterion) {
                     seed: 1,
                     out: None,
                     progress: false,
+                    logs: true,
                 },
             )
             .unwrap()

@@ -143,7 +143,7 @@ pub fn config<T: Real>(scheme: Scheme, dt: f64) -> CompensatorConfig<T> {
             gamma_rl: T::zero(),
             r_l_initial: T::zero(),
         },
-        supervisor: SupervisorConfig { delta: T::of(1e-4) },
+        supervisor: SupervisorConfig::recommended(),
         load_acceleration: LoadAcceleration::Desired,
     }
 }

@@ -170,6 +170,13 @@ impl<T: Real> Axis<T> {
         }
     }
 
+    /// Sets the torque limit in effect (derating); see
+    /// [`Compensator::set_torque_limit`].
+    pub fn set_torque_limit(&self, st: &mut AxisState<T>, limit: T) -> T {
+        self.compensator
+            .set_torque_limit(&mut st.compensator, limit)
+    }
+
     /// Step 1: the task's reference at sample `sample` of an execution.
     #[inline]
     pub fn reference(&self, sample: u32) -> LoadReference<T> {

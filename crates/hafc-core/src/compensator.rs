@@ -110,7 +110,7 @@ pub struct CompensatorConfig<T> {
     pub coulomb_fc: T,
     /// Load-side compensation (Hybrid).
     pub load: LoadCompensationConfig<T>,
-    /// Supervisor threshold (Hybrid).
+    /// Supervisor rule (Hybrid).
     pub supervisor: SupervisorConfig<T>,
     /// Acceleration used in (9).
     pub load_acceleration: LoadAcceleration,
@@ -184,6 +184,9 @@ pub struct CompensatorState<T> {
     pub last: Option<(T, T)>,
     /// Samples rejected since the last accepted one.
     pub skipped: u32,
+    /// Torque limit in effect, N m: `u_max` unless the drive derates it
+    /// ([`Compensator::set_torque_limit`]).
+    pub u_limit: T,
 }
 
 /// Measurements and reference for one sample.
@@ -360,7 +363,31 @@ impl<T: Real> Compensator<T> {
             supervisor: SupervisorState::default(),
             last: None,
             skipped: 0,
+            u_limit: self.controller.u_max(),
         }
+    }
+
+    /// Sets the torque limit in effect from the next sample on, N m: a drive
+    /// derating its current (temperature, supply voltage, a fault) tells the
+    /// compensator, so that the command stays within what the amplifier
+    /// delivers and adaptation pauses on the samples that reach it (see
+    /// [`crate::controller`]). The limit is clamped to `[0, u_max]`; a
+    /// non-finite value is ignored. Returns the limit in effect.
+    ///
+    /// ```
+    /// # fn demo(c: &hafc_core::Compensator<f64>) {
+    /// let mut st = c.state();
+    /// let u_max = c.controller().u_max();
+    /// assert_eq!(c.set_torque_limit(&mut st, 0.6 * u_max), 0.6 * u_max);
+    /// assert_eq!(c.set_torque_limit(&mut st, f64::NAN), 0.6 * u_max);
+    /// assert_eq!(c.set_torque_limit(&mut st, 10.0 * u_max), u_max);
+    /// # }
+    /// ```
+    pub fn set_torque_limit(&self, st: &mut CompensatorState<T>, limit: T) -> T {
+        if limit.finite() {
+            st.u_limit = limit.clamp(T::zero(), self.controller.u_max());
+        }
+        st.u_limit
     }
 
     fn k_hat(&self, st: &CompensatorState<T>) -> Vector3<T> {
@@ -432,7 +459,9 @@ impl<T: Real> Compensator<T> {
         let u_ff = self
             .reference
             .torque_feedforward(m.acceleration, a_l, f_hat);
-        let c = self.controller.step(&mut next.controller, e, e_dot, u_ff);
+        let c = self
+            .controller
+            .step(&mut next.controller, e, e_dot, u_ff, st.u_limit);
         if c.saturated {
             next.feedback.k_hat = st.feedback.k_hat;
             next.feedforward.k_hat = st.feedforward.k_hat;
@@ -586,7 +615,7 @@ pub(crate) mod tests {
                 gamma_rl: T::of(1e4),
                 r_l_initial: T::of(1.0),
             },
-            supervisor: SupervisorConfig { delta: T::of(1e-3) },
+            supervisor: SupervisorConfig::recommended(),
             load_acceleration: LoadAcceleration::Desired,
         }
     }
@@ -820,7 +849,7 @@ pub(crate) mod tests {
                 4 => c.lugre.vs = bad,
                 5 => c.observer.k_s = bad,
                 6 => c.controller.u_max = bad,
-                _ => c.supervisor.delta = bad,
+                _ => c.supervisor = SupervisorConfig::Settling { enter: bad, leave: 0.25 },
             }
             prop_assert!(c.try_build().is_err());
         }

@@ -132,8 +132,9 @@ impl<T: Real> Controller<T> {
         self.u_max
     }
 
-    /// One step of (11) plus the feedforward `u_ff`, with saturation and
-    /// conditional integration.
+    /// One step of (11) plus the feedforward `u_ff`, with saturation at
+    /// `u_limit` (N m: [`Self::u_max`], or less while the drive derates its
+    /// torque) and conditional integration.
     ///
     /// ```
     /// # use hafc_core::controller::{ControllerConfig, ControllerState};
@@ -141,7 +142,7 @@ impl<T: Real> Controller<T> {
     ///     .try_build(1e-3, 1e-4).unwrap();
     /// let mut st = ControllerState::default();
     /// // e = 0.01, e' = 0.1: s = 0.1 + 10*0.01 = 0.2; u_fb = -(0.02*0.2 + 1*0) = -0.004
-    /// let out = c.step(&mut st, 0.01, 0.1, 0.5);
+    /// let out = c.step(&mut st, 0.01, 0.1, 0.5, c.u_max());
     /// assert!((out.u_fb + 0.004).abs() < 1e-15 && (out.u - 0.496).abs() < 1e-15);
     /// assert!((st.integral - 2e-4).abs() < 1e-18); // dt * s
     /// ```
@@ -152,12 +153,13 @@ impl<T: Real> Controller<T> {
         e: T,
         e_dot: T,
         u_ff: T,
+        u_limit: T,
     ) -> ControllerOutput<T> {
         let s = e_dot + self.k_p * e;
         let u_fb = -(self.k_v * s + self.k_i * st.integral);
         let raw = u_ff + u_fb;
-        let u = raw.clamp(-self.u_max, self.u_max);
-        let saturated = raw.abs() > self.u_max;
+        let u = raw.clamp(-u_limit, u_limit);
+        let saturated = raw.abs() > u_limit;
         // Integrating adds -k_i dt s to the command: skip it when that pushes
         // further into the active limit.
         if !(saturated && s * raw < T::zero()) {
@@ -298,20 +300,23 @@ mod tests {
         let mut st = ControllerState::default();
         // Large negative error: s < 0, u_fb > 0, command far above +u_max.
         for _ in 0..100 {
-            let out = c.step(&mut st, T::of(-1.0), T::zero(), T::zero());
+            let out = c.step(&mut st, T::of(-1.0), T::zero(), T::zero(), c.u_max());
             assert!(out.saturated);
             assert_eq!(out.u, T::of(0.1));
         }
         assert_eq!(st.integral, T::zero(), "integrator held at the limit");
         // A large reversed error saturates the other way: integrating would
         // push into that limit too, so the integrator still holds.
-        let out = c.step(&mut st, T::of(1.0), T::zero(), T::zero());
+        let out = c.step(&mut st, T::of(1.0), T::zero(), T::zero(), c.u_max());
         assert!(out.saturated && out.u == T::of(-0.1));
         assert_eq!(st.integral, T::zero());
         // Within the limit (s = 0.05, u_fb = -0.001) it integrates: dt s = 5e-5.
-        let out = c.step(&mut st, T::of(0.005), T::zero(), T::zero());
+        let out = c.step(&mut st, T::of(0.005), T::zero(), T::zero(), c.u_max());
         assert!(!out.saturated);
         assert!((st.integral.to_f64() - 5e-5).abs() < 1e-9);
+        // A derated limit clamps there: u_fb = -(0.02 * 0.05 + 5e-5) = -1.05e-3.
+        let out = c.step(&mut st, T::of(0.005), T::zero(), T::zero(), T::of(1e-3));
+        assert!(out.saturated && out.u == T::of(-1e-3));
     }
     #[test]
     fn antiwindup_f32() {

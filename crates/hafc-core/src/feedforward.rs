@@ -121,14 +121,18 @@ mod tests {
             gamma3: T::zero(),
             gamma4: T::zero(),
             k_s: T::of(10.0),
-            initial: Sigma::default(),
+            initial: Sigma {
+                sigma0: T::zero(),
+                sigma1: T::zero(),
+                sigma2: T::of(0.01),
+            },
         }
         .try_build(m, T::of(1e-3))
         .unwrap();
         let mut st = o.feedforward_state();
         o.step_feedforward(&mut st, T::of(2.0), T::of(0.5), true);
-        // k0 <- 0 - 1e-3 * 1 * 2 * 0.5 = -1e-3
-        assert!((st.k_hat[0].to_f64() + 1e-3).abs() < 1e-9);
+        // k0 <- 0.01 - 1e-3 * 1 * 2 * 0.5 = 9e-3
+        assert!((st.k_hat[0].to_f64() - 9e-3).abs() < 1e-9);
         // internal state is bounded by Fs/beta whatever the speed
         for v in [1e-6, 1.0, 1e3, -1e5] {
             o.step_feedforward(&mut st, T::of(v), T::zero(), false);

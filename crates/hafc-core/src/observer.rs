@@ -21,6 +21,18 @@
 //!   `Khat` moves slowly (its rate is set by the designer's `Gamma`), so the
 //!   stiffness that forces the exact step on `z` does not arise here.
 //!
+//! # Projection
+//! Every component of the true `K = [sigma1 + sigma2, sigma0, beta sigma1]`
+//! is non-negative, so `Khat` is projected onto `K >= 0` after each step of
+//! (16) (componentwise clamping, which for a diagonal `Gamma` is the
+//! projection in the metric of `Gamma^-1`). The box is convex and contains
+//! `K`, so the projection never increases `Kt^T Gamma^-1 Kt` and Theorem 1's
+//! `V' <= -h p^2` still holds (tests/theorem1.rs runs with it). Without it an
+//! error the friction model cannot explain, such as an unknown payload that
+//! leaves F1 and F2 with the wrong inertia, drives `sigma0` negative: the
+//! observer then injects friction that pushes the motor
+//! (`hafc stress`, case `payload_x2`).
+//!
 //! The adaptation of `Khat` can be frozen per step (`adapt = false`): the
 //! hybrid supervisor's state `q1` and torque saturation do so; the internal
 //! states keep running so they stay consistent with the motion.
@@ -81,10 +93,11 @@ impl<T: Real> ObserverConfig<T> {
         for i in 0..3 {
             gamma_dt[i] = check::non_negative(self.gamma[i], NAMES[i])? * dt;
         }
+        // physical parameters: Khat(0) inside the projection's box
         let s = &self.initial;
-        check::finite(s.sigma0, "observer.initial.sigma0")?;
-        check::finite(s.sigma1, "observer.initial.sigma1")?;
-        check::finite(s.sigma2, "observer.initial.sigma2")?;
+        check::non_negative(s.sigma0, "observer.initial.sigma0")?;
+        check::non_negative(s.sigma1, "observer.initial.sigma1")?;
+        check::non_negative(s.sigma2, "observer.initial.sigma2")?;
         Ok(Observer {
             lugre,
             gamma_dt,
@@ -153,11 +166,29 @@ impl<T: Real> Observer<T> {
         e_dot + self.k_s * e
     }
 
-    /// The adaptation law (16), one forward-Euler sample:
-    /// `Khat <- Khat - dt Gamma phi p`. Also used by FF-A with `Phihat_d`.
+    /// The adaptation law (16), one forward-Euler sample projected onto
+    /// `K >= 0`: `Khat <- max(0, Khat - dt Gamma phi p)`. Also used by FF-A
+    /// with `Phihat_d`.
+    ///
+    /// ```
+    /// # use hafc_core::{lugre::{LuGreConfig, Sigma}, observer::ObserverConfig, nalgebra::Vector3};
+    /// let m = LuGreConfig { beta: 1e3f64, fc: 0.1, fs: 0.2, vs: 0.5 }.try_build().unwrap();
+    /// let obs = ObserverConfig { gamma: [1.0, 1e6, 0.0], gamma3: 0.0, gamma4: 0.0, k_s: 50.0,
+    ///     initial: Sigma { sigma0: 10.0, sigma1: 0.0, sigma2: 0.0 } }.try_build(m, 1e-3).unwrap();
+    /// let mut k = obs.k_initial(); // [0, 10, 0]
+    /// // k1 <- 10 - 1e-3 * 1e6 * 1e-4 * 50 = 5; k0 would go to -1e-3 * 2 * 50 = -0.1: held at 0
+    /// obs.adapt(&mut k, &Vector3::new(2.0, 1e-4, 0.0), 50.0);
+    /// assert_eq!(k, Vector3::new(0.0, 5.0, 0.0));
+    /// ```
     #[inline]
     pub fn adapt(&self, k_hat: &mut Vector3<T>, phi: &Vector3<T>, p: T) {
         *k_hat -= self.gamma_dt.component_mul(phi) * p;
+        // (a NaN stays NaN, for the compensator's finiteness check to see)
+        for k in k_hat.iter_mut() {
+            if *k < T::zero() {
+                *k = T::zero();
+            }
+        }
     }
 
     /// One FB-A step at measured speed `v` (rad/s) and sliding variable `p`:

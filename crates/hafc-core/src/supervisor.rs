@@ -6,14 +6,61 @@
 //!
 //! Two discrete states: [`Mode::Q0`], motor-side adaptation on and load-side
 //! compensation off; [`Mode::Q1`], motor-side parameters frozen and load-side
-//! compensation (28)-(29) on. The supervisor starts in `q0`. After execution
-//! `k+1`, if `Theta_m,k+1 - Theta_m,k` lies in `(-delta, delta)` it switches to
-//! (or stays in) `q1`, otherwise to (or stays in) `q0`. After the first
-//! execution there is no difference yet, so it stays in `q0`. Freezing `Khat`
-//! before `fhat_l` is injected is what keeps the modified reference smooth.
+//! compensation (28)-(29) on. The supervisor starts in `q0` and decides the
+//! next execution's state after each execution from `Theta_m`. Freezing
+//! `Khat` before `fhat_l` is injected is what keeps the modified reference
+//! smooth. Two rules:
+//!
+//! # [`SupervisorConfig::Settling`] (the default)
+//! The rule section 8 of the method describes in words ("settle in `q1`,
+//! return to `q0` only to re-adapt"), with separate enter and leave
+//! conditions, both relative, so that one setting serves plants of any size:
+//!
+//! - **Enter** `q1` after an execution in `q0` whose `Theta_m` changed by at
+//!   most `enter` relative to the previous one in `q0`,
+//!   `|Theta_k - Theta_k-1| <= enter Theta_k-1` (the motor side has stopped
+//!   improving), when that previous one had not itself risen by more than
+//!   `enter`, `Theta_k-1 <= (1 + enter) Theta_k-2`. An adaptation from far off
+//!   (the start, or a re-adaptation after a change) first raises `Theta_m`
+//!   and then lowers it; the flat top of that hump is not convergence (on
+//!   the default testbed with a doubled payload, `Theta_m` runs 0.18, 0.237,
+//!   0.231, 0.207, ...).
+//! - **Leave** `q1` after two consecutive executions whose `Theta_m` exceeds
+//!   the level reached in `q1` by more than `leave`: `Theta_k > (1 + leave) B`
+//!   and the same for `Theta_k-1`. One execution is not enough: a sensor
+//!   fault (an encoder spike, a burst of rejected samples) spoils one
+//!   execution and is gone, while a change of the plant stays. `B` is
+//!   the lowest `Theta_m` of the executions run in `q1` after its
+//!   first [`SETTLING_EXECUTIONS`] (the motor side has really degraded: the
+//!   friction changed, a new payload). The level is that of `q1` itself, not
+//!   the one before the switch: switching the load compensation on moves
+//!   `th_md` and so `Theta_m`, and it keeps moving it while `rhat_l` adapts
+//!   (by +25 % over three executions on the default testbed, by +75 % with a
+//!   doubled payload); that change is the switch's, not a degradation. A
+//!   change of the plant within those first executions of `q1` is taken for
+//!   part of the switch.
+//! - An execution in which the state changed has no predecessor in its
+//!   state: no execution is compared across a switch. In `q0` (at the start
+//!   and after leaving) at least three executions run before `q1` can be
+//!   entered; in `q1` the leave test starts with the execution after the one
+//!   that sets `B`.
+//!
+//! A `Theta_m` of zero compares as converged (`0 <= enter * 0`).
+//!
+//! # [`SupervisorConfig::Literal`]
+//! Section 8 as the paper writes it: after execution `k+1`, if
+//! `Theta_m,k+1 - Theta_m,k` lies in `(-delta, delta)` switch to (or stay in)
+//! `q1`, otherwise to (or stay in) `q0`; after the first execution there is
+//! no difference yet, so it stays in `q0`. `delta` is absolute (rad), and the
+//! rule compares across switches, so it chatters whenever the switch itself
+//! moves `Theta_m` by more than `delta` (kept for the paper's behaviour).
 
 use crate::error::{check, Error};
 use crate::Real;
+
+/// Settling rule: executions of `q1` that belong to the switch's transient
+/// (the load compensation adapting in) before its level `B` is taken.
+pub const SETTLING_EXECUTIONS: u32 = 2;
 
 /// Discrete state of the hybrid supervisor.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
@@ -25,20 +72,77 @@ pub enum Mode {
     Q1,
 }
 
-/// Supervisor configuration.
+/// The supervisor's switching rule; see the [module documentation](self).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SupervisorConfig<T> {
-    /// Switching threshold `delta` on `|Theta_m,k+1 - Theta_m,k|`, rad, positive.
-    pub delta: T,
+pub enum SupervisorConfig<T> {
+    /// Relative enter and leave conditions with the level of `q1` as the
+    /// reference (the default).
+    Settling {
+        /// Largest relative change of `Theta_m` between two executions in
+        /// `q0` that counts as converged, in `(0, 1)`.
+        enter: T,
+        /// Relative rise of `Theta_m` above the level reached in `q1` that
+        /// counts as a degradation, positive.
+        leave: T,
+    },
+    /// The paper's literal rule.
+    Literal {
+        /// Switching threshold `delta` on `|Theta_m,k+1 - Theta_m,k|`, rad,
+        /// positive.
+        delta: T,
+    },
+}
+
+impl<T: Real> SupervisorConfig<T> {
+    /// The default rule with its default thresholds: enter at a change of at
+    /// most 5 %, leave at a rise of more than 25 % above the level of `q1`.
+    ///
+    /// The thresholds come from the testbed's family of plants (default,
+    /// payload x0.5 and x2, load friction x0.5 and x1.5, gear ratio 50 and
+    /// 120; `hafc stress`): once FF-A has converged, `Theta_m` moves by 1-3 %
+    /// from one execution to the next and by under 3 % within `q1`, while a
+    /// change of the motor-side friction by 50 % raises it by a factor of two
+    /// or more.
+    pub fn recommended() -> Self {
+        SupervisorConfig::Settling {
+            enter: T::of(0.05),
+            leave: T::of(0.25),
+        }
+    }
+
+    /// Validates the thresholds.
+    ///
+    /// ```
+    /// # use hafc_core::{supervisor::SupervisorConfig, Error};
+    /// let bad = SupervisorConfig::Settling { enter: 1.5f64, leave: 0.25 };
+    /// assert_eq!(bad.try_build(), Err(Error::OutOfRange("supervisor.enter: outside (0, 1)")));
+    /// assert!(SupervisorConfig::<f64>::recommended().try_build().is_ok());
+    /// ```
+    pub fn try_build(&self) -> Result<Supervisor<T>, Error> {
+        match *self {
+            SupervisorConfig::Settling { enter, leave } => {
+                check::positive(enter, "supervisor.enter")?;
+                if enter >= T::one() {
+                    return Err(Error::OutOfRange("supervisor.enter: outside (0, 1)"));
+                }
+                check::positive(leave, "supervisor.leave")?;
+            }
+            SupervisorConfig::Literal { delta } => {
+                check::positive(delta, "supervisor.delta")?;
+            }
+        }
+        Ok(Supervisor { rule: *self })
+    }
 }
 
 /// Validated supervisor.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Supervisor<T> {
-    delta: T,
+    rule: SupervisorConfig<T>,
 }
 
-/// Supervisor state: the mode and the running sum of (30).
+/// Supervisor state: the mode, the running sum of (30) and what the rule
+/// compares with.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SupervisorState<T> {
     /// Current discrete state.
@@ -47,8 +151,20 @@ pub struct SupervisorState<T> {
     pub sum_sq: T,
     /// Samples accumulated in the execution in progress.
     pub samples: u32,
-    /// `Theta_m` of the previous execution, rad.
+    /// `Theta_m` of the previous execution, rad (settling rule: only while
+    /// the state has not changed since).
     pub last_theta: Option<T>,
+    /// Settling rule: `Theta_m` of the execution before that, rad (same
+    /// condition).
+    pub before_last: Option<T>,
+    /// Settling rule: the lowest `Theta_m` of the executions run in `q1`
+    /// since it was entered, after the first [`SETTLING_EXECUTIONS`], rad.
+    pub level: Option<T>,
+    /// Executions completed in the current state since it was entered.
+    pub in_mode: u32,
+    /// Settling rule: the last execution in `q1` exceeded the leave
+    /// threshold (a second one in a row sends the supervisor back to `q0`).
+    pub degraded: bool,
     /// Executions completed.
     pub executions: u32,
 }
@@ -66,16 +182,12 @@ pub struct Transition<T> {
     pub to: Mode,
 }
 
-impl<T: Real> SupervisorConfig<T> {
-    /// Validates `delta > 0`.
-    pub fn try_build(&self) -> Result<Supervisor<T>, Error> {
-        Ok(Supervisor {
-            delta: check::positive(self.delta, "supervisor.delta")?,
-        })
-    }
-}
-
 impl<T: Real> Supervisor<T> {
+    /// The rule in use.
+    pub fn rule(&self) -> SupervisorConfig<T> {
+        self.rule
+    }
+
     /// Adds one sample of the motor error `e_m = th_m - th_md` (rad) to (30).
     #[inline]
     pub fn accumulate(&self, st: &mut SupervisorState<T>, e_m: T) {
@@ -88,26 +200,70 @@ impl<T: Real> Supervisor<T> {
     ///
     /// ```
     /// # use hafc_core::supervisor::{Mode, SupervisorConfig, SupervisorState};
-    /// let sup = SupervisorConfig { delta: 1e-3 }.try_build().unwrap();
+    /// let sup = SupervisorConfig::<f64>::recommended().try_build().unwrap();
     /// let mut st = SupervisorState::default();
-    /// for theta in [0.1, 0.05] {
-    ///     sup.accumulate(&mut st, theta);
-    ///     assert_eq!(sup.end_execution(&mut st).to, Mode::Q0); // first, then a large change
-    /// }
-    /// sup.accumulate(&mut st, 0.0505);
-    /// let t = sup.end_execution(&mut st); // |0.0505 - 0.05| < delta: converged
-    /// assert_eq!((t.from, t.to), (Mode::Q0, Mode::Q1));
+    /// let mut end = |theta: f64| { sup.accumulate(&mut st, theta); sup.end_execution(&mut st).to };
+    /// assert_eq!(end(0.20), Mode::Q0); // the first: nothing to compare with
+    /// assert_eq!(end(0.15), Mode::Q0); // -25 %: still improving
+    /// assert_eq!(end(0.146), Mode::Q1); // -2.7 %: converged
+    /// assert_eq!(end(0.19), Mode::Q1); // the switch's own change ...
+    /// assert_eq!(end(0.22), Mode::Q1); // ... while rhat_l adapts
+    /// assert_eq!(end(0.21), Mode::Q1); // the level of q1
+    /// assert_eq!(end(0.22), Mode::Q1); // +5 % above it: noise
+    /// assert_eq!(end(0.40), Mode::Q1); // +90 %: a fault, or ...
+    /// assert_eq!(end(0.40), Mode::Q0); // ... the plant changed: re-adapt
     /// ```
     pub fn end_execution(&self, st: &mut SupervisorState<T>) -> Transition<T> {
         let theta = st.sum_sq.sqrt();
         let from = st.mode;
-        let to = match st.last_theta {
-            Some(prev) if (theta - prev).abs() < self.delta => Mode::Q1,
-            _ => Mode::Q0,
+        let to = match self.rule {
+            SupervisorConfig::Literal { delta } => match st.last_theta {
+                Some(prev) if (theta - prev).abs() < delta => Mode::Q1,
+                _ => Mode::Q0,
+            },
+            SupervisorConfig::Settling { enter, leave } => match (from, st.level) {
+                (Mode::Q0, _) => match (st.before_last, st.last_theta) {
+                    (Some(prev2), Some(prev))
+                        if (theta - prev).abs() <= enter * prev
+                            && prev <= (T::one() + enter) * prev2 =>
+                    {
+                        Mode::Q1
+                    }
+                    _ => Mode::Q0,
+                },
+                (Mode::Q1, _) if st.in_mode < SETTLING_EXECUTIONS => Mode::Q1,
+                (Mode::Q1, Some(level)) if theta > (T::one() + leave) * level => {
+                    if st.degraded {
+                        Mode::Q0
+                    } else {
+                        st.degraded = true;
+                        Mode::Q1
+                    }
+                }
+                (Mode::Q1, level) => {
+                    st.degraded = false;
+                    st.level = Some(level.map_or(theta, |l| l.min(theta)));
+                    Mode::Q1
+                }
+            },
         };
+        st.in_mode = if to == from {
+            st.in_mode.saturating_add(1)
+        } else {
+            0
+        };
+        let literal = matches!(self.rule, SupervisorConfig::Literal { .. });
+        if to != from && !literal {
+            st.last_theta = None;
+            st.before_last = None;
+            st.level = None;
+            st.degraded = false;
+        } else {
+            st.before_last = st.last_theta;
+            st.last_theta = Some(theta);
+        }
         let samples = st.samples;
         st.mode = to;
-        st.last_theta = Some(theta);
         st.sum_sq = T::zero();
         st.samples = 0;
         st.executions = st.executions.saturating_add(1);
@@ -124,55 +280,124 @@ impl<T: Real> Supervisor<T> {
 mod tests {
     use super::*;
 
-    /// Scripted Theta sequences: converge, stay, disturbed back to q0, return.
-    fn scripted<T: Real>() {
-        let sup = SupervisorConfig { delta: T::of(0.01) }.try_build().unwrap();
+    /// Runs `thetas` through `sup`, each spread over 4 samples
+    /// (`sqrt(4 (th/2)^2) = th`), and returns the decisions.
+    fn decide<T: Real>(sup: &Supervisor<T>, thetas: &[f64]) -> std::vec::Vec<Mode> {
         let mut st = SupervisorState::default();
-        let thetas = [1.0, 0.5, 0.3, 0.295, 0.296, 0.35, 0.351, 0.352];
-        let want = [
-            Mode::Q0, // first execution: no difference yet
-            Mode::Q0, // -0.5
-            Mode::Q0, // -0.2
-            Mode::Q1, // -0.005
-            Mode::Q1, // +0.001 stays
-            Mode::Q0, // +0.054 disturbance: back to adaptation
-            Mode::Q1, // +0.001
-            Mode::Q1,
-        ];
-        for (th, w) in thetas.iter().zip(want) {
-            // spread Theta over 4 samples: sqrt(4 (th/2)^2) = th
+        let mut out = std::vec::Vec::new();
+        for th in thetas {
             for _ in 0..4 {
                 sup.accumulate(&mut st, T::of(th / 2.0));
             }
             let t = sup.end_execution(&mut st);
-            assert!((t.theta.to_f64() - th).abs() < 1e-6);
+            assert!((t.theta.to_f64() - th).abs() < 1e-6 * th.max(1.0));
             assert_eq!(t.samples, 4);
-            assert_eq!(t.to, w, "after Theta = {th}");
+            out.push(t.to);
         }
-        assert_eq!(st.executions, 8);
+        assert_eq!(st.executions as usize, thetas.len());
+        out
+    }
+
+    /// The literal rule: converge, stay, disturbed back to q0, return.
+    fn literal<T: Real>() {
+        use Mode::*;
+        let sup = SupervisorConfig::Literal { delta: T::of(0.01) }
+            .try_build()
+            .unwrap();
+        let thetas = [1.0, 0.5, 0.3, 0.295, 0.296, 0.35, 0.351, 0.352];
+        // first: no difference yet; -0.5; -0.2; -0.005; +0.001 stays;
+        // +0.054 back to adaptation; +0.001; +0.001
+        let want = [Q0, Q0, Q0, Q1, Q1, Q0, Q1, Q1];
+        assert_eq!(decide(&sup, &thetas), want);
         // The interval is open: a change of exactly delta (0.5 -> 0.25,
         // delta = 0.25, all exact in binary) keeps adapting.
-        let sup = SupervisorConfig { delta: T::of(0.25) }.try_build().unwrap();
-        let mut st = SupervisorState::default();
-        for th in [0.5, 0.25] {
-            sup.accumulate(&mut st, T::of(th));
-            assert_eq!(sup.end_execution(&mut st).to, Mode::Q0);
+        let sup = SupervisorConfig::Literal { delta: T::of(0.25) }
+            .try_build()
+            .unwrap();
+        assert_eq!(decide(&sup, &[0.5, 0.25]), [Q0, Q0]);
+    }
+    #[test]
+    fn literal_f32() {
+        literal::<f32>();
+    }
+    #[test]
+    fn literal_f64() {
+        literal::<f64>();
+    }
+
+    /// The settling rule on the sequence that makes the literal rule chatter
+    /// (the switch raises Theta_m by 40 %), then a real degradation and the
+    /// return.
+    fn settling<T: Real>() {
+        use Mode::*;
+        let sup = SupervisorConfig::Settling {
+            enter: T::of(0.05),
+            leave: T::of(0.25),
         }
+        .try_build()
+        .unwrap();
+        let thetas = [
+            0.22, 0.25, 0.20, 0.15,  // converging (+14 %, -20 %, -25 %)
+            0.146, // -2.7 %: enter
+            0.205, 0.21, 0.204, 0.212, // q1: the switch's own +40 %, level 0.204
+            0.40, 0.205, // a one-off fault: +96 % for one execution
+            0.30, 0.31, // +47 %, twice: degraded
+            0.28, 0.22, 0.215, // re-adapting; -2.3 %: enter again
+            0.20, 0.21, // the new level 0.20, +5 % is noise
+        ];
+        let want = [
+            Q0, Q0, Q0, Q0, Q1, Q1, Q1, Q1, Q1, Q1, Q1, Q1, Q0, Q0, Q0, Q1, Q1, Q1,
+        ];
+        assert_eq!(decide(&sup, &thetas), want);
+        // The literal rule with a delta that separates convergence (< 0.01)
+        // from the switch's jump (0.059) chatters on the same sequence.
+        let lit = SupervisorConfig::Literal { delta: T::of(0.01) }
+            .try_build()
+            .unwrap();
+        let chatter = decide(&lit, &thetas);
+        assert_eq!(&chatter[4..9], [Q1, Q0, Q1, Q1, Q1]);
+        // The first executions after leaving are never compared across the
+        // switch, even when they happen to equal the one before.
+        // In q1, the first two executions are the switch's transient: a
+        // jump there sets no level and sends nothing back.
+        assert_eq!(
+            decide(
+                &sup,
+                &[0.2, 0.2, 0.2, 0.3, 0.5, 0.3, 0.5, 0.5, 0.5, 0.5, 0.5]
+            ),
+            [Q0, Q0, Q1, Q1, Q1, Q1, Q1, Q0, Q0, Q0, Q1]
+        );
+        // The flat top of a rise is not convergence; the flat bottom after
+        // it is.
+        assert_eq!(
+            decide(&sup, &[0.18, 0.24, 0.235, 0.2, 0.16, 0.157]),
+            [Q0, Q0, Q0, Q0, Q0, Q1]
+        );
+        // Zero error counts as converged, and a zero level is kept.
+        assert_eq!(decide(&sup, &[0.0; 7]), [Q0, Q0, Q1, Q1, Q1, Q1, Q1]);
     }
     #[test]
-    fn scripted_f32() {
-        scripted::<f32>();
+    fn settling_f32() {
+        settling::<f32>();
     }
     #[test]
-    fn scripted_f64() {
-        scripted::<f64>();
+    fn settling_f64() {
+        settling::<f64>();
     }
 
     #[test]
-    fn rejects_bad_delta() {
+    fn rejects_bad_thresholds() {
         assert_eq!(
-            SupervisorConfig { delta: 0.0f64 }.try_build(),
+            SupervisorConfig::Literal { delta: 0.0f64 }.try_build(),
             Err(Error::NonPositive("supervisor.delta"))
         );
+        let s = |enter, leave| SupervisorConfig::Settling { enter, leave }.try_build();
+        assert_eq!(s(0.0f64, 0.2), Err(Error::NonPositive("supervisor.enter")));
+        assert_eq!(
+            s(1.0, 0.2),
+            Err(Error::OutOfRange("supervisor.enter: outside (0, 1)"))
+        );
+        assert_eq!(s(0.05, f64::NAN), Err(Error::NonFinite("supervisor.leave")));
+        assert_eq!(s(0.05, -1.0), Err(Error::NonPositive("supervisor.leave")));
     }
 }

@@ -40,7 +40,10 @@ pub fn config<T: Real>() -> AxisConfig<T> {
                 gamma_rl: T::of(100000.0),
                 r_l_initial: T::of(0.0),
             },
-            supervisor: SupervisorConfig { delta: T::of(0.03) },
+            supervisor: SupervisorConfig::Settling {
+                enter: T::of(0.05),
+                leave: T::of(0.25),
+            },
             load_acceleration: LoadAcceleration::Desired,
         },
         estimator: EstimatorConfig {

@@ -117,7 +117,7 @@ impl Testbed {
 
     /// The complete testbed as a nested dict.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json(py, &serde_json::to_value(self.inner).expect("serialisable"))
+        json(py, &serde_json::to_value(&self.inner).expect("serialisable"))
     }
 
     /// A copy with the keys of the nested dict `d` replaced, validated.
@@ -133,7 +133,7 @@ impl Testbed {
 
     /// The value at a dotted key such as `"drive.k_j"`.
     fn get<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
-        let mut v = serde_json::to_value(self.inner).expect("serialisable");
+        let mut v = serde_json::to_value(&self.inner).expect("serialisable");
         for part in key.split('.') {
             v = v
                 .get(part)
@@ -179,9 +179,9 @@ impl Testbed {
     /// The static map identified on this testbed, which the observers start
     /// from (at half of it); runs the identification once per testbed.
     fn identified<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let tb = self.inner;
+        let tb = &self.inner;
         let m = py
-            .detach(|| hafc_sim::identify::identified_map(&tb))
+            .detach(|| hafc_sim::identify::identified_map(tb))
             .map_err(sim_err)?;
         json(py, &serde_json::to_value(m).expect("serialisable"))
     }
@@ -200,7 +200,7 @@ impl Testbed {
 }
 
 fn testbed_or_default(t: Option<&Testbed>) -> SimTestbed {
-    t.map_or_else(SimTestbed::default, |t| t.inner)
+    t.map_or_else(SimTestbed::default, |t| t.inner.clone())
 }
 
 /// Groups flattened names `a.b[i]` into arrays `a.b` of shape (n, k), from
@@ -241,17 +241,25 @@ fn signals_dict<'py>(
 
 /// One scheme on a testbed for `executions` executions: every logged signal
 /// as numpy arrays (the MCAP log's names), per-execution metrics and the
-/// supervisor states. Releases the GIL while it runs.
+/// supervisor states. `events` (a list of dicts, the testbed TOML's
+/// `[[events]]`) replaces the testbed's events. Releases the GIL while it
+/// runs.
 #[pyfunction]
-#[pyo3(signature = (testbed=None, scheme="Hybrid", executions=10, seed=1))]
+#[pyo3(signature = (testbed=None, scheme="Hybrid", executions=10, seed=1, events=None))]
 fn simulate<'py>(
     py: Python<'py>,
     testbed: Option<&Testbed>,
     scheme: &str,
     executions: u32,
     seed: u64,
+    events: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let tb = testbed_or_default(testbed);
+    let mut tb = testbed_or_default(testbed);
+    if let Some(ev) = events {
+        let d = PyDict::new(py);
+        d.set_item("events", ev)?;
+        tb = Testbed { inner: tb }.updated(py, d.as_any())?.inner;
+    }
     let scheme = scheme_of(scheme)?;
     if executions == 0 {
         return Err(HafcError::new_err("executions: must be at least 1"));
@@ -307,6 +315,14 @@ fn simulate<'py>(
         "estimator_rms",
         PyArray1::from_vec(py, col(&|e| e.estimator_rms)),
     )?;
+    ex.set_item(
+        "rejected",
+        PyArray1::from_vec(py, col(&|e| f64::from(e.rejected))),
+    )?;
+    ex.set_item(
+        "saturated",
+        PyArray1::from_vec(py, col(&|e| f64::from(e.saturated))),
+    )?;
     let k: Vec<f64> = run.executions.iter().flat_map(|e| e.k_hat).collect();
     ex.set_item(
         "k_hat",
@@ -315,6 +331,8 @@ fn simulate<'py>(
     out.set_item("executions", ex)?;
     let states: Vec<&str> = run.executions.iter().map(|e| e.mode).collect();
     out.set_item("supervisor_states", PyList::new(py, states)?)?;
+    out.set_item("non_finite_torque", run.non_finite_torque)?;
+    out.set_item("torque_limit_violations", run.torque_limit_violations)?;
     Ok(out)
 }
 
@@ -339,6 +357,7 @@ fn reproduce<'py>(
         seed,
         out,
         progress: false,
+        logs: true,
     };
     let rep = py.detach(|| sim_reproduce(&tb, &opts)).map_err(sim_err)?;
     let mut summary = rep.summary();
@@ -554,7 +573,9 @@ impl Controller {
     }
     /// One sample: returns `(u, u_fb, saturated)`.
     fn step(&mut self, e: f64, e_dot: f64, u_ff: f64) -> (f64, f64, bool) {
-        let o = self.inner.step(&mut self.state, e, e_dot, u_ff);
+        let o = self
+            .inner
+            .step(&mut self.state, e, e_dot, u_ff, self.inner.u_max());
         (o.u, o.u_fb, o.saturated)
     }
 }
@@ -611,9 +632,18 @@ struct Supervisor {
 #[pymethods]
 impl Supervisor {
     #[new]
-    #[pyo3(signature = (*, delta))]
-    fn new(delta: f64) -> PyResult<Self> {
-        let inner = SupervisorConfig { delta }.try_build().map_err(core_err)?;
+    #[pyo3(signature = (*, rule="settling", enter=0.05, leave=0.25, delta=0.03))]
+    fn new(rule: &str, enter: f64, leave: f64, delta: f64) -> PyResult<Self> {
+        let config = match rule {
+            "settling" => SupervisorConfig::Settling { enter, leave },
+            "literal" => SupervisorConfig::Literal { delta },
+            other => {
+                return Err(HafcError::new_err(format!(
+                    "rule: expected \"settling\" or \"literal\", got {other:?}"
+                )))
+            }
+        };
+        let inner = config.try_build().map_err(core_err)?;
         Ok(Supervisor {
             inner,
             state: SupervisorState::default(),

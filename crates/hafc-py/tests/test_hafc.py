@@ -110,6 +110,45 @@ def test_simulate_returns_every_logged_signal() -> None:
     assert_array_equal(np.unique(s["execution"]), [0, 1])
 
 
+def test_events_change_the_plant_and_inject_faults() -> None:
+    base = hafc.simulate(scheme="FF-A", executions=3, seed=2)
+    ev = hafc.simulate(
+        scheme="FF-A",
+        executions=3,
+        seed=2,
+        events=[
+            {"execution": 1, "friction.motor.fc": 0.03, "friction.motor.fs": 0.045},
+            {"execution": 2, "at": 0.5, "fault": "non_finite", "sensor": "encoder",
+             "duration": 0.005},
+        ],
+    )
+    e0, e1 = base["executions"], ev["executions"]
+    # execution 0 is untouched, the friction change shows from execution 1 on
+    assert e1["motor_2norm"][0] == e0["motor_2norm"][0]
+    assert e1["motor_2norm"][1] > 1.2 * e0["motor_2norm"][1]
+    # five samples of non-finite encoder readings, each rejected, torque finite
+    enc = ev["signals"]["sensors.encoder_m"]
+    assert int(np.sum(~np.isfinite(enc))) == 5
+    assert_array_equal(e1["rejected"], [0.0, 0.0, 5.0])
+    assert ev["non_finite_torque"] == 0 and ev["torque_limit_violations"] == 0
+    assert np.all(np.isfinite(ev["signals"]["compensator.u"]))
+    # the same events through the testbed
+    tb = hafc.Testbed.from_toml(
+        "[[events]]\nexecution = 1\nfriction.motor.fc = 0.03\nfriction.motor.fs = 0.045\n"
+    )
+    assert len(tb.to_dict()["events"]) == 1
+    r = hafc.simulate(tb, scheme="FF-A", executions=2, seed=2)
+    assert_allclose(r["executions"]["motor_2norm"], e1["motor_2norm"][:2], rtol=0, atol=0)
+    # bad events name the event and the key
+    with pytest.raises(hafc.HafcError, match=r"events\[0\]: unknown key `friction\.motor\.fcx`"):
+        hafc.simulate(events=[{"execution": 1, "friction.motor.fcx": 1.0}])
+    with pytest.raises(hafc.HafcError, match=r"events\[0\]\.friction\.motor\.fc: must be positive"):
+        hafc.simulate(events=[{"execution": 1, "friction.motor.fc": -1.0}])
+    with pytest.raises(hafc.HafcError, match=r"events\[1\]\.counts"):
+        hafc.simulate(events=[{"execution": 1, "fault": "gyro_dropout", "duration": 0.1},
+                              {"execution": 1, "fault": "encoder_spike"}])
+
+
 def test_mcap_round_trip(tmp_path: Path) -> None:
     hafc.reproduce(executions=2, seed=4, out=tmp_path)
     log = hafc.read_mcap(tmp_path / "FF-A.mcap")
@@ -161,11 +200,22 @@ def test_blocks_compute_the_equations() -> None:
     for v in [1e-3, 10.0, -1e4, 5.0]:
         z = m.step_z(z, v, 1e-3)
         assert abs(z) <= m.z_bound()
-    sup = hafc.Supervisor(delta=0.01)
+    sup = hafc.Supervisor(rule="literal", delta=0.01)
     for theta in [0.5, 0.2, 0.195]:
         sup.accumulate(theta)
         result = sup.end_execution()
     assert result == (pytest.approx(0.195), "q0", "q1")
+    # the default rule: relative enter, and the level of q1 as the reference
+    sup = hafc.Supervisor()
+    decisions = []
+    for theta in [0.5, 0.2, 0.195, 0.28, 0.29, 0.29, 0.5, 0.5]:
+        sup.accumulate(theta)
+        decisions.append(sup.end_execution()[2])
+    assert decisions == ["q0", "q0", "q1", "q1", "q1", "q1", "q1", "q0"]
+    with pytest.raises(hafc.HafcError, match="supervisor.leave"):
+        hafc.Supervisor(leave=-1.0)
+    with pytest.raises(hafc.HafcError, match="rule"):
+        hafc.Supervisor(rule="sometimes")
     traj = hafc.Trajectory(0.0, 2.0, velocity=1.0, acceleration=10.0, jerk=200.0, snap=1e4)
     assert traj.duration() == pytest.approx(2.17)
     t = np.linspace(0.0, traj.duration(), 101)

@@ -10,6 +10,7 @@
 //! ```text
 //! cargo run --release -p hafc-sim --example firmware_replay -- DIR [EXECUTIONS]
 //! ```
+use hafc_core::supervisor::SupervisorConfig;
 use hafc_core::{AxisConfig, Scheme};
 use hafc_sim::experiment::{run_scheme, RunOptions};
 use hafc_sim::Testbed;
@@ -142,10 +143,19 @@ fn rust_source(c: &AxisConfig<f64>) -> Result<String, std::fmt::Error> {
         v(k.load.gamma_rl),
         v(k.load.r_l_initial)
     )?;
+    let supervisor = match k.supervisor {
+        SupervisorConfig::Settling { enter, leave } => format!(
+            "SupervisorConfig::Settling {{ enter: {}, leave: {} }}",
+            v(enter),
+            v(leave)
+        ),
+        SupervisorConfig::Literal { delta } => {
+            format!("SupervisorConfig::Literal {{ delta: {} }}", v(delta))
+        }
+    };
     writeln!(
         s,
-        "supervisor: SupervisorConfig {{ delta: {} }}, load_acceleration: LoadAcceleration::{:?} }},",
-        v(k.supervisor.delta),
+        "supervisor: {supervisor}, load_acceleration: LoadAcceleration::{:?} }},",
         k.load_acceleration
     )?;
     writeln!(

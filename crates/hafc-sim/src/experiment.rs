@@ -5,7 +5,7 @@
 
 use crate::error::SimError;
 use crate::plant::PlantState;
-use crate::sensors::SensorModel;
+use crate::sensors::{FaultInjector, SensorModel};
 use crate::testbed::Testbed;
 use hafc_core::supervisor::Mode;
 use hafc_core::{Scheme, Sensors};
@@ -42,6 +42,10 @@ pub struct Execution {
     pub r_hat_l: f64,
     /// RMS of the load-angle estimation error over the execution, rad.
     pub estimator_rms: f64,
+    /// Samples the compensator rejected (non-finite essential input).
+    pub rejected: u32,
+    /// Samples whose torque was clamped at the limit in effect.
+    pub saturated: u32,
 }
 
 /// Every signal of one sample, as logged.
@@ -421,6 +425,10 @@ pub struct SchemeRun {
     pub executions: Vec<Execution>,
     /// The last execution's traces.
     pub last: Traces,
+    /// Samples whose torque command was not finite.
+    pub non_finite_torque: u64,
+    /// Samples whose torque command exceeded the limit in effect.
+    pub torque_limit_violations: u64,
 }
 
 impl SchemeRun {
@@ -446,8 +454,13 @@ pub struct RunOptions {
     pub seed: u64,
 }
 
-/// Runs `scheme` on the testbed; `sink` sees every sample (for logging);
-/// `progress` is called after each execution.
+/// Runs `scheme` on the testbed, with its events ([`crate::scenario`]);
+/// `sink` sees every sample (for logging); `progress` is called after each
+/// execution.
+///
+/// The compensator is built once, from the testbed as it is at the start;
+/// a plant or sensor change takes effect at the first sample of its
+/// execution, a fault at its sample.
 pub fn run_scheme(
     tb: &Testbed,
     scheme: Scheme,
@@ -456,10 +469,15 @@ pub fn run_scheme(
     progress: &dyn Fn(),
 ) -> Result<SchemeRun, SimError> {
     let dt = tb.timing.dt;
-    let plant = tb.plant();
+    let mut world = tb.without_events();
+    let mut plant = world.plant();
     let axis = tb.axis(scheme)?.try_build()?;
     let comp = axis.compensator();
     let mut sensors = SensorModel::new(tb, opts.seed);
+    let stages = tb.stages()?;
+    let mut faults = FaultInjector::new(tb, axis.samples_per_execution());
+    let u_max = comp.controller().u_max();
+    let mut factor = 1.0;
     let mut x = PlantState::default();
     let mut st = axis.state(0.0);
     let per = axis.samples_per_execution() as usize;
@@ -470,20 +488,38 @@ pub fn run_scheme(
         scheme,
         executions: Vec::with_capacity(opts.executions as usize),
         last: Traces::default(),
+        non_finite_torque: 0,
+        torque_limit_violations: 0,
     };
     let n = tb.drive.n;
     for ex in 0..opts.executions {
+        if let Some((_, next)) = stages.iter().find(|(k, _)| *k == ex) {
+            sensors.retune(&world, next);
+            world = next.clone();
+            plant = world.plant();
+            plant.u_max = factor * world.drive.u_max;
+        }
         let last = ex + 1 == opts.executions;
         let mut acc = [0.0f64; 4];
         let mut est_sq = 0.0;
+        let (mut rejected, mut saturated) = (0u32, 0u32);
         if last {
             run.last = Traces::default();
         }
         let mut end = None;
         for i in 0..per {
-            let t = (ex as usize * per + i) as f64 * dt;
+            let sample = ex as u64 * per as u64 + i as u64;
+            let t = sample as f64 * dt;
+            let f = faults.torque_factor(sample);
+            if f != factor {
+                factor = f;
+                axis.set_torque_limit(&mut st, factor * u_max);
+                plant.u_max = factor * world.drive.u_max;
+            }
+            let limit = st.compensator.u_limit;
             let forces = plant.forces(&x, u_applied);
-            let reading = sensors.read(&x, &forces);
+            let mut reading = sensors.read(&x, &forces);
+            faults.apply(sample, &mut reading);
             let a = axis.step(
                 &mut st,
                 &Sensors {
@@ -498,7 +534,14 @@ pub fn run_scheme(
             let (r, e_out, out, thhat_l) = (a.reference, a.estimate, a.compensator, a.theta_l_hat);
             let t_local = i as f64 * dt;
             let u_cmd = out.u;
-            u_applied = if tb.drive.delay { u_prev } else { u_cmd };
+            if !u_cmd.is_finite() {
+                run.non_finite_torque += 1;
+            } else if u_cmd.abs() > limit {
+                run.torque_limit_violations += 1;
+            }
+            rejected += u32::from(out.flags.rejected);
+            saturated += u32::from(out.flags.saturated);
+            u_applied = if world.drive.delay { u_prev } else { u_cmd };
             u_prev = u_cmd;
             let e_l = reading.theta_l - r.theta;
             let e_m = out.e;
@@ -589,10 +632,43 @@ pub fn run_scheme(
             k_hat: [k_hat[0], k_hat[1], k_hat[2]],
             r_hat_l: cs.load.r_hat,
             estimator_rms: (est_sq / per as f64).sqrt(),
+            rejected,
+            saturated,
         });
         progress();
     }
     Ok(run)
+}
+
+/// `f` over `items` on `threads` threads (at least one), results in the
+/// order of `items`. Each item's result depends on the item alone, never on
+/// the schedule.
+pub fn par_map<T: Sync, R: Send>(
+    items: &[T],
+    threads: usize,
+    f: impl Fn(&T) -> R + Sync,
+) -> Vec<R> {
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let slots: std::sync::Mutex<Vec<Option<R>>> =
+        std::sync::Mutex::new((0..items.len()).map(|_| None).collect());
+    std::thread::scope(|s| {
+        for _ in 0..threads.clamp(1, items.len().max(1)) {
+            s.spawn(|| loop {
+                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                if i >= items.len() {
+                    break;
+                }
+                let r = f(&items[i]);
+                slots.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(r);
+            });
+        }
+    });
+    slots
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .into_iter()
+        .map(|r| r.expect("every item ran"))
+        .collect()
 }
 
 #[cfg(test)]

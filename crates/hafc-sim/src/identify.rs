@@ -721,8 +721,10 @@ pub fn write_outputs(
 /// [`SweepSpec::default`], sensor seed 0), what the observers start from.
 /// The identification is done once per testbed and cached for the process:
 /// every run on the same testbed starts from the same identified values, as
-/// on a real joint identified once.
+/// on a real joint identified once. It runs on the testbed as it stands at
+/// the start, before any of its events.
 pub fn identified_map(tb: &Testbed) -> Result<crate::testbed::StaticMap, SimError> {
+    let tb = &tb.without_events();
     use std::collections::HashMap;
     use std::sync::{Mutex, OnceLock};
     type Cache = Mutex<HashMap<String, Result<crate::testbed::StaticMap, String>>>;

@@ -13,9 +13,12 @@ pub mod experiment;
 pub mod figures;
 pub mod identify;
 pub mod log;
+pub mod output;
 pub mod plant;
 pub mod reproduce;
+pub mod scenario;
 pub mod sensors;
+pub mod stress;
 pub mod testbed;
 
 pub use error::SimError;

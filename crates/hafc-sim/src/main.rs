@@ -31,6 +31,26 @@ enum Command {
         /// Sensor noise seed.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Write no MCAP logs (summary.json and the figures only): for long
+        /// runs such as a soak of 10,000 executions.
+        #[arg(long)]
+        no_logs: bool,
+    },
+    /// Runs every scheme through the built-in plant changes and sensor
+    /// faults and prints what each made of them (stress.json, figures).
+    Stress {
+        /// Testbed TOML overriding the default (any subset of keys).
+        #[arg(long)]
+        testbed: Option<PathBuf>,
+        /// Executions per run; the events take effect at a third of them.
+        #[arg(long, default_value_t = 60)]
+        executions: u32,
+        /// Output directory for stress.json and the figures.
+        #[arg(long, default_value = "hafc-out")]
+        out: PathBuf,
+        /// Sensor noise seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
     },
     /// Identifies the static friction map (31) and sigma0: from experiments
     /// on the testbed, or from recorded data with --data.
@@ -192,11 +212,32 @@ fn main() -> ExitCode {
             print!("{}", Testbed::default().to_toml());
             Ok(())
         }
+        Command::Stress {
+            testbed,
+            executions,
+            out,
+            seed,
+        } => (|| {
+            let tb = load(&testbed)?;
+            let rep = hafc_sim::stress::stress(
+                &tb,
+                &hafc_sim::stress::StressOptions {
+                    executions,
+                    seed,
+                    out: Some(out.clone()),
+                    progress: std::io::stderr().is_terminal(),
+                },
+            )?;
+            print!("{}", rep.table());
+            println!("wrote {} files to {}", rep.files.len(), out.display());
+            Ok(())
+        })(),
         Command::Reproduce {
             testbed,
             executions,
             out,
             seed,
+            no_logs,
         } => (|| {
             if executions == 0 {
                 return Err(SimError::Invalid {
@@ -217,6 +258,7 @@ fn main() -> ExitCode {
                     seed,
                     out: Some(out.clone()),
                     progress: std::io::stderr().is_terminal(),
+                    logs: !no_logs,
                 },
             )?;
             print!("{}", rep.table());

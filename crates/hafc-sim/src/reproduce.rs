@@ -1,21 +1,18 @@
 //! The five-scheme reproduction of the paper's comparison: the table
 //! (Table 2 for this testbed), `summary.json`, one MCAP log per scheme and
-//! the figures, all written atomically.
-//!
-//! # Atomic output
-//! Everything is written into a fresh hidden directory beside `DIR` (same
-//! file system); only when every file is complete is each one renamed into
-//! `DIR`. A crash or Ctrl-C leaves `DIR` as it was (at worst, the hidden
-//! directory `.hafc-*` beside it), never a half-written file in `DIR`.
+//! the figures, all written atomically ([`crate::output`]: a crash or Ctrl-C
+//! leaves `DIR` as it was, at worst with the hidden directory `.hafc-*`
+//! beside it, never a half-written file in `DIR`).
 
 use crate::error::SimError;
 use crate::experiment::{run_scheme, Norms, RunOptions, SchemeRun};
 use crate::log::McapLog;
+use crate::output::Staging;
 use crate::testbed::Testbed;
 use hafc_core::Scheme;
 use serde_json::{json, Map, Value};
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Options of a reproduction.
 #[derive(Debug, Clone)]
@@ -26,6 +23,9 @@ pub struct Options {
     pub seed: u64,
     /// Output directory; `None` runs without writing anything.
     pub out: Option<PathBuf>,
+    /// Write the MCAP logs (every signal of every sample) with the output;
+    /// without them, long runs (a soak of 10,000 executions) stay small.
+    pub logs: bool,
     /// Show a progress bar.
     pub progress: bool,
 }
@@ -111,7 +111,7 @@ impl Reproduction {
         }
         json!({
             "schemes": schemes,
-            "testbed": serde_json::to_value(self.testbed).expect("serialisable"),
+            "testbed": serde_json::to_value(&self.testbed).expect("serialisable"),
             "seed": self.seed,
             "executions": self.runs.first().map_or(0, |r| r.executions.len()),
         })
@@ -154,35 +154,13 @@ impl Reproduction {
     }
 }
 
-fn io(path: &Path) -> impl Fn(std::io::Error) -> SimError + '_ {
-    move |source| SimError::Io {
-        path: path.to_path_buf(),
-        source,
-    }
-}
-
 /// Runs the five schemes (two at a time on two cores) and, with an output
-/// directory, writes everything there atomically.
+/// directory, writes everything there atomically (the MCAP logs only with
+/// [`Options::logs`]).
 pub fn reproduce(tb: &Testbed, opts: &Options) -> Result<Reproduction, SimError> {
     tb.validate()?;
     // Prepare the output first, so that an unwritable DIR fails before the run.
-    let staging = match &opts.out {
-        Some(out) => {
-            std::fs::create_dir_all(out).map_err(io(out))?;
-            let parent = out.canonicalize().map_err(io(out))?;
-            let parent = parent.parent().unwrap_or(Path::new("/")).to_path_buf();
-            let tmp = tempfile::Builder::new()
-                .prefix(".hafc-")
-                .tempdir_in(&parent)
-                .map_err(io(&parent))?;
-            // probe that DIR itself accepts files
-            let probe = out.join(".hafc-write-probe");
-            std::fs::write(&probe, b"").map_err(io(out))?;
-            std::fs::remove_file(&probe).map_err(io(out))?;
-            Some(tmp)
-        }
-        None => None,
-    };
+    let staging = opts.out.as_deref().map(Staging::new).transpose()?;
     let bar = indicatif::ProgressBar::new(u64::from(opts.executions) * Scheme::ALL.len() as u64);
     if opts.progress {
         bar.set_style(
@@ -196,8 +174,12 @@ pub fn reproduce(tb: &Testbed, opts: &Options) -> Result<Reproduction, SimError>
         executions: opts.executions,
         seed: opts.seed,
     };
-    let stage_dir = staging.as_ref().map(|t| t.path().to_path_buf());
-    let one = |scheme: Scheme| -> Result<SchemeRun, SimError> {
+    let stage_dir = staging
+        .as_ref()
+        .filter(|_| opts.logs)
+        .map(|t| t.path().to_path_buf());
+    let one = |scheme: &Scheme| -> Result<SchemeRun, SimError> {
+        let scheme = *scheme;
         let tick = || bar.inc(1);
         match &stage_dir {
             Some(dir) => {
@@ -213,45 +195,24 @@ pub fn reproduce(tb: &Testbed, opts: &Options) -> Result<Reproduction, SimError>
             None => run_scheme(tb, scheme, run_opts, &mut |_| Ok(()), &tick),
         }
     };
-    let mut results: Vec<Option<Result<SchemeRun, SimError>>> =
-        (0..Scheme::ALL.len()).map(|_| None).collect();
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let slots = std::sync::Mutex::new(&mut results);
-    std::thread::scope(|s| {
-        for _ in 0..2 {
-            s.spawn(|| loop {
-                let i = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-                if i >= Scheme::ALL.len() {
-                    break;
-                }
-                let r = one(Scheme::ALL[i]);
-                slots.lock().expect("no panics while holding it")[i] = Some(r);
-            });
-        }
-    });
+    let results = crate::experiment::par_map(&Scheme::ALL, 2, one);
     bar.finish_and_clear();
-    let runs = results
-        .into_iter()
-        .map(|r| r.expect("every scheme ran"))
-        .collect::<Result<Vec<_>, _>>()?;
+    let runs = results.into_iter().collect::<Result<Vec<_>, _>>()?;
     let mut rep = Reproduction {
-        testbed: *tb,
+        testbed: tb.clone(),
         seed: opts.seed,
         runs,
         files: Vec::new(),
     };
-    if let (Some(out), Some(tmp)) = (&opts.out, staging) {
-        let dir = tmp.path();
+    if let Some(staging) = staging {
         let summary = serde_json::to_string_pretty(&rep.summary()).expect("serialisable") + "\n";
-        let summary_path = dir.join("summary.json");
-        std::fs::write(&summary_path, summary).map_err(io(&summary_path))?;
+        staging.write("summary.json", &summary)?;
         let mut files = vec!["summary.json".to_string()];
-        files.extend(Scheme::ALL.iter().map(|s| format!("{}.mcap", s.name())));
-        files.extend(crate::figures::write_all(dir, &rep.runs)?);
-        for f in &files {
-            let dst = out.join(f);
-            std::fs::rename(dir.join(f), &dst).map_err(io(&dst))?;
+        if opts.logs {
+            files.extend(Scheme::ALL.iter().map(|s| format!("{}.mcap", s.name())));
         }
+        files.extend(crate::figures::write_all(staging.path(), &rep.runs)?);
+        staging.commit(&files)?;
         rep.files = files;
     }
     Ok(rep)

@@ -5,8 +5,12 @@
 //! Noise densities are one-sided, per sqrt(Hz), sampled at the control rate
 //! with bandwidth `fs/2`: a sample's standard deviation is
 //! `density * sqrt(fs / 2)`. Encoders count whole increments (`floor`).
+//!
+//! [`FaultInjector`] corrupts the readings as the testbed's fault events say
+//! ([`crate::scenario`]).
 
 use crate::plant::{PlantForces, PlantState};
+use crate::scenario::{Fault, FaultSensor};
 use crate::testbed::Testbed;
 use rand::rngs::StdRng;
 use rand::SeedableRng;
@@ -118,5 +122,121 @@ impl SensorModel {
             accel_minus: [r * w * w + gx, -r * a + gy],
             gyro_bias: 0.0,
         }
+    }
+}
+
+impl SensorModel {
+    /// The sensors of `new` (an event changed them), keeping the random
+    /// state: the noise levels, resolutions and geometry are `new`'s, and the
+    /// gyro bias moves by the change of `sensors.gyro_bias` from `old`.
+    pub fn retune(&mut self, old: &Testbed, new: &Testbed) {
+        let (bias, rng) = (self.bias, self.rng.clone());
+        *self = SensorModel::new(new, 0);
+        self.rng = rng;
+        self.bias = if new.sensors.ideal {
+            0.0
+        } else {
+            bias + new.sensors.gyro_bias - old.sensors.gyro_bias
+        };
+    }
+}
+
+/// One fault's samples: `[start, end)`, counted from the run's first sample.
+#[derive(Debug, Clone, Copy)]
+struct Window {
+    start: u64,
+    end: u64,
+    fault: Fault,
+    held: Option<f64>,
+}
+
+/// The testbed's faults ([`crate::scenario`]), applied to the readings
+/// sample by sample.
+#[derive(Debug, Clone)]
+pub struct FaultInjector {
+    windows: Vec<Window>,
+    res_m: f64,
+}
+
+impl FaultInjector {
+    /// The faults of `tb`'s events, for a task of `samples_per_execution`
+    /// samples of `tb.timing.dt`.
+    pub fn new(tb: &Testbed, samples_per_execution: u32) -> Self {
+        let dt = tb.timing.dt;
+        let windows = tb
+            .events
+            .iter()
+            .filter_map(|e| {
+                let fault = e.fault?;
+                let start = u64::from(e.execution) * u64::from(samples_per_execution)
+                    + (e.at / dt).round() as u64;
+                let end = match fault.duration() {
+                    None => u64::MAX,
+                    Some(d) => start + ((d / dt).round() as u64).max(1),
+                };
+                Some(Window {
+                    start,
+                    end,
+                    fault,
+                    held: None,
+                })
+            })
+            .collect();
+        FaultInjector {
+            windows,
+            res_m: 2.0 * std::f64::consts::PI / f64::from(tb.sensors.encoder_counts),
+        }
+    }
+
+    /// Applies the faults active at `sample` to `r`.
+    pub fn apply(&mut self, sample: u64, r: &mut Reading) {
+        const BAD: [f64; 3] = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
+        let bad = BAD[(sample % 3) as usize];
+        for w in &mut self.windows {
+            if sample < w.start || sample >= w.end {
+                continue;
+            }
+            match w.fault {
+                Fault::EncoderStuck { .. } => r.theta_m = *w.held.get_or_insert(r.theta_m),
+                Fault::EncoderSpike { counts } => r.theta_m += counts as f64 * self.res_m,
+                Fault::NonFinite { sensor, .. } => {
+                    use FaultSensor::*;
+                    if matches!(sensor, Encoder | All) {
+                        r.theta_m = bad;
+                    }
+                    if matches!(sensor, Gyro | All) {
+                        r.gyro = bad;
+                    }
+                    if matches!(sensor, Accel | All) {
+                        r.accel_plus = [bad; 2];
+                        r.accel_minus = [bad; 2];
+                    }
+                }
+                Fault::GyroDropout { .. } => r.gyro = 0.0,
+                Fault::AccelSaturation { limit, .. } => {
+                    for a in r.accel_plus.iter_mut().chain(r.accel_minus.iter_mut()) {
+                        *a = a.clamp(-limit, limit);
+                    }
+                }
+                Fault::AccelDropout { .. } => {
+                    r.accel_plus = [0.0; 2];
+                    r.accel_minus = [0.0; 2];
+                }
+                Fault::TorqueDerating { .. } => {}
+            }
+        }
+    }
+
+    /// The torque limit's factor at `sample`: the smallest active derating,
+    /// 1 without one.
+    pub fn torque_factor(&self, sample: u64) -> f64 {
+        self.windows
+            .iter()
+            .filter(|w| sample >= w.start && sample < w.end)
+            .filter_map(|w| match w.fault {
+                Fault::TorqueDerating { factor, .. } => Some(factor),
+                _ => None,
+            })
+            .fold(1.0, f64::min)
     }
 }

@@ -42,6 +42,7 @@
 
 use crate::error::SimError;
 use crate::plant::{LuGre, PlantParams};
+use crate::scenario::Event;
 use hafc_core::controller::ControllerConfig;
 use hafc_core::estimator::{EstimatorConfig, Gain};
 use hafc_core::load_compensation::LoadCompensationConfig;
@@ -181,6 +182,16 @@ pub struct Observer {
     pub k_s: f64,
 }
 
+/// The supervisor's switching rule ([`hafc_core::supervisor`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SupervisorRule {
+    /// Relative enter/leave conditions against the level of `q1` (default).
+    Settling,
+    /// Section 8 literally: `|Theta_m,k+1 - Theta_m,k| < delta`.
+    Literal,
+}
+
 /// Load-side compensation and supervisor.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -189,7 +200,14 @@ pub struct Hybrid {
     pub gamma_rl: f64,
     /// Smoothing filter of `fhat_l` in F1, Hz.
     pub filter_hz: f64,
-    /// Supervisor threshold `delta`, rad.
+    /// Supervisor rule.
+    pub rule: SupervisorRule,
+    /// Settling rule: relative change of `Theta_m` that counts as converged.
+    pub enter: f64,
+    /// Settling rule: relative rise above the level of `q1` that counts as a
+    /// degradation.
+    pub leave: f64,
+    /// Literal rule: threshold `delta`, rad.
     pub delta: f64,
 }
 
@@ -209,7 +227,7 @@ pub struct EstimatorTuning {
 }
 
 /// The complete testbed.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Testbed {
     /// Sample time and integration.
@@ -234,6 +252,9 @@ pub struct Testbed {
     pub estimator: EstimatorTuning,
     /// The friction identification the compensators start from.
     pub identify: crate::identify::SweepSpec,
+    /// What changes during a run ([`crate::scenario`]); empty by default.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub events: Vec<Event>,
 }
 
 /// The lumped static friction map referred to the motor side, (31).
@@ -338,6 +359,9 @@ impl Default for Testbed {
             hybrid: Hybrid {
                 gamma_rl: 1e5,
                 filter_hz: 3.0,
+                rule: SupervisorRule::Settling,
+                enter: 0.05,
+                leave: 0.25,
                 delta: 0.03,
             },
             estimator: EstimatorTuning {
@@ -346,6 +370,7 @@ impl Default for Testbed {
                 oracle: false,
             },
             identify: crate::identify::SweepSpec::default(),
+            events: Vec::new(),
         }
     }
 }
@@ -413,14 +438,92 @@ impl Testbed {
     /// This testbed with the keys present in `user` (a TOML table of any
     /// subset of the sections) replaced, validated. Unknown keys and values of
     /// the wrong type are [`SimError::Toml`] errors naming the key.
-    pub fn overridden(&self, user: toml::Value) -> Result<Self, SimError> {
-        let mut base = toml::Value::try_from(self).map_err(|e| toml_err(e.to_string()))?;
-        merge(&mut base, user, "").map_err(toml_err)?;
-        let tb: Testbed = base
-            .try_into()
-            .map_err(|e: toml::de::Error| toml_err(e.to_string()))?;
+    ///
+    /// An `events` array replaces this testbed's events (see
+    /// [`crate::scenario`]); each event is checked against the testbed as it
+    /// stands at that execution, and errors name the event.
+    pub fn overridden(&self, mut user: toml::Value) -> Result<Self, SimError> {
+        let events = match &mut user {
+            toml::Value::Table(t) => t.remove("events").map(Event::parse_all).transpose()?,
+            _ => None,
+        };
+        let mut tb = self.merged(user)?;
+        if let Some(events) = events {
+            tb.events = events;
+        }
         tb.validate()?;
         Ok(tb)
+    }
+
+    /// This testbed with `user`'s keys replaced, events kept, not validated.
+    fn merged(&self, user: toml::Value) -> Result<Self, SimError> {
+        let mut base =
+            toml::Value::try_from(self.without_events()).map_err(|e| toml_err(e.to_string()))?;
+        merge(&mut base, user, "").map_err(toml_err)?;
+        let mut tb: Testbed = base
+            .try_into()
+            .map_err(|e: toml::de::Error| toml_err(e.to_string()))?;
+        tb.events = self.events.clone();
+        Ok(tb)
+    }
+
+    /// This testbed without its events: the world as it is at the start.
+    pub fn without_events(&self) -> Self {
+        Testbed {
+            events: Vec::new(),
+            ..self.clone()
+        }
+    }
+
+    /// The testbed in effect during each execution at which an event takes
+    /// effect: `(execution, testbed)` in execution order, each with every
+    /// earlier change applied (events of one execution in the order given).
+    /// Faults do not change the testbed; their executions appear too.
+    pub fn stages(&self) -> Result<Vec<(u32, Testbed)>, SimError> {
+        let mut order: Vec<usize> = (0..self.events.len()).collect();
+        order.sort_by_key(|&i| self.events[i].execution);
+        let mut cur = self.without_events();
+        let mut out: Vec<(u32, Testbed)> = Vec::new();
+        let period = self.task()?.period();
+        for i in order {
+            let e = &self.events[i];
+            let name = |k: &str| format!("events[{i}].{k}");
+            if e.at >= period {
+                return Err(SimError::invalid(
+                    name("at"),
+                    format!("must be below the task's period, {period} s"),
+                ));
+            }
+            if !e.changes.is_empty() {
+                cur = cur
+                    .merged(e.changes_table())
+                    .and_then(|t| {
+                        t.validate_world()?;
+                        Ok(t)
+                    })
+                    .map_err(|err| match err {
+                        SimError::Invalid {
+                            origin,
+                            key,
+                            reason,
+                        } => SimError::Invalid {
+                            origin,
+                            key: name(&key),
+                            reason,
+                        },
+                        SimError::Toml { path, message } => SimError::Toml {
+                            path,
+                            message: format!("events[{i}]: {message}"),
+                        },
+                        other => other,
+                    })?;
+            }
+            match out.last_mut() {
+                Some((k, t)) if *k == e.execution => *t = cur.clone(),
+                _ => out.push((e.execution, cur.clone())),
+            }
+        }
+        Ok(out)
     }
 
     /// The complete testbed as TOML.
@@ -428,12 +531,41 @@ impl Testbed {
         toml::to_string(self).expect("a testbed always serialises")
     }
 
-    /// Checks every parameter; the error names the key.
+    /// Checks every parameter, and every event against the testbed as it
+    /// stands when the event takes effect; the error names the key.
     pub fn validate(&self) -> Result<(), SimError> {
+        self.validate_world()?;
         positive("timing.dt", self.timing.dt)?;
         if self.timing.substeps == 0 {
             return Err(SimError::invalid("timing.substeps", "must be at least 1"));
         }
+        let t = &self.task;
+        positive("task.distance", t.distance)?;
+        positive("task.velocity", t.velocity)?;
+        positive("task.acceleration", t.acceleration)?;
+        positive("task.jerk", t.jerk)?;
+        positive("task.snap", t.snap)?;
+        non_negative("task.dwell", t.dwell)?;
+        non_negative("estimator.offset_walk", self.estimator.offset_walk)?;
+        non_negative("estimator.sliding_speed", self.estimator.sliding_speed)?;
+        positive("hybrid.enter", self.hybrid.enter)?;
+        positive("hybrid.leave", self.hybrid.leave)?;
+        positive("hybrid.delta", self.hybrid.delta)?;
+        self.identify.validate()?;
+        // the configuration alone: checked with the exact lumped map (the
+        // identification is an experiment, run when a compensator is built)
+        for scheme in Scheme::ALL {
+            self.compensator_from(scheme, &self.lumped_static_map())?
+                .try_build()?;
+        }
+        self.estimator_config()?.try_build(self.timing.dt)?;
+        self.task()?;
+        self.stages()?;
+        Ok(())
+    }
+
+    /// Checks the plant and the sensors (what events may change).
+    fn validate_world(&self) -> Result<(), SimError> {
         let d = &self.drive;
         positive("drive.n", d.n)?;
         positive("drive.j_m", d.j_m)?;
@@ -474,24 +606,6 @@ impl Testbed {
         non_negative("sensors.gyro_bias_walk", s.gyro_bias_walk)?;
         positive("sensors.accel_noise", s.accel_noise)?;
         positive("sensors.accel_radius", s.accel_radius)?;
-        let t = &self.task;
-        positive("task.distance", t.distance)?;
-        positive("task.velocity", t.velocity)?;
-        positive("task.acceleration", t.acceleration)?;
-        positive("task.jerk", t.jerk)?;
-        positive("task.snap", t.snap)?;
-        non_negative("task.dwell", t.dwell)?;
-        non_negative("estimator.offset_walk", self.estimator.offset_walk)?;
-        non_negative("estimator.sliding_speed", self.estimator.sliding_speed)?;
-        self.identify.validate()?;
-        // the configuration alone: checked with the exact lumped map (the
-        // identification is an experiment, run when a compensator is built)
-        for scheme in Scheme::ALL {
-            self.compensator_from(scheme, &self.lumped_static_map())?
-                .try_build()?;
-        }
-        self.estimator_config()?.try_build(self.timing.dt)?;
-        self.task()?;
         Ok(())
     }
 
@@ -658,8 +772,14 @@ impl Testbed {
                 gamma_rl: self.hybrid.gamma_rl,
                 r_l_initial: 0.0,
             },
-            supervisor: SupervisorConfig {
-                delta: self.hybrid.delta,
+            supervisor: match self.hybrid.rule {
+                SupervisorRule::Settling => SupervisorConfig::Settling {
+                    enter: self.hybrid.enter,
+                    leave: self.hybrid.leave,
+                },
+                SupervisorRule::Literal => SupervisorConfig::Literal {
+                    delta: self.hybrid.delta,
+                },
             },
             load_acceleration: LoadAcceleration::Desired,
         })

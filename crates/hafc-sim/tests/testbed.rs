@@ -20,6 +20,7 @@ fn default_run() -> &'static Reproduction {
                 seed: 1,
                 out: None,
                 progress: false,
+                logs: true,
             },
         )
         .unwrap()
@@ -87,6 +88,7 @@ fn same_seed_same_summary() {
         seed: 7,
         out: None,
         progress: false,
+        logs: true,
     };
     let a = reproduce(&Testbed::default(), &opts).unwrap();
     let b = reproduce(&Testbed::default(), &opts).unwrap();
@@ -104,6 +106,7 @@ fn output_files_are_complete_and_reproducible() {
         seed: 3,
         out: Some(out),
         progress: false,
+        logs: true,
     };
     let rep = reproduce(&Testbed::default(), &opts(out.clone())).unwrap();
     for f in &rep.files {
@@ -168,6 +171,7 @@ fn integration_converges() {
                 seed: 1,
                 out: None,
                 progress: false,
+                logs: true,
             },
         )
         .unwrap()

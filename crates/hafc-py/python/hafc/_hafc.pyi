@@ -1,7 +1,7 @@
 """Type stubs of the compiled module ``hafc._hafc``."""
 
 from os import PathLike
-from typing import Any, Dict, Optional, Tuple, Union, final
+from typing import Any, Dict, List, Optional, Tuple, Union, final
 
 import numpy as np
 import numpy.typing as npt
@@ -34,6 +34,7 @@ def simulate(
     scheme: str = "Hybrid",
     executions: int = 10,
     seed: int = 1,
+    events: Optional[List[Dict[str, Any]]] = None,
 ) -> Dict[str, Any]: ...
 def reproduce(
     testbed: Optional[Testbed] = None,
@@ -97,7 +98,9 @@ class ReferenceGenerator:
 
 @final
 class Supervisor:
-    def __new__(cls, *, delta: float) -> Supervisor: ...
+    def __new__(
+        cls, *, rule: str = "settling", enter: float = 0.05, leave: float = 0.25, delta: float = 0.03
+    ) -> Supervisor: ...
     def accumulate(self, e_m: float) -> None: ...
     def end_execution(self) -> Tuple[float, str, str]: ...
 

@@ -1,0 +1,519 @@
+//! Scenarios: what changes during a run. The testbed's `[[events]]` array
+//! (TOML) or `events=[...]` (Python), each event taking effect from the start
+//! of an execution (`execution = K`, counted from 0 like the logs'
+//! `execution` field), optionally `at` seconds into it:
+//!
+//! ```toml
+//! [[events]]                 # the motor-side friction rises by 50 %
+//! execution = 20
+//! friction.motor.fc = 0.015
+//! friction.motor.fs = 0.0225
+//!
+//! [[events]]                 # a jump of 40 counts for one sample
+//! execution = 25
+//! at = 0.6
+//! fault = "encoder_spike"
+//! counts = 40
+//! ```
+//!
+//! # Plant changes
+//! Any key of the sections that describe the world (`drive`, `friction`,
+//! `transmission_error`, `sensors`), as dotted keys or nested tables, set from
+//! then on; the changed testbed is validated like a testbed file, and an
+//! error names the event (`events[1].friction.motor.fc: must be positive`).
+//! The controller's sections (`timing`, `task`, `controller`, `observer`,
+//! `hybrid`, `estimator`, `identify`) configure the firmware, built once
+//! before the run, and are refused, as are `drive.n` (a joint does not change
+//! its gear ratio while it runs) and `drive.u_max` (a drive that derates its
+//! torque knows it: use the `torque_derating` fault).
+//!
+//! # Faults
+//! `fault = KIND` with its parameters; `duration` in seconds (at least one
+//! sample):
+//!
+//! | kind | parameters | what the firmware reads |
+//! |---|---|---|
+//! | `encoder_stuck` | `duration` | the motor encoder holds its reading |
+//! | `encoder_spike` | `counts` (integer, non-zero) | the motor encoder jumps by `counts` for one sample |
+//! | `non_finite` | `sensor` (`encoder`, `gyro`, `accel`, `all`), `duration` | NaN, +inf, -inf in turn |
+//! | `gyro_dropout` | `duration` | the gyro reads 0 |
+//! | `accel_saturation` | `limit` (m/s^2, positive), `duration` | each accelerometer axis clipped at `+-limit` |
+//! | `accel_dropout` | `duration` | both accelerometers read 0 |
+//! | `torque_derating` | `factor` in `(0, 1]`, optional `duration` (default: for good) | the amplifier delivers at most `factor u_max`, and the drive's firmware is told ([`hafc_core::Axis::set_torque_limit`]) |
+
+use crate::error::SimError;
+use serde::{Deserialize, Serialize};
+
+/// Which sensor a `non_finite` fault corrupts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FaultSensor {
+    /// The motor encoder.
+    Encoder,
+    /// The load gyroscope.
+    Gyro,
+    /// Both accelerometers.
+    Accel,
+    /// Every sensor the firmware reads.
+    All,
+}
+
+/// A sensor or actuator fault; see the [module documentation](self).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Fault {
+    /// The motor encoder holds its reading for `duration` s.
+    EncoderStuck {
+        /// s.
+        duration: f64,
+    },
+    /// The motor encoder jumps by `counts` for one sample.
+    EncoderSpike {
+        /// Counts (non-zero).
+        counts: i64,
+    },
+    /// Non-finite readings of `sensor` for `duration` s.
+    NonFinite {
+        /// Which sensor.
+        sensor: FaultSensor,
+        /// s.
+        duration: f64,
+    },
+    /// The gyro reads 0 for `duration` s.
+    GyroDropout {
+        /// s.
+        duration: f64,
+    },
+    /// Accelerometer axes clipped at `+-limit` for `duration` s.
+    AccelSaturation {
+        /// m/s^2.
+        limit: f64,
+        /// s.
+        duration: f64,
+    },
+    /// Both accelerometers read 0 for `duration` s.
+    AccelDropout {
+        /// s.
+        duration: f64,
+    },
+    /// The torque limit derated to `factor u_max`, for `duration` s or for
+    /// good.
+    TorqueDerating {
+        /// In `(0, 1]`.
+        factor: f64,
+        /// s; `None`: until the end of the run.
+        duration: Option<f64>,
+    },
+}
+
+impl Fault {
+    /// The kind's name, as written in `fault = ...`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Fault::EncoderStuck { .. } => "encoder_stuck",
+            Fault::EncoderSpike { .. } => "encoder_spike",
+            Fault::NonFinite { .. } => "non_finite",
+            Fault::GyroDropout { .. } => "gyro_dropout",
+            Fault::AccelSaturation { .. } => "accel_saturation",
+            Fault::AccelDropout { .. } => "accel_dropout",
+            Fault::TorqueDerating { .. } => "torque_derating",
+        }
+    }
+
+    /// How long it lasts, s (`None`: for good; a spike lasts one sample).
+    pub fn duration(&self) -> Option<f64> {
+        match *self {
+            Fault::EncoderStuck { duration }
+            | Fault::NonFinite { duration, .. }
+            | Fault::GyroDropout { duration }
+            | Fault::AccelSaturation { duration, .. }
+            | Fault::AccelDropout { duration } => Some(duration),
+            Fault::EncoderSpike { .. } => Some(0.0),
+            Fault::TorqueDerating { duration, .. } => duration,
+        }
+    }
+}
+
+/// One event of a scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "toml::Table", into = "toml::Table")]
+pub struct Event {
+    /// The execution it takes effect in (from 0).
+    pub execution: u32,
+    /// Seconds into that execution, `>= 0` (below the task's period).
+    pub at: f64,
+    /// Testbed keys (dotted) and their new values.
+    pub changes: Vec<(String, toml::Value)>,
+    /// A fault, if any.
+    pub fault: Option<Fault>,
+}
+
+/// Sections an event may change: the plant and the sensors.
+pub const WORLD_SECTIONS: [&str; 4] = ["drive", "friction", "transmission_error", "sensors"];
+
+fn flatten(prefix: &str, v: toml::Value, out: &mut Vec<(String, toml::Value)>) {
+    match v {
+        toml::Value::Table(t) => {
+            for (k, x) in t {
+                flatten(&format!("{prefix}.{k}"), x, out);
+            }
+        }
+        x => out.push((prefix.to_string(), x)),
+    }
+}
+
+impl Event {
+    /// Parses one event table; errors name `events[index].KEY`.
+    pub fn parse(index: usize, table: toml::Table) -> Result<Self, SimError> {
+        let key = |k: &str| format!("events[{index}].{k}");
+        let bad = |k: &str, reason: &str| SimError::invalid(key(k), reason);
+        let mut t = table;
+        let number = |t: &mut toml::Table, k: &str| -> Result<Option<f64>, SimError> {
+            match t.remove(k) {
+                None => Ok(None),
+                Some(toml::Value::Float(x)) if x.is_finite() => Ok(Some(x)),
+                Some(toml::Value::Integer(i)) => Ok(Some(i as f64)),
+                Some(toml::Value::Float(_)) => Err(bad(k, "must be finite")),
+                Some(_) => Err(bad(k, "must be a number")),
+            }
+        };
+        let execution = match t.remove("execution") {
+            Some(toml::Value::Integer(i)) if (0..=i64::from(u32::MAX)).contains(&i) => i as u32,
+            Some(toml::Value::Integer(_)) => {
+                return Err(bad("execution", "must be an execution index >= 0"))
+            }
+            Some(_) => return Err(bad("execution", "must be an integer")),
+            None => return Err(bad("execution", "is required")),
+        };
+        let at = number(&mut t, "at")?.unwrap_or(0.0);
+        if at < 0.0 {
+            return Err(bad("at", "must not be negative"));
+        }
+        let kind = match t.remove("fault") {
+            None => None,
+            Some(toml::Value::String(s)) => Some(s),
+            Some(_) => return Err(bad("fault", "must be a string")),
+        };
+        let duration = number(&mut t, "duration")?;
+        let limit = number(&mut t, "limit")?;
+        let factor = number(&mut t, "factor")?;
+        let counts = match t.remove("counts") {
+            None => None,
+            Some(toml::Value::Integer(0)) => return Err(bad("counts", "must not be zero")),
+            Some(toml::Value::Integer(i)) => Some(i),
+            Some(_) => return Err(bad("counts", "must be an integer")),
+        };
+        let sensor = match t.remove("sensor") {
+            None => None,
+            Some(v) => Some(
+                FaultSensor::deserialize(v)
+                    .map_err(|_| bad("sensor", "must be one of encoder, gyro, accel, all"))?,
+            ),
+        };
+        let need_duration = || match duration {
+            Some(d) if d > 0.0 => Ok(d),
+            Some(_) => Err(bad("duration", "must be positive")),
+            None => Err(bad("duration", "is required for this fault")),
+        };
+        let fault = match kind.as_deref() {
+            None => None,
+            Some("encoder_stuck") => Some(Fault::EncoderStuck {
+                duration: need_duration()?,
+            }),
+            Some("encoder_spike") => Some(Fault::EncoderSpike {
+                counts: counts.ok_or_else(|| bad("counts", "is required for this fault"))?,
+            }),
+            Some("non_finite") => Some(Fault::NonFinite {
+                sensor: sensor.ok_or_else(|| bad("sensor", "is required for this fault"))?,
+                duration: need_duration()?,
+            }),
+            Some("gyro_dropout") => Some(Fault::GyroDropout {
+                duration: need_duration()?,
+            }),
+            Some("accel_saturation") => Some(Fault::AccelSaturation {
+                limit: match limit {
+                    Some(l) if l > 0.0 => l,
+                    Some(_) => return Err(bad("limit", "must be positive")),
+                    None => return Err(bad("limit", "is required for this fault")),
+                },
+                duration: need_duration()?,
+            }),
+            Some("accel_dropout") => Some(Fault::AccelDropout {
+                duration: need_duration()?,
+            }),
+            Some("torque_derating") => Some(Fault::TorqueDerating {
+                factor: match factor {
+                    Some(f) if f > 0.0 && f <= 1.0 => f,
+                    Some(_) => return Err(bad("factor", "must lie in (0, 1]")),
+                    None => return Err(bad("factor", "is required for this fault")),
+                },
+                duration: duration
+                    .map(|d| {
+                        if d > 0.0 {
+                            Ok(d)
+                        } else {
+                            Err(bad("duration", "must be positive"))
+                        }
+                    })
+                    .transpose()?,
+            }),
+            Some(other) => {
+                return Err(bad(
+                    "fault",
+                    &format!(
+                        "unknown fault `{other}` (encoder_stuck, encoder_spike, non_finite, \
+                         gyro_dropout, accel_saturation, accel_dropout, torque_derating)"
+                    ),
+                ))
+            }
+        };
+        // parameters that belong to no fault of this event
+        let used: &[&str] = match &fault {
+            None => &[],
+            Some(Fault::EncoderSpike { .. }) => &["counts"],
+            Some(Fault::NonFinite { .. }) => &["sensor", "duration"],
+            Some(Fault::AccelSaturation { .. }) => &["limit", "duration"],
+            Some(Fault::TorqueDerating { .. }) => &["factor", "duration"],
+            Some(_) => &["duration"],
+        };
+        for (k, present) in [
+            ("duration", duration.is_some()),
+            ("limit", limit.is_some()),
+            ("factor", factor.is_some()),
+            ("counts", counts.is_some()),
+            ("sensor", sensor.is_some()),
+        ] {
+            if present && !used.contains(&k) {
+                return Err(bad(k, "is not a parameter of this event's fault"));
+            }
+        }
+        let mut changes = Vec::new();
+        for (k, v) in t {
+            // a quoted "a.b.c" key or nested tables: both become dotted keys
+            let mut parts = k.split('.');
+            let first = parts.next().unwrap_or_default().to_string();
+            let rest: Vec<&str> = parts.collect();
+            let mut value = v;
+            for p in rest.iter().rev() {
+                let mut table = toml::Table::new();
+                table.insert((*p).to_string(), value);
+                value = toml::Value::Table(table);
+            }
+            flatten(&first, value, &mut changes);
+        }
+        for (k, _) in &changes {
+            let section = k.split('.').next().unwrap_or_default();
+            if !WORLD_SECTIONS.contains(&section) {
+                return Err(SimError::invalid(
+                    key(k),
+                    "not a key an event can change: events change the plant and the sensors \
+                     (drive, friction, transmission_error, sensors); the controller's sections \
+                     are built once before the run",
+                ));
+            }
+            if k == "drive.n" {
+                return Err(bad(k, "the gear ratio cannot change during a run"));
+            }
+            if k == "drive.u_max" {
+                return Err(bad(
+                    k,
+                    "a derated torque limit is a fault the drive knows of: use \
+                     fault = \"torque_derating\" with a factor",
+                ));
+            }
+        }
+        if changes.is_empty() && fault.is_none() {
+            return Err(SimError::invalid(
+                format!("events[{index}]"),
+                "changes nothing: give testbed keys or a fault",
+            ));
+        }
+        Ok(Event {
+            execution,
+            at,
+            changes,
+            fault,
+        })
+    }
+
+    /// Parses the `events` array; errors name the event and the key.
+    pub fn parse_all(v: toml::Value) -> Result<Vec<Self>, SimError> {
+        let toml::Value::Array(items) = v else {
+            return Err(SimError::invalid("events", "must be an array of tables"));
+        };
+        items
+            .into_iter()
+            .enumerate()
+            .map(|(i, item)| match item {
+                toml::Value::Table(t) => Event::parse(i, t),
+                _ => Err(SimError::invalid(format!("events[{i}]"), "must be a table")),
+            })
+            .collect()
+    }
+
+    /// The changed testbed keys as one nested table (what
+    /// [`crate::Testbed::overridden`] takes).
+    pub fn changes_table(&self) -> toml::Value {
+        let mut root = toml::Table::new();
+        for (k, v) in &self.changes {
+            let parts: Vec<&str> = k.split('.').collect();
+            let mut cur = &mut root;
+            for p in &parts[..parts.len() - 1] {
+                cur = cur
+                    .entry((*p).to_string())
+                    .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                    .as_table_mut()
+                    .expect("a key is either a table or a value");
+            }
+            cur.insert(parts[parts.len() - 1].to_string(), v.clone());
+        }
+        toml::Value::Table(root)
+    }
+}
+
+impl TryFrom<toml::Table> for Event {
+    type Error = String;
+    fn try_from(t: toml::Table) -> Result<Self, String> {
+        Event::parse(0, t).map_err(|e| e.to_string())
+    }
+}
+
+impl From<Event> for toml::Table {
+    fn from(e: Event) -> Self {
+        let mut t = match e.changes_table() {
+            toml::Value::Table(t) => t,
+            _ => toml::Table::new(),
+        };
+        t.insert("execution".into(), toml::Value::Integer(e.execution.into()));
+        if e.at != 0.0 {
+            t.insert("at".into(), toml::Value::Float(e.at));
+        }
+        if let Some(f) = e.fault {
+            t.insert("fault".into(), toml::Value::String(f.kind().into()));
+            let mut put = |k: &str, v: toml::Value| {
+                t.insert(k.into(), v);
+            };
+            match f {
+                Fault::EncoderSpike { counts } => put("counts", toml::Value::Integer(counts)),
+                Fault::NonFinite { sensor, duration } => {
+                    let s = toml::Value::try_from(sensor).expect("a unit variant serialises");
+                    put("sensor", s);
+                    put("duration", toml::Value::Float(duration));
+                }
+                Fault::AccelSaturation { limit, duration } => {
+                    put("limit", toml::Value::Float(limit));
+                    put("duration", toml::Value::Float(duration));
+                }
+                Fault::TorqueDerating { factor, duration } => {
+                    put("factor", toml::Value::Float(factor));
+                    if let Some(d) = duration {
+                        put("duration", toml::Value::Float(d));
+                    }
+                }
+                Fault::EncoderStuck { duration }
+                | Fault::GyroDropout { duration }
+                | Fault::AccelDropout { duration } => put("duration", toml::Value::Float(duration)),
+            }
+        }
+        t
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<Vec<Event>, String> {
+        let v: toml::Table = toml::from_str(text).unwrap();
+        Event::parse_all(v["events"].clone()).map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn dotted_and_nested_keys_and_round_trip() {
+        let e = parse(
+            "[[events]]\nexecution = 3\nfriction.motor.fc = 0.02\n\"drive.j_l\" = 2\n\
+             [[events]]\nexecution = 4\nat = 0.5\nfault = \"non_finite\"\nsensor = \"gyro\"\nduration = 0.01\n",
+        )
+        .unwrap();
+        assert_eq!(e[0].execution, 3);
+        let mut keys: Vec<&str> = e[0].changes.iter().map(|(k, _)| k.as_str()).collect();
+        keys.sort();
+        assert_eq!(keys, ["drive.j_l", "friction.motor.fc"]);
+        assert_eq!(
+            e[1].fault,
+            Some(Fault::NonFinite {
+                sensor: FaultSensor::Gyro,
+                duration: 0.01
+            })
+        );
+        for ev in &e {
+            let back = Event::try_from(toml::Table::from(ev.clone())).unwrap();
+            let (mut a, mut b) = (back.changes.clone(), ev.changes.clone());
+            a.sort_by(|x, y| x.0.cmp(&y.0));
+            b.sort_by(|x, y| x.0.cmp(&y.0));
+            assert_eq!(
+                (back.execution, back.at, back.fault, a),
+                (ev.execution, ev.at, ev.fault, b)
+            );
+        }
+    }
+
+    #[test]
+    fn bad_events_name_the_event_and_key() {
+        let cases = [
+            ("fault = \"x\"", "events[0].execution: is required"),
+            (
+                "execution = -1\nfault = \"x\"",
+                "events[0].execution: must be an execution index",
+            ),
+            (
+                "execution = 1\nobserver.k_s = 3",
+                "events[0].observer.k_s: not a key an event can change",
+            ),
+            (
+                "execution = 1\ndrive.n = 50",
+                "events[0].drive.n: the gear ratio cannot change",
+            ),
+            (
+                "execution = 1\ndrive.u_max = 1",
+                "events[0].drive.u_max: a derated torque limit",
+            ),
+            (
+                "execution = 1\nfault = \"melt\"",
+                "events[0].fault: unknown fault `melt`",
+            ),
+            (
+                "execution = 1\nfault = \"encoder_stuck\"",
+                "events[0].duration: is required",
+            ),
+            (
+                "execution = 1\nfault = \"encoder_spike\"\ncounts = 0",
+                "events[0].counts: must not be zero",
+            ),
+            (
+                "execution = 1\nfault = \"non_finite\"\nduration = 1",
+                "events[0].sensor: is required",
+            ),
+            (
+                "execution = 1\nfault = \"non_finite\"\nsensor = \"lidar\"\nduration = 1",
+                "events[0].sensor: must be one of",
+            ),
+            (
+                "execution = 1\nfault = \"torque_derating\"\nfactor = 1.5",
+                "events[0].factor: must lie in (0, 1]",
+            ),
+            (
+                "execution = 1\nfault = \"gyro_dropout\"\nduration = 0.1\nfactor = 0.5",
+                "events[0].factor: is not a parameter",
+            ),
+            (
+                "execution = 1\nat = -1\nfault = \"gyro_dropout\"\nduration = 0.1",
+                "events[0].at: must not be negative",
+            ),
+            ("execution = 1", "events[0]: changes nothing"),
+        ];
+        for (body, want) in cases {
+            let err = parse(&format!("[[events]]\n{body}\n")).unwrap_err();
+            assert!(err.starts_with(want), "{body}: {err}");
+        }
+    }
+}

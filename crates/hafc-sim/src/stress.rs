@@ -1,0 +1,464 @@
+//! The stress suite: every scheme through a built-in set of plant changes
+//! and sensor faults ([`crate::scenario`]), each taking effect in the same
+//! execution of an otherwise unchanged run, with what each scheme made of
+//! it (`hafc stress`).
+//!
+//! # The cases
+//! Built from the testbed in use, so that they scale with it; each starts
+//! in execution [`StressOptions::event_execution`], faults a quarter of a
+//! period into it (during the forward move):
+//!
+//! | case | event |
+//! |---|---|
+//! | `friction_up`, `friction_down` | motor bearing and gear meshing friction (`fc`, `fs`, `sigma2`) x1.5 / x0.5 |
+//! | `load_friction_up` | load bearing friction x1.5 |
+//! | `payload_x2` | load inertia `J_l` x2, unknown to the controller |
+//! | `encoder_spike` | the motor encoder jumps by 100 counts for one sample |
+//! | `encoder_stuck` | the motor encoder holds its reading for 20 ms |
+//! | `non_finite_burst` | every sensor reads NaN / +-inf for 20 ms |
+//! | `gyro_dropout` | the gyro reads 0 for 0.5 s |
+//! | `accel_fault` | both accelerometers read 0 for 0.5 s |
+//! | `torque_derating` | the torque limit derated to 60 % for good |
+//!
+//! # What is reported, per case and scheme
+//! - `non_finite_torque`, `torque_limit_violations`: samples whose torque
+//!   command was not finite, or exceeded the limit in effect.
+//! - `peak_load_error`: the largest `|th_l - th_ld|` from the event on, rad.
+//! - `load_2norm_before`, `load_2norm_after`: the load 2-norm of the
+//!   execution before the event and of the last one, rad.
+//! - `recovered_executions`: executions from the event until the load 2-norm
+//!   stays within 10 % of its new steady level (the median of the last five
+//!   executions); `null` when the last five are not themselves within 10 %
+//!   of it (no steady level).
+//! - `transitions`: supervisor switches over the run (Hybrid).
+
+use crate::error::SimError;
+use crate::experiment::{par_map, run_scheme, RunOptions, SchemeRun};
+use crate::figures::{line_chart, Series};
+use crate::output::Staging;
+use crate::scenario::{Event, Fault, FaultSensor};
+use crate::testbed::Testbed;
+use hafc_core::Scheme;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// Names of the built-in cases, in the order they run.
+pub const CASES: [&str; 10] = [
+    "friction_up",
+    "friction_down",
+    "load_friction_up",
+    "payload_x2",
+    "encoder_spike",
+    "encoder_stuck",
+    "non_finite_burst",
+    "gyro_dropout",
+    "accel_fault",
+    "torque_derating",
+];
+
+/// The cases that change the plant (the others are faults).
+pub const PLANT_CHANGES: [&str; 4] = [
+    "friction_up",
+    "friction_down",
+    "load_friction_up",
+    "payload_x2",
+];
+
+/// Options of a stress run.
+#[derive(Debug, Clone)]
+pub struct StressOptions {
+    /// Executions per run (at least 6).
+    pub executions: u32,
+    /// Sensor noise seed.
+    pub seed: u64,
+    /// Output directory for `stress.json` and the figures; `None` writes
+    /// nothing.
+    pub out: Option<PathBuf>,
+    /// Show a progress bar.
+    pub progress: bool,
+}
+
+impl StressOptions {
+    /// The execution in which every case's event takes effect: a third of the
+    /// run, so that Hybrid has settled before and has room to recover after.
+    pub fn event_execution(&self) -> u32 {
+        self.executions / 3
+    }
+}
+
+/// One cell of the table: one scheme in one case.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Cell {
+    /// Samples whose torque command was not finite.
+    pub non_finite_torque: u64,
+    /// Samples whose torque command exceeded the limit in effect.
+    pub torque_limit_violations: u64,
+    /// Largest load error from the event on, rad.
+    pub peak_load_error: f64,
+    /// Load 2-norm of the execution before the event, rad.
+    pub load_2norm_before: f64,
+    /// Load 2-norm of the last execution, rad.
+    pub load_2norm_after: f64,
+    /// Executions from the event until the load 2-norm stays within 10 % of
+    /// its new steady level; `None` without a steady level.
+    pub recovered_executions: Option<u32>,
+    /// Supervisor switches over the run.
+    pub transitions: u32,
+}
+
+/// One scheme's run in one case.
+#[derive(Debug, Clone)]
+pub struct SchemeResult {
+    /// The scheme.
+    pub scheme: Scheme,
+    /// What the run says about the event.
+    pub cell: Cell,
+    /// The load 2-norm of every execution, rad.
+    pub load_2norm: Vec<f64>,
+}
+
+/// Every scheme in one case.
+#[derive(Debug, Clone)]
+pub struct CaseResult {
+    /// The case's name.
+    pub name: String,
+    /// One entry per scheme, in the order of [`Scheme::ALL`].
+    pub schemes: Vec<SchemeResult>,
+}
+
+/// A finished stress run.
+#[derive(Debug, Clone)]
+pub struct StressReport {
+    /// Execution in which the events take effect.
+    pub event_execution: u32,
+    /// Executions per run.
+    pub executions: u32,
+    /// One entry per case, in the order of [`CASES`].
+    pub cases: Vec<CaseResult>,
+    /// Files written.
+    pub files: Vec<String>,
+}
+
+/// The events of case `name` on `tb` at execution `k`.
+pub fn case_events(tb: &Testbed, name: &str, k: u32) -> Result<Vec<Event>, SimError> {
+    let at = tb.task()?.period() / 4.0;
+    let f = &tb.friction;
+    let scaled = |section: &str, p: &crate::plant::LuGre, x: f64| {
+        [
+            (format!("friction.{section}.fc"), p.fc * x),
+            (format!("friction.{section}.fs"), p.fs * x),
+            (format!("friction.{section}.sigma2"), p.sigma2 * x),
+        ]
+    };
+    let change = |pairs: Vec<(String, f64)>| Event {
+        execution: k,
+        at: 0.0,
+        changes: pairs
+            .into_iter()
+            .map(|(key, v)| (key, toml::Value::Float(v)))
+            .collect(),
+        fault: None,
+    };
+    let fault = |fault: Fault| Event {
+        execution: k,
+        at,
+        changes: Vec::new(),
+        fault: Some(fault),
+    };
+    let motor = |x: f64| {
+        let mut v = scaled("motor", &f.motor, x).to_vec();
+        v.extend(scaled("gear", &f.gear, x));
+        v
+    };
+    Ok(vec![match name {
+        "friction_up" => change(motor(1.5)),
+        "friction_down" => change(motor(0.5)),
+        "load_friction_up" => change(scaled("load", &f.load, 1.5).to_vec()),
+        "payload_x2" => change(vec![("drive.j_l".into(), 2.0 * tb.drive.j_l)]),
+        "encoder_spike" => fault(Fault::EncoderSpike { counts: 100 }),
+        "encoder_stuck" => fault(Fault::EncoderStuck { duration: 0.02 }),
+        "non_finite_burst" => fault(Fault::NonFinite {
+            sensor: FaultSensor::All,
+            duration: 0.02,
+        }),
+        "gyro_dropout" => fault(Fault::GyroDropout { duration: 0.5 }),
+        "accel_fault" => fault(Fault::AccelDropout { duration: 0.5 }),
+        "torque_derating" => fault(Fault::TorqueDerating {
+            factor: 0.6,
+            duration: None,
+        }),
+        other => {
+            return Err(SimError::invalid(
+                "case",
+                format!("unknown stress case `{other}`"),
+            ))
+        }
+    }])
+}
+
+/// What one run says about the event at execution `k`.
+pub fn cell(run: &SchemeRun, k: u32) -> Cell {
+    let ex = &run.executions;
+    let k = k as usize;
+    let l2: Vec<f64> = ex.iter().map(|e| e.norms.load_2norm).collect();
+    let tail = &l2[l2.len().saturating_sub(5)..];
+    let mut sorted = tail.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let steady = sorted[sorted.len() / 2];
+    let within = |x: f64| (x - steady).abs() <= 0.1 * steady;
+    let recovered = tail.iter().all(|&x| within(x)).then(|| {
+        let last_out = (k..l2.len()).rev().find(|&j| !within(l2[j]));
+        last_out.map_or(0, |j| (j + 1 - k) as u32)
+    });
+    Cell {
+        non_finite_torque: run.non_finite_torque,
+        torque_limit_violations: run.torque_limit_violations,
+        peak_load_error: ex[k..]
+            .iter()
+            .map(|e| e.norms.load_infnorm)
+            .fold(0.0, f64::max),
+        load_2norm_before: l2[k.saturating_sub(1)],
+        load_2norm_after: l2[l2.len() - 1],
+        recovered_executions: recovered,
+        transitions: ex.iter().filter(|e| e.mode != e.next_mode).count() as u32,
+    }
+}
+
+/// Runs every case on every scheme (two runs at a time) and, with an
+/// output directory, writes `stress.json` and one figure per case there
+/// atomically.
+pub fn stress(tb: &Testbed, opts: &StressOptions) -> Result<StressReport, SimError> {
+    tb.validate()?;
+    if opts.executions < 6 {
+        return Err(SimError::invalid("--executions", "must be at least 6"));
+    }
+    let staging = opts.out.as_deref().map(Staging::new).transpose()?;
+    let k = opts.event_execution();
+    let mut jobs = Vec::new();
+    for case in CASES {
+        let mut t = tb.clone();
+        t.events = case_events(tb, case, k)?;
+        t.validate()?;
+        for scheme in Scheme::ALL {
+            jobs.push((case, scheme, t.clone()));
+        }
+    }
+    let bar = indicatif::ProgressBar::new(jobs.len() as u64 * u64::from(opts.executions));
+    if opts.progress {
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} executions ({eta} left)")
+                .expect("valid template"),
+        );
+    } else {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let run_opts = RunOptions {
+        executions: opts.executions,
+        seed: opts.seed,
+    };
+    let runs = par_map(&jobs, 2, |(_, scheme, t)| {
+        run_scheme(t, *scheme, run_opts, &mut |_| Ok(()), &|| bar.inc(1))
+    });
+    bar.finish_and_clear();
+    let mut report = StressReport {
+        event_execution: k,
+        executions: opts.executions,
+        cases: Vec::new(),
+        files: Vec::new(),
+    };
+    for ((case, scheme, _), run) in jobs.iter().zip(runs) {
+        let run = run?;
+        if report.cases.last().map(|c| c.name.as_str()) != Some(*case) {
+            report.cases.push(CaseResult {
+                name: case.to_string(),
+                schemes: Vec::new(),
+            });
+        }
+        let result = SchemeResult {
+            scheme: *scheme,
+            cell: cell(&run, k),
+            load_2norm: run.executions.iter().map(|e| e.norms.load_2norm).collect(),
+        };
+        report
+            .cases
+            .last_mut()
+            .expect("pushed")
+            .schemes
+            .push(result);
+    }
+    if let Some(staging) = staging {
+        staging.write(
+            "stress.json",
+            &(serde_json::to_string_pretty(&report.json()).expect("serialisable") + "\n"),
+        )?;
+        let mut files = vec!["stress.json".to_string()];
+        for case in &report.cases {
+            let name = format!("stress_{}.svg", case.name);
+            let mut series: Vec<Series> = case
+                .schemes
+                .iter()
+                .map(|r| Series {
+                    name: r.scheme.name().into(),
+                    x: (0..r.load_2norm.len()).map(|i| i as f64).collect(),
+                    y: r.load_2norm.clone(),
+                    markers: false,
+                })
+                .collect();
+            let (lo, hi) = case
+                .schemes
+                .iter()
+                .flat_map(|r| r.load_2norm.iter().copied())
+                .fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(x), b.max(x)));
+            series.push(Series {
+                name: "event".into(),
+                x: vec![f64::from(k); 2],
+                y: vec![lo, hi],
+                markers: false,
+            });
+            line_chart(
+                &staging.path().join(&name),
+                &format!("Load 2-norm per execution, case {}", case.name),
+                "execution (from 0)",
+                "rad",
+                &series,
+            )?;
+            files.push(name);
+        }
+        staging.commit(&files)?;
+        report.files = files;
+    }
+    Ok(report)
+}
+
+impl StressReport {
+    /// The cell of `case` and `scheme`.
+    pub fn cell(&self, case: &str, scheme: Scheme) -> Option<&Cell> {
+        self.cases
+            .iter()
+            .find(|c| c.name == case)
+            .and_then(|c| c.schemes.iter().find(|r| r.scheme == scheme))
+            .map(|r| &r.cell)
+    }
+
+    /// `stress.json`'s content.
+    pub fn json(&self) -> serde_json::Value {
+        let mut cases = serde_json::Map::new();
+        for case in &self.cases {
+            let m: BTreeMap<&str, &Cell> = case
+                .schemes
+                .iter()
+                .map(|r| (r.scheme.name(), &r.cell))
+                .collect();
+            let v = serde_json::to_value(m).expect("serialisable");
+            cases.insert(case.name.clone(), v);
+        }
+        serde_json::json!({
+            "cases": cases,
+            "executions": self.executions,
+            "event_execution": self.event_execution,
+        })
+    }
+
+    /// The table, as text.
+    pub fn table(&self) -> String {
+        let mut t = format!(
+            "{:<17} {:<8} {:>9} {:>10} {:>11} {:>11} {:>11} {:>9} {:>11}\n",
+            "case",
+            "scheme",
+            "non-fin.",
+            "limit viol",
+            "peak (rad)",
+            "before",
+            "after",
+            "recovered",
+            "transitions"
+        );
+        for case in &self.cases {
+            for SchemeResult {
+                scheme: s, cell: c, ..
+            } in &case.schemes
+            {
+                let rec = c
+                    .recovered_executions
+                    .map_or("never".to_string(), |r| r.to_string());
+                t.push_str(&format!(
+                    "{:<17} {:<8} {:>9} {:>10} {:>11.3e} {:>11.3e} {:>11.3e} {:>9} {:>11}\n",
+                    case.name,
+                    s.name(),
+                    c.non_finite_torque,
+                    c.torque_limit_violations,
+                    c.peak_load_error,
+                    c.load_2norm_before,
+                    c.load_2norm_after,
+                    rec,
+                    c.transitions
+                ));
+            }
+        }
+        t.push_str(&format!(
+            "(events in execution {} of {}; before/after: load 2-norm of the execution before the event and of the last one; recovered: executions until the load 2-norm stays within 10 % of its new steady level)\n",
+            self.event_execution, self.executions
+        ));
+        t
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiment::{Execution, Norms};
+
+    fn run(l2: &[f64], modes: &[&'static str]) -> SchemeRun {
+        SchemeRun {
+            scheme: Scheme::Hybrid,
+            executions: l2
+                .iter()
+                .zip(modes.iter().zip(modes.iter().skip(1).chain(modes.last())))
+                .map(|(&x, (&m, &n))| Execution {
+                    norms: Norms {
+                        load_2norm: x,
+                        load_infnorm: x / 10.0,
+                        motor_2norm: 0.0,
+                        motor_infnorm: 0.0,
+                    },
+                    theta_m: 0.0,
+                    mode: m,
+                    next_mode: n,
+                    k_hat: [0.0; 3],
+                    r_hat_l: 0.0,
+                    estimator_rms: 0.0,
+                    rejected: 0,
+                    saturated: 0,
+                })
+                .collect(),
+            last: Default::default(),
+            non_finite_torque: 0,
+            torque_limit_violations: 0,
+        }
+    }
+
+    #[test]
+    fn recovery_counts_executions_until_the_new_level_holds() {
+        // event at 3: 1.0 -> 2.0 spike, then 1.5, 1.2, settling on 1.0
+        let l2 = [1.0, 1.0, 1.0, 2.0, 1.5, 1.2, 1.05, 1.0, 0.98, 1.0, 1.01];
+        let modes = [
+            "q0", "q1", "q1", "q1", "q0", "q0", "q1", "q1", "q1", "q1", "q1",
+        ];
+        let c = cell(&run(&l2, &modes), 3);
+        // steady = median(1.05, 1.0, 0.98, 1.0, 1.01) = 1.0; the last
+        // execution outside 10 % is 5 (1.2), so recovery takes 5 + 1 - 3 = 3
+        assert_eq!(c.recovered_executions, Some(3));
+        assert_eq!((c.load_2norm_before, c.load_2norm_after), (1.0, 1.01));
+        assert!((c.peak_load_error - 0.2).abs() < 1e-15);
+        assert_eq!(c.transitions, 3);
+        // no change at all: recovered at once
+        assert_eq!(
+            cell(&run(&[1.0; 8], &["q0"; 8]), 3).recovered_executions,
+            Some(0)
+        );
+        // still drifting at the end: no steady level
+        let drift = [1.0, 1.0, 1.0, 1.2, 1.4, 1.6, 1.8, 2.0, 2.2];
+        assert_eq!(cell(&run(&drift, &["q0"; 9]), 3).recovered_executions, None);
+    }
+}

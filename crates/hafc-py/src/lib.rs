@@ -117,7 +117,10 @@ impl Testbed {
 
     /// The complete testbed as a nested dict.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json(py, &serde_json::to_value(&self.inner).expect("serialisable"))
+        json(
+            py,
+            &serde_json::to_value(&self.inner).expect("serialisable"),
+        )
     }
 
     /// A copy with the keys of the nested dict `d` replaced, validated.

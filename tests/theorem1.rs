@@ -60,6 +60,8 @@ struct Run {
     v: Vec<f64>,
     e_final_rms: f64,
     e_first_rms: f64,
+    /// Smallest component of `Khat` along the run.
+    k_min: f64,
 }
 
 /// Lyapunov function (24).
@@ -77,6 +79,16 @@ fn lyapunov(p: f64, k_hat: &Vector3<f64>, z: f64, z0: f64, z1: f64, gamma: &[f64
 /// `oracle`, the friction estimate comes from the oracle transcription
 /// (added to a No-Comp compensator's torque, which is otherwise identical).
 fn run<T: Real>(oracle: Option<Signs>, execs: usize) -> Run {
+    let half = Sigma {
+        sigma0: TRUE.sigma0 / 2.0,
+        sigma1: TRUE.sigma1 / 2.0,
+        sigma2: TRUE.sigma2 / 2.0,
+    };
+    run_from::<T>(oracle, execs, half)
+}
+
+/// [`run`] with the observers starting at `init`.
+fn run_from<T: Real>(oracle: Option<Signs>, execs: usize, init: Sigma<f64>) -> Run {
     let base = config::<T>(
         if oracle.is_some() {
             Scheme::NoComp
@@ -85,7 +97,12 @@ fn run<T: Real>(oracle: Option<Signs>, execs: usize) -> Run {
         },
         DT,
     );
-    let cfg = base.theorem1(T::of(H));
+    let mut cfg = base.theorem1(T::of(H));
+    cfg.observer.initial = Sigma {
+        sigma0: T::of(init.sigma0),
+        sigma1: T::of(init.sigma1),
+        sigma2: T::of(init.sigma2),
+    };
     let o = &cfg.observer;
     let gamma = [
         o.gamma[0].to_f64(),
@@ -96,11 +113,6 @@ fn run<T: Real>(oracle: Option<Signs>, execs: usize) -> Run {
     ];
     let comp = cfg.try_build().unwrap();
     let mut st = comp.state();
-    let init = Sigma {
-        sigma0: TRUE.sigma0 / 2.0,
-        sigma1: TRUE.sigma1 / 2.0,
-        sigma2: TRUE.sigma2 / 2.0,
-    };
     let mut orc = oracle.map(|signs| Oracle {
         k: init.to_k(BETA),
         z0: 0.0,
@@ -114,6 +126,7 @@ fn run<T: Real>(oracle: Option<Signs>, execs: usize) -> Run {
         v: Vec::new(),
         e_final_rms: 0.0,
         e_first_rms: 0.0,
+        k_min: f64::INFINITY,
     };
     for ex in 0..execs {
         let mut sum = 0.0;
@@ -151,6 +164,7 @@ fn run<T: Real>(oracle: Option<Signs>, execs: usize) -> Run {
                     (o.u.to_f64(), k, o.z_hat[0].to_f64(), o.z_hat[1].to_f64())
                 }
             };
+            out.k_min = out.k_min.min(k_hat.min());
             // V is evaluated after the plant step: post-update estimates
             // against the plant's new state and the next reference.
             plant.advance(u, DT, SUB);
@@ -225,6 +239,38 @@ fn theorem1_f64() {
 #[test]
 fn theorem1_f32() {
     theorem1_holds::<f32>(1e-3);
+}
+
+/// The projection of `Khat` onto `K >= 0` (crate::observer) keeps Theorem 1:
+/// started on the boundary (`sigma1 = sigma2 = 0`, so `k0 = k2 = 0`), the
+/// unprojected law (the oracle) drives a component negative, the crate's
+/// stays at or above zero, and V still does not rise.
+#[test]
+fn projection_keeps_theorem1() {
+    let edge = Sigma {
+        sigma0: TRUE.sigma0 / 2.0,
+        sigma1: 0.0,
+        sigma2: 0.0,
+    };
+    let free = run_from::<f64>(
+        Some(Signs {
+            s16: 1.0,
+            s17: 1.0,
+            s18: 1.0,
+        }),
+        3,
+        edge,
+    );
+    assert!(free.k_min < 0.0, "the projection is never needed here");
+    let r = run_from::<f64>(None, 3, edge);
+    let rise = worst_rise(&r.v);
+    println!(
+        "unprojected min Khat {:.3e}, projected {:.3e}; worst rise of V {rise:.2e} V(0)",
+        free.k_min, r.k_min
+    );
+    assert!(r.k_min >= 0.0);
+    assert!(rise < 1e-4, "V rose by {rise:.3e} of V(0)");
+    assert!(*r.v.last().unwrap() < 0.9 * r.v[0]);
 }
 
 #[test]

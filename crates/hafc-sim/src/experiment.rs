@@ -42,6 +42,8 @@ pub struct Execution {
     pub r_hat_l: f64,
     /// RMS of the load-angle estimation error over the execution, rad.
     pub estimator_rms: f64,
+    /// The load estimator's deflection offset at the end, rad.
+    pub estimator_offset: f64,
     /// Samples the compensator rejected (non-finite essential input).
     pub rejected: u32,
     /// Samples whose torque was clamped at the limit in effect.
@@ -632,6 +634,7 @@ pub fn run_scheme(
             k_hat: [k_hat[0], k_hat[1], k_hat[2]],
             r_hat_l: cs.load.r_hat,
             estimator_rms: (est_sq / per as f64).sqrt(),
+            estimator_offset: st.estimator.x[3],
             rejected,
             saturated,
         });

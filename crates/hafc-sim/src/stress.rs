@@ -31,6 +31,9 @@
 //!   executions); `null` when the last five are not themselves within 10 %
 //!   of it (no steady level).
 //! - `transitions`: supervisor switches over the run (Hybrid).
+//! - `readapted_executions`: executions from the event until the supervisor
+//!   is back in `q1` for good (0: it never left; `null`: it did not return,
+//!   or the scheme has none).
 
 use crate::error::SimError;
 use crate::experiment::{par_map, run_scheme, RunOptions, SchemeRun};
@@ -105,6 +108,10 @@ pub struct Cell {
     pub recovered_executions: Option<u32>,
     /// Supervisor switches over the run.
     pub transitions: u32,
+    /// Executions from the event until the supervisor is back in `q1` for
+    /// good (Hybrid): 0 when it never left `q1`; `None` when it did not
+    /// return, or for a scheme without a supervisor.
+    pub readapted_executions: Option<u32>,
 }
 
 /// One scheme's run in one case.
@@ -222,6 +229,11 @@ pub fn cell(run: &SchemeRun, k: u32) -> Cell {
         load_2norm_after: l2[l2.len() - 1],
         recovered_executions: recovered,
         transitions: ex.iter().filter(|e| e.mode != e.next_mode).count() as u32,
+        readapted_executions: match ex.iter().rposition(|e| e.mode == "q0") {
+            _ if !matches!(ex.last(), Some(e) if e.mode == "q1") => None,
+            Some(j) if j >= k => Some((j + 1 - k) as u32),
+            _ => Some(0),
+        },
     }
 }
 
@@ -363,7 +375,7 @@ impl StressReport {
     /// The table, as text.
     pub fn table(&self) -> String {
         let mut t = format!(
-            "{:<17} {:<8} {:>9} {:>10} {:>11} {:>11} {:>11} {:>9} {:>11}\n",
+            "{:<17} {:<8} {:>9} {:>10} {:>11} {:>11} {:>11} {:>9} {:>11} {:>9}\n",
             "case",
             "scheme",
             "non-fin.",
@@ -372,7 +384,8 @@ impl StressReport {
             "before",
             "after",
             "recovered",
-            "transitions"
+            "transitions",
+            "back in q1"
         );
         for case in &self.cases {
             for SchemeResult {
@@ -382,8 +395,11 @@ impl StressReport {
                 let rec = c
                     .recovered_executions
                     .map_or("never".to_string(), |r| r.to_string());
+                let back = c
+                    .readapted_executions
+                    .map_or("-".to_string(), |r| r.to_string());
                 t.push_str(&format!(
-                    "{:<17} {:<8} {:>9} {:>10} {:>11.3e} {:>11.3e} {:>11.3e} {:>9} {:>11}\n",
+                    "{:<17} {:<8} {:>9} {:>10} {:>11.3e} {:>11.3e} {:>11.3e} {:>9} {:>11} {:>9}\n",
                     case.name,
                     s.name(),
                     c.non_finite_torque,
@@ -392,12 +408,13 @@ impl StressReport {
                     c.load_2norm_before,
                     c.load_2norm_after,
                     rec,
-                    c.transitions
+                    c.transitions,
+                    back
                 ));
             }
         }
         t.push_str(&format!(
-            "(events in execution {} of {}; before/after: load 2-norm of the execution before the event and of the last one; recovered: executions until the load 2-norm stays within 10 % of its new steady level)\n",
+            "(events in execution {} of {}; before/after: load 2-norm of the execution before the event and of the last one; recovered: executions until the load 2-norm stays within 10 % of its new steady level; back in q1: executions until Hybrid is in q1 again for good)\n",
             self.event_execution, self.executions
         ));
         t
@@ -428,6 +445,7 @@ mod tests {
                     k_hat: [0.0; 3],
                     r_hat_l: 0.0,
                     estimator_rms: 0.0,
+                    estimator_offset: 0.0,
                     rejected: 0,
                     saturated: 0,
                 })
@@ -452,6 +470,8 @@ mod tests {
         assert_eq!((c.load_2norm_before, c.load_2norm_after), (1.0, 1.01));
         assert!((c.peak_load_error - 0.2).abs() < 1e-15);
         assert_eq!(c.transitions, 3);
+        // q0 in executions 4 and 5 after the event at 3: back in q1 after 3
+        assert_eq!(c.readapted_executions, Some(3));
         // no change at all: recovered at once
         assert_eq!(
             cell(&run(&[1.0; 8], &["q0"; 8]), 3).recovered_executions,

@@ -129,7 +129,7 @@ fn run(axis: &Axis<f32>, gain: &str, mode: Mode, out: &mut hio::HostStream) {
         });
         acc[7].time(|| {
             comp.controller()
-                .step(&mut sh.controller, c.e, c.e_dot, c.u_ff)
+                .step(&mut sh.controller, c.e, c.e_dot, c.u_ff, sh.u_limit)
         });
         acc[8].time(|| {
             comp.load_compensation().step(

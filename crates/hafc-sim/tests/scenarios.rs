@@ -1,0 +1,268 @@
+//! Hybrid in a changing world: the supervisor settles on a family of plants
+//! and stays, re-adapts after a real change, and every scheme survives the
+//! stress suite's faults without a non-finite torque or a torque above the
+//! limit in effect; events are validated like the rest of the testbed.
+
+use hafc_core::Scheme;
+use hafc_sim::experiment::{par_map, run_scheme, RunOptions, SchemeRun};
+use hafc_sim::stress::{stress, StressOptions, StressReport, CASES, PLANT_CHANGES};
+use hafc_sim::Testbed;
+use std::sync::OnceLock;
+
+fn run(tb: &Testbed, scheme: Scheme, executions: u32) -> SchemeRun {
+    run_scheme(
+        tb,
+        scheme,
+        RunOptions {
+            executions,
+            seed: 1,
+        },
+        &mut |_| Ok(()),
+        &|| {},
+    )
+    .unwrap()
+}
+
+fn modes(r: &SchemeRun) -> String {
+    r.executions
+        .iter()
+        .map(|e| if e.mode == "q1" { '1' } else { '0' })
+        .collect()
+}
+
+/// The family of plants: the default and plants nobody tuned for.
+fn family() -> Vec<(&'static str, Testbed)> {
+    let tb = Testbed::default();
+    let with = |f: &dyn Fn(&mut Testbed)| {
+        let mut t = tb.clone();
+        f(&mut t);
+        t.validate().unwrap();
+        t
+    };
+    vec![
+        ("default", tb.clone()),
+        ("payload x0.5", with(&|t| t.drive.j_l *= 0.5)),
+        ("payload x2", with(&|t| t.drive.j_l *= 2.0)),
+        (
+            "load friction x0.5",
+            with(&|t| {
+                t.friction.load.fc *= 0.5;
+                t.friction.load.fs *= 0.5;
+            }),
+        ),
+        (
+            "load friction x1.5",
+            with(&|t| {
+                t.friction.load.fc *= 1.5;
+                t.friction.load.fs *= 1.5;
+            }),
+        ),
+        (
+            "motor friction x2",
+            with(&|t| {
+                for f in [&mut t.friction.motor, &mut t.friction.gear] {
+                    f.fc *= 2.0;
+                    f.fs *= 2.0;
+                }
+            }),
+        ),
+        ("gear ratio 50", with(&|t| t.drive.n = 50.0)),
+        ("gear ratio 120", with(&|t| t.drive.n = 120.0)),
+        ("one-sample delay", with(&|t| t.drive.delay = true)),
+    ]
+}
+
+#[test]
+fn supervisor_settles_on_the_family_and_stays() {
+    let plants = family();
+    let runs = par_map(&plants, 2, |(_, tb)| run(tb, Scheme::Hybrid, 30));
+    for ((name, _), r) in plants.iter().zip(&runs) {
+        let m = modes(r);
+        println!("{name:<20} {m}");
+        let first = m.find('1').unwrap_or(usize::MAX);
+        assert!(first <= 15, "{name}: q1 first in execution {first}: {m}");
+        assert!(
+            m[first..].chars().all(|c| c == '1'),
+            "{name}: left q1 without a change of the plant: {m}"
+        );
+    }
+    // The paper's literal rule, on the plant where it was seen to cycle,
+    // does not settle: the check above can fail.
+    let mut lit = plants[2].1.clone();
+    lit.hybrid.rule = hafc_sim::testbed::SupervisorRule::Literal;
+    let m = modes(&run(&lit, Scheme::Hybrid, 30));
+    let switches = m.as_bytes().windows(2).filter(|w| w[0] != w[1]).count();
+    println!("payload x2, literal  {m}");
+    assert!(switches >= 4, "the literal rule settled: {m}");
+}
+
+fn stress_report() -> &'static StressReport {
+    static REPORT: OnceLock<StressReport> = OnceLock::new();
+    REPORT.get_or_init(|| {
+        stress(
+            &Testbed::default(),
+            &StressOptions {
+                executions: 60,
+                seed: 1,
+                out: None,
+                progress: false,
+            },
+        )
+        .unwrap()
+    })
+}
+
+#[test]
+fn every_stress_case_keeps_the_torque_finite_and_within_its_limit() {
+    let rep = stress_report();
+    println!("{}", rep.table());
+    for case in CASES {
+        for scheme in Scheme::ALL {
+            let c = rep.cell(case, scheme).unwrap();
+            assert_eq!(c.non_finite_torque, 0, "{case} {}", scheme.name());
+            assert_eq!(c.torque_limit_violations, 0, "{case} {}", scheme.name());
+            assert!(c.peak_load_error.is_finite() && c.load_2norm_after.is_finite());
+        }
+    }
+}
+
+#[test]
+fn hybrid_readapts_after_a_real_change_and_rides_out_faults() {
+    let rep = stress_report();
+    for case in PLANT_CHANGES {
+        let c = rep.cell(case, Scheme::Hybrid).unwrap();
+        let rec = c.recovered_executions;
+        assert!(
+            rec.is_some_and(|r| r <= 25),
+            "{case}: Hybrid recovered after {rec:?} executions"
+        );
+    }
+    // A change of the motor-side friction by 50 % either way: Hybrid
+    // detects it, re-adapts in q0 and returns to q1 (enter, leave, enter).
+    for case in ["friction_up", "friction_down"] {
+        let c = rep.cell(case, Scheme::Hybrid).unwrap();
+        assert_eq!(c.transitions, 3, "{case}");
+        let back = c.readapted_executions;
+        assert!(
+            back.is_some_and(|b| (3..=25).contains(&b)),
+            "{case}: {back:?}"
+        );
+        // and ends as good on the load side as before the change, within 10 %
+        assert!(
+            c.load_2norm_after < 1.1 * c.load_2norm_before,
+            "{case}: {c:?}"
+        );
+    }
+    // One-off sensor faults and the derating do not send it back to q0.
+    for case in [
+        "encoder_spike",
+        "encoder_stuck",
+        "non_finite_burst",
+        "gyro_dropout",
+        "accel_fault",
+        "torque_derating",
+    ] {
+        assert_eq!(
+            rep.cell(case, Scheme::Hybrid).unwrap().transitions,
+            1,
+            "{case}"
+        );
+    }
+}
+
+#[test]
+fn projection_keeps_sigma0_physical_under_an_unknown_payload() {
+    let tb =
+        Testbed::from_toml("[[events]]\nexecution = 20\ndrive.j_l = 2.5388429752066118\n").unwrap();
+    let (mut k_min, mut held) = (f64::INFINITY, 0u32);
+    let r = run_scheme(
+        &tb,
+        Scheme::FfA,
+        RunOptions {
+            executions: 40,
+            seed: 1,
+        },
+        &mut |s| {
+            let k = s.compensator.k_hat;
+            k_min = k_min.min(k[0]).min(k[1]);
+            held += u32::from(k[0] == 0.0);
+            Ok(())
+        },
+        &|| {},
+    )
+    .unwrap();
+    let k1: Vec<f64> = r.executions.iter().map(|e| e.k_hat[1]).collect();
+    println!(
+        "FF-A, payload doubled in execution 20: k1hat {k1:.1?}; k0hat held at 0 in {held} samples"
+    );
+    // The observer tries to explain the inertia error with friction: without
+    // the projection k0hat = sigma1 + sigma2 goes negative and drags
+    // k1hat = sigma0 to about -1700 by execution 45; with it k0hat is held at
+    // zero whenever its update would cross it, and sigma0hat settles,
+    // positive.
+    assert!(k_min >= 0.0);
+    assert!(held > 0, "the projection never acted");
+    assert!(
+        k1[19] > 1500.0 && k1[39] > 0.0 && k1[39] < 0.5 * k1[19],
+        "{k1:?}"
+    );
+    let tail = &k1[35..];
+    assert!(
+        tail[0] - tail[4] < 0.1 * tail[4],
+        "sigma0hat still falling: {k1:?}"
+    );
+}
+
+#[test]
+fn events_are_validated_naming_the_event_and_key() {
+    let err = |text: &str| Testbed::from_toml(text).unwrap_err().to_string();
+    let e = err("[[events]]\nexecution = 3\nfriction.motor.fcx = 0.1\n");
+    assert!(
+        e.contains("events[0]") && e.contains("unknown key `friction.motor.fcx`"),
+        "{e}"
+    );
+    let e = err("[[events]]\nexecution = 3\nfriction.motor.fc = -0.1\n");
+    assert!(
+        e.contains("events[0].friction.motor.fc: must be positive"),
+        "{e}"
+    );
+    // the changed plant is checked as a whole: fs below the new fc
+    let e = err("[[events]]\nexecution = 1\nfriction.gear.fc = 0.5\n");
+    assert!(
+        e.contains("events[0].friction.gear.fs: must not be below fc"),
+        "{e}"
+    );
+    let e = err("[[events]]\nexecution = 1\nfriction.motor.fc = 0.01\n[[events]]\nexecution = 2\nat = 99.0\nfault = \"gyro_dropout\"\nduration = 0.1\n");
+    assert!(
+        e.contains("events[1].at: must be below the task's period"),
+        "{e}"
+    );
+    let e = err("[[events]]\nexecution = 1\ncontroller.k_p = 10\n");
+    assert!(
+        e.contains("events[0].controller.k_p: not a key an event can change"),
+        "{e}"
+    );
+    // a valid scenario round-trips through TOML
+    let ok = Testbed::from_toml(
+        "[[events]]\nexecution = 5\nfriction.motor.fc = 0.02\nfriction.motor.fs = 0.03\n\
+         [[events]]\nexecution = 7\nat = 0.2\nfault = \"torque_derating\"\nfactor = 0.5\n",
+    )
+    .unwrap();
+    assert_eq!(Testbed::from_toml(&ok.to_toml()).unwrap(), ok);
+    let stages = ok.stages().unwrap();
+    assert_eq!(stages.len(), 2);
+    assert_eq!(stages[0].1.friction.motor.fc, 0.02);
+}
+
+#[test]
+fn a_derated_drive_stays_within_the_derated_limit() {
+    let tb = Testbed::from_toml(
+        "[[events]]\nexecution = 1\nfault = \"torque_derating\"\nfactor = 0.1\n",
+    )
+    .unwrap();
+    let r = run(&tb, Scheme::FfA, 3);
+    assert_eq!((r.non_finite_torque, r.torque_limit_violations), (0, 0));
+    // at 10 % (0.2 N m) the task's accelerations saturate; before, nothing does
+    assert_eq!(r.executions[0].saturated, 0);
+    assert!(r.executions[2].saturated > 0, "{:?}", r.executions[2]);
+}

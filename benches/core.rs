@@ -9,6 +9,7 @@
 use criterion::{black_box, criterion_main, Criterion};
 use hafc_core::controller::ControllerState;
 use hafc_core::estimator::{EstimatorConfig, EstimatorInput, Gain};
+use hafc_core::load_compensation::LoadInput;
 use hafc_core::reference::{LoadReference, ReferenceState};
 use hafc_core::supervisor::Mode;
 use hafc_core::trajectory::Profile;
@@ -74,7 +75,7 @@ fn bench_type<T: Real>(c: &mut Criterion, ty: &str) {
                 acceleration: black_box(speed(i)),
                 ..Default::default()
             };
-            f1.hold_load_friction(&mut st, T::of(0.01));
+            f1.hold_load_friction(&mut st, T::of(0.01), T::one());
             black_box(f1.step(&mut st, &r))
         })
     });
@@ -83,13 +84,16 @@ fn bench_type<T: Real>(c: &mut Criterion, ty: &str) {
         let mut st = lc.state();
         b.iter(|| {
             i += 1;
-            black_box(lc.step(
-                &mut st,
-                black_box(speed::<T>(i) * T::of(1e-3)),
-                Some(T::of(1e-4)),
-                T::zero(),
-                true,
-            ))
+            let f = black_box(speed::<T>(i) * T::of(1e-3));
+            let input = LoadInput {
+                f_hat: f,
+                f_ahead: f,
+                f_smoothed: f,
+                theta_l_hat: Some(T::of(1e-4)),
+                theta_ld: T::zero(),
+                active: true,
+            };
+            black_box(lc.step(&mut st, &input))
         })
     });
     let sup = cfg.supervisor.try_build().unwrap();
@@ -165,6 +169,7 @@ fn bench_type<T: Real>(c: &mut Criterion, ty: &str) {
                     },
                     load_acceleration: None,
                     theta_l_hat: Some(T::of(0.1) * t),
+                    load_velocity_ahead: Some(T::of(0.1)),
                 };
                 black_box(comp.step(&mut st, &input))
             })

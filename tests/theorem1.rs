@@ -140,6 +140,7 @@ fn run_from<T: Real>(oracle: Option<Signs>, execs: usize, init: Sigma<f64>) -> R
                     reference: r,
                     load_acceleration: Some(T::of(plant.accel / N)),
                     theta_l_hat: None,
+                    load_velocity_ahead: None,
                 },
             );
             if o.flags.rejected || o.flags.saturated {

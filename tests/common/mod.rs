@@ -4,7 +4,7 @@
 #![allow(dead_code)]
 
 use hafc_core::controller::ControllerConfig;
-use hafc_core::load_compensation::LoadCompensationConfig;
+use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};
 use hafc_core::lugre::{LuGreConfig, Sigma};
 use hafc_core::observer::ObserverConfig;
 use hafc_core::reference::{LoadReference, ReferenceConfig};
@@ -142,6 +142,7 @@ pub fn config<T: Real>(scheme: Scheme, dt: f64) -> CompensatorConfig<T> {
         load: LoadCompensationConfig {
             gamma_rl: T::zero(),
             r_l_initial: T::zero(),
+            form: LoadForm::Paper,
         },
         supervisor: SupervisorConfig::recommended(),
         load_acceleration: LoadAcceleration::Desired,

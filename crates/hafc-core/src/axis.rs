@@ -10,8 +10,10 @@
 //!    of the previous sample's load-rate estimate while that exceeds
 //!    [`AxisConfig::sliding_speed`] in magnitude, and `0` below it, where
 //!    stiction holds an unknown deflection.
-//! 4. The compensator runs on `th_m`, the reference, the decoded `th_l''` and
-//!    `thhat_l` (or a load angle supplied in [`Sensors::theta_l`]).
+//! 4. The compensator runs on `th_m`, the reference, the decoded `th_l''`,
+//!    `thhat_l` (or a load angle supplied in [`Sensors::theta_l`]) and, for
+//!    the anticipating load compensation, the task's load velocity
+//!    [`Compensator::lead_time`] ahead (wrapping into the next execution).
 //! 5. After the last sample of an execution, the supervisor's decision
 //!    ([`Compensator::end_execution`]) is taken and reported, and the next
 //!    sample starts the next execution.
@@ -60,6 +62,7 @@ pub struct Axis<T> {
     sliding_speed: T,
     gravity_in_plane: bool,
     samples: u32,
+    lead: T,
 }
 
 /// State of an axis.
@@ -102,6 +105,8 @@ pub struct AxisOutput<T> {
     pub estimate: EstimatorOutput<T>,
     /// The load angle given to the compensator, rad.
     pub theta_l_hat: T,
+    /// The load velocity ahead given to the compensator, rad/s.
+    pub load_velocity_ahead: Option<T>,
     /// The compensator's results; `compensator.u` is the torque command.
     pub compensator: Output<T>,
     /// The supervisor's decision, after the last sample of an execution.
@@ -134,6 +139,7 @@ impl<T: Real> AxisConfig<T> {
             sliding_speed: check::non_negative(self.sliding_speed, "axis.sliding_speed")?,
             gravity_in_plane: self.gravity_in_plane,
             samples: per.to_f64() as u32,
+            lead: compensator.lead_time(),
         })
     }
 }
@@ -214,6 +220,10 @@ impl<T: Real> Axis<T> {
         let estimate = self.estimator.step(&mut st.estimator, &input);
         st.omega_l_hat = estimate.omega_l;
         let theta_l_hat = sensors.theta_l.unwrap_or(estimate.theta_l);
+        let load_velocity_ahead = (self.lead > T::zero()).then(|| {
+            let t = T::of_u32(st.sample) * self.compensator.dt() + self.lead;
+            self.task.sample(t).velocity
+        });
         let compensator = self.compensator.step(
             &mut st.compensator,
             &Input {
@@ -222,6 +232,7 @@ impl<T: Real> Axis<T> {
                 reference,
                 load_acceleration: Some(accel.angular_acceleration),
                 theta_l_hat: Some(theta_l_hat),
+                load_velocity_ahead,
             },
         );
         st.sample += 1;
@@ -236,6 +247,7 @@ impl<T: Real> Axis<T> {
             accel,
             estimate,
             theta_l_hat,
+            load_velocity_ahead,
             compensator,
             end,
         }

@@ -35,7 +35,9 @@
 use crate::controller::{Controller, ControllerConfig, ControllerState};
 use crate::error::{check, Error};
 use crate::feedforward::{Coulomb, FeedforwardState};
-use crate::load_compensation::{LoadCompensation, LoadCompensationConfig, LoadCompensationState};
+use crate::load_compensation::{
+    LoadCompensation, LoadCompensationConfig, LoadCompensationState, LoadForm, LoadInput,
+};
 use crate::lugre::LuGreConfig;
 use crate::observer::{FeedbackState, Observer, ObserverConfig};
 use crate::reference::{LoadReference, MotorReference, Reference, ReferenceConfig, ReferenceState};
@@ -204,6 +206,10 @@ pub struct Input<T> {
     pub load_acceleration: Option<T>,
     /// Estimated load angle `thhat_l`, rad, for (29).
     pub theta_l_hat: Option<T>,
+    /// The desired load velocity a lead ahead, `th_ld'(t + tau)` with
+    /// `tau` = [`Compensator::lead_time`], rad/s: the anticipating load
+    /// compensation's preview (without it, the lead is zero).
+    pub load_velocity_ahead: Option<T>,
 }
 
 /// Conditions of one sample; see the [module documentation](self).
@@ -309,7 +315,9 @@ impl<T: Real> CompensatorState<T> {
             self.reference.f,
             self.reference.f_dot,
             self.reference.input,
+            self.reference.gain,
             self.load.r_hat,
+            self.load.z_ahead,
             self.supervisor.sum_sq,
         ])
     }
@@ -349,6 +357,22 @@ impl<T: Real> Compensator<T> {
     /// The supervisor in use.
     pub fn supervisor(&self) -> &Supervisor<T> {
         &self.supervisor
+    }
+
+    /// Hybrid with the anticipating load compensation.
+    fn anticipates(&self) -> bool {
+        self.scheme == Scheme::Hybrid && self.load.form() == LoadForm::Anticipating
+    }
+
+    /// The lead `tau` (s) at which [`Input::load_velocity_ahead`] is wanted:
+    /// F1's half delay plus one sample for the anticipating load
+    /// compensation ([`crate::load_compensation`]), 0 otherwise.
+    pub fn lead_time(&self) -> T {
+        if self.anticipates() {
+            self.reference.half_delay() + self.dt
+        } else {
+            T::zero()
+        }
     }
 
     /// The state at start-up: at rest, `Khat(0)` from the configuration,
@@ -412,6 +436,7 @@ impl<T: Real> Compensator<T> {
         }
         let load_accel = valid(input.load_acceleration, &mut flags.ignored_input);
         let theta_l_hat = valid(input.theta_l_hat, &mut flags.ignored_input);
+        let v_ahead = valid(input.load_velocity_ahead, &mut flags.ignored_input);
 
         let mut next = *st;
         let r = &input.reference;
@@ -443,15 +468,26 @@ impl<T: Real> Compensator<T> {
                     .f_hat
             }
         };
+        let f_ahead = if self.anticipates() {
+            let v = self.reference.n() * v_ahead.unwrap_or(r.velocity);
+            self.observer
+                .nominal_friction(&st.feedforward.k_hat, &mut next.load.z_ahead, v)
+        } else {
+            T::zero()
+        };
         let lc = self.load.step(
             &mut next.load,
-            f_hat,
-            theta_l_hat,
-            r.theta,
-            self.scheme == Scheme::Hybrid && mode == Mode::Q1,
+            &LoadInput {
+                f_hat,
+                f_ahead,
+                f_smoothed: st.reference.f,
+                theta_l_hat,
+                theta_ld: r.theta,
+                active: self.scheme == Scheme::Hybrid && mode == Mode::Q1,
+            },
         );
         self.reference
-            .hold_load_friction(&mut next.reference, lc.f_hat_l);
+            .hold_load_friction(&mut next.reference, lc.filter_input, lc.filter_gain);
         let a_l = match self.load_acceleration {
             LoadAcceleration::Desired => r.acceleration,
             LoadAcceleration::Measured => load_accel.unwrap_or(r.acceleration),
@@ -614,6 +650,7 @@ pub(crate) mod tests {
             load: LoadCompensationConfig {
                 gamma_rl: T::of(1e4),
                 r_l_initial: T::of(1.0),
+                form: LoadForm::Paper,
             },
             supervisor: SupervisorConfig::recommended(),
             load_acceleration: LoadAcceleration::Desired,
@@ -818,6 +855,7 @@ pub(crate) mod tests {
                     reference: LoadReference { theta: th / 80.0, velocity: v, acceleration: a, jerk: j, snap: -j },
                     load_acceleration: Some(a),
                     theta_l_hat: thl,
+                    load_velocity_ahead: None,
                 };
                 let o = c64.step(&mut s64, &i);
                 prop_assert!(o.u.is_finite() && o.u.abs() <= 2.5);
@@ -829,6 +867,7 @@ pub(crate) mod tests {
                         acceleration: a as f32, jerk: j as f32, snap: -j as f32 },
                     load_acceleration: Some(a as f32),
                     theta_l_hat: thl.map(|x| x as f32),
+                    load_velocity_ahead: None,
                 };
                 let o = c32.step(&mut s32, &i32);
                 prop_assert!(o.u.is_finite() && o.u.abs() <= 2.5);

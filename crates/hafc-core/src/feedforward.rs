@@ -15,6 +15,7 @@
 //! Property 1 at any speed.
 
 use crate::error::{check, Error};
+use crate::lugre::InternalStep;
 use crate::observer::{Estimate, Observer};
 use crate::Real;
 use nalgebra::Vector3;
@@ -60,14 +61,44 @@ impl<T: Real> Observer<T> {
         p: T,
         adapt: bool,
     ) -> Estimate<T> {
-        let step = self.lugre().internal_step(v_d, self.dt());
-        let phi = Vector3::new(v_d, st.z_d, -v_d.abs() * st.z_d / step.g);
+        let (phi, step) = self.regressor_d(st.z_d, v_d);
         let f_hat = st.k_hat.dot(&phi);
         if adapt {
             self.adapt(&mut st.k_hat, &phi, p);
         }
         st.z_d = step.apply(st.z_d, T::zero());
         Estimate { f_hat, phi }
+    }
+
+    /// `Fhat = Khat^T Phihat_d` along the desired speed `v_d` (rad/s) from
+    /// the nominal state `z` (rad), which then advances by (27); no
+    /// adaptation. The anticipating load compensation runs it along the
+    /// motion ahead ([`crate::load_compensation`]).
+    ///
+    /// ```
+    /// # use hafc_core::{lugre::{LuGreConfig, Sigma}, observer::ObserverConfig};
+    /// let m = LuGreConfig { beta: 1e4f64, fc: 0.1, fs: 0.2, vs: 0.5 }.try_build().unwrap();
+    /// let obs = ObserverConfig { gamma: [0.0; 3], gamma3: 0.0, gamma4: 0.0, k_s: 50.0,
+    ///     initial: Sigma { sigma0: 1e4, sigma1: 0.0, sigma2: 0.0 } }.try_build(m, 1e-3).unwrap();
+    /// let mut z = 0.0;
+    /// obs.nominal_friction(&obs.k_initial(), &mut z, 2.0);
+    /// // z jumped to its steady state g(2)/beta: Fhat = g(2), as FF-A would give
+    /// assert!((obs.nominal_friction(&obs.k_initial(), &mut z, 2.0) - m.g(2.0)).abs() < 1e-12);
+    /// ```
+    #[inline]
+    pub fn nominal_friction(&self, k_hat: &Vector3<T>, z: &mut T, v_d: T) -> T {
+        let (phi, step) = self.regressor_d(*z, v_d);
+        *z = step.apply(*z, T::zero());
+        k_hat.dot(&phi)
+    }
+
+    /// `Phihat_d = [v_d, z_d, -|v_d| z_d / g(v_d)]` of (27), with the exact
+    /// step that advances `z_d` over the sample.
+    #[inline]
+    fn regressor_d(&self, z_d: T, v_d: T) -> (Vector3<T>, InternalStep<T>) {
+        let step = self.lugre().internal_step(v_d, self.dt());
+        let phi = Vector3::new(v_d, z_d, -v_d.abs() * z_d / step.g);
+        (phi, step)
     }
 }
 

@@ -29,6 +29,13 @@
 //! discretised exactly (zero-order hold on `fhat_l`); the input takes effect
 //! from the next sample (the `fhat_l` of a sample depends, through `Fhat`, on
 //! that sample's `th_md'`).
+//!
+//! The filter may smooth the friction model and apply the share afterwards:
+//! [`Reference::hold_load_friction`] takes the filter's input `x` and a gain
+//! `r`, and F1 uses `r f`, `r f'`, `r f''` (the anticipating load compensation
+//! of [`crate::load_compensation`] filters `Fhat` ahead and applies
+//! `rhat_l`; the paper's form filters `rhat_l Fhat` with `r = 1`). Its step
+//! response reaches half way after [`Reference::half_delay`].
 
 use crate::error::{check, Error};
 use crate::Real;
@@ -121,6 +128,8 @@ pub struct ReferenceState<T> {
     pub f_dot: T,
     /// Held input `fhat_l`, N m (set by [`Reference::hold_load_friction`]).
     pub input: T,
+    /// Gain `r` applied to the filter's output (set with the input).
+    pub gain: T,
 }
 
 impl<T: Real> ReferenceConfig<T> {
@@ -186,10 +195,12 @@ impl<T: Real> Reference<T> {
     #[inline]
     pub fn step(&self, st: &mut ReferenceState<T>, r: &LoadReference<T>) -> MotorReference<T> {
         let f_ddot = self.w * self.w * (st.input - st.f) - (self.w + self.w) * st.f_dot;
+        let g = st.gain;
         let m = MotorReference {
-            theta: self.n_over_kj * (self.j_l * r.acceleration + st.f) + self.n * r.theta,
-            velocity: self.n_over_kj * (self.j_l * r.jerk + st.f_dot) + self.n * r.velocity,
-            acceleration: self.n_over_kj * (self.j_l * r.snap + f_ddot) + self.n * r.acceleration,
+            theta: self.n_over_kj * (self.j_l * r.acceleration + g * st.f) + self.n * r.theta,
+            velocity: self.n_over_kj * (self.j_l * r.jerk + g * st.f_dot) + self.n * r.velocity,
+            acceleration: self.n_over_kj * (self.j_l * r.snap + g * f_ddot)
+                + self.n * r.acceleration,
         };
         let f = self.a11 * st.f + self.a12 * st.f_dot + self.b1 * st.input;
         st.f_dot = self.a21 * st.f + self.a22 * st.f_dot + self.b2 * st.input;
@@ -197,11 +208,20 @@ impl<T: Real> Reference<T> {
         m
     }
 
-    /// Sets the load-friction estimate `fhat_l` (N m) that F1 smooths from
-    /// the next sample on.
+    /// Sets the filter's input `x` (N m, load side) from the next sample on,
+    /// and the gain `r` its output takes in (10): F1 injects
+    /// `fhat_l = r f` with `f` the smoothed `x`.
     #[inline]
-    pub fn hold_load_friction(&self, st: &mut ReferenceState<T>, f_hat_l: T) {
-        st.input = f_hat_l;
+    pub fn hold_load_friction(&self, st: &mut ReferenceState<T>, x: T, r: T) {
+        st.input = x;
+        st.gain = r;
+    }
+
+    /// The time the filter's step response takes to reach half way, s:
+    /// `1.678 / w` (the root of `(1 + w t) e^{-w t} = 1/2`). A step of the
+    /// input held one sample later is half way after `half_delay + dt`.
+    pub fn half_delay(&self) -> T {
+        T::of(1.678_346_990_016_661) / self.w
     }
 
     /// F2 (9): `u_ff = Jm th_md'' + (1/N) Jl a_l + Fhat`, where `a_l` is
@@ -248,7 +268,7 @@ mod tests {
         let bound = 80.0 / 4000.0 * w * w * step;
         let dt = 1e-3;
         let mut prev = f.step(&mut st, &r);
-        f.hold_load_friction(&mut st, T::of(step));
+        f.hold_load_friction(&mut st, T::of(step), T::one());
         let mut max_dv = 0.0f64;
         for _ in 0..2000 {
             let m = f.step(&mut st, &r);
@@ -267,6 +287,19 @@ mod tests {
         assert!(max_dv <= bound * dt * 1.01, "velocity jumped by {max_dv}");
         // settles on the static offset N/k_j * step
         assert!((prev.theta.to_f64() - 80.0 / 4000.0 * step).abs() < 1e-6);
+        // a gain scales the injected friction: 0.5 * step
+        f.hold_load_friction(&mut st, T::of(step), T::of(0.5));
+        let m = f.step(&mut st, &r);
+        assert!((m.theta.to_f64() - 80.0 / 4000.0 * 0.5 * step).abs() < 1e-6);
+    }
+
+    /// The step response is half way after half_delay: (1 + w t) e^{-w t} = 1/2.
+    #[test]
+    fn half_delay_is_the_step_response_midpoint() {
+        let f = f1::<f64>();
+        let t = f.half_delay();
+        let wt = 2.0 * core::f64::consts::PI * 5.0 * t;
+        assert!(((1.0 + wt) * (-wt).exp() - 0.5).abs() < 1e-12, "{t}");
     }
     #[test]
     fn smooth_f32() {

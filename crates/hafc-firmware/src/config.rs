@@ -39,6 +39,7 @@ pub fn config<T: Real>() -> AxisConfig<T> {
             load: LoadCompensationConfig {
                 gamma_rl: T::of(100000.0),
                 r_l_initial: T::of(0.0),
+                form: LoadForm::Anticipating,
             },
             supervisor: SupervisorConfig::Settling {
                 enter: T::of(0.05),

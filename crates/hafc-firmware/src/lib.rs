@@ -25,7 +25,7 @@ use hafc_core::{AxisConfig, Sensors};
 mod generated {
     use hafc_core::controller::ControllerConfig;
     use hafc_core::estimator::{EstimatorConfig, Gain};
-    use hafc_core::load_compensation::LoadCompensationConfig;
+    use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};
     use hafc_core::lugre::{LuGreConfig, Sigma};
     use hafc_core::observer::ObserverConfig;
     use hafc_core::reference::ReferenceConfig;

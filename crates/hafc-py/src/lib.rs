@@ -615,7 +615,7 @@ impl ReferenceGenerator {
     #[pyo3(signature = (reference, f_hat_l=0.0))]
     fn step(&mut self, reference: (f64, f64, f64, f64, f64), f_hat_l: f64) -> (f64, f64, f64) {
         let m = self.inner.step(&mut self.state, &reference_of(reference));
-        self.inner.hold_load_friction(&mut self.state, f_hat_l);
+        self.inner.hold_load_friction(&mut self.state, f_hat_l, 1.0);
         (m.theta, m.velocity, m.acceleration)
     }
     /// F2 (9).
@@ -826,7 +826,8 @@ impl Compensator {
         })
     }
     /// One sample; returns a dict of every term.
-    #[pyo3(signature = (theta_m, reference, *, omega_m=None, load_acceleration=None, theta_l_hat=None))]
+    #[pyo3(signature = (theta_m, reference, *, omega_m=None, load_acceleration=None, theta_l_hat=None, load_velocity_ahead=None))]
+    #[allow(clippy::too_many_arguments)]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -835,6 +836,7 @@ impl Compensator {
         omega_m: Option<f64>,
         load_acceleration: Option<f64>,
         theta_l_hat: Option<f64>,
+        load_velocity_ahead: Option<f64>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let o = self.inner.step(
             &mut self.state,
@@ -844,6 +846,7 @@ impl Compensator {
                 reference: reference_of(reference),
                 load_acceleration,
                 theta_l_hat,
+                load_velocity_ahead,
             },
         );
         let d = PyDict::new(py);

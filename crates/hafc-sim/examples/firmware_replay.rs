@@ -138,10 +138,11 @@ fn rust_source(c: &AxisConfig<f64>) -> Result<String, std::fmt::Error> {
     )?;
     writeln!(
         s,
-        "coulomb_fc: {}, load: LoadCompensationConfig {{ gamma_rl: {}, r_l_initial: {} }},",
+        "coulomb_fc: {}, load: LoadCompensationConfig {{ gamma_rl: {}, r_l_initial: {}, form: LoadForm::{:?} }},",
         v(k.coulomb_fc),
         v(k.load.gamma_rl),
-        v(k.load.r_l_initial)
+        v(k.load.r_l_initial),
+        k.load.form
     )?;
     let supervisor = match k.supervisor {
         SupervisorConfig::Settling { enter, leave } => format!(

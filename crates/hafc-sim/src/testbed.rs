@@ -45,7 +45,7 @@ use crate::plant::{LuGre, PlantParams};
 use crate::scenario::Event;
 use hafc_core::controller::ControllerConfig;
 use hafc_core::estimator::{EstimatorConfig, Gain};
-use hafc_core::load_compensation::LoadCompensationConfig;
+use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};
 use hafc_core::lugre::{LuGreConfig, Sigma};
 use hafc_core::observer::ObserverConfig;
 use hafc_core::reference::ReferenceConfig;
@@ -192,6 +192,16 @@ pub enum SupervisorRule {
     Literal,
 }
 
+/// The form of the load-side compensation ([`hafc_core::load_compensation`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LoadFormSpec {
+    /// `Fhat` along the desired motion a lead ahead (default).
+    Anticipating,
+    /// The paper's (28)-(29) on FF-A's `Fhat` of the sample.
+    Paper,
+}
+
 /// Load-side compensation and supervisor.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -200,6 +210,8 @@ pub struct Hybrid {
     pub gamma_rl: f64,
     /// Smoothing filter of `fhat_l` in F1, Hz.
     pub filter_hz: f64,
+    /// Form of (28)-(29).
+    pub load_form: LoadFormSpec,
     /// Supervisor rule.
     pub rule: SupervisorRule,
     /// Settling rule: relative change of `Theta_m` that counts as converged.
@@ -359,6 +371,7 @@ impl Default for Testbed {
             hybrid: Hybrid {
                 gamma_rl: 1e5,
                 filter_hz: 3.0,
+                load_form: LoadFormSpec::Anticipating,
                 rule: SupervisorRule::Settling,
                 enter: 0.05,
                 leave: 0.25,
@@ -771,6 +784,10 @@ impl Testbed {
             load: LoadCompensationConfig {
                 gamma_rl: self.hybrid.gamma_rl,
                 r_l_initial: 0.0,
+                form: match self.hybrid.load_form {
+                    LoadFormSpec::Anticipating => LoadForm::Anticipating,
+                    LoadFormSpec::Paper => LoadForm::Paper,
+                },
             },
             supervisor: match self.hybrid.rule {
                 SupervisorRule::Settling => SupervisorConfig::Settling {

@@ -263,6 +263,7 @@ fn theorem1_on_the_two_mass_plant() {
                     reference: task.sample(i as f64 * dt),
                     load_acceleration: Some(f.alpha_l),
                     theta_l_hat: None,
+                    load_velocity_ahead: None,
                 },
             );
             assert!(!out.flags.saturated && !out.flags.rejected);

@@ -108,6 +108,7 @@ fn run(axis: &Axis<f32>, gain: &str, mode: Mode, out: &mut hio::HostStream) {
                     reference: o.reference,
                     load_acceleration: Some(o.accel.angular_acceleration),
                     theta_l_hat: Some(o.theta_l_hat),
+                    load_velocity_ahead: o.load_velocity_ahead,
                 },
             )
         });

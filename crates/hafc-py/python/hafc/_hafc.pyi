@@ -145,6 +145,7 @@ class Compensator:
         omega_m: Optional[float] = None,
         load_acceleration: Optional[float] = None,
         theta_l_hat: Optional[float] = None,
+        load_velocity_ahead: Optional[float] = None,
     ) -> Dict[str, Any]: ...
     def end_execution(self) -> Tuple[float, str, str]: ...
 

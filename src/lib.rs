@@ -7,6 +7,7 @@
 /// against [`hafc_sim::Testbed::axis`] by `tests/firmware.rs`).
 pub mod firmware {
     use hafc_core::controller::ControllerConfig;
+    use hafc_core::dob::DobConfig;
     use hafc_core::estimator::{EstimatorConfig, Gain};
     use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};
     use hafc_core::lugre::{LuGreConfig, Sigma};

@@ -4,6 +4,7 @@
 #![allow(dead_code)]
 
 use hafc_core::controller::ControllerConfig;
+use hafc_core::dob::DobConfig;
 use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};
 use hafc_core::lugre::{LuGreConfig, Sigma};
 use hafc_core::observer::ObserverConfig;
@@ -139,6 +140,11 @@ pub fn config<T: Real>(scheme: Scheme, dt: f64) -> CompensatorConfig<T> {
             },
         },
         coulomb_fc: T::of(FC / 2.0),
+        static_sigma2: T::zero(),
+        dob: DobConfig {
+            bandwidth_hz: T::of(20.0),
+            inertia: T::of(JM),
+        },
         load: LoadCompensationConfig {
             gamma_rl: T::zero(),
             r_l_initial: T::zero(),

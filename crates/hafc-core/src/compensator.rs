@@ -9,10 +9,12 @@
 //! 2. `e = th_m - th_md`; `e'` by differencing `e` itself (encoder and
 //!    reference compared at the same instants), or `omega_m - th_md'` when
 //!    the caller supplies a velocity measurement. `p = e' + k_s e`.
-//! 3. The scheme's friction estimate `Fhat`: none, FF-C, FB-A (16)-(18) on the
+//! 3. The scheme's friction estimate `Fhat`: none, FF-C or FF-S (the static
+//!    map (31)) on `th_md'`, the disturbance observer's estimate on the
+//!    measured velocity and the last torque (DOB), FB-A (16)-(18) on the
 //!    measured velocity, or FF-A (27) on `th_md'`.
 //! 4. Hybrid in `q1`: `fhat_l` (28), `rhat_l` (29), handed to F1 for the next
-//!    sample.
+//!    sample (in the anticipating form, along the motion ahead).
 //! 5. `u_ff` by F2 (9), `u = clamp(u_ff + u_fb)` by (11).
 //!
 //! Adaptation of `Khat` runs in FB-A, FF-A and Hybrid's `q0`; it is undone
@@ -33,8 +35,9 @@
 //!   non-finite value never enters the state.
 
 use crate::controller::{Controller, ControllerConfig, ControllerState};
+use crate::dob::{Dob, DobConfig, DobState};
 use crate::error::{check, Error};
-use crate::feedforward::{Coulomb, FeedforwardState};
+use crate::feedforward::{Coulomb, FeedforwardState, StaticMap};
 use crate::load_compensation::{
     LoadCompensation, LoadCompensationConfig, LoadCompensationState, LoadForm, LoadInput,
 };
@@ -45,13 +48,19 @@ use crate::supervisor::{Mode, Supervisor, SupervisorConfig, SupervisorState, Tra
 use crate::Real;
 use nalgebra::Vector3;
 
-/// The five compensation schemes of the paper's comparison.
+/// The compensation schemes: the paper's five and two industrial baselines.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Scheme {
     /// No friction compensation (F1, F2 without `Fhat`, and `Cfb`).
     NoComp,
     /// Coulomb feedforward `Fchat sgn(th_md')`.
     FfC,
+    /// The identified static map (31) on `th_md'` as torque feedforward (a
+    /// drive's friction table; [`crate::feedforward::StaticMap`]).
+    FfS,
+    /// A motor-side disturbance observer, its estimate fed back as torque
+    /// ([`crate::dob`]).
+    Dob,
     /// Adaptive observer, feedback form (16)-(18).
     FbA,
     /// Adaptive observer, feedforward form (27).
@@ -61,20 +70,26 @@ pub enum Scheme {
 }
 
 impl Scheme {
-    /// All five, in the paper's order.
-    pub const ALL: [Scheme; 5] = [
+    /// All seven: the baselines, then the paper's adaptive schemes in its
+    /// order.
+    pub const ALL: [Scheme; 7] = [
         Scheme::NoComp,
         Scheme::FfC,
+        Scheme::FfS,
+        Scheme::Dob,
         Scheme::FbA,
         Scheme::FfA,
         Scheme::Hybrid,
     ];
 
-    /// The paper's name: `"No-Comp"`, `"FF-C"`, `"FB-A"`, `"FF-A"`, `"Hybrid"`.
+    /// The name: `"No-Comp"`, `"FF-C"`, `"FF-S"`, `"DOB"`, `"FB-A"`, `"FF-A"`,
+    /// `"Hybrid"`.
     pub const fn name(self) -> &'static str {
         match self {
             Scheme::NoComp => "No-Comp",
             Scheme::FfC => "FF-C",
+            Scheme::FfS => "FF-S",
+            Scheme::Dob => "DOB",
             Scheme::FbA => "FB-A",
             Scheme::FfA => "FF-A",
             Scheme::Hybrid => "Hybrid",
@@ -110,6 +125,11 @@ pub struct CompensatorConfig<T> {
     pub observer: ObserverConfig<T>,
     /// FF-C's Coulomb level `Fchat`, N m.
     pub coulomb_fc: T,
+    /// FF-S's viscous coefficient `sigma2` of (31), N m s/rad (its `Fc`,
+    /// `Fs`, `vs` are the friction model's).
+    pub static_sigma2: T,
+    /// The disturbance observer (DOB; validated only for that scheme).
+    pub dob: DobConfig<T>,
     /// Load-side compensation (Hybrid).
     pub load: LoadCompensationConfig<T>,
     /// Supervisor rule (Hybrid).
@@ -138,13 +158,20 @@ impl<T: Real> CompensatorConfig<T> {
         let dt = check::positive(self.dt, "dt")?;
         let lugre = self.lugre.try_build()?;
         let reference = self.reference.try_build(dt)?;
+        let controller = self.controller.try_build(dt, self.reference.j_m)?;
+        let dob = match self.scheme {
+            Scheme::Dob => Some(self.dob.try_build(dt, self.reference.j_m, &controller)?),
+            _ => None,
+        };
         Ok(Compensator {
             scheme: self.scheme,
             dt,
             reference,
-            controller: self.controller.try_build(dt, self.reference.j_m)?,
+            controller,
             observer: self.observer.try_build(lugre, dt)?,
             coulomb: Coulomb::try_new(self.coulomb_fc)?,
+            static_map: StaticMap::try_new(self.static_sigma2)?,
+            dob,
             load: self.load.try_build(dt, self.reference.n)?,
             supervisor: self.supervisor.try_build()?,
             load_acceleration: self.load_acceleration,
@@ -162,6 +189,8 @@ pub struct Compensator<T> {
     controller: Controller<T>,
     observer: Observer<T>,
     coulomb: Coulomb<T>,
+    static_map: StaticMap<T>,
+    dob: Option<Dob<T>>,
     load: LoadCompensation<T>,
     supervisor: Supervisor<T>,
     load_acceleration: LoadAcceleration,
@@ -182,6 +211,8 @@ pub struct CompensatorState<T> {
     pub load: LoadCompensationState<T>,
     /// Supervisor.
     pub supervisor: SupervisorState<T>,
+    /// Disturbance observer (DOB).
+    pub dob: DobState<T>,
     /// `e` and `th_m` of the last accepted sample; `None` before the first.
     pub last: Option<(T, T)>,
     /// Samples rejected since the last accepted one.
@@ -318,6 +349,11 @@ impl<T: Real> CompensatorState<T> {
             self.reference.gain,
             self.load.r_hat,
             self.load.z_ahead,
+            self.dob.velocity[0],
+            self.dob.velocity[1],
+            self.dob.torque[0],
+            self.dob.torque[1],
+            self.dob.u_last,
             self.supervisor.sum_sq,
         ])
     }
@@ -385,6 +421,7 @@ impl<T: Real> Compensator<T> {
             feedforward: self.observer.feedforward_state(),
             load: self.load.state(),
             supervisor: SupervisorState::default(),
+            dob: DobState::default(),
             last: None,
             skipped: 0,
             u_limit: self.controller.u_max(),
@@ -418,7 +455,7 @@ impl<T: Real> Compensator<T> {
         match self.scheme {
             Scheme::FbA => st.feedback.k_hat,
             Scheme::FfA | Scheme::Hybrid => st.feedforward.k_hat,
-            Scheme::NoComp | Scheme::FfC => self.observer.k_initial(),
+            Scheme::NoComp | Scheme::FfC | Scheme::FfS | Scheme::Dob => self.observer.k_initial(),
         }
     }
 
@@ -457,6 +494,11 @@ impl<T: Real> Compensator<T> {
         let f_hat = match self.scheme {
             Scheme::NoComp => T::zero(),
             Scheme::FfC => self.coulomb.f_hat(m.velocity),
+            Scheme::FfS => self.static_map.f_hat(self.observer.lugre(), m.velocity),
+            Scheme::Dob => match &self.dob {
+                Some(d) => d.estimate(&mut next.dob, v),
+                None => T::zero(),
+            },
             Scheme::FbA => {
                 self.observer
                     .step_feedback(&mut next.feedback, v, p, adapt)
@@ -502,6 +544,7 @@ impl<T: Real> Compensator<T> {
             next.feedback.k_hat = st.feedback.k_hat;
             next.feedforward.k_hat = st.feedforward.k_hat;
         }
+        next.dob.u_last = c.u;
         self.supervisor.accumulate(&mut next.supervisor, e);
         next.last = Some((e, input.theta_m));
         next.skipped = 0;
@@ -647,6 +690,11 @@ pub(crate) mod tests {
                 },
             },
             coulomb_fc: T::of(0.04),
+            static_sigma2: T::of(2e-4),
+            dob: DobConfig {
+                bandwidth_hz: T::of(20.0),
+                inertia: T::of(3e-4),
+            },
             load: LoadCompensationConfig {
                 gamma_rl: T::of(1e4),
                 r_l_initial: T::of(1.0),
@@ -842,7 +890,7 @@ pub(crate) mod tests {
             samples in proptest::collection::vec(
                 (-1e6f64..1e6, -1e3f64..1e3, -1e4f64..1e4, -1e6f64..1e6, proptest::option::of(-1e3f64..1e3)),
                 1..40),
-            scheme in 0usize..5,
+            scheme in 0usize..Scheme::ALL.len(),
         ) {
             let scheme = Scheme::ALL[scheme];
             let c64 = config::<f64>(scheme).try_build().unwrap();

@@ -16,9 +16,10 @@
 //! # Stability check
 //! [`ControllerConfig::try_build`] rejects gains whose sampled loop on the
 //! motor inertia alone is unstable: the loop `Jm th'' = u` (zero-order hold),
-//! with `e'` by backward difference, has a 4th-order characteristic
-//! polynomial whose roots must lie inside the unit circle (Schur-Cohn-Jury
-//! test). The motor inertia alone is the conservative case: above the
+//! with `e'` by backward difference, is a 4-state linear recursion whose
+//! spectral radius must be below 1 (computed in `f64` whatever `T`, by
+//! repeated squaring: [`spectral_radius_below_one`], accurate at any sample
+//! rate). The motor inertia alone is the conservative case: above the
 //! anti-resonance the load decouples, and that is where the sample rate
 //! limits the gains.
 //!
@@ -33,7 +34,7 @@
 
 use crate::error::{check, Error};
 use crate::Real;
-use nalgebra::Matrix4;
+use nalgebra::{Matrix4, SMatrix};
 
 /// Gains of (11) and the torque limit, in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -132,6 +133,11 @@ impl<T: Real> Controller<T> {
         self.u_max
     }
 
+    /// `(k_p, k_v, k_i, dt)`, for loop analyses.
+    pub(crate) fn gains(&self) -> (T, T, T, T) {
+        (self.k_p, self.k_v, self.k_i, self.dt)
+    }
+
     /// One step of (11) plus the feedforward `u_ff`, with saturation at
     /// `u_limit` (N m: [`Self::u_max`], or less while the drive derates its
     /// torque) and conditional integration.
@@ -177,83 +183,63 @@ impl<T: Real> Controller<T> {
 /// Schur-Cohn-Jury test of the sampled loop on a rigid inertia `jm`:
 /// state `[x(k), w(k), x(k-1), I(k)]` with zero-order-hold torque.
 fn sampled_loop_stable<T: Real>(c: &Controller<T>, jm: T) -> bool {
-    let dt = c.dt;
+    let (dt, jm) = (c.dt.to_f64(), jm.to_f64());
+    let (k_p, k_v, k_i) = (c.k_p.to_f64(), c.k_v.to_f64(), c.k_i.to_f64());
     let b = dt / jm;
     let cc = dt * dt / (jm + jm);
     // u = -gx x(k) + gp x(k-1) - k_i I(k)
-    let gx = c.k_v * (T::one() / dt + c.k_p);
-    let gp = c.k_v / dt;
-    let one = T::one();
+    let gx = k_v * (1.0 / dt + k_p);
+    let gp = k_v / dt;
     let a = Matrix4::new(
-        one - cc * gx,
+        1.0 - cc * gx,
         dt,
         cc * gp,
-        -cc * c.k_i,
+        -cc * k_i,
         -b * gx,
-        one,
+        1.0,
         b * gp,
-        -b * c.k_i,
-        one,
-        T::zero(),
-        T::zero(),
-        T::zero(),
-        one + dt * c.k_p,
-        T::zero(),
-        -one,
-        one,
+        -b * k_i,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0 + dt * k_p,
+        0.0,
+        -1.0,
+        // Without integral action I(k) does not feed back: its mode z = 1
+        // is not part of the loop, so it is left out.
+        if k_i == 0.0 { 0.0 } else { 1.0 },
     );
-    let mut p = char_poly(&a);
-    if c.k_i == T::zero() {
-        // Without integral action I(k) does not feed back: its mode z = 1 is
-        // not part of the loop. Deflate it: p(z) = (z - 1) q(z).
-        let mut q = [T::zero(); 5];
-        q[3] = p[4];
-        for j in (1..=3usize).rev() {
-            q[j - 1] = p[j] + q[j];
-        }
-        p = q;
-        return schur_stable(p, 3);
-    }
-    schur_stable(p, 4)
+    spectral_radius_below_one(a)
 }
 
-/// Characteristic polynomial `det(z I - A)` by Faddeev-LeVerrier,
-/// coefficients lowest degree first (`c[4] = 1`).
-fn char_poly<T: Real>(a: &Matrix4<T>) -> [T; 5] {
-    let mut c = [T::zero(); 5];
-    c[4] = T::one();
-    let mut m = Matrix4::<T>::zeros();
-    for k in 1..=4usize {
-        m = a * m + Matrix4::identity() * c[5 - k];
-        c[4 - k] = -(a * m).trace() / T::of(k as f64);
+/// `rho(A) < 1` for a loop matrix `A`, from `log |A^(2^m)| / 2^m` with
+/// `m = 20`: each squaring is renormalised (Frobenius norm) and its
+/// logarithm accumulated. With `k = 2^20` a mode `1e-4` inside the unit
+/// circle still reads as inside for any transient amplification below
+/// `e^100`; a mode on the circle (a free integrator, a Jordan block), or
+/// within `1e-7` of it, reads as outside. Unlike the roots of the characteristic polynomial, which a fast
+/// sample rate clusters near 1 beyond what even `f64` coefficients can
+/// place, this stays accurate at any rate.
+pub(crate) fn spectral_radius_below_one<const N: usize>(mut a: SMatrix<f64, N, N>) -> bool {
+    let mut log_norm = 0.0;
+    for _ in 0..20 {
+        let n = a.norm();
+        if !(n > 0.0 && n.is_finite()) {
+            // nilpotent: stable; non-finite: not
+            return n == 0.0;
+        }
+        a /= n;
+        log_norm = 2.0 * (log_norm + n.ln());
+        a = a * a;
     }
-    c
-}
-
-/// `true` if every root of `c` (lowest degree first, degree `deg <= 4`)
-/// lies strictly inside the unit circle.
-fn schur_stable<T: Real>(mut c: [T; 5], deg: usize) -> bool {
-    for n in (1..=deg).rev() {
-        let (a0, an) = (c[0], c[n]);
-        // NaN coefficients fail this test too (comparisons with NaN are false).
-        if a0.abs() >= an.abs() || !a0.finite() || !an.finite() {
-            return false;
-        }
-        let mut next = [T::zero(); 5];
-        for j in 0..n {
-            next[j] = an * c[j + 1] - a0 * c[n - 1 - j];
-        }
-        // rescale to keep the coefficients in range
-        let scale = next[n - 1].abs();
-        if scale <= T::zero() || !scale.finite() {
-            return false;
-        }
-        for x in next.iter_mut().take(n) {
-            *x /= scale;
-        }
-        c = next;
+    let n = a.norm();
+    if n == 0.0 {
+        return true;
     }
-    true
+    let log_rho = (log_norm + n.ln()) / f64::from(1u32 << 20);
+    // rounding leaves a mode on the circle within 1e-12 of it either way
+    log_rho.is_finite() && log_rho < -1e-7
 }
 
 #[cfg(test)]
@@ -261,31 +247,56 @@ mod tests {
     use super::*;
 
     #[test]
-    fn schur_matches_known_polys() {
-        // (z - 0.5)(z + 0.9) = z^2 + 0.4 z - 0.45, padded with z^2 (roots at 0)
-        // -> z^4 + 0.4 z^3 - 0.45 z^2: roots 0, 0, 0.5, -0.9: stable
-        assert!(schur_stable([0.0, 0.0, -0.45, 0.4, 1.0f64], 4));
-        // (z - 1.1) z^3: unstable
-        assert!(!schur_stable([0.0, 0.0, 0.0, -1.1, 1.0f64], 4));
-        // z^2 - 0.25 as degree 2: stable; z^3 - 1.5 z^2 + 0.5 z: root at 1, not strictly stable
-        assert!(schur_stable([-0.25, 0.0, 1.0, 0.0, 0.0f64], 2));
-        assert!(!schur_stable([0.0, 0.5, -1.5, 1.0, 0.0f64], 3));
-        // (z^2 + 0.81)(z^2 - 0.25): |roots| 0.9, 0.5: stable
-        assert!(schur_stable([-0.2025, 0.0, 0.56, 0.0, 1.0f64], 4));
-        // (z^2 + 1.21)(z - 0.1)^2: unstable complex pair
-        let p = [0.0121, -0.242, 1.22, -0.2, 1.0f64];
-        assert!(!schur_stable(p, 4));
+    fn spectral_radius_of_known_matrices() {
+        use nalgebra::Matrix2;
+        // rotation by 1 rad scaled by 0.999: stable; by 1.001: not
+        let rot = |r: f64| {
+            Matrix2::new(
+                r * 1f64.cos(),
+                -r * 1f64.sin(),
+                r * 1f64.sin(),
+                r * 1f64.cos(),
+            )
+        };
+        assert!(spectral_radius_below_one(rot(0.999)));
+        assert!(!spectral_radius_below_one(rot(1.001)));
+        // a Jordan block at 0.9999 with a huge coupling: transient growth
+        // of 1e6, still stable
+        assert!(spectral_radius_below_one(Matrix2::new(
+            0.9999, 1e6, 0.0, 0.9999
+        )));
+        // on the circle (a free integrator): not strictly stable
+        assert!(!spectral_radius_below_one(Matrix2::new(1.0, 0.0, 0.0, 0.5)));
+        // nilpotent, zero, non-finite
+        assert!(spectral_radius_below_one(Matrix2::new(0.0, 1.0, 0.0, 0.0)));
+        assert!(spectral_radius_below_one(Matrix2::<f64>::zeros()));
+        assert!(!spectral_radius_below_one(Matrix2::new(
+            f64::NAN,
+            0.0,
+            0.0,
+            0.5
+        )));
     }
 
+    /// The check holds at 10 kHz too, in f32 and f64: the same gains as at
+    /// 1 kHz are stable, and a k_v far above the sampled limit is not.
+    fn fast_sampling<T: Real>() {
+        let mk = |kv: f64| ControllerConfig {
+            k_p: T::of(40.0),
+            k_v: T::of(kv),
+            k_i: T::of(1.0),
+            u_max: T::one(),
+        };
+        assert!(mk(0.05).try_build(T::of(1e-4), T::of(1e-4)).is_ok());
+        assert!(mk(2.0).try_build(T::of(1e-4), T::of(1e-4)).is_err());
+    }
     #[test]
-    fn char_poly_of_diagonal() {
-        let a = Matrix4::from_diagonal(&nalgebra::Vector4::new(1.0, 2.0, 3.0, 4.0f64));
-        // (z-1)(z-2)(z-3)(z-4) = z^4 - 10 z^3 + 35 z^2 - 50 z + 24
-        let c = char_poly(&a);
-        let want = [24.0, -50.0, 35.0, -10.0, 1.0];
-        for (x, y) in c.iter().zip(want) {
-            assert!((x - y).abs() < 1e-12);
-        }
+    fn fast_sampling_f32() {
+        fast_sampling::<f32>();
+    }
+    #[test]
+    fn fast_sampling_f64() {
+        fast_sampling::<f64>();
     }
 
     fn saturation_and_antiwindup<T: Real>() {

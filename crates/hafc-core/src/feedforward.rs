@@ -1,5 +1,5 @@
-//! Feedforward friction compensation: the adaptive form FF-A (27) and the
-//! Coulomb baseline FF-C.
+//! Feedforward friction compensation: the adaptive form FF-A (27), the
+//! Coulomb baseline FF-C and the static-map baseline FF-S (31).
 //!
 //! ```text
 //! Phihat_d = [th_md', zhat_d, -|th_md'| zhat_d / g(th_md')]^T
@@ -15,7 +15,7 @@
 //! Property 1 at any speed.
 
 use crate::error::{check, Error};
-use crate::lugre::InternalStep;
+use crate::lugre::{InternalStep, LuGre};
 use crate::observer::{Estimate, Observer};
 use crate::Real;
 use nalgebra::Vector3;
@@ -126,6 +126,38 @@ impl<T: Real> Coulomb<T> {
     #[inline]
     pub fn f_hat(&self, v_d: T) -> T {
         self.fc_hat * v_d.sgn()
+    }
+}
+
+/// FF-S: the identified static map (31) on the desired motor speed, as a
+/// drive's friction table does: `Fhat = g(th_md') sgn(th_md') + sigma2 th_md'`
+/// with the compensator's `g` (the identified `Fc`, `Fs`, `vs`) and the
+/// identified viscous coefficient. Non-adaptive; `Fhat = 0` at rest.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StaticMap<T> {
+    sigma2: T,
+}
+
+impl<T: Real> StaticMap<T> {
+    /// From the identified viscous coefficient `sigma2` (N m s/rad, `>= 0`).
+    pub fn try_new(sigma2: T) -> Result<Self, Error> {
+        Ok(StaticMap {
+            sigma2: check::non_negative(sigma2, "static_sigma2")?,
+        })
+    }
+
+    /// `Fhat` at desired motor speed `v_d` (rad/s) with the friction model
+    /// `lugre`'s `g`.
+    ///
+    /// ```
+    /// # use hafc_core::{feedforward::StaticMap, lugre::LuGreConfig};
+    /// let m = LuGreConfig { beta: 1e4, fc: 0.1, fs: 0.3, vs: 2.0 }.try_build().unwrap();
+    /// let ffs = StaticMap::try_new(0.01).unwrap();
+    /// assert_eq!(ffs.f_hat(&m, 3.0), m.static_map(3.0, 0.01));
+    /// ```
+    #[inline]
+    pub fn f_hat(&self, lugre: &LuGre<T>, v_d: T) -> T {
+        lugre.static_map(v_d, self.sigma2)
     }
 }
 

@@ -165,6 +165,23 @@ impl<T: Real> LuGre<T> {
         self.fc + self.dfs * (-(v * v) * self.inv_vs2).exp()
     }
 
+    /// The gross-sliding steady state (`z' = 0`) of (4)-(6): the static map
+    /// `g(v) sgn(v) + sigma2 v`, (31), N m, with the viscous coefficient
+    /// `sigma2` (N m s/rad). `sgn(0) = 0`: no torque at rest.
+    ///
+    /// ```
+    /// # use hafc_core::lugre::LuGreConfig;
+    /// let m = LuGreConfig { beta: 1e4, fc: 0.1, fs: 0.3, vs: 2.0 }.try_build().unwrap();
+    /// // v = -2: -(0.1 + 0.2 e^-1) - 0.01 * 2
+    /// let want = -(0.1 + 0.2 * (-1.0f64).exp()) - 0.02;
+    /// assert!((m.static_map(-2.0, 0.01) - want).abs() < 1e-15);
+    /// assert_eq!(m.static_map(0.0, 0.01), 0.0);
+    /// ```
+    #[inline]
+    pub fn static_map(&self, v: T, sigma2: T) -> T {
+        self.g(v) * v.sgn() + sigma2 * v
+    }
+
     /// `z' = v - beta |v| z / g(v)`, (4), rad/s.
     #[inline]
     pub fn z_dot(&self, v: T, z: T) -> T {

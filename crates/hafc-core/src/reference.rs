@@ -16,7 +16,8 @@
 //! trajectory has them). The load-friction estimate `fhat_l = rhat_l Fhat`
 //! does not: `Fhat` changes sign at each reversal and `fhat_l` steps when the
 //! load compensation switches on. F1 therefore passes `fhat_l` through a
-//! critically damped second-order low-pass of natural frequency `w` and uses
+//! critically damped second-order low-pass of natural frequency `w`
+//! ([`crate::filter`]) and uses
 //! its output `f` and the filter's own exact derivatives,
 //!
 //! ```text
@@ -38,6 +39,7 @@
 //! response reaches half way after [`Reference::half_delay`].
 
 use crate::error::{check, Error};
+use crate::filter::LowPass;
 use crate::Real;
 
 /// The desired load motion and its derivatives at one sample.
@@ -109,14 +111,7 @@ pub struct Reference<T> {
     j_m: T,
     j_l: T,
     j_l_over_n: T,
-    w: T,
-    // exact ZOH discretisation of the filter, x = [f, f']
-    a11: T,
-    a12: T,
-    a21: T,
-    a22: T,
-    b1: T,
-    b2: T,
+    filter: LowPass<T>,
 }
 
 /// F1's state: the filtered load friction and its held input.
@@ -146,29 +141,19 @@ impl<T: Real> ReferenceConfig<T> {
         let k_j = check::positive(self.k_j, "reference.k_j")?;
         let j_m = check::positive(self.j_m, "reference.j_m")?;
         let j_l = check::positive(self.j_l, "reference.j_l")?;
-        let hz = check::positive(self.filter_hz, "reference.filter_hz")?;
-        if hz * dt > T::of(0.25) {
-            return Err(Error::OutOfRange(
-                "reference.filter_hz: above a quarter of the sample rate",
-            ));
-        }
-        let w = T::two_pi() * hz;
-        // e^{A dt}, A = [[0, 1], [-w^2, -2w]]: e^{-w dt} [[1 + w dt, dt], [-w^2 dt, 1 - w dt]]
-        let wt = w * dt;
-        let ex = (-wt).exp();
+        let filter = LowPass::try_new(
+            self.filter_hz,
+            dt,
+            "reference.filter_hz",
+            "reference.filter_hz: above a quarter of the sample rate",
+        )?;
         Ok(Reference {
             n,
             n_over_kj: n / k_j,
             j_m,
             j_l,
             j_l_over_n: j_l / n,
-            w,
-            a11: ex * (T::one() + wt),
-            a12: ex * dt,
-            a21: -ex * w * w * dt,
-            a22: ex * (T::one() - wt),
-            b1: T::one() - ex * (T::one() + wt),
-            b2: ex * w * w * dt,
+            filter,
         })
     }
 }
@@ -194,7 +179,8 @@ impl<T: Real> Reference<T> {
     /// ```
     #[inline]
     pub fn step(&self, st: &mut ReferenceState<T>, r: &LoadReference<T>) -> MotorReference<T> {
-        let f_ddot = self.w * self.w * (st.input - st.f) - (self.w + self.w) * st.f_dot;
+        let mut x = [st.f, st.f_dot];
+        let f_ddot = self.filter.second_derivative(x, st.input);
         let g = st.gain;
         let m = MotorReference {
             theta: self.n_over_kj * (self.j_l * r.acceleration + g * st.f) + self.n * r.theta,
@@ -202,9 +188,8 @@ impl<T: Real> Reference<T> {
             acceleration: self.n_over_kj * (self.j_l * r.snap + g * f_ddot)
                 + self.n * r.acceleration,
         };
-        let f = self.a11 * st.f + self.a12 * st.f_dot + self.b1 * st.input;
-        st.f_dot = self.a21 * st.f + self.a22 * st.f_dot + self.b2 * st.input;
-        st.f = f;
+        self.filter.advance(&mut x, st.input);
+        [st.f, st.f_dot] = x;
         m
     }
 
@@ -221,7 +206,7 @@ impl<T: Real> Reference<T> {
     /// `1.678 / w` (the root of `(1 + w t) e^{-w t} = 1/2`). A step of the
     /// input held one sample later is half way after `half_delay + dt`.
     pub fn half_delay(&self) -> T {
-        T::of(1.678_346_990_016_661) / self.w
+        self.filter.half_delay()
     }
 
     /// F2 (9): `u_ff = Jm th_md'' + (1/N) Jl a_l + Fhat`, where `a_l` is

@@ -26,8 +26,8 @@ pub fn config<T: Real>() -> AxisConfig<T> {
             },
             observer: ObserverConfig {
                 gamma: [T::of(0.001), T::of(20000000.0), T::of(0.0)],
-                gamma3: T::of(0.0),
-                gamma4: T::of(0.0),
+                gamma3: T::of(0.01),
+                gamma4: T::of(0.01),
                 k_s: T::of(30.0),
                 initial: Sigma {
                     sigma0: T::of(1000.0),
@@ -36,6 +36,11 @@ pub fn config<T: Real>() -> AxisConfig<T> {
                 },
             },
             coulomb_fc: T::of(0.08118967139951563),
+            static_sigma2: T::of(0.00019602616360401903),
+            dob: DobConfig {
+                bandwidth_hz: T::of(12.0),
+                inertia: T::of(0.00029834710743801657),
+            },
             load: LoadCompensationConfig {
                 gamma_rl: T::of(100000.0),
                 r_l_initial: T::of(0.0),

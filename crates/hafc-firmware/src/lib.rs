@@ -24,6 +24,7 @@ use hafc_core::{AxisConfig, Sensors};
 
 mod generated {
     use hafc_core::controller::ControllerConfig;
+    use hafc_core::dob::DobConfig;
     use hafc_core::estimator::{EstimatorConfig, Gain};
     use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};
     use hafc_core::lugre::{LuGreConfig, Sigma};

@@ -339,7 +339,7 @@ fn simulate<'py>(
     Ok(out)
 }
 
-/// The five-scheme comparison: `summary.json`'s content plus `table`, a flat
+/// The seven-scheme comparison: `summary.json`'s content plus `table`, a flat
 /// dict per scheme (`pandas.DataFrame(result["table"]).T`). With `out`, also
 /// writes the logs and figures there. Releases the GIL while it runs.
 #[pyfunction]

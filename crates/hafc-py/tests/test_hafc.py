@@ -225,10 +225,13 @@ def test_blocks_compute_the_equations() -> None:
     assert many[-1, 0] == 2.0
     obs = hafc.AdaptiveObserver(
         form="feedforward", beta=1e4, fc=0.1, fs=0.2, vs=0.5, gamma=(1.0, 0.0, 0.0),
-        gamma3=0.0, gamma4=0.0, k_s=10.0, sigma0=0.0, sigma1=0.0, sigma2=0.0, dt=1e-3,
+        gamma3=0.0, gamma4=0.0, k_s=10.0, sigma0=0.0, sigma1=0.0, sigma2=0.01, dt=1e-3,
     )
     obs.step(2.0, 0.5)
-    assert obs.k_hat[0] == pytest.approx(-1e-3)  # (16): -dt * gamma0 * v * p
+    assert obs.k_hat[0] == pytest.approx(0.01 - 1e-3)  # (16): -dt * gamma0 * v * p
+    for _ in range(20):
+        obs.step(2.0, 0.5)
+    assert obs.k_hat[0] == 0.0  # projected onto K >= 0, not below
 
 
 def test_simulate_releases_the_gil() -> None:

@@ -138,8 +138,12 @@ fn rust_source(c: &AxisConfig<f64>) -> Result<String, std::fmt::Error> {
     )?;
     writeln!(
         s,
-        "coulomb_fc: {}, load: LoadCompensationConfig {{ gamma_rl: {}, r_l_initial: {}, form: LoadForm::{:?} }},",
+        "coulomb_fc: {}, static_sigma2: {}, dob: DobConfig {{ bandwidth_hz: {}, inertia: {} }}, \
+         load: LoadCompensationConfig {{ gamma_rl: {}, r_l_initial: {}, form: LoadForm::{:?} }},",
         v(k.coulomb_fc),
+        v(k.static_sigma2),
+        v(k.dob.bandwidth_hz),
+        v(k.dob.inertia),
         v(k.load.gamma_rl),
         v(k.load.r_l_initial),
         k.load.form

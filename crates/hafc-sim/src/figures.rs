@@ -6,13 +6,15 @@ use hafc_core::Scheme;
 use plotters::prelude::*;
 use std::path::Path;
 
-const COLORS: [RGBColor; 6] = [
+const COLORS: [RGBColor; 8] = [
     RGBColor(120, 120, 120),
     RGBColor(230, 120, 0),
     RGBColor(0, 110, 200),
     RGBColor(0, 150, 60),
     RGBColor(200, 30, 40),
     RGBColor(120, 60, 170),
+    RGBColor(150, 100, 40),
+    RGBColor(0, 170, 170),
 ];
 
 /// One named line.

@@ -2,7 +2,7 @@
 //!
 //! The two-mass plant (1)-(2) with three dynamic frictions ([`plant`]),
 //! seeded sensors ([`sensors`]), the paper's repeated-task experiment for
-//! each compensation scheme ([`experiment`]), the five-scheme reproduction
+//! each compensation scheme ([`experiment`]), the seven-scheme comparison
 //! with its table, logs and figures ([`reproduce`]), the friction
 //! identification that initialises the observers ([`identify`]), and the
 //! testbed configuration ([`testbed`]) that every one of them reads. The

@@ -17,7 +17,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Runs the paper's five-scheme comparison and prints its Table 2.
+    /// Runs the paper's comparison (its five schemes and two industrial
+    /// baselines) and prints its Table 2.
     Reproduce {
         /// Testbed TOML overriding the default (any subset of keys).
         #[arg(long)]

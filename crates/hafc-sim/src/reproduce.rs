@@ -1,4 +1,5 @@
-//! The five-scheme reproduction of the paper's comparison: the table
+//! The reproduction of the paper's comparison, with two industrial baselines
+//! beside its five schemes: the table
 //! (Table 2 for this testbed), `summary.json`, one MCAP log per scheme and
 //! the figures, all written atomically ([`crate::output`]: a crash or Ctrl-C
 //! leaves `DIR` as it was, at worst with the hidden directory `.hafc-*`
@@ -154,7 +155,7 @@ impl Reproduction {
     }
 }
 
-/// Runs the five schemes (two at a time on two cores) and, with an output
+/// Runs the seven schemes (two at a time on two cores) and, with an output
 /// directory, writes everything there atomically (the MCAP logs only with
 /// [`Options::logs`]).
 pub fn reproduce(tb: &Testbed, opts: &Options) -> Result<Reproduction, SimError> {

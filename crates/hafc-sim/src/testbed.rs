@@ -39,11 +39,25 @@
 //! - **Compensator**: gains chosen for this plant (velocity loop well below the
 //!   19 Hz resonance) and the observer initialised at half the identified
 //!   values, as in the paper (see [`Testbed::compensator`]).
+//! - **FB-A's dual observer** (`observer.gamma3`, `gamma4`): positive, as in
+//!   the paper's FB-A experiment. `gamma3 = 0.01` corrects `zhat0` by the
+//!   sliding variable; over 40 executions on the default testbed FB-A's load
+//!   2-norm improvement rises from 17.5 % at `gamma3 = 0` to 25.5 % at 3e-3,
+//!   31.4 % at 0.01, 31.9 % at 0.03 and 31.7 % at 0.1 (motor 2-norm 61.0,
+//!   75.2, 86.7, 87.5, 87.0 %): 0.01 is the knee, the smallest gain with the
+//!   whole benefit. `gamma4` corrects `zhat1`, which enters `Fhat` only
+//!   through `k2 = beta sigma1`; with the paper's `gamma2 = 0` and
+//!   `sigma1 = 0` that term is zero and `gamma4` has no effect (0.01, for a
+//!   configuration that adapts `k2`).
+//! - **Baselines**: FF-S evaluates the identified map (31); DOB's Q-filter at
+//!   12 Hz is the best of 5-40 Hz on the default testbed's load 2-norm (25.7,
+//!   29.8, 32.0, 29.5, 26.6, 20.9 % at 8, 10, 12, 15, 20, 40 Hz).
 
 use crate::error::SimError;
 use crate::plant::{LuGre, PlantParams};
 use crate::scenario::Event;
 use hafc_core::controller::ControllerConfig;
+use hafc_core::dob::DobConfig;
 use hafc_core::estimator::{EstimatorConfig, Gain};
 use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};
 use hafc_core::lugre::{LuGreConfig, Sigma};
@@ -223,6 +237,15 @@ pub struct Hybrid {
     pub delta: f64,
 }
 
+/// The disturbance observer baseline (DOB).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DobTuning {
+    /// Natural frequency of the Q-filter, Hz (its nominal inertia is the
+    /// rigid-body `Jm + Jl/N^2`).
+    pub bandwidth_hz: f64,
+}
+
 /// Load-position estimator tuning.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -260,6 +283,8 @@ pub struct Testbed {
     pub observer: Observer,
     /// Hybrid scheme.
     pub hybrid: Hybrid,
+    /// DOB baseline.
+    pub dob: DobTuning,
     /// Load estimator.
     pub estimator: EstimatorTuning,
     /// The friction identification the compensators start from.
@@ -364,8 +389,8 @@ impl Default for Testbed {
             observer: Observer {
                 beta: 2000.0,
                 gamma: [1e-3, 2e7, 0.0],
-                gamma3: 0.0,
-                gamma4: 0.0,
+                gamma3: 0.01,
+                gamma4: 0.01,
                 k_s: 30.0,
             },
             hybrid: Hybrid {
@@ -377,6 +402,7 @@ impl Default for Testbed {
                 leave: 0.25,
                 delta: 0.03,
             },
+            dob: DobTuning { bandwidth_hz: 12.0 },
             estimator: EstimatorTuning {
                 offset_walk: 3e-5,
                 sliding_speed: 0.05,
@@ -731,7 +757,9 @@ impl Testbed {
     /// observer initialised at half of it (`sigma0 = beta / 2`, `sigma2 / 2`,
     /// `sigma1 = 0`: a coarse motor encoder resolves neither the pre-sliding
     /// stiffness nor the bristle damping, so `sigma0` takes the nominal
-    /// `beta`). FF-C uses the identified Coulomb level.
+    /// `beta`). FF-C uses the identified Coulomb level, FF-S the whole
+    /// identified map (31), DOB the rigid-body inertia `Jm + Jl/N^2` as its
+    /// nominal model.
     pub fn compensator_from(
         &self,
         scheme: Scheme,
@@ -781,6 +809,11 @@ impl Testbed {
                 },
             },
             coulomb_fc: id.fc,
+            static_sigma2: id.sigma2,
+            dob: DobConfig {
+                bandwidth_hz: self.dob.bandwidth_hz,
+                inertia: d.j_m + d.j_l / (d.n * d.n),
+            },
             load: LoadCompensationConfig {
                 gamma_rl: self.hybrid.gamma_rl,
                 r_l_initial: 0.0,

@@ -58,9 +58,13 @@ fn qualitative_results_hold() {
             imp(s)[2]
         );
     }
-    // FF-A at least matches FB-A
-    assert!(n(Scheme::FfA).motor_2norm <= n(Scheme::FbA).motor_2norm);
-    assert!(n(Scheme::FfA).load_2norm <= n(Scheme::FbA).load_2norm);
+    // FB-A with its dual observer is close to FF-A, within 10 points on
+    // every norm, and ahead of FF-C on the load
+    for k in 0..4 {
+        let d = (imp(Scheme::FbA)[k] - imp(Scheme::FfA)[k]).abs();
+        assert!(d <= 10.0, "FB-A vs FF-A, norm {k}: {d:.1} points");
+    }
+    assert!(imp(Scheme::FbA)[0] > imp(Scheme::FfC)[0]);
     // FF-C is clearly worse than both adaptive schemes on the motor side
     assert!(n(Scheme::FfC).motor_2norm > 1.3 * n(Scheme::FbA).motor_2norm);
     assert!(n(Scheme::FfC).motor_2norm > 2.0 * n(Scheme::FfA).motor_2norm);
@@ -70,6 +74,17 @@ fn qualitative_results_hold() {
     assert!(n(Scheme::Hybrid).load_2norm < 0.7 * n(Scheme::FfA).load_2norm);
     assert!(n(Scheme::Hybrid).motor_2norm < 1.6 * n(Scheme::FfA).motor_2norm);
     assert!(imp(Scheme::Hybrid)[2] > 70.0);
+    // the comparison's targets: Hybrid 15 points ahead of FF-A on the load
+    // 2-norm, not behind it at the reversals' peaks (the load inf-norm),
+    // within 10 points on the motor side, and ahead of the industrial
+    // baselines on the load 2-norm
+    let (h, f) = (imp(Scheme::Hybrid), imp(Scheme::FfA));
+    assert!(h[0] >= f[0] + 15.0, "{h:?} vs {f:?}");
+    assert!(h[1] >= f[1], "{h:?} vs {f:?}");
+    assert!(h[2] >= f[2] - 10.0 && h[3] >= f[3] - 10.0, "{h:?} vs {f:?}");
+    for b in [Scheme::FfS, Scheme::Dob] {
+        assert!(h[0] > imp(b)[0], "{}: {:?}", b.name(), imp(b));
+    }
     // and Hybrid reaches q1 and stays there at the end
     let h = &rep.run(Scheme::Hybrid).executions;
     assert!(

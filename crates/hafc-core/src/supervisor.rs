@@ -98,11 +98,12 @@ impl<T: Real> SupervisorConfig<T> {
     /// most 5 %, leave at a rise of more than 25 % above the level of `q1`.
     ///
     /// The thresholds come from the testbed's family of plants (default,
-    /// payload x0.5 and x2, load friction x0.5 and x1.5, gear ratio 50 and
-    /// 120; `hafc stress`): once FF-A has converged, `Theta_m` moves by 1-3 %
-    /// from one execution to the next and by under 3 % within `q1`, while a
-    /// change of the motor-side friction by 50 % raises it by a factor of two
-    /// or more.
+    /// payload x0.5 and x2, load friction x0.5 and x1.5, motor friction x2,
+    /// gear ratio 50 and 120, a one-sample delay; hafc-sim's
+    /// `tests/scenarios.rs`): with `enter = 0.05` every plant enters `q1`
+    /// within 15 executions (the slowest, load friction x0.5, after 15), no
+    /// plant crosses `leave = 0.25` in `q1` without a change, and the stress
+    /// suite's changes of the motor-side friction by 50 % either way do.
     pub fn recommended() -> Self {
         SupervisorConfig::Settling {
             enter: T::of(0.05),

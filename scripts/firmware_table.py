@@ -15,6 +15,8 @@ BLOCKS = [
     ("controller", "  Cfb (11)"),
     ("load_compensation", "  load-side compensation (28)-(29)"),
     ("supervisor", "  supervisor accumulation (30)"),
+    ("static_map", "baseline FF-S: static map (31), Fhat"),
+    ("dob", "baseline DOB: disturbance observer, Fhat"),
 ]
 
 

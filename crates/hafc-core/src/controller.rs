@@ -34,7 +34,7 @@
 
 use crate::error::{check, Error};
 use crate::Real;
-use nalgebra::{Matrix4, SMatrix};
+use nalgebra::{ComplexField, Matrix4, SMatrix};
 
 /// Gains of (11) and the torque limit, in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -230,14 +230,14 @@ pub(crate) fn spectral_radius_below_one<const N: usize>(mut a: SMatrix<f64, N, N
             return n == 0.0;
         }
         a /= n;
-        log_norm = 2.0 * (log_norm + n.ln());
+        log_norm = 2.0 * (log_norm + ComplexField::ln(n));
         a = a * a;
     }
     let n = a.norm();
     if n == 0.0 {
         return true;
     }
-    let log_rho = (log_norm + n.ln()) / f64::from(1u32 << 20);
+    let log_rho = (log_norm + ComplexField::ln(n)) / f64::from(1u32 << 20);
     // rounding leaves a mode on the circle within 1e-12 of it either way
     log_rho.is_finite() && log_rho < -1e-7
 }

@@ -21,7 +21,10 @@ use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::SYST;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hio};
+use hafc_core::dob::{Dob, DobState};
 use hafc_core::estimator::Gain;
+use hafc_core::feedforward::StaticMap;
+use hafc_core::load_compensation::LoadInput;
 use hafc_core::supervisor::Mode;
 use hafc_core::{Axis, AxisState, Input};
 use hafc_firmware::{axis_config, exit, paint_stack, samples, sensors, stack_used};
@@ -57,7 +60,7 @@ impl Acc {
     }
 }
 
-const BLOCKS: [&str; 12] = [
+const BLOCKS: [&str; 14] = [
     "step",
     "compensator",
     "accelerometers",
@@ -70,10 +73,20 @@ const BLOCKS: [&str; 12] = [
     "supervisor",
     "loop",
     "step_torque",
+    "static_map",
+    "dob",
 ];
 
-fn run(axis: &Axis<f32>, gain: &str, mode: Mode, out: &mut hio::HostStream) {
+/// The baselines' friction estimates, timed on the same samples (FF-S on
+/// `th_md'`, DOB on the differenced motor velocity and the torque).
+struct Baselines {
+    ffs: StaticMap<f32>,
+    dob: Dob<f32>,
+}
+
+fn run(axis: &Axis<f32>, base: &Baselines, gain: &str, mode: Mode, out: &mut hio::HostStream) {
     let comp = axis.compensator();
+    let mut dob_state = DobState::default();
     let mut st: AxisState<f32> = axis.state(sensors(0).theta_m);
     // the blocks again, each on its own copy of its state
     let mut shadow = st;
@@ -120,7 +133,7 @@ fn run(axis: &Axis<f32>, gain: &str, mode: Mode, out: &mut hio::HostStream) {
         let sh = &mut shadow.compensator;
         acc[5].time(|| {
             let mm = r.step(&mut sh.reference, &o.reference);
-            r.hold_load_friction(&mut sh.reference, c.f_hat_l);
+            r.hold_load_friction(&mut sh.reference, c.f_hat_l, 1.0);
             let ff = r.torque_feedforward(mm.acceleration, o.accel.angular_acceleration, c.f_hat);
             (mm, ff)
         });
@@ -132,16 +145,26 @@ fn run(axis: &Axis<f32>, gain: &str, mode: Mode, out: &mut hio::HostStream) {
             comp.controller()
                 .step(&mut sh.controller, c.e, c.e_dot, c.u_ff, sh.u_limit)
         });
+        // (28)-(29) with the anticipating form's friction ahead
         acc[8].time(|| {
-            comp.load_compensation().step(
-                &mut sh.load,
-                c.f_hat,
-                Some(o.theta_l_hat),
-                o.reference.theta,
-                q1,
-            )
+            let v = r.n() * o.load_velocity_ahead.unwrap_or(o.reference.velocity);
+            let f_ahead =
+                comp.observer()
+                    .nominal_friction(&sh.feedforward.k_hat, &mut sh.load.z_ahead, v);
+            let input = LoadInput {
+                f_hat: c.f_hat,
+                f_ahead,
+                f_smoothed: sh.reference.f,
+                theta_l_hat: Some(o.theta_l_hat),
+                theta_ld: o.reference.theta,
+                active: q1,
+            };
+            comp.load_compensation().step(&mut sh.load, &input)
         });
         acc[9].time(|| comp.supervisor().accumulate(&mut sh.supervisor, c.e));
+        acc[12].time(|| base.ffs.f_hat(comp.observer().lugre(), m.velocity));
+        acc[13].time(|| base.dob.estimate(&mut dob_state, c.omega_m));
+        dob_state.u_last = c.u;
 
         acc[10].time(|| ());
         let _ = writeln!(
@@ -163,6 +186,17 @@ fn run(axis: &Axis<f32>, gain: &str, mode: Mode, out: &mut hio::HostStream) {
     }
 }
 
+/// SysTick ticks of 40,000 `nop`s: the ticks-per-instruction factor. Out of
+/// line, so that the 80 KB of `nop`s sit between no code and its literals.
+#[inline(never)]
+fn calibration() -> u64 {
+    let t0 = SYST::get_current();
+    // SAFETY: `nop` has no effect.
+    unsafe { core::arch::asm!(".rept 40000", "nop", ".endr", options(nomem, nostack)) };
+    let t1 = SYST::get_current();
+    elapsed(t0, t1)
+}
+
 #[entry]
 fn main() -> ! {
     let bottom = paint_stack();
@@ -178,12 +212,7 @@ fn main() -> ! {
     p.SYST.clear_current();
     p.SYST.enable_counter();
 
-    // 40,000 nops: the ticks-per-instruction factor
-    let t0 = SYST::get_current();
-    // SAFETY: `nop` has no effect.
-    unsafe { core::arch::asm!(".rept 40000", "nop", ".endr", options(nomem, nostack)) };
-    let t1 = SYST::get_current();
-    let _ = writeln!(out, "calibration 40000 {}", elapsed(t0, t1));
+    let _ = writeln!(out, "calibration 40000 {}", calibration());
     let mut probe = Acc::default();
     for _ in 0..1000 {
         probe.time(|| ());
@@ -200,15 +229,25 @@ fn main() -> ! {
     for (name, gain) in [("full", Gain::Full), ("steady", Gain::SteadyState)] {
         let mut config = axis_config();
         config.estimator.gain = gain;
-        let axis = match config.try_build() {
+        let c = &config.compensator;
+        let built = config.try_build().and_then(|axis| {
+            let base = Baselines {
+                ffs: StaticMap::try_new(c.static_sigma2)?,
+                dob: c
+                    .dob
+                    .try_build(c.dt, c.reference.j_m, axis.compensator().controller())?,
+            };
+            Ok((axis, base))
+        });
+        let (axis, base) = match built {
             Ok(a) => a,
             Err(e) => {
                 let _ = writeln!(out, "error {e}");
                 exit(debug::EXIT_FAILURE);
             }
         };
-        run(&axis, name, Mode::Q0, &mut out);
-        run(&axis, name, Mode::Q1, &mut out);
+        run(&axis, &base, name, Mode::Q0, &mut out);
+        run(&axis, &base, name, Mode::Q1, &mut out);
     }
     let _ = writeln!(out, "stack {}", stack_used(bottom));
     let _ = writeln!(out, "end");

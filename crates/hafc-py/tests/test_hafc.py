@@ -43,13 +43,24 @@ def test_results_equal_the_cli(tmp_path: Path) -> None:
 def test_reproduce_table_is_plain_and_complete() -> None:
     r = hafc.reproduce(executions=2, seed=1)
     table = r["table"]
-    assert list(table) == ["No-Comp", "FF-C", "FB-A", "FF-A", "Hybrid"]
+    assert list(table) == ["No-Comp", "FF-C", "FF-S", "DOB", "FB-A", "FF-A", "Hybrid"]
     assert "load_2norm_improvement_percent" not in table["No-Comp"]
     for row in table.values():
         assert all(isinstance(v, float) for v in row.values())
     base = table["No-Comp"]["motor_2norm"]
     ffa = table["FF-A"]
     assert ffa["motor_2norm_improvement_percent"] == pytest.approx(100 * (1 - ffa["motor_2norm"] / base))
+
+
+def test_baselines_run_from_simulate() -> None:
+    for scheme in ["FF-S", "DOB"]:
+        r = hafc.simulate(scheme=scheme, executions=2, seed=1)
+        e = r["executions"]
+        assert np.all(np.isfinite(e["load_2norm"])) and e["motor_2norm"][-1] > 0.0
+        assert r["non_finite_torque"] == 0 and r["torque_limit_violations"] == 0
+    with pytest.raises(hafc.HafcError, match=r"dob\.bandwidth_hz"):
+        tb = hafc.Testbed()
+        tb.set("dob.bandwidth_hz", 400.0)
 
 
 def test_testbed_round_trips_and_validates(tmp_path: Path) -> None:

@@ -17,9 +17,9 @@
 //! [`ControllerConfig::try_build`] rejects gains whose sampled loop on the
 //! motor inertia alone is unstable: the loop `Jm th'' = u` (zero-order hold),
 //! with `e'` by backward difference, is a 4-state linear recursion whose
-//! spectral radius must be below 1 (computed in `f64` whatever `T`, by
-//! repeated squaring: [`spectral_radius_below_one`], accurate at any sample
-//! rate). The motor inertia alone is the conservative case: above the
+//! spectral radius must be below 1 (by repeated squaring:
+//! [`spectral_radius_below_one`], accurate at any sample rate, in `f32`
+//! too). The motor inertia alone is the conservative case: above the
 //! anti-resonance the load decouples, and that is where the sample rate
 //! limits the gains.
 //!
@@ -34,7 +34,7 @@
 
 use crate::error::{check, Error};
 use crate::Real;
-use nalgebra::{ComplexField, Matrix4, SMatrix};
+use nalgebra::{Matrix4, SMatrix};
 
 /// Gains of (11) and the torque limit, in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -183,32 +183,32 @@ impl<T: Real> Controller<T> {
 /// Schur-Cohn-Jury test of the sampled loop on a rigid inertia `jm`:
 /// state `[x(k), w(k), x(k-1), I(k)]` with zero-order-hold torque.
 fn sampled_loop_stable<T: Real>(c: &Controller<T>, jm: T) -> bool {
-    let (dt, jm) = (c.dt.to_f64(), jm.to_f64());
-    let (k_p, k_v, k_i) = (c.k_p.to_f64(), c.k_v.to_f64(), c.k_i.to_f64());
+    let (dt, k_p, k_v, k_i) = (c.dt, c.k_p, c.k_v, c.k_i);
+    let (one, zero) = (T::one(), T::zero());
     let b = dt / jm;
     let cc = dt * dt / (jm + jm);
     // u = -gx x(k) + gp x(k-1) - k_i I(k)
-    let gx = k_v * (1.0 / dt + k_p);
+    let gx = k_v * (one / dt + k_p);
     let gp = k_v / dt;
     let a = Matrix4::new(
-        1.0 - cc * gx,
+        one - cc * gx,
         dt,
         cc * gp,
         -cc * k_i,
         -b * gx,
-        1.0,
+        one,
         b * gp,
         -b * k_i,
-        1.0,
-        0.0,
-        0.0,
-        0.0,
-        1.0 + dt * k_p,
-        0.0,
-        -1.0,
+        one,
+        zero,
+        zero,
+        zero,
+        one + dt * k_p,
+        zero,
+        -one,
         // Without integral action I(k) does not feed back: its mode z = 1
         // is not part of the loop, so it is left out.
-        if k_i == 0.0 { 0.0 } else { 1.0 },
+        if k_i == zero { zero } else { one },
     );
     spectral_radius_below_one(a)
 }
@@ -220,26 +220,30 @@ fn sampled_loop_stable<T: Real>(c: &Controller<T>, jm: T) -> bool {
 /// `e^100`; a mode on the circle (a free integrator, a Jordan block), or
 /// within `1e-7` of it, reads as outside. Unlike the roots of the characteristic polynomial, which a fast
 /// sample rate clusters near 1 beyond what even `f64` coefficients can
-/// place, this stays accurate at any rate.
-pub(crate) fn spectral_radius_below_one<const N: usize>(mut a: SMatrix<f64, N, N>) -> bool {
-    let mut log_norm = 0.0;
+/// place, this stays accurate at any rate: squaring perturbs `A` by the
+/// rounding of its entries, which moves a cluster of slow modes by about the
+/// square root of it (3e-4 in `f32`), within the margin of the slow modes at
+/// 10 kHz (2e-3 for the default gains; tested in `f32` and `f64`).
+pub(crate) fn spectral_radius_below_one<T: Real, const N: usize>(mut a: SMatrix<T, N, N>) -> bool {
+    let mut log_norm = T::zero();
     for _ in 0..20 {
         let n = a.norm();
-        if !(n > 0.0 && n.is_finite()) {
+        if !(n > T::zero() && n.finite()) {
             // nilpotent: stable; non-finite: not
-            return n == 0.0;
+            return n == T::zero();
         }
         a /= n;
-        log_norm = 2.0 * (log_norm + ComplexField::ln(n));
+        log_norm = (log_norm + n.ln()) * T::of(2.0);
         a = a * a;
     }
     let n = a.norm();
-    if n == 0.0 {
+    if n == T::zero() {
         return true;
     }
-    let log_rho = (log_norm + ComplexField::ln(n)) / f64::from(1u32 << 20);
-    // rounding leaves a mode on the circle within 1e-12 of it either way
-    log_rho.is_finite() && log_rho < -1e-7
+    let log_rho = (log_norm + n.ln()) / T::of_u32(1 << 20);
+    // rounding leaves a mode on the circle within 1e-12 (f64) or 1e-8 (f32)
+    // of it either way
+    log_rho.finite() && log_rho < T::of(-1e-7)
 }
 
 #[cfg(test)]

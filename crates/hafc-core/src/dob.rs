@@ -29,8 +29,8 @@
 //! so the faster the sampling, where the coefficients of its characteristic
 //! polynomial cannot place them (at 10 kHz even `f64` fails): the test is
 //! instead on the spectral radius itself, `rho(A) = lim |A^k|^(1/k)`, from
-//! `A^(2^20)` by repeated squaring, in `f64` whatever `T`
-//! ([`crate::controller`] checks its own loop the same way).
+//! `A^(2^20)` by repeated squaring ([`crate::controller`] checks its own
+//! loop the same way, and says why it holds in `f32` too).
 
 use crate::controller::{spectral_radius_below_one, Controller};
 use crate::error::{check, Error};
@@ -93,10 +93,10 @@ impl<T: Real> DobConfig<T> {
             inertia: check::positive(self.inertia, "dob.inertia")?,
         };
         if !loop_stable(
-            self.bandwidth_hz.to_f64(),
-            self.inertia.to_f64(),
+            self.bandwidth_hz,
+            self.inertia,
             controller,
-            check::positive(jm, "jm")?.to_f64(),
+            check::positive(jm, "jm")?,
         ) {
             return Err(Error::Unstable("dob: sampled loop on jm"));
         }
@@ -133,15 +133,14 @@ impl<T: Real> Dob<T> {
 /// the controller (11), `e'` and `w_m` by the encoder's difference, and the
 /// DOB on the previous torque. State
 /// `[th(k), w(k), th(k-1), I(k), Qw, (Qw)', Qu, (Qu)', u(k-1)]`.
-fn loop_stable<T: Real>(hz: f64, inertia: f64, c: &Controller<T>, jm: f64) -> bool {
-    let g = c.gains();
-    let (k_p, k_v, k_i, dt) = (g.0.to_f64(), g.1.to_f64(), g.2.to_f64(), g.3.to_f64());
+fn loop_stable<T: Real>(hz: T, inertia: T, c: &Controller<T>, jm: T) -> bool {
+    let (k_p, k_v, k_i, dt) = c.gains();
     let Ok(q) = LowPass::try_new(hz, dt, "dob.bandwidth_hz", "dob.bandwidth_hz") else {
         return false;
     };
     let (phi, gamma) = q.matrices();
-    let z = 0.0;
-    let inv_dt = 1.0 / dt;
+    let z = T::zero();
+    let inv_dt = T::one() / dt;
     // u = -(k_v s + k_i I) + Qu - J_n (Qw)',  s = (th - th_prev)/dt + k_p th
     let u = [
         -k_v * (inv_dt + k_p),
@@ -150,12 +149,12 @@ fn loop_stable<T: Real>(hz: f64, inertia: f64, c: &Controller<T>, jm: f64) -> bo
         -k_i,
         z,
         -inertia,
-        1.0,
+        T::one(),
         z,
         z,
     ];
     let w_hat = [inv_dt, z, -inv_dt, z, z, z, z, z, z];
-    let mut a = SMatrix::<f64, 9, 9>::zeros();
+    let mut a = SMatrix::<T, 9, 9>::zeros();
     for j in 0..9 {
         a[(0, j)] = dt * dt / (jm + jm) * u[j];
         a[(1, j)] = dt / jm * u[j];
@@ -164,11 +163,11 @@ fn loop_stable<T: Real>(hz: f64, inertia: f64, c: &Controller<T>, jm: f64) -> bo
         a[(5, j)] = gamma[1] * w_hat[j];
         a[(8, j)] = u[j];
     }
-    a[(0, 0)] += 1.0;
+    a[(0, 0)] += T::one();
     a[(0, 1)] += dt;
-    a[(1, 1)] += 1.0;
-    a[(2, 0)] = 1.0;
-    a[(3, 3)] += 1.0;
+    a[(1, 1)] += T::one();
+    a[(2, 0)] = T::one();
+    a[(3, 3)] += T::one();
     for (r, c2) in [(4usize, 4usize), (6, 6)] {
         a[(r, c2)] += phi[0][0];
         a[(r, c2 + 1)] += phi[0][1];
@@ -177,9 +176,9 @@ fn loop_stable<T: Real>(hz: f64, inertia: f64, c: &Controller<T>, jm: f64) -> bo
     }
     a[(6, 8)] += gamma[0];
     a[(7, 8)] += gamma[1];
-    if k_i == 0.0 {
+    if k_i == T::zero() {
         // I(k) does not feed back: its mode z = 1 is not part of the loop
-        a[(3, 3)] = 0.0;
+        a[(3, 3)] = T::zero();
     }
     spectral_radius_below_one(a)
 }

@@ -162,8 +162,16 @@ fn run(axis: &Axis<f32>, base: &Baselines, gain: &str, mode: Mode, out: &mut hio
             comp.load_compensation().step(&mut sh.load, &input)
         });
         acc[9].time(|| comp.supervisor().accumulate(&mut sh.supervisor, c.e));
-        acc[12].time(|| base.ffs.f_hat(comp.observer().lugre(), m.velocity));
-        acc[13].time(|| base.dob.estimate(&mut dob_state, c.omega_m));
+        // their inputs through black_box, so that no part of the work can be
+        // computed ahead of the timed window
+        acc[12].time(|| {
+            base.ffs
+                .f_hat(comp.observer().lugre(), black_box(m.velocity))
+        });
+        acc[13].time(|| {
+            base.dob
+                .estimate(black_box(&mut dob_state), black_box(c.omega_m))
+        });
         dob_state.u_last = c.u;
 
         acc[10].time(|| ());

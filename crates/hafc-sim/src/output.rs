@@ -15,6 +15,20 @@ pub(crate) fn io(path: &Path) -> impl Fn(std::io::Error) -> SimError + '_ {
     }
 }
 
+/// A progress bar over `len` executions, drawn on stderr when `show`.
+pub(crate) fn progress_bar(len: u64, show: bool) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(len);
+    if show {
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} executions ({eta} left)")
+                .expect("valid template"),
+        );
+    } else {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    bar
+}
+
 /// A staging directory for the files of `DIR`.
 #[derive(Debug)]
 pub struct Staging {

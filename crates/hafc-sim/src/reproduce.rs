@@ -162,15 +162,10 @@ pub fn reproduce(tb: &Testbed, opts: &Options) -> Result<Reproduction, SimError>
     tb.validate()?;
     // Prepare the output first, so that an unwritable DIR fails before the run.
     let staging = opts.out.as_deref().map(Staging::new).transpose()?;
-    let bar = indicatif::ProgressBar::new(u64::from(opts.executions) * Scheme::ALL.len() as u64);
-    if opts.progress {
-        bar.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} executions ({eta} left)")
-                .expect("valid template"),
-        );
-    } else {
-        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
+    let bar = crate::output::progress_bar(
+        u64::from(opts.executions) * Scheme::ALL.len() as u64,
+        opts.progress,
+    );
     let run_opts = RunOptions {
         executions: opts.executions,
         seed: opts.seed,

@@ -256,15 +256,10 @@ pub fn stress(tb: &Testbed, opts: &StressOptions) -> Result<StressReport, SimErr
             jobs.push((case, scheme, t.clone()));
         }
     }
-    let bar = indicatif::ProgressBar::new(jobs.len() as u64 * u64::from(opts.executions));
-    if opts.progress {
-        bar.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} executions ({eta} left)")
-                .expect("valid template"),
-        );
-    } else {
-        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
+    let bar = crate::output::progress_bar(
+        jobs.len() as u64 * u64::from(opts.executions),
+        opts.progress,
+    );
     let run_opts = RunOptions {
         executions: opts.executions,
         seed: opts.seed,

@@ -154,14 +154,7 @@ fn hybrid_readapts_after_a_real_change_and_rides_out_faults() {
         );
     }
     // One-off sensor faults and the derating do not send it back to q0.
-    for case in [
-        "encoder_spike",
-        "encoder_stuck",
-        "non_finite_burst",
-        "gyro_dropout",
-        "accel_fault",
-        "torque_derating",
-    ] {
+    for case in CASES.iter().filter(|c| !PLANT_CHANGES.contains(c)) {
         assert_eq!(
             rep.cell(case, Scheme::Hybrid).unwrap().transitions,
             1,

@@ -79,7 +79,7 @@ fn benches(c: &mut Criterion) {
                     seed: 1,
                     out: None,
                     progress: false,
-                    logs: true,
+                    signals: hafc_sim::signals::Signals::all(),
                 },
             )
             .unwrap()

@@ -360,7 +360,7 @@ fn reproduce<'py>(
         seed,
         out,
         progress: false,
-        logs: true,
+        signals: hafc_sim::signals::Signals::all(),
     };
     let rep = py.detach(|| sim_reproduce(&tb, &opts)).map_err(sim_err)?;
     let mut summary = rep.summary();

@@ -32,6 +32,10 @@ pub enum SimError {
         /// Why it is invalid.
         reason: String,
     },
+    /// The run was interrupted (Ctrl-C) before it finished; nothing was
+    /// written for it.
+    #[error("interrupted: nothing half-written was left (a sweep keeps its finished runs; rerun it to resume)")]
+    Interrupted,
     /// Writing a log failed.
     #[error("{path}: {message}")]
     Log {

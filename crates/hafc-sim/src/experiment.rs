@@ -495,6 +495,7 @@ pub fn run_scheme(
     };
     let n = tb.drive.n;
     for ex in 0..opts.executions {
+        crate::output::check_interrupt()?;
         if let Some((_, next)) = stages.iter().find(|(k, _)| *k == ex) {
             sensors.retune(&world, next);
             world = next.clone();

@@ -18,7 +18,9 @@ pub mod plant;
 pub mod reproduce;
 pub mod scenario;
 pub mod sensors;
+pub mod signals;
 pub mod stress;
+pub mod sweep;
 pub mod testbed;
 
 pub use error::SimError;

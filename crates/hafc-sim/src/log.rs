@@ -1,9 +1,11 @@
 //! MCAP logs that Foxglove plots directly: one JSON-schema channel `/hafc`
-//! carrying every signal of every sample ([`crate::experiment::Sample`]),
-//! log time in ns, zstd-compressed chunks.
+//! carrying the chosen signals ([`crate::signals::Signals`], by default every
+//! signal of every sample, [`crate::experiment::Sample`]), log time in ns,
+//! zstd-compressed chunks.
 
 use crate::error::SimError;
 use crate::experiment::Sample;
+use crate::signals::Signals;
 use mcap::records::MessageHeader;
 use mcap::{Channel, Schema, WriteOptions, Writer};
 use serde_json::{json, Value};
@@ -43,11 +45,18 @@ pub struct McapLog {
     sequence: u32,
     path: PathBuf,
     buf: Vec<u8>,
+    signals: Signals,
+    samples: u64,
 }
 
 impl McapLog {
-    /// Creates `path` and writes the header, schema and channel.
-    pub fn create(path: &Path, metadata: BTreeMap<String, String>) -> Result<Self, SimError> {
+    /// Creates `path` and writes the header, schema and channel of the
+    /// `signals` kept.
+    pub fn create(
+        path: &Path,
+        metadata: BTreeMap<String, String>,
+        signals: &Signals,
+    ) -> Result<Self, SimError> {
         let err = |e: mcap::McapError| SimError::Log {
             path: path.to_path_buf(),
             message: e.to_string(),
@@ -60,7 +69,9 @@ impl McapLog {
             .profile("")
             .create(BufWriter::new(file))
             .map_err(err)?;
-        let mut schema = schema_of(&serde_json::to_value(Sample::default()).expect("serialisable"));
+        let mut schema = schema_of(
+            &signals.prune(serde_json::to_value(Sample::default()).expect("serialisable")),
+        );
         schema["title"] = json!("hafc.Sample");
         let schema = Arc::new(Schema {
             name: "hafc.Sample".into(),
@@ -81,13 +92,26 @@ impl McapLog {
             sequence: 0,
             path: path.to_path_buf(),
             buf: Vec::with_capacity(2048),
+            signals: signals.clone(),
+            samples: 0,
         })
     }
 
-    /// Appends one sample at log time `t` (s).
+    /// Offers one sample (logged at its time `t` if the decimation keeps it).
     pub fn write(&mut self, s: &Sample) -> Result<(), SimError> {
+        let k = self.samples;
+        self.samples += 1;
+        if !self.signals.keeps(k) {
+            return Ok(());
+        }
         self.buf.clear();
-        serde_json::to_writer(&mut self.buf, s).map_err(|e| SimError::Log {
+        let written = if self.signals.keeps_every_field() {
+            serde_json::to_writer(&mut self.buf, s)
+        } else {
+            let v = serde_json::to_value(s).expect("serialisable");
+            serde_json::to_writer(&mut self.buf, &self.signals.prune(v))
+        };
+        written.map_err(|e| SimError::Log {
             path: self.path.clone(),
             message: e.to_string(),
         })?;

@@ -2,6 +2,8 @@
 
 use clap::{Parser, Subcommand};
 use hafc_sim::reproduce::{reproduce, Options};
+use hafc_sim::signals::Signals;
+use hafc_sim::sweep::SweepSpec;
 use hafc_sim::{SimError, Testbed};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -34,8 +36,29 @@ enum Command {
         seed: u64,
         /// Write no MCAP logs (summary.json and the figures only): for long
         /// runs such as a soak of 10,000 executions.
-        #[arg(long)]
+        #[arg(long, conflicts_with = "signals")]
         no_logs: bool,
+        /// Log only these signals (comma-separated field paths such as
+        /// `plant.theta_l,compensator.u`, or a group such as `estimator`);
+        /// default: every signal.
+        #[arg(long, value_delimiter = ',')]
+        signals: Option<Vec<String>>,
+        /// Log every k-th sample only.
+        #[arg(long, default_value_t = 1)]
+        every: u32,
+    },
+    /// Runs a sweep over a family of plants (SPEC.toml: the varied testbed
+    /// keys, schemes, executions, seeds; see `hafc_sim::sweep`). Each
+    /// finished run is kept in DIR/runs; a rerun resumes.
+    Sweep {
+        /// The sweep's spec.
+        spec: PathBuf,
+        /// Output directory: spec.toml, runs/, sweep.csv.
+        #[arg(long)]
+        out: PathBuf,
+        /// Parallel runs (default: one per core).
+        #[arg(long)]
+        jobs: Option<usize>,
     },
     /// Runs every scheme through the built-in plant changes and sensor
     /// faults and prints what each made of them (stress.json, figures).
@@ -201,6 +224,14 @@ fn identify(
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Ctrl-C: stop at the next execution and clean up (a second one kills)
+    let _ = ctrlc::set_handler(|| {
+        if hafc_sim::output::interrupted() {
+            std::process::exit(130);
+        }
+        eprintln!("\ninterrupted: stopping and cleaning up (Ctrl-C again to kill)");
+        hafc_sim::output::interrupt();
+    });
     let result = match cli.command {
         Command::Identify {
             testbed,
@@ -233,12 +264,38 @@ fn main() -> ExitCode {
             println!("wrote {} files to {}", rep.files.len(), out.display());
             Ok(())
         })(),
+        Command::Sweep { spec, out, jobs } => (|| {
+            let spec = SweepSpec::from_file(&spec)?;
+            let jobs =
+                jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            let tasks = spec.tasks().len();
+            eprintln!(
+                "{} plants x {} seeds, {} schemes, {} executions each: {tasks} tasks on {jobs} threads",
+                spec.plants().len(),
+                spec.seeds.len(),
+                spec.schemes.len(),
+                spec.executions
+            );
+            let o =
+                hafc_sim::sweep::run_to_dir(&spec, &out, jobs, std::io::stderr().is_terminal())?;
+            print!("{}", hafc_sim::sweep::summary_table(&spec.schemes, &o.rows));
+            println!(
+                "{} runs ({} tasks run now, {} resumed); wrote {}",
+                o.rows.len(),
+                o.ran,
+                o.resumed,
+                out.join("sweep.csv").display()
+            );
+            Ok(())
+        })(),
         Command::Reproduce {
             testbed,
             executions,
             out,
             seed,
             no_logs,
+            signals,
+            every,
         } => (|| {
             if executions == 0 {
                 return Err(SimError::Invalid {
@@ -259,7 +316,11 @@ fn main() -> ExitCode {
                     seed,
                     out: Some(out.clone()),
                     progress: std::io::stderr().is_terminal(),
-                    logs: !no_logs,
+                    signals: match (no_logs, signals) {
+                        (true, _) => Signals::none(),
+                        (false, None) => Signals::all().every(every)?,
+                        (false, Some(s)) => Signals::select(&s, every)?,
+                    },
                 },
             )?;
             print!("{}", rep.table());
@@ -269,6 +330,10 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e @ SimError::Interrupted) => {
+            eprintln!("{e}");
+            ExitCode::from(130)
+        }
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::FAILURE

@@ -1,14 +1,15 @@
 //! The reproduction of the paper's comparison, with two industrial baselines
 //! beside its five schemes: the table
 //! (Table 2 for this testbed), `summary.json`, one MCAP log per scheme and
-//! the figures, all written atomically ([`crate::output`]: a crash or Ctrl-C
-//! leaves `DIR` as it was, at worst with the hidden directory `.hafc-*`
-//! beside it, never a half-written file in `DIR`).
+//! the figures, all written atomically ([`crate::output`]: an error or Ctrl-C
+//! leaves `DIR` as it was, never a half-written file in it; only a killed
+//! process can leave the hidden staging directory `.hafc-*` beside it).
 
 use crate::error::SimError;
 use crate::experiment::{run_scheme, Norms, RunOptions, SchemeRun};
 use crate::log::McapLog;
 use crate::output::Staging;
+use crate::signals::Signals;
 use crate::testbed::Testbed;
 use hafc_core::Scheme;
 use serde_json::{json, Map, Value};
@@ -24,9 +25,10 @@ pub struct Options {
     pub seed: u64,
     /// Output directory; `None` runs without writing anything.
     pub out: Option<PathBuf>,
-    /// Write the MCAP logs (every signal of every sample) with the output;
-    /// without them, long runs (a soak of 10,000 executions) stay small.
-    pub logs: bool,
+    /// The signals the MCAP logs carry ([`Signals::all`] by default); with
+    /// [`Signals::none`] no log is written, so that long runs (a soak of
+    /// 10,000 executions) stay small.
+    pub signals: Signals,
     /// Show a progress bar.
     pub progress: bool,
 }
@@ -165,6 +167,7 @@ pub fn reproduce(tb: &Testbed, opts: &Options) -> Result<Reproduction, SimError>
     let bar = crate::output::progress_bar(
         u64::from(opts.executions) * Scheme::ALL.len() as u64,
         opts.progress,
+        "executions",
     );
     let run_opts = RunOptions {
         executions: opts.executions,
@@ -172,7 +175,7 @@ pub fn reproduce(tb: &Testbed, opts: &Options) -> Result<Reproduction, SimError>
     };
     let stage_dir = staging
         .as_ref()
-        .filter(|_| opts.logs)
+        .filter(|_| !opts.signals.is_empty())
         .map(|t| t.path().to_path_buf());
     let one = |scheme: &Scheme| -> Result<SchemeRun, SimError> {
         let scheme = *scheme;
@@ -183,7 +186,7 @@ pub fn reproduce(tb: &Testbed, opts: &Options) -> Result<Reproduction, SimError>
                 let mut meta = BTreeMap::new();
                 meta.insert("scheme".to_string(), scheme.name().to_string());
                 meta.insert("seed".to_string(), opts.seed.to_string());
-                let mut log = McapLog::create(&path, meta)?;
+                let mut log = McapLog::create(&path, meta, &opts.signals)?;
                 let run = run_scheme(tb, scheme, run_opts, &mut |s| log.write(s), &tick)?;
                 log.finish()?;
                 Ok(run)
@@ -204,7 +207,7 @@ pub fn reproduce(tb: &Testbed, opts: &Options) -> Result<Reproduction, SimError>
         let summary = serde_json::to_string_pretty(&rep.summary()).expect("serialisable") + "\n";
         staging.write("summary.json", &summary)?;
         let mut files = vec!["summary.json".to_string()];
-        if opts.logs {
+        if !opts.signals.is_empty() {
             files.extend(Scheme::ALL.iter().map(|s| format!("{}.mcap", s.name())));
         }
         files.extend(crate::figures::write_all(staging.path(), &rep.runs)?);

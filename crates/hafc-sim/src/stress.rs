@@ -259,6 +259,7 @@ pub fn stress(tb: &Testbed, opts: &StressOptions) -> Result<StressReport, SimErr
     let bar = crate::output::progress_bar(
         jobs.len() as u64 * u64::from(opts.executions),
         opts.progress,
+        "executions",
     );
     let run_opts = RunOptions {
         executions: opts.executions,

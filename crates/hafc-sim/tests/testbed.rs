@@ -20,7 +20,7 @@ fn default_run() -> &'static Reproduction {
                 seed: 1,
                 out: None,
                 progress: false,
-                logs: true,
+                signals: hafc_sim::signals::Signals::all(),
             },
         )
         .unwrap()
@@ -103,7 +103,7 @@ fn same_seed_same_summary() {
         seed: 7,
         out: None,
         progress: false,
-        logs: true,
+        signals: hafc_sim::signals::Signals::all(),
     };
     let a = reproduce(&Testbed::default(), &opts).unwrap();
     let b = reproduce(&Testbed::default(), &opts).unwrap();
@@ -121,7 +121,7 @@ fn output_files_are_complete_and_reproducible() {
         seed: 3,
         out: Some(out),
         progress: false,
-        logs: true,
+        signals: hafc_sim::signals::Signals::all(),
     };
     let rep = reproduce(&Testbed::default(), &opts(out.clone())).unwrap();
     for f in &rep.files {
@@ -186,7 +186,7 @@ fn integration_converges() {
                 seed: 1,
                 out: None,
                 progress: false,
-                logs: true,
+                signals: hafc_sim::signals::Signals::all(),
             },
         )
         .unwrap()

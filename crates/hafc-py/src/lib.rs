@@ -20,6 +20,8 @@ use hafc_sim::experiment::{run_scheme, RunOptions, Sample};
 use hafc_sim::plant::{PlantParams, PlantState};
 use hafc_sim::reproduce::{reproduce as sim_reproduce, Options};
 use hafc_sim::sensors::SensorModel;
+use hafc_sim::signals::Signals;
+use hafc_sim::sweep::{Row, SweepSpec, NORMS};
 use hafc_sim::{SimError, Testbed as SimTestbed};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::{PyKeyError, PyTypeError, PyValueError};
@@ -242,13 +244,37 @@ fn signals_dict<'py>(
     Ok(d)
 }
 
-/// One scheme on a testbed for `executions` executions: every logged signal
-/// as numpy arrays (the MCAP log's names), per-execution metrics and the
-/// supervisor states. `events` (a list of dicts, the testbed TOML's
-/// `[[events]]`) replaces the testbed's events. Releases the GIL while it
-/// runs.
+/// `signals=`: `"all"`, a list of field paths, or `None`.
+#[derive(FromPyObject)]
+enum SignalsArg {
+    Word(String),
+    Paths(Vec<String>),
+}
+
+fn signals_of(arg: Option<SignalsArg>, every: u32) -> PyResult<Signals> {
+    let s = match arg {
+        None => Signals::none().every(every),
+        Some(SignalsArg::Word(w)) if w == "all" => Signals::all().every(every),
+        Some(SignalsArg::Word(w)) => {
+            return Err(HafcError::new_err(format!(
+                "signals: expected \"all\", a list of signal names or None, not {w:?}"
+            )))
+        }
+        Some(SignalsArg::Paths(p)) => Signals::select(&p, every),
+    };
+    s.map_err(sim_err)
+}
+
+/// One scheme on a testbed for `executions` executions: the chosen signals
+/// as numpy arrays (the MCAP log's names; `signals="all"`, a list of field
+/// paths such as `["plant.theta_l", "compensator"]`, or `None` for the
+/// metrics alone), every `every`-th sample, plus per-execution metrics and
+/// the supervisor states, which are always complete. `events` (a list of
+/// dicts, the testbed TOML's `[[events]]`) replaces the testbed's events.
+/// Releases the GIL while it runs.
 #[pyfunction]
-#[pyo3(signature = (testbed=None, scheme="Hybrid", executions=10, seed=1, events=None))]
+#[pyo3(signature = (testbed=None, scheme="Hybrid", executions=10, seed=1, events=None, signals=Some(SignalsArg::Word("all".into())), every=1))]
+#[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
     testbed: Option<&Testbed>,
@@ -256,7 +282,10 @@ fn simulate<'py>(
     executions: u32,
     seed: u64,
     events: Option<&Bound<'py, PyAny>>,
+    signals: Option<SignalsArg>,
+    every: u32,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let signals = signals_of(signals, every)?;
     let mut tb = testbed_or_default(testbed);
     if let Some(ev) = events {
         let d = PyDict::new(py);
@@ -267,20 +296,24 @@ fn simulate<'py>(
     if executions == 0 {
         return Err(HafcError::new_err("executions: must be at least 1"));
     }
-    let names = Sample::field_names();
+    let names = signals.names();
     let (columns, run) = py.detach(|| {
         let mut columns: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
-        let mut row = Vec::with_capacity(names.len());
+        let mut row = Vec::with_capacity(Sample::field_names().len());
+        let mut k = 0u64;
         let run = run_scheme(
             &tb,
             scheme,
             RunOptions { executions, seed },
             &mut |s| {
-                row.clear();
-                s.flatten(&mut row);
-                for (c, v) in columns.iter_mut().zip(&row) {
-                    c.push(*v);
+                if signals.keeps(k) {
+                    row.clear();
+                    s.flatten(&mut row);
+                    for (c, v) in columns.iter_mut().zip(signals.pick(&row)) {
+                        c.push(v);
+                    }
                 }
+                k += 1;
                 Ok(())
             },
             &|| {},
@@ -938,6 +971,71 @@ impl Plant {
     }
 }
 
+/// Expands a sweep spec (a dict in the TOML form of `hafc_sim::sweep`):
+/// `(spec, keys, plants, tasks)`, with `spec` the self-contained TOML every
+/// task runs from, `plants` a float64 array (one row per plant, one column
+/// per key) and `tasks` the `(plant, seed)` pairs. Every plant's testbed is
+/// validated here, before anything runs.
+#[pyfunction]
+fn sweep_plan<'py>(
+    py: Python<'py>,
+    spec: &Bound<'py, PyAny>,
+) -> PyResult<(String, Vec<String>, Bound<'py, PyAny>, Vec<(usize, u64)>)> {
+    let v = to_json(py, spec)?;
+    let t = toml::Value::try_from(v).map_err(|e| PyTypeError::new_err(e.to_string()))?;
+    let spec = SweepSpec::from_toml_value(t, std::path::Path::new(".")).map_err(sim_err)?;
+    spec.validate_plants().map_err(sim_err)?;
+    let plants = spec.plants();
+    let k = spec.vary.len();
+    let flat: Vec<f64> = plants.iter().flatten().copied().collect();
+    let arr = PyArray1::from_vec(py, flat).reshape([plants.len(), k])?;
+    Ok((spec.to_toml(), spec.keys(), arr.into_any(), spec.tasks()))
+}
+
+/// Runs one task of a sweep (`spec` from `sweep_plan`): one row per scheme,
+/// as a dict of lists (the columns of `hafc.sweep`'s result). A plant that
+/// cannot run is recorded in the `error` column with NaN metrics. Releases
+/// the GIL while it runs.
+#[pyfunction]
+fn sweep_task<'py>(
+    py: Python<'py>,
+    spec: &str,
+    plant: usize,
+    seed: u64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let spec = SweepSpec::from_toml(spec, std::path::Path::new(".")).map_err(sim_err)?;
+    let rows: Vec<Row> = py
+        .detach(|| spec.run_task_recorded(plant, seed))
+        .map_err(sim_err)?;
+    let d = PyDict::new(py);
+    let col = |f: &dyn Fn(&Row) -> f64| -> Vec<f64> { rows.iter().map(f).collect() };
+    d.set_item("plant", rows.iter().map(|r| r.plant).collect::<Vec<_>>())?;
+    for (i, key) in spec.keys().iter().enumerate() {
+        d.set_item(key, col(&|r| r.values[i]))?;
+    }
+    d.set_item("scheme", rows.iter().map(|r| r.scheme.clone()).collect::<Vec<_>>())?;
+    d.set_item("seed", rows.iter().map(|r| r.seed).collect::<Vec<_>>())?;
+    for (i, n) in NORMS.iter().enumerate() {
+        d.set_item(*n, col(&|r| r.norms[i]))?;
+    }
+    for (i, n) in NORMS.iter().enumerate() {
+        d.set_item(format!("{n}_improvement_percent"), col(&|r| r.improvement[i]))?;
+    }
+    d.set_item("q1_executions", rows.iter().map(|r| r.q1_executions).collect::<Vec<_>>())?;
+    d.set_item("first_q1", rows.iter().map(|r| r.first_q1).collect::<Vec<_>>())?;
+    d.set_item("transitions", rows.iter().map(|r| r.transitions).collect::<Vec<_>>())?;
+    d.set_item("final_state", rows.iter().map(|r| r.final_state.clone()).collect::<Vec<_>>())?;
+    d.set_item("rejected", rows.iter().map(|r| r.rejected).collect::<Vec<_>>())?;
+    d.set_item("saturated", rows.iter().map(|r| r.saturated).collect::<Vec<_>>())?;
+    d.set_item("non_finite_torque", rows.iter().map(|r| r.non_finite_torque).collect::<Vec<_>>())?;
+    d.set_item(
+        "torque_limit_violations",
+        rows.iter().map(|r| r.torque_limit_violations).collect::<Vec<_>>(),
+    )?;
+    d.set_item("error", rows.iter().map(|r| r.error.clone()).collect::<Vec<_>>())?;
+    Ok(d)
+}
+
 /// The compiled module.
 #[pymodule]
 fn _hafc(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -955,5 +1053,7 @@ fn _hafc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(reproduce, m)?)?;
     m.add_function(wrap_pyfunction!(identify_static_map, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep_task, m)?)?;
     Ok(())
 }

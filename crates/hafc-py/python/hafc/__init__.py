@@ -1,7 +1,8 @@
 """hafc: hybrid adaptive friction compensation of indirect drive trains.
 
 The compiled module ``hafc._hafc`` does the work; this package re-exports it
-and adds :func:`read_mcap` and the plot helpers in :mod:`hafc.plot`
+and adds :func:`sweep` (families of plants on any executor, :mod:`hafc.sweep`),
+:func:`read_mcap` and the plot helpers in :mod:`hafc.plot`
 (``pip install hafc[plot]``).
 """
 
@@ -29,6 +30,7 @@ from ._hafc import (
     reproduce,
     simulate,
 )
+from .sweep import SweepResult, sweep
 
 __all__ = [
     "AdaptiveObserver",
@@ -40,12 +42,14 @@ __all__ = [
     "Plant",
     "ReferenceGenerator",
     "Supervisor",
+    "SweepResult",
     "Testbed",
     "Trajectory",
     "identify_static_map",
     "read_mcap",
     "reproduce",
     "simulate",
+    "sweep",
 ]
 
 

@@ -35,7 +35,11 @@ def simulate(
     executions: int = 10,
     seed: int = 1,
     events: Optional[List[Dict[str, Any]]] = None,
+    signals: Optional[Union[str, List[str]]] = "all",
+    every: int = 1,
 ) -> Dict[str, Any]: ...
+def sweep_plan(spec: Dict[str, Any]) -> Tuple[str, List[str], Any, List[Tuple[int, int]]]: ...
+def sweep_task(spec: str, plant: int, seed: int) -> Dict[str, List[Any]]: ...
 def reproduce(
     testbed: Optional[Testbed] = None,
     executions: int = 40,

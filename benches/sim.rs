@@ -1,14 +1,16 @@
 //! Cost of the virtual testbed: one RK4 substep of the plant, one control
-//! period (its substeps), one execution of the task in closed loop (plant, sensors,
-//! estimator, Hybrid compensator), and the default five-scheme reproduction
-//! (`hafc reproduce` without writing files).
+//! period (its substeps), one execution of the task in closed loop (plant,
+//! sensors, estimator, Hybrid compensator) with the default integration and
+//! with the integration before slaving (8 substeps, stiff bristle states
+//! split, never slaved) in the same run, and the default seven-scheme
+//! reproduction (`hafc reproduce` without writing files).
 //!
 //! `cargo bench --bench sim`.
 
 use criterion::{black_box, criterion_main, Criterion};
 use hafc_core::Scheme;
 use hafc_sim::experiment::{run_scheme, RunOptions};
-use hafc_sim::plant::PlantState;
+use hafc_sim::plant::{Integration, PlantState};
 use hafc_sim::reproduce::{reproduce, Options};
 use hafc_sim::Testbed;
 use std::time::Duration;
@@ -19,28 +21,32 @@ fn benches(c: &mut Criterion) {
     // per process; do it before timing
     tb.compensator(Scheme::Hybrid).unwrap();
     let plant = tb.plant();
-    let (dt, substeps) = (tb.timing.dt, tb.timing.substeps);
+    let dt = tb.timing.dt;
+    let integ = tb.timing.integration();
+    let split = Integration::split(integ.substeps);
 
     let mut g = c.benchmark_group("plant");
-    g.bench_function(format!("advance_one_period_{substeps}_rk4_substeps"), |b| {
-        // a slow sliding motion and a reversal: both integration branches
-        let mut x = PlantState::default();
-        let mut k = 0u32;
-        b.iter(|| {
-            k = k.wrapping_add(1);
-            let u = if k % 2000 < 1000 { 0.3 } else { -0.3 };
-            plant.advance(&mut x, black_box(u), dt, substeps);
-            black_box(x.omega_m)
-        })
-    });
+    for (name, i) in [("default", integ), ("split", split)] {
+        g.bench_function(format!("advance_one_period_{name}"), |b| {
+            // sliding and reversals: every integration branch
+            let mut x = PlantState::default();
+            let mut k = 0u32;
+            b.iter(|| {
+                k = k.wrapping_add(1);
+                let u = if k % 2000 < 1000 { 0.3 } else { -0.3 };
+                plant.advance(&mut x, black_box(u), dt, i);
+                black_box(x.omega_m)
+            })
+        });
+    }
     g.bench_function("one_rk4_substep", |b| {
         let mut x = PlantState::default();
-        let h = dt / f64::from(substeps);
+        let h = dt / f64::from(integ.substeps);
         let mut k = 0u32;
         b.iter(|| {
             k = k.wrapping_add(1);
             let u = if k % 16000 < 8000 { 0.3 } else { -0.3 };
-            plant.advance(&mut x, black_box(u), h, 1);
+            plant.advance(&mut x, black_box(u), h, Integration::split(1));
             black_box(x.omega_m)
         })
     });
@@ -50,27 +56,33 @@ fn benches(c: &mut Criterion) {
     g.sample_size(20);
     g.measurement_time(Duration::from_secs(10));
     let per = (tb.task().unwrap().period() / dt).round();
-    g.bench_function(format!("one_execution_hybrid_{per}_samples"), |b| {
-        b.iter(|| {
-            run_scheme(
-                &tb,
-                Scheme::Hybrid,
-                RunOptions {
-                    executions: 1,
-                    seed: 1,
-                },
-                &mut |_| Ok(()),
-                &|| {},
-            )
-            .unwrap()
-        })
-    });
+    let mut old = tb.clone();
+    old.timing.sliding_substeps = split.sliding_substeps;
+    old.timing.slaved_rate = split.slaved_rate;
+    old.compensator(Scheme::Hybrid).unwrap();
+    for (name, t) in [("default", &tb), ("split", &old)] {
+        g.bench_function(format!("one_execution_hybrid_{per}_samples_{name}"), |b| {
+            b.iter(|| {
+                run_scheme(
+                    t,
+                    Scheme::Hybrid,
+                    RunOptions {
+                        executions: 1,
+                        seed: 1,
+                    },
+                    &mut |_| Ok(()),
+                    &|| {},
+                )
+                .unwrap()
+            })
+        });
+    }
     g.finish();
 
     let mut g = c.benchmark_group("reproduce");
     g.sample_size(10);
     g.measurement_time(Duration::from_secs(40));
-    g.bench_function("five_schemes_40_executions_2_threads", |b| {
+    g.bench_function("seven_schemes_40_executions_2_threads", |b| {
         b.iter(|| {
             reproduce(
                 &tb,

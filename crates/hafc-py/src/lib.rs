@@ -921,7 +921,7 @@ struct Plant {
     sensors: SensorModel,
     pair: hafc_core::estimator::AccelerometerPair<f64>,
     dt: f64,
-    substeps: u32,
+    integration: hafc_sim::plant::Integration,
     u_applied: f64,
 }
 
@@ -938,7 +938,7 @@ impl Plant {
             pair: hafc_core::estimator::AccelerometerPair::try_new(tb.sensors.accel_radius)
                 .map_err(core_err)?,
             dt: tb.timing.dt,
-            substeps: tb.timing.substeps,
+            integration: tb.timing.integration(),
             u_applied: 0.0,
         })
     }
@@ -961,7 +961,7 @@ impl Plant {
     fn advance(&mut self, u: f64) {
         self.u_applied = u;
         self.params
-            .advance(&mut self.state, u, self.dt, self.substeps);
+            .advance(&mut self.state, u, self.dt, self.integration);
     }
     /// The true state: `(theta_m, omega_m, theta_l, omega_l)`.
     #[getter]
@@ -970,6 +970,9 @@ impl Plant {
         (s.theta_m, s.omega_m, s.theta_l, s.omega_l)
     }
 }
+
+/// `sweep_plan`'s result: spec TOML, keys, plants, tasks.
+type SweepPlan<'py> = (String, Vec<String>, Bound<'py, PyAny>, Vec<(usize, u64)>);
 
 /// Expands a sweep spec (a dict in the TOML form of `hafc_sim::sweep`):
 /// `(spec, keys, plants, tasks)`, with `spec` the self-contained TOML every
@@ -980,7 +983,7 @@ impl Plant {
 fn sweep_plan<'py>(
     py: Python<'py>,
     spec: &Bound<'py, PyAny>,
-) -> PyResult<(String, Vec<String>, Bound<'py, PyAny>, Vec<(usize, u64)>)> {
+) -> PyResult<SweepPlan<'py>> {
     let v = to_json(py, spec)?;
     let t = toml::Value::try_from(v).map_err(|e| PyTypeError::new_err(e.to_string()))?;
     let spec = SweepSpec::from_toml_value(t, std::path::Path::new(".")).map_err(sim_err)?;
@@ -1013,26 +1016,60 @@ fn sweep_task<'py>(
     for (i, key) in spec.keys().iter().enumerate() {
         d.set_item(key, col(&|r| r.values[i]))?;
     }
-    d.set_item("scheme", rows.iter().map(|r| r.scheme.clone()).collect::<Vec<_>>())?;
+    d.set_item(
+        "scheme",
+        rows.iter().map(|r| r.scheme.clone()).collect::<Vec<_>>(),
+    )?;
     d.set_item("seed", rows.iter().map(|r| r.seed).collect::<Vec<_>>())?;
     for (i, n) in NORMS.iter().enumerate() {
         d.set_item(*n, col(&|r| r.norms[i]))?;
     }
     for (i, n) in NORMS.iter().enumerate() {
-        d.set_item(format!("{n}_improvement_percent"), col(&|r| r.improvement[i]))?;
+        d.set_item(
+            format!("{n}_improvement_percent"),
+            col(&|r| r.improvement[i]),
+        )?;
     }
-    d.set_item("q1_executions", rows.iter().map(|r| r.q1_executions).collect::<Vec<_>>())?;
-    d.set_item("first_q1", rows.iter().map(|r| r.first_q1).collect::<Vec<_>>())?;
-    d.set_item("transitions", rows.iter().map(|r| r.transitions).collect::<Vec<_>>())?;
-    d.set_item("final_state", rows.iter().map(|r| r.final_state.clone()).collect::<Vec<_>>())?;
-    d.set_item("rejected", rows.iter().map(|r| r.rejected).collect::<Vec<_>>())?;
-    d.set_item("saturated", rows.iter().map(|r| r.saturated).collect::<Vec<_>>())?;
-    d.set_item("non_finite_torque", rows.iter().map(|r| r.non_finite_torque).collect::<Vec<_>>())?;
+    d.set_item(
+        "q1_executions",
+        rows.iter().map(|r| r.q1_executions).collect::<Vec<_>>(),
+    )?;
+    d.set_item(
+        "first_q1",
+        rows.iter().map(|r| r.first_q1).collect::<Vec<_>>(),
+    )?;
+    d.set_item(
+        "transitions",
+        rows.iter().map(|r| r.transitions).collect::<Vec<_>>(),
+    )?;
+    d.set_item(
+        "final_state",
+        rows.iter()
+            .map(|r| r.final_state.clone())
+            .collect::<Vec<_>>(),
+    )?;
+    d.set_item(
+        "rejected",
+        rows.iter().map(|r| r.rejected).collect::<Vec<_>>(),
+    )?;
+    d.set_item(
+        "saturated",
+        rows.iter().map(|r| r.saturated).collect::<Vec<_>>(),
+    )?;
+    d.set_item(
+        "non_finite_torque",
+        rows.iter().map(|r| r.non_finite_torque).collect::<Vec<_>>(),
+    )?;
     d.set_item(
         "torque_limit_violations",
-        rows.iter().map(|r| r.torque_limit_violations).collect::<Vec<_>>(),
+        rows.iter()
+            .map(|r| r.torque_limit_violations)
+            .collect::<Vec<_>>(),
     )?;
-    d.set_item("error", rows.iter().map(|r| r.error.clone()).collect::<Vec<_>>())?;
+    d.set_item(
+        "error",
+        rows.iter().map(|r| r.error.clone()).collect::<Vec<_>>(),
+    )?;
     Ok(d)
 }
 

@@ -613,7 +613,7 @@ pub fn run_scheme(
                     std_theta_l: e_out.var_theta_l.sqrt(),
                 },
             })?;
-            plant.advance(&mut x, u_applied, dt, tb.timing.substeps);
+            plant.advance(&mut x, u_applied, dt, tb.timing.integration());
         }
         let k = end.expect("the axis ends an execution every samples_per_execution samples");
         let cs = &st.compensator;

@@ -371,7 +371,7 @@ pub fn sweep_point(
             th_b = r.theta_m;
             tbb = t;
         }
-        plant.advance(&mut x, u, dt, tb.timing.substeps);
+        plant.advance(&mut x, u, dt, tb.timing.integration());
     }
     match (th_a, count) {
         (Some(th0), c) if c > 10 && tbb > ta => Ok(((th_b - th0) / (tbb - ta), sum_u / c as f64)),
@@ -443,7 +443,7 @@ pub fn presliding(tb: &Testbed, fs: f64, seed: u64) -> Result<Presliding, SimErr
             sxx += th * th;
             sxy += th * u;
             moved = moved.max(r.theta_m.abs());
-            plant.advance(&mut x, u, dt, tb.timing.substeps);
+            plant.advance(&mut x, u, dt, tb.timing.integration());
         }
         if sxx > 0.0 {
             slopes.push(sxy / sxx);
@@ -467,7 +467,7 @@ pub fn presliding(tb: &Testbed, fs: f64, seed: u64) -> Result<Presliding, SimErr
                     count += 1;
                 }
                 moved_steps = moved_steps.max(r.theta_m.abs());
-                plant.advance(&mut x, u, dt, tb.timing.substeps);
+                plant.advance(&mut x, u, dt, tb.timing.integration());
             }
             steps.push([u, sum / count.max(1) as f64]);
         }

@@ -24,20 +24,36 @@
 //!
 //! # Integration
 //! The torque is held over each control period, which is split into
-//! `substeps`, each a classical RK4 step of the state
+//! substeps, each a classical RK4 step of the state
 //! `(th_m, th_m', th_l, th_l', z_m, z_h, z_l)`. The bristle states are stiff
-//! at speed (`sigma0 |v| / g` reaches 10^5-10^6 1/s), far past RK4's stability
-//! limit, so a bristle state whose rate exceeds `1/h` over a substep is taken
-//! out of the RK4 step (frozen in it) and advanced instead by two exact half
-//! steps of its linear ODE at the current speed around it (Strang
-//! splitting). That treatment is unconditionally stable and keeps
-//! `|z| <= Fs/sigma0`; at such speeds `z` is slaved to `v`, so the splitting
-//! costs no accuracy. At low speed, where the bristles and the inertia
-//! interact (pre-sliding, the ~700 Hz bristle resonance on the motor side),
-//! the bristle states stay inside the RK4 step. Convergence is checked by a
-//! test (halving the substep changes the experiment's error metrics by less
-//! than 0.1 %, with ideal sensors so that the comparison measures the
-//! integration rather than the closed loop's sensitivity to quantisation).
+//! at speed (their rate `a = sigma0 |v| / g` reaches 10^5-10^6 1/s), far past
+//! RK4's stability limit, and each is treated by its rate over the substep
+//! `h` ([`Integration`]):
+//!
+//! - `a h <= 1` (stick, pre-sliding, reversals): inside the RK4 step, which
+//!   keeps the bristle-inertia coupling (the ~870 Hz bristle resonance on
+//!   the motor side) accurate;
+//! - `1 < a h <= slaved_rate`: frozen in the RK4 step and advanced by two
+//!   exact half steps of its linear ODE at the current speed around it
+//!   (Strang splitting), unconditionally stable, `|z| <= Fs/sigma0`;
+//! - `a h > slaved_rate` (sliding): *slaved*. Such a state reaches its steady
+//!   state `z_ss = sign(v) g(v) / sigma0` within a fraction of the substep,
+//!   so inside the RK4 stages it sits on `z_ss` at the stage's speed and its
+//!   force is the static map `sign(v) g(v) + sigma2 v` (a smooth function
+//!   of the speed, which RK4 integrates to its full order); its initial
+//!   distance `d` from `z_ss` decays exactly (`d e^{-a h}`), and the force
+//!   `(sigma0 - sigma1 a) d` of that transient is applied as one impulse.
+//!
+//! Slaving is what makes sliding cheap and accurate: the splitting of a
+//! frozen state is formally second order, but its error constant grows with
+//! `a`, so in sliding it converged only like `h` (8 substeps: 1.1 % on FF-A's
+//! metrics). A period in which every bristle state stays slaved needs only
+//! the mechanics resolved, so it is taken in `sliding_substeps` (default 1)
+//! substeps, and redone with `substeps` (default 8) as soon as a state is not
+//! slaved. Accuracy is checked by a test: the experiment's metrics at the
+//! default settings are within 0.1 % of 64 substeps without the sliding
+//! shortcut, with ideal sensors so that the comparison measures the
+//! integration rather than the closed loop's sensitivity to quantisation.
 
 use serde::{Deserialize, Serialize};
 
@@ -161,9 +177,10 @@ impl FastLuGre {
         z_ss + (z - z_ss) * (-x).exp()
     }
 
+    /// The steady state `sign(v) g(v) / sigma0` at the speed `v`.
     #[inline]
-    fn stiff(&self, v: f64, h: f64, asym: f64) -> bool {
-        self.bristles && self.sigma0 * v.abs() * h > self.g(v, asym)
+    fn z_ss(&self, v: f64, asym: f64) -> f64 {
+        v.signum() * self.g(v, asym) / self.sigma0
     }
 }
 
@@ -176,6 +193,33 @@ struct Fast<'a> {
     inv_jl: f64,
     // motor bearing, gear meshing (at th_m'), load bearing (at th_l')
     el: [FastLuGre; 3],
+}
+
+/// How [`PlantParams::advance`] integrates a control period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Integration {
+    /// Substeps per period where a bristle state is not slaved (stick,
+    /// pre-sliding, reversals).
+    pub substeps: u32,
+    /// Substeps per period when every bristle state is slaved throughout
+    /// (sliding); `substeps` or more disables the shortcut.
+    pub sliding_substeps: u32,
+    /// A bristle state is slaved when its rate `sigma0 |v| / g` times the
+    /// fine substep exceeds this; infinite: never (the states are then
+    /// integrated, or frozen and advanced exactly, as before slaving).
+    pub slaved_rate: f64,
+}
+
+impl Integration {
+    /// `substeps` RK4 substeps with the stiff bristle states frozen and
+    /// advanced exactly (Strang splitting), never slaved.
+    pub const fn split(substeps: u32) -> Self {
+        Integration {
+            substeps,
+            sliding_substeps: substeps,
+            slaved_rate: f64::INFINITY,
+        }
+    }
 }
 
 /// Plant parameters (validated by the testbed).
@@ -268,44 +312,26 @@ impl PlantParams {
     /// Accelerations at a state with torque `u` (N m, already limited).
     #[inline]
     pub fn forces(&self, s: &PlantState, u: f64) -> PlantForces {
-        self.fast().forces_and_rates(s, u).0
+        self.fast().forces_and_rates(s, u, [false; 3]).0
     }
 
-    /// Advances by `dt` with the torque `u` held (clamped to the limit), in
-    /// `substeps` substeps (see the module documentation).
-    pub fn advance(&self, s: &mut PlantState, u: f64, dt: f64, substeps: u32) {
+    /// Advances by `dt` with the torque `u` held (clamped to the limit), as
+    /// `integration` says (see the module documentation).
+    pub fn advance(&self, s: &mut PlantState, u: f64, dt: f64, integration: Integration) {
         let u = u.clamp(-self.u_max, self.u_max);
-        let h = dt / f64::from(substeps);
         let k = self.fast();
-        for _ in 0..substeps {
-            // Which bristle states are stiff over this substep: rate
-            // sigma0 |v| / g above 1/h. Those take exact half steps at the
-            // current speed around an RK4 step in which they are frozen; the
-            // others are integrated by RK4 with the mechanics, which keeps
-            // the bristle-inertia coupling of pre-sliding accurate.
-            let speeds = [s.omega_m, s.omega_m, s.omega_l];
-            let frozen: [bool; 3] =
-                std::array::from_fn(|i| k.el[i].stiff(speeds[i], h, self.asymmetry));
-            k.exact_half_steps(s, 0.5 * h, frozen);
-            let y = [
-                s.theta_m, s.omega_m, s.theta_l, s.omega_l, s.z[0], s.z[1], s.z[2],
-            ];
-            let at =
-                |d: &[f64; 7], c: f64| -> [f64; 7] { std::array::from_fn(|i| y[i] + c * d[i]) };
-            let k1 = k.deriv(&y, u, frozen);
-            let k2 = k.deriv(&at(&k1, 0.5 * h), u, frozen);
-            let k3 = k.deriv(&at(&k2, 0.5 * h), u, frozen);
-            let k4 = k.deriv(&at(&k3, h), u, frozen);
-            let y1: [f64; 7] = std::array::from_fn(|i| {
-                y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-            });
-            s.theta_m = y1[0];
-            s.omega_m = y1[1];
-            s.theta_l = y1[2];
-            s.omega_l = y1[3];
-            s.z = [y1[4], y1[5], y1[6]];
-            k.exact_half_steps(s, 0.5 * h, frozen);
+        let fine = dt / f64::from(integration.substeps);
+        let slaved_above = integration.slaved_rate / fine;
+        let coarse = integration.sliding_substeps;
+        if coarse < integration.substeps {
+            // sliding: every bristle state slaved over the whole period
+            let start = *s;
+            if k.substeps(s, u, dt / f64::from(coarse), coarse, slaved_above, true) {
+                return;
+            }
+            *s = start;
         }
+        k.substeps(s, u, fine, integration.substeps, slaved_above, false);
     }
 
     /// Total energy (kinetic plus joint spring), J, for tests.
@@ -321,16 +347,30 @@ impl PlantParams {
 impl Fast<'_> {
     /// Accelerations and the bristle rates `z'`.
     #[inline]
-    fn forces_and_rates(&self, s: &PlantState, u: f64) -> (PlantForces, [f64; 3]) {
+    fn forces_and_rates(
+        &self,
+        s: &PlantState,
+        u: f64,
+        slaved: [bool; 3],
+    ) -> (PlantForces, [f64; 3]) {
         let p = self.p;
         let (e, de) = p.te(s.theta_m);
         let ratio = self.inv_n + de;
         let defl = s.theta_m * self.inv_n + e - s.theta_l;
         let rate = ratio * s.omega_m - s.omega_l;
         let tau_j = p.k_j * defl + p.d_j * rate;
-        let (f_m, zd_m) = self.el[0].eval(s.omega_m, s.z[0], p.asymmetry);
-        let (f_h, zd_h) = self.el[1].eval(s.omega_m, s.z[1], p.asymmetry);
-        let (f_l, zd_l) = self.el[2].eval(s.omega_l, s.z[2], p.asymmetry);
+        let eval = |i: usize, v: f64| {
+            let e = &self.el[i];
+            if slaved[i] {
+                // on the steady state: sigma0 z_ss = sign(v) g(v), z' = 0
+                (e.sigma0 * s.z[i] + e.sigma2 * v, 0.0)
+            } else {
+                e.eval(v, s.z[i], p.asymmetry)
+            }
+        };
+        let (f_m, zd_m) = eval(0, s.omega_m);
+        let (f_h, zd_h) = eval(1, s.omega_m);
+        let (f_l, zd_l) = eval(2, s.omega_l);
         (
             PlantForces {
                 alpha_m: (u - f_m - f_h - ratio * tau_j) * self.inv_jm,
@@ -342,18 +382,105 @@ impl Fast<'_> {
         )
     }
 
+    /// `n` substeps of `h`; bristle states whose rate `sigma0 |v| / g`
+    /// exceeds `slaved_above` are slaved, those above `1/h` frozen and
+    /// advanced exactly, the others integrated by RK4. With `all_slaved`,
+    /// returns `false` (the state then partly advanced) as soon as a bristle
+    /// state is not slaved.
+    fn substeps(
+        &self,
+        s: &mut PlantState,
+        u: f64,
+        h: f64,
+        n: u32,
+        slaved_above: f64,
+        all_slaved: bool,
+    ) -> bool {
+        let asym = self.p.asymmetry;
+        for _ in 0..n {
+            let speeds = [s.omega_m, s.omega_m, s.omega_l];
+            let g: [f64; 3] = std::array::from_fn(|i| self.el[i].g(speeds[i], asym));
+            let rates: [f64; 3] = std::array::from_fn(|i| {
+                if self.el[i].bristles {
+                    self.el[i].sigma0 * speeds[i].abs() / g[i]
+                } else {
+                    0.0
+                }
+            });
+            let slaved: [bool; 3] =
+                std::array::from_fn(|i| self.el[i].bristles && rates[i] > slaved_above);
+            if all_slaved && (0..3).any(|i| self.el[i].bristles && !slaved[i]) {
+                return false;
+            }
+            let frozen: [bool; 3] =
+                std::array::from_fn(|i| slaved[i] || (self.el[i].bristles && rates[i] * h > 1.0));
+            // a slaved state's distance from its steady state decays within
+            // the substep; its force (sigma0 - sigma1 a) d acts as one impulse
+            let mut dev = [0.0; 3];
+            for i in 0..3 {
+                if slaved[i] {
+                    let e = &self.el[i];
+                    let d = s.z[i] - speeds[i].signum() * g[i] / e.sigma0;
+                    let a = rates[i];
+                    // exp(-50) < 2e-22: nothing of the distance is left
+                    let left = if a * h > 50.0 { 0.0 } else { (-a * h).exp() };
+                    let impulse = (e.sigma0 - e.sigma1 * a) * d * (1.0 - left) / a;
+                    if i < 2 {
+                        s.omega_m -= impulse * self.inv_jm;
+                    } else {
+                        s.omega_l -= impulse * self.inv_jl;
+                    }
+                    dev[i] = d * left;
+                }
+            }
+            self.exact_half_steps(s, 0.5 * h, frozen, slaved);
+            let y = [
+                s.theta_m, s.omega_m, s.theta_l, s.omega_l, s.z[0], s.z[1], s.z[2],
+            ];
+            let at =
+                |d: &[f64; 7], c: f64| -> [f64; 7] { std::array::from_fn(|i| y[i] + c * d[i]) };
+            let k1 = self.deriv(&y, u, frozen, slaved);
+            let k2 = self.deriv(&at(&k1, 0.5 * h), u, frozen, slaved);
+            let k3 = self.deriv(&at(&k2, 0.5 * h), u, frozen, slaved);
+            let k4 = self.deriv(&at(&k3, h), u, frozen, slaved);
+            let y1: [f64; 7] = std::array::from_fn(|i| {
+                y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            });
+            s.theta_m = y1[0];
+            s.omega_m = y1[1];
+            s.theta_l = y1[2];
+            s.omega_l = y1[3];
+            s.z = [y1[4], y1[5], y1[6]];
+            self.exact_half_steps(s, 0.5 * h, frozen, slaved);
+            let speeds = [s.omega_m, s.omega_m, s.omega_l];
+            for i in 0..3 {
+                if slaved[i] {
+                    s.z[i] = self.el[i].z_ss(speeds[i], asym) + dev[i];
+                }
+            }
+        }
+        true
+    }
+
     /// Derivative of `[th_m, th_m', th_l, th_l', z0, z1, z2]`; the bristle
-    /// states marked `frozen` get a zero derivative.
+    /// states marked `frozen` get a zero derivative, and those marked
+    /// `slaved` sit on their steady state at the current speed.
     #[inline]
-    fn deriv(&self, y: &[f64; 7], u: f64, frozen: [bool; 3]) -> [f64; 7] {
-        let x = PlantState {
+    fn deriv(&self, y: &[f64; 7], u: f64, frozen: [bool; 3], slaved: [bool; 3]) -> [f64; 7] {
+        let mut x = PlantState {
             theta_m: y[0],
             omega_m: y[1],
             theta_l: y[2],
             omega_l: y[3],
             z: [y[4], y[5], y[6]],
         };
-        let (f, zd) = self.forces_and_rates(&x, u);
+        let speeds = [x.omega_m, x.omega_m, x.omega_l];
+        for i in 0..3 {
+            if slaved[i] {
+                x.z[i] = self.el[i].z_ss(speeds[i], self.p.asymmetry);
+            }
+        }
+        let (f, zd) = self.forces_and_rates(&x, u, slaved);
         let mut d = [y[1], f.alpha_m, y[3], f.alpha_l, 0.0, 0.0, 0.0];
         for i in 0..3 {
             if !frozen[i] {
@@ -363,10 +490,10 @@ impl Fast<'_> {
         d
     }
 
-    fn exact_half_steps(&self, s: &mut PlantState, h: f64, frozen: [bool; 3]) {
+    fn exact_half_steps(&self, s: &mut PlantState, h: f64, frozen: [bool; 3], slaved: [bool; 3]) {
         let speeds = [s.omega_m, s.omega_m, s.omega_l];
         for i in 0..3 {
-            if frozen[i] {
+            if frozen[i] && !slaved[i] {
                 s.z[i] = self.el[i].advance_z(s.z[i], speeds[i], h, self.p.asymmetry);
             }
         }

@@ -75,8 +75,40 @@ use std::path::Path;
 pub struct Timing {
     /// Control period, s.
     pub dt: f64,
-    /// Plant integration substeps per control period.
+    /// Plant integration substeps per control period (RK4), where a bristle
+    /// state is not slaved: stick, pre-sliding, reversals.
     pub substeps: u32,
+    /// Substeps of a period in which every bristle state stays slaved
+    /// (sliding); `substeps` disables the shortcut.
+    #[serde(default = "default_sliding_substeps")]
+    pub sliding_substeps: u32,
+    /// A bristle state is slaved to its steady state (its force the static
+    /// map) when its rate `sigma0 |v| / g` times the substep exceeds this;
+    /// `inf` never slaves (the integration before slaving).
+    #[serde(default = "default_slaved_rate")]
+    pub slaved_rate: f64,
+}
+
+fn default_sliding_substeps() -> u32 {
+    1
+}
+
+fn default_slaved_rate() -> f64 {
+    SLAVED_RATE
+}
+
+/// The default [`Timing::slaved_rate`].
+pub const SLAVED_RATE: f64 = 5.0;
+
+impl Timing {
+    /// The plant integration these settings describe.
+    pub fn integration(&self) -> crate::plant::Integration {
+        crate::plant::Integration {
+            substeps: self.substeps,
+            sliding_substeps: self.sliding_substeps,
+            slaved_rate: self.slaved_rate,
+        }
+    }
 }
 
 /// The drive train.
@@ -320,6 +352,8 @@ impl Default for Testbed {
             timing: Timing {
                 dt: 1e-3,
                 substeps: 8,
+                sliding_substeps: default_sliding_substeps(),
+                slaved_rate: SLAVED_RATE,
             },
             drive: Drive {
                 n,
@@ -575,6 +609,18 @@ impl Testbed {
     pub fn validate(&self) -> Result<(), SimError> {
         self.validate_world()?;
         positive("timing.dt", self.timing.dt)?;
+        if self.timing.sliding_substeps == 0 {
+            return Err(SimError::invalid(
+                "timing.sliding_substeps",
+                "must be at least 1",
+            ));
+        }
+        if self.timing.slaved_rate.is_nan() || self.timing.slaved_rate < 1.0 {
+            return Err(SimError::invalid(
+                "timing.slaved_rate",
+                "must be at least 1 (a slaved state converges within a substep; inf: never slave)",
+            ));
+        }
         if self.timing.substeps == 0 {
             return Err(SimError::invalid("timing.substeps", "must be at least 1"));
         }

@@ -5,6 +5,7 @@
 use hafc_core::lugre::Sigma;
 use hafc_core::nalgebra::Vector3;
 use hafc_core::{Input, Scheme};
+use hafc_sim::experiment::{run_scheme, RunOptions};
 use hafc_sim::plant::{LuGre, PlantState};
 use hafc_sim::reproduce::{reproduce, Options, Reproduction};
 use hafc_sim::Testbed;
@@ -170,41 +171,73 @@ fn output_files_are_complete_and_reproducible() {
     assert!(leftovers.is_empty());
 }
 
-/// Halving the integration substep changes the error 2-norms by less than
-/// 0.1 % (ideal sensors: the comparison measures the integration, not the
-/// closed loop's sensitivity to encoder quantisation).
+/// The default integration (8 substeps, sliding periods in one, bristle
+/// states slaved above rate 5/h) gives the experiment's four norms within
+/// 0.1 % of 64 substeps everywhere, and so does the integration without
+/// slaving at 256 substeps: two references that agree, the old default (8
+/// substeps without slaving) not (ideal sensors: the comparison measures
+/// the integration, not the closed loop's sensitivity to quantisation).
 #[test]
 fn integration_converges() {
-    let run = |substeps| {
+    use hafc_sim::plant::Integration;
+    let run = |i: Integration, s: Scheme| {
         let mut tb = Testbed::default();
         tb.sensors.ideal = true;
-        tb.timing.substeps = substeps;
-        reproduce(
+        // a shorter identification: each integration identifies its own plant
+        tb.identify.per_direction = 8;
+        tb.identify.distance = 20.0;
+        tb.identify.slowest = 0.5;
+        tb.timing.substeps = i.substeps;
+        tb.timing.sliding_substeps = i.sliding_substeps;
+        tb.timing.slaved_rate = i.slaved_rate;
+        let r = run_scheme(
             &tb,
-            &Options {
-                executions: 10,
+            s,
+            RunOptions {
+                executions: 6,
                 seed: 1,
-                out: None,
-                progress: false,
-                signals: hafc_sim::signals::Signals::all(),
             },
+            &mut |_| Ok(()),
+            &|| {},
         )
         .unwrap()
+        .final_norms();
+        [r.load_2norm, r.load_infnorm, r.motor_2norm, r.motor_infnorm]
     };
-    let (a, b) = (run(16), run(32));
+    let default = Testbed::default().timing.integration();
+    let fine = Integration {
+        substeps: 64,
+        sliding_substeps: 64,
+        ..default
+    };
+    let worst = |a: &[f64; 4], b: &[f64; 4]| {
+        (0..4)
+            .map(|k| (a[k] - b[k]).abs() / b[k])
+            .fold(0.0f64, f64::max)
+    };
     for s in [Scheme::NoComp, Scheme::FfC, Scheme::FfA] {
-        let (x, y) = (a.run(s).final_norms(), b.run(s).final_norms());
-        for (p, q, what) in [
-            (x.load_2norm, y.load_2norm, "load"),
-            (x.motor_2norm, y.motor_2norm, "motor"),
-        ] {
-            let rel = (p - q).abs() / q;
+        let (d, r) = (run(default, s), run(fine, s));
+        let rel = worst(&d, &r);
+        println!(
+            "{}: default vs 64 substeps: worst {:.4} %",
+            s.name(),
+            100.0 * rel
+        );
+        assert!(rel < 1e-3, "{}: {rel}", s.name());
+        if s == Scheme::FfA {
+            let split = run(Integration::split(256), s);
+            let agree = worst(&r, &split);
+            let old = worst(&run(Integration::split(8), s), &split);
             println!(
-                "{} {what} 2-norm: {p:.6e} vs {q:.6e}: {:.3} %",
-                s.name(),
-                100.0 * rel
+                "FF-A: 64 substeps vs 256 without slaving {:.4} %; the old default {:.4} %",
+                100.0 * agree,
+                100.0 * old
             );
-            assert!(rel < 1e-3, "{} {what}: {rel}", s.name());
+            assert!(agree < 1e-3, "{agree}");
+            assert!(
+                old > 3.0 * rel.max(agree),
+                "slaving made no difference: {old}"
+            );
         }
     }
 }
@@ -285,7 +318,7 @@ fn theorem1_on_the_two_mass_plant() {
             u = out.u;
             v.push(lyap(out.p, &out.k_hat, x.z[0], out.z_hat[0], out.z_hat[1]));
             sum += out.e * out.e;
-            plant.advance(&mut x, u, dt, 1);
+            plant.advance(&mut x, u, dt, hafc_sim::plant::Integration::split(1));
         }
         rms.push((sum / per as f64).sqrt());
         comp.end_execution(&mut st);

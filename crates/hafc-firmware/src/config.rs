@@ -20,9 +20,9 @@ pub fn config<T: Real>() -> AxisConfig<T> {
             },
             lugre: LuGreConfig {
                 beta: T::of(2000.0),
-                fc: T::of(0.08118967139951563),
-                fs: T::of(0.12236524234382595),
-                vs: T::of(4.282399042617163),
+                fc: T::of(0.08118641037351239),
+                fs: T::of(0.12236497463951433),
+                vs: T::of(4.282654552104128),
             },
             observer: ObserverConfig {
                 gamma: [T::of(0.001), T::of(20000000.0), T::of(0.0)],
@@ -32,11 +32,11 @@ pub fn config<T: Real>() -> AxisConfig<T> {
                 initial: Sigma {
                     sigma0: T::of(1000.0),
                     sigma1: T::of(0.0),
-                    sigma2: T::of(9.801308180200951e-5),
+                    sigma2: T::of(9.809748590443808e-5),
                 },
             },
-            coulomb_fc: T::of(0.08118967139951563),
-            static_sigma2: T::of(0.00019602616360401903),
+            coulomb_fc: T::of(0.08118641037351239),
+            static_sigma2: T::of(0.00019619497180887617),
             dob: DobConfig {
                 bandwidth_hz: T::of(12.0),
                 inertia: T::of(0.00029834710743801657),

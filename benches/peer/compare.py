@@ -30,8 +30,13 @@ TOL_NORM = 1e-9  # relative, per-execution load and motor 2-norms
 
 
 def scenario() -> hafc.Testbed:
+    """The default testbed with ideal sensors, integrated without slaving
+    (the integration the peer implements; hafc's default slaves the bristle
+    states in sliding and is about twice as fast, see BENCHMARKS.md)."""
     tb = hafc.Testbed()
     tb.set("sensors.ideal", True)
+    tb.set("timing.slaved_rate", 1e300)
+    tb.set("timing.sliding_substeps", tb.get("timing.substeps"))
     return tb
 
 

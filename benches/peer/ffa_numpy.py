@@ -8,7 +8,9 @@ agree to rounding:
 - plant: the two-mass joint (1)-(2) with three LuGre frictions (motor
   bearing, gear, load bearing), the torque held over the control period,
   split into RK4 substeps; a bristle state whose rate exceeds 1/h is frozen
-  in the RK4 step and advanced by two exact half steps around it;
+  in the RK4 step and advanced by two exact half steps around it (hafc's
+  integration without slaving: ``timing.slaved_rate`` at 1e300 and
+  ``timing.sliding_substeps`` equal to ``timing.substeps``);
 - compensator: F1 (10) and F2 (9), the FF-A observer (27) with the exact
   one-sample solution of its internal state, the adaptation of Khat, and
   the feedback law (11) with clamping and conditional integration;
@@ -67,6 +69,12 @@ class Params:
         d: Dict[str, Any] = tb.to_dict()
         if d["transmission_error"]["amplitude"] != 0.0:
             raise ValueError("transmission_error.amplitude: the peer models none")
+        t = d["timing"]
+        if t["slaved_rate"] < 1e300 or t["sliding_substeps"] < t["substeps"]:
+            raise ValueError(
+                "timing.slaved_rate: the peer integrates without slaving; set it to 1e300 "
+                "and timing.sliding_substeps to timing.substeps"
+            )
         drive, fr, obs, ctl = d["drive"], d["friction"], d["observer"], d["controller"]
         el = [fr["motor"], fr["gear"], fr["load"]]
         ident = tb.identified()

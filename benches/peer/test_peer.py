@@ -26,3 +26,7 @@ def test_the_peer_refuses_what_it_does_not_model() -> None:
     tb.set("sensors.ideal", False)
     with pytest.raises(ValueError, match="sensors.ideal"):
         ffa_numpy.run(tb, 1)
+    tb = compare.scenario()
+    tb.set("timing.slaved_rate", 5.0)
+    with pytest.raises(ValueError, match="timing.slaved_rate: the peer integrates without slaving"):
+        ffa_numpy.run(tb, 1)

@@ -980,10 +980,7 @@ type SweepPlan<'py> = (String, Vec<String>, Bound<'py, PyAny>, Vec<(usize, u64)>
 /// per key) and `tasks` the `(plant, seed)` pairs. Every plant's testbed is
 /// validated here, before anything runs.
 #[pyfunction]
-fn sweep_plan<'py>(
-    py: Python<'py>,
-    spec: &Bound<'py, PyAny>,
-) -> PyResult<SweepPlan<'py>> {
+fn sweep_plan<'py>(py: Python<'py>, spec: &Bound<'py, PyAny>) -> PyResult<SweepPlan<'py>> {
     let v = to_json(py, spec)?;
     let t = toml::Value::try_from(v).map_err(|e| PyTypeError::new_err(e.to_string()))?;
     let spec = SweepSpec::from_toml_value(t, std::path::Path::new(".")).map_err(sim_err)?;

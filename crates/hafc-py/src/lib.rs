@@ -273,7 +273,10 @@ fn signals_of(arg: Option<SignalsArg>, every: u32) -> PyResult<Signals> {
 /// dicts, the testbed TOML's `[[events]]`) replaces the testbed's events.
 /// Releases the GIL while it runs.
 #[pyfunction]
-#[pyo3(signature = (testbed=None, scheme="Hybrid", executions=10, seed=1, events=None, signals=Some(SignalsArg::Word("all".into())), every=1))]
+#[pyo3(
+    signature = (testbed=None, scheme="Hybrid", executions=10, seed=1, events=None, signals=Some(SignalsArg::Word("all".into())), every=1),
+    text_signature = "(testbed=None, scheme='Hybrid', executions=10, seed=1, events=None, signals='all', every=1)"
+)]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,

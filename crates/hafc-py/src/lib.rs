@@ -51,14 +51,7 @@ fn core_err(e: hafc_core::Error) -> PyErr {
 }
 
 fn scheme_of(name: &str) -> PyResult<Scheme> {
-    Scheme::ALL
-        .into_iter()
-        .find(|s| s.name().eq_ignore_ascii_case(name))
-        .ok_or_else(|| {
-            HafcError::new_err(format!(
-                "scheme: unknown scheme {name:?} (one of No-Comp, FF-C, FB-A, FF-A, Hybrid)"
-            ))
-        })
+    hafc_sim::sweep::scheme_named("scheme", name).map_err(sim_err)
 }
 
 fn json<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
@@ -1030,41 +1023,19 @@ fn sweep_task<'py>(
             col(&|r| r.improvement[i]),
         )?;
     }
-    d.set_item(
-        "q1_executions",
-        rows.iter().map(|r| r.q1_executions).collect::<Vec<_>>(),
-    )?;
-    d.set_item(
-        "first_q1",
-        rows.iter().map(|r| r.first_q1).collect::<Vec<_>>(),
-    )?;
-    d.set_item(
-        "transitions",
-        rows.iter().map(|r| r.transitions).collect::<Vec<_>>(),
-    )?;
-    d.set_item(
-        "final_state",
-        rows.iter()
-            .map(|r| r.final_state.clone())
-            .collect::<Vec<_>>(),
-    )?;
-    d.set_item(
-        "rejected",
-        rows.iter().map(|r| r.rejected).collect::<Vec<_>>(),
-    )?;
-    d.set_item(
-        "saturated",
-        rows.iter().map(|r| r.saturated).collect::<Vec<_>>(),
-    )?;
-    d.set_item(
-        "non_finite_torque",
-        rows.iter().map(|r| r.non_finite_torque).collect::<Vec<_>>(),
-    )?;
+    // the supervisor summary and the safety counts, in sweep.csv's order
+    let int = |f: fn(&Row) -> i64| rows.iter().map(f).collect::<Vec<_>>();
+    d.set_item("q1_executions", int(|r| i64::from(r.q1_executions)))?;
+    d.set_item("first_q1", int(|r| r.first_q1))?;
+    d.set_item("transitions", int(|r| i64::from(r.transitions)))?;
+    let states: Vec<&str> = rows.iter().map(|r| r.final_state.as_str()).collect();
+    d.set_item("final_state", states)?;
+    d.set_item("rejected", int(|r| r.rejected as i64))?;
+    d.set_item("saturated", int(|r| r.saturated as i64))?;
+    d.set_item("non_finite_torque", int(|r| r.non_finite_torque as i64))?;
     d.set_item(
         "torque_limit_violations",
-        rows.iter()
-            .map(|r| r.torque_limit_violations)
-            .collect::<Vec<_>>(),
+        int(|r| r.torque_limit_violations as i64),
     )?;
     d.set_item(
         "error",

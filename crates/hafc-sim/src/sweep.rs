@@ -143,14 +143,16 @@ fn bad(key: impl Into<String>, reason: impl Into<String>) -> SimError {
     SimError::invalid(key, reason)
 }
 
-fn scheme_named(name: &str) -> Result<Scheme, SimError> {
+/// The scheme called `name` (case-insensitive); an unknown name is refused
+/// under `key`, listing the names.
+pub fn scheme_named(key: &str, name: &str) -> Result<Scheme, SimError> {
     Scheme::ALL
         .into_iter()
         .find(|s| s.name().eq_ignore_ascii_case(name))
         .ok_or_else(|| {
             let all: Vec<&str> = Scheme::ALL.iter().map(|s| s.name()).collect();
             bad(
-                "schemes",
+                key,
                 format!("unknown scheme {name:?} (one of {})", all.join(", ")),
             )
         })
@@ -266,7 +268,7 @@ impl SweepSpec {
                 .map(|s| {
                     s.as_str()
                         .ok_or_else(|| bad("schemes", "expected scheme names"))
-                        .and_then(scheme_named)
+                        .and_then(|n| scheme_named("schemes", n))
                 })
                 .collect::<Result<Vec<_>, _>>()?,
             Some(_) => return Err(bad("schemes", "expected a non-empty list of scheme names")),

@@ -2,7 +2,15 @@
 ideal sensors, FF-A, the same executions. Checks that the two agree and
 reports their wall times.
 
-    python benches/peer/compare.py [--executions N]
+    python benches/peer/compare.py [--executions N] [--no-equal-accuracy]
+
+Two comparisons:
+
+1. Same numerics: hafc run with the peer's integration (no slaving, eight
+   substeps everywhere); the two must agree to rounding (1e-9).
+2. Equal accuracy: hafc's default integration against the peer with its
+   substeps doubled until its per-execution 2-norms are within 0.1 % of the
+   64-substep reference (``accuracy.py``), as hafc's default is.
 
 Exits with status 1 when the results disagree beyond the stated tolerance.
 """
@@ -21,6 +29,7 @@ import hafc
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import ffa_numpy  # noqa: E402
+from accuracy import Loop, deviation, hafc_loop, refined  # noqa: E402
 
 # Both run the same model with the same numerics; what separates them is the
 # order of a few floating-point sums (NumPy's dot product), a rounding-level
@@ -70,6 +79,10 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--executions", type=int, default=2)
     ap.add_argument("--repeat", type=int, default=5, help="hafc runs; the best is kept")
+    ap.add_argument("--no-equal-accuracy", action="store_true",
+                    help="skip the equal-accuracy comparison (about a minute)")
+    ap.add_argument("--tolerance", type=float, default=1e-3,
+                    help="equal accuracy: relative deviation of the 2-norms from the reference")
     args = ap.parse_args()
     tb = scenario()
     tb.identified()  # the identification both start from: once, untimed
@@ -93,8 +106,36 @@ def main() -> int:
     print(f"NumPy peer: {t_peer:.2f} s ({t_peer / samples * 1e6:.0f} us per sample)")
     print(f"hafc.simulate: {t_ours * 1e3:.1f} ms ({t_ours / samples * 1e6:.2f} us per sample), "
           f"best of {args.repeat}")
-    print(f"hafc is {t_peer / t_ours:.0f} times faster (target: 300)")
-    return 0 if within(d) else 1
+    print(f"hafc is {t_peer / t_ours:.0f} times faster with the same numerics")
+    if not within(d):
+        return 1
+    return 0 if args.no_equal_accuracy else equal_accuracy(tb, args)
+
+
+def equal_accuracy(tb: hafc.Testbed, args: argparse.Namespace) -> int:
+    e = args.executions
+    print(f"equal accuracy: 2-norms within {args.tolerance:.0e} of the 64-substep reference")
+    reference = hafc_loop(refined(tb, 64), "FF-A", e)
+    default = hafc.Testbed.from_toml(tb.to_toml())
+    for k in ["timing.substeps", "timing.sliding_substeps", "timing.slaved_rate"]:
+        default.set(k, hafc.Testbed().get(k))
+    ours = min((hafc_loop(default, "FF-A", e) for _ in range(args.repeat)), key=lambda l: l.seconds)
+    print(f"  hafc default integration: deviation {deviation(ours, reference):.2e}, "
+          f"{ours.seconds * 1e3:.1f} ms")
+    n = 8
+    while n <= 64:
+        t0 = time.perf_counter()
+        p = ffa_numpy.run(refined(tb, n), e)
+        peer = Loop(p["load_2norm"], p["motor_2norm"], time.perf_counter() - t0)
+        dev = deviation(peer, reference)
+        print(f"  NumPy peer, {n:2d} substeps: deviation {dev:.2e}, {peer.seconds:.2f} s")
+        if dev <= args.tolerance:
+            print(f"hafc is {peer.seconds / ours.seconds:.0f} times faster at equal accuracy "
+                  f"(target: 1000)")
+            return 0 if deviation(ours, reference) <= args.tolerance else 1
+        n *= 2
+    print("the peer did not reach the tolerance within 64 substeps")
+    return 1
 
 
 if __name__ == "__main__":

@@ -6,7 +6,7 @@
 //! motor speed) and passed through `black_box`, so nothing is folded at
 //! compile time.
 
-use criterion::{black_box, criterion_main, Criterion};
+use criterion::{criterion_main, Criterion};
 use hafc_core::controller::ControllerState;
 use hafc_core::estimator::{EstimatorConfig, EstimatorInput, Gain};
 use hafc_core::load_compensation::LoadInput;
@@ -14,6 +14,7 @@ use hafc_core::reference::{LoadReference, ReferenceState};
 use hafc_core::supervisor::Mode;
 use hafc_core::trajectory::Profile;
 use hafc_core::{Input, Real, Sensors};
+use std::hint::black_box;
 
 /// Speeds swept by the benches: -50..50 rad/s in 1024 steps.
 fn speed<T: Real>(i: usize) -> T {

@@ -7,12 +7,13 @@
 //!
 //! `cargo bench --bench sim`.
 
-use criterion::{black_box, criterion_main, Criterion};
+use criterion::{criterion_main, Criterion};
 use hafc_core::Scheme;
 use hafc_sim::experiment::{run_scheme, RunOptions};
 use hafc_sim::plant::{Integration, PlantState};
 use hafc_sim::reproduce::{reproduce, Options};
 use hafc_sim::Testbed;
+use std::hint::black_box;
 use std::time::Duration;
 
 fn benches(c: &mut Criterion) {

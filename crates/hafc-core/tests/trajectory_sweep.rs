@@ -19,7 +19,7 @@
 use hafc_core::trajectory::{Limits, Profile};
 use hafc_core::Real;
 use rand::rngs::StdRng;
-use rand::{Rng, SeedableRng};
+use rand::{RngExt, SeedableRng};
 
 fn env(name: &str, default: u64) -> u64 {
     std::env::var(name)
@@ -29,7 +29,7 @@ fn env(name: &str, default: u64) -> u64 {
 }
 
 fn log_uniform(rng: &mut StdRng, lo: f64, hi: f64) -> f64 {
-    (rng.gen_range(lo.ln()..hi.ln())).exp()
+    (rng.random_range(lo.ln()..hi.ln())).exp()
 }
 
 #[derive(Default, Debug)]
@@ -51,13 +51,13 @@ fn case<T: Real>(rng: &mut StdRng, w: &mut Worst, rel: f64) {
         jerk: log_uniform(rng, 1e-1, 1e6),
         snap: log_uniform(rng, 1.0, 1e8),
     };
-    let d = if rng.gen_bool(0.01) {
+    let d = if rng.random_bool(0.01) {
         0.0
     } else {
         log_uniform(rng, 1e-9, 1e3)
     };
-    let d = if rng.gen_bool(0.5) { -d } else { d };
-    let start = rng.gen_range(-10.0..10.0);
+    let d = if rng.random_bool(0.5) { -d } else { d };
+    let start = rng.random_range(-10.0..10.0);
     let lt = Limits {
         velocity: T::of(lim.velocity),
         acceleration: T::of(lim.acceleration),

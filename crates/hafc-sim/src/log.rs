@@ -7,14 +7,12 @@ use crate::error::SimError;
 use crate::experiment::Sample;
 use crate::signals::Signals;
 use mcap::records::MessageHeader;
-use mcap::{Channel, Schema, WriteOptions, Writer};
+use mcap::{WriteOptions, Writer};
 use serde_json::{json, Value};
-use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 /// The MCAP topic of the samples.
 pub const TOPIC: &str = "/hafc";
@@ -40,7 +38,7 @@ fn schema_of(v: &Value) -> Value {
 
 /// A log being written.
 pub struct McapLog {
-    writer: Writer<'static, BufWriter<File>>,
+    writer: Writer<BufWriter<File>>,
     channel: u16,
     sequence: u32,
     path: PathBuf,
@@ -73,18 +71,15 @@ impl McapLog {
             &signals.prune(serde_json::to_value(Sample::default()).expect("serialisable")),
         );
         schema["title"] = json!("hafc.Sample");
-        let schema = Arc::new(Schema {
-            name: "hafc.Sample".into(),
-            encoding: "jsonschema".into(),
-            data: Cow::Owned(serde_json::to_vec(&schema).expect("serialisable")),
-        });
+        let schema = writer
+            .add_schema(
+                "hafc.Sample",
+                "jsonschema",
+                &serde_json::to_vec(&schema).expect("serialisable"),
+            )
+            .map_err(err)?;
         let channel = writer
-            .add_channel(&Channel {
-                topic: TOPIC.into(),
-                schema: Some(schema),
-                message_encoding: "json".into(),
-                metadata,
-            })
+            .add_channel(schema, TOPIC, "json", &metadata)
             .map_err(err)?;
         Ok(McapLog {
             writer,
@@ -136,7 +131,7 @@ impl McapLog {
 
     /// Writes the summary section and flushes.
     pub fn finish(mut self) -> Result<(), SimError> {
-        self.writer.finish().map_err(|e| SimError::Log {
+        self.writer.finish().map(drop).map_err(|e| SimError::Log {
             path: self.path.clone(),
             message: e.to_string(),
         })

@@ -36,8 +36,9 @@ pub struct Reading {
     pub gyro_bias: f64,
 }
 
-/// The sensor models and their random state.
-#[derive(Debug, Clone)]
+/// The sensor models and their random state (not `Clone`: a copy would
+/// repeat the noise of the original).
+#[derive(Debug)]
 pub struct SensorModel {
     res_m: f64,
     res_l: f64,
@@ -130,9 +131,10 @@ impl SensorModel {
     /// state: the noise levels, resolutions and geometry are `new`'s, and the
     /// gyro bias moves by the change of `sensors.gyro_bias` from `old`.
     pub fn retune(&mut self, old: &Testbed, new: &Testbed) {
-        let (bias, rng) = (self.bias, self.rng.clone());
-        *self = SensorModel::new(new, 0);
-        self.rng = rng;
+        let bias = self.bias;
+        let mut retuned = SensorModel::new(new, 0);
+        std::mem::swap(&mut retuned.rng, &mut self.rng);
+        *self = retuned;
         self.bias = if new.sensors.ideal {
             0.0
         } else {

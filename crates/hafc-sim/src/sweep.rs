@@ -232,7 +232,9 @@ impl Values {
     fn draw(&self, rng: &mut rand::rngs::StdRng) -> f64 {
         match *self {
             Values::Grid(_) => unreachable!("grids are not drawn"),
-            Values::Uniform { lo, hi } => rand_distr::Uniform::new(lo, hi).sample(rng),
+            Values::Uniform { lo, hi } => rand_distr::Uniform::new(lo, hi)
+                .expect("lo < hi checked")
+                .sample(rng),
             Values::Normal { mean, std } => rand_distr::Normal::new(mean, std)
                 .expect("std checked positive")
                 .sample(rng),

@@ -100,9 +100,7 @@ def test_bad_arguments_raise_clear_errors() -> None:
     with pytest.raises(hafc.HafcError, match="unstable"):
         hafc.Controller(k_p=40.0, k_v=10.0, k_i=0.0, u_max=1.0, dt=1e-3, j_m=1e-4)
     traj = hafc.Trajectory(0.0, 1.0, velocity=1.0, acceleration=10.0, jerk=200.0, snap=1e4)
-    with pytest.raises(TypeError):
-        traj.sample_many(np.arange(5))  # integers, not float64
-    with pytest.raises((TypeError, ValueError)):
+    with pytest.raises(hafc.HafcError, match="t: expected a 1-D array"):
         traj.sample_many(np.zeros((2, 2)))
     with pytest.raises(TypeError):
         hafc.simulate(executions="many")  # type: ignore[arg-type]
@@ -294,5 +292,5 @@ def test_identify_static_map_from_arrays() -> None:
     assert both["negative"]["fc"] == pytest.approx(0.08, rel=1e-6)
     with pytest.raises(hafc.HafcError, match="one direction only"):
         hafc.identify_static_map(v[v > 0], u[v > 0])
-    with pytest.raises(TypeError):
-        hafc.identify_static_map(v.astype(np.float32), u)
+    with pytest.raises(hafc.HafcError, match="velocity: expected a 1-D array"):
+        hafc.identify_static_map(np.stack([v, v]), u)

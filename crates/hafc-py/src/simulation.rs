@@ -1,0 +1,314 @@
+//! Whole runs: `simulate`, `reproduce`, and the two halves of `hafc.sweep`
+//! (`sweep_plan`, `sweep_task`). Each releases the GIL while it runs.
+
+use crate::convert::json_of;
+use crate::errors::{scheme_of, sim_err, HafcError};
+use crate::testbed::{json, testbed_or_default, Testbed};
+use hafc_core::Scheme;
+use hafc_sim::experiment::{run_scheme, RunOptions, Sample};
+use hafc_sim::reproduce::{reproduce as sim_reproduce, Options};
+use hafc_sim::signals::Signals;
+use hafc_sim::sweep::{Row, SweepSpec, NORMS};
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::exceptions::PyTypeError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use std::path::PathBuf;
+
+/// Groups flattened names `a.b[i]` into arrays `a.b` of shape (n, k), from
+/// one column per flattened name.
+fn signals_dict<'py>(
+    py: Python<'py>,
+    names: &[String],
+    mut columns: Vec<Vec<f64>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let m = names.len();
+    let d = PyDict::new(py);
+    let mut i = 0;
+    while i < m {
+        let base = names[i].split('[').next().unwrap_or(&names[i]).to_string();
+        let mut k = 1;
+        while i + k < m && names[i + k].starts_with(&format!("{base}[")) {
+            k += 1;
+        }
+        if names[i].contains('[') {
+            let n = columns[i].len();
+            let mut inter = Vec::with_capacity(n * k);
+            for r in 0..n {
+                for c in &columns[i..i + k] {
+                    inter.push(c[r]);
+                }
+            }
+            d.set_item(&base, PyArray1::from_vec(py, inter).reshape([n, k])?)?;
+        } else {
+            d.set_item(
+                &base,
+                PyArray1::from_vec(py, std::mem::take(&mut columns[i])),
+            )?;
+        }
+        i += k;
+    }
+    Ok(d)
+}
+
+/// `signals=`: `"all"`, a list of field paths, or `None`.
+#[derive(FromPyObject)]
+pub(crate) enum SignalsArg {
+    Word(String),
+    Paths(Vec<String>),
+}
+
+fn signals_of(arg: Option<SignalsArg>, every: u32) -> PyResult<Signals> {
+    let s = match arg {
+        None => Signals::none().every(every),
+        Some(SignalsArg::Word(w)) if w == "all" => Signals::all().every(every),
+        Some(SignalsArg::Word(w)) => {
+            return Err(HafcError::new_err(format!(
+                "signals: expected \"all\", a list of signal names or None, not {w:?}"
+            )))
+        }
+        Some(SignalsArg::Paths(p)) => Signals::select(&p, every),
+    };
+    s.map_err(sim_err)
+}
+
+/// One scheme on a testbed for `executions` executions: the chosen signals
+/// as numpy arrays (the MCAP log's names; `signals="all"`, a list of field
+/// paths such as `["plant.theta_l", "compensator"]`, or `None` for the
+/// metrics alone), every `every`-th sample, plus per-execution metrics and
+/// the supervisor states, which are always complete. `events` (a list of
+/// dicts, the testbed TOML's `[[events]]`) replaces the testbed's events.
+/// Releases the GIL while it runs.
+#[pyfunction]
+#[pyo3(
+    signature = (testbed=None, scheme="Hybrid", executions=10, seed=1, events=None, signals=Some(SignalsArg::Word("all".into())), every=1),
+    text_signature = "(testbed=None, scheme='Hybrid', executions=10, seed=1, events=None, signals='all', every=1)"
+)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn simulate<'py>(
+    py: Python<'py>,
+    testbed: Option<&Testbed>,
+    scheme: &str,
+    executions: u32,
+    seed: u64,
+    events: Option<&Bound<'py, PyAny>>,
+    signals: Option<SignalsArg>,
+    every: u32,
+) -> PyResult<Bound<'py, PyDict>> {
+    let signals = signals_of(signals, every)?;
+    let mut tb = testbed_or_default(testbed);
+    if let Some(ev) = events {
+        let d = PyDict::new(py);
+        d.set_item("events", ev)?;
+        tb = Testbed { inner: tb }.updated(d.as_any())?.inner;
+    }
+    let scheme = scheme_of(scheme)?;
+    if executions == 0 {
+        return Err(HafcError::new_err("executions: must be at least 1"));
+    }
+    let names = signals.names();
+    let (columns, run) = py.detach(|| {
+        let mut columns: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+        let mut row = Vec::with_capacity(Sample::field_names().len());
+        let mut k = 0u64;
+        let run = run_scheme(
+            &tb,
+            scheme,
+            RunOptions { executions, seed },
+            &mut |s| {
+                if signals.keeps(k) {
+                    row.clear();
+                    s.flatten(&mut row);
+                    for (c, v) in columns.iter_mut().zip(signals.pick(&row)) {
+                        c.push(v);
+                    }
+                }
+                k += 1;
+                Ok(())
+            },
+            &|| {},
+        );
+        (columns, run)
+    });
+    let run = run.map_err(sim_err)?;
+    let out = PyDict::new(py);
+    out.set_item("scheme", scheme.name())?;
+    out.set_item("seed", seed)?;
+    out.set_item("signals", signals_dict(py, &names, columns)?)?;
+    let ex = PyDict::new(py);
+    let col = |f: &dyn Fn(&hafc_sim::experiment::Execution) -> f64| -> Vec<f64> {
+        run.executions.iter().map(f).collect()
+    };
+    ex.set_item(
+        "load_2norm",
+        PyArray1::from_vec(py, col(&|e| e.norms.load_2norm)),
+    )?;
+    ex.set_item(
+        "load_infnorm",
+        PyArray1::from_vec(py, col(&|e| e.norms.load_infnorm)),
+    )?;
+    ex.set_item(
+        "motor_2norm",
+        PyArray1::from_vec(py, col(&|e| e.norms.motor_2norm)),
+    )?;
+    ex.set_item(
+        "motor_infnorm",
+        PyArray1::from_vec(py, col(&|e| e.norms.motor_infnorm)),
+    )?;
+    ex.set_item("theta_m", PyArray1::from_vec(py, col(&|e| e.theta_m)))?;
+    ex.set_item("r_hat_l", PyArray1::from_vec(py, col(&|e| e.r_hat_l)))?;
+    ex.set_item(
+        "estimator_rms",
+        PyArray1::from_vec(py, col(&|e| e.estimator_rms)),
+    )?;
+    ex.set_item(
+        "rejected",
+        PyArray1::from_vec(py, col(&|e| f64::from(e.rejected))),
+    )?;
+    ex.set_item(
+        "saturated",
+        PyArray1::from_vec(py, col(&|e| f64::from(e.saturated))),
+    )?;
+    let k: Vec<f64> = run.executions.iter().flat_map(|e| e.k_hat).collect();
+    ex.set_item(
+        "k_hat",
+        PyArray1::from_vec(py, k).reshape([run.executions.len(), 3])?,
+    )?;
+    out.set_item("executions", ex)?;
+    let states: Vec<&str> = run.executions.iter().map(|e| e.mode).collect();
+    out.set_item("supervisor_states", PyList::new(py, states)?)?;
+    out.set_item("non_finite_torque", run.non_finite_torque)?;
+    out.set_item("torque_limit_violations", run.torque_limit_violations)?;
+    Ok(out)
+}
+
+/// The seven-scheme comparison: `summary.json`'s content plus `table`, a flat
+/// dict per scheme (`pandas.DataFrame(result["table"]).T`). With `out`, also
+/// writes the logs and figures there. Releases the GIL while it runs.
+#[pyfunction]
+#[pyo3(signature = (testbed=None, executions=40, seed=1, out=None))]
+pub(crate) fn reproduce<'py>(
+    py: Python<'py>,
+    testbed: Option<&Testbed>,
+    executions: u32,
+    seed: u64,
+    out: Option<PathBuf>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let tb = testbed_or_default(testbed);
+    if executions == 0 {
+        return Err(HafcError::new_err("executions: must be at least 1"));
+    }
+    let opts = Options {
+        executions,
+        seed,
+        out,
+        progress: false,
+        signals: hafc_sim::signals::Signals::all(),
+    };
+    let rep = py.detach(|| sim_reproduce(&tb, &opts)).map_err(sim_err)?;
+    let mut summary = rep.summary();
+    let mut table = serde_json::Map::new();
+    for r in &rep.runs {
+        let n = r.final_norms();
+        let mut row = serde_json::Map::new();
+        let vals = [
+            ("load_2norm", n.load_2norm),
+            ("load_infnorm", n.load_infnorm),
+            ("motor_2norm", n.motor_2norm),
+            ("motor_infnorm", n.motor_infnorm),
+        ];
+        let imp = rep.improvement(r.scheme);
+        for (i, (k, v)) in vals.iter().enumerate() {
+            row.insert((*k).into(), serde_json::json!(v));
+            if r.scheme != Scheme::NoComp {
+                row.insert(
+                    format!("{k}_improvement_percent"),
+                    serde_json::json!(imp[i]),
+                );
+            }
+        }
+        table.insert(r.scheme.name().into(), serde_json::Value::Object(row));
+    }
+    summary["table"] = serde_json::Value::Object(table);
+    json(py, &summary)
+}
+
+/// `sweep_plan`'s result: spec TOML, keys, plants, tasks.
+type SweepPlan<'py> = (String, Vec<String>, Bound<'py, PyAny>, Vec<(usize, u64)>);
+
+/// Expands a sweep spec (a dict in the TOML form of `hafc_sim::sweep`):
+/// `(spec, keys, plants, tasks)`, with `spec` the self-contained TOML every
+/// task runs from, `plants` a float64 array (one row per plant, one column
+/// per key) and `tasks` the `(plant, seed)` pairs. Every plant's testbed is
+/// validated here, before anything runs.
+#[pyfunction]
+pub(crate) fn sweep_plan<'py>(
+    py: Python<'py>,
+    spec: &Bound<'py, PyAny>,
+) -> PyResult<SweepPlan<'py>> {
+    let v = json_of(spec, "")?;
+    let t = toml::Value::try_from(v).map_err(|e| PyTypeError::new_err(e.to_string()))?;
+    let spec = SweepSpec::from_toml_value(t, std::path::Path::new(".")).map_err(sim_err)?;
+    spec.validate_plants().map_err(sim_err)?;
+    let plants = spec.plants();
+    let k = spec.vary.len();
+    let flat: Vec<f64> = plants.iter().flatten().copied().collect();
+    let arr = PyArray1::from_vec(py, flat).reshape([plants.len(), k])?;
+    Ok((spec.to_toml(), spec.keys(), arr.into_any(), spec.tasks()))
+}
+
+/// Runs one task of a sweep (`spec` from `sweep_plan`): one row per scheme,
+/// as a dict of lists (the columns of `hafc.sweep`'s result). A plant that
+/// cannot run is recorded in the `error` column with NaN metrics. Releases
+/// the GIL while it runs.
+#[pyfunction]
+pub(crate) fn sweep_task<'py>(
+    py: Python<'py>,
+    spec: &str,
+    plant: usize,
+    seed: u64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let spec = SweepSpec::from_toml(spec, std::path::Path::new(".")).map_err(sim_err)?;
+    let rows: Vec<Row> = py
+        .detach(|| spec.run_task_recorded(plant, seed))
+        .map_err(sim_err)?;
+    let d = PyDict::new(py);
+    let col = |f: &dyn Fn(&Row) -> f64| -> Vec<f64> { rows.iter().map(f).collect() };
+    d.set_item("plant", rows.iter().map(|r| r.plant).collect::<Vec<_>>())?;
+    for (i, key) in spec.keys().iter().enumerate() {
+        d.set_item(key, col(&|r| r.values[i]))?;
+    }
+    d.set_item(
+        "scheme",
+        rows.iter().map(|r| r.scheme.clone()).collect::<Vec<_>>(),
+    )?;
+    d.set_item("seed", rows.iter().map(|r| r.seed).collect::<Vec<_>>())?;
+    for (i, n) in NORMS.iter().enumerate() {
+        d.set_item(*n, col(&|r| r.norms[i]))?;
+    }
+    for (i, n) in NORMS.iter().enumerate() {
+        d.set_item(
+            format!("{n}_improvement_percent"),
+            col(&|r| r.improvement[i]),
+        )?;
+    }
+    // the supervisor summary and the safety counts, in sweep.csv's order
+    let int = |f: fn(&Row) -> i64| rows.iter().map(f).collect::<Vec<_>>();
+    d.set_item("q1_executions", int(|r| i64::from(r.q1_executions)))?;
+    d.set_item("first_q1", int(|r| r.first_q1))?;
+    d.set_item("transitions", int(|r| i64::from(r.transitions)))?;
+    let states: Vec<&str> = rows.iter().map(|r| r.final_state.as_str()).collect();
+    d.set_item("final_state", states)?;
+    d.set_item("rejected", int(|r| r.rejected as i64))?;
+    d.set_item("saturated", int(|r| r.saturated as i64))?;
+    d.set_item("non_finite_torque", int(|r| r.non_finite_torque as i64))?;
+    d.set_item(
+        "torque_limit_violations",
+        int(|r| r.torque_limit_violations as i64),
+    )?;
+    d.set_item(
+        "error",
+        rows.iter().map(|r| r.error.clone()).collect::<Vec<_>>(),
+    )?;
+    Ok(d)
+}

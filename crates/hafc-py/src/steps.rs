@@ -1,0 +1,579 @@
+//! The step-level classes: one block of the method each (friction model,
+//! observers, controller, reference generator, supervisor, trajectory,
+//! estimator, whole compensator) and the testbed's plant, advanced one
+//! sample at a time.
+
+use crate::convert::real_vector;
+use crate::errors::{core_err, finite, positive, scheme_of, sim_err, HafcError};
+use crate::testbed::Testbed;
+use hafc_core::controller::{Controller as CoreController, ControllerConfig, ControllerState};
+use hafc_core::estimator::{Estimator, EstimatorInput, EstimatorState};
+use hafc_core::feedforward::FeedforwardState;
+use hafc_core::lugre::{LuGre as CoreLuGre, LuGreConfig};
+use hafc_core::observer::{FeedbackState, Observer, ObserverConfig};
+use hafc_core::reference::{LoadReference, Reference, ReferenceConfig, ReferenceState};
+use hafc_core::supervisor::{
+    Mode, Supervisor as CoreSupervisor, SupervisorConfig, SupervisorState,
+};
+use hafc_core::trajectory::{Limits, Profile};
+use hafc_core::{Compensator as CoreCompensator, CompensatorState, Input};
+use hafc_sim::plant::{PlantParams, PlantState};
+use hafc_sim::sensors::SensorModel;
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// The load reference `(th, th', th'', th''', th'''')`, each element finite.
+fn finite_reference(r: (f64, f64, f64, f64, f64)) -> PyResult<LoadReference<f64>> {
+    for (i, x) in [r.0, r.1, r.2, r.3, r.4].into_iter().enumerate() {
+        finite(&format!("reference[{i}]"), x)?;
+    }
+    Ok(reference_of(r))
+}
+
+fn reference_of(r: (f64, f64, f64, f64, f64)) -> LoadReference<f64> {
+    LoadReference {
+        theta: r.0,
+        velocity: r.1,
+        acceleration: r.2,
+        jerk: r.3,
+        snap: r.4,
+    }
+}
+
+/// The modified LuGre model (4)-(7).
+#[pyclass(module = "hafc._hafc")]
+pub(crate) struct FrictionModel {
+    inner: CoreLuGre<f64>,
+}
+
+#[pymethods]
+impl FrictionModel {
+    #[new]
+    #[pyo3(signature = (*, beta, fc, fs, vs))]
+    fn new(beta: f64, fc: f64, fs: f64, vs: f64) -> PyResult<Self> {
+        LuGreConfig { beta, fc, fs, vs }
+            .try_build()
+            .map(|inner| FrictionModel { inner })
+            .map_err(core_err)
+    }
+    /// `g(v)` of (5).
+    fn g(&self, v: f64) -> PyResult<f64> {
+        Ok(self.inner.g(finite("v", v)?))
+    }
+    /// `z'` of (4).
+    fn z_dot(&self, v: f64, z: f64) -> PyResult<f64> {
+        Ok(self.inner.z_dot(finite("v", v)?, finite("z", z)?))
+    }
+    /// The regressor `Phi` of (7).
+    fn regressor(&self, v: f64, z: f64) -> PyResult<(f64, f64, f64)> {
+        let p = self.inner.regressor(finite("v", v)?, finite("z", z)?);
+        Ok((p[0], p[1], p[2]))
+    }
+    /// `z` after `dt` seconds at speed `v` (the exact step).
+    fn step_z(&self, z: f64, v: f64, dt: f64) -> PyResult<f64> {
+        let (z, v, dt) = (finite("z", z)?, finite("v", v)?, positive("dt", dt)?);
+        Ok(self.inner.internal_step(v, dt).apply(z, 0.0))
+    }
+    /// Property 1's bound `Fs / beta`.
+    fn z_bound(&self) -> f64 {
+        self.inner.z_bound()
+    }
+}
+
+/// The adaptive observer, feedback (FB-A, (16)-(18)) or feedforward
+/// (FF-A, (27)) form.
+#[pyclass(module = "hafc._hafc")]
+pub(crate) struct AdaptiveObserver {
+    inner: Observer<f64>,
+    feedback: bool,
+    fb: FeedbackState<f64>,
+    ff: FeedforwardState<f64>,
+}
+
+#[pymethods]
+impl AdaptiveObserver {
+    #[new]
+    #[pyo3(signature = (*, form, beta, fc, fs, vs, gamma, gamma3, gamma4, k_s, sigma0, sigma1, sigma2, dt))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        form: &str,
+        beta: f64,
+        fc: f64,
+        fs: f64,
+        vs: f64,
+        gamma: (f64, f64, f64),
+        gamma3: f64,
+        gamma4: f64,
+        k_s: f64,
+        sigma0: f64,
+        sigma1: f64,
+        sigma2: f64,
+        dt: f64,
+    ) -> PyResult<Self> {
+        let feedback = match form {
+            "feedback" => true,
+            "feedforward" => false,
+            _ => {
+                return Err(HafcError::new_err(
+                    "form: must be \"feedback\" or \"feedforward\"",
+                ))
+            }
+        };
+        let lugre = LuGreConfig { beta, fc, fs, vs }
+            .try_build()
+            .map_err(core_err)?;
+        let inner = ObserverConfig {
+            gamma: [gamma.0, gamma.1, gamma.2],
+            gamma3,
+            gamma4,
+            k_s,
+            initial: hafc_core::lugre::Sigma {
+                sigma0,
+                sigma1,
+                sigma2,
+            },
+        }
+        .try_build(lugre, dt)
+        .map_err(core_err)?;
+        Ok(AdaptiveObserver {
+            fb: inner.feedback_state(),
+            ff: inner.feedforward_state(),
+            inner,
+            feedback,
+        })
+    }
+    /// One sample at speed `v` (measured for FB-A, desired for FF-A) and
+    /// sliding variable `p`: returns `Fhat`.
+    #[pyo3(signature = (v, p, adapt=true))]
+    fn step(&mut self, v: f64, p: f64, adapt: bool) -> PyResult<f64> {
+        let (v, p) = (finite("v", v)?, finite("p", p)?);
+        Ok(if self.feedback {
+            self.inner.step_feedback(&mut self.fb, v, p, adapt).f_hat
+        } else {
+            self.inner.step_feedforward(&mut self.ff, v, p, adapt).f_hat
+        })
+    }
+    /// `Khat`.
+    #[getter]
+    fn k_hat(&self) -> (f64, f64, f64) {
+        let k = if self.feedback {
+            self.fb.k_hat
+        } else {
+            self.ff.k_hat
+        };
+        (k[0], k[1], k[2])
+    }
+}
+
+/// The cascade controller (11) with torque limit.
+#[pyclass(module = "hafc._hafc")]
+pub(crate) struct Controller {
+    inner: CoreController<f64>,
+    state: ControllerState<f64>,
+}
+
+#[pymethods]
+impl Controller {
+    #[new]
+    #[pyo3(signature = (*, k_p, k_v, k_i, u_max, dt, j_m))]
+    fn new(k_p: f64, k_v: f64, k_i: f64, u_max: f64, dt: f64, j_m: f64) -> PyResult<Self> {
+        let inner = ControllerConfig {
+            k_p,
+            k_v,
+            k_i,
+            u_max,
+        }
+        .try_build(dt, j_m)
+        .map_err(core_err)?;
+        Ok(Controller {
+            inner,
+            state: ControllerState::default(),
+        })
+    }
+    /// One sample: returns `(u, u_fb, saturated)`.
+    fn step(&mut self, e: f64, e_dot: f64, u_ff: f64) -> PyResult<(f64, f64, bool)> {
+        let (e, e_dot, u_ff) = (
+            finite("e", e)?,
+            finite("e_dot", e_dot)?,
+            finite("u_ff", u_ff)?,
+        );
+        let o = self
+            .inner
+            .step(&mut self.state, e, e_dot, u_ff, self.inner.u_max());
+        Ok((o.u, o.u_fb, o.saturated))
+    }
+}
+
+/// Reference generator F1 (10) and torque feedforward F2 (9).
+#[pyclass(module = "hafc._hafc")]
+pub(crate) struct ReferenceGenerator {
+    inner: Reference<f64>,
+    state: ReferenceState<f64>,
+}
+
+#[pymethods]
+impl ReferenceGenerator {
+    #[new]
+    #[pyo3(signature = (*, n, k_j, j_m, j_l, filter_hz, dt))]
+    fn new(n: f64, k_j: f64, j_m: f64, j_l: f64, filter_hz: f64, dt: f64) -> PyResult<Self> {
+        let inner = ReferenceConfig {
+            n,
+            k_j,
+            j_m,
+            j_l,
+            filter_hz,
+        }
+        .try_build(dt)
+        .map_err(core_err)?;
+        Ok(ReferenceGenerator {
+            inner,
+            state: ReferenceState::default(),
+        })
+    }
+    /// `(th_md, th_md', th_md'')` from the load reference
+    /// `(th_ld, th_ld', th_ld'', th_ld''', th_ld'''')`; `f_hat_l` takes
+    /// effect from the next sample.
+    #[pyo3(signature = (reference, f_hat_l=0.0))]
+    fn step(
+        &mut self,
+        reference: (f64, f64, f64, f64, f64),
+        f_hat_l: f64,
+    ) -> PyResult<(f64, f64, f64)> {
+        let r = finite_reference(reference)?;
+        let f_hat_l = finite("f_hat_l", f_hat_l)?;
+        let m = self.inner.step(&mut self.state, &r);
+        self.inner.hold_load_friction(&mut self.state, f_hat_l, 1.0);
+        Ok((m.theta, m.velocity, m.acceleration))
+    }
+    /// F2 (9).
+    fn torque_feedforward(&self, motor_accel: f64, load_accel: f64, f_hat: f64) -> PyResult<f64> {
+        Ok(self.inner.torque_feedforward(
+            finite("motor_accel", motor_accel)?,
+            finite("load_accel", load_accel)?,
+            finite("f_hat", f_hat)?,
+        ))
+    }
+}
+
+/// The hybrid supervisor (section 8).
+#[pyclass(module = "hafc._hafc")]
+pub(crate) struct Supervisor {
+    inner: CoreSupervisor<f64>,
+    state: SupervisorState<f64>,
+}
+
+#[pymethods]
+impl Supervisor {
+    #[new]
+    #[pyo3(signature = (*, rule="settling", enter=0.05, leave=0.25, delta=0.03))]
+    fn new(rule: &str, enter: f64, leave: f64, delta: f64) -> PyResult<Self> {
+        let config = match rule {
+            "settling" => SupervisorConfig::Settling { enter, leave },
+            "literal" => SupervisorConfig::Literal { delta },
+            other => {
+                return Err(HafcError::new_err(format!(
+                    "rule: expected \"settling\" or \"literal\", got {other:?}"
+                )))
+            }
+        };
+        let inner = config.try_build().map_err(core_err)?;
+        Ok(Supervisor {
+            inner,
+            state: SupervisorState::default(),
+        })
+    }
+    /// Adds one motor-error sample to (30).
+    fn accumulate(&mut self, e_m: f64) -> PyResult<()> {
+        self.inner.accumulate(&mut self.state, finite("e_m", e_m)?);
+        Ok(())
+    }
+    /// Ends an execution: `(Theta_m, mode_before, mode_after)`.
+    fn end_execution(&mut self) -> (f64, &'static str, &'static str) {
+        let t = self.inner.end_execution(&mut self.state);
+        (t.theta, mode_name(t.from), mode_name(t.to))
+    }
+}
+
+fn mode_name(m: Mode) -> &'static str {
+    match m {
+        Mode::Q0 => "q0",
+        Mode::Q1 => "q1",
+    }
+}
+
+/// A snap-limited rest-to-rest move, or the testbed's repeated task.
+#[pyclass(module = "hafc._hafc")]
+pub(crate) struct Trajectory {
+    task: Option<hafc_core::trajectory::Task<f64>>,
+    profile: Option<Profile<f64>>,
+}
+
+#[pymethods]
+impl Trajectory {
+    /// A move from `start` to `target` under the limits.
+    #[new]
+    #[pyo3(signature = (start, target, *, velocity, acceleration, jerk, snap))]
+    fn new(
+        start: f64,
+        target: f64,
+        velocity: f64,
+        acceleration: f64,
+        jerk: f64,
+        snap: f64,
+    ) -> PyResult<Self> {
+        let lim = Limits {
+            velocity,
+            acceleration,
+            jerk,
+            snap,
+        };
+        let p = Profile::try_new(start, target, &lim).map_err(core_err)?;
+        Ok(Trajectory {
+            task: None,
+            profile: Some(p),
+        })
+    }
+    /// The testbed's repeated task (forward, dwell, back, dwell).
+    #[staticmethod]
+    fn task(testbed: &Testbed) -> PyResult<Self> {
+        Ok(Trajectory {
+            task: Some(testbed.inner.task().map_err(sim_err)?),
+            profile: None,
+        })
+    }
+    /// Duration of the move, or the task's period, s.
+    fn duration(&self) -> f64 {
+        match (&self.task, &self.profile) {
+            (Some(t), _) => t.period(),
+            (_, Some(p)) => p.duration(),
+            _ => 0.0,
+        }
+    }
+    /// `(th, th', th'', th''', th'''')` at time `t`.
+    fn sample(&self, t: f64) -> PyResult<(f64, f64, f64, f64, f64)> {
+        Ok(self.at(finite("t", t)?))
+    }
+    /// The samples at the times `t` (any 1-D array-like of real numbers)
+    /// as an array of shape `(len(t), 5)`.
+    fn sample_many<'py>(
+        &self,
+        py: Python<'py>,
+        t: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let t = real_vector(py, "t", t)?;
+        let mut out = Vec::with_capacity(t.len() * 5);
+        for &x in &t {
+            let s = self.at(x);
+            out.extend_from_slice(&[s.0, s.1, s.2, s.3, s.4]);
+        }
+        Ok(PyArray1::from_vec(py, out)
+            .reshape([t.len(), 5])?
+            .into_any())
+    }
+}
+
+impl Trajectory {
+    fn at(&self, t: f64) -> (f64, f64, f64, f64, f64) {
+        let r = match (&self.task, &self.profile) {
+            (Some(task), _) => task.sample(t),
+            (_, Some(p)) => p.sample(t),
+            _ => LoadReference::default(),
+        };
+        (r.theta, r.velocity, r.acceleration, r.jerk, r.snap)
+    }
+}
+
+/// The load-side estimator configured for the testbed's sensors.
+#[pyclass(module = "hafc._hafc")]
+pub(crate) struct LoadEstimator {
+    inner: Estimator<f64>,
+    state: EstimatorState<f64>,
+}
+
+#[pymethods]
+impl LoadEstimator {
+    #[new]
+    fn new(testbed: &Testbed) -> PyResult<Self> {
+        let inner = testbed
+            .inner
+            .estimator_config()
+            .map_err(sim_err)?
+            .try_build(testbed.inner.timing.dt)
+            .map_err(core_err)?;
+        Ok(LoadEstimator {
+            state: inner.state(0.0),
+            inner,
+        })
+    }
+    /// One sample; returns a dict of the estimates and their variances.
+    #[pyo3(signature = (theta_m, gyro, angular_acceleration, friction_direction, gravity_angle=None))]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        theta_m: f64,
+        gyro: f64,
+        angular_acceleration: f64,
+        friction_direction: f64,
+        gravity_angle: Option<f64>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let o = self.inner.step(
+            &mut self.state,
+            &EstimatorInput {
+                theta_m,
+                gyro,
+                angular_acceleration,
+                friction_direction,
+                gravity_angle,
+            },
+        );
+        let d = PyDict::new(py);
+        d.set_item("theta_l", o.theta_l)?;
+        d.set_item("omega_l", o.omega_l)?;
+        d.set_item("gyro_bias", o.gyro_bias)?;
+        d.set_item("offset", o.offset)?;
+        d.set_item("var_theta_l", o.var_theta_l)?;
+        d.set_item("var_omega_l", o.var_omega_l)?;
+        d.set_item("var_offset", o.var_offset)?;
+        d.set_item("skipped", o.skipped.to_vec())?;
+        Ok(d)
+    }
+}
+
+/// The whole compensator for one scheme, configured from a testbed.
+#[pyclass(module = "hafc._hafc")]
+pub(crate) struct Compensator {
+    inner: CoreCompensator<f64>,
+    state: CompensatorState<f64>,
+}
+
+#[pymethods]
+impl Compensator {
+    #[new]
+    #[pyo3(signature = (testbed, scheme="Hybrid"))]
+    fn new(testbed: &Testbed, scheme: &str) -> PyResult<Self> {
+        let inner = testbed
+            .inner
+            .compensator(scheme_of(scheme)?)
+            .map_err(sim_err)?
+            .try_build()
+            .map_err(core_err)?;
+        Ok(Compensator {
+            state: inner.state(),
+            inner,
+        })
+    }
+    /// One sample; returns a dict of every term.
+    #[pyo3(signature = (theta_m, reference, *, omega_m=None, load_acceleration=None, theta_l_hat=None, load_velocity_ahead=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        theta_m: f64,
+        reference: (f64, f64, f64, f64, f64),
+        omega_m: Option<f64>,
+        load_acceleration: Option<f64>,
+        theta_l_hat: Option<f64>,
+        load_velocity_ahead: Option<f64>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let o = self.inner.step(
+            &mut self.state,
+            &Input {
+                theta_m,
+                omega_m,
+                reference: reference_of(reference),
+                load_acceleration,
+                theta_l_hat,
+                load_velocity_ahead,
+            },
+        );
+        let d = PyDict::new(py);
+        for (k, v) in [
+            ("u", o.u),
+            ("u_ff", o.u_ff),
+            ("u_fb", o.u_fb),
+            ("f_hat", o.f_hat),
+            ("f_hat_l", o.f_hat_l),
+            ("r_hat_l", o.r_hat_l),
+            ("p", o.p),
+            ("e", o.e),
+            ("e_dot", o.e_dot),
+            ("omega_m", o.omega_m),
+        ] {
+            d.set_item(k, v)?;
+        }
+        d.set_item("k_hat", (o.k_hat[0], o.k_hat[1], o.k_hat[2]))?;
+        d.set_item("z_hat", (o.z_hat[0], o.z_hat[1], o.z_hat[2]))?;
+        let m = o.motor_reference;
+        d.set_item("th_md", (m.theta, m.velocity, m.acceleration))?;
+        d.set_item("mode", mode_name(o.mode))?;
+        d.set_item("saturated", o.flags.saturated)?;
+        d.set_item("rejected", o.flags.rejected)?;
+        Ok(d)
+    }
+    /// Ends an execution: `(Theta_m, mode_before, mode_after)`.
+    fn end_execution(&mut self) -> (f64, &'static str, &'static str) {
+        let t = self.inner.end_execution(&mut self.state);
+        (t.theta, mode_name(t.from), mode_name(t.to))
+    }
+}
+
+/// The testbed's two-mass plant with its seeded sensors.
+#[pyclass(module = "hafc._hafc")]
+pub(crate) struct Plant {
+    params: PlantParams,
+    state: PlantState,
+    sensors: SensorModel,
+    pair: hafc_core::estimator::AccelerometerPair<f64>,
+    dt: f64,
+    integration: hafc_sim::plant::Integration,
+    u_applied: f64,
+}
+
+#[pymethods]
+impl Plant {
+    #[new]
+    #[pyo3(signature = (testbed, seed=1))]
+    fn new(testbed: &Testbed, seed: u64) -> PyResult<Self> {
+        let tb = &testbed.inner;
+        Ok(Plant {
+            params: tb.plant(),
+            state: PlantState::default(),
+            sensors: SensorModel::new(tb, seed),
+            pair: hafc_core::estimator::AccelerometerPair::try_new(tb.sensors.accel_radius)
+                .map_err(core_err)?,
+            dt: tb.timing.dt,
+            integration: tb.timing.integration(),
+            u_applied: 0.0,
+        })
+    }
+    /// Reads the sensors at the current state: a dict with the encoders,
+    /// the gyro, and the accelerometer pair decoded (`angular_acceleration`,
+    /// `gravity_angle`).
+    fn read<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let f = self.params.forces(&self.state, self.u_applied);
+        let r = self.sensors.read(&self.state, &f);
+        let m = self.pair.decode(r.accel_plus, r.accel_minus);
+        let d = PyDict::new(py);
+        d.set_item("encoder_m", r.theta_m)?;
+        d.set_item("encoder_l", r.theta_l)?;
+        d.set_item("gyro", r.gyro)?;
+        d.set_item("angular_acceleration", m.angular_acceleration)?;
+        d.set_item("gravity_angle", m.gravity_angle)?;
+        Ok(d)
+    }
+    /// Advances one control period with torque `u` held.
+    fn advance(&mut self, u: f64) -> PyResult<()> {
+        let u = finite("u", u)?;
+        self.u_applied = u;
+        self.params
+            .advance(&mut self.state, u, self.dt, self.integration);
+        Ok(())
+    }
+    /// The true state: `(theta_m, omega_m, theta_l, omega_l)`.
+    #[getter]
+    fn state(&self) -> (f64, f64, f64, f64) {
+        let s = &self.state;
+        (s.theta_m, s.omega_m, s.theta_l, s.omega_l)
+    }
+}

@@ -1,0 +1,149 @@
+//! `hafc.Testbed`: the virtual testbed's configuration, as TOML, dicts and
+//! dotted keys.
+
+use crate::convert::json_of;
+use crate::errors::sim_err;
+use hafc_sim::Testbed as SimTestbed;
+use pyo3::exceptions::{PyKeyError, PyTypeError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::path::PathBuf;
+
+pub(crate) fn json<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+    py.import("json")?.call_method1("loads", (v.to_string(),))
+}
+
+/// The virtual testbed's complete configuration.
+#[pyclass(name = "Testbed", module = "hafc._hafc")]
+#[derive(Clone)]
+pub(crate) struct Testbed {
+    pub(crate) inner: SimTestbed,
+}
+
+#[pymethods]
+impl Testbed {
+    /// The default testbed (the paper's setup).
+    #[new]
+    fn new() -> Self {
+        Testbed {
+            inner: SimTestbed::default(),
+        }
+    }
+
+    /// Parses TOML over the default.
+    #[staticmethod]
+    fn from_toml(text: &str) -> PyResult<Self> {
+        SimTestbed::from_toml(text)
+            .map(|inner| Testbed { inner })
+            .map_err(sim_err)
+    }
+
+    /// Reads a TOML file over the default.
+    #[staticmethod]
+    fn from_file(path: PathBuf) -> PyResult<Self> {
+        SimTestbed::from_file(&path)
+            .map(|inner| Testbed { inner })
+            .map_err(sim_err)
+    }
+
+    /// A nested dict (any subset of the sections) over the default.
+    #[staticmethod]
+    fn from_dict(d: &Bound<'_, PyAny>) -> PyResult<Self> {
+        Self::new().updated(d)
+    }
+
+    /// The complete testbed as TOML.
+    fn to_toml(&self) -> String {
+        self.inner.to_toml()
+    }
+
+    /// The complete testbed as a nested dict.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json(
+            py,
+            &serde_json::to_value(&self.inner).expect("serialisable"),
+        )
+    }
+
+    /// A copy with the keys of the nested dict `d` replaced, validated.
+    pub(crate) fn updated(&self, d: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let v = json_of(d, "")?;
+        let t: toml::Value =
+            toml::Value::try_from(v).map_err(|e| PyTypeError::new_err(e.to_string()))?;
+        self.inner
+            .overridden(t)
+            .map(|inner| Testbed { inner })
+            .map_err(sim_err)
+    }
+
+    /// The value at a dotted key such as `"drive.k_j"`.
+    fn get<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
+        let mut v = serde_json::to_value(&self.inner).expect("serialisable");
+        for part in key.split('.') {
+            v = v
+                .get(part)
+                .cloned()
+                .ok_or_else(|| PyKeyError::new_err(format!("unknown key `{key}`")))?;
+        }
+        json(py, &v)
+    }
+
+    /// Sets the value at a dotted key; the testbed is validated and left
+    /// unchanged if the value is invalid.
+    fn set(&mut self, py: Python<'_>, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
+        let d = PyDict::new(py);
+        let mut cur = d.clone();
+        let parts: Vec<&str> = key.split('.').collect();
+        for (i, p) in parts.iter().enumerate() {
+            if i + 1 == parts.len() {
+                cur.set_item(*p, value)?;
+            } else {
+                let next = PyDict::new(py);
+                cur.set_item(*p, &next)?;
+                cur = next;
+            }
+        }
+        *self = self.updated(d.as_any())?;
+        Ok(())
+    }
+
+    /// Anti-resonance and resonance, Hz.
+    fn resonances(&self) -> (f64, f64) {
+        self.inner.resonances()
+    }
+
+    /// The plant's exact lumped static map (the truth an identification is
+    /// compared with).
+    fn lumped_static_map<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json(
+            py,
+            &serde_json::to_value(self.inner.lumped_static_map()).expect("serialisable"),
+        )
+    }
+
+    /// The static map identified on this testbed, which the observers start
+    /// from (at half of it); runs the identification once per testbed.
+    fn identified<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let tb = &self.inner;
+        let m = py
+            .detach(|| hafc_sim::identify::identified_map(tb))
+            .map_err(sim_err)?;
+        json(py, &serde_json::to_value(m).expect("serialisable"))
+    }
+
+    fn __eq__(&self, other: &Testbed) -> bool {
+        self.inner == other.inner
+    }
+
+    fn __repr__(&self) -> String {
+        let (fa, fr) = self.inner.resonances();
+        format!(
+            "Testbed(N={}, anti-resonance {fa:.1} Hz, resonance {fr:.1} Hz)",
+            self.inner.drive.n
+        )
+    }
+}
+
+pub(crate) fn testbed_or_default(t: Option<&Testbed>) -> SimTestbed {
+    t.map_or_else(SimTestbed::default, |t| t.inner.clone())
+}

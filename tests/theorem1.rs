@@ -45,7 +45,7 @@ impl Oracle {
         .try_build()
         .unwrap();
         let st = m.internal_step(v, DT);
-        let phi = Vector3::new(v, self.z0, -v.abs() * self.z1 / st.g);
+        let phi = st.regressor(v, self.z0, self.z1);
         let f = self.k.dot(&phi);
         for i in 0..3 {
             self.k[i] -= self.signs.s16 * DT * self.gamma[i] * phi[i] * p;

@@ -6,7 +6,7 @@
 use hafc_core::controller::ControllerConfig;
 use hafc_core::dob::DobConfig;
 use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};
-use hafc_core::lugre::{LuGreConfig, Sigma};
+use hafc_core::lugre::{LuGre, LuGreConfig, Sigma};
 use hafc_core::observer::ObserverConfig;
 use hafc_core::reference::{LoadReference, ReferenceConfig};
 use hafc_core::supervisor::SupervisorConfig;
@@ -48,19 +48,25 @@ impl RigidPlant {
         }
     }
 
-    fn g(v: f64) -> f64 {
-        FC + (FS - FC) * (-(v / VS) * (v / VS)).exp()
+    /// The true friction model (hafc-core's (4)-(6), `beta = sigma0`).
+    fn model() -> LuGre<f64> {
+        LuGreConfig {
+            beta: BETA,
+            fc: FC,
+            fs: FS,
+            vs: VS,
+        }
+        .try_build()
+        .expect("valid constants")
     }
 
     pub fn friction(v: f64, z: f64) -> f64 {
-        let zd = v - BETA * v.abs() * z / Self::g(v);
-        TRUE.sigma0 * z + TRUE.sigma1 * zd + TRUE.sigma2 * v
+        Self::model().friction(&TRUE, v, z)
     }
 
     fn deriv(s: [f64; 3], u: f64) -> [f64; 3] {
         let (v, z) = (s[1], s[2]);
-        let zd = v - BETA * v.abs() * z / Self::g(v);
-        let f = TRUE.sigma0 * z + TRUE.sigma1 * zd + TRUE.sigma2 * v;
+        let (f, zd) = Self::model().friction_and_rate(&TRUE, v, z);
         [v, (u - f) / (JM + JL / (N * N)), zd]
     }
 

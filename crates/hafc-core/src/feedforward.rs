@@ -97,7 +97,7 @@ impl<T: Real> Observer<T> {
     #[inline]
     fn regressor_d(&self, z_d: T, v_d: T) -> (Vector3<T>, InternalStep<T>) {
         let step = self.lugre().internal_step(v_d, self.dt());
-        let phi = Vector3::new(v_d, z_d, -v_d.abs() * z_d / step.g);
+        let phi = step.regressor(v_d, z_d, z_d);
         (phi, step)
     }
 }

@@ -148,6 +148,37 @@ impl<T: Real> InternalStep<T> {
     pub fn apply(&self, z: T, w: T) -> T {
         self.decay * z + self.gain * self.z_ss + self.hold * w
     }
+
+    /// The regressor (7) at the step's speed `v`, with the `g(v)` the step
+    /// has already evaluated: `[v, z, -|v| z_third / g]`. The observers pass
+    /// their internal state as `z` and `z_third` (FB-A's (16) passes
+    /// `zhat0` and `zhat1`, FF-A's (27) `zhat_d` twice).
+    #[inline]
+    pub fn regressor(&self, v: T, z: T, z_third: T) -> Vector3<T> {
+        regressor(v, z, z_third, self.g)
+    }
+}
+
+/// `g(v) = Fc + (Fs - Fc) exp(-(v/vs)^2)` of (5) from `Fc`, `Fs - Fc` and
+/// `1/vs^2`, N m, unvalidated (for parameters that move freely, as in a
+/// fit); [`LuGre::g`] evaluates (5) through it.
+#[inline]
+pub fn stribeck<T: Real>(fc: T, dfs: T, inv_vs2: T, v: T) -> T {
+    fc + dfs * (-(v * v) * inv_vs2).exp()
+}
+
+/// The static map (31), `g sgn(v) + sigma2 v`, N m, from `g = g(v)`.
+/// `sgn(0) = 0`: no torque at rest.
+#[inline]
+pub fn static_map<T: Real>(g: T, sigma2: T, v: T) -> T {
+    g * v.sgn() + sigma2 * v
+}
+
+/// The regressor `Phi = [v, z, -|v| z_third / g]` of (7) from `g = g(v)`
+/// (`z_third = z` in (7) itself; see [`InternalStep::regressor`]).
+#[inline]
+pub fn regressor<T: Real>(v: T, z: T, z_third: T, g: T) -> Vector3<T> {
+    Vector3::new(v, z, -v.abs() * z_third / g)
 }
 
 impl<T: Real> LuGre<T> {
@@ -162,7 +193,7 @@ impl<T: Real> LuGre<T> {
     /// ```
     #[inline]
     pub fn g(&self, v: T) -> T {
-        self.fc + self.dfs * (-(v * v) * self.inv_vs2).exp()
+        stribeck(self.fc, self.dfs, self.inv_vs2, v)
     }
 
     /// The gross-sliding steady state (`z' = 0`) of (4)-(6): the static map
@@ -179,7 +210,7 @@ impl<T: Real> LuGre<T> {
     /// ```
     #[inline]
     pub fn static_map(&self, v: T, sigma2: T) -> T {
-        self.g(v) * v.sgn() + sigma2 * v
+        static_map(self.g(v), sigma2, v)
     }
 
     /// `z' = v - beta |v| z / g(v)`, (4), rad/s.
@@ -191,13 +222,20 @@ impl<T: Real> LuGre<T> {
     /// The regressor `Phi = [v, z, -|v| z / g(v)]`, (7).
     #[inline]
     pub fn regressor(&self, v: T, z: T) -> Vector3<T> {
-        Vector3::new(v, z, -v.abs() * z / self.g(v))
+        regressor(v, z, z, self.g(v))
     }
 
     /// Friction `F = sigma0 z + sigma1 z' + sigma2 v`, (6), N m.
     #[inline]
     pub fn friction(&self, s: &Sigma<T>, v: T, z: T) -> T {
-        s.sigma0 * z + s.sigma1 * self.z_dot(v, z) + s.sigma2 * v
+        self.friction_and_rate(s, v, z).0
+    }
+
+    /// `(F, z')`: the friction (6) and the internal-state rate (4) it uses.
+    #[inline]
+    pub fn friction_and_rate(&self, s: &Sigma<T>, v: T, z: T) -> (T, T) {
+        let z_dot = self.z_dot(v, z);
+        (s.sigma0 * z + s.sigma1 * z_dot + s.sigma2 * v, z_dot)
     }
 
     /// The steady state of (4) at a constant speed `v`:
@@ -409,6 +447,9 @@ mod tests {
             let f6 = m.friction(&s, v, z);
             let f7 = s.to_k(m.beta()).dot(&m.regressor(v, z));
             prop_assert!((f6 - f7).abs() <= 1e-9 * (1.0 + f6.abs()));
+            // the observers' form: the regressor of the exact step, with its g
+            let phi = m.internal_step(v, 1e-3).regressor(v, z, z);
+            prop_assert_eq!(phi, m.regressor(v, z));
             let m32 = model::<f32>();
             let s32 = Sigma { sigma0: s0 as f32, sigma1: s1 as f32, sigma2: s2 as f32 };
             let (v32, z32) = (v as f32, z as f32);

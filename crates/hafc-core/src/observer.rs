@@ -210,7 +210,7 @@ impl<T: Real> Observer<T> {
     #[inline]
     pub fn step_feedback(&self, st: &mut FeedbackState<T>, v: T, p: T, adapt: bool) -> Estimate<T> {
         let step = self.lugre.internal_step(v, self.dt);
-        let phi = Vector3::new(v, st.z0, -v.abs() * st.z1 / step.g);
+        let phi = step.regressor(v, st.z0, st.z1);
         let f_hat = st.k_hat.dot(&phi);
         if adapt {
             self.adapt(&mut st.k_hat, &phi, p);

@@ -65,9 +65,11 @@ impl StaticFit {
     }
 }
 
+/// (31) (hafc-core's) at the parameters `p = [Fc, Fs, vs, sigma2]` the fit
+/// moves; `g` in the form the fit's Jacobian below differentiates.
 fn map(p: &Vector4<f64>, v: f64) -> f64 {
     let e = (-(v / p[2]) * (v / p[2])).exp();
-    (p[0] + (p[1] - p[0]) * e) * v.signum() + p[3] * v
+    hafc_core::lugre::static_map(p[0] + (p[1] - p[0]) * e, p[3], v)
 }
 
 struct Problem<'a> {

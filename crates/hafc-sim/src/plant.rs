@@ -95,15 +95,16 @@ impl LuGre {
     }
 
     /// Steady-state friction at the constant speed `v`, the element's static
-    /// map: `g(v) sgn(v) + sigma2 v` (`sigma2 v` without bristles).
+    /// map (31) (hafc-core's): `g(v) sgn(v) + sigma2 v` (`sigma2 v` without
+    /// bristles).
     #[inline]
     pub fn steady(&self, v: f64, asym: f64) -> f64 {
-        let coulomb = if self.has_bristles() && v != 0.0 {
-            self.g(v, asym) * v.signum()
+        let g = if self.has_bristles() {
+            self.g(v, asym)
         } else {
             0.0
         };
-        coulomb + self.sigma2 * v
+        hafc_core::lugre::static_map(g, self.sigma2, v)
     }
 
     /// Exact solution of `z' = v - sigma0 |v| / g z` over `h` with `v` held.

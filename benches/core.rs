@@ -53,7 +53,7 @@ fn bench_type<T: Real>(c: &mut Criterion, ty: &str) {
             black_box(obs.step_feedforward(&mut st, black_box(speed(i)), T::of(1e-3), true))
         })
     });
-    let ctrl = cfg.controller.try_build(cfg.dt, cfg.reference.j_m).unwrap();
+    let ctrl = cfg.controller.try_build(cfg.dt, cfg.joint.j_m).unwrap();
     g.bench_function("controller/step", |b| {
         let mut st = ControllerState::default();
         b.iter(|| {
@@ -67,7 +67,8 @@ fn bench_type<T: Real>(c: &mut Criterion, ty: &str) {
             ))
         })
     });
-    let f1 = cfg.reference.try_build(cfg.dt).unwrap();
+    let joint = cfg.joint.try_build().unwrap();
+    let f1 = cfg.reference.try_build(cfg.dt, &joint).unwrap();
     g.bench_function("reference/step", |b| {
         let mut st = ReferenceState::default();
         b.iter(|| {
@@ -80,7 +81,7 @@ fn bench_type<T: Real>(c: &mut Criterion, ty: &str) {
             black_box(f1.step(&mut st, &r))
         })
     });
-    let lc = cfg.load.try_build(cfg.dt, cfg.reference.n).unwrap();
+    let lc = cfg.load.try_build(cfg.dt, cfg.joint.n).unwrap();
     g.bench_function("load_compensation/step", |b| {
         let mut st = lc.state();
         b.iter(|| {
@@ -129,7 +130,7 @@ fn bench_type<T: Real>(c: &mut Criterion, ty: &str) {
             gain,
             ..axis_cfg.estimator
         }
-        .try_build(cfg.dt)
+        .try_build(cfg.dt, &joint)
         .unwrap();
         g.bench_function(name, |b| {
             let mut st = est.state(T::zero());

@@ -9,6 +9,7 @@ pub mod firmware {
     use hafc_core::controller::ControllerConfig;
     use hafc_core::dob::DobConfig;
     use hafc_core::estimator::{EstimatorConfig, Gain};
+    use hafc_core::joint::JointConfig;
     use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};
     use hafc_core::lugre::{LuGreConfig, Sigma};
     use hafc_core::observer::ObserverConfig;

@@ -182,7 +182,7 @@ fn f32_on_the_target_follows_the_f64_host() {
             .fold(0.0, f64::max);
         let c = &c64.compensator;
         let snap = c64.task.limits.snap;
-        let jump = c.reference.j_m * c.reference.n * c.reference.j_l * snap / c.reference.k_j;
+        let jump = c.joint.j_m * c.joint.n * c.joint.j_l * snap / c.joint.k_j;
         let (mut du, mut dth, mut df, mut u_peak, mut ss) =
             (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
         let (mut ties, mut du_tie) = (0, 0.0f64);

@@ -5,6 +5,7 @@
 
 use hafc_core::controller::ControllerConfig;
 use hafc_core::dob::DobConfig;
+use hafc_core::joint::JointConfig;
 use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};
 use hafc_core::lugre::{LuGre, LuGreConfig, Sigma};
 use hafc_core::observer::ObserverConfig;
@@ -115,11 +116,14 @@ pub fn config<T: Real>(scheme: Scheme, dt: f64) -> CompensatorConfig<T> {
     CompensatorConfig {
         dt: T::of(dt),
         scheme,
-        reference: ReferenceConfig {
+        joint: JointConfig {
             n: T::of(N),
             k_j: T::of(1e9),
+            d_j: T::zero(),
             j_m: T::of(JM),
             j_l: T::of(JL),
+        },
+        reference: ReferenceConfig {
             filter_hz: T::of(5.0),
         },
         controller: ControllerConfig {

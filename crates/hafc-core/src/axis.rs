@@ -133,7 +133,7 @@ impl<T: Real> AxisConfig<T> {
         }
         Ok(Axis {
             compensator,
-            estimator: self.estimator.try_build(dt)?,
+            estimator: self.estimator.try_build(dt, compensator.joint())?,
             pair: AccelerometerPair::try_new(self.accel_radius)?,
             task,
             sliding_speed: check::non_negative(self.sliding_speed, "axis.sliding_speed")?,
@@ -265,9 +265,6 @@ mod tests {
         AxisConfig {
             compensator: compensator(Scheme::Hybrid),
             estimator: EstimatorConfig {
-                n: T::of(80.0),
-                k_j: T::of(6000.0),
-                j_l: T::of(1.27),
                 gyro_noise: T::of(8.7e-4),
                 gyro_bias_walk: T::of(1e-4),
                 accel_noise: T::of(8.7e-4),

@@ -38,6 +38,7 @@ use crate::controller::{Controller, ControllerConfig, ControllerState};
 use crate::dob::{Dob, DobConfig, DobState};
 use crate::error::{check, Error};
 use crate::feedforward::{Coulomb, FeedforwardState, StaticMap};
+use crate::joint::{Joint, JointConfig};
 use crate::load_compensation::{
     LoadCompensation, LoadCompensationConfig, LoadCompensationState, LoadForm, LoadInput,
 };
@@ -115,7 +116,10 @@ pub struct CompensatorConfig<T> {
     pub dt: T,
     /// Compensation scheme.
     pub scheme: Scheme,
-    /// Drive-train nominal values for F1/F2.
+    /// The joint's nominal parameters (F1/F2, the controller's and DOB's
+    /// motor inertia, and, in an [`crate::AxisConfig`], the load estimator).
+    pub joint: JointConfig<T>,
+    /// F1's load-friction filter.
     pub reference: ReferenceConfig<T>,
     /// Gains of (11) and the torque limit.
     pub controller: ControllerConfig<T>,
@@ -145,7 +149,7 @@ impl<T: Real> CompensatorConfig<T> {
         self.controller = ControllerConfig::from_h_ks(
             h,
             self.observer.k_s,
-            self.reference.j_m,
+            self.joint.j_m,
             T::zero(),
             self.controller.u_max,
         );
@@ -157,10 +161,11 @@ impl<T: Real> CompensatorConfig<T> {
     pub fn try_build(&self) -> Result<Compensator<T>, Error> {
         let dt = check::positive(self.dt, "dt")?;
         let lugre = self.lugre.try_build()?;
-        let reference = self.reference.try_build(dt)?;
-        let controller = self.controller.try_build(dt, self.reference.j_m)?;
+        let joint = self.joint.try_build()?;
+        let reference = self.reference.try_build(dt, &joint)?;
+        let controller = self.controller.try_build(dt, joint.j_m())?;
         let dob = match self.scheme {
-            Scheme::Dob => Some(self.dob.try_build(dt, self.reference.j_m, &controller)?),
+            Scheme::Dob => Some(self.dob.try_build(dt, joint.j_m(), &controller)?),
             _ => None,
         };
         Ok(Compensator {
@@ -172,7 +177,7 @@ impl<T: Real> CompensatorConfig<T> {
             coulomb: Coulomb::try_new(self.coulomb_fc)?,
             static_map: StaticMap::try_new(self.static_sigma2)?,
             dob,
-            load: self.load.try_build(dt, self.reference.n)?,
+            load: self.load.try_build(dt, joint.n())?,
             supervisor: self.supervisor.try_build()?,
             load_acceleration: self.load_acceleration,
         })
@@ -380,6 +385,11 @@ impl<T: Real> Compensator<T> {
         &self.reference
     }
 
+    /// The joint F1/F2 use, which an axis's load estimator shares.
+    pub fn joint(&self) -> &Joint<T> {
+        self.reference.joint()
+    }
+
     /// The feedback law (11) in use.
     pub fn controller(&self) -> &Controller<T> {
         &self.controller
@@ -511,7 +521,7 @@ impl<T: Real> Compensator<T> {
             }
         };
         let f_ahead = if self.anticipates() {
-            let v = self.reference.n() * v_ahead.unwrap_or(r.velocity);
+            let v = self.reference.joint().n() * v_ahead.unwrap_or(r.velocity);
             self.observer
                 .nominal_friction(&st.feedforward.k_hat, &mut next.load.z_ahead, v)
         } else {
@@ -659,11 +669,14 @@ pub(crate) mod tests {
         CompensatorConfig {
             dt: T::of(1e-3),
             scheme,
-            reference: ReferenceConfig {
+            joint: JointConfig {
                 n: T::of(80.0),
                 k_j: T::of(6000.0),
+                d_j: T::of(8.0),
                 j_m: T::of(1e-4),
                 j_l: T::of(1.27),
+            },
+            reference: ReferenceConfig {
                 filter_hz: T::of(5.0),
             },
             controller: ControllerConfig {
@@ -930,8 +943,8 @@ pub(crate) mod tests {
             let mut c = config::<f64>(Scheme::Hybrid);
             match field {
                 0 => c.dt = bad,
-                1 => c.reference.n = bad,
-                2 => c.reference.k_j = bad,
+                1 => c.joint.n = bad,
+                2 => c.joint.k_j = bad,
                 3 => c.lugre.beta = bad,
                 4 => c.lugre.vs = bad,
                 5 => c.observer.k_s = bad,

@@ -85,6 +85,7 @@
 //! tests).
 
 use crate::error::{check, Error};
+use crate::joint::Joint;
 use crate::Real;
 use nalgebra::{Matrix4, Vector4};
 
@@ -168,12 +169,6 @@ pub enum Gain {
 /// Sensor noise levels and model parameters, in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EstimatorConfig<T> {
-    /// Gear ratio `N`, positive.
-    pub n: T,
-    /// Joint stiffness `k_j`, N m/rad, positive.
-    pub k_j: T,
-    /// Load inertia `Jl`, kg m^2, positive.
-    pub j_l: T,
     /// Gyro rate noise density, (rad/s)/sqrt(Hz), positive. Sampled noise
     /// has standard deviation `density * sqrt(fs / 2)`.
     pub gyro_noise: T,
@@ -199,8 +194,7 @@ pub struct EstimatorConfig<T> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Estimator<T> {
     dt: T,
-    inv_n: T,
-    jl_over_kj: T,
+    joint: Joint<T>,
     q: Matrix4<T>,
     r_enc: T,
     r_gyro: T,
@@ -277,12 +271,10 @@ pub struct EstimatorOutput<T> {
 }
 
 impl<T: Real> EstimatorConfig<T> {
-    /// Validates and builds the discrete model for sample time `dt` (s).
-    pub fn try_build(&self, dt: T) -> Result<Estimator<T>, Error> {
+    /// Validates and builds the discrete model for sample time `dt` (s) on
+    /// `joint` (the compensator's, so that F1 and the estimator share it).
+    pub fn try_build(&self, dt: T, joint: &Joint<T>) -> Result<Estimator<T>, Error> {
         let dt = check::positive(dt, "dt")?;
-        let n = check::positive(self.n, "estimator.n")?;
-        let k_j = check::positive(self.k_j, "estimator.k_j")?;
-        let j_l = check::positive(self.j_l, "estimator.j_l")?;
         let gn = check::positive(self.gyro_noise, "estimator.gyro_noise")?;
         let bw = check::non_negative(self.gyro_bias_walk, "estimator.gyro_bias_walk")?;
         let an = check::positive(self.accel_noise, "estimator.accel_noise")?;
@@ -318,12 +310,11 @@ impl<T: Real> EstimatorConfig<T> {
         }
         q[(2, 2)] = bw * bw * dt;
         q[(3, 3)] = cw * cw * dt;
-        let q_enc = res / n;
-        let jl_over_kj = j_l / k_j;
+        let q_enc = res / joint.n();
+        let jl_over_kj = joint.jl_over_kj();
         let mut est = Estimator {
             dt,
-            inv_n: T::one() / n,
-            jl_over_kj,
+            joint: *joint,
             q,
             // quantisation, plus the acceleration noise that the joint
             // correction (Jl/k_j) a carries into y_e
@@ -351,7 +342,7 @@ impl<T: Real> Estimator<T> {
     /// (`th_m / N`) and the rest zero.
     pub fn state(&self, theta_m: T) -> EstimatorState<T> {
         let mut x = Vector4::zeros();
-        x[0] = theta_m * self.inv_n;
+        x[0] = self.joint.load_angle(theta_m, T::zero());
         EstimatorState {
             x,
             p: self.steady.map_or(self.p0, |s| s.moving.p),
@@ -487,7 +478,7 @@ impl<T: Real> Estimator<T> {
         let full = self.steady.is_none();
         self.predict(&mut x, if full { Some(&mut p) } else { None }, st.accel, a);
 
-        let y_e = input.theta_m * self.inv_n - self.jl_over_kj * a;
+        let y_e = self.joint.load_angle(input.theta_m, a);
         let h_enc = Vector4::new(T::one(), T::zero(), T::zero(), s);
         let h_gyro = Vector4::new(T::zero(), T::one(), T::one(), T::zero());
         let h_grav = Vector4::new(T::one(), T::zero(), T::zero(), T::zero());

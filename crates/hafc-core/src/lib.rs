@@ -15,6 +15,7 @@ pub mod feedforward;
 pub mod filter;
 mod float;
 pub(crate) use float::all_finite;
+pub mod joint;
 pub mod load_compensation;
 pub mod lugre;
 pub mod observer;

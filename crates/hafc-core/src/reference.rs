@@ -6,8 +6,9 @@
 //! u_ff  = Jm th_md'' + (1/N) Jl th_ld'' + Fhat                            (9)
 //! ```
 //!
-//! (10) inverts the joint's compliance: the motor leads the load by the
-//! joint deflection that the load's inertia and friction torque cause.
+//! (10) inverts the joint's compliance ([`crate::joint`], which holds the
+//! drive train's parameters): the motor leads the load by the joint
+//! deflection that the load's inertia and friction torque cause.
 //!
 //! # Smoothness of `th_md`
 //! `th_md'` feeds the feedback loop and `th_md''` feeds (9), so `th_md` must be
@@ -40,6 +41,7 @@
 
 use crate::error::{check, Error};
 use crate::filter::LowPass;
+use crate::joint::Joint;
 use crate::Real;
 
 /// The desired load motion and its derivatives at one sample.
@@ -87,17 +89,9 @@ pub struct MotorReference<T> {
     pub acceleration: T,
 }
 
-/// Nominal drive-train parameters F1 and F2 use, in SI units.
+/// F1's own parameter (the drive train's are the [`Joint`]'s).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReferenceConfig<T> {
-    /// Gear ratio `N` (motor turns per load turn), positive.
-    pub n: T,
-    /// Joint stiffness `k_j`, N m/rad (load side), positive.
-    pub k_j: T,
-    /// Motor-side inertia `Jm`, kg m^2, positive.
-    pub j_m: T,
-    /// Load inertia `Jl`, kg m^2, positive.
-    pub j_l: T,
     /// Natural frequency of the `fhat_l` smoothing filter, Hz, positive and
     /// below a quarter of the sample rate.
     pub filter_hz: T,
@@ -106,11 +100,7 @@ pub struct ReferenceConfig<T> {
 /// Validated F1/F2 with the precomputed filter.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Reference<T> {
-    n: T,
-    n_over_kj: T,
-    j_m: T,
-    j_l: T,
-    j_l_over_n: T,
+    joint: Joint<T>,
     filter: LowPass<T>,
 }
 
@@ -128,19 +118,17 @@ pub struct ReferenceState<T> {
 }
 
 impl<T: Real> ReferenceConfig<T> {
-    /// Validates and precomputes for sample time `dt` (s).
+    /// Validates and precomputes for sample time `dt` (s) on `joint`.
     ///
     /// ```
-    /// # use hafc_core::{reference::ReferenceConfig, Error};
-    /// let c = ReferenceConfig { n: 80.0, k_j: 4000.0, j_m: 1e-4, j_l: 0.5, filter_hz: 300.0 };
-    /// assert_eq!(c.try_build(1e-3), Err(Error::OutOfRange("reference.filter_hz: above a quarter of the sample rate")));
+    /// # use hafc_core::{joint::JointConfig, reference::ReferenceConfig, Error};
+    /// let joint = JointConfig { n: 80.0, k_j: 4000.0, d_j: 0.0, j_m: 1e-4, j_l: 0.5 }
+    ///     .try_build().unwrap();
+    /// let c = ReferenceConfig { filter_hz: 300.0 };
+    /// assert_eq!(c.try_build(1e-3, &joint), Err(Error::OutOfRange("reference.filter_hz: above a quarter of the sample rate")));
     /// ```
-    pub fn try_build(&self, dt: T) -> Result<Reference<T>, Error> {
+    pub fn try_build(&self, dt: T, joint: &Joint<T>) -> Result<Reference<T>, Error> {
         let dt = check::positive(dt, "dt")?;
-        let n = check::positive(self.n, "reference.n")?;
-        let k_j = check::positive(self.k_j, "reference.k_j")?;
-        let j_m = check::positive(self.j_m, "reference.j_m")?;
-        let j_l = check::positive(self.j_l, "reference.j_l")?;
         let filter = LowPass::try_new(
             self.filter_hz,
             dt,
@@ -148,29 +136,27 @@ impl<T: Real> ReferenceConfig<T> {
             "reference.filter_hz: above a quarter of the sample rate",
         )?;
         Ok(Reference {
-            n,
-            n_over_kj: n / k_j,
-            j_m,
-            j_l,
-            j_l_over_n: j_l / n,
+            joint: *joint,
             filter,
         })
     }
 }
 
 impl<T: Real> Reference<T> {
-    /// Gear ratio `N`.
-    pub fn n(&self) -> T {
-        self.n
+    /// The joint F1 and F2 work on.
+    pub fn joint(&self) -> &Joint<T> {
+        &self.joint
     }
 
     /// F1 (10) at this sample from the load reference and the filtered load
     /// friction; then the filter advances one sample on its held input.
     ///
     /// ```
+    /// # use hafc_core::joint::JointConfig;
     /// # use hafc_core::reference::{LoadReference, ReferenceConfig, ReferenceState};
-    /// let f1 = ReferenceConfig { n: 80.0f64, k_j: 4000.0, j_m: 1e-4, j_l: 0.5, filter_hz: 5.0 }
-    ///     .try_build(1e-3).unwrap();
+    /// let joint = JointConfig { n: 80.0f64, k_j: 4000.0, d_j: 0.0, j_m: 1e-4, j_l: 0.5 }
+    ///     .try_build().unwrap();
+    /// let f1 = ReferenceConfig { filter_hz: 5.0 }.try_build(1e-3, &joint).unwrap();
     /// let mut st = ReferenceState::default();
     /// let r = LoadReference { theta: 0.1, velocity: 0.0, acceleration: 2.0, jerk: 0.0, snap: 0.0 };
     /// // th_md = (80/4000)(0.5*2 + 0) + 80*0.1 = 0.02 + 8
@@ -182,11 +168,12 @@ impl<T: Real> Reference<T> {
         let mut x = [st.f, st.f_dot];
         let f_ddot = self.filter.second_derivative(x, st.input);
         let g = st.gain;
+        let (j, j_l) = (&self.joint, self.joint.j_l());
+        // the joint torque Jl th_ld'' + r f and its derivatives, through (10)
         let m = MotorReference {
-            theta: self.n_over_kj * (self.j_l * r.acceleration + g * st.f) + self.n * r.theta,
-            velocity: self.n_over_kj * (self.j_l * r.jerk + g * st.f_dot) + self.n * r.velocity,
-            acceleration: self.n_over_kj * (self.j_l * r.snap + g * f_ddot)
-                + self.n * r.acceleration,
+            theta: j.motor_angle(r.theta, j_l * r.acceleration + g * st.f),
+            velocity: j.motor_angle(r.velocity, j_l * r.jerk + g * st.f_dot),
+            acceleration: j.motor_angle(r.acceleration, j_l * r.snap + g * f_ddot),
         };
         self.filter.advance(&mut x, st.input);
         [st.f, st.f_dot] = x;
@@ -213,15 +200,16 @@ impl<T: Real> Reference<T> {
     /// `th_ld''` or, with a load acceleration sensor, the measured `th_l''`.
     ///
     /// ```
-    /// # use hafc_core::reference::ReferenceConfig;
-    /// let f = ReferenceConfig { n: 80.0f64, k_j: 4000.0, j_m: 1e-4, j_l: 0.8, filter_hz: 5.0 }
-    ///     .try_build(1e-3).unwrap();
+    /// # use hafc_core::{joint::JointConfig, reference::ReferenceConfig};
+    /// let joint = JointConfig { n: 80.0f64, k_j: 4000.0, d_j: 0.0, j_m: 1e-4, j_l: 0.8 }
+    ///     .try_build().unwrap();
+    /// let f = ReferenceConfig { filter_hz: 5.0 }.try_build(1e-3, &joint).unwrap();
     /// // 1e-4 * 100 + 0.8/80 * 2 + 0.3 = 0.01 + 0.02 + 0.3
     /// assert!((f.torque_feedforward(100.0, 2.0, 0.3) - 0.33).abs() < 1e-15);
     /// ```
     #[inline]
     pub fn torque_feedforward(&self, motor_accel: T, load_accel: T, f_hat: T) -> T {
-        self.j_m * motor_accel + self.j_l_over_n * load_accel + f_hat
+        self.joint.j_m() * motor_accel + self.joint.j_l_over_n() * load_accel + f_hat
     }
 }
 
@@ -230,14 +218,19 @@ mod tests {
     use super::*;
 
     fn f1<T: Real>() -> Reference<T> {
-        ReferenceConfig {
+        let joint = crate::joint::JointConfig {
             n: T::of(80.0),
             k_j: T::of(4000.0),
+            d_j: T::zero(),
             j_m: T::of(1e-4),
             j_l: T::of(0.5),
+        }
+        .try_build()
+        .unwrap();
+        ReferenceConfig {
             filter_hz: T::of(5.0),
         }
-        .try_build(T::of(1e-3))
+        .try_build(T::of(1e-3), &joint)
         .unwrap()
     }
 
@@ -297,21 +290,17 @@ mod tests {
 
     #[test]
     fn rejects_bad() {
-        let ok = ReferenceConfig {
-            n: 80.0,
-            k_j: 4000.0,
-            j_m: 1e-4,
-            j_l: 0.5,
-            filter_hz: 5.0,
-        };
-        assert!(ok.try_build(1e-3).is_ok());
+        let joint = f1::<f64>().joint;
+        assert!(ReferenceConfig { filter_hz: 5.0 }
+            .try_build(1e-3, &joint)
+            .is_ok());
         assert_eq!(
-            ReferenceConfig { k_j: 0.0, ..ok }.try_build(1e-3),
-            Err(Error::NonPositive("reference.k_j"))
+            ReferenceConfig { filter_hz: 0.0 }.try_build(1e-3, &joint),
+            Err(Error::NonPositive("reference.filter_hz"))
         );
         assert_eq!(
-            ReferenceConfig { n: f64::NAN, ..ok }.try_build(1e-3),
-            Err(Error::NonFinite("reference.n"))
+            ReferenceConfig { filter_hz: 5.0 }.try_build(-1e-3, &joint),
+            Err(Error::NonPositive("dt"))
         );
     }
 }

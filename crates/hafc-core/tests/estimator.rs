@@ -20,6 +20,7 @@
 use hafc_core::estimator::{
     Estimator, EstimatorConfig, EstimatorInput, EstimatorOutput, EstimatorState, Gain,
 };
+use hafc_core::joint::{Joint, JointConfig};
 use hafc_core::nalgebra::{Matrix4, Vector4};
 use hafc_core::trajectory::{Limits, Task};
 use hafc_core::{Error, Real};
@@ -39,11 +40,21 @@ const ACCEL: f64 = 8.7e-4;
 const GRAV: f64 = 4.0e-4;
 const RES: f64 = 2.0 * std::f64::consts::PI / 20_000.0;
 
-fn config<T: Real>(gravity: bool, gain: Gain) -> EstimatorConfig<T> {
-    EstimatorConfig {
+/// The joint the estimator models (the compensator's in an axis).
+fn joint<T: Real>() -> Joint<T> {
+    JointConfig {
         n: T::of(N),
         k_j: T::of(KJ),
+        d_j: T::zero(),
+        j_m: T::of(1e-4),
         j_l: T::of(JL),
+    }
+    .try_build()
+    .unwrap()
+}
+
+fn config<T: Real>(gravity: bool, gain: Gain) -> EstimatorConfig<T> {
+    EstimatorConfig {
         gyro_noise: T::of(GYRO),
         gyro_bias_walk: T::of(BIAS_WALK),
         accel_noise: T::of(ACCEL),
@@ -181,7 +192,9 @@ fn state_error<T: Real>(t: &Truth, st: &EstimatorState<T>) -> Vector4<f64> {
 
 /// Accuracy with the gravity reference: the offset and angle are recovered.
 fn gravity_reference<T: Real>(tol_c: f64) {
-    let est = config::<T>(true, Gain::Full).try_build(T::of(DT)).unwrap();
+    let est = config::<T>(true, Gain::Full)
+        .try_build(T::of(DT), &joint())
+        .unwrap();
     let mut last = EstimatorOutput::default();
     let mut sq = (0.0, 0usize);
     let mut bias_sq = 0.0f64;
@@ -228,7 +241,9 @@ fn gravity_reference_f32() {
 /// reversals; with a constant direction it is not observable at all.
 #[test]
 fn observability_without_gravity() {
-    let est = config::<f64>(false, Gain::Full).try_build(DT).unwrap();
+    let est = config::<f64>(false, Gain::Full)
+        .try_build(DT, &joint())
+        .unwrap();
     // Coulomb structure: the offset shows at the reversals. Stiction: the
     // deflection stays through the dwells and reverses at the start of the
     // next move; the jump of 2c there is what reveals it.
@@ -284,7 +299,7 @@ fn nees_within_chi_square_bounds() {
     for (gravity, friction) in [(true, Friction::Coulomb), (false, Friction::Coulomb)] {
         let mut cfg = config::<f64>(gravity, Gain::Full);
         cfg.offset_walk = 0.0;
-        let est = cfg.try_build(DT).unwrap();
+        let est = cfg.try_build(DT, &joint()).unwrap();
         let runs = 20;
         let mut nees: Vec<f64> = Vec::new();
         for seed in 0..runs {
@@ -326,7 +341,9 @@ fn nees_within_chi_square_bounds() {
 
 /// Non-finite samples are skipped without corrupting the state.
 fn nonfinite_skipped<T: Real>() {
-    let est = config::<T>(true, Gain::Full).try_build(T::of(DT)).unwrap();
+    let est = config::<T>(true, Gain::Full)
+        .try_build(T::of(DT), &joint())
+        .unwrap();
     let mut clean = Vec::new();
     let mut sq = (0.0, 0usize);
     run(
@@ -394,9 +411,11 @@ fn nonfinite_f64() {
 /// only as fast as its small steady-state covariance allows.)
 #[test]
 fn steady_state_close_to_full() {
-    let full = config::<f64>(true, Gain::Full).try_build(DT).unwrap();
+    let full = config::<f64>(true, Gain::Full)
+        .try_build(DT, &joint())
+        .unwrap();
     let steady = config::<f64>(true, Gain::SteadyState)
-        .try_build(DT)
+        .try_build(DT, &joint())
         .unwrap();
     let switch = 3 * 1840; // samples in three executions (1.84 s each)
     let mut rms = [0.0; 2];
@@ -429,23 +448,23 @@ fn steady_state_close_to_full() {
 #[test]
 fn rejects_bad_config() {
     let ok = config::<f64>(true, Gain::Full);
-    assert!(ok.try_build(DT).is_ok());
+    assert!(ok.try_build(DT, &joint()).is_ok());
     let mut c = ok;
     c.gyro_noise = 0.0;
     assert_eq!(
-        c.try_build(DT).err(),
+        c.try_build(DT, &joint()).err(),
         Some(Error::NonPositive("estimator.gyro_noise"))
     );
     let mut c = ok;
     c.initial_std[2] = f64::NAN;
     assert_eq!(
-        c.try_build(DT).err(),
+        c.try_build(DT, &joint()).err(),
         Some(Error::NonFinite("estimator.initial_std[2]"))
     );
     let mut c = ok;
     c.offset_walk = -1.0;
     assert_eq!(
-        c.try_build(DT).err(),
+        c.try_build(DT, &joint()).err(),
         Some(Error::Negative("estimator.offset_walk"))
     );
 }

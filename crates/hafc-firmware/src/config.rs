@@ -5,11 +5,14 @@ pub fn config<T: Real>() -> AxisConfig<T> {
         compensator: CompensatorConfig {
             dt: T::of(0.001),
             scheme: Scheme::Hybrid,
-            reference: ReferenceConfig {
+            joint: JointConfig {
                 n: T::of(80.0),
                 k_j: T::of(6063.884944029301),
+                d_j: T::of(8.77361148347986),
                 j_m: T::of(0.0001),
                 j_l: T::of(1.2694214876033059),
+            },
+            reference: ReferenceConfig {
                 filter_hz: T::of(3.0),
             },
             controller: ControllerConfig {
@@ -53,9 +56,6 @@ pub fn config<T: Real>() -> AxisConfig<T> {
             load_acceleration: LoadAcceleration::Desired,
         },
         estimator: EstimatorConfig {
-            n: T::of(80.0),
-            k_j: T::of(6063.884944029301),
-            j_l: T::of(1.2694214876033059),
             gyro_noise: T::of(0.00087),
             gyro_bias_walk: T::of(0.0001),
             accel_noise: T::of(0.0008838834764831845),

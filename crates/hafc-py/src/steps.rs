@@ -9,6 +9,7 @@ use crate::testbed::Testbed;
 use hafc_core::controller::{Controller as CoreController, ControllerConfig, ControllerState};
 use hafc_core::estimator::{Estimator, EstimatorInput, EstimatorState};
 use hafc_core::feedforward::FeedforwardState;
+use hafc_core::joint::JointConfig;
 use hafc_core::lugre::{LuGre as CoreLuGre, LuGreConfig};
 use hafc_core::observer::{FeedbackState, Observer, ObserverConfig};
 use hafc_core::reference::{LoadReference, Reference, ReferenceConfig, ReferenceState};
@@ -215,17 +216,29 @@ pub(crate) struct ReferenceGenerator {
 #[pymethods]
 impl ReferenceGenerator {
     #[new]
-    #[pyo3(signature = (*, n, k_j, j_m, j_l, filter_hz, dt))]
-    fn new(n: f64, k_j: f64, j_m: f64, j_l: f64, filter_hz: f64, dt: f64) -> PyResult<Self> {
-        let inner = ReferenceConfig {
+    #[pyo3(signature = (*, n, k_j, j_m, j_l, filter_hz, dt, d_j=0.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        n: f64,
+        k_j: f64,
+        j_m: f64,
+        j_l: f64,
+        filter_hz: f64,
+        dt: f64,
+        d_j: f64,
+    ) -> PyResult<Self> {
+        let joint = JointConfig {
             n,
             k_j,
+            d_j,
             j_m,
             j_l,
-            filter_hz,
         }
-        .try_build(dt)
+        .try_build()
         .map_err(core_err)?;
+        let inner = ReferenceConfig { filter_hz }
+            .try_build(dt, &joint)
+            .map_err(core_err)?;
         Ok(ReferenceGenerator {
             inner,
             state: ReferenceState::default(),
@@ -395,11 +408,12 @@ pub(crate) struct LoadEstimator {
 impl LoadEstimator {
     #[new]
     fn new(testbed: &Testbed) -> PyResult<Self> {
-        let inner = testbed
-            .inner
+        let tb = &testbed.inner;
+        let joint = tb.joint().try_build().map_err(core_err)?;
+        let inner = tb
             .estimator_config()
             .map_err(sim_err)?
-            .try_build(testbed.inner.timing.dt)
+            .try_build(tb.timing.dt, &joint)
             .map_err(core_err)?;
         Ok(LoadEstimator {
             state: inner.state(0.0),

@@ -97,13 +97,19 @@ fn rust_source(c: &AxisConfig<f64>) -> Result<String, std::fmt::Error> {
         v(k.dt),
         k.scheme
     )?;
+    let jt = &k.joint;
     writeln!(
         s,
-        "reference: ReferenceConfig {{ n: {}, k_j: {}, j_m: {}, j_l: {}, filter_hz: {} }},",
-        v(r.n),
-        v(r.k_j),
-        v(r.j_m),
-        v(r.j_l),
+        "joint: JointConfig {{ n: {}, k_j: {}, d_j: {}, j_m: {}, j_l: {} }},",
+        v(jt.n),
+        v(jt.k_j),
+        v(jt.d_j),
+        v(jt.j_m),
+        v(jt.j_l)
+    )?;
+    writeln!(
+        s,
+        "reference: ReferenceConfig {{ filter_hz: {} }},",
         v(r.filter_hz)
     )?;
     writeln!(
@@ -165,12 +171,9 @@ fn rust_source(c: &AxisConfig<f64>) -> Result<String, std::fmt::Error> {
     )?;
     writeln!(
         s,
-        "estimator: EstimatorConfig {{ n: {}, k_j: {}, j_l: {}, gyro_noise: {}, gyro_bias_walk: {}, \
+        "estimator: EstimatorConfig {{ gyro_noise: {}, gyro_bias_walk: {}, \
          accel_noise: {}, encoder_resolution: {}, offset_walk: {}, gravity_angle_noise: {}, \
          initial_std: [{}, {}, {}, {}], gain: Gain::{:?} }},",
-        v(e.n),
-        v(e.k_j),
-        v(e.j_l),
         v(e.gyro_noise),
         v(e.gyro_bias_walk),
         v(e.accel_noise),

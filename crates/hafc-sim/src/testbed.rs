@@ -59,6 +59,7 @@ use crate::scenario::Event;
 use hafc_core::controller::ControllerConfig;
 use hafc_core::dob::DobConfig;
 use hafc_core::estimator::{EstimatorConfig, Gain};
+use hafc_core::joint::JointConfig;
 use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};
 use hafc_core::lugre::{LuGreConfig, Sigma};
 use hafc_core::observer::ObserverConfig;
@@ -643,7 +644,8 @@ impl Testbed {
             self.compensator_from(scheme, &self.lumped_static_map())?
                 .try_build()?;
         }
-        self.estimator_config()?.try_build(self.timing.dt)?;
+        self.estimator_config()?
+            .try_build(self.timing.dt, &self.joint().try_build()?)?;
         self.task()?;
         self.stages()?;
         Ok(())
@@ -824,11 +826,8 @@ impl Testbed {
         Ok(CompensatorConfig {
             dt: self.timing.dt,
             scheme,
+            joint: self.joint(),
             reference: ReferenceConfig {
-                n: d.n,
-                k_j: d.k_j,
-                j_m: d.j_m,
-                j_l: d.j_l,
                 filter_hz: self.hybrid.filter_hz,
             },
             controller: ControllerConfig {
@@ -895,7 +894,21 @@ impl Testbed {
         })
     }
 
-    /// The load estimator matched to the sensors.
+    /// The drive train's nominal parameters, as the compensator and the load
+    /// estimator take them (one description for both).
+    pub fn joint(&self) -> JointConfig<f64> {
+        let d = &self.drive;
+        JointConfig {
+            n: d.n,
+            k_j: d.k_j,
+            d_j: d.d_j,
+            j_m: d.j_m,
+            j_l: d.j_l,
+        }
+    }
+
+    /// The load estimator matched to the sensors (it takes the joint from
+    /// the compensator it runs with).
     pub fn estimator_config(&self) -> Result<EstimatorConfig<f64>, SimError> {
         let s = &self.sensors;
         let g = crate::sensors::GRAVITY;
@@ -904,9 +917,6 @@ impl Testbed {
         // gravity angle: half-sum of two axes / g, per sample
         let grav = s.accel_noise / std::f64::consts::SQRT_2 * (0.5 / self.timing.dt).sqrt() / g;
         Ok(EstimatorConfig {
-            n: self.drive.n,
-            k_j: self.drive.k_j,
-            j_l: self.drive.j_l,
             gyro_noise: s.gyro_noise,
             gyro_bias_walk: s.gyro_bias_walk,
             accel_noise: accel,

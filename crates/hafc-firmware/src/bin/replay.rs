@@ -147,7 +147,7 @@ fn run(axis: &Axis<f32>, base: &Baselines, gain: &str, mode: Mode, out: &mut hio
         });
         // (28)-(29) with the anticipating form's friction ahead
         acc[8].time(|| {
-            let v = r.n() * o.load_velocity_ahead.unwrap_or(o.reference.velocity);
+            let v = r.joint().n() * o.load_velocity_ahead.unwrap_or(o.reference.velocity);
             let f_ahead =
                 comp.observer()
                     .nominal_friction(&sh.feedforward.k_hat, &mut sh.load.z_ahead, v);
@@ -243,7 +243,7 @@ fn main() -> ! {
                 ffs: StaticMap::try_new(c.static_sigma2)?,
                 dob: c
                     .dob
-                    .try_build(c.dt, c.reference.j_m, axis.compensator().controller())?,
+                    .try_build(c.dt, c.joint.j_m, axis.compensator().controller())?,
             };
             Ok((axis, base))
         });

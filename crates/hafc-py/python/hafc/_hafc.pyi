@@ -95,7 +95,15 @@ class Controller:
 @final
 class ReferenceGenerator:
     def __new__(
-        cls, *, n: float, k_j: float, j_m: float, j_l: float, filter_hz: float, dt: float
+        cls,
+        *,
+        n: float,
+        k_j: float,
+        j_m: float,
+        j_l: float,
+        filter_hz: float,
+        dt: float,
+        d_j: float = 0.0,
     ) -> ReferenceGenerator: ...
     def step(self, reference: _Reference, f_hat_l: float = 0.0) -> Tuple[float, float, float]: ...
     def torque_feedforward(self, motor_accel: float, load_accel: float, f_hat: float) -> float: ...

@@ -239,3 +239,86 @@ pub fn write_all(dir: &Path, runs: &[SchemeRun]) -> Result<Vec<String>, SimError
     }
     Ok(files)
 }
+
+/// Writes `identification.json` and `identification.svg` (data, fitted map
+/// and, for a testbed, its true lumped map) into `dir`, atomically per file.
+pub fn write_identification(
+    dir: &std::path::Path,
+    velocity: &[f64],
+    torque: &[f64],
+    report: &serde_json::Value,
+    fit: &crate::identify::StaticFit,
+    truth: Option<&crate::testbed::StaticMap>,
+) -> Result<Vec<String>, SimError> {
+    let io = |p: &std::path::Path| {
+        let p = p.to_path_buf();
+        move |source| SimError::Io {
+            path: p.clone(),
+            source,
+        }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let tmp = tempfile::Builder::new()
+        .prefix(".hafc-")
+        .tempdir_in(dir)
+        .map_err(io(dir))?;
+    let json_path = tmp.path().join("identification.json");
+    std::fs::write(
+        &json_path,
+        serde_json::to_string_pretty(report).expect("serialisable") + "\n",
+    )
+    .map_err(io(&json_path))?;
+    let hi = velocity.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let xs: Vec<f64> = (0..=400)
+        .map(|i| -hi + 2.0 * hi * f64::from(i) / 400.0)
+        .collect();
+    let mut series = vec![
+        Series {
+            name: "measured".into(),
+            x: velocity.to_vec(),
+            y: torque.to_vec(),
+            markers: true,
+        },
+        Series {
+            name: "fit (31)".into(),
+            x: xs.clone(),
+            y: xs.iter().map(|&v| fit.torque(v)).collect(),
+            markers: false,
+        },
+    ];
+    if let Some(t) = truth {
+        let tf = crate::identify::StaticFit {
+            fc: t.fc,
+            fs: t.fs,
+            vs: t.vs,
+            sigma2: t.sigma2,
+            std_err: [0.0; 4],
+            rms: 0.0,
+            r2: 1.0,
+            points: 0,
+        };
+        series.push(Series {
+            name: "true lumped map".into(),
+            x: xs.clone(),
+            y: xs.iter().map(|&v| tf.torque(v)).collect(),
+            markers: false,
+        });
+    }
+    let svg = tmp.path().join("identification.svg");
+    line_chart(
+        &svg,
+        "Static friction map (31): steady torque over motor speed",
+        "motor speed (rad/s)",
+        "N m",
+        &series,
+    )?;
+    let files = vec![
+        "identification.json".to_string(),
+        "identification.svg".to_string(),
+    ];
+    for f in &files {
+        let dst = dir.join(f);
+        std::fs::rename(tmp.path().join(f), &dst).map_err(io(&dst))?;
+    }
+    Ok(files)
+}

@@ -30,12 +30,13 @@
 use crate::error::SimError;
 use crate::plant::PlantState;
 use crate::sensors::SensorModel;
+pub use crate::testbed::SweepSpec;
 use crate::testbed::Testbed;
 use hafc_core::trajectory::{Limits, Profile};
-use hafc_core::{Input, Scheme};
+use hafc_core::{AxisConfig, CompensatorConfig, Input, Scheme};
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::{DVector, Dyn, Owned, Vector4, U4};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 /// One fitted static map with its uncertainty.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -501,71 +502,6 @@ pub fn best_static_map(tb: &Testbed, velocity: &[f64]) -> Result<StaticFit, SimE
     fit_static_map(velocity, &torque)
 }
 
-/// Settings of the identification experiments: the `[identify]` section of
-/// the testbed.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SweepSpec {
-    /// Slowest motor speed of the grid, rad/s.
-    pub slowest: f64,
-    /// Fastest motor speed, rad/s.
-    pub fastest: f64,
-    /// Grid points per direction.
-    pub per_direction: usize,
-    /// Distance of each point, rad (motor side).
-    pub distance: f64,
-    /// Time after the end of the acceleration, s, before the torque is
-    /// averaged (at least 20 % of the constant-velocity part is skipped in
-    /// any case): the joint's resonance, excited by the acceleration, rings
-    /// through the window until it has decayed (time constant
-    /// `2 Jl / d_j`, 0.29 s on the default testbed).
-    pub settle: f64,
-}
-
-impl SweepSpec {
-    /// Checks the settings; the error names the key (`identify.*`).
-    pub fn validate(&self) -> Result<(), SimError> {
-        let bad =
-            |key: &str, reason: &str| Err(SimError::invalid(format!("identify.{key}"), reason));
-        for (key, x) in [
-            ("slowest", self.slowest),
-            ("fastest", self.fastest),
-            ("distance", self.distance),
-        ] {
-            if !(x.is_finite() && x > 0.0) {
-                return bad(key, "must be positive and finite");
-            }
-        }
-        if !(self.settle.is_finite() && self.settle >= 0.0) {
-            return bad("settle", "must be finite and not negative");
-        }
-        if self.fastest <= self.slowest {
-            return bad("fastest", "must exceed identify.slowest");
-        }
-        if self.per_direction < 4 {
-            return bad(
-                "per_direction",
-                "at least 4 points per direction fit four parameters",
-            );
-        }
-        Ok(())
-    }
-}
-
-impl Default for SweepSpec {
-    fn default() -> Self {
-        // motor speeds of the task reach 64 rad/s; the Stribeck drop lives
-        // below a few rad/s
-        SweepSpec {
-            slowest: 0.2,
-            fastest: 80.0,
-            per_direction: 16,
-            distance: 100.0,
-            settle: 0.0,
-        }
-    }
-}
-
 /// The identification of a testbed: sweep points, fitted map, pre-sliding.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Identification {
@@ -635,90 +571,6 @@ pub fn identify_testbed(
     })
 }
 
-/// Writes `identification.json` and `identification.svg` (data, fitted map
-/// and, for a testbed, its true lumped map) into `dir`, atomically per file.
-pub fn write_outputs(
-    dir: &std::path::Path,
-    velocity: &[f64],
-    torque: &[f64],
-    report: &serde_json::Value,
-    fit: &StaticFit,
-    truth: Option<&crate::testbed::StaticMap>,
-) -> Result<Vec<String>, SimError> {
-    use crate::figures::{line_chart, Series};
-    let io = |p: &std::path::Path| {
-        let p = p.to_path_buf();
-        move |source| SimError::Io {
-            path: p.clone(),
-            source,
-        }
-    };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let tmp = tempfile::Builder::new()
-        .prefix(".hafc-")
-        .tempdir_in(dir)
-        .map_err(io(dir))?;
-    let json_path = tmp.path().join("identification.json");
-    std::fs::write(
-        &json_path,
-        serde_json::to_string_pretty(report).expect("serialisable") + "\n",
-    )
-    .map_err(io(&json_path))?;
-    let hi = velocity.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    let xs: Vec<f64> = (0..=400)
-        .map(|i| -hi + 2.0 * hi * f64::from(i) / 400.0)
-        .collect();
-    let mut series = vec![
-        Series {
-            name: "measured".into(),
-            x: velocity.to_vec(),
-            y: torque.to_vec(),
-            markers: true,
-        },
-        Series {
-            name: "fit (31)".into(),
-            x: xs.clone(),
-            y: xs.iter().map(|&v| fit.torque(v)).collect(),
-            markers: false,
-        },
-    ];
-    if let Some(t) = truth {
-        let tf = StaticFit {
-            fc: t.fc,
-            fs: t.fs,
-            vs: t.vs,
-            sigma2: t.sigma2,
-            std_err: [0.0; 4],
-            rms: 0.0,
-            r2: 1.0,
-            points: 0,
-        };
-        series.push(Series {
-            name: "true lumped map".into(),
-            x: xs.clone(),
-            y: xs.iter().map(|&v| tf.torque(v)).collect(),
-            markers: false,
-        });
-    }
-    let svg = tmp.path().join("identification.svg");
-    line_chart(
-        &svg,
-        "Static friction map (31): steady torque over motor speed",
-        "motor speed (rad/s)",
-        "N m",
-        &series,
-    )?;
-    let files = vec![
-        "identification.json".to_string(),
-        "identification.svg".to_string(),
-    ];
-    for f in &files {
-        let dst = dir.join(f);
-        std::fs::rename(tmp.path().join(f), &dst).map_err(io(&dst))?;
-    }
-    Ok(files)
-}
-
 /// The static map from the identification experiment on `tb` (sweep with
 /// [`SweepSpec::default`], sensor seed 0), what the observers start from.
 /// The identification is done once per testbed and cached for the process:
@@ -749,4 +601,22 @@ pub fn identified_map(tb: &Testbed) -> Result<crate::testbed::StaticMap, SimErro
     entry
         .clone()
         .map_err(|reason| SimError::invalid("identification", reason))
+}
+
+/// The testbed's controllers as the paper builds them: initialised from the
+/// friction identification on the testbed ([`identified_map`]: the velocity
+/// sweep and fit of (31), run once per testbed and cached). The testbed
+/// itself only assembles a configuration from a given map
+/// ([`Testbed::compensator_from`], [`Testbed::axis_from`]).
+impl Testbed {
+    /// The compensator for `scheme`, from the identified static map.
+    pub fn compensator(&self, scheme: Scheme) -> Result<CompensatorConfig<f64>, SimError> {
+        self.compensator_from(scheme, &identified_map(self)?)
+    }
+
+    /// The whole controller of one joint for `scheme`, from the identified
+    /// static map.
+    pub fn axis(&self, scheme: Scheme) -> Result<AxisConfig<f64>, SimError> {
+        self.axis_from(scheme, &identified_map(self)?)
+    }
 }

@@ -217,7 +217,14 @@ fn identify(
         report["positive"] = serde_json::to_value(pos).expect("serialisable");
         report["negative"] = serde_json::to_value(neg).expect("serialisable");
     }
-    let files = write_outputs(&out, &velocity, &torque, &report, &fit, truth.as_ref())?;
+    let files = hafc_sim::figures::write_identification(
+        &out,
+        &velocity,
+        &torque,
+        &report,
+        &fit,
+        truth.as_ref(),
+    )?;
     println!("wrote {} to {}", files.join(", "), out.display());
     Ok(())
 }

@@ -57,6 +57,9 @@
 
 use serde::{Deserialize, Serialize};
 
+/// Standard gravity, m/s^2.
+pub const GRAVITY: f64 = 9.806_65;
+
 /// One standard LuGre friction, in the units of the side it acts on.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -158,8 +158,8 @@ impl Reproduction {
 }
 
 /// Runs the seven schemes (two at a time on two cores) and, with an output
-/// directory, writes everything there atomically (the MCAP logs only with
-/// [`Options::logs`]).
+/// directory, writes everything there atomically (the MCAP logs with the
+/// signals [`Options::signals`] keeps, none when it keeps none).
 pub fn reproduce(tb: &Testbed, opts: &Options) -> Result<Reproduction, SimError> {
     tb.validate()?;
     // Prepare the output first, so that an unwritable DIR fails before the run.

@@ -16,8 +16,7 @@ use rand::rngs::StdRng;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 
-/// Standard gravity, m/s^2.
-pub const GRAVITY: f64 = 9.806_65;
+pub use crate::plant::GRAVITY;
 
 /// What the sensors read at one sample.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

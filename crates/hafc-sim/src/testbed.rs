@@ -35,7 +35,7 @@
 //! - **Identification** (`[identify]`): the velocity sweep of 16 speeds per
 //!   direction from 0.2 to 80 rad/s over 100 rad each, no settling time
 //!   beyond the 20 % of each constant-velocity part that is always skipped
-//!   (see [`crate::identify::SweepSpec`]).
+//!   (see [`SweepSpec`]).
 //! - **Compensator**: gains chosen for this plant (velocity loop well below the
 //!   19 Hz resonance) and the observer initialised at half the identified
 //!   values, as in the paper (see [`Testbed::compensator`]).
@@ -321,10 +321,75 @@ pub struct Testbed {
     /// Load estimator.
     pub estimator: EstimatorTuning,
     /// The friction identification the compensators start from.
-    pub identify: crate::identify::SweepSpec,
+    pub identify: SweepSpec,
     /// What changes during a run ([`crate::scenario`]); empty by default.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub events: Vec<Event>,
+}
+
+/// Settings of the identification experiments: the `[identify]` section of
+/// the testbed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepSpec {
+    /// Slowest motor speed of the grid, rad/s.
+    pub slowest: f64,
+    /// Fastest motor speed, rad/s.
+    pub fastest: f64,
+    /// Grid points per direction.
+    pub per_direction: usize,
+    /// Distance of each point, rad (motor side).
+    pub distance: f64,
+    /// Time after the end of the acceleration, s, before the torque is
+    /// averaged (at least 20 % of the constant-velocity part is skipped in
+    /// any case): the joint's resonance, excited by the acceleration, rings
+    /// through the window until it has decayed (time constant
+    /// `2 Jl / d_j`, 0.29 s on the default testbed).
+    pub settle: f64,
+}
+
+impl SweepSpec {
+    /// Checks the settings; the error names the key (`identify.*`).
+    pub fn validate(&self) -> Result<(), SimError> {
+        let bad =
+            |key: &str, reason: &str| Err(SimError::invalid(format!("identify.{key}"), reason));
+        for (key, x) in [
+            ("slowest", self.slowest),
+            ("fastest", self.fastest),
+            ("distance", self.distance),
+        ] {
+            if !(x.is_finite() && x > 0.0) {
+                return bad(key, "must be positive and finite");
+            }
+        }
+        if !(self.settle.is_finite() && self.settle >= 0.0) {
+            return bad("settle", "must be finite and not negative");
+        }
+        if self.fastest <= self.slowest {
+            return bad("fastest", "must exceed identify.slowest");
+        }
+        if self.per_direction < 4 {
+            return bad(
+                "per_direction",
+                "at least 4 points per direction fit four parameters",
+            );
+        }
+        Ok(())
+    }
+}
+
+impl Default for SweepSpec {
+    fn default() -> Self {
+        // motor speeds of the task reach 64 rad/s; the Stribeck drop lives
+        // below a few rad/s
+        SweepSpec {
+            slowest: 0.2,
+            fastest: 80.0,
+            per_direction: 16,
+            distance: 100.0,
+            settle: 0.0,
+        }
+    }
 }
 
 /// The lumped static friction map referred to the motor side, (31).
@@ -443,7 +508,7 @@ impl Default for Testbed {
                 sliding_speed: 0.05,
                 oracle: false,
             },
-            identify: crate::identify::SweepSpec::default(),
+            identify: SweepSpec::default(),
             events: Vec::new(),
         }
     }
@@ -792,14 +857,6 @@ impl Testbed {
         f.motor.steady(v, a) + f.gear.steady(v, a) + f.load.steady(v / n, a) / n
     }
 
-    /// The compensator for `scheme`, initialised as the paper does from the
-    /// friction identification on this testbed
-    /// ([`crate::identify::identified_map`]: the velocity sweep and fit of
-    /// (31), run once per testbed and cached).
-    pub fn compensator(&self, scheme: Scheme) -> Result<CompensatorConfig<f64>, SimError> {
-        self.compensator_from(scheme, &crate::identify::identified_map(self)?)
-    }
-
     /// The compensator for `scheme` from the static map `id`: the controller
     /// gains, the compensator's friction model `g(v)` from `id`, and the
     /// observer initialised at half of it (`sigma0 = beta / 2`, `sigma2 / 2`,
@@ -880,12 +937,14 @@ impl Testbed {
         })
     }
 
-    /// The whole controller of one joint for `scheme`: [`Self::compensator`],
+    /// The whole controller of one joint for `scheme` on the static map `id`
+    /// (an identification's result, as `identify::identified_map` gives it, or
+    /// the exact [`Self::lumped_static_map`]): [`Self::compensator_from`],
     /// [`Self::estimator_config`] and [`Self::task`] with the sensors'
-    /// geometry.
-    pub fn axis(&self, scheme: Scheme) -> Result<AxisConfig<f64>, SimError> {
+    /// geometry. [`Testbed::axis`] runs the identification for `id`.
+    pub fn axis_from(&self, scheme: Scheme, id: &StaticMap) -> Result<AxisConfig<f64>, SimError> {
         Ok(AxisConfig {
-            compensator: self.compensator(scheme)?,
+            compensator: self.compensator_from(scheme, id)?,
             estimator: self.estimator_config()?,
             task: self.task_config(),
             accel_radius: self.sensors.accel_radius,
@@ -911,7 +970,7 @@ impl Testbed {
     /// the compensator it runs with).
     pub fn estimator_config(&self) -> Result<EstimatorConfig<f64>, SimError> {
         let s = &self.sensors;
-        let g = crate::sensors::GRAVITY;
+        let g = crate::plant::GRAVITY;
         // decoded angular acceleration: difference of two tangential axes / 2r
         let accel = s.accel_noise * std::f64::consts::SQRT_2 / (2.0 * s.accel_radius);
         // gravity angle: half-sum of two axes / g, per sample

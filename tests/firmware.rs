@@ -22,11 +22,23 @@ use hafc::firmware;
 
 /// The committed firmware configuration is the default testbed's Hybrid
 /// axis, value for value (regenerate it with
-/// `cargo run --release -p hafc-sim --example firmware_replay -- DIR`).
+/// `hafc firmware-config --out crates/hafc-firmware/src/config.rs`).
 #[test]
 fn the_firmware_configuration_is_the_default_testbeds() {
     let tb = Testbed::default();
     assert_eq!(firmware::config::<f64>(), tb.axis(Scheme::Hybrid).unwrap());
+}
+
+/// The committed file is what `hafc firmware-config` writes for the default
+/// testbed (whitespace aside: the committed one went through rustfmt).
+#[test]
+fn the_firmware_configuration_is_what_firmware_config_writes() {
+    let tb = Testbed::default();
+    let text =
+        hafc_sim::firmware::rust_config(&tb.axis(Scheme::Hybrid).unwrap(), "the default testbed");
+    let committed = include_str!("../crates/hafc-firmware/src/config.rs");
+    let squeeze = |s: &str| s.split_whitespace().collect::<String>().replace(",}", "}");
+    assert_eq!(squeeze(&text), squeeze(committed));
 }
 
 /// The four runs of the firmware: estimator gain and held supervisor mode.

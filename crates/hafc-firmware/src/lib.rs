@@ -2,10 +2,10 @@
 //!
 //! The configuration is `src/config.rs`, the default testbed's Hybrid axis
 //! as a generic function, written by
-//! `cargo run -p hafc-sim --example firmware_replay -- DIR` (DIR/config.rs);
-//! the workspace test `tests/firmware.rs` checks that it still equals the
-//! testbed's. The input sequence is `$HAFC_REPLAY_DIR/inputs.bin` from the
-//! same command: the sensor readings of a closed-loop run on the testbed,
+//! `hafc firmware-config --out crates/hafc-firmware/src/config.rs`; the
+//! workspace test `tests/firmware.rs` checks that it still equals the
+//! testbed's. The input sequence is `$HAFC_REPLAY_DIR/inputs.bin` from
+//! `cargo run -p hafc-sim --example firmware_replay -- DIR`: the sensor readings of a closed-loop run on the testbed,
 //! six little-endian `f32` per sample (motor encoder angle, gyro,
 //! accelerometer `+r` `[x, y]`, accelerometer `-r` `[x, y]`).
 //!
@@ -23,18 +23,6 @@ use cortex_m_semihosting::{debug, hprintln};
 use hafc_core::{AxisConfig, Sensors};
 
 mod generated {
-    use hafc_core::controller::ControllerConfig;
-    use hafc_core::dob::DobConfig;
-    use hafc_core::estimator::{EstimatorConfig, Gain};
-    use hafc_core::joint::JointConfig;
-    use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};
-    use hafc_core::lugre::{LuGreConfig, Sigma};
-    use hafc_core::observer::ObserverConfig;
-    use hafc_core::reference::ReferenceConfig;
-    use hafc_core::supervisor::SupervisorConfig;
-    use hafc_core::trajectory::{Limits, TaskConfig};
-    use hafc_core::{AxisConfig, Real};
-    use hafc_core::{CompensatorConfig, LoadAcceleration, Scheme};
     include!("config.rs");
 }
 

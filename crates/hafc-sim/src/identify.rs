@@ -36,10 +36,10 @@ use hafc_core::trajectory::{Limits, Profile};
 use hafc_core::{AxisConfig, CompensatorConfig, Input, Scheme};
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::{DVector, Dyn, Owned, Vector4, U4};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// One fitted static map with its uncertainty.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct StaticFit {
     /// Coulomb level, N m.
     pub fc: f64,
@@ -60,6 +60,17 @@ pub struct StaticFit {
 }
 
 impl StaticFit {
+    /// The fit as the compensator takes it: `Fs` at least `Fc` and `sigma2`
+    /// not negative (a noisy fit can land just outside).
+    pub fn static_map(&self) -> crate::testbed::StaticMap {
+        crate::testbed::StaticMap {
+            fc: self.fc,
+            fs: self.fs.max(self.fc),
+            vs: self.vs,
+            sigma2: self.sigma2.max(0.0),
+        }
+    }
+
     /// The map (31) at speed `v`.
     pub fn torque(&self, v: f64) -> f64 {
         map(&Vector4::new(self.fc, self.fs, self.vs, self.sigma2), v)
@@ -590,12 +601,7 @@ pub fn identified_map(tb: &Testbed) -> Result<crate::testbed::StaticMap, SimErro
         .unwrap_or_else(|e| e.into_inner());
     let entry = cache.entry(key).or_insert_with(|| {
         identify_testbed(tb, tb.identify, 0)
-            .map(|id| crate::testbed::StaticMap {
-                fc: id.fit.fc,
-                fs: id.fit.fs.max(id.fit.fc),
-                vs: id.fit.vs,
-                sigma2: id.fit.sigma2.max(0.0),
-            })
+            .map(|id| id.fit.static_map())
             .map_err(|e| e.to_string())
     });
     entry
@@ -619,4 +625,22 @@ impl Testbed {
     pub fn axis(&self, scheme: Scheme) -> Result<AxisConfig<f64>, SimError> {
         self.axis_from(scheme, &identified_map(self)?)
     }
+}
+
+/// The fit of an `identification.json` that `hafc identify` wrote (its
+/// `fit` entry), to build a controller from.
+pub fn read_identification(path: &std::path::Path) -> Result<StaticFit, SimError> {
+    let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let name = path.display().to_string();
+    let report: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| SimError::invalid(&name, e.to_string()))?;
+    serde_json::from_value(report["fit"].clone()).map_err(|e| {
+        SimError::invalid(
+            format!("{name}: fit"),
+            format!("not the fit of an identification ({e})"),
+        )
+    })
 }

@@ -11,6 +11,7 @@
 pub mod error;
 pub mod experiment;
 pub mod figures;
+pub mod firmware;
 pub mod identify;
 pub mod log;
 pub mod output;

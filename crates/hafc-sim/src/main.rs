@@ -98,6 +98,70 @@ enum Command {
     },
     /// Prints the complete default testbed as TOML.
     Testbed,
+    /// Writes a joint's controller as firmware source: the Rust function
+    /// `config::<T>()` returning its `AxisConfig<T>` (see
+    /// crates/hafc-core/README.md, "Integration").
+    FirmwareConfig {
+        /// Testbed TOML overriding the default: the joint, the sensors, the
+        /// gains and the task.
+        #[arg(long)]
+        testbed: Option<PathBuf>,
+        /// The static map the observers start from: an identification.json
+        /// of `hafc identify` (its `fit`, e.g. from recorded data with
+        /// --data). Without it, the identification runs on the testbed.
+        #[arg(long)]
+        identified: Option<PathBuf>,
+        /// The scheme.
+        #[arg(long, default_value = "Hybrid")]
+        scheme: String,
+        /// Write to this file (atomically, then rustfmt if installed)
+        /// instead of standard output.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+fn firmware_config(
+    testbed: Option<PathBuf>,
+    identified: Option<PathBuf>,
+    scheme: &str,
+    out: Option<PathBuf>,
+) -> Result<(), SimError> {
+    let tb = load(&testbed)?;
+    tb.validate()?;
+    let scheme = hafc_sim::sweep::scheme_named("--scheme", scheme)?;
+    let (map, origin) = match &identified {
+        Some(path) => {
+            let fit = hafc_sim::identify::read_identification(path)?;
+            (
+                fit.static_map(),
+                format!("the identification {}", path.display()),
+            )
+        }
+        None => (
+            hafc_sim::identify::identified_map(&tb)?,
+            match &testbed {
+                Some(p) => format!("the testbed {}", p.display()),
+                None => "the default testbed".into(),
+            },
+        ),
+    };
+    let config = tb.axis_from(scheme, &map)?;
+    config.try_build()?;
+    let text = hafc_sim::firmware::rust_config(&config, &origin);
+    match out {
+        None => print!("{text}"),
+        Some(path) => {
+            hafc_sim::output::write_atomic(&path, &text)?;
+            // formatting is a courtesy: the file is valid Rust without it
+            let _ = std::process::Command::new("rustfmt")
+                .args(["--edition", "2021"])
+                .arg(&path)
+                .status();
+            eprintln!("wrote {}", path.display());
+        }
+    }
+    Ok(())
 }
 
 fn load(path: &Option<PathBuf>) -> Result<Testbed, SimError> {
@@ -247,6 +311,12 @@ fn main() -> ExitCode {
             out,
             seed,
         } => identify(testbed, data, asymmetric, out, seed),
+        Command::FirmwareConfig {
+            testbed,
+            identified,
+            scheme,
+            out,
+        } => firmware_config(testbed, identified, &scheme, out),
         Command::Testbed => {
             print!("{}", Testbed::default().to_toml());
             Ok(())

@@ -18,7 +18,7 @@
 //! motor inertia alone is unstable: the loop `Jm th'' = u` (zero-order hold),
 //! with `e'` by backward difference, is a 4-state linear recursion whose
 //! spectral radius must be below 1 (by repeated squaring:
-//! [`spectral_radius_below_one`], accurate at any sample rate, in `f32`
+//! `spectral_radius_below_one`, accurate at any sample rate, in `f32`
 //! too). The motor inertia alone is the conservative case: above the
 //! anti-resonance the load decouples, and that is where the sample rate
 //! limits the gains.

@@ -38,10 +38,18 @@ def main(out: Path) -> None:
     per_tick = insns / ticks
     probe = next(int(l[1]) / int(l[2]) for l in lines if l[0] == "probe")
     blocks: dict[tuple[str, str], float] = {}
+    worst: dict[tuple[str, str], tuple[float, int]] = {}
+    overhead = 0.0  # of the worst-case runs' bookkeeping, on the means
     for l in lines:
         if l[0] == "block":
             run, name, calls, t = l[1], l[2], int(l[3]), int(l[4])
             blocks[(run, name)] = (t / calls - probe) * per_tick
+    for l in lines:
+        if l[0] == "worst":
+            run, name, calls, t = l[1], l[2], int(l[3]), int(l[4])
+            worst[(run, name)] = ((int(l[5]) - probe) * per_tick, int(l[6]))
+            if (run, name) in blocks and name != "loop":
+                overhead = max(overhead, (t / calls - probe) * per_tick - blocks[(run, name)])
     samples = next(int(l[1]) for l in lines if l[0] == "samples")
     size = {l[1]: int(l[2]) for l in lines if l[0] == "bytes"}
     stack_replay = next(int(l[1]) for l in lines if l[0] == "stack")
@@ -64,7 +72,30 @@ def main(out: Path) -> None:
         print(f"| {label} | " + " | ".join("-" if v is None else f"{v:.0f}" for v in vals) + " |")
     print()
     print("runs: estimator gain `full` (covariance propagated) or `steady` (precomputed gains);")
-    print("supervisor held in q0 (FF-A adapting) or q1 (load-side compensation on)")
+    print("supervisor held in q0 (FF-A adapting) or q1 (load-side compensation on); `faults`: the")
+    print("same readings with a non-finite encoder reading every 50 samples (rejected) and a 1 rad")
+    print("encoder jump 20 samples later (saturation), supervisor free")
+    print()
+    wruns = runs + ["full-faults", "steady-faults"]
+    print(f"Worst case per call, instructions (to the {per_tick:.0f} of one SysTick tick), "
+          "and the sample where it occurred; the bookkeeping of these runs adds up to "
+          f"{overhead:.0f} instructions to a block's mean")
+    print()
+    print("| block | " + " | ".join(wruns) + " |")
+    print("|---|" + "---:|" * len(wruns))
+    for key, label in BLOCKS:
+        vals = [worst.get((r, key)) for r in wruns]
+        print(f"| {label} | " + " | ".join(
+            "-" if v is None else f"{v[0]:.0f} (#{v[1]})" for v in vals) + " |")
+    print()
+    fruns = ["full-faults", "steady-faults"]
+    print("Averages with the faults forced")
+    print()
+    print("| block | " + " | ".join(fruns) + " |")
+    print("|---|" + "---:|" * len(fruns))
+    for key, label in BLOCKS[:6]:
+        vals = [blocks.get((r, key)) for r in fruns]
+        print(f"| {label} | " + " | ".join("-" if v is None else f"{v:.0f}" for v in vals) + " |")
     print()
     print("| footprint | bytes |")
     print("|---|---:|")

@@ -6,12 +6,20 @@
 //! - `probe <ticks> <calls>`: two back-to-back SysTick reads (subtracted);
 //! - `bytes <name> <n>`: sizes of the state and parameter structs;
 //! - `stack <bytes>`: the deepest stack use seen;
-//! - `block <run> <name> <calls> <ticks>`;
+//! - `block <run> <name> <calls> <ticks>`: the ticks of all calls;
+//! - `worst <run> <name> <calls> <ticks> <max> <at>`: the same run again,
+//!   with the most ticks one call took and the sample where it did;
 //! - `out <run> <i> <u> <thhat_l> <f_hat>`, `f32` bit patterns in hex;
+//! - `end`.
 //!
 //! A run is the estimator's gain (`full` or `steady`) and the supervisor's
-//! mode, held (`q0` or `q1`): `full-q0`, `full-q1`, `steady-q0`, `steady-q1`.
-//! - `end`.
+//! mode, held (`q0` or `q1`): `full-q0`, `full-q1`, `steady-q0`, `steady-q1`,
+//! on the recorded readings; and `full-faults`, `steady-faults`: the same
+//! readings with the expensive paths forced (every 50th sample a non-finite
+//! encoder reading, a rejected sample; 20 samples later a 1 rad encoder jump,
+//! saturating the torque for a few samples; the supervisor deciding at the
+//! ends of the executions), timed only (no `out` lines). Every run is made
+//! twice, for the means and for the worst cases.
 #![no_std]
 #![no_main]
 
@@ -41,6 +49,9 @@ fn elapsed(t0: u32, t1: u32) -> u64 {
 struct Acc {
     ticks: u64,
     calls: u32,
+    /// The most ticks of one call, and the sample it was in.
+    max: u64,
+    at: usize,
 }
 
 impl Acc {
@@ -48,14 +59,24 @@ impl Acc {
     /// memory: nothing `f` reads can be loaded before the first, nothing it
     /// computes can be left for after the second, so the optimiser cannot
     /// move the block's work outside the two SysTick reads.
+    ///
+    /// With `WORST`, also the most ticks of one call and its sample: the
+    /// bookkeeping keeps values live across the window, which costs the
+    /// small blocks some instructions of register spills, so the means come
+    /// from runs without it.
     #[inline(always)]
-    fn time<R>(&mut self, f: impl FnOnce() -> R) -> R {
+    fn time<const WORST: bool, R>(&mut self, sample: usize, f: impl FnOnce() -> R) -> R {
         let t0 = SYST::get_current();
         black_box(());
         let r = black_box(f());
         let t1 = SYST::get_current();
-        self.ticks += elapsed(t0, t1);
+        let dt = elapsed(t0, t1);
+        self.ticks += dt;
         self.calls += 1;
+        if WORST && dt > self.max {
+            self.max = dt;
+            self.at = sample;
+        }
         r
     }
 }
@@ -84,7 +105,29 @@ struct Baselines {
     dob: Dob<f32>,
 }
 
-fn run(axis: &Axis<f32>, base: &Baselines, gain: &str, mode: Mode, out: &mut hio::HostStream) {
+/// How a run treats the recorded readings.
+#[derive(Clone, Copy, PartialEq)]
+enum Readings {
+    /// As recorded, supervisor held in a mode.
+    Held(Mode),
+    /// With faults forced on (see the module documentation), supervisor free.
+    Faults,
+}
+
+/// One run: with `WORST`, the worst case of every block (`worst` lines),
+/// else the means (`block` and `out` lines).
+fn run<const WORST: bool>(
+    axis: &Axis<f32>,
+    base: &Baselines,
+    gain: &str,
+    readings: Readings,
+    out: &mut hio::HostStream,
+) {
+    let mode = match readings {
+        Readings::Held(m) => m,
+        Readings::Faults => Mode::Q0,
+    };
+    let faults = readings == Readings::Faults;
     let comp = axis.compensator();
     let mut dob_state = DobState::default();
     let mut st: AxisState<f32> = axis.state(sensors(0).theta_m);
@@ -93,11 +136,22 @@ fn run(axis: &Axis<f32>, base: &Baselines, gain: &str, mode: Mode, out: &mut hio
     let mut whole = st.compensator;
     let mut acc = [Acc::default(); BLOCKS.len()];
     let q1 = mode == Mode::Q1;
-    let tag = if q1 { "q1" } else { "q0" };
+    let tag = match (faults, q1) {
+        (true, _) => "faults",
+        (false, true) => "q1",
+        (false, false) => "q0",
+    };
     let tag = (gain, tag);
     let mut omega_prev = 0.0f32;
     for i in 0..samples() {
-        let s = sensors(i);
+        let mut s = sensors(i);
+        if faults {
+            match i % 50 {
+                10 => s.theta_m = f32::NAN,
+                30 => s.theta_m += 1.0,
+                _ => {}
+            }
+        }
         if q1 {
             st.compensator.supervisor.mode = Mode::Q1;
             whole.supervisor.mode = Mode::Q1;
@@ -105,14 +159,14 @@ fn run(axis: &Axis<f32>, base: &Baselines, gain: &str, mode: Mode, out: &mut hio
         let sample = st.sample;
         // the whole step as a drive's interrupt runs it: the torque goes out
         let before = st;
-        acc[11].time(|| axis.step(&mut st, &s).compensator.u);
+        acc[11].time::<WORST, _>(i, || axis.step(&mut st, &s).compensator.u);
         st = before;
         // again, keeping every output (for logging)
-        let o = acc[0].time(|| axis.step(&mut st, &s));
+        let o = acc[0].time::<WORST, _>(i, || axis.step(&mut st, &s));
         let c = &o.compensator;
         let m = c.motor_reference;
 
-        acc[1].time(|| {
+        acc[1].time::<WORST, _>(i, || {
             comp.step(
                 &mut whole,
                 &Input {
@@ -125,28 +179,28 @@ fn run(axis: &Axis<f32>, base: &Baselines, gain: &str, mode: Mode, out: &mut hio
                 },
             )
         });
-        let (_, input) = acc[2].time(|| axis.estimator_input(omega_prev, &s));
-        acc[3].time(|| axis.reference(sample));
-        acc[4].time(|| axis.estimator().step(&mut shadow.estimator, &input));
+        let (_, input) = acc[2].time::<WORST, _>(i, || axis.estimator_input(omega_prev, &s));
+        acc[3].time::<WORST, _>(i, || axis.reference(sample));
+        acc[4].time::<WORST, _>(i, || axis.estimator().step(&mut shadow.estimator, &input));
         omega_prev = o.estimate.omega_l;
         let r = comp.reference();
         let sh = &mut shadow.compensator;
-        acc[5].time(|| {
+        acc[5].time::<WORST, _>(i, || {
             let mm = r.step(&mut sh.reference, &o.reference);
             r.hold_load_friction(&mut sh.reference, c.f_hat_l, 1.0);
             let ff = r.torque_feedforward(mm.acceleration, o.accel.angular_acceleration, c.f_hat);
             (mm, ff)
         });
-        acc[6].time(|| {
+        acc[6].time::<WORST, _>(i, || {
             comp.observer()
                 .step_feedforward(&mut sh.feedforward, m.velocity, c.p, !q1)
         });
-        acc[7].time(|| {
+        acc[7].time::<WORST, _>(i, || {
             comp.controller()
                 .step(&mut sh.controller, c.e, c.e_dot, c.u_ff, sh.u_limit)
         });
         // (28)-(29) with the anticipating form's friction ahead
-        acc[8].time(|| {
+        acc[8].time::<WORST, _>(i, || {
             let v = r.joint().n() * o.load_velocity_ahead.unwrap_or(o.reference.velocity);
             let f_ahead =
                 comp.observer()
@@ -161,20 +215,23 @@ fn run(axis: &Axis<f32>, base: &Baselines, gain: &str, mode: Mode, out: &mut hio
             };
             comp.load_compensation().step(&mut sh.load, &input)
         });
-        acc[9].time(|| comp.supervisor().accumulate(&mut sh.supervisor, c.e));
+        acc[9].time::<WORST, _>(i, || comp.supervisor().accumulate(&mut sh.supervisor, c.e));
         // their inputs through black_box, so that no part of the work can be
         // computed ahead of the timed window
-        acc[12].time(|| {
+        acc[12].time::<WORST, _>(i, || {
             base.ffs
                 .f_hat(comp.observer().lugre(), black_box(m.velocity))
         });
-        acc[13].time(|| {
+        acc[13].time::<WORST, _>(i, || {
             base.dob
                 .estimate(black_box(&mut dob_state), black_box(c.omega_m))
         });
         dob_state.u_last = c.u;
 
-        acc[10].time(|| ());
+        acc[10].time::<WORST, _>(i, || ());
+        if faults || WORST {
+            continue;
+        }
         let _ = writeln!(
             out,
             "out {}-{} {i} {:08x} {:08x} {:08x}",
@@ -186,11 +243,19 @@ fn run(axis: &Axis<f32>, base: &Baselines, gain: &str, mode: Mode, out: &mut hio
         );
     }
     for (name, a) in BLOCKS.iter().zip(acc) {
-        let _ = writeln!(
-            out,
-            "block {}-{} {name} {} {}",
-            tag.0, tag.1, a.calls, a.ticks
-        );
+        if WORST {
+            let _ = writeln!(
+                out,
+                "worst {}-{} {name} {} {} {} {}",
+                tag.0, tag.1, a.calls, a.ticks, a.max, a.at
+            );
+        } else {
+            let _ = writeln!(
+                out,
+                "block {}-{} {name} {} {}",
+                tag.0, tag.1, a.calls, a.ticks
+            );
+        }
     }
 }
 
@@ -223,7 +288,7 @@ fn main() -> ! {
     let _ = writeln!(out, "calibration 40000 {}", calibration());
     let mut probe = Acc::default();
     for _ in 0..1000 {
-        probe.time(|| ());
+        probe.time::<false, _>(0, || ());
     }
     let _ = writeln!(out, "probe {} {}", probe.ticks, probe.calls);
 
@@ -254,8 +319,14 @@ fn main() -> ! {
                 exit(debug::EXIT_FAILURE);
             }
         };
-        run(&axis, &base, name, Mode::Q0, &mut out);
-        run(&axis, &base, name, Mode::Q1, &mut out);
+        for readings in [
+            Readings::Held(Mode::Q0),
+            Readings::Held(Mode::Q1),
+            Readings::Faults,
+        ] {
+            run::<false>(&axis, &base, name, readings, &mut out);
+            run::<true>(&axis, &base, name, readings, &mut out);
+        }
     }
     let _ = writeln!(out, "stack {}", stack_used(bottom));
     let _ = writeln!(out, "end");

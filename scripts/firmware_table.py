@@ -1,5 +1,6 @@
 """Prints the Cortex-M4F table from the files scripts/firmware-report wrote."""
 
+import re
 import sys
 from pathlib import Path
 
@@ -26,6 +27,19 @@ def sections(path: Path) -> dict[str, int]:
         f = line.split()
         if len(f) >= 2 and f[0].startswith(".") and f[1].isdigit():
             out[f[0]] = int(f[1])
+    return out
+
+
+def symbols(path: Path) -> dict[str, int]:
+    """Code and data symbols (`llvm-nm --print-size`): name without its
+    hash -> bytes."""
+    out: dict[str, int] = {}
+    for line in path.read_text().splitlines():
+        f = line.split(maxsplit=3)
+        if len(f) == 4 and f[2].lower() in ("t", "r", "d"):
+            name = re.sub(r"::h[0-9a-f]{16}$", "", f[3])
+            name = name.replace("$LT$", "<").replace("$GT$", ">")
+            out[name] = out.get(name, 0) + int(f[1], 16)
     return out
 
 
@@ -106,6 +120,21 @@ def main(out: Path) -> None:
     print(f"| stack: build + step (footprint - baseline) | "
           f"{stack['footprint'] - stack['baseline']} |")
     print(f"| stack: whole replay harness | {stack_replay} |")
+    if (out / "footprint.nm").exists():
+        fs, bs = symbols(out / "footprint.nm"), symbols(out / "baseline.nm")
+        extra = sorted(((n, v - bs.get(n, 0)) for n, v in fs.items() if v > bs.get(n, 0)),
+                       key=lambda kv: -kv[1])
+        total = sum(v for _, v in extra)
+        print()
+        print(f"What takes the flash: the footprint image's symbols beyond the baseline's "
+              f"({total} B in {len(extra)} symbols; `llvm-nm --print-size`), the largest:")
+        print()
+        print("| symbol | bytes |")
+        print("|---|---:|")
+        for name, v in extra[:14]:
+            print(f"| `{name}` | {v} |")
+        rest = sum(v for _, v in extra[14:])
+        print(f"| the other {len(extra) - 14} | {rest} |")
     print()
     dev = (out / "deviation.txt").read_text().split("\n")
     print("| f32 target vs f64 host | max abs(du) N m | rms du | ties | max abs(du) at ties |"

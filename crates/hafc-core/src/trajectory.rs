@@ -363,15 +363,20 @@ impl<T: Real> TaskConfig<T> {
     }
 }
 
-/// `t` wrapped into `[0, p)`. Out of line and cold: `%` is a software loop
-/// on an FPU without a remainder instruction, and inlined, the optimiser
-/// would compute it for every sample rather than for the rare time outside
-/// the execution.
+/// `t` wrapped into `[0, p)`, by `t - p floor(t / p)`. Not `%`: on an FPU
+/// without a remainder instruction that is the software `fmodf` with a
+/// 64-bit division, 1.5 KB of flash; and out of line and cold, so that the
+/// optimiser does not evaluate it for every sample rather than for the rare
+/// time outside the execution. For `|t| < 2 p` (a lead into the next
+/// execution) the result is exact, as `%` would be.
 #[cold]
 #[inline(never)]
 fn wrapped<T: Real>(t: T, p: T) -> T {
-    let r = t % p;
-    if r < T::zero() {
+    let r = t - p * (t / p).floor();
+    // rounding of t / p next to an integer can land r on p or just below 0
+    if r >= p {
+        r - p
+    } else if r < T::zero() {
         r + p
     } else {
         r
@@ -439,6 +444,25 @@ impl<T: Real> Task<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The wrap lands in [0, p) and, within two periods either side, equals
+    /// the exact remainder bit for bit.
+    #[test]
+    fn wrapped_is_the_remainder() {
+        let p = 2.217f64;
+        for k in -4000..4000 {
+            let t = f64::from(k) * 1.1e-3;
+            let r = wrapped(t, p);
+            assert!((0.0..p).contains(&r), "{t} -> {r}");
+            let exact = t.rem_euclid(p);
+            assert_eq!(r, exact, "{t}");
+            let r32 = wrapped(t as f32, p as f32);
+            assert!((0.0..p as f32).contains(&r32), "{t} -> {r32}");
+        }
+        // far from the period: still in range, close to the remainder
+        let t = 1e6 + 0.3;
+        assert!((wrapped(t, p) - t.rem_euclid(p)).abs() < 1e-9);
+    }
 
     fn lim<T: Real>() -> Limits<T> {
         Limits {

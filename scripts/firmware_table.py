@@ -43,6 +43,15 @@ def symbols(path: Path) -> dict[str, int]:
     return out
 
 
+def table(runs: list[str], rows: list[tuple[str, str]], cell) -> None:
+    """One markdown table: a row per block, a column per run; `cell(run, key)`
+    gives the text."""
+    print("| block | " + " | ".join(runs) + " |")
+    print("|---|" + "---:|" * len(runs))
+    for key, label in rows:
+        print(f"| {label} | " + " | ".join(cell(r, key) for r in runs) + " |")
+
+
 def main(out: Path) -> None:
     log = out / "target.log"
     lines = [l.split() for l in log.read_text().splitlines()]
@@ -79,11 +88,8 @@ def main(out: Path) -> None:
     print(f"Cortex-M4F (QEMU mps2-an386, -icount shift=0): {per_tick:.1f} instructions per "
           f"SysTick tick, {samples} recorded samples per run, averages per call")
     print()
-    print("| block | " + " | ".join(runs) + " |")
-    print("|---|" + "---:|" * len(runs))
-    for key, label in BLOCKS:
-        vals = [blocks.get((r, key)) for r in runs]
-        print(f"| {label} | " + " | ".join("-" if v is None else f"{v:.0f}" for v in vals) + " |")
+    mean = lambda r, k: "-" if (r, k) not in blocks else f"{blocks[(r, k)]:.0f}"  # noqa: E731
+    table(runs, BLOCKS, mean)
     print()
     print("runs: estimator gain `full` (covariance propagated) or `steady` (precomputed gains);")
     print("supervisor held in q0 (FF-A adapting) or q1 (load-side compensation on); `faults`: the")
@@ -95,21 +101,12 @@ def main(out: Path) -> None:
           "and the sample where it occurred; the bookkeeping of these runs adds up to "
           f"{overhead:.0f} instructions to a block's mean")
     print()
-    print("| block | " + " | ".join(wruns) + " |")
-    print("|---|" + "---:|" * len(wruns))
-    for key, label in BLOCKS:
-        vals = [worst.get((r, key)) for r in wruns]
-        print(f"| {label} | " + " | ".join(
-            "-" if v is None else f"{v[0]:.0f} (#{v[1]})" for v in vals) + " |")
+    table(wruns, BLOCKS, lambda r, k: "-" if (r, k) not in worst
+          else f"{worst[(r, k)][0]:.0f} (#{worst[(r, k)][1]})")
     print()
-    fruns = ["full-faults", "steady-faults"]
     print("Averages with the faults forced")
     print()
-    print("| block | " + " | ".join(fruns) + " |")
-    print("|---|" + "---:|" * len(fruns))
-    for key, label in BLOCKS[:6]:
-        vals = [blocks.get((r, key)) for r in fruns]
-        print(f"| {label} | " + " | ".join("-" if v is None else f"{v:.0f}" for v in vals) + " |")
+    table(["full-faults", "steady-faults"], BLOCKS[:6], mean)
     print()
     print("| footprint | bytes |")
     print("|---|---:|")

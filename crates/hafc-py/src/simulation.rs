@@ -139,22 +139,9 @@ pub(crate) fn simulate<'py>(
     let col = |f: &dyn Fn(&hafc_sim::experiment::Execution) -> f64| -> Vec<f64> {
         run.executions.iter().map(f).collect()
     };
-    ex.set_item(
-        "load_2norm",
-        PyArray1::from_vec(py, col(&|e| e.norms.load_2norm)),
-    )?;
-    ex.set_item(
-        "load_infnorm",
-        PyArray1::from_vec(py, col(&|e| e.norms.load_infnorm)),
-    )?;
-    ex.set_item(
-        "motor_2norm",
-        PyArray1::from_vec(py, col(&|e| e.norms.motor_2norm)),
-    )?;
-    ex.set_item(
-        "motor_infnorm",
-        PyArray1::from_vec(py, col(&|e| e.norms.motor_infnorm)),
-    )?;
+    for (i, name) in NORMS.iter().enumerate() {
+        ex.set_item(*name, PyArray1::from_vec(py, col(&|e| e.norms.values()[i])))?;
+    }
     ex.set_item("theta_m", PyArray1::from_vec(py, col(&|e| e.theta_m)))?;
     ex.set_item("r_hat_l", PyArray1::from_vec(py, col(&|e| e.r_hat_l)))?;
     ex.set_item(
@@ -211,14 +198,8 @@ pub(crate) fn reproduce<'py>(
     for r in &rep.runs {
         let n = r.final_norms();
         let mut row = serde_json::Map::new();
-        let vals = [
-            ("load_2norm", n.load_2norm),
-            ("load_infnorm", n.load_infnorm),
-            ("motor_2norm", n.motor_2norm),
-            ("motor_infnorm", n.motor_infnorm),
-        ];
         let imp = rep.improvement(r.scheme);
-        for (i, (k, v)) in vals.iter().enumerate() {
+        for (i, (k, v)) in NORMS.iter().zip(n.values()).enumerate() {
             row.insert((*k).into(), serde_json::json!(v));
             if r.scheme != Scheme::NoComp {
                 row.insert(

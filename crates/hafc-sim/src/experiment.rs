@@ -24,6 +24,22 @@ pub struct Norms {
     pub motor_infnorm: f64,
 }
 
+impl Norms {
+    /// The norms' names, in the order of [`Norms::values`].
+    pub const NAMES: [&'static str; 4] =
+        ["load_2norm", "load_infnorm", "motor_2norm", "motor_infnorm"];
+
+    /// `[load 2-norm, load inf-norm, motor 2-norm, motor inf-norm]`.
+    pub fn values(&self) -> [f64; 4] {
+        [
+            self.load_2norm,
+            self.load_infnorm,
+            self.motor_2norm,
+            self.motor_infnorm,
+        ]
+    }
+}
+
 /// What one execution left behind.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Execution {

@@ -133,7 +133,7 @@ impl Reproduction {
         ));
         for r in &self.runs {
             let n = r.final_norms();
-            let v = [n.load_2norm, n.load_infnorm, n.motor_2norm, n.motor_infnorm];
+            let v = n.values();
             let cells: Vec<String> = if r.scheme == Scheme::NoComp {
                 v.iter().map(|x| format!("{x:.3e}")).collect()
             } else {

@@ -589,13 +589,8 @@ impl SweepSpec {
             .as_ref()
             .or_else(|| runs.iter().find(|r| r.scheme == Scheme::NoComp))
             .expect("No-Comp ran")
-            .final_norms();
-        let base = [
-            base.load_2norm,
-            base.load_infnorm,
-            base.motor_2norm,
-            base.motor_infnorm,
-        ];
+            .final_norms()
+            .values();
         Ok(runs
             .iter()
             .map(|r| row(plant, values, seed, r, &base))
@@ -605,7 +600,7 @@ impl SweepSpec {
 
 fn row(plant: usize, values: &[f64], seed: u64, r: &SchemeRun, base: &[f64; 4]) -> Row {
     let n = r.final_norms();
-    let norms = [n.load_2norm, n.load_infnorm, n.motor_2norm, n.motor_infnorm];
+    let norms = n.values();
     let improvement: [f64; 4] = std::array::from_fn(|i| {
         if r.scheme == Scheme::NoComp {
             f64::NAN
@@ -788,7 +783,7 @@ pub fn summary_table(schemes: &[Scheme], rows: &[Row]) -> String {
 }
 
 /// The names of the norms, in [`Row::norms`] order.
-pub const NORMS: [&str; 4] = ["load_2norm", "load_infnorm", "motor_2norm", "motor_infnorm"];
+pub const NORMS: [&str; 4] = crate::experiment::Norms::NAMES;
 
 /// Rows as CSV: `plant`, the varied keys, `scheme`, `seed`, the norms, their
 /// improvements (`*_improvement_percent`, empty for No-Comp) and the

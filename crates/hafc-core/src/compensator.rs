@@ -334,7 +334,9 @@ fn valid<T: Real>(x: Option<T>, ignored: &mut bool) -> Option<T> {
     }
 }
 
+#[cfg(test)]
 impl<T: Real> CompensatorState<T> {
+    /// Every value of the state finite (what the tests check after a step).
     fn is_finite(&self) -> bool {
         let (b, f) = (&self.feedback.k_hat, &self.feedforward.k_hat);
         crate::all_finite([
@@ -361,6 +363,53 @@ impl<T: Real> CompensatorState<T> {
             self.dob.u_last,
             self.supervisor.sum_sq,
         ])
+    }
+}
+
+/// The scheme's own state as one sample advanced it, not yet committed.
+enum Advanced<T> {
+    /// The scheme keeps no state of its own (No-Comp, FF-C, FF-S).
+    Nothing,
+    /// FB-A's observer.
+    Feedback(FeedbackState<T>),
+    /// FF-A's observer (also Hybrid's).
+    Feedforward(FeedforwardState<T>),
+    /// The disturbance observer.
+    Dob(DobState<T>),
+}
+
+impl<T: Real> Advanced<T> {
+    /// A saturated sample: the adaptation of `Khat` is undone.
+    fn keep_k_hat(&mut self, st: &CompensatorState<T>) {
+        match self {
+            Advanced::Feedback(s) => s.k_hat = st.feedback.k_hat,
+            Advanced::Feedforward(s) => s.k_hat = st.feedforward.k_hat,
+            Advanced::Nothing | Advanced::Dob(_) => {}
+        }
+    }
+
+    fn is_finite(&self) -> bool {
+        match self {
+            Advanced::Nothing => true,
+            Advanced::Feedback(s) => {
+                crate::all_finite([s.k_hat[0], s.k_hat[1], s.k_hat[2], s.z0, s.z1])
+            }
+            Advanced::Feedforward(s) => {
+                crate::all_finite([s.k_hat[0], s.k_hat[1], s.k_hat[2], s.z_d])
+            }
+            Advanced::Dob(s) => {
+                crate::all_finite([s.velocity[0], s.velocity[1], s.torque[0], s.torque[1]])
+            }
+        }
+    }
+
+    fn commit(self, st: &mut CompensatorState<T>) {
+        match self {
+            Advanced::Nothing => {}
+            Advanced::Feedback(s) => st.feedback = s,
+            Advanced::Feedforward(s) => st.feedforward = s,
+            Advanced::Dob(s) => st.dob = s,
+        }
     }
 }
 
@@ -485,9 +534,13 @@ impl<T: Real> Compensator<T> {
         let theta_l_hat = valid(input.theta_l_hat, &mut flags.ignored_input);
         let v_ahead = valid(input.load_velocity_ahead, &mut flags.ignored_input);
 
-        let mut next = *st;
+        // The sample advances copies of the states it changes, checks the
+        // values it computed, and commits them only if all are finite: a
+        // rejected sample leaves `st` as it was without copying the whole
+        // state twice or scanning what it did not touch.
         let r = &input.reference;
-        let m = self.reference.step(&mut next.reference, r);
+        let mut reference = st.reference;
+        let m = self.reference.step(&mut reference, r);
         let e = input.theta_m - m.theta;
         let span = self.dt * T::of_u32(st.skipped.saturating_add(1));
         let (e_dot, v) = match (omega_m, st.last) {
@@ -501,34 +554,44 @@ impl<T: Real> Compensator<T> {
             _ => Mode::Q0,
         };
         let adapt = mode == Mode::Q0;
-        let f_hat = match self.scheme {
-            Scheme::NoComp => T::zero(),
-            Scheme::FfC => self.coulomb.f_hat(m.velocity),
-            Scheme::FfS => self.static_map.f_hat(self.observer.lugre(), m.velocity),
+        let (f_hat, mut advanced) = match self.scheme {
+            Scheme::NoComp => (T::zero(), Advanced::Nothing),
+            Scheme::FfC => (self.coulomb.f_hat(m.velocity), Advanced::Nothing),
+            Scheme::FfS => (
+                self.static_map.f_hat(self.observer.lugre(), m.velocity),
+                Advanced::Nothing,
+            ),
             Scheme::Dob => match &self.dob {
-                Some(d) => d.estimate(&mut next.dob, v),
-                None => T::zero(),
+                Some(d) => {
+                    let mut s = st.dob;
+                    (d.estimate(&mut s, v), Advanced::Dob(s))
+                }
+                None => (T::zero(), Advanced::Nothing),
             },
             Scheme::FbA => {
-                self.observer
-                    .step_feedback(&mut next.feedback, v, p, adapt)
-                    .f_hat
+                let mut s = st.feedback;
+                let f = self.observer.step_feedback(&mut s, v, p, adapt).f_hat;
+                (f, Advanced::Feedback(s))
             }
             Scheme::FfA | Scheme::Hybrid => {
-                self.observer
-                    .step_feedforward(&mut next.feedforward, m.velocity, p, adapt)
-                    .f_hat
+                let mut s = st.feedforward;
+                let f = self
+                    .observer
+                    .step_feedforward(&mut s, m.velocity, p, adapt)
+                    .f_hat;
+                (f, Advanced::Feedforward(s))
             }
         };
+        let mut load = st.load;
         let f_ahead = if self.anticipates() {
             let v = self.reference.joint().n() * v_ahead.unwrap_or(r.velocity);
             self.observer
-                .nominal_friction(&st.feedforward.k_hat, &mut next.load.z_ahead, v)
+                .nominal_friction(&st.feedforward.k_hat, &mut load.z_ahead, v)
         } else {
             T::zero()
         };
         let lc = self.load.step(
-            &mut next.load,
+            &mut load,
             &LoadInput {
                 f_hat,
                 f_ahead,
@@ -539,7 +602,7 @@ impl<T: Real> Compensator<T> {
             },
         );
         self.reference
-            .hold_load_friction(&mut next.reference, lc.filter_input, lc.filter_gain);
+            .hold_load_friction(&mut reference, lc.filter_input, lc.filter_gain);
         let a_l = match self.load_acceleration {
             LoadAcceleration::Desired => r.acceleration,
             LoadAcceleration::Measured => load_accel.unwrap_or(r.acceleration),
@@ -547,24 +610,42 @@ impl<T: Real> Compensator<T> {
         let u_ff = self
             .reference
             .torque_feedforward(m.acceleration, a_l, f_hat);
+        let mut controller = st.controller;
         let c = self
             .controller
-            .step(&mut next.controller, e, e_dot, u_ff, st.u_limit);
+            .step(&mut controller, e, e_dot, u_ff, st.u_limit);
         if c.saturated {
-            next.feedback.k_hat = st.feedback.k_hat;
-            next.feedforward.k_hat = st.feedforward.k_hat;
+            advanced.keep_k_hat(st);
         }
-        next.dob.u_last = c.u;
-        self.supervisor.accumulate(&mut next.supervisor, e);
-        next.last = Some((e, input.theta_m));
-        next.skipped = 0;
+        let mut supervisor = st.supervisor;
+        self.supervisor.accumulate(&mut supervisor, e);
         flags.saturated = c.saturated;
 
-        if !(next.is_finite() && crate::all_finite([c.u, u_ff, p])) {
+        let computed = crate::all_finite([
+            reference.f,
+            reference.f_dot,
+            reference.input,
+            reference.gain,
+            controller.integral,
+            load.r_hat,
+            load.z_ahead,
+            supervisor.sum_sq,
+            c.u,
+            u_ff,
+            p,
+        ]);
+        if !(computed && advanced.is_finite()) {
             st.skipped = st.skipped.saturating_add(1);
             return Output::rejected(st, self.k_hat(st), flags);
         }
-        *st = next;
+        st.reference = reference;
+        st.controller = controller;
+        st.load = load;
+        st.supervisor = supervisor;
+        advanced.commit(st);
+        st.dob.u_last = c.u;
+        st.last = Some((e, input.theta_m));
+        st.skipped = 0;
         Output {
             u: c.u,
             u_ff,

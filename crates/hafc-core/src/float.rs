@@ -4,7 +4,7 @@
 //! target and `f64` on the host. Transcendental functions come from
 //! nalgebra's `RealField`, which `no_std` builds route through `libm`.
 
-use nalgebra::RealField;
+use nalgebra::{ComplexField, RealField};
 
 /// A real scalar: `f32` or `f64`.
 ///
@@ -27,6 +27,12 @@ pub trait Real: RealField + Copy + core::fmt::Debug + Default + 'static {
     fn finite(self) -> bool {
         self.to_f64().is_finite()
     }
+    /// `self^y` for `self > 0`: `libm`'s `pow` in `f64`; `exp(y ln self)`
+    /// in `f32` (within a few ulp of `powf`), because single-precision
+    /// `powf` takes 1.5 KB of a firmware image's flash and the one power hafc
+    /// takes is at start-up (the trajectory plan), where `exp` and `ln` are
+    /// linked anyway.
+    fn power(self, y: Self) -> Self;
     /// Sign with `sgn(0) = 0` (the convention of (4) and FF-C).
     #[inline]
     fn sgn(self) -> Self {
@@ -41,6 +47,11 @@ pub trait Real: RealField + Copy + core::fmt::Debug + Default + 'static {
 }
 
 impl Real for f32 {
+    // out of line: one copy of `ln` for the plan's two powers
+    #[inline(never)]
+    fn power(self, y: Self) -> Self {
+        ComplexField::exp(y * ComplexField::ln(self))
+    }
     #[inline]
     fn of_i32(n: i32) -> Self {
         n as f32
@@ -64,6 +75,10 @@ impl Real for f32 {
 }
 
 impl Real for f64 {
+    #[inline]
+    fn power(self, y: Self) -> Self {
+        ComplexField::powf(self, y)
+    }
     #[inline]
     fn of_i32(n: i32) -> Self {
         n as f64

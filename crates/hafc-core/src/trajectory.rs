@@ -167,8 +167,8 @@ impl<T: Real> Profile<T> {
             // t1: jerk, acceleration, velocity, distance with t2 = t3 = t4 = 0
             let t1 = (j / s)
                 .min((a / s).sqrt())
-                .min((v / (two * s)).powf(third))
-                .min((d / (eight * s)).powf(quarter));
+                .min((v / (two * s)).power(third))
+                .min((d / (eight * s)).power(quarter));
             // t2: acceleration S t1 (t1 + t2) <= A
             let mut t2 = (a / (s * t1) - t1).max(T::zero());
             // velocity S t1 (t1+t2)(2t1+t2) <= V: t2^2 + 3 t1 t2 + 2 t1^2 - V/(S t1) <= 0
@@ -498,7 +498,8 @@ mod tests {
         let p = Profile::try_new(T::zero(), T::of(d), &lim()).unwrap();
         let want = 8.0 * (d / 8e4f64).powf(0.25);
         assert!((p.duration().to_f64() - want).abs() < tol * want);
-        assert_eq!(p.durations()[1], T::zero());
+        // no acceleration hold, to rounding (f32's power is exp(y ln x))
+        assert!(p.durations()[1].to_f64() < tol * want);
         // zero distance: empty profile, at rest
         let p = Profile::try_new(T::of(0.3), T::of(0.3), &lim()).unwrap();
         assert_eq!(p.duration(), T::zero());

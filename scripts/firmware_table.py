@@ -1,4 +1,9 @@
-"""Prints the Cortex-M4F table from the files scripts/firmware-report wrote."""
+"""Prints the Cortex-M4F table from the files scripts/firmware-report wrote,
+and checks the budgets: exits with status 1 when a figure exceeds its limit.
+
+Each budget has the target set for it and the limit enforced: the target
+where it is met; where it is not, the measured level with a small margin,
+so that the cost cannot grow unnoticed while the target stands."""
 
 import re
 import sys
@@ -41,6 +46,35 @@ def symbols(path: Path) -> dict[str, int]:
             name = name.replace("$LT$", "<").replace("$GT$", ">")
             out[name] = out.get(name, 0) + int(f[1], 16)
     return out
+
+
+# (figure, target, enforced limit); the figures are computed in main()
+BUDGETS = [
+    ("compensator step, mean, instructions", 300, 870),
+    ("whole axis step (torque out), steady-state estimator, mean", 700, 1550),
+    ("whole axis step (torque out), steady-state estimator, worst", 900, 1720),
+    ("whole axis step (torque out), full estimator, mean", 1200, 2100),
+    ("flash: hafc, bytes", 16384, 16384),
+]
+
+
+def budgets(measured: dict[str, float]) -> bool:
+    """Prints the budget table; `False` if a figure exceeds its limit."""
+    print()
+    print("| budget | target | limit enforced | measured | |")
+    print("|---|---:|---:|---:|---|")
+    ok = True
+    for name, target, limit in BUDGETS:
+        m = measured[name]
+        if m <= target:
+            verdict = "met"
+        elif m <= limit:
+            verdict = "missed; within the regression limit"
+        else:
+            verdict = "**over the limit**"
+            ok = False
+        print(f"| {name} | {target} | {limit} | {m:.0f} | {verdict} |")
+    return ok
 
 
 def table(runs: list[str], rows: list[tuple[str, str]], cell) -> None:
@@ -132,6 +166,14 @@ def main(out: Path) -> None:
             print(f"| `{name}` | {v} |")
         rest = sum(v for _, v in extra[14:])
         print(f"| the other {len(extra) - 14} | {rest} |")
+    steady = ["steady-q0", "steady-q1", "steady-faults"]
+    within = budgets({
+        BUDGETS[0][0]: max(blocks[(r, "compensator")] for r in runs),
+        BUDGETS[1][0]: max(blocks[(r, "step_torque")] for r in steady),
+        BUDGETS[2][0]: max(worst[(r, "step_torque")][0] for r in steady),
+        BUDGETS[3][0]: max(blocks[(r, "step_torque")] for r in ["full-q0", "full-q1", "full-faults"]),
+        BUDGETS[4][0]: flash(fp) - flash(base),
+    })
     print()
     dev = (out / "deviation.txt").read_text().split("\n")
     print("| f32 target vs f64 host | max abs(du) N m | rms du | ties | max abs(du) at ties |"
@@ -142,6 +184,8 @@ def main(out: Path) -> None:
         kv = dict(zip(f[2::2], f[3::2]))
         print(f"| {f[1]} | {kv['u']} | {kv['rms']} | {kv['boundary_ties']} | {kv['u_tie']} | "
               f"{kv['theta_l_hat']} | {kv['host_f32_u']} |")
+    if not within:
+        sys.exit("a firmware budget is exceeded (table above)")
 
 
 if __name__ == "__main__":

@@ -230,3 +230,133 @@ fn f32_on_the_target_follows_the_f64_host() {
     print!("{report}");
     std::fs::write(dir.join("deviation.txt"), report).expect("deviation.txt is writable");
 }
+
+/// The shared control loop of `hafc_firmware::control`, the part every
+/// board's firmware runs, on the target: its encoder unwrapping a 16-bit
+/// counter that wraps every 3.3 motor revolutions gives the same angle as a
+/// 32-bit one, and so the same torque as `Axis::step`, sample for sample;
+/// the recorded readings trip nothing.
+#[test]
+#[ignore = "needs the QEMU run of scripts/firmware-report (HAFC_REPLAY_DIR)"]
+fn the_shared_control_loop_on_the_target_is_the_axis() {
+    let dir = replay_dir();
+    let log = std::fs::read_to_string(dir.join("target.log")).expect("target.log is readable");
+    let line = log
+        .lines()
+        .find(|l| l.starts_with("loop "))
+        .expect("target.log: a `loop` line");
+    let f: Vec<&str> = line.split_whitespace().collect();
+    assert_eq!(f.len(), 6, "target.log: {line}");
+    let samples: usize = f[1].parse().expect("samples");
+    let dtheta: f64 = f[2].parse().expect("max |dtheta_m|");
+    let du: f64 = f[3].parse().expect("max |du|");
+    assert_eq!(samples, inputs(&dir).len());
+    // one count is 3.1e-4 rad: the angles agree to the f32 rounding of the
+    // conversion (an ulp at 40 rad), not a count off
+    assert!(dtheta < 1e-5, "encoder angle off by {dtheta:e} rad");
+    assert_eq!(du, 0.0, "the loop's torque differs from the axis's");
+    assert_eq!((f[4], f[5]), ("0", "0"), "rejections or a trip: {line}");
+}
+
+#[path = "../crates/hafc-firmware/src/control.rs"]
+mod control;
+
+/// The encoder of the shared control loop unwraps 16- and 32-bit counters
+/// through many wraps, both ways, and refuses what it cannot count.
+#[test]
+fn the_shared_encoder_unwraps_wrapping_counters() {
+    use control::Encoder;
+    for bits in [16u32, 32] {
+        let range = 1u64 << bits;
+        let start: i64 = (range / 2 + 7) as i64;
+        let mut enc = Encoder::try_new(20_000, bits, start as u32).unwrap();
+        let mut count: i64 = 0;
+        // +-9,000 counts per sample (under half of 2^16), forth and back
+        // over several counter ranges
+        for k in 0..4000i64 {
+            count += if (k / 500) % 2 == 0 {
+                9000
+            } else {
+                -9000 + (k % 7)
+            };
+            let raw = (start + count).rem_euclid(range as i64) as u32;
+            let angle = enc.angle(raw);
+            let want = count as f32 * (std::f32::consts::TAU / 20_000.0);
+            assert!(
+                (angle - want).abs() <= 1e-6 * want.abs().max(1.0),
+                "{bits} bits, sample {k}: {angle} rad, want {want}"
+            );
+        }
+    }
+    assert!(Encoder::try_new(0, 16, 0).is_err());
+    assert!(Encoder::try_new(1000, 0, 0).is_err());
+    assert!(Encoder::try_new(1000, 33, 0).is_err());
+}
+
+/// The shared control loop on the host: the axis's torque, sample for
+/// sample, with a missing IMU reading counted as an ignored input and the
+/// torque still commanded.
+#[test]
+fn the_shared_control_loop_is_the_axis_and_counts_faults() {
+    use control::{ControlLoop, Encoder, Imu, Inertial, TorqueStage};
+    struct Level(u32);
+    impl Imu for Level {
+        fn read(&mut self) -> Inertial {
+            self.0 += 1;
+            if self.0 % 10 == 0 {
+                Inertial::MISSING
+            } else {
+                Inertial {
+                    gyro: 0.0,
+                    accel_plus: [0.0, 9.81],
+                    accel_minus: [0.0, 9.81],
+                }
+            }
+        }
+    }
+    struct Stage(f32, bool);
+    impl TorqueStage for Stage {
+        fn command(&mut self, u: f32) {
+            self.0 = u;
+        }
+        fn disable(&mut self) {
+            self.1 = true;
+        }
+    }
+    let config = firmware::config::<f32>();
+    assert!(ControlLoop::try_new(&config, Encoder::try_new(20_000, 16, 0).unwrap(), 0).is_err());
+    let mut lp =
+        ControlLoop::try_new(&config, Encoder::try_new(20_000, 16, 0).unwrap(), 5).unwrap();
+    let axis = config.try_build().unwrap();
+    let mut st = axis.state(0.0);
+    let (mut imu, mut mirror) = (Level(0), Level(0));
+    let mut stage = Stage(0.0, false);
+    let mut ends = 0;
+    for k in 0..3000u32 {
+        // the motor follows a slow wave; the counter wraps below zero
+        let count = (2000.0 * (k as f32 * 0.004).sin()) as i32;
+        let u = lp.sample(count as u32 & 0xFFFF, &mut imu, &mut stage);
+        let i = mirror.read();
+        let want = axis.step(
+            &mut st,
+            &Sensors {
+                theta_m: count as f32 * (std::f32::consts::TAU / 20_000.0),
+                gyro: i.gyro,
+                accel_plus: i.accel_plus,
+                accel_minus: i.accel_minus,
+                theta_l: None,
+            },
+        );
+        assert_eq!(u.to_bits(), want.compensator.u.to_bits(), "sample {k}");
+        assert_eq!(stage.0, u);
+        ends += usize::from(lp.take_end().is_some());
+    }
+    let f = lp.faults();
+    assert_eq!((f.rejected, f.tripped, stage.1), (0, false, false));
+    assert_eq!(f.ignored_input, 300, "{f:?}");
+    assert_eq!(ends, 3000 / axis.samples_per_execution() as usize);
+    assert_eq!(lp.mode(), st.compensator.supervisor.mode);
+    assert_eq!(lp.set_torque_limit(0.5), 0.5);
+    lp.clear_trip();
+    assert_eq!(lp.faults().rejected_in_a_row, 0);
+}

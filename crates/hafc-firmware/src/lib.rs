@@ -1,4 +1,6 @@
-//! hafc-core on a Cortex-M4F, measured under QEMU.
+//! hafc-core on a Cortex-M4F: the board-independent control loop
+//! ([`control`]), shared by every board's firmware, and, with the `qemu`
+//! feature, its measurement under QEMU.
 //!
 //! The configuration is `src/config.rs`, the default testbed's Hybrid axis
 //! as a generic function, written by
@@ -9,7 +11,7 @@
 //! six little-endian `f32` per sample (motor encoder angle, gyro,
 //! accelerometer `+r` `[x, y]`, accelerometer `-r` `[x, y]`).
 //!
-//! Binaries:
+//! Binaries (feature `qemu`):
 //! - `replay`: every sample through [`hafc_core::Axis::step`] in `f32`,
 //!   timed with SysTick, each block timed again in isolation on the inputs
 //!   the whole step gave it; prints counts and the outputs.
@@ -18,9 +20,9 @@
 //!   compensator's flash and RAM.
 #![no_std]
 
-use core::ptr::{addr_of, addr_of_mut, read_volatile, write_volatile};
-use cortex_m_semihosting::{debug, hprintln};
-use hafc_core::{AxisConfig, Sensors};
+pub mod control;
+
+use hafc_core::AxisConfig;
 
 mod generated {
     include!("config.rs");
@@ -28,115 +30,12 @@ mod generated {
 
 pub use generated::config;
 
-/// The recorded sensor readings.
-pub static INPUTS: &[u8] = include_bytes!(concat!(env!("HAFC_REPLAY_DIR"), "/inputs.bin"));
-
-/// Bytes per recorded sample.
-pub const SAMPLE_BYTES: usize = 24;
-
-/// Recorded samples.
-pub fn samples() -> usize {
-    INPUTS.len() / SAMPLE_BYTES
-}
-
-/// Sample `i` (`< samples()`), as the axis reads it.
-pub fn sensors(i: usize) -> Sensors<f32> {
-    let w = |k: usize| {
-        let at = i * SAMPLE_BYTES + 4 * k;
-        match INPUTS.get(at..at + 4) {
-            Some(b) => f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
-            None => f32::NAN,
-        }
-    };
-    Sensors {
-        theta_m: w(0),
-        gyro: w(1),
-        accel_plus: [w(2), w(3)],
-        accel_minus: [w(4), w(5)],
-        theta_l: None,
-    }
-}
-
 /// The axis configuration in `f32`.
 pub fn axis_config() -> AxisConfig<f32> {
     config::<f32>()
 }
 
-const STACK_PAINT: u32 = 0xDEAD_BEEF;
-
-extern "C" {
-    static __sheap: u32;
-    static _stack_start: u32;
-}
-
-/// Stack depth the measurement can see, bytes.
-pub const STACK_WINDOW: usize = 64 * 1024;
-
-/// Fills the [`STACK_WINDOW`] below the current frame with a pattern (less
-/// where `.bss` ends sooner); returns its bottom, for [`stack_used`].
-pub fn paint_stack() -> usize {
-    let sp = cortex_m::register::msp::read() as usize;
-    let floor = core::ptr::addr_of!(__sheap) as usize;
-    let bottom = sp.saturating_sub(STACK_WINDOW).max(floor) & !3;
-    let mut p = bottom as *mut u32;
-    // SAFETY: the words from `bottom` (at or above the end of .bss/.data,
-    // `__sheap`) to 256 bytes below the stack pointer are unused RAM: there
-    // is no heap, and the stack above has not grown there yet.
-    unsafe {
-        while (p as usize) < sp - 256 {
-            p.write_volatile(STACK_PAINT);
-            p = p.add(1);
-        }
-    }
-    bottom
-}
-
-/// Deepest stack use since [`paint_stack`] returned `bottom`, bytes from the
-/// top of the stack.
-pub fn stack_used(bottom: usize) -> usize {
-    let top = core::ptr::addr_of!(_stack_start) as usize;
-    let mut p = bottom as *const u32;
-    // SAFETY: reads back the words `paint_stack` wrote, below the stack top.
-    unsafe {
-        while (p as usize) < top && p.read_volatile() == STACK_PAINT {
-            p = p.add(1);
-        }
-    }
-    top - p as usize
-}
-
-/// Ends the QEMU run with `code`.
-pub fn exit(code: debug::ExitStatus) -> ! {
-    debug::exit(code);
-    loop {
-        cortex_m::asm::wfi();
-    }
-}
-
-/// Stand-in for the sensor registers of a drive.
-static mut SENSORS: [f32; 6] = [0.0; 6];
-/// Stand-in for the torque command register.
-static mut TORQUE: f32 = 0.0;
-
-/// The control loop of the `footprint` and `baseline` images: 1000 samples
-/// of `step` on sensors read from volatile memory, each torque written to
-/// volatile memory; then the stack use since [`paint_stack`] returned
-/// `bottom` is printed and QEMU exits.
-pub fn drive(bottom: usize, step: &mut dyn FnMut(&Sensors<f32>) -> f32) -> ! {
-    for k in 0..1000u16 {
-        // SAFETY: single-threaded, and no interrupt touches these statics.
-        let r = unsafe { read_volatile(addr_of!(SENSORS)) };
-        let s = Sensors {
-            theta_m: r[0] + f32::from(k) * 1e-3,
-            gyro: r[1],
-            accel_plus: [r[2], r[3] + 9.81],
-            accel_minus: [r[4], r[5] + 9.81],
-            theta_l: None,
-        };
-        let u = step(&s);
-        // SAFETY: as above.
-        unsafe { write_volatile(addr_of_mut!(TORQUE), u) };
-    }
-    hprintln!("stack {}", stack_used(bottom));
-    exit(debug::EXIT_SUCCESS)
-}
+#[cfg(feature = "qemu")]
+mod qemu;
+#[cfg(feature = "qemu")]
+pub use qemu::*;

@@ -10,6 +10,10 @@
 //! - `worst <run> <name> <calls> <ticks> <max> <at>`: the same run again,
 //!   with the most ticks one call took and the sample where it did;
 //! - `out <run> <i> <u> <thhat_l> <f_hat>`, `f32` bit patterns in hex;
+//! - `loop <samples> <max abs(dtheta_m)> <max abs(du)> <rejected> <tripped>`:
+//!   the shared [`ControlLoop`] on the same readings, its encoder fed the
+//!   recorded angle as the raw count of a wrapping 16-bit timer, against
+//!   [`Axis::step`] on the recorded angle;
 //! - `end`.
 //!
 //! A run is the estimator's gain (`full` or `steady`) and the supervisor's
@@ -35,6 +39,7 @@ use hafc_core::feedforward::StaticMap;
 use hafc_core::load_compensation::LoadInput;
 use hafc_core::supervisor::Mode;
 use hafc_core::{Axis, AxisState, Input};
+use hafc_firmware::control::{ControlLoop, Encoder, Imu, Inertial, TorqueStage};
 use hafc_firmware::{axis_config, exit, paint_stack, samples, sensors, stack_used};
 use panic_semihosting as _;
 
@@ -259,6 +264,95 @@ fn run<const WORST: bool>(
     }
 }
 
+/// The recorded load-side readings, one sample at a time.
+struct Recorded(usize);
+
+impl Imu for Recorded {
+    fn read(&mut self) -> Inertial {
+        let s = sensors(self.0);
+        Inertial {
+            gyro: s.gyro,
+            accel_plus: s.accel_plus,
+            accel_minus: s.accel_minus,
+        }
+    }
+}
+
+/// Keeps the torque commanded.
+#[derive(Default)]
+struct Stage {
+    u: f32,
+    disabled: bool,
+}
+
+impl TorqueStage for Stage {
+    fn command(&mut self, u: f32) {
+        self.u = u;
+    }
+    fn disable(&mut self) {
+        self.u = 0.0;
+        self.disabled = true;
+    }
+}
+
+/// The shared control loop against the axis on the recorded readings: the
+/// counts behind each recorded angle go through a 16-bit counter, which
+/// wraps every 3.3 motor revolutions at 20,000 counts per revolution.
+fn control_loop(out: &mut impl Write) {
+    let config = axis_config();
+    let per_count = config.estimator.encoder_resolution;
+    let counts = |theta: f32| libm_round(theta / per_count) as i32 as u32;
+    let counts_per_rev = libm_round(core::f32::consts::TAU / per_count) as u32;
+    let first = counts(sensors(0).theta_m);
+    let (Ok(enc), Ok(axis)) = (
+        Encoder::try_new(counts_per_rev, 16, first),
+        config.try_build(),
+    ) else {
+        exit(debug::EXIT_FAILURE)
+    };
+    let Ok(mut lp) = ControlLoop::try_new(&config, enc, 5) else {
+        exit(debug::EXIT_FAILURE)
+    };
+    let mut st = axis.state(0.0);
+    let mut stage = Stage::default();
+    let theta0 = sensors(0).theta_m;
+    let (mut dtheta, mut du) = (0.0f32, 0.0f32);
+    let mut check = Encoder::try_new(counts_per_rev, 32, first).unwrap_or(enc);
+    for i in 0..samples() {
+        let s = sensors(i);
+        let raw = counts(s.theta_m) & 0xFFFF;
+        let u = lp.sample(raw, &mut Recorded(i), &mut stage);
+        let theta = check.angle(counts(s.theta_m));
+        dtheta = dtheta.max((theta - (s.theta_m - theta0)).abs());
+        let want = axis.step(
+            &mut st,
+            &hafc_core::Sensors {
+                theta_m: theta,
+                ..s
+            },
+        );
+        du = du.max((u - want.compensator.u).abs());
+    }
+    let f = lp.faults();
+    let _ = writeln!(
+        out,
+        "loop {} {dtheta:e} {du:e} {} {}",
+        samples(),
+        f.rejected,
+        u8::from(f.tripped || stage.disabled)
+    );
+}
+
+/// `x` rounded half away from zero (`f32::round` needs std).
+fn libm_round(x: f32) -> f32 {
+    let t = (x.abs() + 0.5) as i32 as f32;
+    if x < 0.0 {
+        -t
+    } else {
+        t
+    }
+}
+
 /// SysTick ticks of 40,000 `nop`s: the ticks-per-instruction factor. Out of
 /// line, so that the 80 KB of `nop`s sit between no code and its literals.
 #[inline(never)]
@@ -328,6 +422,7 @@ fn main() -> ! {
             run::<true>(&axis, &base, name, readings, &mut out);
         }
     }
+    control_loop(&mut out);
     let _ = writeln!(out, "stack {}", stack_used(bottom));
     let _ = writeln!(out, "end");
     exit(debug::EXIT_SUCCESS)

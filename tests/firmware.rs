@@ -303,7 +303,7 @@ fn the_shared_control_loop_is_the_axis_and_counts_faults() {
     impl Imu for Level {
         fn read(&mut self) -> Inertial {
             self.0 += 1;
-            if self.0 % 10 == 0 {
+            if self.0.is_multiple_of(10) {
                 Inertial::MISSING
             } else {
                 Inertial {

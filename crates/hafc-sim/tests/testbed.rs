@@ -278,7 +278,13 @@ fn theorem1_on_the_two_mass_plant() {
     let dt = 1e-4;
     tb.timing.dt = dt;
     let plant = tb.plant();
-    let mut cfg = tb.compensator(Scheme::FbA).unwrap().theorem1(0.02);
+    // the observer's model is the plant's friction, as Theorem 1 assumes
+    // (the lumped static map is the motor bearing's alone here), not an
+    // identification of it
+    let mut cfg = tb
+        .compensator_from(Scheme::FbA, &tb.lumped_static_map())
+        .unwrap()
+        .theorem1(0.02);
     cfg.observer.gamma = [1e-2, 1e7, 50.0];
     cfg.observer.gamma3 = 0.1;
     cfg.observer.gamma4 = 0.1;

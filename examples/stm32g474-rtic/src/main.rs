@@ -73,29 +73,17 @@ mod app {
             .and_then(|e| ControlLoop::try_new(&config, e, TRIP_AFTER))
             .ok();
         let mut faults = Faults::default();
-        if control.is_some() {
+        let tick = if control.is_some() {
             // the tick, at the configuration's 1/dt, starts only with a
             // valid axis
             let hz = (1.0 / config.compensator.dt + 0.5) as u32;
-            let tick = board::control_tick(dp.TIM6, &dp.RCC, hz);
-            return (
-                Shared {
-                    imu: board::ImuMailbox::new(),
-                    faults,
-                },
-                Local {
-                    control,
-                    encoder,
-                    tick,
-                    stage,
-                    gpioa: dp.GPIOA,
-                    blink: false,
-                },
-            );
-        }
-        // a configuration error: no tick, amplifier disabled, lamp on
-        faults.tripped = true;
-        board::lamp(&dp.GPIOA, true);
+            board::control_tick(dp.TIM6, &dp.RCC, hz)
+        } else {
+            // a configuration error: no tick, amplifier disabled, lamp on
+            faults.tripped = true;
+            board::lamp(&dp.GPIOA, true);
+            dp.TIM6
+        };
         (
             Shared {
                 imu: board::ImuMailbox::new(),
@@ -104,7 +92,7 @@ mod app {
             Local {
                 control,
                 encoder,
-                tick: dp.TIM6,
+                tick,
                 stage,
                 gpioa: dp.GPIOA,
                 blink: false,

@@ -304,8 +304,10 @@ fn control_loop(out: &mut impl Write) {
     let counts = |theta: f32| libm_round(theta / per_count) as i32 as u32;
     let counts_per_rev = libm_round(core::f32::consts::TAU / per_count) as u32;
     let first = counts(sensors(0).theta_m);
-    let (Ok(enc), Ok(axis)) = (
+    // the loop's encoder wraps at 16 bits; the reference one never does
+    let (Ok(enc), Ok(mut check), Ok(axis)) = (
         Encoder::try_new(counts_per_rev, 16, first),
+        Encoder::try_new(counts_per_rev, 32, first),
         config.try_build(),
     ) else {
         exit(debug::EXIT_FAILURE)
@@ -317,7 +319,6 @@ fn control_loop(out: &mut impl Write) {
     let mut stage = Stage::default();
     let theta0 = sensors(0).theta_m;
     let (mut dtheta, mut du) = (0.0f32, 0.0f32);
-    let mut check = Encoder::try_new(counts_per_rev, 32, first).unwrap_or(enc);
     for i in 0..samples() {
         let s = sensors(i);
         let raw = counts(s.theta_m) & 0xFFFF;

@@ -174,6 +174,47 @@ pub fn static_map<T: Real>(g: T, sigma2: T, v: T) -> T {
     g * v.sgn() + sigma2 * v
 }
 
+/// `z' = v - beta |v| z / g` of (4), rad/s, from `g = g(v)`.
+#[inline]
+pub fn z_rate<T: Real>(beta: T, g: T, v: T, z: T) -> T {
+    v - beta * v.abs() * z / g
+}
+
+/// `(F, z')`: the friction (6) `sigma0 z + sigma1 z' + sigma2 v`, N m, and
+/// the rate (4) it uses, from `g = g(v)`. The plant's standard LuGre
+/// elements evaluate it with `beta = sigma0`.
+#[inline]
+pub fn friction_and_rate<T: Real>(s: &Sigma<T>, beta: T, g: T, v: T, z: T) -> (T, T) {
+    let z_dot = z_rate(beta, g, v, z);
+    (s.sigma0 * z + s.sigma1 * z_dot + s.sigma2 * v, z_dot)
+}
+
+/// The steady state of (4) at a constant speed `v`,
+/// `z_ss = sgn(v) g / beta`, rad, from `g = g(v)` and `1/beta`.
+#[inline]
+pub fn steady_state<T: Real>(inv_beta: T, g: T, v: T) -> T {
+    v.sgn() * g * inv_beta
+}
+
+/// The exact step of (4) over `dt` seconds at held speed `v` (the module
+/// documentation derives it), from `g = g(v)`, `beta` and `1/beta`.
+/// [`LuGre::internal_step`] is this at the model's `g`; the testbed's plant
+/// advances its standard LuGre elements with it (`beta = sigma0`).
+#[inline]
+pub fn exact_step<T: Real>(beta: T, inv_beta: T, g: T, v: T, dt: T) -> InternalStep<T> {
+    let a = beta * v.abs() / g;
+    let x = a * dt;
+    let gain = -(-x).exp_m1();
+    let hold = if a > T::zero() { gain / a } else { dt };
+    InternalStep {
+        decay: T::one() - gain,
+        gain,
+        hold,
+        z_ss: steady_state(inv_beta, g, v),
+        g,
+    }
+}
+
 /// The regressor `Phi = [v, z, -|v| z_third / g]` of (7) from `g = g(v)`
 /// (`z_third = z` in (7) itself; see [`InternalStep::regressor`]).
 #[inline]
@@ -216,7 +257,7 @@ impl<T: Real> LuGre<T> {
     /// `z' = v - beta |v| z / g(v)`, (4), rad/s.
     #[inline]
     pub fn z_dot(&self, v: T, z: T) -> T {
-        v - self.beta * v.abs() * z / self.g(v)
+        z_rate(self.beta, self.g(v), v, z)
     }
 
     /// The regressor `Phi = [v, z, -|v| z / g(v)]`, (7).
@@ -234,8 +275,7 @@ impl<T: Real> LuGre<T> {
     /// `(F, z')`: the friction (6) and the internal-state rate (4) it uses.
     #[inline]
     pub fn friction_and_rate(&self, s: &Sigma<T>, v: T, z: T) -> (T, T) {
-        let z_dot = self.z_dot(v, z);
-        (s.sigma0 * z + s.sigma1 * z_dot + s.sigma2 * v, z_dot)
+        friction_and_rate(s, self.beta, self.g(v), v, z)
     }
 
     /// The steady state of (4) at a constant speed `v`:
@@ -243,7 +283,7 @@ impl<T: Real> LuGre<T> {
     /// + sigma2 v`, the static map (31) when `sigma0 = beta`.
     #[inline]
     pub fn z_steady(&self, v: T) -> T {
-        v.sgn() * self.g(v) * self.inv_beta
+        steady_state(self.inv_beta, self.g(v), v)
     }
 
     /// Property 1's bound on the internal state: `|z| <= Fs/beta`, rad.
@@ -270,18 +310,7 @@ impl<T: Real> LuGre<T> {
     /// ```
     #[inline]
     pub fn internal_step(&self, v: T, dt: T) -> InternalStep<T> {
-        let g = self.g(v);
-        let a = self.beta * v.abs() / g;
-        let x = a * dt;
-        let gain = -(-x).exp_m1();
-        let hold = if a > T::zero() { gain / a } else { dt };
-        InternalStep {
-            decay: T::one() - gain,
-            gain,
-            hold,
-            z_ss: v.sgn() * g * self.inv_beta,
-            g,
-        }
+        exact_step(self.beta, self.inv_beta, self.g(v), v, dt)
     }
 }
 

@@ -35,9 +35,9 @@ pub fn config<T: Real>() -> AxisConfig<T> {
             },
             lugre: LuGreConfig {
                 beta: T::of(2000.0),
-                fc: T::of(0.08118641037351239),
-                fs: T::of(0.12236497463951433),
-                vs: T::of(4.282654552104128),
+                fc: T::of(0.08118641805992587),
+                fs: T::of(0.12236505482281207),
+                vs: T::of(4.282635167574385),
             },
             observer: ObserverConfig {
                 gamma: [T::of(0.001), T::of(20000000.0), T::of(0.0)],
@@ -47,11 +47,11 @@ pub fn config<T: Real>() -> AxisConfig<T> {
                 initial: Sigma {
                     sigma0: T::of(1000.0),
                     sigma1: T::of(0.0),
-                    sigma2: T::of(9.809748590443808e-5),
+                    sigma2: T::of(9.809742717961904e-5),
                 },
             },
-            coulomb_fc: T::of(0.08118641037351239),
-            static_sigma2: T::of(0.00019619497180887617),
+            coulomb_fc: T::of(0.08118641805992587),
+            static_sigma2: T::of(0.00019619485435923807),
             dob: DobConfig {
                 bandwidth_hz: T::of(12.0),
                 inertia: T::of(0.00029834710743801657),

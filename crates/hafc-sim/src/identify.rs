@@ -77,11 +77,11 @@ impl StaticFit {
     }
 }
 
-/// (31) (hafc-core's) at the parameters `p = [Fc, Fs, vs, sigma2]` the fit
-/// moves; `g` in the form the fit's Jacobian below differentiates.
+/// (31) with (5), both hafc-core's, at the parameters
+/// `p = [Fc, Fs, vs, sigma2]` the fit moves (its Jacobian below).
 fn map(p: &Vector4<f64>, v: f64) -> f64 {
-    let e = (-(v / p[2]) * (v / p[2])).exp();
-    hafc_core::lugre::static_map(p[0] + (p[1] - p[0]) * e, p[3], v)
+    let g = hafc_core::lugre::stribeck(p[0], p[1] - p[0], 1.0 / (p[2] * p[2]), v);
+    hafc_core::lugre::static_map(g, p[3], v)
 }
 
 struct Problem<'a> {

@@ -55,6 +55,7 @@
 //! shortcut, with ideal sensors so that the comparison measures the
 //! integration rather than the closed loop's sensitivity to quantisation.
 
+use hafc_core::lugre::{self, Sigma};
 use serde::{Deserialize, Serialize};
 
 /// Standard gravity, m/s^2.
@@ -107,7 +108,7 @@ impl LuGre {
         } else {
             0.0
         };
-        hafc_core::lugre::static_map(g, self.sigma2, v)
+        lugre::static_map(g, self.sigma2, v)
     }
 
     /// Exact solution of `z' = v - sigma0 |v| / g z` over `h` with `v` held.
@@ -118,15 +119,17 @@ impl LuGre {
 }
 
 /// A LuGre element with its divisions precomputed (the integrator's hot
-/// path evaluates each element 32 times per control period).
+/// path evaluates each element 32 times per control period). Its equations
+/// are hafc-core's (`hafc_core::lugre`): `g` (5), the rate (4) and the
+/// friction (6), the steady state and the exact step of (4), with
+/// `beta = sigma0`.
 #[derive(Debug, Clone, Copy)]
 struct FastLuGre {
     fc: f64,
     dfs: f64,
-    inv_vs: f64,
-    sigma0: f64,
-    sigma1: f64,
-    sigma2: f64,
+    inv_vs2: f64,
+    sigma: Sigma<f64>,
+    inv_sigma0: f64,
     bristles: bool,
 }
 
@@ -135,34 +138,36 @@ impl FastLuGre {
         FastLuGre {
             fc: e.fc,
             dfs: e.fs - e.fc,
-            inv_vs: 1.0 / e.vs,
-            sigma0: e.sigma0,
-            sigma1: e.sigma1,
-            sigma2: e.sigma2,
+            inv_vs2: 1.0 / (e.vs * e.vs),
+            sigma: Sigma {
+                sigma0: e.sigma0,
+                sigma1: e.sigma1,
+                sigma2: e.sigma2,
+            },
+            inv_sigma0: 1.0 / e.sigma0,
             bristles: e.has_bristles(),
         }
     }
 
+    /// `g(v)`, the levels scaled by `asym` for `v < 0`.
     #[inline]
     fn g(&self, v: f64, asym: f64) -> f64 {
         let s = if v < 0.0 { asym } else { 1.0 };
-        let r = v * self.inv_vs;
-        let r2 = r * r;
-        // Beyond r^2 = 50 the Stribeck term is below 2e-22 of Fs: no longer
-        // representable next to Fc, so skip the exp (the result is the same).
-        if r2 > 50.0 {
+        // Beyond (v/vs)^2 = 50 the Stribeck term is below 2e-22 of Fs: no
+        // longer representable next to Fc, so skip the exp (the result is
+        // the same).
+        if v * v * self.inv_vs2 > 50.0 {
             return s * self.fc;
         }
-        s * (self.fc + self.dfs * (-r2).exp())
+        s * lugre::stribeck(self.fc, self.dfs, self.inv_vs2, v)
     }
 
     #[inline]
     fn eval(&self, v: f64, z: f64, asym: f64) -> (f64, f64) {
         if !self.bristles {
-            return (self.sigma2 * v, 0.0);
+            return (self.sigma.sigma2 * v, 0.0);
         }
-        let zd = v - self.sigma0 * v.abs() * z / self.g(v, asym);
-        (self.sigma0 * z + self.sigma1 * zd + self.sigma2 * v, zd)
+        lugre::friction_and_rate(&self.sigma, self.sigma.sigma0, self.g(v, asym), v, z)
     }
 
     #[inline]
@@ -171,20 +176,13 @@ impl FastLuGre {
             return z;
         }
         let g = self.g(v, asym);
-        let a = self.sigma0 * v.abs() / g;
-        let z_ss = v.signum() * g / self.sigma0;
-        let x = a * h;
-        // exp(-50) < 2e-22: the state has settled on z_ss to the last bit
-        if x > 50.0 {
-            return z_ss;
-        }
-        z_ss + (z - z_ss) * (-x).exp()
+        lugre::exact_step(self.sigma.sigma0, self.inv_sigma0, g, v, h).apply(z, 0.0)
     }
 
-    /// The steady state `sign(v) g(v) / sigma0` at the speed `v`.
+    /// The steady state `sgn(v) g(v) / sigma0` at the speed `v`.
     #[inline]
     fn z_ss(&self, v: f64, asym: f64) -> f64 {
-        v.signum() * self.g(v, asym) / self.sigma0
+        lugre::steady_state(self.inv_sigma0, self.g(v, asym), v)
     }
 }
 
@@ -367,7 +365,7 @@ impl Fast<'_> {
             let e = &self.el[i];
             if slaved[i] {
                 // on the steady state: sigma0 z_ss = sign(v) g(v), z' = 0
-                (e.sigma0 * s.z[i] + e.sigma2 * v, 0.0)
+                (e.sigma.sigma0 * s.z[i] + e.sigma.sigma2 * v, 0.0)
             } else {
                 e.eval(v, s.z[i], p.asymmetry)
             }
@@ -406,7 +404,7 @@ impl Fast<'_> {
             let g: [f64; 3] = std::array::from_fn(|i| self.el[i].g(speeds[i], asym));
             let rates: [f64; 3] = std::array::from_fn(|i| {
                 if self.el[i].bristles {
-                    self.el[i].sigma0 * speeds[i].abs() / g[i]
+                    self.el[i].sigma.sigma0 * speeds[i].abs() / g[i]
                 } else {
                     0.0
                 }
@@ -418,23 +416,24 @@ impl Fast<'_> {
             }
             let frozen: [bool; 3] =
                 std::array::from_fn(|i| slaved[i] || (self.el[i].bristles && rates[i] * h > 1.0));
-            // a slaved state's distance from its steady state decays within
-            // the substep; its force (sigma0 - sigma1 a) d acts as one impulse
+            // a slaved state's distance d from its steady state decays within
+            // the substep as the exact step of (4) says (by its E); its force
+            // (sigma0 - sigma1 a) d acts as one impulse, of the integral
+            // (1 - E) / a of the decay
             let mut dev = [0.0; 3];
             for i in 0..3 {
                 if slaved[i] {
                     let e = &self.el[i];
-                    let d = s.z[i] - speeds[i].signum() * g[i] / e.sigma0;
-                    let a = rates[i];
-                    // exp(-50) < 2e-22: nothing of the distance is left
-                    let left = if a * h > 50.0 { 0.0 } else { (-a * h).exp() };
-                    let impulse = (e.sigma0 - e.sigma1 * a) * d * (1.0 - left) / a;
+                    let (sg, v) = (&e.sigma, speeds[i]);
+                    let step = lugre::exact_step(sg.sigma0, e.inv_sigma0, g[i], v, h);
+                    let d = s.z[i] - step.z_ss;
+                    let impulse = (sg.sigma0 - sg.sigma1 * rates[i]) * d * step.hold;
                     if i < 2 {
                         s.omega_m -= impulse * self.inv_jm;
                     } else {
                         s.omega_l -= impulse * self.inv_jl;
                     }
-                    dev[i] = d * left;
+                    dev[i] = d * step.decay;
                 }
             }
             self.exact_half_steps(s, 0.5 * h, frozen, slaved);

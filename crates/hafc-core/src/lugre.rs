@@ -202,15 +202,15 @@ pub fn steady_state<T: Real>(inv_beta: T, g: T, v: T) -> T {
 /// advances its standard LuGre elements with it (`beta = sigma0`).
 #[inline]
 pub fn exact_step<T: Real>(beta: T, inv_beta: T, g: T, v: T, dt: T) -> InternalStep<T> {
+    let z_ss = steady_state(inv_beta, g, v);
     let a = beta * v.abs() / g;
-    let x = a * dt;
-    let gain = -(-x).exp_m1();
+    let gain = -(-(a * dt)).exp_m1();
     let hold = if a > T::zero() { gain / a } else { dt };
     InternalStep {
         decay: T::one() - gain,
         gain,
         hold,
-        z_ss: steady_state(inv_beta, g, v),
+        z_ss,
         g,
     }
 }

@@ -189,6 +189,13 @@ pub fn friction_and_rate<T: Real>(s: &Sigma<T>, beta: T, g: T, v: T, z: T) -> (T
     (s.sigma0 * z + s.sigma1 * z_dot + s.sigma2 * v, z_dot)
 }
 
+/// The rate `a = beta |v| / g` at which (4) relaxes towards its steady
+/// state at a held speed `v`, 1/s, from `g = g(v)`.
+#[inline]
+pub fn decay_rate<T: Real>(beta: T, g: T, v: T) -> T {
+    beta * v.abs() / g
+}
+
 /// The steady state of (4) at a constant speed `v`,
 /// `z_ss = sgn(v) g / beta`, rad, from `g = g(v)` and `1/beta`.
 #[inline]
@@ -203,7 +210,7 @@ pub fn steady_state<T: Real>(inv_beta: T, g: T, v: T) -> T {
 #[inline]
 pub fn exact_step<T: Real>(beta: T, inv_beta: T, g: T, v: T, dt: T) -> InternalStep<T> {
     let z_ss = steady_state(inv_beta, g, v);
-    let a = beta * v.abs() / g;
+    let a = decay_rate(beta, g, v);
     let gain = -(-(a * dt)).exp_m1();
     let hold = if a > T::zero() { gain / a } else { dt };
     InternalStep {

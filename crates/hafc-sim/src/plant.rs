@@ -404,7 +404,7 @@ impl Fast<'_> {
             let g: [f64; 3] = std::array::from_fn(|i| self.el[i].g(speeds[i], asym));
             let rates: [f64; 3] = std::array::from_fn(|i| {
                 if self.el[i].bristles {
-                    self.el[i].sigma.sigma0 * speeds[i].abs() / g[i]
+                    lugre::decay_rate(self.el[i].sigma.sigma0, g[i], speeds[i])
                 } else {
                     0.0
                 }

@@ -4,6 +4,7 @@ on Ray, with identical numbers.
     pip install ./crates/hafc-py "dask[distributed]"     # Dask
     pip install ./crates/hafc-py ray                      # Ray
     python examples/sweep_cluster.py [--executor threads|dask|ray] [--plants N]
+        [--executions N] [--schemes A,B,...] [--short-identification]
 
 ``hafc.sweep`` takes any ``concurrent.futures.Executor``. Dask provides one
 (``Client.get_executor()``); for Ray, the few lines of ``RayExecutor`` below
@@ -46,14 +47,26 @@ def main() -> None:
     ap.add_argument("--executor", choices=["threads", "dask", "ray"], default="threads")
     ap.add_argument("--plants", type=int, default=8)
     ap.add_argument("--executions", type=int, default=10)
+    ap.add_argument("--schemes", default="No-Comp,FF-C,FF-A,Hybrid", help="comma-separated, No-Comp first")
+    ap.add_argument(
+        "--short-identification",
+        action="store_true",
+        help="identify each plant's friction on a shorter sweep (8 speeds per direction from 0.5 rad/s, 20 rad)",
+    )
     args = ap.parse_args()
+    tb = hafc.Testbed()
+    if args.short_identification:
+        tb.set("identify.per_direction", 8)
+        tb.set("identify.distance", 20.0)
+        tb.set("identify.slowest", 0.5)
     kw = dict(
+        testbed=tb,
         vary={
             "drive.j_l": ("uniform", 0.8, 2.0),  # payload
             "friction.load.fc": ("uniform", 0.8, 1.6),
         },
         samples=args.plants,
-        schemes=["No-Comp", "FF-C", "FF-A", "Hybrid"],
+        schemes=args.schemes.split(","),
         executions=args.executions,
     )
     # load friction Fs stays above Fc: the default Fs is 1.8 N m

@@ -45,8 +45,8 @@
 //!   2-norm improvement rises from 17.3 % at `gamma3 = 0` to 25.6 % at 3e-3,
 //!   31.3 % at 0.01, 32.1 % at 0.03 and 31.6 % at 0.1 (motor 2-norm 59.9,
 //!   75.0, 86.3, 87.4, 86.8 %): 0.01 is the knee, the smallest gain with all
-//!   but a point of the benefit. `gamma4` corrects `zhat1`, which enters `Fhat` only
-//!   through `k2 = beta sigma1`; with the paper's `gamma2 = 0` and
+//!   but a point of the benefit. `gamma4` corrects `zhat1`, which enters
+//!   `Fhat` only through `k2 = beta sigma1`; with the paper's `gamma2 = 0` and
 //!   `sigma1 = 0` that term is zero and `gamma4` has no effect (0.01, for a
 //!   configuration that adapts `k2`).
 //! - **Baselines**: FF-S evaluates the identified map (31); DOB's Q-filter at

@@ -1,16 +1,26 @@
-//! `identify_static_map`: the static friction map (31) fitted to measured
-//! constant-speed points.
+//! `identify_static_map` and `points_from_log`: the static friction map (31)
+//! fitted to measured constant-speed points, and those points found in a
+//! recorded time series.
 
 use crate::convert::real_vector;
 use crate::errors::sim_err;
 use crate::testbed::json;
+use hafc_sim::identify::log::{points_from_arrays, LogSpec};
+use hafc_sim::identify::Side;
+use numpy::PyArray1;
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 /// Fits the static friction map (31) to measured `(velocity, torque)`
-/// points (any 1-D array-likes of real numbers, rad/s and N m): a dict with `fc, fs, vs, sigma2`,
-/// their `std_err`, `rms`, `r2` and `points`; with `asymmetric`, a dict of
-/// `positive` and `negative` fits. Data that cannot identify the model raises
-/// `HafcError` naming what is missing.
+/// points (any 1-D array-likes of real numbers, rad/s and N m) within the
+/// physical region (`Fc >= 0`, `Fs >= Fc`, `vs > 0`, `sigma2 >= 0`): a dict
+/// with `fc, fs, vs, sigma2`, the `model` reported (`"stribeck"` or
+/// `"coulomb_viscous"`, with its `reason`), `std_err` and `correlation`
+/// (`None` where not determined), `rms`, `r2`, `points`, `active_bounds`,
+/// `speed_range`, `aicc`, `stage` and `outliers`. With `asymmetric`, a dict
+/// of `positive` and `negative` fits, `None` for a direction that could not
+/// be fitted, whose reason is in `errors`. Data that cannot identify the
+/// model raise `HafcError` naming what is missing.
 #[pyfunction]
 #[pyo3(signature = (velocity, torque, asymmetric=false))]
 pub(crate) fn identify_static_map<'py>(
@@ -23,11 +33,94 @@ pub(crate) fn identify_static_map<'py>(
     let u = real_vector(py, "torque", torque)?;
     let (v, u) = (v.as_slice(), u.as_slice());
     let value = if asymmetric {
-        let (p, n) = hafc_sim::identify::fit_asymmetric(v, u).map_err(sim_err)?;
-        serde_json::json!({"positive": p, "negative": n})
+        let a = hafc_sim::identify::fit_asymmetric(v, u).map_err(sim_err)?;
+        if let (Err(p), Err(n)) = (&a.positive, &a.negative) {
+            return Err(crate::errors::HafcError::new_err(format!(
+                "identification data: {p}; {n}"
+            )));
+        }
+        let mut errors = serde_json::Map::new();
+        let mut side = |name: &str, r: &Result<_, String>| match r {
+            Ok(f) => serde_json::to_value(f).expect("serialisable"),
+            Err(e) => {
+                errors.insert(name.into(), e.clone().into());
+                serde_json::Value::Null
+            }
+        };
+        let (p, n) = (side("positive", &a.positive), side("negative", &a.negative));
+        serde_json::json!({"positive": p, "negative": n, "errors": errors})
     } else {
         serde_json::to_value(hafc_sim::identify::fit_static_map(v, u).map_err(sim_err)?)
             .expect("serialisable")
     };
     json(py, &value)
+}
+
+/// The constant-speed points of a recorded time series (`hafc identify
+/// --log`, from arrays: a Parquet or Arrow log read with pandas or pyarrow
+/// passes its columns here). `time` s, `position` rad, `torque` N m (a
+/// current times its torque constant); gravity `m g l` (N m, at the joint)
+/// with `angle_down`, `inertia` on the log's side, `side` and `ratio` as
+/// for the command line. Returns a dict of arrays: the windows' `velocity`,
+/// `torque`, `torque_std`, `t_start`, `t_end`, `samples`, and per sample
+/// the smoothed `sample_velocity`, `sample_acceleration` and
+/// `sample_friction`.
+#[pyfunction]
+#[pyo3(signature = (time, position, torque, *, gravity=0.0, angle_down=0.0, inertia=0.0,
+    side=None, ratio=None, window=0.05, min_duration=0.3, tolerance=0.05))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn points_from_log<'py>(
+    py: Python<'py>,
+    time: &Bound<'py, PyAny>,
+    position: &Bound<'py, PyAny>,
+    torque: &Bound<'py, PyAny>,
+    gravity: f64,
+    angle_down: f64,
+    inertia: f64,
+    side: Option<&str>,
+    ratio: Option<f64>,
+    window: f64,
+    min_duration: f64,
+    tolerance: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let t = real_vector(py, "time", time)?;
+    let x = real_vector(py, "position", position)?;
+    let u = real_vector(py, "torque", torque)?;
+    let side = side
+        .map(|s| s.parse::<Side>())
+        .transpose()
+        .map_err(|e| crate::errors::HafcError::new_err(format!("side: {e}")))?;
+    let spec = LogSpec {
+        gravity,
+        angle_down,
+        inertia,
+        side,
+        ratio,
+        window,
+        min_duration,
+        tolerance,
+        ..LogSpec::default()
+    };
+    let (w, m) = py
+        .detach(|| points_from_arrays(t.as_slice(), x.as_slice(), u.as_slice(), &spec))
+        .map_err(sim_err)?;
+    let d = PyDict::new(py);
+    let col =
+        |f: fn(&hafc_sim::identify::log::Window) -> f64| w.iter().map(f).collect::<Vec<f64>>();
+    d.set_item("velocity", PyArray1::from_vec(py, col(|x| x.velocity)))?;
+    d.set_item("torque", PyArray1::from_vec(py, col(|x| x.torque)))?;
+    d.set_item("torque_std", PyArray1::from_vec(py, col(|x| x.torque_std)))?;
+    d.set_item("t_start", PyArray1::from_vec(py, col(|x| x.t[0])))?;
+    d.set_item("t_end", PyArray1::from_vec(py, col(|x| x.t[1])))?;
+    d.set_item(
+        "samples",
+        PyArray1::from_vec(py, w.iter().map(|x| x.samples as u64).collect()),
+    )?;
+    d.set_item("sample_velocity", PyArray1::from_vec(py, m.velocity))?;
+    d.set_item(
+        "sample_acceleration",
+        PyArray1::from_vec(py, m.acceleration),
+    )?;
+    d.set_item("sample_friction", PyArray1::from_vec(py, m.friction))?;
+    Ok(d)
 }

@@ -47,7 +47,8 @@ pub enum SimError {
 }
 
 impl SimError {
-    pub(crate) fn invalid(key: impl Into<String>, reason: impl Into<String>) -> Self {
+    /// An invalid parameter or input: the key it was given under and why.
+    pub fn invalid(key: impl Into<String>, reason: impl Into<String>) -> Self {
         SimError::Invalid {
             origin: String::new(),
             key: key.into(),

@@ -240,15 +240,26 @@ pub fn write_all(dir: &Path, runs: &[SchemeRun]) -> Result<Vec<String>, SimError
     Ok(files)
 }
 
-/// Writes `identification.json` and `identification.svg` (data, fitted map
-/// and, for a testbed, its true lumped map) into `dir`, atomically per file.
+/// What an identification figure shows.
+pub struct IdentificationPlot<'a> {
+    /// The points fitted: velocity, rad/s, and torque, N m.
+    pub points: (&'a [f64], &'a [f64]),
+    /// The fitted map.
+    pub fit: &'a crate::identify::StaticFit,
+    /// A reference map (for a testbed, its true lumped map).
+    pub truth: Option<&'a crate::testbed::StaticMap>,
+    /// The speed axis' label, with the side of the reducer.
+    pub speed_axis: &'a str,
+}
+
+/// Writes `identification.json`, `identification.svg` (the points, the
+/// fitted map and a reference map, if any) and the `extra` files (name,
+/// text) into `dir`, atomically per file; returns their names.
 pub fn write_identification(
     dir: &std::path::Path,
-    velocity: &[f64],
-    torque: &[f64],
     report: &serde_json::Value,
-    fit: &crate::identify::StaticFit,
-    truth: Option<&crate::testbed::StaticMap>,
+    plot: &IdentificationPlot,
+    extra: &[(&str, String)],
 ) -> Result<Vec<String>, SimError> {
     let io = |p: &std::path::Path| {
         let p = p.to_path_buf();
@@ -268,57 +279,134 @@ pub fn write_identification(
         serde_json::to_string_pretty(report).expect("serialisable") + "\n",
     )
     .map_err(io(&json_path))?;
+    let mut files = vec!["identification.json".to_string()];
+    for (name, text) in extra {
+        let path = tmp.path().join(name);
+        std::fs::write(&path, text).map_err(io(&path))?;
+        files.push(name.to_string());
+    }
+    let (velocity, torque) = plot.points;
+    let fit = plot.fit;
     let hi = velocity.iter().fold(0.0f64, |a, v| a.max(v.abs()));
     let xs: Vec<f64> = (0..=400)
         .map(|i| -hi + 2.0 * hi * f64::from(i) / 400.0)
         .collect();
     let mut series = vec![
         Series {
-            name: "measured".into(),
+            name: "points".into(),
             x: velocity.to_vec(),
             y: torque.to_vec(),
             markers: true,
         },
         Series {
-            name: "fit (31)".into(),
+            name: match fit.model {
+                crate::identify::Model::Stribeck => "fit (31)".into(),
+                crate::identify::Model::CoulombViscous => "fit (31), Coulomb + viscous".into(),
+            },
             x: xs.clone(),
             y: xs.iter().map(|&v| fit.torque(v)).collect(),
             markers: false,
         },
     ];
-    if let Some(t) = truth {
-        let tf = crate::identify::StaticFit {
-            fc: t.fc,
-            fs: t.fs,
-            vs: t.vs,
-            sigma2: t.sigma2,
-            std_err: [0.0; 4],
-            rms: 0.0,
-            r2: 1.0,
-            points: 0,
-        };
+    if let Some(t) = plot.truth {
         series.push(Series {
             name: "true lumped map".into(),
             x: xs.clone(),
-            y: xs.iter().map(|&v| tf.torque(v)).collect(),
+            y: xs.iter().map(|&v| t.torque(v)).collect(),
             markers: false,
         });
     }
     let svg = tmp.path().join("identification.svg");
     line_chart(
         &svg,
-        "Static friction map (31): steady torque over motor speed",
-        "motor speed (rad/s)",
+        "Static friction map (31): steady torque over speed",
+        plot.speed_axis,
         "N m",
         &series,
     )?;
-    let files = vec![
-        "identification.json".to_string(),
-        "identification.svg".to_string(),
-    ];
+    files.push("identification.svg".to_string());
     for f in &files {
         let dst = dir.join(f);
         std::fs::rename(tmp.path().join(f), &dst).map_err(io(&dst))?;
     }
+    Ok(files)
+}
+
+/// Writes `replay.json` (the summary), `replay.svg` (the friction torque
+/// of the log and each observer's prediction over time) and
+/// `replay_bands.svg` (the RMS prediction error per speed band) into `dir`,
+/// atomically; returns their names.
+pub fn write_replay(
+    dir: &std::path::Path,
+    r: &crate::replay::Replay,
+    m: &crate::identify::log::Motion,
+) -> Result<Vec<String>, SimError> {
+    let staging = crate::output::Staging::new(dir)?;
+    staging.write(
+        "replay.json",
+        &(serde_json::to_string_pretty(r).expect("serialisable") + "\n"),
+    )?;
+    // at most about 4000 points per line
+    let every = (m.time.len() / 4000).max(1);
+    let t: Vec<f64> = m
+        .time
+        .iter()
+        .step_by(every)
+        .map(|t| t - m.time[0])
+        .collect();
+    let mut series = vec![Series {
+        name: "log: torque - gravity - J a".into(),
+        x: t.clone(),
+        y: m.friction.iter().step_by(every).copied().collect(),
+        markers: false,
+    }];
+    for o in r.observers.iter().skip(1) {
+        series.push(Series {
+            name: o.scheme.clone(),
+            x: t.clone(),
+            y: o.f_hat.iter().step_by(every).copied().collect(),
+            markers: false,
+        });
+    }
+    line_chart(
+        &staging.path().join("replay.svg"),
+        "Friction torque of the log and the observers' predictions",
+        "time (s)",
+        "N m",
+        &series,
+    )?;
+    let bands: Vec<Series> = r
+        .observers
+        .iter()
+        .map(|o| {
+            let used: Vec<_> = o
+                .bands
+                .iter()
+                .filter(|b| b.samples > 0 && b.speed[0] > 0.0)
+                .collect();
+            Series {
+                name: o.scheme.clone(),
+                x: used
+                    .iter()
+                    .map(|b| (b.speed[0] * b.speed[1]).sqrt())
+                    .collect(),
+                y: used.iter().map(|b| b.rms).collect(),
+                markers: true,
+            }
+        })
+        .collect();
+    line_chart(
+        &staging.path().join("replay_bands.svg"),
+        "RMS prediction error per speed band",
+        "motor speed (rad/s, band centre)",
+        "N m",
+        &bands,
+    )?;
+    let files = vec![
+        "replay.json".to_string(),
+        "replay.svg".to_string(),
+        "replay_bands.svg".to_string(),
+    ];
+    staging.commit(&files)?;
     Ok(files)
 }

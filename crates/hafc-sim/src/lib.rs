@@ -16,6 +16,7 @@ pub mod identify;
 pub mod log;
 pub mod output;
 pub mod plant;
+pub mod replay;
 pub mod reproduce;
 pub mod scenario;
 pub mod sensors;

@@ -1,6 +1,9 @@
 //! `hafc`: the command line of the virtual testbed.
 
+mod commands;
+
 use clap::{Parser, Subcommand};
+use hafc_sim::identify;
 use hafc_sim::reproduce::{reproduce, Options};
 use hafc_sim::signals::Signals;
 use hafc_sim::sweep::SweepSpec;
@@ -76,17 +79,35 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
-    /// Identifies the static friction map (31) and sigma0: from experiments
-    /// on the testbed, or from recorded data with --data.
+    /// Identifies the static friction map (31): from experiments on the
+    /// testbed (with sigma0 from pre-sliding), from constant-speed points
+    /// (--data) or from a recorded time series (--log). The fit stays
+    /// physical (Fc >= 0, Fs >= Fc, vs > 0, sigma2 >= 0) and falls back to
+    /// Coulomb + viscous where the data do not determine the Stribeck drop.
     Identify {
         /// Testbed TOML overriding the default.
-        #[arg(long)]
+        #[arg(long, conflicts_with_all = ["data", "log"])]
         testbed: Option<PathBuf>,
-        /// Fit recorded data instead: a CSV of `velocity,torque` lines
-        /// (rad/s, N m; optional header, `#` comments).
-        #[arg(long)]
+        /// Fit constant-speed points: a CSV of `velocity,torque` lines
+        /// (rad/s, N m unless the header names other units, e.g.
+        /// `joint_speed_rpm,torque_mnm`; `#` comments).
+        #[arg(long, conflicts_with = "log")]
         data: Option<PathBuf>,
-        /// Fit each direction on its own.
+        /// Fit a recorded time series: a CSV with a header naming time,
+        /// position and torque (or current, with --torque-constant)
+        /// columns; its constant-speed windows are found and written to
+        /// points.csv.
+        #[arg(long)]
+        log: Option<PathBuf>,
+        /// The side of the reducer the data were measured on (recorded in
+        /// identification.json; firmware-config converts a joint-side map).
+        #[arg(long)]
+        side: Option<identify::Side>,
+        /// The gear ratio, recorded with the map (and needed for gravity on
+        /// a motor-side log).
+        #[arg(long)]
+        ratio: Option<f64>,
+        /// Fit each direction on its own as well.
         #[arg(long)]
         asymmetric: bool,
         /// Output directory for identification.json and identification.svg.
@@ -95,6 +116,36 @@ enum Command {
         /// Sensor noise seed (0: the identification `reproduce` starts from).
         #[arg(long, default_value_t = 0)]
         seed: u64,
+        #[command(flatten)]
+        log_args: commands::LogArgs,
+    },
+    /// Replays the observers FF-A, FB-A and FF-S offline on a recorded log
+    /// (time, position, torque or current) and reports how well each
+    /// predicts its friction torque (replay.json, replay.svg).
+    Replay {
+        /// The log: CSV as for `identify --log`.
+        #[arg(long)]
+        log: PathBuf,
+        /// Testbed TOML describing the joint: its gear ratio, inertias and
+        /// the observers' gains.
+        #[arg(long)]
+        testbed: Option<PathBuf>,
+        /// The map the observers start from: an identification.json;
+        /// without it, the map is identified from the log's constant-speed
+        /// windows.
+        #[arg(long)]
+        identified: Option<PathBuf>,
+        /// The side of the reducer the log was recorded on.
+        #[arg(long)]
+        side: Option<identify::Side>,
+        /// The gear ratio (must match the testbed's drive.n).
+        #[arg(long)]
+        ratio: Option<f64>,
+        /// Output directory.
+        #[arg(long, default_value = "hafc-out")]
+        out: PathBuf,
+        #[command(flatten)]
+        log_args: commands::LogArgs,
     },
     /// Prints the complete default testbed as TOML.
     Testbed,
@@ -131,13 +182,10 @@ fn firmware_config(
     tb.validate()?;
     let scheme = hafc_sim::sweep::scheme_named("--scheme", scheme)?;
     let (map, origin) = match &identified {
-        Some(path) => {
-            let fit = hafc_sim::identify::read_identification(path)?;
-            (
-                fit.static_map(),
-                format!("the identification {}", path.display()),
-            )
-        }
+        Some(path) => (
+            identify::read_identification(path)?.motor_map(tb.drive.n)?,
+            format!("the identification {}", path.display()),
+        ),
         None => (
             hafc_sim::identify::identified_map(&tb)?,
             match &testbed {
@@ -171,128 +219,6 @@ fn load(path: &Option<PathBuf>) -> Result<Testbed, SimError> {
     }
 }
 
-/// The fit, with columns of reference values (name, `[Fc, Fs, vs, sigma2]`).
-fn print_fit(name: &str, f: &hafc_sim::identify::StaticFit, refs: &[(&str, [f64; 4])]) {
-    println!(
-        "{name}: {} points, RMS residual {:.3e} N m, R^2 {:.6}",
-        f.points, f.rms, f.r2
-    );
-    let mut head = format!("{:<8} {:>12} {:>12}", "", "identified", "std. error");
-    for (r, _) in refs {
-        head.push_str(&format!(" {r:>16}"));
-    }
-    println!("{head}");
-    for (i, (k, v)) in [
-        ("Fc", f.fc),
-        ("Fs", f.fs),
-        ("vs", f.vs),
-        ("sigma2", f.sigma2),
-    ]
-    .iter()
-    .enumerate()
-    {
-        let mut line = format!("{k:<8} {v:>12.4e} {:>12.2e}", f.std_err[i]);
-        for (_, t) in refs {
-            line.push_str(&format!(" {:>16.4e}", t[i]));
-        }
-        println!("{line}");
-    }
-}
-
-fn identify(
-    testbed: Option<PathBuf>,
-    data: Option<PathBuf>,
-    asymmetric: bool,
-    out: PathBuf,
-    seed: u64,
-) -> Result<(), SimError> {
-    use hafc_sim::identify::*;
-    let (velocity, torque, truth, best, presliding, origin) = match &data {
-        Some(path) => {
-            let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
-                path: path.clone(),
-                source,
-            })?;
-            let (v, u) = read_csv(&text, &path.display().to_string())?;
-            (v, u, None, None, None, path.display().to_string())
-        }
-        None => {
-            let tb = load(&testbed)?;
-            eprintln!(
-                "running the velocity sweep and the pre-sliding ramps and steps on the testbed"
-            );
-            let id = identify_testbed(&tb, tb.identify, seed)?;
-            (
-                id.velocity,
-                id.torque,
-                Some(tb.lumped_static_map()),
-                Some(id.best),
-                Some(id.presliding),
-                "testbed".into(),
-            )
-        }
-    };
-    let fit = fit_static_map(&velocity, &torque).map_err(|e| match (&data, e) {
-        (Some(p), e) => e.in_file(p),
-        (None, e) => e,
-    })?;
-    let mut refs = Vec::new();
-    if let Some(b) = &best {
-        refs.push(("best (31)", [b.fc, b.fs, b.vs, b.sigma2]));
-    }
-    if let Some(t) = &truth {
-        refs.push(("lumped sums", [t.fc, t.fs, t.vs, t.sigma2]));
-    }
-    print_fit("static map (31)", &fit, &refs);
-    if best.is_some() {
-        println!(
-            "(best (31): the fit to the plant's exact steady-state friction at the same speeds, \
-             what the standard errors refer to; lumped sums: the three frictions' levels added)"
-        );
-    }
-    let mut report = serde_json::json!({
-        "source": origin,
-        "fit": fit,
-        "points": {"velocity": velocity, "torque": torque},
-    });
-    if let Some(t) = &truth {
-        report["true_lumped_map"] = serde_json::to_value(t).expect("serialisable");
-    }
-    if let Some(b) = &best {
-        report["best_static_map"] = serde_json::to_value(b).expect("serialisable");
-    }
-    if let Some(p) = &presliding {
-        report["presliding"] = serde_json::to_value(p).expect("serialisable");
-        match p.sigma0 {
-            Some(s) => println!("sigma0 (pre-sliding stiffness, torque ramp): {s:.4e} N m/rad"),
-            None => println!(
-                "sigma0: not resolved by the encoder (pre-sliding moved {:.2e} rad, one count is {:.2e} rad); sigma0 > {:.3e} N m/rad",
-                p.displacement, p.resolution, p.sigma0_lower_bound
-            ),
-        }
-        if let Some(s) = p.sigma0_steps {
-            println!("sigma0 (pre-sliding stiffness, torque steps): {s:.4e} N m/rad");
-        }
-    }
-    if asymmetric {
-        let (pos, neg) = fit_asymmetric(&velocity, &torque)?;
-        print_fit("positive direction", &pos, &[]);
-        print_fit("negative direction", &neg, &[]);
-        report["positive"] = serde_json::to_value(pos).expect("serialisable");
-        report["negative"] = serde_json::to_value(neg).expect("serialisable");
-    }
-    let files = hafc_sim::figures::write_identification(
-        &out,
-        &velocity,
-        &torque,
-        &report,
-        &fit,
-        truth.as_ref(),
-    )?;
-    println!("wrote {} to {}", files.join(", "), out.display());
-    Ok(())
-}
-
 fn main() -> ExitCode {
     let cli = Cli::parse();
     // Ctrl-C: stop at the next execution and clean up (a second one kills)
@@ -307,10 +233,30 @@ fn main() -> ExitCode {
         Command::Identify {
             testbed,
             data,
+            log,
+            side,
+            ratio,
             asymmetric,
             out,
             seed,
-        } => identify(testbed, data, asymmetric, out, seed),
+            log_args,
+        } => {
+            let source = match (data, log) {
+                (Some(d), _) => commands::Source::Data(d),
+                (None, Some(l)) => commands::Source::Log(l, log_args),
+                (None, None) => commands::Source::Testbed(testbed),
+            };
+            commands::identify(source, side, ratio, asymmetric, out, seed)
+        }
+        Command::Replay {
+            log,
+            testbed,
+            identified,
+            side,
+            ratio,
+            out,
+            log_args,
+        } => commands::replay(log, testbed, identified, side, ratio, log_args, out),
         Command::FirmwareConfig {
             testbed,
             identified,

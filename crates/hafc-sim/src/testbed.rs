@@ -405,6 +405,16 @@ pub struct StaticMap {
     pub sigma2: f64,
 }
 
+impl StaticMap {
+    /// The map (31) at speed `v` (rad/s), N m, with hafc-core's (5) and
+    /// (31).
+    pub fn torque(&self, v: f64) -> f64 {
+        let g =
+            hafc_core::lugre::stribeck(self.fc, self.fs - self.fc, 1.0 / (self.vs * self.vs), v);
+        hafc_core::lugre::static_map(g, self.sigma2, v)
+    }
+}
+
 impl Default for Testbed {
     fn default() -> Self {
         let n = 80.0;
@@ -874,10 +884,30 @@ impl Testbed {
         let d = &self.drive;
         let o = &self.observer;
         let c = &self.controller;
-        if id.fc <= 0.0 {
+        // the map is taken as it is: one outside these bounds is refused,
+        // never altered
+        if !(id.fc.is_finite() && id.fc > 0.0) {
             return Err(SimError::invalid(
-                "friction",
-                "the lumped Coulomb level must be positive",
+                "identified map: fc",
+                format!("the Coulomb level must be positive (is {})", id.fc),
+            ));
+        }
+        if !(id.fs.is_finite() && id.fs >= id.fc) {
+            return Err(SimError::invalid(
+                "identified map: fs",
+                format!(
+                    "the static level must be at least fc = {} (is {})",
+                    id.fc, id.fs
+                ),
+            ));
+        }
+        if !(id.sigma2.is_finite() && id.sigma2 >= 0.0) {
+            return Err(SimError::invalid(
+                "identified map: sigma2",
+                format!(
+                    "the viscous coefficient must not be negative (is {})",
+                    id.sigma2
+                ),
             ));
         }
         Ok(CompensatorConfig {
@@ -896,7 +926,7 @@ impl Testbed {
             lugre: LuGreConfig {
                 beta: o.beta,
                 fc: id.fc,
-                fs: id.fs.max(id.fc),
+                fs: id.fs,
                 vs: id.vs,
             },
             observer: ObserverConfig {

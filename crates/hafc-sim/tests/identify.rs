@@ -30,7 +30,8 @@ fn noise_free_map_recovered_to_1e_6() {
         .iter()
         .map(|&x| if x < 0.0 { 1.3 * map(p, x) } else { map(p, x) })
         .collect();
-    let (pos, neg) = fit_asymmetric(&v, &u).unwrap();
+    let a = fit_asymmetric(&v, &u).unwrap();
+    let (pos, neg) = (a.positive.unwrap(), a.negative.unwrap());
     assert!(((pos.fc - 0.08) / 0.08).abs() < 1e-6 && ((neg.fc - 0.104) / 0.104).abs() < 1e-6);
     assert!(((neg.sigma2 - 2.6e-4) / 2.6e-4).abs() < 1e-6);
 }
@@ -73,6 +74,7 @@ fn sweep_on_an_exact_plant() {
     let id = identify_testbed(&tb, spec, 1).unwrap();
     let f = id.fit;
     println!("exact plant: {f:?}");
+    assert_eq!((f.model, f.stage.as_str()), (Model::Stribeck, "local"));
     for (g, w) in [(f.fc, 0.08), (f.fs, 0.12), (f.vs, 3.0), (f.sigma2, 2e-4)] {
         assert!(((g - w) / w).abs() < 1e-6, "{g} vs {w}");
     }
@@ -121,7 +123,7 @@ fn default_testbed_identification() {
     .into_iter()
     .enumerate()
     {
-        let z = (g - w) / f.std_err[i];
+        let z = (g - w) / f.std_err[i].expect("determined");
         println!("parameter {i}: {z:.2} standard errors from the best (31)");
         assert!(z.abs() < 2.0, "parameter {i}: {z:.2} standard errors");
     }
@@ -155,25 +157,23 @@ fn degenerate_data_is_refused_naming_what_is_missing() {
     let mut uf = uf;
     vf.extend([30.0, -30.0, 40.0, -40.0]);
     uf.extend([map(p, 30.0), map(p, -30.0), map(p, 40.0), map(p, -40.0)]);
-    assert!(err(&vf, &uf).contains("no points near the Stribeck velocity"));
+    // no slow points: the drop is not measured, Coulomb + viscous is what
+    // the points determine (the map's levels at speeds far above vs)
+    let f = fit_static_map(&vf, &uf).unwrap();
+    assert_eq!(f.model, Model::CoulombViscous, "{f:?}");
+    assert!(f.reason.is_some());
+    assert!((f.fc - 0.08).abs() < 1e-6 && (f.sigma2 - 2e-4).abs() < 1e-8 && f.fs == f.fc);
+    assert!(f.std_err[1].is_none() && f.std_err[2].is_none() && f.std_err[0].is_some());
     assert!(err(&v, &u[..5]).contains("velocities but"));
     let mut un = u.clone();
     un[3] = f64::NAN;
-    assert!(err(&v, &un).contains("point 3 is not finite"));
-}
-
-#[test]
-fn csv_format() {
-    let (v, u) = read_csv(
-        "velocity,torque\n# comment\n1.0, 0.1\n-1.0,-0.1\n\n",
-        "f.csv",
-    )
-    .unwrap();
-    assert_eq!((v, u), (vec![1.0, -1.0], vec![0.1, -0.1]));
-    let e = read_csv("velocity,torque\n1.0,0.1\n2.0\n", "f.csv")
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("f.csv line 3"), "{e}");
+    assert!(err(&v, &un).contains("point 3 (from 0) is not finite"));
+    // one speed only, in both directions
+    let one: Vec<f64> = (0..10)
+        .map(|i| if i % 2 == 0 { 2.0 } else { -2.0 })
+        .collect();
+    let uo: Vec<f64> = one.iter().map(|&x| map(p, x)).collect();
+    assert!(err(&one, &uo).contains("same speed"));
 }
 
 #[test]

@@ -7,17 +7,16 @@
 //! ```
 //!
 //! # Static map
-//! Nonlinear least squares (Levenberg-Marquardt) for `Fc, Fs, vs, sigma2` on
-//! points `(v, u)` from both directions, started from a linear fit of the
-//! fast points (`Fc`, `sigma2`) and the slowest points (`Fs`). Standard
-//! errors come from `s^2 (J^T J)^-1` at the optimum, `s^2 = RSS / (m - 4)`;
-//! goodness of fit is the RMS residual and `R^2`. The asymmetric option fits
-//! each direction on its own.
-//!
-//! Data that cannot identify the model is refused, naming what is missing:
-//! fewer than 8 points, points in one direction only, no slow points (the
-//! slowest speed must be below a tenth of the fastest), or a fitted Stribeck
-//! velocity below the slowest point (the drop was never measured).
+//! The fit of (31) to `(v, u)` points ([`fit_static_map`], in `fit.rs`)
+//! stays in the physical region (`Fc >= 0`, `Fs >= Fc`, `vs > 0`,
+//! `sigma2 >= 0`), reports the best optimum over that whole region, falls
+//! back to Coulomb + viscous where the points do not determine the Stribeck
+//! drop (and says why), and carries its diagnostics. The points come from
+//! the testbed's velocity sweep below, from a points file ([`read_points`]:
+//! units and side in its header) or from a recorded time series
+//! ([`log`]: constant-speed windows found, gravity and inertia removed).
+//! The map refers to the side its data were measured on; [`Identified`]
+//! converts it to the motor side the compensator takes.
 //!
 //! # Pre-sliding (`sigma0`)
 //! At rest a slowly rising torque deflects the bristles before anything
@@ -27,6 +26,13 @@
 //! to 10 % of the static level, in both directions, and averages them; a
 //! coarse encoder that cannot resolve the displacement yields a lower bound.
 
+mod data;
+mod fit;
+pub mod log;
+
+pub use data::{read_points, Points, Side};
+pub use fit::{fit_asymmetric, fit_static_map, Asymmetric, Model, SpeedRange, StaticFit};
+
 use crate::error::SimError;
 use crate::plant::PlantState;
 use crate::sensors::SensorModel;
@@ -34,285 +40,7 @@ pub use crate::testbed::SweepSpec;
 use crate::testbed::Testbed;
 use hafc_core::trajectory::{Limits, Profile};
 use hafc_core::{AxisConfig, CompensatorConfig, Input, Scheme};
-use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
-use nalgebra::{DVector, Dyn, Owned, Vector4, U4};
-use serde::{Deserialize, Serialize};
-
-/// One fitted static map with its uncertainty.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct StaticFit {
-    /// Coulomb level, N m.
-    pub fc: f64,
-    /// Static level, N m.
-    pub fs: f64,
-    /// Stribeck velocity, rad/s.
-    pub vs: f64,
-    /// Viscous coefficient, N m s/rad.
-    pub sigma2: f64,
-    /// Standard errors of `[fc, fs, vs, sigma2]`.
-    pub std_err: [f64; 4],
-    /// RMS residual, N m.
-    pub rms: f64,
-    /// Coefficient of determination.
-    pub r2: f64,
-    /// Points used.
-    pub points: usize,
-}
-
-impl StaticFit {
-    /// The fit as the compensator takes it: `Fs` at least `Fc` and `sigma2`
-    /// not negative (a noisy fit can land just outside).
-    pub fn static_map(&self) -> crate::testbed::StaticMap {
-        crate::testbed::StaticMap {
-            fc: self.fc,
-            fs: self.fs.max(self.fc),
-            vs: self.vs,
-            sigma2: self.sigma2.max(0.0),
-        }
-    }
-
-    /// The map (31) at speed `v`.
-    pub fn torque(&self, v: f64) -> f64 {
-        map(&Vector4::new(self.fc, self.fs, self.vs, self.sigma2), v)
-    }
-}
-
-/// (31) with (5), both hafc-core's, at the parameters
-/// `p = [Fc, Fs, vs, sigma2]` the fit moves (its Jacobian below).
-fn map(p: &Vector4<f64>, v: f64) -> f64 {
-    let g = hafc_core::lugre::stribeck(p[0], p[1] - p[0], 1.0 / (p[2] * p[2]), v);
-    hafc_core::lugre::static_map(g, p[3], v)
-}
-
-struct Problem<'a> {
-    v: &'a [f64],
-    u: &'a [f64],
-    p: Vector4<f64>,
-}
-
-impl LeastSquaresProblem<f64, Dyn, U4> for Problem<'_> {
-    type ResidualStorage = Owned<f64, Dyn>;
-    type JacobianStorage = Owned<f64, Dyn, U4>;
-    type ParameterStorage = Owned<f64, U4>;
-
-    fn set_params(&mut self, x: &Vector4<f64>) {
-        self.p = *x;
-    }
-    fn params(&self) -> Vector4<f64> {
-        self.p
-    }
-    fn residuals(&self) -> Option<DVector<f64>> {
-        Some(DVector::from_iterator(
-            self.v.len(),
-            self.v
-                .iter()
-                .zip(self.u)
-                .map(|(&v, &u)| map(&self.p, v) - u),
-        ))
-    }
-    fn jacobian(&self) -> Option<nalgebra::OMatrix<f64, Dyn, U4>> {
-        let p = &self.p;
-        let mut j = nalgebra::OMatrix::<f64, Dyn, U4>::zeros(self.v.len());
-        for (i, &v) in self.v.iter().enumerate() {
-            let r = v / p[2];
-            let e = (-r * r).exp();
-            let s = v.signum();
-            j[(i, 0)] = (1.0 - e) * s;
-            j[(i, 1)] = e * s;
-            j[(i, 2)] = (p[1] - p[0]) * e * 2.0 * r * r / p[2] * s;
-            j[(i, 3)] = v;
-        }
-        Some(j)
-    }
-}
-
-fn bad(reason: impl Into<String>) -> SimError {
-    SimError::invalid("identification data", reason)
-}
-
-/// Fits (31) to `(v, u)` points from both directions.
-pub fn fit_static_map(v: &[f64], u: &[f64]) -> Result<StaticFit, SimError> {
-    let (lo, hi) = check_points(v, u)?;
-    fit_checked(v, u, lo, hi)
-}
-
-/// The refusals of data that cannot identify (31); returns the slowest and
-/// fastest non-zero speeds.
-fn check_points(v: &[f64], u: &[f64]) -> Result<(f64, f64), SimError> {
-    if v.len() != u.len() {
-        return Err(bad(format!(
-            "{} velocities but {} torques",
-            v.len(),
-            u.len()
-        )));
-    }
-    if let Some(i) = (0..v.len()).find(|&i| !v[i].is_finite() || !u[i].is_finite()) {
-        return Err(bad(format!("point {i} is not finite")));
-    }
-    let m = v.iter().filter(|x| **x != 0.0).count();
-    if m < 8 {
-        return Err(bad(format!(
-            "too few points: {m} at non-zero velocity, at least 8 are needed"
-        )));
-    }
-    let pos = v.iter().filter(|x| **x > 0.0).count();
-    let neg = v.iter().filter(|x| **x < 0.0).count();
-    if pos == 0 || neg == 0 {
-        return Err(bad(format!(
-            "one direction only ({pos} positive, {neg} negative velocities): the fit needs both"
-        )));
-    }
-    let (lo, hi) = v
-        .iter()
-        .filter(|x| **x != 0.0)
-        .fold((f64::INFINITY, 0.0f64), |(a, b), &x| {
-            (a.min(x.abs()), b.max(x.abs()))
-        });
-    if lo > 0.1 * hi {
-        return Err(bad(format!(
-            "no points near the Stribeck velocity: the slowest speed {lo:.3e} rad/s is above a tenth of the fastest {hi:.3e} rad/s"
-        )));
-    }
-    Ok((lo, hi))
-}
-
-/// The fit itself, on data that passed [`check_points`].
-fn fit_checked(v: &[f64], u: &[f64], lo: f64, hi: f64) -> Result<StaticFit, SimError> {
-    let speeds: Vec<f64> = v.iter().filter(|x| **x != 0.0).map(|x| x.abs()).collect();
-    let (vv, uu): (Vec<f64>, Vec<f64>) = v
-        .iter()
-        .zip(u)
-        .filter(|(x, _)| **x != 0.0)
-        .map(|(a, b)| (*a, *b))
-        .unzip();
-    // start: Coulomb and viscous from the faster half, static level from the slowest points
-    let mut sorted = speeds.clone();
-    sorted.sort_by(f64::total_cmp);
-    let median = sorted[sorted.len() / 2];
-    let (mut sxx, mut sx, mut sy, mut sxy, mut n) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for (&x, &y) in vv.iter().zip(&uu) {
-        if x.abs() >= median {
-            let (a, b) = (x.abs(), y * x.signum());
-            sxx += a * a;
-            sx += a;
-            sy += b;
-            sxy += a * b;
-            n += 1.0;
-        }
-    }
-    let det = n * sxx - sx * sx;
-    let (sigma2, fc) = if det > 0.0 {
-        let s2 = (n * sxy - sx * sy) / det;
-        (s2.max(0.0), ((sy - s2.max(0.0) * sx) / n).max(1e-9))
-    } else {
-        (0.0, sy / n.max(1.0))
-    };
-    let slow = vv
-        .iter()
-        .zip(&uu)
-        .filter(|(x, _)| x.abs() <= sorted[(sorted.len() / 8).max(1)])
-        .map(|(x, y)| y * x.signum())
-        .fold(0.0f64, f64::max);
-    let p0 = Vector4::new(fc, slow.max(fc * 1.01), (lo * hi).sqrt(), sigma2);
-    let (problem, report) = LevenbergMarquardt::new()
-        .with_patience(200)
-        .minimize(Problem {
-            v: &vv,
-            u: &uu,
-            p: p0,
-        });
-    if !report.termination.was_successful() {
-        return Err(bad(format!(
-            "the fit did not converge ({:?})",
-            report.termination
-        )));
-    }
-    let p = problem.p;
-    let res = problem.residuals().expect("finite");
-    let rss = res.norm_squared();
-    let mean = uu.iter().sum::<f64>() / uu.len() as f64;
-    let tss: f64 = uu.iter().map(|y| (y - mean) * (y - mean)).sum();
-    let j = problem.jacobian().expect("finite");
-    let dof = (vv.len() as f64 - 4.0).max(1.0);
-    let cov = (j.transpose() * &j).try_inverse().map(|c| c * (rss / dof));
-    let std_err = match cov {
-        Some(c) => [
-            c[(0, 0)].sqrt(),
-            c[(1, 1)].sqrt(),
-            c[(2, 2)].sqrt(),
-            c[(3, 3)].sqrt(),
-        ],
-        None => [f64::NAN; 4],
-    };
-    let fit = StaticFit {
-        fc: p[0],
-        fs: p[1],
-        vs: p[2].abs(),
-        sigma2: p[3],
-        std_err,
-        rms: (rss / vv.len() as f64).sqrt(),
-        r2: 1.0 - rss / tss,
-        points: vv.len(),
-    };
-    if fit.vs < lo {
-        return Err(bad(format!(
-            "no points near the Stribeck velocity: the fitted vs {:.3e} rad/s is below the slowest point {lo:.3e} rad/s",
-            fit.vs
-        )));
-    }
-    Ok(fit)
-}
-
-/// Fits each direction on its own (the negative one on `(-v, -u)`), using
-/// both directions only for the checks on the data.
-pub fn fit_asymmetric(v: &[f64], u: &[f64]) -> Result<(StaticFit, StaticFit), SimError> {
-    check_points(v, u)?;
-    let side = |sign: f64| -> Result<StaticFit, SimError> {
-        // mirror the side to both directions so the symmetric model applies
-        let (mut vv, mut uu) = (Vec::new(), Vec::new());
-        for (&x, &y) in v.iter().zip(u) {
-            if x * sign > 0.0 {
-                vv.extend([x.abs(), -x.abs()]);
-                uu.extend([y * sign, -y * sign]);
-            }
-        }
-        let mut f = fit_static_map(&vv, &uu)?;
-        f.points /= 2;
-        Ok(f)
-    };
-    Ok((side(1.0)?, side(-1.0)?))
-}
-
-/// Reads `velocity,torque` pairs (rad/s, N m) from CSV text: one pair per
-/// line, an optional header line, `#` comments.
-pub fn read_csv(text: &str, origin: &str) -> Result<(Vec<f64>, Vec<f64>), SimError> {
-    let (mut v, mut u) = (Vec::new(), Vec::new());
-    for (i, line) in text.lines().enumerate() {
-        let line = line.split('#').next().unwrap_or("").trim();
-        if line.is_empty() {
-            continue;
-        }
-        let cols: Vec<&str> = line.split(',').map(str::trim).collect();
-        let parsed = (cols.len() == 2).then(|| (cols[0].parse::<f64>(), cols[1].parse::<f64>()));
-        match parsed {
-            Some((Ok(a), Ok(b))) => {
-                v.push(a);
-                u.push(b);
-            }
-            _ if i == 0
-                || v.is_empty()
-                    && cols.iter().any(|c| c.parse::<f64>().is_err())
-                    && cols.len() == 2 => {}
-            _ => {
-                return Err(SimError::invalid(
-                    format!("{origin} line {}", i + 1),
-                    "expected two numbers: velocity (rad/s), torque (N m)",
-                ))
-            }
-        }
-    }
-    Ok((v, u))
-}
+use serde::Serialize;
 
 /// The sweep's velocity grid (motor side, rad/s): log-spaced, dense near
 /// zero, both directions.
@@ -627,9 +355,71 @@ impl Testbed {
     }
 }
 
-/// The fit of an `identification.json` that `hafc identify` wrote (its
-/// `fit` entry), to build a controller from.
-pub fn read_identification(path: &std::path::Path) -> Result<StaticFit, SimError> {
+/// What an `identification.json` of `hafc identify` holds for a
+/// controller: the fit, and the side of the reducer it refers to.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Identified {
+    /// The fit of (31) (its `fit` entry).
+    pub fit: StaticFit,
+    /// The side its data were measured on (`None`: not recorded).
+    pub side: Option<Side>,
+    /// The gear ratio recorded with it, if any.
+    pub ratio: Option<f64>,
+    /// The file, for messages.
+    pub origin: String,
+}
+
+impl Identified {
+    /// The map referred to the motor side for a joint of gear ratio `n`,
+    /// checked, never altered: a joint-side map `(v_j, tau_j)` becomes
+    /// `Fc / N`, `Fs / N`, `vs N`, `sigma2 / N^2` (an ideal reducer: `v_m =
+    /// N v_j`, `tau_m = tau_j / N`). Refused: an unknown side, a recorded
+    /// ratio other than `n`, and a map the compensator cannot start from
+    /// (`Fc = 0`, or one outside the physical region, as a file edited by
+    /// hand can be).
+    pub fn motor_map(&self, n: f64) -> Result<crate::testbed::StaticMap, SimError> {
+        let o = &self.origin;
+        let err = |key: &str, reason: String| SimError::invalid(format!("{o}: {key}"), reason);
+        let m = self.fit.static_map();
+        let checks = [
+            ("fc", m.fc.is_finite() && m.fc > 0.0, "must be positive: the observer's g(v) needs a Coulomb level (a fit with Fc at its bound 0 cannot initialise it)"),
+            ("fs", m.fs.is_finite() && m.fs >= m.fc, "must be at least fc"),
+            ("vs", m.vs.is_finite() && m.vs > 0.0, "must be positive"),
+            ("sigma2", m.sigma2.is_finite() && m.sigma2 >= 0.0, "must not be negative"),
+        ];
+        for (key, ok, reason) in checks {
+            if !ok {
+                return Err(err(&format!("fit.{key}"), reason.into()));
+            }
+        }
+        if let Some(r) = self.ratio {
+            if (r - n).abs() > 1e-9 * n {
+                return Err(err(
+                    "ratio",
+                    format!(
+                        "the map was identified with gear ratio {r}, the testbed has drive.n = {n}"
+                    ),
+                ));
+            }
+        }
+        match self.side {
+            Some(Side::Motor) => Ok(m),
+            Some(Side::Joint) => Ok(crate::testbed::StaticMap {
+                fc: m.fc / n,
+                fs: m.fs / n,
+                vs: m.vs * n,
+                sigma2: m.sigma2 / (n * n),
+            }),
+            None => Err(err(
+                "side",
+                "not recorded: the map could be of the motor or the joint side (identify with --side motor|joint, or name the side in the data's header)".into(),
+            )),
+        }
+    }
+}
+
+/// Reads an `identification.json` that `hafc identify` wrote.
+pub fn read_identification(path: &std::path::Path) -> Result<Identified, SimError> {
     let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
         path: path.to_path_buf(),
         source,
@@ -637,10 +427,25 @@ pub fn read_identification(path: &std::path::Path) -> Result<StaticFit, SimError
     let name = path.display().to_string();
     let report: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| SimError::invalid(&name, e.to_string()))?;
-    serde_json::from_value(report["fit"].clone()).map_err(|e| {
+    let fit = serde_json::from_value(report["fit"].clone()).map_err(|e| {
         SimError::invalid(
             format!("{name}: fit"),
             format!("not the fit of an identification ({e})"),
         )
+    })?;
+    let side = match &report["side"] {
+        serde_json::Value::Null => None,
+        v => Some(serde_json::from_value(v.clone()).map_err(|e| {
+            SimError::invalid(
+                format!("{name}: side"),
+                format!("expected \"motor\" or \"joint\" ({e})"),
+            )
+        })?),
+    };
+    Ok(Identified {
+        fit,
+        side,
+        ratio: report["ratio"].as_f64(),
+        origin: name,
     })
 }

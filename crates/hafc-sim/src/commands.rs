@@ -1,0 +1,400 @@
+//! The `identify` and `replay` commands: friction from the testbed, from
+//! points or from a recorded log, and the observers replayed on a log.
+
+use clap::Args;
+use hafc_sim::identify::log::{points_from_log, read_log, LogSpec, Window};
+use hafc_sim::identify::{self, Model, Side, StaticFit};
+use hafc_sim::{SimError, Testbed};
+use std::path::{Path, PathBuf};
+
+/// How to read a recorded log (`--log`).
+#[derive(Args, Clone, Debug)]
+pub struct LogArgs {
+    /// Torque constant, N m/A, for a log of current (on the log's side).
+    #[arg(long)]
+    torque_constant: Option<f64>,
+    /// Encoder counts per revolution, for a position column in counts.
+    #[arg(long)]
+    counts_per_rev: Option<f64>,
+    /// Gravity torque amplitude m g l of the load, N m (at the joint).
+    #[arg(long, default_value_t = 0.0)]
+    gravity: f64,
+    /// Joint angle at which the load hangs straight down, rad.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    angle_down: f64,
+    /// Inertia on the log's side, kg m^2, whose torque J a is subtracted
+    /// (identify: 0; replay: the testbed's Jm + Jl/N^2).
+    #[arg(long)]
+    inertia: Option<f64>,
+    /// Differentiation window, s.
+    #[arg(long, default_value_t = 0.05)]
+    window: f64,
+    /// Shortest constant-speed window, s.
+    #[arg(long, default_value_t = 0.3)]
+    min_duration: f64,
+    /// Largest relative deviation of the speed within a window.
+    #[arg(long, default_value_t = 0.05)]
+    tolerance: f64,
+}
+
+impl LogArgs {
+    fn spec(&self, side: Option<Side>, ratio: Option<f64>, inertia: f64) -> LogSpec {
+        LogSpec {
+            torque_constant: self.torque_constant,
+            counts_per_rev: self.counts_per_rev,
+            gravity: self.gravity,
+            angle_down: self.angle_down,
+            inertia: self.inertia.unwrap_or(inertia),
+            ratio,
+            side,
+            window: self.window,
+            min_duration: self.min_duration,
+            tolerance: self.tolerance,
+        }
+    }
+}
+
+fn read(path: &Path) -> Result<String, SimError> {
+    std::fs::read_to_string(path).map_err(|source| SimError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// The side from a file's header and from `--side`: they must agree.
+fn side_of(file: Option<Side>, flag: Option<Side>, origin: &str) -> Result<Option<Side>, SimError> {
+    match (file, flag) {
+        (Some(a), Some(b)) if a != b => Err(SimError::Invalid {
+            origin: format!("{origin}: "),
+            key: "--side".into(),
+            reason: format!("{b}, but the file's header says {a}"),
+        }),
+        (a, b) => Ok(a.or(b)),
+    }
+}
+
+/// A fit's table, with columns of reference values (name, `[Fc, Fs, vs,
+/// sigma2]`) and its diagnostics.
+fn print_fit(name: &str, f: &StaticFit, refs: &[(&str, [f64; 4])]) {
+    let model = match f.model {
+        Model::Stribeck => "the whole map (31)",
+        Model::CoulombViscous => "Coulomb + viscous (Fs = Fc)",
+    };
+    println!(
+        "{name}: {model}; {} points, RMS residual {:.3e} N m, R^2 {:.6}",
+        f.points, f.rms, f.r2
+    );
+    if let Some(r) = &f.reason {
+        println!("  (not the whole map: {r})");
+    }
+    let mut head = format!("{:<8} {:>12} {:>12}", "", "identified", "std. error");
+    for (r, _) in refs {
+        head.push_str(&format!(" {r:>16}"));
+    }
+    println!("{head}");
+    let values = [f.fc, f.fs, f.vs, f.sigma2];
+    for (i, k) in ["Fc", "Fs", "vs", "sigma2"].iter().enumerate() {
+        let se = match f.std_err[i] {
+            Some(s) => format!("{s:>12.2e}"),
+            None => format!("{:>12}", "-"),
+        };
+        let mut line = format!("{k:<8} {:>12.4e} {se}", values[i]);
+        for (_, t) in refs {
+            line.push_str(&format!(" {:>16.4e}", t[i]));
+        }
+        println!("{line}");
+    }
+    let range =
+        |r: Option<[f64; 2]>| r.map_or("none".to_string(), |[a, b]| format!("{a:.3e} to {b:.3e}"));
+    println!(
+        "  speeds covered (rad/s): positive {}, negative {}",
+        range(f.speed_range.positive),
+        range(f.speed_range.negative)
+    );
+    if !f.active_bounds.is_empty() {
+        println!("  on its bounds: {}", f.active_bounds.join(", "));
+    }
+    if !f.outliers.is_empty() {
+        println!(
+            "  {} point(s) with a residual above 4 robust standard deviations (kept in the fit): {:?}",
+            f.outliers.len(),
+            f.outliers
+        );
+    }
+}
+
+/// Where `identify` takes its points from.
+pub enum Source {
+    /// The testbed's own experiments.
+    Testbed(Option<PathBuf>),
+    /// A points file.
+    Data(PathBuf),
+    /// A recorded time series.
+    Log(PathBuf, LogArgs),
+}
+
+/// The points file of a log's windows.
+fn windows_csv(w: &[Window]) -> String {
+    let mut s = String::from("velocity_rad_s,torque_nm,torque_std_nm,t_start_s,t_end_s,samples\n");
+    for x in w {
+        s.push_str(&format!(
+            "{},{},{},{},{},{}\n",
+            x.velocity, x.torque, x.torque_std, x.t[0], x.t[1], x.samples
+        ));
+    }
+    s
+}
+
+/// `hafc identify`.
+pub fn identify(
+    source: Source,
+    side_flag: Option<Side>,
+    ratio: Option<f64>,
+    asymmetric: bool,
+    out: PathBuf,
+    seed: u64,
+) -> Result<(), SimError> {
+    use identify::*;
+    if let Some(r) = ratio {
+        if !(r.is_finite() && r > 0.0) {
+            return Err(SimError::invalid("--ratio", "must be positive and finite"));
+        }
+    }
+    let mut report = serde_json::Map::new();
+    let mut extra = Vec::new();
+    let (velocity, torque, side, ratio, truth, best, origin) = match &source {
+        Source::Data(path) => {
+            let name = path.display().to_string();
+            let p = read_points(&read(path)?, &name)?;
+            let side = side_of(p.side, side_flag, &name)?;
+            report.insert("units_read".into(), p.units.clone().into());
+            (p.velocity, p.torque, side, ratio, None, None, name)
+        }
+        Source::Log(path, args) => {
+            let name = path.display().to_string();
+            let spec0 = args.spec(side_flag, ratio, 0.0);
+            let log = read_log(&read(path)?, &name, &spec0)?;
+            let side = side_of(log.side, side_flag, &name)?;
+            let spec = LogSpec { side, ..spec0 };
+            let (w, m) = points_from_log(&log, &spec).map_err(|e| e.in_file(path))?;
+            eprintln!(
+                "{name}: {} samples (median step {:.3e} s, {} segment(s)), {} constant-speed windows",
+                m.time.len(),
+                m.dt,
+                m.segment.last().map_or(0, |s| s + 1),
+                w.len()
+            );
+            report.insert(
+                "log".into(),
+                serde_json::json!({"spec": spec, "windows": w}),
+            );
+            extra.push(("points.csv", windows_csv(&w)));
+            let (v, u) = w.iter().map(|x| (x.velocity, x.torque)).unzip();
+            (v, u, side, ratio, None, None, name)
+        }
+        Source::Testbed(file) => {
+            let tb = match file {
+                Some(p) => Testbed::from_file(p)?,
+                None => Testbed::default(),
+            };
+            eprintln!(
+                "running the velocity sweep and the pre-sliding ramps and steps on the testbed"
+            );
+            let id = identify_testbed(&tb, tb.identify, seed)?;
+            report.insert(
+                "presliding".into(),
+                serde_json::to_value(&id.presliding).expect("serialisable"),
+            );
+            let p = &id.presliding;
+            match p.sigma0 {
+                Some(s) => println!("sigma0 (pre-sliding stiffness, torque ramp): {s:.4e} N m/rad"),
+                None => println!(
+                    "sigma0: not resolved by the encoder (pre-sliding moved {:.2e} rad, one count is {:.2e} rad); sigma0 > {:.3e} N m/rad",
+                    p.displacement, p.resolution, p.sigma0_lower_bound
+                ),
+            }
+            if let Some(s) = p.sigma0_steps {
+                println!("sigma0 (pre-sliding stiffness, torque steps): {s:.4e} N m/rad");
+            }
+            (
+                id.velocity,
+                id.torque,
+                Some(Side::Motor),
+                Some(tb.drive.n),
+                Some(tb.lumped_static_map()),
+                Some(id.best),
+                "testbed".to_string(),
+            )
+        }
+    };
+    let in_file = |e: SimError| match &source {
+        Source::Data(p) | Source::Log(p, _) => e.in_file(p),
+        Source::Testbed(_) => e,
+    };
+    let fit = fit_static_map(&velocity, &torque).map_err(in_file);
+    let fit = match (fit, asymmetric) {
+        (Ok(f), _) => Some(f),
+        (Err(e), false) => return Err(e),
+        (Err(e), true) => {
+            eprintln!("symmetric fit: {e}");
+            None
+        }
+    };
+    let mut refs = Vec::new();
+    if let Some(b) = &best {
+        refs.push(("best (31)", [b.fc, b.fs, b.vs, b.sigma2]));
+    }
+    if let Some(t) = &truth {
+        refs.push(("lumped sums", [t.fc, t.fs, t.vs, t.sigma2]));
+    }
+    if let Some(f) = &fit {
+        print_fit("static map (31)", f, &refs);
+    }
+    if best.is_some() {
+        println!(
+            "(best (31): the fit to the plant's exact steady-state friction at the same speeds, \
+             what the standard errors refer to; lumped sums: the three frictions' levels added)"
+        );
+    }
+    let side_text = side.map_or("side unknown".to_string(), |s| format!("{s} side"));
+    if side.is_none() {
+        println!("side: not given; firmware-config refuses this map until it is known (--side motor|joint or a motor_/joint_ column)");
+    }
+    report.insert("source".into(), origin.clone().into());
+    report.insert(
+        "side".into(),
+        serde_json::to_value(side).expect("serialisable"),
+    );
+    report.insert(
+        "ratio".into(),
+        serde_json::to_value(ratio).expect("serialisable"),
+    );
+    report.insert("units".into(), "rad/s, N m".into());
+    if let Some(f) = &fit {
+        report.insert("fit".into(), serde_json::to_value(f).expect("serialisable"));
+    }
+    report.insert(
+        "points".into(),
+        serde_json::json!({"velocity": velocity, "torque": torque}),
+    );
+    if let Some(t) = &truth {
+        report.insert(
+            "true_lumped_map".into(),
+            serde_json::to_value(t).expect("serialisable"),
+        );
+    }
+    if let Some(b) = &best {
+        report.insert(
+            "best_static_map".into(),
+            serde_json::to_value(b).expect("serialisable"),
+        );
+    }
+    let mut failed = Vec::new();
+    if asymmetric {
+        let a = fit_asymmetric(&velocity, &torque).map_err(in_file)?;
+        for (name, r) in [("positive", &a.positive), ("negative", &a.negative)] {
+            match r {
+                Ok(f) => {
+                    print_fit(&format!("{name} direction"), f, &[]);
+                    report.insert(name.into(), serde_json::to_value(f).expect("serialisable"));
+                }
+                Err(e) => {
+                    println!("{name} direction: not fitted: {e}");
+                    report.insert(name.into(), serde_json::json!({"error": e}));
+                    failed.push(e.clone());
+                }
+            }
+        }
+        if fit.is_none() {
+            failed.insert(0, "the symmetric fit (above)".into());
+        }
+        if fit.is_none() && a.positive.is_err() && a.negative.is_err() {
+            return Err(SimError::Invalid {
+                origin: format!("{origin}: "),
+                key: "identification data".into(),
+                reason: format!("nothing could be fitted: {}", failed.join("; ")),
+            });
+        }
+    }
+    let shown = fit.clone().or_else(|| {
+        let a = fit_asymmetric(&velocity, &torque).ok()?;
+        a.positive.ok().or(a.negative.ok())
+    });
+    let Some(f) = &shown else {
+        return Err(SimError::invalid(
+            "identification data",
+            "nothing could be fitted",
+        ));
+    };
+    let files = hafc_sim::figures::write_identification(
+        &out,
+        &serde_json::Value::Object(report),
+        &hafc_sim::figures::IdentificationPlot {
+            points: (&velocity, &torque),
+            fit: f,
+            truth: truth.as_ref(),
+            speed_axis: &format!("speed (rad/s, {side_text})"),
+        },
+        &extra,
+    )?;
+    println!("wrote {} to {}", files.join(", "), out.display());
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(SimError::Invalid {
+            origin: format!("{origin}: "),
+            key: "--asymmetric".into(),
+            reason: format!(
+                "not everything could be fitted ({}); what was is in {}",
+                failed.join("; "),
+                out.join("identification.json").display()
+            ),
+        })
+    }
+}
+
+/// `hafc replay`.
+#[allow(clippy::too_many_arguments)]
+pub fn replay(
+    log_path: PathBuf,
+    testbed: Option<PathBuf>,
+    identified: Option<PathBuf>,
+    side_flag: Option<Side>,
+    ratio: Option<f64>,
+    args: LogArgs,
+    out: PathBuf,
+) -> Result<(), SimError> {
+    let tb = match &testbed {
+        Some(p) => Testbed::from_file(p)?,
+        None => Testbed::default(),
+    };
+    let name = log_path.display().to_string();
+    let spec = args.spec(side_flag, ratio, 0.0);
+    let log = read_log(&read(&log_path)?, &name, &spec)?;
+    let map = match &identified {
+        Some(p) => Some(identify::read_identification(p)?.motor_map(tb.drive.n)?),
+        None => None,
+    };
+    let r = hafc_sim::replay::replay_log(&tb, log, spec, args.inertia, map)
+        .map_err(|e| e.in_file(&log_path))?;
+    if let Some(f) = &r.fit {
+        eprintln!(
+            "map from the log's constant-speed windows: Fc {:.4e}, Fs {:.4e}, vs {:.4e}, sigma2 {:.4e} ({})",
+            f.fc,
+            f.fs,
+            f.vs,
+            f.sigma2,
+            if f.model == Model::Stribeck { "whole map" } else { "Coulomb + viscous" }
+        );
+    }
+    eprintln!(
+        "{name}: {} samples, step {:.3e} s; inertia {:.4e} kg m^2 (motor side) subtracted",
+        r.motion.time.len(),
+        r.motion.dt,
+        r.inertia
+    );
+    print!("{}", r.replay.table());
+    let files = hafc_sim::figures::write_replay(&out, &r.replay, &r.motion)?;
+    println!("wrote {} to {}", files.join(", "), out.display());
+    Ok(())
+}

@@ -1,0 +1,275 @@
+//! Constant-speed points from a file: units, the side of the reducer they
+//! were measured on, and the refusals that name the line.
+//!
+//! A points file is CSV: one `velocity,torque` pair per line, `#` comments,
+//! and an optional header whose column names may carry the unit and the
+//! side, e.g. `motor_velocity_rad_s,torque_nm`, `joint_speed_rpm,torque_mnm`
+//! or `velocity (deg/s),torque (N m)`:
+//!
+//! | quantity | names | units (suffix or in brackets) |
+//! |---|---|---|
+//! | velocity | `velocity`, `speed`, `omega`, `v` | `rad_s` (default), `rpm`, `deg_s` |
+//! | torque | `torque`, `tau`, `u` | `nm` (default), `mnm` |
+//!
+//! A `motor_` or `joint_` prefix states the side; without one the side
+//! comes from the command line (`--side`) or stays unknown, and a map of
+//! unknown side is refused where a side matters (`firmware-config`).
+
+use crate::error::SimError;
+use serde::{Deserialize, Serialize};
+
+/// The side of the reducer a quantity is measured on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Side {
+    /// The motor shaft (what the compensator's map (31) refers to).
+    Motor,
+    /// The output (load) side of the reducer.
+    Joint,
+}
+
+impl std::str::FromStr for Side {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "motor" => Ok(Side::Motor),
+            "joint" => Ok(Side::Joint),
+            _ => Err(format!("expected motor or joint, not {s:?}")),
+        }
+    }
+}
+
+impl std::fmt::Display for Side {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Side::Motor => "motor",
+            Side::Joint => "joint",
+        })
+    }
+}
+
+/// Constant-speed points in SI units (rad/s, N m), each with the line it
+/// came from.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Points {
+    /// Velocities, rad/s.
+    pub velocity: Vec<f64>,
+    /// Torques, N m.
+    pub torque: Vec<f64>,
+    /// The line of each point (from 1).
+    pub line: Vec<usize>,
+    /// The side the header names, if it does.
+    pub side: Option<Side>,
+    /// The units the file was written in, as read (e.g. `"rpm, N m"`).
+    pub units: String,
+}
+
+/// A recognised column: which quantity, its factor to SI, its side.
+struct Column {
+    velocity: bool,
+    factor: f64,
+    unit: &'static str,
+    side: Option<Side>,
+}
+
+/// Classifies a header name; `None`: not a velocity or torque column.
+fn column(name: &str) -> Option<Column> {
+    let n = name.trim().to_ascii_lowercase().replace([' ', '-'], "_");
+    let (side, rest) = if let Some(r) = n.strip_prefix("motor_") {
+        (Some(Side::Motor), r.to_string())
+    } else if let Some(r) = n.strip_prefix("joint_") {
+        (Some(Side::Joint), r.to_string())
+    } else {
+        (None, n)
+    };
+    // `velocity (rpm)`, `velocity [rpm]`, `velocity_rpm`
+    let rest = rest.replace(['(', '[', ']', ')'], "_").replace("__", "_");
+    let rest = rest.trim_end_matches('_');
+    let (base, unit) = rest.split_once('_').unwrap_or((rest, ""));
+    let unit = unit.replace(['/', '_'], "");
+    let velocity = match base {
+        "velocity" | "speed" | "omega" | "v" => true,
+        "torque" | "tau" | "u" => false,
+        _ => return None,
+    };
+    let (factor, unit) = match (velocity, unit.as_str()) {
+        (true, "" | "rads" | "radps" | "radpers") => (1.0, "rad/s"),
+        (true, "rpm") => (std::f64::consts::TAU / 60.0, "rpm"),
+        (true, "degs" | "degps" | "degpers") => (std::f64::consts::PI / 180.0, "deg/s"),
+        (false, "" | "nm") => (1.0, "N m"),
+        (false, "mnm") => (1e-3, "mN m"),
+        _ => return None,
+    };
+    Some(Column {
+        velocity,
+        factor,
+        unit,
+        side,
+    })
+}
+
+/// What a file that is not a points file looks like, if it is recognisably
+/// something else.
+fn not_points(text: &str, cols: &[&str]) -> Option<&'static str> {
+    let start = text.trim_start();
+    if start.starts_with('{') || start.starts_with('[') {
+        return Some("a JSON file");
+    }
+    if text.as_bytes().starts_with(b"\x89MCAP") {
+        return Some("an MCAP log");
+    }
+    if text.as_bytes().starts_with(b"PAR1") {
+        return Some("a Parquet file");
+    }
+    let lower: Vec<String> = cols.iter().map(|c| c.trim().to_ascii_lowercase()).collect();
+    let timed = lower
+        .iter()
+        .any(|c| c == "t" || c.starts_with("time") || c.starts_with("timestamp"));
+    timed.then_some("a time series (it has a time column)")
+}
+
+fn is_number(s: &str) -> bool {
+    s.trim().parse::<f64>().is_ok()
+}
+
+/// Reads constant-speed points from CSV text (module docs); `origin` names
+/// the file in errors, each of which gives the line.
+///
+/// ```
+/// # use hafc_sim::identify::{read_points, Side};
+/// let p = read_points("joint_speed_rpm,torque_mnm\n60,500\n-60,-500\n", "f.csv").unwrap();
+/// assert!((p.velocity[0] - std::f64::consts::TAU).abs() < 1e-12 && p.torque[1] == -0.5);
+/// assert_eq!((p.side, p.line[1]), (Some(Side::Joint), 3));
+/// ```
+pub fn read_points(text: &str, origin: &str) -> Result<Points, SimError> {
+    let at = |line: usize| format!("{origin} line {line}");
+    let log_hint = |what: &str| {
+        SimError::invalid(
+            origin,
+            format!(
+                "this is {what}, not constant-speed points: for a recorded time series (time, position, torque or current) use --log, which finds the constant-speed windows itself"
+            ),
+        )
+    };
+    let mut p = Points::default();
+    // (velocity column, torque column, their factors), set by the header
+    let mut layout: Option<(usize, usize, f64, f64, usize)> = None;
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let cols: Vec<&str> = line.split(',').map(str::trim).collect();
+        if layout.is_none() && p.velocity.is_empty() && !cols.iter().all(|c| is_number(c)) {
+            if let Some(what) = not_points(text, &cols) {
+                return Err(log_hint(what));
+            }
+            // a header
+            let found: Vec<(usize, Column)> = cols
+                .iter()
+                .enumerate()
+                .filter_map(|(k, c)| column(c).map(|c| (k, c)))
+                .collect();
+            let vel = found.iter().find(|(_, c)| c.velocity);
+            let tor = found.iter().find(|(_, c)| !c.velocity);
+            let (Some((kv, cv)), Some((kt, ct))) = (vel, tor) else {
+                return Err(SimError::invalid(
+                    at(i + 1),
+                    format!(
+                        "a header without a velocity and a torque column ({line:?}); name them e.g. velocity_rad_s,torque_nm (units: rad_s, rpm, deg_s; nm, mnm)"
+                    ),
+                ));
+            };
+            let side = match (cv.side, ct.side) {
+                (Some(a), Some(b)) if a != b => {
+                    return Err(SimError::invalid(
+                        at(i + 1),
+                        format!("the velocity is on the {a} side but the torque on the {b} side"),
+                    ))
+                }
+                (a, b) => a.or(b),
+            };
+            p.side = side;
+            p.units = format!("{}, {}", cv.unit, ct.unit);
+            layout = Some((*kv, *kt, cv.factor, ct.factor, cols.len()));
+            continue;
+        }
+        let (kv, kt, fv, ft, width) = *layout.get_or_insert_with(|| {
+            p.units = "rad/s, N m".into();
+            (0, 1, 1.0, 1.0, 2)
+        });
+        if cols.len() != width {
+            return Err(SimError::invalid(
+                at(i + 1),
+                format!(
+                    "{} columns, expected {width} (velocity in rad/s, torque in N m, unless a header says otherwise)",
+                    cols.len()
+                ),
+            ));
+        }
+        let num = |k: usize, what: &str| -> Result<f64, SimError> {
+            let x: f64 = cols[k].parse().map_err(|_| {
+                SimError::invalid(
+                    at(i + 1),
+                    format!("the {what} {:?} is not a number", cols[k]),
+                )
+            })?;
+            if x.is_finite() {
+                Ok(x)
+            } else {
+                Err(SimError::invalid(
+                    at(i + 1),
+                    format!("the {what} is not finite ({x})"),
+                ))
+            }
+        };
+        p.velocity.push(num(kv, "velocity")? * fv);
+        p.torque.push(num(kt, "torque")? * ft);
+        p.line.push(i + 1);
+    }
+    if p.velocity.is_empty() {
+        if let Some(what) = not_points(text, &[]) {
+            return Err(log_hint(what));
+        }
+    }
+    Ok(p)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn units_sides_and_line_numbers() {
+        let p = read_points(
+            "# a sweep\nvelocity (deg/s), torque [mN m]\n180, 100\n\n-180,-100\n",
+            "f.csv",
+        )
+        .unwrap();
+        assert!((p.velocity[0] - std::f64::consts::PI).abs() < 1e-12);
+        assert!((p.torque[1] + 0.1).abs() < 1e-15);
+        assert_eq!((p.line.clone(), p.side), (vec![3, 5], None));
+        let p = read_points("motor_velocity_rad_s,torque_nm\n1,0.1\n", "f").unwrap();
+        assert_eq!(p.side, Some(Side::Motor));
+        // no header: rad/s and N m
+        let p = read_points("1.0, 0.1\n-1.0,-0.1\n", "f").unwrap();
+        assert_eq!(
+            (p.velocity, p.units.as_str()),
+            (vec![1.0, -1.0], "rad/s, N m")
+        );
+    }
+
+    #[test]
+    fn refusals_name_the_line_and_the_reason() {
+        let e = |t: &str| read_points(t, "f.csv").unwrap_err().to_string();
+        assert!(e("v,u\n1,2\n3,4\n5,6\n7,8\n9,10\nnan,1\n")
+            .contains("f.csv line 7: the velocity is not finite"));
+        assert!(e("v,u\n1,2\n2\n").contains("f.csv line 3: 1 columns, expected 2"));
+        assert!(e("v,u\n1,x\n").contains("line 2: the torque \"x\" is not a number"));
+        assert!(e("{\"entries\": []}").contains("a JSON file") && e("{}").contains("--log"));
+        assert!(e("time,position,torque\n0,0,0\n").contains("a time series"));
+        assert!(e("position,current\n0,0\n").contains("without a velocity and a torque column"));
+        assert!(e("motor_velocity,joint_torque\n1,1\n")
+            .contains("motor side but the torque on the joint"));
+    }
+}

@@ -1,0 +1,694 @@
+//! The fit of the static map (31) to `(v, u)` points, kept physical.
+//!
+//! ```text
+//! u = [Fc + (Fs - Fc) exp(-(v/vs)^2)] sgn(v) + sigma2 v               (31)
+//! Fc >= 0,   Fs >= Fc,   vs > 0,   sigma2 >= 0
+//! ```
+//!
+//! # The fit
+//! For a fixed `vs`, (31) is linear in `Fc`, the drop `d = Fs - Fc` and
+//! `sigma2`, and the bounds are `Fc, d, sigma2 >= 0`: a non-negative linear
+//! least-squares problem in three unknowns, convex, solved exactly by
+//! trying each of its 8 active sets (the optimum is the best feasible one).
+//! What is left is a search over the single nonlinear parameter `vs`
+//! (variable projection): a global stage on a log-spaced grid from a third
+//! of the slowest speed to the fastest, then a golden-section refinement
+//! around the best grid point. So the optimum reported is the best over
+//! the whole physical region, not the end of one descent.
+//!
+//! Beside it runs the local start of earlier versions (Levenberg-Marquardt
+//! from a linear fit of the fast points and the level of the slowest): when
+//! it ends inside the physical region at a residual no worse than the global
+//! stage's (relative 1e-9), its result is kept, which makes the testbed's
+//! own identification the same to the last digit as before the bounds.
+//!
+//! # Model selection
+//! Where the data do not determine the Stribeck drop, the simpler
+//! Coulomb + viscous model (`Fs = Fc`, `u = Fc sgn(v) + sigma2 v`) is
+//! reported, with the reason: the drop is at its bound `Fs = Fc`; fewer
+//! than four distinct speeds; the fitted `vs` lies below the slowest point
+//! (the drop would be an extrapolation); `Fs` and `vs` are not determined
+//! (a singular fit); the drop `Fs - Fc` is within two of its standard errors
+//! of zero; or the corrected Akaike criterion
+//! `AICc = m ln(RSS/m) + 2k + 2k(k+1)/(m-k-1)` (four parameters against two)
+//! does not prefer it. The simpler model's `vs` has no effect on the map
+//! (`g = Fc` at every speed); it is set to the slowest speed covered so that
+//! the map is a valid configuration.
+//!
+//! # Diagnostics
+//! Standard errors and correlations from `s^2 (J^T J)^-1` over the free
+//! parameters (`s^2 = RSS / (m - free)`); a parameter held at a bound or
+//! fixed by the model has none. RMS residual, `R^2`, the bounds that are
+//! active, the speed range covered in each direction, both models'
+//! `AICc`, which stage found the optimum, and the points whose residual
+//! exceeds four robust standard deviations (1.4826 times the median absolute
+//! residual): outliers, kept in the fit and named here.
+
+use crate::error::SimError;
+use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
+use nalgebra::{DMatrix, DVector, Dyn, Owned, Vector4, U4};
+use serde::{Deserialize, Serialize};
+
+/// Which form of (31) a fit reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Model {
+    /// The whole map (31), with its Stribeck drop.
+    Stribeck,
+    /// Coulomb + viscous: `Fs = Fc`, no drop.
+    CoulombViscous,
+}
+
+/// The slowest and fastest speed covered in each direction, rad/s (absolute
+/// values; `None`: no point in that direction).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct SpeedRange {
+    /// Positive velocities: `[slowest, fastest]`.
+    pub positive: Option<[f64; 2]>,
+    /// Negative velocities: `[slowest, fastest]` of `|v|`.
+    pub negative: Option<[f64; 2]>,
+}
+
+/// One fitted static map with its diagnostics. The parameters always
+/// satisfy `Fc >= 0`, `Fs >= Fc`, `vs > 0`, `sigma2 >= 0`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StaticFit {
+    /// Coulomb level, N m.
+    pub fc: f64,
+    /// Static level, N m.
+    pub fs: f64,
+    /// Stribeck velocity, rad/s (without effect for the Coulomb + viscous
+    /// model: the slowest speed covered).
+    pub vs: f64,
+    /// Viscous coefficient, N m s/rad.
+    pub sigma2: f64,
+    /// The form reported.
+    pub model: Model,
+    /// Why the Coulomb + viscous model was reported instead of the whole
+    /// map (`None` for [`Model::Stribeck`]).
+    pub reason: Option<String>,
+    /// Standard errors of `[fc, fs, vs, sigma2]` (`None`: held at a bound,
+    /// fixed by the model, or not determined).
+    pub std_err: [Option<f64>; 4],
+    /// Correlations between `[fc, fs, vs, sigma2]`, where both have a
+    /// standard error.
+    pub correlation: [[Option<f64>; 4]; 4],
+    /// RMS residual, N m.
+    pub rms: f64,
+    /// Coefficient of determination.
+    pub r2: f64,
+    /// Points used.
+    pub points: usize,
+    /// The bounds the optimum of the whole map lies on (`"Fc >= 0"`,
+    /// `"Fs >= Fc"`, `"sigma2 >= 0"`).
+    pub active_bounds: Vec<String>,
+    /// The speeds covered.
+    pub speed_range: SpeedRange,
+    /// `AICc` of the whole map and of Coulomb + viscous.
+    pub aicc: [f64; 2],
+    /// Which stage found the reported optimum: `"local"` or `"global"`.
+    pub stage: String,
+    /// Indices of the points (in the order given) whose residual exceeds
+    /// four robust standard deviations of the residuals.
+    pub outliers: Vec<usize>,
+}
+
+impl StaticFit {
+    /// The fit as the compensator takes it (the same numbers: a fit is
+    /// physical by construction).
+    pub fn static_map(&self) -> crate::testbed::StaticMap {
+        crate::testbed::StaticMap {
+            fc: self.fc,
+            fs: self.fs,
+            vs: self.vs,
+            sigma2: self.sigma2,
+        }
+    }
+
+    /// The map (31) at speed `v`.
+    pub fn torque(&self, v: f64) -> f64 {
+        self.static_map().torque(v)
+    }
+}
+
+/// (31) with (5), both hafc-core's, at the parameters
+/// `p = [Fc, Fs, vs, sigma2]` the fit moves (its Jacobian below).
+fn map(p: &Vector4<f64>, v: f64) -> f64 {
+    crate::testbed::StaticMap {
+        fc: p[0],
+        fs: p[1],
+        vs: p[2],
+        sigma2: p[3],
+    }
+    .torque(v)
+}
+
+/// `d u / d [Fc, Fs, vs, sigma2]` of (31) at `v`.
+fn gradient(p: &Vector4<f64>, v: f64) -> [f64; 4] {
+    let r = v / p[2];
+    let e = (-r * r).exp();
+    let s = v.signum();
+    [
+        (1.0 - e) * s,
+        e * s,
+        (p[1] - p[0]) * e * 2.0 * r * r / p[2] * s,
+        v,
+    ]
+}
+
+struct Problem<'a> {
+    v: &'a [f64],
+    u: &'a [f64],
+    p: Vector4<f64>,
+}
+
+impl LeastSquaresProblem<f64, Dyn, U4> for Problem<'_> {
+    type ResidualStorage = Owned<f64, Dyn>;
+    type JacobianStorage = Owned<f64, Dyn, U4>;
+    type ParameterStorage = Owned<f64, U4>;
+
+    fn set_params(&mut self, x: &Vector4<f64>) {
+        self.p = *x;
+    }
+    fn params(&self) -> Vector4<f64> {
+        self.p
+    }
+    fn residuals(&self) -> Option<DVector<f64>> {
+        Some(DVector::from_iterator(
+            self.v.len(),
+            self.v
+                .iter()
+                .zip(self.u)
+                .map(|(&v, &u)| map(&self.p, v) - u),
+        ))
+    }
+    fn jacobian(&self) -> Option<nalgebra::OMatrix<f64, Dyn, U4>> {
+        let mut j = nalgebra::OMatrix::<f64, Dyn, U4>::zeros(self.v.len());
+        for (i, &v) in self.v.iter().enumerate() {
+            for (c, x) in gradient(&self.p, v).into_iter().enumerate() {
+                j[(i, c)] = x;
+            }
+        }
+        Some(j)
+    }
+}
+
+fn bad(reason: impl Into<String>) -> SimError {
+    SimError::invalid("identification data", reason)
+}
+
+/// Fits (31) to `(v, u)` points from both directions, within the physical
+/// region, choosing the whole map or Coulomb + viscous (module docs).
+/// Points at `v = 0` carry no information on (31) and are left out.
+///
+/// ```
+/// # use hafc_sim::identify::{fit_static_map, Model};
+/// // a Coulomb level that reads negative: the data say Fc is 0 at best
+/// let v: Vec<f64> = (1..=10).flat_map(|i| [0.4 * i as f64, -0.4 * i as f64]).collect();
+/// let u: Vec<f64> = v.iter().map(|&x| -0.08 * x.signum() + 0.035 * x).collect();
+/// let f = fit_static_map(&v, &u).unwrap();
+/// assert!(f.fc >= 0.0 && f.fs >= f.fc && f.sigma2 >= 0.0 && f.vs > 0.0);
+/// assert_eq!(f.model, Model::CoulombViscous);
+/// assert!(f.active_bounds.contains(&"Fc >= 0".to_string()));
+/// ```
+pub fn fit_static_map(v: &[f64], u: &[f64]) -> Result<StaticFit, SimError> {
+    let range = check_points(v, u)?;
+    let (idx, vv, uu): (Vec<usize>, Vec<f64>, Vec<f64>) = {
+        let mut idx = Vec::new();
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        for (i, (&x, &y)) in v.iter().zip(u).enumerate() {
+            if x != 0.0 {
+                idx.push(i);
+                a.push(x);
+                b.push(y);
+            }
+        }
+        (idx, a, b)
+    };
+    let mut fit = fit_nonzero(&vv, &uu, range)?;
+    fit.outliers = fit.outliers.iter().map(|&i| idx[i]).collect();
+    Ok(fit)
+}
+
+/// The refusals of data that determine nothing; returns the speeds covered.
+fn check_points(v: &[f64], u: &[f64]) -> Result<SpeedRange, SimError> {
+    if v.len() != u.len() {
+        return Err(bad(format!(
+            "{} velocities but {} torques",
+            v.len(),
+            u.len()
+        )));
+    }
+    if let Some(i) = (0..v.len()).find(|&i| !v[i].is_finite() || !u[i].is_finite()) {
+        return Err(bad(format!(
+            "point {i} (from 0) is not finite: velocity {}, torque {}",
+            v[i], u[i]
+        )));
+    }
+    let m = v.iter().filter(|x| **x != 0.0).count();
+    if m < 8 {
+        return Err(bad(format!(
+            "too few points: {m} at non-zero velocity, at least 8 are needed"
+        )));
+    }
+    let range = |sign: f64| {
+        v.iter()
+            .filter(|x| **x * sign > 0.0)
+            .fold(None, |r: Option<[f64; 2]>, &x| {
+                let a = x.abs();
+                Some(r.map_or([a, a], |[lo, hi]| [lo.min(a), hi.max(a)]))
+            })
+    };
+    let r = SpeedRange {
+        positive: range(1.0),
+        negative: range(-1.0),
+    };
+    match (r.positive, r.negative) {
+        (Some(_), Some(_)) => {}
+        (p, _) => {
+            let (has, lacks) = if p.is_some() {
+                ("positive", "negative")
+            } else {
+                ("negative", "positive")
+            };
+            return Err(bad(format!(
+                "one direction only: {m} points at {has} velocities, none at {lacks} ones; the symmetric fit needs both (record the {lacks} direction, or fit the {has} one alone with --asymmetric)"
+            )));
+        }
+    }
+    if distinct_speeds(v) < 2 {
+        return Err(bad(
+            "every point is at the same speed: Coulomb and viscous friction cannot be told apart (at least 2 distinct speeds, 4 for the Stribeck drop)",
+        ));
+    }
+    Ok(r)
+}
+
+/// Number of distinct non-zero speeds `|v|` (relative tolerance 1e-6).
+fn distinct_speeds(v: &[f64]) -> usize {
+    let mut s: Vec<f64> = v.iter().filter(|x| **x != 0.0).map(|x| x.abs()).collect();
+    s.sort_by(f64::total_cmp);
+    s.windows(2).filter(|w| w[1] - w[0] > 1e-6 * w[1]).count() + usize::from(!s.is_empty())
+}
+
+/// A candidate optimum: parameters, residual sum of squares, bounds held.
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    p: Vector4<f64>,
+    rss: f64,
+    /// Which of `Fc, d, sigma2` sit at 0.
+    at_bound: [bool; 3],
+}
+
+/// Non-negative least squares on up to three columns, exactly: the best of
+/// the unconstrained solutions on each subset of columns that is feasible.
+fn nnls(cols: &[Vec<f64>], y: &[f64]) -> (Vec<f64>, f64) {
+    let k = cols.len();
+    let m = y.len();
+    let rss_of = |x: &[f64]| -> f64 {
+        (0..m)
+            .map(|i| {
+                let r = y[i] - (0..k).map(|c| cols[c][i] * x[c]).sum::<f64>();
+                r * r
+            })
+            .sum()
+    };
+    let mut best = (vec![0.0; k], rss_of(&vec![0.0; k]));
+    for mask in 1u32..(1 << k) {
+        let free: Vec<usize> = (0..k).filter(|c| mask & (1 << c) != 0).collect();
+        let a = DMatrix::from_fn(m, free.len(), |i, j| cols[free[j]][i]);
+        let Ok(sol) = a
+            .svd(true, true)
+            .solve(&DVector::from_column_slice(y), 1e-13)
+        else {
+            continue;
+        };
+        if sol.iter().any(|x| !(x.is_finite() && *x >= 0.0)) {
+            continue;
+        }
+        let mut x = vec![0.0; k];
+        for (j, &c) in free.iter().enumerate() {
+            x[c] = sol[j];
+        }
+        let rss = rss_of(&x);
+        if rss < best.1 {
+            best = (x, rss);
+        }
+    }
+    best
+}
+
+/// The best physical `Fc, d, sigma2` at a fixed `vs`.
+fn at_vs(vv: &[f64], uu: &[f64], vs: f64) -> Candidate {
+    let sgn: Vec<f64> = vv.iter().map(|v| v.signum()).collect();
+    let drop: Vec<f64> = vv
+        .iter()
+        .map(|v| (-(v / vs) * (v / vs)).exp() * v.signum())
+        .collect();
+    let (x, rss) = nnls(&[sgn, drop, vv.to_vec()], uu);
+    Candidate {
+        p: Vector4::new(x[0], x[0] + x[1], vs, x[2]),
+        rss,
+        at_bound: [x[0] == 0.0, x[1] == 0.0, x[2] == 0.0],
+    }
+}
+
+/// The global stage: `vs` on a log grid, then golden-section refinement.
+fn global(vv: &[f64], uu: &[f64], lo: f64, hi: f64) -> Candidate {
+    const GRID: usize = 120;
+    let (a, b) = ((lo / 3.0).ln(), hi.max(lo * 1.01).ln());
+    let at = |x: f64| at_vs(vv, uu, x.exp());
+    let grid: Vec<(f64, Candidate)> = (0..GRID)
+        .map(|i| {
+            let x = a + (b - a) * i as f64 / (GRID - 1) as f64;
+            (x, at(x))
+        })
+        .collect();
+    let i = (0..GRID)
+        .min_by(|&i, &j| grid[i].1.rss.total_cmp(&grid[j].1.rss))
+        .unwrap_or(0);
+    let (mut l, mut r) = (grid[i.saturating_sub(1)].0, grid[(i + 1).min(GRID - 1)].0);
+    let mut best = grid[i].1;
+    let phi = (5f64.sqrt() - 1.0) / 2.0;
+    let (mut x1, mut x2) = (r - phi * (r - l), l + phi * (r - l));
+    let (mut f1, mut f2) = (at(x1), at(x2));
+    while r - l > 1e-12 {
+        if f1.rss <= f2.rss {
+            (r, x2, f2) = (x2, x1, f1);
+            x1 = r - phi * (r - l);
+            f1 = at(x1);
+        } else {
+            (l, x1, f1) = (x1, x2, f2);
+            x2 = l + phi * (r - l);
+            f2 = at(x2);
+        }
+    }
+    for c in [f1, f2] {
+        if c.rss < best.rss {
+            best = c;
+        }
+    }
+    best
+}
+
+/// The local stage: Levenberg-Marquardt from a linear fit of the faster
+/// half (`Fc`, `sigma2`) and the level of the slowest points (`Fs`).
+fn local(vv: &[f64], uu: &[f64], lo: f64, hi: f64) -> Option<Candidate> {
+    let mut sorted: Vec<f64> = vv.iter().map(|x| x.abs()).collect();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2];
+    let (mut sxx, mut sx, mut sy, mut sxy, mut n) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for (&x, &y) in vv.iter().zip(uu) {
+        if x.abs() >= median {
+            let (a, b) = (x.abs(), y * x.signum());
+            sxx += a * a;
+            sx += a;
+            sy += b;
+            sxy += a * b;
+            n += 1.0;
+        }
+    }
+    let det = n * sxx - sx * sx;
+    let (sigma2, fc) = if det > 0.0 {
+        let s2 = (n * sxy - sx * sy) / det;
+        (s2.max(0.0), ((sy - s2.max(0.0) * sx) / n).max(1e-9))
+    } else {
+        (0.0, sy / n.max(1.0))
+    };
+    let slow = vv
+        .iter()
+        .zip(uu)
+        .filter(|(x, _)| x.abs() <= sorted[(sorted.len() / 8).max(1)])
+        .map(|(x, y)| y * x.signum())
+        .fold(0.0f64, f64::max);
+    let p0 = Vector4::new(fc, slow.max(fc * 1.01), (lo * hi).sqrt(), sigma2);
+    let (problem, report) = LevenbergMarquardt::new()
+        .with_patience(200)
+        .minimize(Problem {
+            v: vv,
+            u: uu,
+            p: p0,
+        });
+    let mut p = problem.p;
+    p[2] = p[2].abs();
+    let physical = p.iter().all(|x| x.is_finite()) && p[0] > 0.0 && p[1] > p[0] && p[3] > 0.0;
+    (report.termination.was_successful() && physical).then(|| Candidate {
+        p,
+        rss: rss(vv, uu, &p),
+        at_bound: [false; 3],
+    })
+}
+
+fn rss(vv: &[f64], uu: &[f64], p: &Vector4<f64>) -> f64 {
+    vv.iter()
+        .zip(uu)
+        .map(|(&v, &u)| (map(p, v) - u).powi(2))
+        .sum()
+}
+
+/// `AICc` of a least-squares fit with `k` parameters on `m` points.
+fn aicc(rss: f64, m: usize, k: usize) -> f64 {
+    let (m, k) = (m as f64, k as f64);
+    m * (rss.max(f64::MIN_POSITIVE) / m).ln() + 2.0 * k + 2.0 * k * (k + 1.0) / (m - k - 1.0)
+}
+
+/// Standard errors, correlations and covariances of `[Fc, Fs, vs,
+/// sigma2]`.
+struct Uncertainty {
+    se: [Option<f64>; 4],
+    corr: [[Option<f64>; 4]; 4],
+    cov: [[Option<f64>; 4]; 4],
+}
+
+/// Standard errors and correlations over the free parameters (`free[i]`:
+/// parameter `i` of `[Fc, Fs, vs, sigma2]` is free); `jac(v)` gives the
+/// model's gradient in the parameters.
+fn uncertainty(
+    vv: &[f64],
+    rss: f64,
+    free: [bool; 4],
+    jac: impl Fn(f64) -> [f64; 4],
+) -> Uncertainty {
+    let cols: Vec<usize> = (0..4).filter(|&i| free[i]).collect();
+    let mut u = Uncertainty {
+        se: [None; 4],
+        corr: [[None; 4]; 4],
+        cov: [[None; 4]; 4],
+    };
+    let dof = vv.len().saturating_sub(cols.len());
+    if cols.is_empty() || dof == 0 {
+        return u;
+    }
+    let j = DMatrix::from_fn(vv.len(), cols.len(), |i, c| jac(vv[i])[cols[c]]);
+    let Some(inv) = (j.transpose() * &j).try_inverse() else {
+        return u;
+    };
+    let cov = inv * (rss / dof as f64);
+    for (a, &i) in cols.iter().enumerate() {
+        for (b, &k) in cols.iter().enumerate() {
+            u.cov[i][k] = cov[(a, b)].is_finite().then_some(cov[(a, b)]);
+        }
+        let var = cov[(a, a)];
+        u.se[i] = (var.is_finite() && var >= 0.0).then(|| var.sqrt());
+    }
+    for &i in &cols {
+        for &k in &cols {
+            if let (Some(x), Some(y), Some(c)) = (u.se[i], u.se[k], u.cov[i][k]) {
+                let r = c / (x * y);
+                u.corr[i][k] = r.is_finite().then_some(r);
+            }
+        }
+    }
+    u
+}
+
+/// The fit on points at non-zero speed that passed [`check_points`].
+fn fit_nonzero(vv: &[f64], uu: &[f64], range: SpeedRange) -> Result<StaticFit, SimError> {
+    let speeds = |r: Option<[f64; 2]>| r.unwrap_or([f64::INFINITY, 0.0]);
+    let (p, n) = (speeds(range.positive), speeds(range.negative));
+    let (lo, hi) = (p[0].min(n[0]), p[1].max(n[1]));
+    let m = vv.len();
+    let glob = global(vv, uu, lo, hi);
+    let (whole, stage) = match local(vv, uu, lo, hi) {
+        Some(c) if c.rss <= glob.rss * (1.0 + 1e-9) => (c, "local"),
+        _ => (glob, "global"),
+    };
+    // Coulomb + viscous: the drop held at 0
+    let sgn: Vec<f64> = vv.iter().map(|v| v.signum()).collect();
+    let (x, rss_cv) = nnls(&[sgn, vv.to_vec()], uu);
+    let cv = Candidate {
+        p: Vector4::new(x[0], x[0], lo, x[1]),
+        rss: rss_cv,
+        at_bound: [x[0] == 0.0, true, x[1] == 0.0],
+    };
+    let scores = [aicc(whole.rss, m, 4), aicc(cv.rss, m, 2)];
+    let free_whole = [
+        !whole.at_bound[0],
+        !whole.at_bound[1],
+        !whole.at_bound[1],
+        !whole.at_bound[2],
+    ];
+    let uw = uncertainty(vv, whole.rss, free_whole, |v| gradient(&whole.p, v));
+    let se_whole = uw.se;
+    let drop = whole.p[1] - whole.p[0];
+    // the standard error of the drop Fs - Fc, from the covariance of Fc, Fs
+    let se_drop = match (uw.cov[0][0], uw.cov[1][1], uw.cov[0][1]) {
+        (Some(a), Some(b), Some(c)) => Some((a + b - 2.0 * c).max(0.0).sqrt()),
+        (None, Some(b), _) => Some(b.max(0.0).sqrt()),
+        _ => None,
+    };
+    let reason = if whole.at_bound[1] {
+        Some("the best fit has no Stribeck drop: Fs = Fc at its bound".to_string())
+    } else if distinct_speeds(vv) < 4 {
+        Some(format!(
+            "{} distinct speeds determine at most Coulomb and viscous friction (the drop needs 4)",
+            distinct_speeds(vv)
+        ))
+    } else if whole.p[2] < lo {
+        Some(format!(
+            "the fitted Stribeck velocity {:.3e} rad/s is below the slowest point {lo:.3e} rad/s: the drop was never measured",
+            whole.p[2]
+        ))
+    } else if se_whole[1].is_none() || se_whole[2].is_none() {
+        Some(
+            "the drop's parameters Fs and vs are not determined by these points (singular fit)"
+                .into(),
+        )
+    } else if se_drop.is_none_or(|se| drop <= 2.0 * se || drop <= 1e-9 * whole.p[1]) {
+        Some(format!(
+            "the drop Fs - Fc = {drop:.3e} N m is within two standard errors ({}) of zero",
+            se_drop.map_or("not determined".into(), |se| format!("{se:.2e}"))
+        ))
+    } else if scores[0] >= scores[1] {
+        Some(format!(
+            "the drop does not improve the fit enough for its two parameters (AICc {:.2} against {:.2} without it)",
+            scores[0], scores[1]
+        ))
+    } else {
+        None
+    };
+    let (chosen, model, free) = match reason {
+        None => (whole, Model::Stribeck, free_whole),
+        Some(_) => (
+            cv,
+            Model::CoulombViscous,
+            [!cv.at_bound[0], false, false, !cv.at_bound[2]],
+        ),
+    };
+    let cp = chosen.p;
+    let Uncertainty {
+        se: std_err,
+        corr: correlation,
+        ..
+    } = match model {
+        Model::Stribeck => uncertainty(vv, chosen.rss, free, |v| gradient(&cp, v)),
+        // Fs = Fc: the map's gradient in Fc is sgn(v)
+        Model::CoulombViscous => uncertainty(vv, chosen.rss, free, |v| [v.signum(), 0.0, 0.0, v]),
+    };
+    // the bounds the reported parameters lie on; for Coulomb + viscous,
+    // `Fs >= Fc` only where the whole map's optimum lay on it (otherwise
+    // `Fs = Fc` is the model's choice, given in `reason`)
+    let held = [chosen.at_bound[0], whole.at_bound[1], chosen.at_bound[2]];
+    let active_bounds = held
+        .iter()
+        .zip(["Fc >= 0", "Fs >= Fc", "sigma2 >= 0"])
+        .filter(|(h, _)| **h)
+        .map(|(_, name)| name.to_string())
+        .collect();
+    let mean = uu.iter().sum::<f64>() / m as f64;
+    let tss: f64 = uu.iter().map(|y| (y - mean) * (y - mean)).sum();
+    let rms = (chosen.rss / m as f64).sqrt();
+    // a robust scale of the residuals, which the outliers do not inflate:
+    // 1.4826 times their median absolute value (the standard deviation for
+    // normal residuals)
+    let residual: Vec<f64> = vv.iter().zip(uu).map(|(&v, &u)| map(&cp, v) - u).collect();
+    let mut abs: Vec<f64> = residual.iter().map(|r| r.abs()).collect();
+    abs.sort_by(f64::total_cmp);
+    let scale = 1.4826 * abs[abs.len() / 2];
+    let outliers = (0..m)
+        .filter(|&i| scale > 0.0 && residual[i].abs() > 4.0 * scale)
+        .collect();
+    Ok(StaticFit {
+        fc: cp[0],
+        fs: cp[1],
+        vs: cp[2],
+        sigma2: cp[3],
+        model,
+        reason,
+        std_err,
+        correlation,
+        rms,
+        r2: 1.0 - chosen.rss / tss,
+        points: m,
+        active_bounds,
+        speed_range: range,
+        aicc: scores,
+        stage: stage.into(),
+        outliers,
+    })
+}
+
+/// What the asymmetric option gives: each direction fitted on its own, or
+/// why it could not be.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Asymmetric {
+    /// The positive direction.
+    pub positive: Result<StaticFit, String>,
+    /// The negative direction (fitted on `(-v, -u)`: its levels are
+    /// positive numbers).
+    pub negative: Result<StaticFit, String>,
+}
+
+/// Fits each direction on its own (the negative one on `(-v, -u)`). A
+/// direction that cannot be fitted carries its reason, naming the
+/// direction; the other is kept.
+pub fn fit_asymmetric(v: &[f64], u: &[f64]) -> Result<Asymmetric, SimError> {
+    if v.len() != u.len() {
+        return Err(bad(format!(
+            "{} velocities but {} torques",
+            v.len(),
+            u.len()
+        )));
+    }
+    let side = |sign: f64, name: &str| -> Result<StaticFit, String> {
+        // mirror the side to both directions so the symmetric model applies
+        let (mut vv, mut uu, mut index) = (Vec::new(), Vec::new(), Vec::new());
+        for (i, (&x, &y)) in v.iter().zip(u).enumerate() {
+            if x * sign > 0.0 {
+                vv.extend([x.abs(), -x.abs()]);
+                uu.extend([y * sign, -y * sign]);
+                index.push(i);
+            }
+        }
+        if index.len() < 4 {
+            return Err(format!(
+                "{name} direction: too few points: {}, at least 4 are needed",
+                index.len()
+            ));
+        }
+        let mut f = fit_static_map(&vv, &uu).map_err(|e| match e {
+            SimError::Invalid { reason, .. } => format!("{name} direction: {reason}"),
+            other => format!("{name} direction: {other}"),
+        })?;
+        f.points /= 2;
+        f.speed_range = if sign > 0.0 {
+            SpeedRange {
+                positive: f.speed_range.positive,
+                negative: None,
+            }
+        } else {
+            SpeedRange {
+                positive: None,
+                negative: f.speed_range.positive,
+            }
+        };
+        let mut outliers: Vec<usize> = f.outliers.iter().map(|i| index[i / 2]).collect();
+        outliers.dedup();
+        f.outliers = outliers;
+        Ok(f)
+    };
+    Ok(Asymmetric {
+        positive: side(1.0, "positive"),
+        negative: side(-1.0, "negative"),
+    })
+}

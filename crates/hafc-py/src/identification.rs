@@ -7,7 +7,7 @@ use crate::errors::sim_err;
 use crate::testbed::json;
 use hafc_sim::identify::log::{points_from_arrays, LogSpec};
 use hafc_sim::identify::Side;
-use numpy::PyArray1;
+use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -122,5 +122,93 @@ pub(crate) fn points_from_log<'py>(
         PyArray1::from_vec(py, m.acceleration),
     )?;
     d.set_item("sample_friction", PyArray1::from_vec(py, m.friction))?;
+    Ok(d)
+}
+
+/// The observers FF-A, FB-A and FF-S replayed offline on a recorded log
+/// (`hafc replay`, from arrays): `time` s, `position` rad, `torque` N m,
+/// on the `side` given (`"motor"` or `"joint"`, required); the joint's gains
+/// and gear ratio from `testbed`; the map they start from as a dict of `fc,
+/// fs, vs, sigma2` (motor side), or `None` to fit the log's own
+/// constant-speed windows; `inertia` on the log's side (default: the
+/// testbed's rigid-body inertia). Returns a dict: `summary` (what
+/// `replay.json` holds: RMS errors, per speed band, `Khat`), and arrays
+/// `time`, `friction` (the log's friction torque, motor side), `f_hat` and
+/// `k_hat` (dicts by observer).
+#[pyfunction]
+#[pyo3(signature = (time, position, torque, *, side, testbed=None, map=None, inertia=None,
+    gravity=0.0, angle_down=0.0, ratio=None, window=0.05, min_duration=0.3, tolerance=0.05))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn replay_log<'py>(
+    py: Python<'py>,
+    time: &Bound<'py, PyAny>,
+    position: &Bound<'py, PyAny>,
+    torque: &Bound<'py, PyAny>,
+    side: &str,
+    testbed: Option<&crate::testbed::Testbed>,
+    map: Option<&Bound<'py, PyAny>>,
+    inertia: Option<f64>,
+    gravity: f64,
+    angle_down: f64,
+    ratio: Option<f64>,
+    window: f64,
+    min_duration: f64,
+    tolerance: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let log = hafc_sim::identify::log::Log {
+        time: real_vector(py, "time", time)?,
+        position: real_vector(py, "position", position)?,
+        torque: real_vector(py, "torque", torque)?,
+        side: None,
+    };
+    let side = side
+        .parse::<Side>()
+        .map_err(|e| crate::errors::HafcError::new_err(format!("side: {e}")))?;
+    let map = match map {
+        None => None,
+        Some(m) => Some(
+            serde_json::from_value::<hafc_sim::testbed::StaticMap>(crate::convert::json_of(
+                m, "map",
+            )?)
+            .map_err(|e| crate::errors::HafcError::new_err(format!("map: {e}")))?,
+        ),
+    };
+    let tb = crate::testbed::testbed_or_default(testbed);
+    let spec = LogSpec {
+        gravity,
+        angle_down,
+        side: Some(side),
+        ratio,
+        window,
+        min_duration,
+        tolerance,
+        ..LogSpec::default()
+    };
+    let r = py
+        .detach(|| hafc_sim::replay::replay_log(&tb, log, spec, inertia, map))
+        .map_err(sim_err)?;
+    let d = PyDict::new(py);
+    d.set_item(
+        "summary",
+        json(py, &serde_json::to_value(&r.replay).expect("serialisable"))?,
+    )?;
+    d.set_item("time", PyArray1::from_vec(py, r.motion.time.clone()))?;
+    d.set_item(
+        "friction",
+        PyArray1::from_vec(py, r.motion.friction.clone()),
+    )?;
+    let (f_hat, k_hat) = (PyDict::new(py), PyDict::new(py));
+    for o in &r.replay.observers {
+        f_hat.set_item(&o.scheme, PyArray1::from_vec(py, o.f_hat.clone()))?;
+        if !o.k_hat.is_empty() {
+            let flat: Vec<f64> = o.k_hat.iter().flatten().copied().collect();
+            k_hat.set_item(
+                &o.scheme,
+                PyArray1::from_vec(py, flat).reshape([o.k_hat.len(), 3])?,
+            )?;
+        }
+    }
+    d.set_item("f_hat", f_hat)?;
+    d.set_item("k_hat", k_hat)?;
     Ok(d)
 }

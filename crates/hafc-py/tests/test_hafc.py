@@ -294,3 +294,55 @@ def test_identify_static_map_from_arrays() -> None:
         hafc.identify_static_map(v[v > 0], u[v > 0])
     with pytest.raises(hafc.HafcError, match="velocity: expected a 1-D array"):
         hafc.identify_static_map(np.stack([v, v]), u)
+
+
+def test_identify_static_map_stays_physical() -> None:
+    # a negative Coulomb level, as badly compensated gravity leaves it
+    v = np.concatenate([np.linspace(0.11, 3.8, 20), -np.linspace(0.11, 3.8, 20)])
+    f = hafc.identify_static_map(v, -0.08 * np.sign(v) + 0.035 * v)
+    assert f["fc"] >= 0 and f["fs"] >= f["fc"] and f["sigma2"] >= 0 and f["vs"] > 0
+    assert f["model"] == "coulomb_viscous" and "Fc >= 0" in f["active_bounds"]
+    assert f["std_err"][1] is None and f["reason"]
+    # one direction with too few points: the other is kept, the reason given
+    keep = (v > 0) | (v < -3.5)
+    u = 0.05 * np.sign(v) + 0.01 * v
+    both = hafc.identify_static_map(v[keep], u[keep], asymmetric=True)
+    assert both["positive"]["fc"] == pytest.approx(0.05, rel=1e-6)
+    assert both["negative"] is None and "negative direction" in both["errors"]["negative"]
+
+
+def _pendulum_log() -> tuple:
+    # joint-side moves at 8 speeds each way, a 4096-count encoder, gravity
+    # m g l = 0.5 N m and inertia 2e-3 kg m^2 on the joint
+    dt, p = 1e-3, (0.05, 0.08, 0.5, 0.01)
+    rng = np.random.default_rng(3)
+    t, x, u, vel, pos = [], [], [], 0.0, 0.0
+    for s in np.geomspace(0.1, 4.0, 8):
+        for target in (s, -s):
+            ramp = int(np.ceil(abs(target - vel) / 20 / dt))
+            a = (target - vel) / (ramp * dt)
+            for i in range(ramp + 1000):
+                acc = a if i < ramp else 0.0
+                f = (p[0] + (p[1] - p[0]) * np.exp(-((vel / p[2]) ** 2))) * np.sign(vel) + p[3] * vel
+                t.append(len(t) * dt)
+                x.append(np.floor(pos / (2 * np.pi / 4096)) * 2 * np.pi / 4096)
+                u.append(f + 0.5 * np.sin(pos) + 2e-3 * acc + rng.normal(0, 2e-3))
+                vel += acc * dt
+                pos += vel * dt
+    return np.array(t), np.array(x), np.array(u), p
+
+
+def test_points_from_log_and_replay() -> None:
+    t, x, u, p = _pendulum_log()
+    pts = hafc.points_from_log(t, x, u, gravity=0.5, inertia=2e-3, side="joint")
+    assert len(pts["velocity"]) >= 16 and pts["sample_friction"].shape == t.shape
+    f = hafc.identify_static_map(pts["velocity"], pts["torque"])
+    assert_allclose([f["fc"], f["fs"], f["vs"], f["sigma2"]], p, rtol=0.1)
+    with pytest.raises(hafc.HafcError, match="side"):
+        hafc.points_from_log(t, x, u, gravity=0.5)
+    r = hafc.replay_log(t, x, u, side="joint", gravity=0.5, inertia=2e-3)
+    names = [o["scheme"] for o in r["summary"]["observers"]]
+    assert names == ["none", "FF-A", "FB-A", "FF-S"]
+    assert r["f_hat"]["FF-A"].shape == t.shape and r["k_hat"]["FF-A"].shape == (t.size, 3)
+    rms = {o["scheme"]: o["rms"] for o in r["summary"]["observers"]}
+    assert rms["FF-S"] < 0.5 * rms["none"]

@@ -108,7 +108,7 @@ pub fn replay(tb: &Testbed, map: &StaticMap, m: &Motion) -> Result<Replay, SimEr
     let table = CoreStaticMap::try_new(cfg.static_sigma2)?;
     let j_m = tb.drive.j_m;
     let h = tb.controller.k_v - j_m * tb.observer.k_s;
-    if !(h > 0.0) {
+    if h.is_nan() || h <= 0.0 {
         return Err(SimError::invalid(
             "controller.k_v",
             format!(

@@ -27,6 +27,8 @@ from ._hafc import (
     Testbed,
     Trajectory,
     identify_static_map,
+    points_from_log,
+    replay_log,
     reproduce,
     simulate,
 )
@@ -46,7 +48,9 @@ __all__ = [
     "Testbed",
     "Trajectory",
     "identify_static_map",
+    "points_from_log",
     "read_mcap",
+    "replay_log",
     "reproduce",
     "simulate",
     "sweep",

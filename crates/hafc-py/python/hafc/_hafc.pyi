@@ -52,6 +52,36 @@ def identify_static_map(
     torque: npt.ArrayLike,
     asymmetric: bool = False,
 ) -> Dict[str, Any]: ...
+def points_from_log(
+    time: npt.ArrayLike,
+    position: npt.ArrayLike,
+    torque: npt.ArrayLike,
+    *,
+    gravity: float = 0.0,
+    angle_down: float = 0.0,
+    inertia: float = 0.0,
+    side: Optional[str] = None,
+    ratio: Optional[float] = None,
+    window: float = 0.05,
+    min_duration: float = 0.3,
+    tolerance: float = 0.05,
+) -> Dict[str, npt.NDArray[Any]]: ...
+def replay_log(
+    time: npt.ArrayLike,
+    position: npt.ArrayLike,
+    torque: npt.ArrayLike,
+    *,
+    side: str,
+    testbed: Optional[Testbed] = None,
+    map: Optional[Dict[str, Any]] = None,
+    inertia: Optional[float] = None,
+    gravity: float = 0.0,
+    angle_down: float = 0.0,
+    ratio: Optional[float] = None,
+    window: float = 0.05,
+    min_duration: float = 0.3,
+    tolerance: float = 0.05,
+) -> Dict[str, Any]: ...
 
 @final
 class FrictionModel:

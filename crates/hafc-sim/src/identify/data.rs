@@ -72,8 +72,10 @@ struct Column {
     side: Option<Side>,
 }
 
-/// Classifies a header name; `None`: not a velocity or torque column.
-fn column(name: &str) -> Option<Column> {
+/// A header name split into its side prefix, its quantity and its unit,
+/// lower case: `Motor_Velocity (rad/s)`, `motor_velocity_rad_s` and
+/// `motor velocity [rad/s]` all give `(Some(Motor), "velocity", "rads")`.
+pub(super) fn split_name(name: &str) -> (Option<Side>, String, String) {
     let n = name.trim().to_ascii_lowercase().replace([' ', '-'], "_");
     let (side, rest) = if let Some(r) = n.strip_prefix("motor_") {
         (Some(Side::Motor), r.to_string())
@@ -82,12 +84,16 @@ fn column(name: &str) -> Option<Column> {
     } else {
         (None, n)
     };
-    // `velocity (rpm)`, `velocity [rpm]`, `velocity_rpm`
     let rest = rest.replace(['(', '[', ']', ')'], "_").replace("__", "_");
     let rest = rest.trim_end_matches('_');
     let (base, unit) = rest.split_once('_').unwrap_or((rest, ""));
-    let unit = unit.replace(['/', '_'], "");
-    let velocity = match base {
+    (side, base.to_string(), unit.replace(['/', '_'], ""))
+}
+
+/// Classifies a header name; `None`: not a velocity or torque column.
+fn column(name: &str) -> Option<Column> {
+    let (side, base, unit) = split_name(name);
+    let velocity = match base.as_str() {
         "velocity" | "speed" | "omega" | "v" => true,
         "torque" | "tau" | "u" => false,
         _ => return None,

@@ -284,11 +284,21 @@ fn check_points(v: &[f64], u: &[f64]) -> Result<SpeedRange, SimError> {
     Ok(r)
 }
 
-/// Number of distinct non-zero speeds `|v|` (relative tolerance 1e-6).
+/// Number of distinct non-zero speeds `|v|`: speeds within 2 % of the
+/// previous distinct one count as the same (repeated constant-speed moves
+/// of one task measure one speed, however the encoder rounds it).
 fn distinct_speeds(v: &[f64]) -> usize {
     let mut s: Vec<f64> = v.iter().filter(|x| **x != 0.0).map(|x| x.abs()).collect();
     s.sort_by(f64::total_cmp);
-    s.windows(2).filter(|w| w[1] - w[0] > 1e-6 * w[1]).count() + usize::from(!s.is_empty())
+    let mut count = 0;
+    let mut last = f64::NEG_INFINITY;
+    for x in s {
+        if x > last * 1.02 {
+            count += 1;
+            last = x;
+        }
+    }
+    count
 }
 
 /// A candidate optimum: parameters, residual sum of squares, bounds held.

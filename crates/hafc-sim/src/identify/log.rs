@@ -148,17 +148,8 @@ enum Quantity {
 }
 
 fn log_column(name: &str, spec: &LogSpec) -> Option<(Quantity, Option<f64>, Option<Side>)> {
-    let n = name.trim().to_ascii_lowercase().replace([' ', '-'], "_");
-    let (side, n) = match (n.strip_prefix("motor_"), n.strip_prefix("joint_")) {
-        (Some(r), _) => (Some(Side::Motor), r.to_string()),
-        (_, Some(r)) => (Some(Side::Joint), r.to_string()),
-        _ => (None, n),
-    };
-    let n = n.replace(['(', '[', ']', ')'], "_").replace("__", "_");
-    let n = n.trim_end_matches('_');
-    let (base, unit) = n.split_once('_').unwrap_or((n, ""));
-    let unit = unit.replace(['/', '_'], "");
-    let q = match base {
+    let (side, base, unit) = super::data::split_name(name);
+    let q = match base.as_str() {
         "t" | "time" | "timestamp" => Quantity::Time,
         "position" | "pos" | "theta" | "angle" => Quantity::Position,
         "torque" | "tau" | "u" => Quantity::Torque,

@@ -159,7 +159,9 @@ enum Command {
         testbed: Option<PathBuf>,
         /// The static map the observers start from: an identification.json
         /// of `hafc identify` (its `fit`, e.g. from recorded data with
-        /// --data). Without it, the identification runs on the testbed.
+        /// --data or --log), converted to the motor side if it is the
+        /// joint's; a map whose side is not recorded is refused. Without
+        /// it, the identification runs on the testbed.
         #[arg(long)]
         identified: Option<PathBuf>,
         /// The scheme.

@@ -290,6 +290,7 @@ pub fn identify(
         );
     }
     let mut failed = Vec::new();
+    let mut directions = None;
     if asymmetric {
         let a = fit_asymmetric(&velocity, &torque).map_err(in_file)?;
         for (name, r) in [("positive", &a.positive), ("negative", &a.negative)] {
@@ -315,11 +316,12 @@ pub fn identify(
                 reason: format!("nothing could be fitted: {}", failed.join("; ")),
             });
         }
+        directions = Some(a);
     }
-    let shown = fit.clone().or_else(|| {
-        let a = fit_asymmetric(&velocity, &torque).ok()?;
-        a.positive.ok().or(a.negative.ok())
-    });
+    // the figure shows the symmetric fit, else a direction's
+    let shown = fit
+        .clone()
+        .or_else(|| directions.and_then(|a: Asymmetric| a.positive.ok().or(a.negative.ok())));
     let Some(f) = &shown else {
         return Err(SimError::invalid(
             "identification data",

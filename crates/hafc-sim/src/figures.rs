@@ -261,28 +261,14 @@ pub fn write_identification(
     plot: &IdentificationPlot,
     extra: &[(&str, String)],
 ) -> Result<Vec<String>, SimError> {
-    let io = |p: &std::path::Path| {
-        let p = p.to_path_buf();
-        move |source| SimError::Io {
-            path: p.clone(),
-            source,
-        }
-    };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let tmp = tempfile::Builder::new()
-        .prefix(".hafc-")
-        .tempdir_in(dir)
-        .map_err(io(dir))?;
-    let json_path = tmp.path().join("identification.json");
-    std::fs::write(
-        &json_path,
-        serde_json::to_string_pretty(report).expect("serialisable") + "\n",
-    )
-    .map_err(io(&json_path))?;
+    let staging = crate::output::Staging::new(dir)?;
+    staging.write(
+        "identification.json",
+        &(serde_json::to_string_pretty(report).expect("serialisable") + "\n"),
+    )?;
     let mut files = vec!["identification.json".to_string()];
     for (name, text) in extra {
-        let path = tmp.path().join(name);
-        std::fs::write(&path, text).map_err(io(&path))?;
+        staging.write(name, text)?;
         files.push(name.to_string());
     }
     let (velocity, torque) = plot.points;
@@ -316,7 +302,7 @@ pub fn write_identification(
             markers: false,
         });
     }
-    let svg = tmp.path().join("identification.svg");
+    let svg = staging.path().join("identification.svg");
     line_chart(
         &svg,
         "Static friction map (31): steady torque over speed",
@@ -325,10 +311,7 @@ pub fn write_identification(
         &series,
     )?;
     files.push("identification.svg".to_string());
-    for f in &files {
-        let dst = dir.join(f);
-        std::fs::rename(tmp.path().join(f), &dst).map_err(io(&dst))?;
-    }
+    staging.commit(&files)?;
     Ok(files)
 }
 

@@ -18,9 +18,9 @@ use std::time::Duration;
 
 fn benches(c: &mut Criterion) {
     let tb = Testbed::default();
-    // the friction identification every compensator starts from runs once
-    // per process; do it before timing
-    tb.compensator(Scheme::Hybrid).unwrap();
+    // the friction identification every compensator starts from, before
+    // timing
+    let map = hafc_sim::identify::identify_map(&tb).unwrap();
     let plant = tb.plant();
     let dt = tb.timing.dt;
     let integ = tb.timing.integration();
@@ -60,12 +60,12 @@ fn benches(c: &mut Criterion) {
     let mut old = tb.clone();
     old.timing.sliding_substeps = split.sliding_substeps;
     old.timing.slaved_rate = split.slaved_rate;
-    old.compensator(Scheme::Hybrid).unwrap();
     for (name, t) in [("default", &tb), ("split", &old)] {
         g.bench_function(format!("one_execution_hybrid_{per}_samples_{name}"), |b| {
             b.iter(|| {
                 run_scheme(
                     t,
+                    &map,
                     Scheme::Hybrid,
                     RunOptions {
                         executions: 1,
@@ -93,6 +93,7 @@ fn benches(c: &mut Criterion) {
                     out: None,
                     progress: false,
                     signals: hafc_sim::signals::Signals::all(),
+                    map: Some(map),
                 },
             )
             .unwrap()

@@ -20,22 +20,29 @@ use std::path::PathBuf;
 
 use hafc::firmware;
 
+/// The default testbed's Hybrid axis, from its identification.
+fn default_axis() -> AxisConfig<f64> {
+    static AXIS: std::sync::OnceLock<AxisConfig<f64>> = std::sync::OnceLock::new();
+    *AXIS.get_or_init(|| {
+        let tb = Testbed::default();
+        let map = hafc_sim::identify::identify_map(&tb).unwrap();
+        hafc_sim::setup::axis(&tb, Scheme::Hybrid, &map).unwrap()
+    })
+}
+
 /// The committed firmware configuration is the default testbed's Hybrid
 /// axis, value for value (regenerate it with
 /// `hafc firmware-config --out crates/hafc-firmware/src/config.rs`).
 #[test]
 fn the_firmware_configuration_is_the_default_testbeds() {
-    let tb = Testbed::default();
-    assert_eq!(firmware::config::<f64>(), tb.axis(Scheme::Hybrid).unwrap());
+    assert_eq!(firmware::config::<f64>(), default_axis());
 }
 
 /// The committed file is what `hafc firmware-config` writes for the default
 /// testbed (whitespace aside: the committed one went through rustfmt).
 #[test]
 fn the_firmware_configuration_is_what_firmware_config_writes() {
-    let tb = Testbed::default();
-    let text =
-        hafc_sim::firmware::rust_config(&tb.axis(Scheme::Hybrid).unwrap(), "the default testbed");
+    let text = hafc_sim::firmware::rust_config(&default_axis(), "the default testbed");
     let committed = include_str!("../crates/hafc-firmware/src/config.rs");
     let squeeze = |s: &str| s.split_whitespace().collect::<String>().replace(",}", "}");
     assert_eq!(squeeze(&text), squeeze(committed));

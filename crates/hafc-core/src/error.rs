@@ -38,6 +38,40 @@ impl fmt::Display for Error {
 
 impl core::error::Error for Error {}
 
+impl Error {
+    /// The configuration field the error is about (`"supervisor.enter"`;
+    /// for a relation between fields, the section, `"lugre"`).
+    pub fn field(&self) -> &'static str {
+        match self {
+            Error::NonFinite(n) | Error::NonPositive(n) | Error::Negative(n) => n,
+            Error::OutOfRange(n) | Error::Unstable(n) => match n.split_once(": ") {
+                Some((field, _)) => field,
+                None => n,
+            },
+        }
+    }
+
+    /// Why the value is refused, without the field's name or the kind of
+    /// the error (`"must be positive"`; `"outside (0, 1)"` for an
+    /// [`Error::OutOfRange`], `"sampled loop on jm"` for an
+    /// [`Error::Unstable`]).
+    pub fn reason(&self) -> &'static str {
+        match self {
+            Error::NonFinite(_) => "must be finite",
+            Error::NonPositive(_) => "must be positive",
+            Error::Negative(_) => "must not be negative",
+            Error::OutOfRange(n) => match n.split_once(": ") {
+                Some((_, r)) => r,
+                None => "out of range",
+            },
+            Error::Unstable(n) => match n.split_once(": ") {
+                Some((_, r)) => r,
+                None => "unstable",
+            },
+        }
+    }
+}
+
 /// Validation helpers shared by every `try_build`.
 pub(crate) mod check {
     use super::Error;
@@ -87,6 +121,24 @@ mod tests {
             Error::OutOfRange("fs < fc").to_string(),
             "out of range: fs < fc"
         );
+    }
+
+    #[test]
+    fn field_and_reason_split_the_message() {
+        let e = Error::OutOfRange("supervisor.enter: outside (0, 1)");
+        assert_eq!(
+            (e.field(), e.reason()),
+            ("supervisor.enter", "outside (0, 1)")
+        );
+        let e = Error::Unstable("controller: sampled loop on jm");
+        assert_eq!(
+            (e.field(), e.reason()),
+            ("controller", "sampled loop on jm")
+        );
+        let e = Error::NonPositive("lugre.beta");
+        assert_eq!((e.field(), e.reason()), ("lugre.beta", "must be positive"));
+        let e = Error::OutOfRange("fs < fc");
+        assert_eq!((e.field(), e.reason()), ("fs < fc", "out of range"));
     }
 
     #[test]

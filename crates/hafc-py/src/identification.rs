@@ -167,7 +167,7 @@ pub(crate) fn replay_log<'py>(
     let map = match map {
         None => None,
         Some(m) => Some(
-            serde_json::from_value::<hafc_sim::testbed::StaticMap>(crate::convert::json_of(
+            serde_json::from_value::<hafc_sim::testbed::FrictionMap>(crate::convert::json_of(
                 m, "map",
             )?)
             .map_err(|e| crate::errors::HafcError::new_err(format!("map: {e}")))?,

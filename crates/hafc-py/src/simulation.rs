@@ -107,12 +107,14 @@ pub(crate) fn simulate<'py>(
         return Err(HafcError::new_err("executions: must be at least 1"));
     }
     let names = signals.names();
+    let map = crate::testbed::identified(py, &tb)?;
     let (columns, run) = py.detach(|| {
         let mut columns: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
         let mut row = Vec::with_capacity(Sample::field_names().len());
         let mut k = 0u64;
         let run = run_scheme(
             &tb,
+            &map,
             scheme,
             RunOptions { executions, seed },
             &mut |s| {
@@ -191,6 +193,7 @@ pub(crate) fn reproduce<'py>(
         out,
         progress: false,
         signals: hafc_sim::signals::Signals::all(),
+        map: Some(crate::testbed::identified(py, &tb)?),
     };
     let rep = py.detach(|| sim_reproduce(&tb, &opts)).map_err(sim_err)?;
     let mut summary = rep.summary();
@@ -242,6 +245,10 @@ pub(crate) fn sweep_plan<'py>(
 /// as a dict of lists (the columns of `hafc.sweep`'s result). A plant that
 /// cannot run is recorded in the `error` column with NaN metrics. Releases
 /// the GIL while it runs.
+/// The plants this process has run sweep tasks on, identified once each
+/// (a worker of a distributed sweep runs several seeds of a plant).
+static SWEEP_MAPS: hafc_sim::setup::MapCache = hafc_sim::setup::MapCache::new();
+
 #[pyfunction]
 pub(crate) fn sweep_task<'py>(
     py: Python<'py>,
@@ -251,7 +258,7 @@ pub(crate) fn sweep_task<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let spec = SweepSpec::from_toml(spec, std::path::Path::new(".")).map_err(sim_err)?;
     let rows: Vec<Row> = py
-        .detach(|| spec.run_task_recorded(plant, seed))
+        .detach(|| spec.run_task_recorded(plant, seed, &SWEEP_MAPS))
         .map_err(sim_err)?;
     let d = PyDict::new(py);
     let col = |f: &dyn Fn(&Row) -> f64| -> Vec<f64> { rows.iter().map(f).collect() };

@@ -18,8 +18,8 @@ use hafc_core::supervisor::{
 };
 use hafc_core::trajectory::{Limits, Profile};
 use hafc_core::{Compensator as CoreCompensator, CompensatorState, Input};
-use hafc_sim::plant::{PlantParams, PlantState};
-use hafc_sim::sensors::SensorModel;
+use hafc_sim::rig::Rig;
+use hafc_sim::setup;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -409,10 +409,8 @@ impl LoadEstimator {
     #[new]
     fn new(testbed: &Testbed) -> PyResult<Self> {
         let tb = &testbed.inner;
-        let joint = tb.joint().try_build().map_err(core_err)?;
-        let inner = tb
-            .estimator_config()
-            .map_err(sim_err)?
+        let joint = setup::joint(tb).try_build().map_err(core_err)?;
+        let inner = setup::estimator(tb)
             .try_build(tb.timing.dt, &joint)
             .map_err(core_err)?;
         Ok(LoadEstimator {
@@ -465,10 +463,10 @@ pub(crate) struct Compensator {
 impl Compensator {
     #[new]
     #[pyo3(signature = (testbed, scheme="Hybrid"))]
-    fn new(testbed: &Testbed, scheme: &str) -> PyResult<Self> {
-        let inner = testbed
-            .inner
-            .compensator(scheme_of(scheme)?)
+    fn new(py: Python<'_>, testbed: &Testbed, scheme: &str) -> PyResult<Self> {
+        let tb = &testbed.inner;
+        let map = crate::testbed::identified(py, tb)?;
+        let inner = setup::compensator(tb, scheme_of(scheme)?, &map)
             .map_err(sim_err)?
             .try_build()
             .map_err(core_err)?;
@@ -532,16 +530,12 @@ impl Compensator {
     }
 }
 
-/// The testbed's two-mass plant with its seeded sensors.
+/// The testbed's two-mass plant with its seeded sensors (the testbed as it
+/// stands at the start, its events left out).
 #[pyclass(module = "hafc._hafc")]
 pub(crate) struct Plant {
-    params: PlantParams,
-    state: PlantState,
-    sensors: SensorModel,
+    rig: Rig,
     pair: hafc_core::estimator::AccelerometerPair<f64>,
-    dt: f64,
-    integration: hafc_sim::plant::Integration,
-    u_applied: f64,
 }
 
 #[pymethods]
@@ -551,43 +545,37 @@ impl Plant {
     fn new(testbed: &Testbed, seed: u64) -> PyResult<Self> {
         let tb = &testbed.inner;
         Ok(Plant {
-            params: tb.plant(),
-            state: PlantState::default(),
-            sensors: SensorModel::new(tb, seed),
+            rig: Rig::new(tb, seed),
             pair: hafc_core::estimator::AccelerometerPair::try_new(tb.sensors.accel_radius)
                 .map_err(core_err)?,
-            dt: tb.timing.dt,
-            integration: tb.timing.integration(),
-            u_applied: 0.0,
         })
     }
     /// Reads the sensors at the current state: a dict with the encoders,
     /// the gyro, and the accelerometer pair decoded (`angular_acceleration`,
     /// `gravity_angle`).
     fn read<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let f = self.params.forces(&self.state, self.u_applied);
-        let r = self.sensors.read(&self.state, &f);
+        let r = self.rig.read();
         let m = self.pair.decode(r.accel_plus, r.accel_minus);
         let d = PyDict::new(py);
-        d.set_item("encoder_m", r.theta_m)?;
-        d.set_item("encoder_l", r.theta_l)?;
+        d.set_item("encoder_m", r.encoder_m)?;
+        d.set_item("encoder_l", r.encoder_l)?;
         d.set_item("gyro", r.gyro)?;
         d.set_item("angular_acceleration", m.angular_acceleration)?;
         d.set_item("gravity_angle", m.gravity_angle)?;
         Ok(d)
     }
-    /// Advances one control period with torque `u` held.
+    /// Advances one control period with torque `u` commanded (applied at
+    /// once, or one period later with `drive.delay`).
     fn advance(&mut self, u: f64) -> PyResult<()> {
         let u = finite("u", u)?;
-        self.u_applied = u;
-        self.params
-            .advance(&mut self.state, u, self.dt, self.integration);
+        self.rig.actuate(u);
+        self.rig.advance();
         Ok(())
     }
     /// The true state: `(theta_m, omega_m, theta_l, omega_l)`.
     #[getter]
     fn state(&self) -> (f64, f64, f64, f64) {
-        let s = &self.state;
+        let s = self.rig.state();
         (s.theta_m, s.omega_m, s.theta_l, s.omega_l)
     }
 }

@@ -3,6 +3,8 @@
 
 use crate::convert::json_of;
 use crate::errors::sim_err;
+use hafc_sim::setup::MapCache;
+use hafc_sim::testbed::FrictionMap;
 use hafc_sim::Testbed as SimTestbed;
 use pyo3::exceptions::{PyKeyError, PyTypeError};
 use pyo3::prelude::*;
@@ -11,6 +13,15 @@ use std::path::PathBuf;
 
 pub(crate) fn json<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
     py.import("json")?.call_method1("loads", (v.to_string(),))
+}
+
+/// The identifications of the testbeds this process has built controllers
+/// for: each testbed is identified once, as a real joint is.
+static MAPS: MapCache = MapCache::new();
+
+/// The friction map identified on `tb` (once per testbed and process).
+pub(crate) fn identified(py: Python<'_>, tb: &SimTestbed) -> PyResult<FrictionMap> {
+    py.detach(|| MAPS.get(tb)).map_err(sim_err)
 }
 
 /// The virtual testbed's complete configuration.
@@ -124,10 +135,7 @@ impl Testbed {
     /// The static map identified on this testbed, which the observers start
     /// from (at half of it); runs the identification once per testbed.
     fn identified<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let tb = &self.inner;
-        let m = py
-            .detach(|| hafc_sim::identify::identified_map(tb))
-            .map_err(sim_err)?;
+        let m = identified(py, &self.inner)?;
         json(py, &serde_json::to_value(m).expect("serialisable"))
     }
 

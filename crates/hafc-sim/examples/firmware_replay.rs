@@ -30,9 +30,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         None => 2,
     };
     let tb = Testbed::default();
+    let map = hafc_sim::identify::identify_map(&tb)?;
     let mut bytes = Vec::new();
     run_scheme(
         &tb,
+        &map,
         Scheme::Hybrid,
         RunOptions {
             executions,
@@ -58,7 +60,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     std::fs::write(dir.join("inputs.bin"), &bytes)?;
     std::fs::write(
         dir.join("config.rs"),
-        rust_config(&tb.axis(Scheme::Hybrid)?, "the default testbed"),
+        rust_config(
+            &hafc_sim::setup::axis(&tb, Scheme::Hybrid, &map)?,
+            "the default testbed",
+        ),
     )?;
     println!(
         "wrote {} samples ({} executions) to {}",

@@ -11,10 +11,12 @@ fn main() {
     let tb = Testbed::default();
     let executions = 40;
     let sim = f64::from(executions) * tb.task().expect("valid default").period();
+    let map = hafc_sim::identify::identify_map(&tb).expect("the default identifies");
     for scheme in Scheme::ALL {
         let t0 = std::time::Instant::now();
         run_scheme(
             &tb,
+            &map,
             scheme,
             RunOptions {
                 executions,

@@ -72,10 +72,6 @@ impl SimError {
 /// A core configuration error, which already names its field.
 impl From<hafc_core::Error> for SimError {
     fn from(e: hafc_core::Error) -> Self {
-        let text = e.to_string();
-        match text.split_once(": ") {
-            Some((key, reason)) if !key.contains(' ') => SimError::invalid(key, reason),
-            _ => SimError::invalid("compensator", text),
-        }
+        crate::keys::from_core(e)
     }
 }

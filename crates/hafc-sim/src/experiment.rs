@@ -4,11 +4,15 @@
 //! metrics and the supervisor's transitions.
 
 use crate::error::SimError;
-use crate::plant::PlantState;
-use crate::sensors::{FaultInjector, SensorModel};
-use crate::testbed::Testbed;
+use crate::rig::Rig;
+pub use crate::sample::{
+    CompensatorSignals, EstimatorSignals, PlantSignals, ReferenceSignals, Sample,
+};
+use crate::sensors::Reading;
+use crate::setup;
+use crate::testbed::{FrictionMap, Testbed};
 use hafc_core::supervisor::Mode;
-use hafc_core::{Scheme, Sensors};
+use hafc_core::{AxisOutput, Scheme, Sensors};
 use serde::Serialize;
 
 /// The four norms of one execution (30), rad.
@@ -66,357 +70,6 @@ pub struct Execution {
     pub saturated: u32,
 }
 
-/// Every signal of one sample, as logged.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
-pub struct Sample {
-    /// Time since the start of the run, s.
-    pub t: f64,
-    /// Execution index (from 0).
-    pub execution: u32,
-    /// Plant truth.
-    pub plant: PlantSignals,
-    /// Sensor readings.
-    pub sensors: SensorSignals,
-    /// References.
-    pub reference: ReferenceSignals,
-    /// Compensator terms.
-    pub compensator: CompensatorSignals,
-    /// Load estimator.
-    pub estimator: EstimatorSignals,
-}
-
-impl Sample {
-    /// Flattened signal names, in the order of [`Sample::flatten`]: the
-    /// JSON field paths joined by `.`, array entries with `[i]`, e.g.
-    /// `plant.theta_m`, `plant.z[0]`. They match the MCAP log's fields.
-    pub fn field_names() -> Vec<String> {
-        let mut names = Vec::new();
-        let v = serde_json::to_value(Sample::default()).expect("serialisable");
-        fn walk(prefix: &str, v: &serde_json::Value, out: &mut Vec<String>) {
-            match v {
-                serde_json::Value::Object(m) => {
-                    for (k, x) in m {
-                        let p = if prefix.is_empty() {
-                            k.clone()
-                        } else {
-                            format!("{prefix}.{k}")
-                        };
-                        walk(&p, x, out);
-                    }
-                }
-                serde_json::Value::Array(a) => {
-                    for (i, x) in a.iter().enumerate() {
-                        walk(&format!("{prefix}[{i}]"), x, out);
-                    }
-                }
-                _ => out.push(prefix.to_string()),
-            }
-        }
-        walk("", &v, &mut names);
-        names
-    }
-
-    /// Appends every signal, in the order of [`Sample::field_names`]
-    /// (booleans as 0/1), without allocating per sample.
-    pub fn flatten(&self, out: &mut Vec<f64>) {
-        struct Flat<'a>(&'a mut Vec<f64>);
-        impl<'a> serde::Serializer for Flat<'a> {
-            type Ok = ();
-            type Error = serde::de::value::Error;
-            type SerializeSeq = Self;
-            type SerializeTuple = Self;
-            type SerializeTupleStruct = Self;
-            type SerializeTupleVariant = Self;
-            type SerializeMap = Self;
-            type SerializeStruct = Self;
-            type SerializeStructVariant = Self;
-            fn serialize_bool(self, v: bool) -> Result<(), Self::Error> {
-                self.0.push(if v { 1.0 } else { 0.0 });
-                Ok(())
-            }
-            fn serialize_i8(self, v: i8) -> Result<(), Self::Error> {
-                self.serialize_f64(f64::from(v))
-            }
-            fn serialize_i16(self, v: i16) -> Result<(), Self::Error> {
-                self.serialize_f64(f64::from(v))
-            }
-            fn serialize_i32(self, v: i32) -> Result<(), Self::Error> {
-                self.serialize_f64(f64::from(v))
-            }
-            fn serialize_i64(self, v: i64) -> Result<(), Self::Error> {
-                self.serialize_f64(v as f64)
-            }
-            fn serialize_u8(self, v: u8) -> Result<(), Self::Error> {
-                self.serialize_f64(f64::from(v))
-            }
-            fn serialize_u16(self, v: u16) -> Result<(), Self::Error> {
-                self.serialize_f64(f64::from(v))
-            }
-            fn serialize_u32(self, v: u32) -> Result<(), Self::Error> {
-                self.serialize_f64(f64::from(v))
-            }
-            fn serialize_u64(self, v: u64) -> Result<(), Self::Error> {
-                self.serialize_f64(v as f64)
-            }
-            fn serialize_f32(self, v: f32) -> Result<(), Self::Error> {
-                self.serialize_f64(f64::from(v))
-            }
-            fn serialize_f64(self, v: f64) -> Result<(), Self::Error> {
-                self.0.push(v);
-                Ok(())
-            }
-            fn serialize_char(self, _: char) -> Result<(), Self::Error> {
-                Err(unsupported())
-            }
-            fn serialize_str(self, _: &str) -> Result<(), Self::Error> {
-                Err(unsupported())
-            }
-            fn serialize_bytes(self, _: &[u8]) -> Result<(), Self::Error> {
-                Err(unsupported())
-            }
-            fn serialize_none(self) -> Result<(), Self::Error> {
-                Err(unsupported())
-            }
-            fn serialize_some<T: ?Sized + Serialize>(self, v: &T) -> Result<(), Self::Error> {
-                v.serialize(self)
-            }
-            fn serialize_unit(self) -> Result<(), Self::Error> {
-                Ok(())
-            }
-            fn serialize_unit_struct(self, _: &'static str) -> Result<(), Self::Error> {
-                Ok(())
-            }
-            fn serialize_unit_variant(
-                self,
-                _: &'static str,
-                _: u32,
-                _: &'static str,
-            ) -> Result<(), Self::Error> {
-                Err(unsupported())
-            }
-            fn serialize_newtype_struct<T: ?Sized + Serialize>(
-                self,
-                _: &'static str,
-                v: &T,
-            ) -> Result<(), Self::Error> {
-                v.serialize(self)
-            }
-            fn serialize_newtype_variant<T: ?Sized + Serialize>(
-                self,
-                _: &'static str,
-                _: u32,
-                _: &'static str,
-                _: &T,
-            ) -> Result<(), Self::Error> {
-                Err(unsupported())
-            }
-            fn serialize_seq(self, _: Option<usize>) -> Result<Self, Self::Error> {
-                Ok(self)
-            }
-            fn serialize_tuple(self, _: usize) -> Result<Self, Self::Error> {
-                Ok(self)
-            }
-            fn serialize_tuple_struct(
-                self,
-                _: &'static str,
-                _: usize,
-            ) -> Result<Self, Self::Error> {
-                Ok(self)
-            }
-            fn serialize_tuple_variant(
-                self,
-                _: &'static str,
-                _: u32,
-                _: &'static str,
-                _: usize,
-            ) -> Result<Self, Self::Error> {
-                Err(unsupported())
-            }
-            fn serialize_map(self, _: Option<usize>) -> Result<Self, Self::Error> {
-                Err(unsupported())
-            }
-            fn serialize_struct(self, _: &'static str, _: usize) -> Result<Self, Self::Error> {
-                Ok(self)
-            }
-            fn serialize_struct_variant(
-                self,
-                _: &'static str,
-                _: u32,
-                _: &'static str,
-                _: usize,
-            ) -> Result<Self, Self::Error> {
-                Err(unsupported())
-            }
-        }
-        fn unsupported() -> serde::de::value::Error {
-            serde::de::Error::custom("a sample holds numbers and booleans only")
-        }
-        macro_rules! compound {
-            ($tr:ident, $m:ident) => {
-                impl<'a> serde::ser::$tr for Flat<'a> {
-                    type Ok = ();
-                    type Error = serde::de::value::Error;
-                    fn $m<T: ?Sized + Serialize>(&mut self, v: &T) -> Result<(), Self::Error> {
-                        v.serialize(Flat(self.0))
-                    }
-                    fn end(self) -> Result<(), Self::Error> {
-                        Ok(())
-                    }
-                }
-            };
-        }
-        compound!(SerializeSeq, serialize_element);
-        compound!(SerializeTuple, serialize_element);
-        compound!(SerializeTupleStruct, serialize_field);
-        impl<'a> serde::ser::SerializeStruct for Flat<'a> {
-            type Ok = ();
-            type Error = serde::de::value::Error;
-            fn serialize_field<T: ?Sized + Serialize>(
-                &mut self,
-                _: &'static str,
-                v: &T,
-            ) -> Result<(), Self::Error> {
-                v.serialize(Flat(self.0))
-            }
-            fn end(self) -> Result<(), Self::Error> {
-                Ok(())
-            }
-        }
-        impl<'a> serde::ser::SerializeTupleVariant for Flat<'a> {
-            type Ok = ();
-            type Error = serde::de::value::Error;
-            fn serialize_field<T: ?Sized + Serialize>(&mut self, _: &T) -> Result<(), Self::Error> {
-                Err(unsupported())
-            }
-            fn end(self) -> Result<(), Self::Error> {
-                Ok(())
-            }
-        }
-        impl<'a> serde::ser::SerializeStructVariant for Flat<'a> {
-            type Ok = ();
-            type Error = serde::de::value::Error;
-            fn serialize_field<T: ?Sized + Serialize>(
-                &mut self,
-                _: &'static str,
-                _: &T,
-            ) -> Result<(), Self::Error> {
-                Err(unsupported())
-            }
-            fn end(self) -> Result<(), Self::Error> {
-                Ok(())
-            }
-        }
-        impl<'a> serde::ser::SerializeMap for Flat<'a> {
-            type Ok = ();
-            type Error = serde::de::value::Error;
-            fn serialize_key<T: ?Sized + Serialize>(&mut self, _: &T) -> Result<(), Self::Error> {
-                Err(unsupported())
-            }
-            fn serialize_value<T: ?Sized + Serialize>(&mut self, _: &T) -> Result<(), Self::Error> {
-                Err(unsupported())
-            }
-            fn end(self) -> Result<(), Self::Error> {
-                Ok(())
-            }
-        }
-        self.serialize(Flat(out))
-            .expect("a sample holds numbers and booleans only");
-    }
-}
-
-/// Plant truth at a sample.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
-pub struct PlantSignals {
-    /// Motor angle, rad.
-    pub theta_m: f64,
-    /// Motor speed, rad/s.
-    pub omega_m: f64,
-    /// Load angle, rad.
-    pub theta_l: f64,
-    /// Load speed, rad/s.
-    pub omega_l: f64,
-    /// Bristle states (motor, gear, load), rad.
-    pub z: [f64; 3],
-    /// Joint torque, N m.
-    pub tau_j: f64,
-    /// Frictions (motor, gear, load), N m.
-    pub friction: [f64; 3],
-    /// Total friction referred to the motor side `F` of (3), N m.
-    pub friction_total: f64,
-    /// Torque applied, N m.
-    pub u_applied: f64,
-}
-
-/// Sensor readings at a sample.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
-pub struct SensorSignals {
-    /// Motor encoder, rad.
-    pub encoder_m: f64,
-    /// Load encoder, rad.
-    pub encoder_l: f64,
-    /// Gyro, rad/s.
-    pub gyro: f64,
-    /// Accelerometer at +r, [x, y], m/s^2.
-    pub accel_plus: [f64; 2],
-    /// Accelerometer at -r, [x, y], m/s^2.
-    pub accel_minus: [f64; 2],
-}
-
-/// References at a sample.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
-pub struct ReferenceSignals {
-    /// `th_ld` and its derivatives up to snap.
-    pub th_ld: [f64; 5],
-    /// `th_md`, `th_md'`, `th_md''`.
-    pub th_md: [f64; 3],
-}
-
-/// Compensator terms at a sample.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
-pub struct CompensatorSignals {
-    /// Torque command, N m.
-    pub u: f64,
-    /// Feedforward (9), N m.
-    pub u_ff: f64,
-    /// Feedback (11), N m.
-    pub u_fb: f64,
-    /// Friction estimate, N m.
-    pub f_hat: f64,
-    /// `Khat`.
-    pub k_hat: [f64; 3],
-    /// `[zhat0, zhat1, zhat_d]`, rad.
-    pub z_hat: [f64; 3],
-    /// Sliding variable, rad/s.
-    pub p: f64,
-    /// Motor error `th_m - th_md`, rad.
-    pub e: f64,
-    /// Load friction estimate (28), N m.
-    pub f_hat_l: f64,
-    /// `rhat_l`.
-    pub r_hat_l: f64,
-    /// `thhat_l` used by (29), rad.
-    pub thhat_l: f64,
-    /// Supervisor state (0 = q0, 1 = q1).
-    pub mode: u8,
-    /// Torque clamped at the limit.
-    pub saturated: bool,
-}
-
-/// Load estimator at a sample.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
-pub struct EstimatorSignals {
-    /// Estimated load angle, rad.
-    pub theta_l: f64,
-    /// Estimated load rate, rad/s.
-    pub omega_l: f64,
-    /// Estimated gyro bias, rad/s.
-    pub gyro_bias: f64,
-    /// Estimated deflection offset, rad.
-    pub offset: f64,
-    /// Standard deviation of the angle estimate, rad.
-    pub std_theta_l: f64,
-}
-
 /// Traces of the last execution, for figures.
 #[derive(Debug, Clone, Default)]
 pub struct Traces {
@@ -449,6 +102,17 @@ pub struct SchemeRun {
     pub torque_limit_violations: u64,
 }
 
+impl Traces {
+    fn push(&mut self, t: f64, s: &Sample) {
+        self.t.push(t);
+        self.e_l.push(s.sensors.encoder_l - s.reference.th_ld[0]);
+        self.e_m.push(s.compensator.e);
+        self.f_hat.push(s.compensator.f_hat);
+        self.f_true.push(s.plant.friction_total);
+        self.f_hat_l.push(s.compensator.f_hat_l);
+    }
+}
+
 impl SchemeRun {
     /// Norms of the last execution.
     pub fn final_norms(&self) -> Norms {
@@ -472,36 +136,27 @@ pub struct RunOptions {
     pub seed: u64,
 }
 
-/// Runs `scheme` on the testbed, with its events ([`crate::scenario`]);
+/// Runs `scheme` on the testbed, with its events ([`crate::scenario`]),
+/// its controller built from the friction map `map` ([`crate::setup`]);
 /// `sink` sees every sample (for logging); `progress` is called after each
 /// execution.
 ///
-/// The compensator is built once, from the testbed as it is at the start;
+/// The controller is built once, from the testbed as it is at the start;
 /// a plant or sensor change takes effect at the first sample of its
 /// execution, a fault at its sample.
 pub fn run_scheme(
     tb: &Testbed,
+    map: &FrictionMap,
     scheme: Scheme,
     opts: RunOptions,
     sink: &mut dyn FnMut(&Sample) -> Result<(), SimError>,
     progress: &dyn Fn(),
 ) -> Result<SchemeRun, SimError> {
-    let dt = tb.timing.dt;
-    let mut world = tb.without_events();
-    let mut plant = world.plant();
-    let axis = tb.axis(scheme)?.try_build()?;
-    let comp = axis.compensator();
-    let mut sensors = SensorModel::new(tb, opts.seed);
-    let stages = tb.stages()?;
-    let mut faults = FaultInjector::new(tb, axis.samples_per_execution());
-    let u_max = comp.controller().u_max();
-    let mut factor = 1.0;
-    let mut x = PlantState::default();
+    let axis = setup::axis(tb, scheme, map)?.try_build()?;
+    let per = axis.samples_per_execution();
+    let mut rig = Rig::with_events(tb, opts.seed, per)?;
+    let u_max = axis.compensator().controller().u_max();
     let mut st = axis.state(0.0);
-    let per = axis.samples_per_execution() as usize;
-    let mut u_applied = 0.0;
-    let mut u_prev = 0.0;
-
     let mut run = SchemeRun {
         scheme,
         executions: Vec::with_capacity(opts.executions as usize),
@@ -509,155 +164,156 @@ pub fn run_scheme(
         non_finite_torque: 0,
         torque_limit_violations: 0,
     };
-    let n = tb.drive.n;
     for ex in 0..opts.executions {
         crate::output::check_interrupt()?;
-        if let Some((_, next)) = stages.iter().find(|(k, _)| *k == ex) {
-            sensors.retune(&world, next);
-            world = next.clone();
-            plant = world.plant();
-            plant.u_max = factor * world.drive.u_max;
-        }
+        rig.begin_execution(ex);
         let last = ex + 1 == opts.executions;
-        let mut acc = [0.0f64; 4];
-        let mut est_sq = 0.0;
-        let (mut rejected, mut saturated) = (0u32, 0u32);
         if last {
             run.last = Traces::default();
         }
+        let mut m = ExecutionMetrics::default();
         let mut end = None;
         for i in 0..per {
-            let sample = ex as u64 * per as u64 + i as u64;
-            let t = sample as f64 * dt;
-            let f = faults.torque_factor(sample);
-            if f != factor {
-                factor = f;
+            if let Some(factor) = rig.derating() {
                 axis.set_torque_limit(&mut st, factor * u_max);
-                plant.u_max = factor * world.drive.u_max;
             }
             let limit = st.compensator.u_limit;
-            let forces = plant.forces(&x, u_applied);
-            let mut reading = sensors.read(&x, &forces);
-            faults.apply(sample, &mut reading);
+            let reading = rig.read();
+            let truth = *rig.state();
             let a = axis.step(
                 &mut st,
                 &Sensors {
-                    theta_m: reading.theta_m,
+                    theta_m: reading.encoder_m,
                     gyro: reading.gyro,
                     accel_plus: reading.accel_plus,
                     accel_minus: reading.accel_minus,
-                    theta_l: tb.estimator.oracle.then_some(x.theta_l),
+                    theta_l: tb.estimator.oracle.then_some(truth.theta_l),
                 },
             );
             end = a.end.or(end);
-            let (r, e_out, out, thhat_l) = (a.reference, a.estimate, a.compensator, a.theta_l_hat);
-            let t_local = i as f64 * dt;
-            let u_cmd = out.u;
+            let u_cmd = a.compensator.u;
             if !u_cmd.is_finite() {
                 run.non_finite_torque += 1;
             } else if u_cmd.abs() > limit {
                 run.torque_limit_violations += 1;
             }
-            rejected += u32::from(out.flags.rejected);
-            saturated += u32::from(out.flags.saturated);
-            u_applied = if world.drive.delay { u_prev } else { u_cmd };
-            u_prev = u_cmd;
-            let e_l = reading.theta_l - r.theta;
-            let e_m = out.e;
-            acc[0] += e_l * e_l;
-            acc[1] = acc[1].max(e_l.abs());
-            acc[2] += e_m * e_m;
-            acc[3] = acc[3].max(e_m.abs());
-            let de = e_out.theta_l - x.theta_l;
-            est_sq += de * de;
-            let f_total = forces.friction[0] + forces.friction[1] + forces.friction[2] / n;
+            rig.actuate(u_cmd);
+            let sample = record(&rig, &reading, &a, ex);
+            m.add(&sample, a.compensator.flags.rejected);
             if last {
-                let tr = &mut run.last;
-                tr.t.push(t_local);
-                tr.e_l.push(e_l);
-                tr.e_m.push(e_m);
-                tr.f_hat.push(out.f_hat);
-                tr.f_true.push(f_total);
-                tr.f_hat_l.push(out.f_hat_l);
+                run.last.push(f64::from(i) * tb.timing.dt, &sample);
             }
-            let m = out.motor_reference;
-            sink(&Sample {
-                t,
-                execution: ex,
-                plant: PlantSignals {
-                    theta_m: x.theta_m,
-                    omega_m: x.omega_m,
-                    theta_l: x.theta_l,
-                    omega_l: x.omega_l,
-                    z: x.z,
-                    tau_j: forces.tau_j,
-                    friction: forces.friction,
-                    friction_total: f_total,
-                    u_applied,
-                },
-                sensors: SensorSignals {
-                    encoder_m: reading.theta_m,
-                    encoder_l: reading.theta_l,
-                    gyro: reading.gyro,
-                    accel_plus: reading.accel_plus,
-                    accel_minus: reading.accel_minus,
-                },
-                reference: ReferenceSignals {
-                    th_ld: [r.theta, r.velocity, r.acceleration, r.jerk, r.snap],
-                    th_md: [m.theta, m.velocity, m.acceleration],
-                },
-                compensator: CompensatorSignals {
-                    u: out.u,
-                    u_ff: out.u_ff,
-                    u_fb: out.u_fb,
-                    f_hat: out.f_hat,
-                    k_hat: [out.k_hat[0], out.k_hat[1], out.k_hat[2]],
-                    z_hat: out.z_hat,
-                    p: out.p,
-                    e: out.e,
-                    f_hat_l: out.f_hat_l,
-                    r_hat_l: out.r_hat_l,
-                    thhat_l,
-                    mode: (out.mode == Mode::Q1) as u8,
-                    saturated: out.flags.saturated,
-                },
-                estimator: EstimatorSignals {
-                    theta_l: e_out.theta_l,
-                    omega_l: e_out.omega_l,
-                    gyro_bias: e_out.gyro_bias,
-                    offset: e_out.offset,
-                    std_theta_l: e_out.var_theta_l.sqrt(),
-                },
-            })?;
-            plant.advance(&mut x, u_applied, dt, tb.timing.integration());
+            sink(&sample)?;
+            rig.advance();
         }
         let k = end.expect("the axis ends an execution every samples_per_execution samples");
         let cs = &st.compensator;
         let k_hat = match scheme {
             Scheme::FbA => cs.feedback.k_hat,
             Scheme::FfA | Scheme::Hybrid => cs.feedforward.k_hat,
-            _ => comp.observer().k_initial(),
+            _ => axis.compensator().observer().k_initial(),
         };
         run.executions.push(Execution {
-            norms: Norms {
-                load_2norm: acc[0].sqrt(),
-                load_infnorm: acc[1],
-                motor_2norm: acc[2].sqrt(),
-                motor_infnorm: acc[3],
-            },
+            norms: m.norms(),
             theta_m: k.theta,
             mode: mode_name(k.from),
             next_mode: mode_name(k.to),
             k_hat: [k_hat[0], k_hat[1], k_hat[2]],
             r_hat_l: cs.load.r_hat,
-            estimator_rms: (est_sq / per as f64).sqrt(),
+            estimator_rms: (m.est_sq / f64::from(per)).sqrt(),
             estimator_offset: st.estimator.x[3],
-            rejected,
-            saturated,
+            rejected: m.rejected,
+            saturated: m.saturated,
         });
         progress();
     }
     Ok(run)
+}
+
+/// What one execution accumulates, sample by sample.
+#[derive(Debug, Default)]
+struct ExecutionMetrics {
+    sums: [f64; 4],
+    est_sq: f64,
+    rejected: u32,
+    saturated: u32,
+}
+
+impl ExecutionMetrics {
+    fn add(&mut self, s: &Sample, rejected: bool) {
+        let e_l = s.sensors.encoder_l - s.reference.th_ld[0];
+        let e_m = s.compensator.e;
+        let acc = &mut self.sums;
+        acc[0] += e_l * e_l;
+        acc[1] = acc[1].max(e_l.abs());
+        acc[2] += e_m * e_m;
+        acc[3] = acc[3].max(e_m.abs());
+        let de = s.estimator.theta_l - s.plant.theta_l;
+        self.est_sq += de * de;
+        self.rejected += u32::from(rejected);
+        self.saturated += u32::from(s.compensator.saturated);
+    }
+
+    /// The norms (30).
+    fn norms(&self) -> Norms {
+        let acc = &self.sums;
+        Norms {
+            load_2norm: acc[0].sqrt(),
+            load_infnorm: acc[1],
+            motor_2norm: acc[2].sqrt(),
+            motor_infnorm: acc[3],
+        }
+    }
+}
+
+/// The sample of this period: the plant's truth before it advances, the
+/// reading, the axis's terms.
+fn record(rig: &Rig, reading: &Reading, a: &AxisOutput<f64>, execution: u32) -> Sample {
+    let (x, forces) = (rig.state(), rig.forces());
+    let (r, e, out) = (&a.reference, &a.estimate, &a.compensator);
+    let m = &out.motor_reference;
+    Sample {
+        t: rig.sample() as f64 * rig.world().timing.dt,
+        execution,
+        plant: PlantSignals {
+            theta_m: x.theta_m,
+            omega_m: x.omega_m,
+            theta_l: x.theta_l,
+            omega_l: x.omega_l,
+            z: x.z,
+            tau_j: forces.tau_j,
+            friction: forces.friction,
+            friction_total: rig.friction_total(),
+            u_applied: rig.u_applied(),
+        },
+        sensors: *reading,
+        reference: ReferenceSignals {
+            th_ld: [r.theta, r.velocity, r.acceleration, r.jerk, r.snap],
+            th_md: [m.theta, m.velocity, m.acceleration],
+        },
+        compensator: CompensatorSignals {
+            u: out.u,
+            u_ff: out.u_ff,
+            u_fb: out.u_fb,
+            f_hat: out.f_hat,
+            k_hat: [out.k_hat[0], out.k_hat[1], out.k_hat[2]],
+            z_hat: out.z_hat,
+            p: out.p,
+            e: out.e,
+            f_hat_l: out.f_hat_l,
+            r_hat_l: out.r_hat_l,
+            thhat_l: a.theta_l_hat,
+            mode: (out.mode == Mode::Q1) as u8,
+            saturated: out.flags.saturated,
+        },
+        estimator: EstimatorSignals {
+            theta_l: e.theta_l,
+            omega_l: e.omega_l,
+            gyro_bias: e.gyro_bias,
+            offset: e.offset,
+            std_theta_l: e.var_theta_l.sqrt(),
+        },
+    }
 }
 
 /// `f` over `items` on `threads` threads (at least one), results in the
@@ -689,45 +345,4 @@ pub fn par_map<T: Sync, R: Send>(
         .into_iter()
         .map(|r| r.expect("every item ran"))
         .collect()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// `flatten` and `field_names` agree with the JSON the logs carry.
-    #[test]
-    fn flattening_matches_the_logged_json() {
-        let mut s = Sample {
-            t: 1.5,
-            execution: 3,
-            ..Default::default()
-        };
-        s.plant.z = [1.0, 2.0, 3.0];
-        s.compensator.saturated = true;
-        s.reference.th_ld[4] = -7.0;
-        let names = Sample::field_names();
-        let mut values = Vec::new();
-        s.flatten(&mut values);
-        assert_eq!(names.len(), values.len());
-        let json = serde_json::to_value(s).unwrap();
-        for (n, v) in names.iter().zip(&values) {
-            let mut x = &json;
-            for part in n.split('.') {
-                match part.split_once('[') {
-                    Some((key, idx)) => {
-                        let i: usize = idx.trim_end_matches(']').parse().unwrap();
-                        x = &x[key][i];
-                    }
-                    None => x = &x[part],
-                }
-            }
-            let want = x
-                .as_f64()
-                .unwrap_or_else(|| if x.as_bool().unwrap() { 1.0 } else { 0.0 });
-            assert_eq!(want, *v, "{n}");
-        }
-        assert_eq!(names[0], "t");
-        assert!(names.contains(&"plant.z[2]".to_string()));
-    }
 }

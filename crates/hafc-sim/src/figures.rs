@@ -247,7 +247,7 @@ pub struct IdentificationPlot<'a> {
     /// The fitted map.
     pub fit: &'a crate::identify::StaticFit,
     /// A reference map (for a testbed, its true lumped map).
-    pub truth: Option<&'a crate::testbed::StaticMap>,
+    pub truth: Option<&'a crate::testbed::FrictionMap>,
     /// The speed axis' label, with the side of the reducer.
     pub speed_axis: &'a str,
 }

@@ -189,14 +189,14 @@ fn firmware_config(
             format!("the identification {}", path.display()),
         ),
         None => (
-            hafc_sim::identify::identified_map(&tb)?,
+            hafc_sim::identify::identify_map(&tb)?,
             match &testbed {
                 Some(p) => format!("the testbed {}", p.display()),
                 None => "the default testbed".into(),
             },
         ),
     };
-    let config = tb.axis_from(scheme, &map)?;
+    let config = hafc_sim::setup::axis(&tb, scheme, &map)?;
     config.try_build()?;
     let text = hafc_sim::firmware::rust_config(&config, &origin);
     match out {
@@ -346,6 +346,7 @@ fn main() -> ExitCode {
                         (false, None) => Signals::all().every(every)?,
                         (false, Some(s)) => Signals::select(&s, every)?,
                     },
+                    map: None,
                 },
             )?;
             print!("{}", rep.table());

@@ -36,8 +36,8 @@
 use crate::error::SimError;
 use crate::identify::log::{points_from_log, Log, LogSpec, Motion};
 use crate::identify::{Side, StaticFit};
-use crate::testbed::{StaticMap, Testbed};
-use hafc_core::feedforward::StaticMap as CoreStaticMap;
+use crate::testbed::{FrictionMap, Testbed};
+use hafc_core::feedforward::StaticMap;
 use hafc_core::Scheme;
 use serde::Serialize;
 
@@ -86,7 +86,7 @@ pub struct Replay {
     /// The observers' sample time (the log's median step), s.
     pub dt: f64,
     /// The map the observers started from (motor side).
-    pub map: StaticMap,
+    pub map: FrictionMap,
     /// `h` of (21) in the virtual loop, N m s/rad.
     pub h: f64,
     /// No compensation, then FF-A, FB-A and FF-S.
@@ -96,16 +96,16 @@ pub struct Replay {
 /// Runs FF-A, FB-A and FF-S over the motion `m` of a motor-side log, with
 /// the joint's gains from `tb` and the identified motor-side map `map`
 /// (module docs).
-pub fn replay(tb: &Testbed, map: &StaticMap, m: &Motion) -> Result<Replay, SimError> {
+pub fn replay(tb: &Testbed, map: &FrictionMap, m: &Motion) -> Result<Replay, SimError> {
     let n = m.time.len();
     if n < 10 {
         return Err(SimError::invalid("log", "fewer than 10 samples"));
     }
     let dt = m.dt;
-    let cfg = tb.compensator_from(Scheme::FfA, map)?;
+    let cfg = crate::setup::compensator(tb, Scheme::FfA, map)?;
     let lugre = cfg.lugre.try_build()?;
     let obs = cfg.observer.try_build(lugre, dt)?;
-    let table = CoreStaticMap::try_new(cfg.static_sigma2)?;
+    let table = StaticMap::try_new(cfg.static_sigma2)?;
     let j_m = tb.drive.j_m;
     let h = tb.controller.k_v - j_m * tb.observer.k_s;
     if h.is_nan() || h <= 0.0 {
@@ -219,7 +219,7 @@ pub fn replay_log(
     log: Log,
     spec: LogSpec,
     inertia: Option<f64>,
-    map: Option<StaticMap>,
+    map: Option<FrictionMap>,
 ) -> Result<LogReplay, SimError> {
     tb.validate()?;
     let n = tb.drive.n;

@@ -10,7 +10,7 @@ use crate::experiment::{run_scheme, Norms, RunOptions, SchemeRun};
 use crate::log::McapLog;
 use crate::output::Staging;
 use crate::signals::Signals;
-use crate::testbed::Testbed;
+use crate::testbed::{FrictionMap, Testbed};
 use hafc_core::Scheme;
 use serde_json::{json, Map, Value};
 use std::collections::BTreeMap;
@@ -31,6 +31,9 @@ pub struct Options {
     pub signals: Signals,
     /// Show a progress bar.
     pub progress: bool,
+    /// The friction map the observers start from; `None`: identified on
+    /// the testbed first ([`crate::identify::identify_map`]).
+    pub map: Option<FrictionMap>,
 }
 
 /// A finished reproduction.
@@ -177,6 +180,11 @@ pub fn reproduce(tb: &Testbed, opts: &Options) -> Result<Reproduction, SimError>
         .as_ref()
         .filter(|_| !opts.signals.is_empty())
         .map(|t| t.path().to_path_buf());
+    // the joint is identified once; every scheme starts from that map
+    let map = match opts.map {
+        Some(m) => m,
+        None => crate::identify::identify_map(tb)?,
+    };
     let one = |scheme: &Scheme| -> Result<SchemeRun, SimError> {
         let scheme = *scheme;
         let tick = || bar.inc(1);
@@ -187,11 +195,11 @@ pub fn reproduce(tb: &Testbed, opts: &Options) -> Result<Reproduction, SimError>
                 meta.insert("scheme".to_string(), scheme.name().to_string());
                 meta.insert("seed".to_string(), opts.seed.to_string());
                 let mut log = McapLog::create(&path, meta, &opts.signals)?;
-                let run = run_scheme(tb, scheme, run_opts, &mut |s| log.write(s), &tick)?;
+                let run = run_scheme(tb, &map, scheme, run_opts, &mut |s| log.write(s), &tick)?;
                 log.finish()?;
                 Ok(run)
             }
-            None => run_scheme(tb, scheme, run_opts, &mut |_| Ok(()), &tick),
+            None => run_scheme(tb, &map, scheme, run_opts, &mut |_| Ok(()), &tick),
         }
     };
     let results = crate::experiment::par_map(&Scheme::ALL, 2, one);

@@ -150,17 +150,6 @@ pub struct Event {
 /// Sections an event may change: the plant and the sensors.
 pub const WORLD_SECTIONS: [&str; 4] = ["drive", "friction", "transmission_error", "sensors"];
 
-fn flatten(prefix: &str, v: toml::Value, out: &mut Vec<(String, toml::Value)>) {
-    match v {
-        toml::Value::Table(t) => {
-            for (k, x) in t {
-                flatten(&format!("{prefix}.{k}"), x, out);
-            }
-        }
-        x => out.push((prefix.to_string(), x)),
-    }
-}
-
 impl Event {
     /// Parses one event table; errors name `events[index].KEY`.
     pub fn parse(index: usize, table: toml::Table) -> Result<Self, SimError> {
@@ -298,7 +287,7 @@ impl Event {
                 table.insert((*p).to_string(), value);
                 value = toml::Value::Table(table);
             }
-            flatten(&first, value, &mut changes);
+            crate::keys::flatten(&first, value, &mut changes);
         }
         for (k, _) in &changes {
             let section = k.split('.').next().unwrap_or_default();
@@ -327,6 +316,9 @@ impl Event {
                 "changes nothing: give testbed keys or a fault",
             ));
         }
+        // a key given both as a value and as a section
+        crate::keys::nest(changes.iter().map(|(k, v)| (k.as_str(), v.clone())))
+            .map_err(|e| SimError::invalid(format!("events[{index}]"), e))?;
         Ok(Event {
             execution,
             at,
@@ -353,20 +345,8 @@ impl Event {
     /// The changed testbed keys as one nested table (what
     /// [`crate::Testbed::overridden`] takes).
     pub fn changes_table(&self) -> toml::Value {
-        let mut root = toml::Table::new();
-        for (k, v) in &self.changes {
-            let parts: Vec<&str> = k.split('.').collect();
-            let mut cur = &mut root;
-            for p in &parts[..parts.len() - 1] {
-                cur = cur
-                    .entry((*p).to_string())
-                    .or_insert_with(|| toml::Value::Table(toml::Table::new()))
-                    .as_table_mut()
-                    .expect("a key is either a table or a value");
-            }
-            cur.insert(parts[parts.len() - 1].to_string(), v.clone());
-        }
-        toml::Value::Table(root)
+        crate::keys::nest(self.changes.iter().map(|(k, v)| (k.as_str(), v.clone())))
+            .expect("an event's keys are checked when it is parsed")
     }
 }
 

@@ -18,21 +18,20 @@ use rand_distr::{Distribution, Normal};
 
 pub use crate::plant::GRAVITY;
 
-/// What the sensors read at one sample.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Reading {
-    /// Motor encoder angle, rad.
-    pub theta_m: f64,
-    /// Load encoder angle, rad (evaluation only).
-    pub theta_l: f64,
-    /// Gyro rate, rad/s.
-    pub gyro: f64,
-    /// Specific force `[x, y]` of the accelerometer at `+r`, m/s^2.
-    pub accel_plus: [f64; 2],
-    /// Specific force `[x, y]` of the accelerometer at `-r`, m/s^2.
-    pub accel_minus: [f64; 2],
-    /// True gyro bias at this sample, rad/s (for evaluation).
-    pub gyro_bias: f64,
+crate::sample::signals! {
+    /// What the sensors read at one sample (logged as `sensors.*`).
+    pub struct Reading {
+        /// Motor encoder, rad.
+        pub encoder_m: f64,
+        /// Load encoder, rad (evaluation only).
+        pub encoder_l: f64,
+        /// Gyro rate, rad/s.
+        pub gyro: f64,
+        /// Specific force `[x, y]` of the accelerometer at `+r`, m/s^2.
+        pub accel_plus: [f64; 2],
+        /// Specific force `[x, y]` of the accelerometer at `-r`, m/s^2.
+        pub accel_minus: [f64; 2],
+    }
 }
 
 /// The sensor models and their random state (not `Clone`: a copy would
@@ -97,12 +96,11 @@ impl SensorModel {
         let accel_plus = accel(self.radius);
         let accel_minus = accel(-self.radius);
         Reading {
-            theta_m: (x.theta_m / self.res_m).floor() * self.res_m,
-            theta_l: (x.theta_l / self.res_l).floor() * self.res_l,
+            encoder_m: (x.theta_m / self.res_m).floor() * self.res_m,
+            encoder_l: (x.theta_l / self.res_l).floor() * self.res_l,
             gyro: w + self.bias + self.gyro.sample(&mut self.rng),
             accel_plus,
             accel_minus,
-            gyro_bias: self.bias,
         }
     }
 
@@ -115,12 +113,11 @@ impl SensorModel {
         };
         let r = self.radius;
         Reading {
-            theta_m: x.theta_m,
-            theta_l: x.theta_l,
+            encoder_m: x.theta_m,
+            encoder_l: x.theta_l,
             gyro: w,
             accel_plus: [-r * w * w + gx, r * a + gy],
             accel_minus: [r * w * w + gx, -r * a + gy],
-            gyro_bias: 0.0,
         }
     }
 }
@@ -198,12 +195,12 @@ impl FaultInjector {
                 continue;
             }
             match w.fault {
-                Fault::EncoderStuck { .. } => r.theta_m = *w.held.get_or_insert(r.theta_m),
-                Fault::EncoderSpike { counts } => r.theta_m += counts as f64 * self.res_m,
+                Fault::EncoderStuck { .. } => r.encoder_m = *w.held.get_or_insert(r.encoder_m),
+                Fault::EncoderSpike { counts } => r.encoder_m += counts as f64 * self.res_m,
                 Fault::NonFinite { sensor, .. } => {
                     use FaultSensor::*;
                     if matches!(sensor, Encoder | All) {
-                        r.theta_m = bad;
+                        r.encoder_m = bad;
                     }
                     if matches!(sensor, Gyro | All) {
                         r.gyro = bad;

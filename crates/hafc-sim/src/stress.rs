@@ -248,12 +248,16 @@ pub fn stress(tb: &Testbed, opts: &StressOptions) -> Result<StressReport, SimErr
     let staging = opts.out.as_deref().map(Staging::new).transpose()?;
     let k = opts.event_execution();
     let mut jobs = Vec::new();
+    // each case's testbed at its start identified once (the cases differ
+    // by their events, so this is one identification of `tb`)
+    let maps = crate::setup::MapCache::new();
     for case in CASES {
         let mut t = tb.clone();
         t.events = case_events(tb, case, k)?;
         t.validate()?;
+        let map = maps.get(&t)?;
         for scheme in Scheme::ALL {
-            jobs.push((case, scheme, t.clone()));
+            jobs.push((case, scheme, t.clone(), map));
         }
     }
     let bar = crate::output::progress_bar(
@@ -265,8 +269,8 @@ pub fn stress(tb: &Testbed, opts: &StressOptions) -> Result<StressReport, SimErr
         executions: opts.executions,
         seed: opts.seed,
     };
-    let runs = par_map(&jobs, 2, |(_, scheme, t)| {
-        run_scheme(t, *scheme, run_opts, &mut |_| Ok(()), &|| bar.inc(1))
+    let runs = par_map(&jobs, 2, |(_, scheme, t, map)| {
+        run_scheme(t, map, *scheme, run_opts, &mut |_| Ok(()), &|| bar.inc(1))
     });
     bar.finish_and_clear();
     let mut report = StressReport {
@@ -275,7 +279,7 @@ pub fn stress(tb: &Testbed, opts: &StressOptions) -> Result<StressReport, SimErr
         cases: Vec::new(),
         files: Vec::new(),
     };
-    for ((case, scheme, _), run) in jobs.iter().zip(runs) {
+    for ((case, scheme, _, _), run) in jobs.iter().zip(runs) {
         let run = run?;
         if report.cases.last().map(|c| c.name.as_str()) != Some(*case) {
             report.cases.push(CaseResult {

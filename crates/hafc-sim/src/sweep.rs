@@ -33,6 +33,8 @@
 
 use crate::error::SimError;
 use crate::experiment::{run_scheme, RunOptions, SchemeRun};
+use crate::keys;
+use crate::setup::MapCache;
 use crate::testbed::Testbed;
 use hafc_core::Scheme;
 use rand::SeedableRng;
@@ -245,11 +247,6 @@ impl Values {
     }
 }
 
-/// The value at a dotted key of a TOML table.
-fn lookup<'a>(v: &'a toml::Value, key: &str) -> Option<&'a toml::Value> {
-    key.split('.').try_fold(v, |v, part| v.get(part))
-}
-
 impl SweepSpec {
     /// Parses a spec (see the module documentation); a `testbed` path is read
     /// relative to `dir`.
@@ -405,7 +402,7 @@ impl SweepSpec {
         }
         let base = toml::Value::try_from(self.testbed.without_events()).expect("TOML");
         for (k, _) in &self.vary {
-            match lookup(&base, k) {
+            match keys::get(&base, k) {
                 Some(toml::Value::Float(_) | toml::Value::Integer(_)) => {}
                 Some(_) => return Err(bad(format!("vary.\"{k}\""), "not a numeric testbed key")),
                 None => return Err(bad(format!("vary.\"{k}\""), "unknown testbed key")),
@@ -477,18 +474,9 @@ impl SweepSpec {
     /// values.
     pub fn testbed_for(&self, values: &[f64]) -> Result<Testbed, SimError> {
         let base = toml::Value::try_from(self.testbed.without_events()).expect("TOML");
-        let mut user = toml::Table::new();
+        let mut pairs = Vec::with_capacity(values.len());
         for ((k, _), &x) in self.vary.iter().zip(values) {
-            let parts: Vec<&str> = k.split('.').collect();
-            let mut cur = &mut user;
-            for p in &parts[..parts.len() - 1] {
-                cur = cur
-                    .entry(*p)
-                    .or_insert_with(|| toml::Value::Table(Default::default()))
-                    .as_table_mut()
-                    .expect("tables on a key's path");
-            }
-            let v = match lookup(&base, k) {
+            let v = match keys::get(&base, k) {
                 Some(toml::Value::Integer(_)) if x.fract() == 0.0 => toml::Value::Integer(x as i64),
                 Some(toml::Value::Integer(_)) => {
                     return Err(bad(
@@ -498,19 +486,18 @@ impl SweepSpec {
                 }
                 _ => toml::Value::Float(x),
             };
-            cur.insert(parts[parts.len() - 1].into(), v);
+            pairs.push((k.as_str(), v));
         }
-        self.testbed
-            .overridden(toml::Value::Table(user))
-            .map_err(|e| {
-                let vals: Vec<String> = self
-                    .vary
-                    .iter()
-                    .zip(values)
-                    .map(|((k, _), x)| format!("{k} = {x}"))
-                    .collect();
-                bad(format!("plant ({})", vals.join(", ")), e.to_string())
-            })
+        let user = keys::nest(pairs).map_err(|e| bad("vary", e))?;
+        self.testbed.overridden(user).map_err(|e| {
+            let vals: Vec<String> = self
+                .vary
+                .iter()
+                .zip(values)
+                .map(|((k, _), x)| format!("{k} = {x}"))
+                .collect();
+            bad(format!("plant ({})", vals.join(", ")), e.to_string())
+        })
     }
 
     /// Checks every plant's testbed before anything runs.
@@ -525,8 +512,13 @@ impl SweepSpec {
     /// fit this plant, say) recorded as rows with NaN metrics and the reason
     /// in [`Row::error`], so that one plant does not end a sweep. Only an
     /// interruption is an error.
-    pub fn run_task_recorded(&self, plant: usize, seed: u64) -> Result<Vec<Row>, SimError> {
-        match self.run_task(plant, seed) {
+    pub fn run_task_recorded(
+        &self,
+        plant: usize,
+        seed: u64,
+        maps: &MapCache,
+    ) -> Result<Vec<Row>, SimError> {
+        match self.run_task(plant, seed, maps) {
             Err(SimError::Interrupted) => Err(SimError::Interrupted),
             Err(e) => {
                 let values = self.plants().get(plant).cloned().unwrap_or_default();
@@ -557,8 +549,10 @@ impl SweepSpec {
     }
 
     /// Runs one task: every scheme (and No-Comp as the reference) on plant
-    /// `plant` with noise seed `seed`; one row per scheme of the sweep.
-    pub fn run_task(&self, plant: usize, seed: u64) -> Result<Vec<Row>, SimError> {
+    /// `plant` with noise seed `seed`; one row per scheme of the sweep. The
+    /// plant is identified once (`maps`: the identifications of the plants
+    /// this caller has run, so that other seeds of the plant reuse its map).
+    pub fn run_task(&self, plant: usize, seed: u64, maps: &MapCache) -> Result<Vec<Row>, SimError> {
         let plants = self.plants();
         let values = plants.get(plant).ok_or_else(|| {
             bad(
@@ -575,7 +569,9 @@ impl SweepSpec {
             executions: self.executions,
             seed,
         };
-        let run = |s: Scheme| run_scheme(&tb, s, opts, &mut |_| Ok(()), &|| {}).map_err(named);
+        let map = maps.get(&tb).map_err(named)?;
+        let run =
+            |s: Scheme| run_scheme(&tb, &map, s, opts, &mut |_| Ok(()), &|| {}).map_err(named);
         let reference = if self.schemes.contains(&Scheme::NoComp) {
             None
         } else {
@@ -708,9 +704,10 @@ pub fn run_to_dir(
     let resumed = tasks.len() - todo.len();
     let bar = crate::output::progress_bar(tasks.len() as u64, progress, "runs");
     bar.set_position(resumed as u64);
+    let maps = MapCache::new();
     let results = crate::experiment::par_map(&todo, jobs, |&(p, s)| {
         check_interrupt()?;
-        let rows = spec.run_task_recorded(p, s)?;
+        let rows = spec.run_task_recorded(p, s, &maps)?;
         let json = serde_json::to_string(&rows).expect("rows are JSON");
         write_atomic(&task_file(out, p, s), &json)?;
         bar.inc(1);

@@ -35,10 +35,10 @@
 //! - **Identification** (`[identify]`): the velocity sweep of 16 speeds per
 //!   direction from 0.2 to 80 rad/s over 100 rad each, no settling time
 //!   beyond the 20 % of each constant-velocity part that is always skipped
-//!   (see [`SweepSpec`]).
+//!   (see [`IdentifySpec`]).
 //! - **Compensator**: gains chosen for this plant (velocity loop well below the
 //!   19 Hz resonance) and the observer initialised at half the identified
-//!   values, as in the paper (see [`Testbed::compensator`]).
+//!   values, as in the paper (see [`crate::setup::compensator`]).
 //! - **FB-A's dual observer** (`observer.gamma3`, `gamma4`): positive, as in
 //!   the paper's FB-A experiment. `gamma3 = 0.01` corrects `zhat0` by the
 //!   sliding variable; over 40 executions on the default testbed FB-A's load
@@ -56,17 +56,7 @@
 use crate::error::SimError;
 use crate::plant::{LuGre, PlantParams};
 use crate::scenario::Event;
-use hafc_core::controller::ControllerConfig;
-use hafc_core::dob::DobConfig;
-use hafc_core::estimator::{EstimatorConfig, Gain};
-use hafc_core::joint::JointConfig;
-use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};
-use hafc_core::lugre::{LuGreConfig, Sigma};
-use hafc_core::observer::ObserverConfig;
-use hafc_core::reference::ReferenceConfig;
-use hafc_core::supervisor::SupervisorConfig;
 use hafc_core::trajectory::{Limits, Task, TaskConfig};
-use hafc_core::{AxisConfig, CompensatorConfig, LoadAcceleration, Scheme};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -321,7 +311,7 @@ pub struct Testbed {
     /// Load estimator.
     pub estimator: EstimatorTuning,
     /// The friction identification the compensators start from.
-    pub identify: SweepSpec,
+    pub identify: IdentifySpec,
     /// What changes during a run ([`crate::scenario`]); empty by default.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub events: Vec<Event>,
@@ -331,7 +321,7 @@ pub struct Testbed {
 /// the testbed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct SweepSpec {
+pub struct IdentifySpec {
     /// Slowest motor speed of the grid, rad/s.
     pub slowest: f64,
     /// Fastest motor speed, rad/s.
@@ -348,7 +338,7 @@ pub struct SweepSpec {
     pub settle: f64,
 }
 
-impl SweepSpec {
+impl IdentifySpec {
     /// Checks the settings; the error names the key (`identify.*`).
     pub fn validate(&self) -> Result<(), SimError> {
         let bad =
@@ -378,11 +368,11 @@ impl SweepSpec {
     }
 }
 
-impl Default for SweepSpec {
+impl Default for IdentifySpec {
     fn default() -> Self {
         // motor speeds of the task reach 64 rad/s; the Stribeck drop lives
         // below a few rad/s
-        SweepSpec {
+        IdentifySpec {
             slowest: 0.2,
             fastest: 80.0,
             per_direction: 16,
@@ -394,7 +384,7 @@ impl Default for SweepSpec {
 
 /// The lumped static friction map referred to the motor side, (31).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct StaticMap {
+pub struct FrictionMap {
     /// Coulomb level, N m.
     pub fc: f64,
     /// Static level, N m.
@@ -405,7 +395,7 @@ pub struct StaticMap {
     pub sigma2: f64,
 }
 
-impl StaticMap {
+impl FrictionMap {
     /// The map (31) at speed `v` (rad/s), N m, with hafc-core's (5) and
     /// (31).
     pub fn torque(&self, v: f64) -> f64 {
@@ -518,7 +508,7 @@ impl Default for Testbed {
                 sliding_speed: 0.05,
                 oracle: false,
             },
-            identify: SweepSpec::default(),
+            identify: IdentifySpec::default(),
             events: Vec::new(),
         }
     }
@@ -608,7 +598,7 @@ impl Testbed {
     fn merged(&self, user: toml::Value) -> Result<Self, SimError> {
         let mut base =
             toml::Value::try_from(self.without_events()).map_err(|e| toml_err(e.to_string()))?;
-        merge(&mut base, user, "").map_err(toml_err)?;
+        crate::keys::merge(&mut base, user, "").map_err(toml_err)?;
         let mut tb: Testbed = base
             .try_into()
             .map_err(|e: toml::de::Error| toml_err(e.to_string()))?;
@@ -700,27 +690,11 @@ impl Testbed {
         if self.timing.substeps == 0 {
             return Err(SimError::invalid("timing.substeps", "must be at least 1"));
         }
-        let t = &self.task;
-        positive("task.distance", t.distance)?;
-        positive("task.velocity", t.velocity)?;
-        positive("task.acceleration", t.acceleration)?;
-        positive("task.jerk", t.jerk)?;
-        positive("task.snap", t.snap)?;
-        non_negative("task.dwell", t.dwell)?;
-        non_negative("estimator.offset_walk", self.estimator.offset_walk)?;
-        non_negative("estimator.sliding_speed", self.estimator.sliding_speed)?;
-        positive("hybrid.enter", self.hybrid.enter)?;
-        positive("hybrid.leave", self.hybrid.leave)?;
-        positive("hybrid.delta", self.hybrid.delta)?;
+        positive("task.distance", self.task.distance)?;
         self.identify.validate()?;
-        // the configuration alone: checked with the exact lumped map (the
-        // identification is an experiment, run when a compensator is built)
-        for scheme in Scheme::ALL {
-            self.compensator_from(scheme, &self.lumped_static_map())?
-                .try_build()?;
-        }
-        self.estimator_config()?
-            .try_build(self.timing.dt, &self.joint().try_build()?)?;
+        // the task, the controller and the estimator: the core's
+        // validation, named by the testbed keys
+        crate::setup::check(self)?;
         self.task()?;
         self.stages()?;
         Ok(())
@@ -829,7 +803,7 @@ impl Testbed {
     /// sum of the viscous coefficients (the load's divided by `N^2`), and `vs`
     /// the mean of the motor-referred Stribeck velocities weighted by each
     /// friction's Stribeck drop `Fs - Fc`.
-    pub fn lumped_static_map(&self) -> StaticMap {
+    pub fn lumped_static_map(&self) -> FrictionMap {
         let n = self.drive.n;
         let f = &self.friction;
         let parts = [
@@ -837,7 +811,7 @@ impl Testbed {
             (f.gear, 1.0, 1.0),
             (f.load, 1.0 / n, n),
         ];
-        let mut m = StaticMap {
+        let mut m = FrictionMap {
             fc: 0.0,
             fs: 0.0,
             vs: 0.0,
@@ -866,156 +840,6 @@ impl Testbed {
         let (f, a) = (&self.friction, self.friction.asymmetry);
         f.motor.steady(v, a) + f.gear.steady(v, a) + f.load.steady(v / n, a) / n
     }
-
-    /// The compensator for `scheme` from the static map `id`: the controller
-    /// gains, the compensator's friction model `g(v)` from `id`, and the
-    /// observer initialised at half of it (`sigma0 = beta / 2`, `sigma2 / 2`,
-    /// `sigma1 = 0`: a coarse motor encoder resolves neither the pre-sliding
-    /// stiffness nor the bristle damping, so `sigma0` takes the nominal
-    /// `beta`). FF-C uses the identified Coulomb level, FF-S the whole
-    /// identified map (31), DOB the rigid-body inertia `Jm + Jl/N^2` as its
-    /// nominal model.
-    pub fn compensator_from(
-        &self,
-        scheme: Scheme,
-        id: &StaticMap,
-    ) -> Result<CompensatorConfig<f64>, SimError> {
-        let id = *id;
-        let d = &self.drive;
-        let o = &self.observer;
-        let c = &self.controller;
-        // the map is taken as it is: one outside these bounds is refused,
-        // never altered
-        if !(id.fc.is_finite() && id.fc > 0.0) {
-            return Err(SimError::invalid(
-                "identified map: fc",
-                format!("the Coulomb level must be positive (is {})", id.fc),
-            ));
-        }
-        if !(id.fs.is_finite() && id.fs >= id.fc) {
-            return Err(SimError::invalid(
-                "identified map: fs",
-                format!(
-                    "the static level must be at least fc = {} (is {})",
-                    id.fc, id.fs
-                ),
-            ));
-        }
-        if !(id.sigma2.is_finite() && id.sigma2 >= 0.0) {
-            return Err(SimError::invalid(
-                "identified map: sigma2",
-                format!(
-                    "the viscous coefficient must not be negative (is {})",
-                    id.sigma2
-                ),
-            ));
-        }
-        Ok(CompensatorConfig {
-            dt: self.timing.dt,
-            scheme,
-            joint: self.joint(),
-            reference: ReferenceConfig {
-                filter_hz: self.hybrid.filter_hz,
-            },
-            controller: ControllerConfig {
-                k_p: c.k_p,
-                k_v: c.k_v,
-                k_i: c.k_i,
-                u_max: d.u_max,
-            },
-            lugre: LuGreConfig {
-                beta: o.beta,
-                fc: id.fc,
-                fs: id.fs,
-                vs: id.vs,
-            },
-            observer: ObserverConfig {
-                gamma: o.gamma,
-                gamma3: o.gamma3,
-                gamma4: o.gamma4,
-                k_s: o.k_s,
-                initial: Sigma {
-                    sigma0: o.beta / 2.0,
-                    sigma1: 0.0,
-                    sigma2: id.sigma2 / 2.0,
-                },
-            },
-            coulomb_fc: id.fc,
-            static_sigma2: id.sigma2,
-            dob: DobConfig {
-                bandwidth_hz: self.dob.bandwidth_hz,
-                inertia: d.j_m + d.j_l / (d.n * d.n),
-            },
-            load: LoadCompensationConfig {
-                gamma_rl: self.hybrid.gamma_rl,
-                r_l_initial: 0.0,
-                form: match self.hybrid.load_form {
-                    LoadFormSpec::Anticipating => LoadForm::Anticipating,
-                    LoadFormSpec::Paper => LoadForm::Paper,
-                },
-            },
-            supervisor: match self.hybrid.rule {
-                SupervisorRule::Settling => SupervisorConfig::Settling {
-                    enter: self.hybrid.enter,
-                    leave: self.hybrid.leave,
-                },
-                SupervisorRule::Literal => SupervisorConfig::Literal {
-                    delta: self.hybrid.delta,
-                },
-            },
-            load_acceleration: LoadAcceleration::Desired,
-        })
-    }
-
-    /// The whole controller of one joint for `scheme` on the static map `id`
-    /// (an identification's result, as `identify::identified_map` gives it, or
-    /// the exact [`Self::lumped_static_map`]): [`Self::compensator_from`],
-    /// [`Self::estimator_config`] and [`Self::task`] with the sensors'
-    /// geometry. [`Testbed::axis`] runs the identification for `id`.
-    pub fn axis_from(&self, scheme: Scheme, id: &StaticMap) -> Result<AxisConfig<f64>, SimError> {
-        Ok(AxisConfig {
-            compensator: self.compensator_from(scheme, id)?,
-            estimator: self.estimator_config()?,
-            task: self.task_config(),
-            accel_radius: self.sensors.accel_radius,
-            sliding_speed: self.estimator.sliding_speed,
-            gravity_in_plane: self.sensors.gravity_in_plane,
-        })
-    }
-
-    /// The drive train's nominal parameters, as the compensator and the load
-    /// estimator take them (one description for both).
-    pub fn joint(&self) -> JointConfig<f64> {
-        let d = &self.drive;
-        JointConfig {
-            n: d.n,
-            k_j: d.k_j,
-            d_j: d.d_j,
-            j_m: d.j_m,
-            j_l: d.j_l,
-        }
-    }
-
-    /// The load estimator matched to the sensors (it takes the joint from
-    /// the compensator it runs with).
-    pub fn estimator_config(&self) -> Result<EstimatorConfig<f64>, SimError> {
-        let s = &self.sensors;
-        let g = crate::plant::GRAVITY;
-        // decoded angular acceleration: difference of two tangential axes / 2r
-        let accel = s.accel_noise * std::f64::consts::SQRT_2 / (2.0 * s.accel_radius);
-        // gravity angle: half-sum of two axes / g, per sample
-        let grav = s.accel_noise / std::f64::consts::SQRT_2 * (0.5 / self.timing.dt).sqrt() / g;
-        Ok(EstimatorConfig {
-            gyro_noise: s.gyro_noise,
-            gyro_bias_walk: s.gyro_bias_walk,
-            accel_noise: accel,
-            encoder_resolution: 2.0 * std::f64::consts::PI / f64::from(s.encoder_counts),
-            offset_walk: self.estimator.offset_walk,
-            gravity_angle_noise: if s.gravity_in_plane { grav } else { 0.0 },
-            initial_std: [1e-3, 1e-2, (s.gyro_bias.abs() * 2.0).max(1e-3), 1e-3],
-            gain: Gain::Full,
-        })
-    }
 }
 
 /// A TOML error of text that did not come from a file (`from_file` puts the
@@ -1024,33 +848,5 @@ fn toml_err(message: String) -> SimError {
     SimError::Toml {
         path: "<testbed>".into(),
         message,
-    }
-}
-
-/// Overlays `user` on `base`; a key absent from `base` is an error naming it.
-fn merge(base: &mut toml::Value, user: toml::Value, path: &str) -> Result<(), String> {
-    match (base, user) {
-        (toml::Value::Table(b), toml::Value::Table(u)) => {
-            for (k, v) in u {
-                let key = if path.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{path}.{k}")
-                };
-                match b.get_mut(&k) {
-                    Some(slot) => merge(slot, v, &key)?,
-                    None => return Err(format!("unknown key `{key}`")),
-                }
-            }
-            Ok(())
-        }
-        (slot, v) => {
-            // integers where floats are expected are fine
-            *slot = match (&slot, v) {
-                (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
-                (_, v) => v,
-            };
-            Ok(())
-        }
     }
 }

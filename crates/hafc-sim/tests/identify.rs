@@ -64,7 +64,7 @@ fn sweep_on_an_exact_plant() {
     tb.friction.gear = none;
     tb.friction.load = none;
     tb.sensors.ideal = true;
-    let spec = SweepSpec {
+    let spec = IdentifySpec {
         slowest: 0.5,
         fastest: 80.0,
         per_direction: 12,
@@ -97,7 +97,7 @@ fn sweep_on_an_exact_plant() {
 fn default_testbed_identification() {
     let tb = Testbed::default();
     let truth = tb.lumped_static_map();
-    let id = identify_testbed(&tb, SweepSpec::default(), 1).unwrap();
+    let id = identify_testbed(&tb, IdentifySpec::default(), 1).unwrap();
     let f = id.fit;
     println!(
         "identified {f:?}\ntrue lumped {truth:?}\npresliding {:?}",

@@ -314,8 +314,10 @@ fn replay_on_a_testbed_log() {
         ..Log::default()
     };
     let mut truth = Vec::new();
+    let map = identify_map(&tb).unwrap();
     hafc_sim::experiment::run_scheme(
         &tb,
+        &map,
         hafc_core::Scheme::FfA,
         hafc_sim::experiment::RunOptions {
             executions: 4,
@@ -331,7 +333,6 @@ fn replay_on_a_testbed_log() {
         &|| {},
     )
     .unwrap();
-    let map = identified_map(&tb).unwrap();
     let r = hafc_sim::replay::replay_log(&tb, log, LogSpec::default(), None, Some(map)).unwrap();
     print!("{}", r.replay.table());
     let o = &r.replay.observers;

@@ -9,9 +9,12 @@ use hafc_sim::stress::{stress, StressOptions, StressReport, CASES, PLANT_CHANGES
 use hafc_sim::Testbed;
 use std::sync::OnceLock;
 
+mod common;
+
 fn run(tb: &Testbed, scheme: Scheme, executions: u32) -> SchemeRun {
     run_scheme(
         tb,
+        &common::map(tb),
         scheme,
         RunOptions {
             executions,
@@ -170,6 +173,7 @@ fn projection_keeps_sigma0_physical_under_an_unknown_payload() {
     let (mut k_min, mut held) = (f64::INFINITY, 0u32);
     let r = run_scheme(
         &tb,
+        &common::map(&tb),
         Scheme::FfA,
         RunOptions {
             executions: 40,

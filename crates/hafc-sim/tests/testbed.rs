@@ -11,6 +11,8 @@ use hafc_sim::reproduce::{reproduce, Options, Reproduction};
 use hafc_sim::Testbed;
 use std::sync::OnceLock;
 
+mod common;
+
 fn default_run() -> &'static Reproduction {
     static RUN: OnceLock<Reproduction> = OnceLock::new();
     RUN.get_or_init(|| {
@@ -22,6 +24,7 @@ fn default_run() -> &'static Reproduction {
                 out: None,
                 progress: false,
                 signals: hafc_sim::signals::Signals::all(),
+                map: Some(common::map(&Testbed::default())),
             },
         )
         .unwrap()
@@ -105,6 +108,7 @@ fn same_seed_same_summary() {
         out: None,
         progress: false,
         signals: hafc_sim::signals::Signals::all(),
+        map: Some(common::map(&Testbed::default())),
     };
     let a = reproduce(&Testbed::default(), &opts).unwrap();
     let b = reproduce(&Testbed::default(), &opts).unwrap();
@@ -123,6 +127,7 @@ fn output_files_are_complete_and_reproducible() {
         out: Some(out),
         progress: false,
         signals: hafc_sim::signals::Signals::all(),
+        map: Some(common::map(&Testbed::default())),
     };
     let rep = reproduce(&Testbed::default(), &opts(out.clone())).unwrap();
     for f in &rep.files {
@@ -192,6 +197,7 @@ fn integration_converges() {
         tb.timing.slaved_rate = i.slaved_rate;
         let r = run_scheme(
             &tb,
+            &common::map(&tb),
             s,
             RunOptions {
                 executions: 6,
@@ -281,8 +287,7 @@ fn theorem1_on_the_two_mass_plant() {
     // the observer's model is the plant's friction, as Theorem 1 assumes
     // (the lumped static map is the motor bearing's alone here), not an
     // identification of it
-    let mut cfg = tb
-        .compensator_from(Scheme::FbA, &tb.lumped_static_map())
+    let mut cfg = hafc_sim::setup::compensator(&tb, Scheme::FbA, &tb.lumped_static_map())
         .unwrap()
         .theorem1(0.02);
     cfg.observer.gamma = [1e-2, 1e7, 50.0];

@@ -116,8 +116,8 @@ pub struct StaticFit {
 impl StaticFit {
     /// The fit as the compensator takes it (the same numbers: a fit is
     /// physical by construction).
-    pub fn static_map(&self) -> crate::testbed::StaticMap {
-        crate::testbed::StaticMap {
+    pub fn static_map(&self) -> crate::testbed::FrictionMap {
+        crate::testbed::FrictionMap {
             fc: self.fc,
             fs: self.fs,
             vs: self.vs,
@@ -134,7 +134,7 @@ impl StaticFit {
 /// (31) with (5), both hafc-core's, at the parameters
 /// `p = [Fc, Fs, vs, sigma2]` the fit moves (its Jacobian below).
 fn map(p: &Vector4<f64>, v: f64) -> f64 {
-    crate::testbed::StaticMap {
+    crate::testbed::FrictionMap {
         fc: p[0],
         fs: p[1],
         vs: p[2],

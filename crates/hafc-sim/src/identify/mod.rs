@@ -34,12 +34,12 @@ pub use data::{read_points, Points, Side};
 pub use fit::{fit_asymmetric, fit_static_map, Asymmetric, Model, SpeedRange, StaticFit};
 
 use crate::error::SimError;
-use crate::plant::PlantState;
-use crate::sensors::SensorModel;
-pub use crate::testbed::SweepSpec;
-use crate::testbed::Testbed;
+use crate::rig::Rig;
+use crate::setup;
+pub use crate::testbed::IdentifySpec;
+use crate::testbed::{FrictionMap, Testbed};
 use hafc_core::trajectory::{Limits, Profile};
-use hafc_core::{AxisConfig, CompensatorConfig, Input, Scheme};
+use hafc_core::{Input, Scheme};
 use serde::Serialize;
 
 /// The sweep's velocity grid (motor side, rad/s): log-spaced, dense near
@@ -61,18 +61,15 @@ pub fn velocity_grid(slowest: f64, fastest: f64, per_direction: usize) -> Vec<f6
 pub fn sweep_point(
     tb: &Testbed,
     v: f64,
-    spec: &SweepSpec,
+    spec: &IdentifySpec,
     seed: u64,
 ) -> Result<(f64, f64), SimError> {
     let dt = tb.timing.dt;
     let n = tb.drive.n;
-    let plant = tb.plant();
     // No-Comp uses no friction model: the lumped map only completes the config
-    let comp = tb
-        .compensator_from(Scheme::NoComp, &tb.lumped_static_map())?
-        .try_build()?;
+    let comp = setup::compensator(tb, Scheme::NoComp, &tb.lumped_static_map())?.try_build()?;
     let mut cs = comp.state();
-    let mut sensors = SensorModel::new(tb, seed);
+    let mut rig = Rig::new(tb, seed);
     let vl = v.abs() / n;
     let lim = Limits {
         velocity: vl,
@@ -85,35 +82,32 @@ pub fn sweep_point(
     let [t1, t2, t3, t4] = prof.durations();
     let ramp = 4.0 * t1 + 2.0 * t2 + t3;
     let (a, b) = (ramp + (0.2 * t4).max(spec.settle), ramp + 0.8 * t4);
-    let mut x = PlantState::default();
-    let mut u = 0.0;
     let (mut sum_u, mut count) = (0.0, 0usize);
     let (mut th_a, mut th_b, mut ta, mut tbb) = (None, 0.0, 0.0, 0.0);
     let steps = ((prof.duration() + 0.2) / dt).ceil() as usize;
     for k in 0..steps {
         let t = k as f64 * dt;
-        let f = plant.forces(&x, u);
-        let r = sensors.read(&x, &f);
+        let r = rig.read();
         let out = comp.step(
             &mut cs,
             &Input {
-                theta_m: r.theta_m,
+                theta_m: r.encoder_m,
                 reference: prof.sample(t),
                 ..Default::default()
             },
         );
-        u = out.u;
+        let u = rig.actuate(out.u);
         if t >= a && t <= b {
             sum_u += u;
             count += 1;
             if th_a.is_none() {
-                th_a = Some(r.theta_m);
+                th_a = Some(r.encoder_m);
                 ta = t;
             }
-            th_b = r.theta_m;
+            th_b = r.encoder_m;
             tbb = t;
         }
-        plant.advance(&mut x, u, dt, tb.timing.integration());
+        rig.advance();
     }
     match (th_a, count) {
         (Some(th0), c) if c > 10 && tbb > ta => Ok(((th_b - th0) / (tbb - ta), sum_u / c as f64)),
@@ -165,27 +159,25 @@ pub struct Presliding {
 /// interval the true angle lies in).
 pub fn presliding(tb: &Testbed, fs: f64, seed: u64) -> Result<Presliding, SimError> {
     let dt = tb.timing.dt;
-    let plant = tb.plant();
-    let mut sensors = SensorModel::new(tb, seed);
-    let res = sensors.motor_resolution();
+    let mut rig = Rig::new(tb, seed);
+    let res = rig.motor_resolution();
     let mut slopes = Vec::new();
     let mut moved = 0.0f64;
     let peak = 0.1 * fs;
     for sign in [1.0, -1.0] {
-        let mut x = PlantState::default();
+        rig.rest();
         let steps = (2.0 / dt) as usize;
         let (mut sxx, mut sxy) = (0.0, 0.0);
         for k in 0..steps {
-            let u = sign * peak * k as f64 / steps as f64;
-            let f = plant.forces(&x, u);
-            let r = sensors.read(&x, &f);
+            let u = rig.actuate(sign * peak * k as f64 / steps as f64);
+            let r = rig.read();
             // an encoder counts whole increments: the angle lies in
             // [reading, reading + one count), centred half a count above
-            let th = r.theta_m + 0.5 * res;
+            let th = r.encoder_m + 0.5 * res;
             sxx += th * th;
             sxy += th * u;
-            moved = moved.max(r.theta_m.abs());
-            plant.advance(&mut x, u, dt, tb.timing.integration());
+            moved = moved.max(r.encoder_m.abs());
+            rig.advance();
         }
         if sxx > 0.0 {
             slopes.push(sxy / sxx);
@@ -197,19 +189,19 @@ pub fn presliding(tb: &Testbed, fs: f64, seed: u64) -> Result<Presliding, SimErr
     let mut steps = Vec::new();
     let mut moved_steps = 0.0f64;
     for sign in [1.0, -1.0] {
-        let mut x = PlantState::default();
+        rig.rest();
         for level in 1..=4 {
             let u = sign * 0.5 * peak * f64::from(level) / 4.0; // 1.25 % .. 5 % of fs
             let (mut sum, mut count) = (0.0, 0usize);
             for k in 0..hold {
-                let f = plant.forces(&x, u);
-                let r = sensors.read(&x, &f);
+                rig.actuate(u);
+                let r = rig.read();
                 if k >= hold / 2 {
-                    sum += r.theta_m + 0.5 * res;
+                    sum += r.encoder_m + 0.5 * res;
                     count += 1;
                 }
-                moved_steps = moved_steps.max(r.theta_m.abs());
-                plant.advance(&mut x, u, dt, tb.timing.integration());
+                moved_steps = moved_steps.max(r.encoder_m.abs());
+                rig.advance();
             }
             steps.push([u, sum / count.max(1) as f64]);
         }
@@ -256,14 +248,14 @@ pub struct Identification {
     /// The pre-sliding experiment.
     pub presliding: Presliding,
     /// The experiment's settings.
-    pub sweep: SweepSpec,
+    pub sweep: IdentifySpec,
 }
 
 /// Runs the sweep (the points in parallel on two threads) and the
 /// pre-sliding ramps on the testbed, and fits.
 pub fn identify_testbed(
     tb: &Testbed,
-    spec: SweepSpec,
+    spec: IdentifySpec,
     seed: u64,
 ) -> Result<Identification, SimError> {
     tb.validate()?;
@@ -310,49 +302,14 @@ pub fn identify_testbed(
     })
 }
 
-/// The static map from the identification experiment on `tb` (sweep with
-/// [`SweepSpec::default`], sensor seed 0), what the observers start from.
-/// The identification is done once per testbed and cached for the process:
-/// every run on the same testbed starts from the same identified values, as
-/// on a real joint identified once. It runs on the testbed as it stands at
-/// the start, before any of its events.
-pub fn identified_map(tb: &Testbed) -> Result<crate::testbed::StaticMap, SimError> {
+/// The friction map the observers start from: the identification
+/// experiment on `tb` (sweep with `tb.identify`, sensor seed 0) as it stands
+/// at the start, before any of its events, fitted. Runs the experiments at
+/// each call; a caller that builds many controllers for one testbed
+/// identifies once and passes the map on ([`crate::setup::MapCache`]).
+pub fn identify_map(tb: &Testbed) -> Result<FrictionMap, SimError> {
     let tb = &tb.without_events();
-    use std::collections::HashMap;
-    use std::sync::{Mutex, OnceLock};
-    type Cache = Mutex<HashMap<String, Result<crate::testbed::StaticMap, String>>>;
-    static CACHE: OnceLock<Cache> = OnceLock::new();
-    let key = tb.to_toml();
-    let mut cache = CACHE
-        .get_or_init(Default::default)
-        .lock()
-        .unwrap_or_else(|e| e.into_inner());
-    let entry = cache.entry(key).or_insert_with(|| {
-        identify_testbed(tb, tb.identify, 0)
-            .map(|id| id.fit.static_map())
-            .map_err(|e| e.to_string())
-    });
-    entry
-        .clone()
-        .map_err(|reason| SimError::invalid("identification", reason))
-}
-
-/// The testbed's controllers as the paper builds them: initialised from the
-/// friction identification on the testbed ([`identified_map`]: the velocity
-/// sweep and fit of (31), run once per testbed and cached). The testbed
-/// itself only assembles a configuration from a given map
-/// ([`Testbed::compensator_from`], [`Testbed::axis_from`]).
-impl Testbed {
-    /// The compensator for `scheme`, from the identified static map.
-    pub fn compensator(&self, scheme: Scheme) -> Result<CompensatorConfig<f64>, SimError> {
-        self.compensator_from(scheme, &identified_map(self)?)
-    }
-
-    /// The whole controller of one joint for `scheme`, from the identified
-    /// static map.
-    pub fn axis(&self, scheme: Scheme) -> Result<AxisConfig<f64>, SimError> {
-        self.axis_from(scheme, &identified_map(self)?)
-    }
+    Ok(identify_testbed(tb, tb.identify, 0)?.fit.static_map())
 }
 
 /// What an `identification.json` of `hafc identify` holds for a
@@ -377,7 +334,7 @@ impl Identified {
     /// ratio other than `n`, and a map the compensator cannot start from
     /// (`Fc = 0`, or one outside the physical region, as a file edited by
     /// hand can be).
-    pub fn motor_map(&self, n: f64) -> Result<crate::testbed::StaticMap, SimError> {
+    pub fn motor_map(&self, n: f64) -> Result<FrictionMap, SimError> {
         let o = &self.origin;
         let err = |key: &str, reason: String| SimError::invalid(format!("{o}: {key}"), reason);
         let m = self.fit.static_map();
@@ -404,7 +361,7 @@ impl Identified {
         }
         match self.side {
             Some(Side::Motor) => Ok(m),
-            Some(Side::Joint) => Ok(crate::testbed::StaticMap {
+            Some(Side::Joint) => Ok(FrictionMap {
                 fc: m.fc / n,
                 fs: m.fs / n,
                 vs: m.vs * n,

@@ -1,0 +1,250 @@
+//! One sample of a run, every signal: what the MCAP logs carry, what
+//! `hafc.simulate` returns as arrays and what a [`crate::signals::Signals`]
+//! selection picks from.
+//!
+//! Each signal struct is declared through `signals!`, which derives its
+//! flattened form beside serde's: [`Flat::names`] gives the dotted field
+//! paths (`plant.theta_m`, `plant.z[0]`, the JSON paths joined by `.`) and
+//! [`Flat::push`] the values in the same order (booleans as 0/1), without
+//! allocating per sample.
+
+use crate::sensors::Reading;
+
+/// A signal value flattened to numbers.
+pub trait Flat {
+    /// Appends the dotted names of its numbers below `prefix`.
+    fn names(prefix: &str, out: &mut Vec<String>);
+    /// Appends its numbers, in the order of [`Flat::names`].
+    fn push(&self, out: &mut Vec<f64>);
+}
+
+macro_rules! scalar {
+    ($($t:ty),*) => {$(
+        impl Flat for $t {
+            fn names(prefix: &str, out: &mut Vec<String>) {
+                out.push(prefix.to_string());
+            }
+            fn push(&self, out: &mut Vec<f64>) {
+                out.push(f64::from(*self));
+            }
+        }
+    )*};
+}
+scalar!(f64, u32, u8);
+
+impl Flat for bool {
+    fn names(prefix: &str, out: &mut Vec<String>) {
+        out.push(prefix.to_string());
+    }
+    fn push(&self, out: &mut Vec<f64>) {
+        out.push(if *self { 1.0 } else { 0.0 });
+    }
+}
+
+impl<const N: usize> Flat for [f64; N] {
+    fn names(prefix: &str, out: &mut Vec<String>) {
+        out.extend((0..N).map(|i| format!("{prefix}[{i}]")));
+    }
+    fn push(&self, out: &mut Vec<f64>) {
+        out.extend_from_slice(self);
+    }
+}
+
+/// `prefix.field`, or `field` at the root.
+pub(crate) fn join(prefix: &str, field: &str) -> String {
+    if prefix.is_empty() {
+        field.to_string()
+    } else {
+        format!("{prefix}.{field}")
+    }
+}
+
+/// A struct of signals, with serde's `Serialize` and [`Flat`] derived from
+/// one list of fields.
+macro_rules! signals {
+    ($(#[$m:meta])* pub struct $name:ident { $($(#[$fm:meta])* pub $f:ident: $t:ty,)* }) => {
+        $(#[$m])*
+        #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+        pub struct $name { $($(#[$fm])* pub $f: $t,)* }
+
+        impl $crate::sample::Flat for $name {
+            fn names(prefix: &str, out: &mut Vec<String>) {
+                $(<$t as $crate::sample::Flat>::names(
+                    &$crate::sample::join(prefix, stringify!($f)), out);)*
+            }
+            fn push(&self, out: &mut Vec<f64>) {
+                $($crate::sample::Flat::push(&self.$f, out);)*
+            }
+        }
+    };
+}
+pub(crate) use signals;
+
+signals! {
+    /// Every signal of one sample, as logged.
+    pub struct Sample {
+        /// Time since the start of the run, s.
+        pub t: f64,
+        /// Execution index (from 0).
+        pub execution: u32,
+        /// Plant truth.
+        pub plant: PlantSignals,
+        /// Sensor readings.
+        pub sensors: Reading,
+        /// References.
+        pub reference: ReferenceSignals,
+        /// Compensator terms.
+        pub compensator: CompensatorSignals,
+        /// Load estimator.
+        pub estimator: EstimatorSignals,
+    }
+}
+
+signals! {
+    /// Plant truth at a sample.
+    pub struct PlantSignals {
+        /// Motor angle, rad.
+        pub theta_m: f64,
+        /// Motor speed, rad/s.
+        pub omega_m: f64,
+        /// Load angle, rad.
+        pub theta_l: f64,
+        /// Load speed, rad/s.
+        pub omega_l: f64,
+        /// Bristle states (motor, gear, load), rad.
+        pub z: [f64; 3],
+        /// Joint torque, N m.
+        pub tau_j: f64,
+        /// Frictions (motor, gear, load), N m.
+        pub friction: [f64; 3],
+        /// Total friction referred to the motor side `F` of (3), N m.
+        pub friction_total: f64,
+        /// Torque applied, N m.
+        pub u_applied: f64,
+    }
+}
+
+signals! {
+    /// References at a sample.
+    pub struct ReferenceSignals {
+        /// `th_ld` and its derivatives up to snap.
+        pub th_ld: [f64; 5],
+        /// `th_md`, `th_md'`, `th_md''`.
+        pub th_md: [f64; 3],
+    }
+}
+
+signals! {
+    /// Compensator terms at a sample.
+    pub struct CompensatorSignals {
+        /// Torque command, N m.
+        pub u: f64,
+        /// Feedforward (9), N m.
+        pub u_ff: f64,
+        /// Feedback (11), N m.
+        pub u_fb: f64,
+        /// Friction estimate, N m.
+        pub f_hat: f64,
+        /// `Khat`.
+        pub k_hat: [f64; 3],
+        /// `[zhat0, zhat1, zhat_d]`, rad.
+        pub z_hat: [f64; 3],
+        /// Sliding variable, rad/s.
+        pub p: f64,
+        /// Motor error `th_m - th_md`, rad.
+        pub e: f64,
+        /// Load friction estimate (28), N m.
+        pub f_hat_l: f64,
+        /// `rhat_l`.
+        pub r_hat_l: f64,
+        /// `thhat_l` used by (29), rad.
+        pub thhat_l: f64,
+        /// Supervisor state (0 = q0, 1 = q1).
+        pub mode: u8,
+        /// Torque clamped at the limit.
+        pub saturated: bool,
+    }
+}
+
+signals! {
+    /// Load estimator at a sample.
+    pub struct EstimatorSignals {
+        /// Estimated load angle, rad.
+        pub theta_l: f64,
+        /// Estimated load rate, rad/s.
+        pub omega_l: f64,
+        /// Estimated gyro bias, rad/s.
+        pub gyro_bias: f64,
+        /// Estimated deflection offset, rad.
+        pub offset: f64,
+        /// Standard deviation of the angle estimate, rad.
+        pub std_theta_l: f64,
+    }
+}
+
+impl Sample {
+    /// Flattened signal names, in the order of [`Sample::flatten`]: the
+    /// JSON field paths joined by `.`, array entries with `[i]`, e.g.
+    /// `plant.theta_m`, `plant.z[0]`. They match the MCAP log's fields.
+    pub fn field_names() -> Vec<String> {
+        let mut names = Vec::new();
+        <Sample as Flat>::names("", &mut names);
+        names
+    }
+
+    /// Appends every signal, in the order of [`Sample::field_names`].
+    pub fn flatten(&self, out: &mut Vec<f64>) {
+        self.push(out);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `flatten` and `field_names` agree with the JSON the logs carry.
+    #[test]
+    fn flattening_matches_the_logged_json() {
+        let mut s = Sample {
+            t: 1.5,
+            execution: 3,
+            ..Default::default()
+        };
+        s.plant.z = [1.0, 2.0, 3.0];
+        s.compensator.saturated = true;
+        s.reference.th_ld[4] = -7.0;
+        let names = Sample::field_names();
+        let mut values = Vec::new();
+        s.flatten(&mut values);
+        assert_eq!(names.len(), values.len());
+        let json = serde_json::to_value(s).unwrap();
+        let mut leaves = 0;
+        fn count(v: &serde_json::Value, n: &mut usize) {
+            match v {
+                serde_json::Value::Object(m) => m.values().for_each(|x| count(x, n)),
+                serde_json::Value::Array(a) => a.iter().for_each(|x| count(x, n)),
+                _ => *n += 1,
+            }
+        }
+        count(&json, &mut leaves);
+        assert_eq!(leaves, names.len());
+        for (n, v) in names.iter().zip(&values) {
+            let mut x = &json;
+            for part in n.split('.') {
+                match part.split_once('[') {
+                    Some((key, idx)) => {
+                        let i: usize = idx.trim_end_matches(']').parse().unwrap();
+                        x = &x[key][i];
+                    }
+                    None => x = &x[part],
+                }
+            }
+            let want = x
+                .as_f64()
+                .unwrap_or_else(|| if x.as_bool().unwrap() { 1.0 } else { 0.0 });
+            assert_eq!(want, *v, "{n}");
+        }
+        assert_eq!(names[0], "t");
+        assert!(names.contains(&"plant.z[2]".to_string()));
+    }
+}

@@ -1,0 +1,229 @@
+//! The controller of the testbed's joint, built in one place from two
+//! explicit values: the [`Testbed`] (gains, drive, sensors, task) and the
+//! friction map the observers start from (an identification's result,
+//! [`crate::identify::identify_map`], or the exact
+//! [`Testbed::lumped_static_map`]).
+//!
+//! Nothing here runs an experiment or keeps a cache: a caller that builds
+//! several controllers for one testbed identifies it once and passes the
+//! map (or keeps a [`MapCache`] of its own). Errors of the core's
+//! validation are named by the testbed key they come from ([`keys`]).
+//!
+//! [`keys`]: crate::keys
+
+use crate::error::SimError;
+use crate::testbed::{FrictionMap, LoadFormSpec, SupervisorRule, Testbed};
+use hafc_core::controller::ControllerConfig;
+use hafc_core::dob::DobConfig;
+use hafc_core::estimator::{EstimatorConfig, Gain};
+use hafc_core::joint::JointConfig;
+use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};
+use hafc_core::lugre::{LuGreConfig, Sigma};
+use hafc_core::observer::ObserverConfig;
+use hafc_core::reference::ReferenceConfig;
+use hafc_core::supervisor::SupervisorConfig;
+use hafc_core::{AxisConfig, CompensatorConfig, LoadAcceleration, Scheme};
+
+/// The compensator for `scheme` from the friction map `map`: the controller
+/// gains, the compensator's friction model `g(v)` from `map`, and the
+/// observer initialised at half of it (`sigma0 = beta / 2`, `sigma2 / 2`,
+/// `sigma1 = 0`: a coarse motor encoder resolves neither the pre-sliding
+/// stiffness nor the bristle damping, so `sigma0` takes the nominal
+/// `beta`). FF-C uses the map's Coulomb level, FF-S the whole map (31), DOB
+/// the rigid-body inertia `Jm + Jl/N^2` as its nominal model. The map is
+/// taken as it is: one outside the physical region is refused, never
+/// altered.
+pub fn compensator(
+    tb: &Testbed,
+    scheme: Scheme,
+    map: &FrictionMap,
+) -> Result<CompensatorConfig<f64>, SimError> {
+    check_map(map)?;
+    let (d, o, c, h) = (&tb.drive, &tb.observer, &tb.controller, &tb.hybrid);
+    Ok(CompensatorConfig {
+        dt: tb.timing.dt,
+        scheme,
+        joint: joint(tb),
+        reference: ReferenceConfig {
+            filter_hz: h.filter_hz,
+        },
+        controller: ControllerConfig {
+            k_p: c.k_p,
+            k_v: c.k_v,
+            k_i: c.k_i,
+            u_max: d.u_max,
+        },
+        lugre: LuGreConfig {
+            beta: o.beta,
+            fc: map.fc,
+            fs: map.fs,
+            vs: map.vs,
+        },
+        observer: ObserverConfig {
+            gamma: o.gamma,
+            gamma3: o.gamma3,
+            gamma4: o.gamma4,
+            k_s: o.k_s,
+            initial: Sigma {
+                sigma0: o.beta / 2.0,
+                sigma1: 0.0,
+                sigma2: map.sigma2 / 2.0,
+            },
+        },
+        coulomb_fc: map.fc,
+        static_sigma2: map.sigma2,
+        dob: DobConfig {
+            bandwidth_hz: tb.dob.bandwidth_hz,
+            inertia: d.j_m + d.j_l / (d.n * d.n),
+        },
+        load: LoadCompensationConfig {
+            gamma_rl: h.gamma_rl,
+            r_l_initial: 0.0,
+            form: match h.load_form {
+                LoadFormSpec::Anticipating => LoadForm::Anticipating,
+                LoadFormSpec::Paper => LoadForm::Paper,
+            },
+        },
+        supervisor: match h.rule {
+            SupervisorRule::Settling => SupervisorConfig::Settling {
+                enter: h.enter,
+                leave: h.leave,
+            },
+            SupervisorRule::Literal => SupervisorConfig::Literal { delta: h.delta },
+        },
+        load_acceleration: LoadAcceleration::Desired,
+    })
+}
+
+/// The map's physical region, which the core's `try_build` does not check
+/// in full (it takes `sigma2 >= 0` and `fs >= fc` as given by the caller).
+fn check_map(m: &FrictionMap) -> Result<(), SimError> {
+    let bad = |key: &str, reason: String| {
+        Err(SimError::invalid(format!("identified map: {key}"), reason))
+    };
+    if !(m.fc.is_finite() && m.fc > 0.0) {
+        return bad(
+            "fc",
+            format!("the Coulomb level must be positive (is {})", m.fc),
+        );
+    }
+    if !(m.fs.is_finite() && m.fs >= m.fc) {
+        return bad(
+            "fs",
+            format!(
+                "the static level must be at least fc = {} (is {})",
+                m.fc, m.fs
+            ),
+        );
+    }
+    if !(m.sigma2.is_finite() && m.sigma2 >= 0.0) {
+        return bad(
+            "sigma2",
+            format!(
+                "the viscous coefficient must not be negative (is {})",
+                m.sigma2
+            ),
+        );
+    }
+    Ok(())
+}
+
+/// The whole controller of one joint for `scheme` on the map `map`:
+/// [`compensator`], [`estimator`] and the testbed's task with the sensors'
+/// geometry.
+pub fn axis(tb: &Testbed, scheme: Scheme, map: &FrictionMap) -> Result<AxisConfig<f64>, SimError> {
+    Ok(AxisConfig {
+        compensator: compensator(tb, scheme, map)?,
+        estimator: estimator(tb),
+        task: tb.task_config(),
+        accel_radius: tb.sensors.accel_radius,
+        sliding_speed: tb.estimator.sliding_speed,
+        gravity_in_plane: tb.sensors.gravity_in_plane,
+    })
+}
+
+/// The drive train's nominal parameters, as the compensator and the load
+/// estimator take them (one description for both).
+pub fn joint(tb: &Testbed) -> JointConfig<f64> {
+    let d = &tb.drive;
+    JointConfig {
+        n: d.n,
+        k_j: d.k_j,
+        d_j: d.d_j,
+        j_m: d.j_m,
+        j_l: d.j_l,
+    }
+}
+
+/// The load estimator matched to the sensors (it takes the joint from the
+/// compensator it runs with).
+pub fn estimator(tb: &Testbed) -> EstimatorConfig<f64> {
+    let s = &tb.sensors;
+    let g = crate::plant::GRAVITY;
+    // decoded angular acceleration: difference of two tangential axes / 2r
+    let accel = s.accel_noise * std::f64::consts::SQRT_2 / (2.0 * s.accel_radius);
+    // gravity angle: half-sum of two axes / g, per sample
+    let grav = s.accel_noise / std::f64::consts::SQRT_2 * (0.5 / tb.timing.dt).sqrt() / g;
+    EstimatorConfig {
+        gyro_noise: s.gyro_noise,
+        gyro_bias_walk: s.gyro_bias_walk,
+        accel_noise: accel,
+        encoder_resolution: 2.0 * std::f64::consts::PI / f64::from(s.encoder_counts),
+        offset_walk: tb.estimator.offset_walk,
+        gravity_angle_noise: if s.gravity_in_plane { grav } else { 0.0 },
+        initial_std: [1e-3, 1e-2, (s.gyro_bias.abs() * 2.0).max(1e-3), 1e-3],
+        gain: Gain::Full,
+    }
+}
+
+/// Checks that the testbed's controller sections build, for every scheme,
+/// with the exact lumped map (the identification is an experiment, run when
+/// a controller is built, not when a testbed is read); the error names the
+/// testbed key.
+pub fn check(tb: &Testbed) -> Result<(), SimError> {
+    let map = tb.lumped_static_map();
+    for scheme in Scheme::ALL {
+        axis(tb, scheme, &map)?.try_build()?;
+    }
+    Ok(())
+}
+
+/// Identified maps of the testbeds a caller has built controllers for, by
+/// the testbed's TOML at the start (its events left out): a caller that runs
+/// many experiments on few testbeds (a test suite, the stress suite, the
+/// Python module) owns one and identifies each testbed once, as a real joint
+/// is identified once.
+#[derive(Debug, Default)]
+pub struct MapCache {
+    maps: std::sync::Mutex<Vec<(String, Result<FrictionMap, String>)>>,
+}
+
+impl MapCache {
+    /// An empty cache.
+    pub const fn new() -> Self {
+        MapCache {
+            maps: std::sync::Mutex::new(Vec::new()),
+        }
+    }
+
+    /// The identified map of `tb` ([`crate::identify::identify_map`]),
+    /// identified on the first call for that testbed. Two threads asking for
+    /// a new testbed at once may both identify it (with the same result).
+    pub fn get(&self, tb: &Testbed) -> Result<FrictionMap, SimError> {
+        let key = tb.without_events().to_toml();
+        let lock = || self.maps.lock().unwrap_or_else(|e| e.into_inner());
+        let found = lock()
+            .iter()
+            .find(|(k, _)| *k == key)
+            .map(|(_, m)| m.clone());
+        let map = match found {
+            Some(m) => m,
+            None => {
+                let m = crate::identify::identify_map(tb).map_err(|e| e.to_string());
+                lock().push((key, m.clone()));
+                m
+            }
+        };
+        map.map_err(|reason| SimError::invalid("identification", reason))
+    }
+}

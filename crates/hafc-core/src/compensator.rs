@@ -454,6 +454,23 @@ impl<T: Real> Compensator<T> {
         &self.supervisor
     }
 
+    /// The anticipating form's friction ahead: the nominal friction (7) with
+    /// `k_hat` along the desired motor motion at the load velocity `v_ahead`
+    /// a lead ahead ([`Self::lead_time`]), or at the sample's desired load
+    /// velocity `velocity` where none is given; advances its bristle state
+    /// `z_ahead`.
+    #[inline]
+    pub fn friction_ahead(
+        &self,
+        k_hat: &Vector3<T>,
+        z_ahead: &mut T,
+        v_ahead: Option<T>,
+        velocity: T,
+    ) -> T {
+        let v = self.reference.joint().n() * v_ahead.unwrap_or(velocity);
+        self.observer.nominal_friction(k_hat, z_ahead, v)
+    }
+
     /// Hybrid with the anticipating load compensation.
     fn anticipates(&self) -> bool {
         self.scheme == Scheme::Hybrid && self.load.form() == LoadForm::Anticipating
@@ -584,9 +601,12 @@ impl<T: Real> Compensator<T> {
         };
         let mut load = st.load;
         let f_ahead = if self.anticipates() {
-            let v = self.reference.joint().n() * v_ahead.unwrap_or(r.velocity);
-            self.observer
-                .nominal_friction(&st.feedforward.k_hat, &mut load.z_ahead, v)
+            self.friction_ahead(
+                &st.feedforward.k_hat,
+                &mut load.z_ahead,
+                v_ahead,
+                r.velocity,
+            )
         } else {
             T::zero()
         };
@@ -676,66 +696,6 @@ impl<T: Real> Compensator<T> {
             t.to = Mode::Q0;
         }
         t
-    }
-}
-
-/// Owning convenience wrapper for hosts: one [`Compensator`] with its
-/// [`CompensatorState`].
-///
-/// ```
-/// # use hafc_core::{Drive, Input};
-/// # fn demo(config: hafc_core::CompensatorConfig<f64>) -> Result<(), hafc_core::Error> {
-/// let mut drive = Drive::try_new(&config)?;
-/// let out = drive.step(&Input { theta_m: 0.0, ..Default::default() });
-/// let snapshot = *drive.state();
-/// drive.reset();
-/// # let _ = (out, snapshot); Ok(()) }
-/// ```
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Drive<T> {
-    compensator: Compensator<T>,
-    state: CompensatorState<T>,
-}
-
-impl<T: Real> Drive<T> {
-    /// Validates `config` and starts at rest.
-    pub fn try_new(config: &CompensatorConfig<T>) -> Result<Self, Error> {
-        let compensator = config.try_build()?;
-        Ok(Drive {
-            state: compensator.state(),
-            compensator,
-        })
-    }
-
-    /// [`Compensator::step`] on the owned state.
-    #[inline]
-    pub fn step(&mut self, input: &Input<T>) -> Output<T> {
-        self.compensator.step(&mut self.state, input)
-    }
-
-    /// [`Compensator::end_execution`] on the owned state.
-    pub fn end_execution(&mut self) -> Transition<T> {
-        self.compensator.end_execution(&mut self.state)
-    }
-
-    /// Back to the start-up state.
-    pub fn reset(&mut self) {
-        self.state = self.compensator.state();
-    }
-
-    /// The parameters.
-    pub fn compensator(&self) -> &Compensator<T> {
-        &self.compensator
-    }
-
-    /// The state (for logging and snapshots).
-    pub fn state(&self) -> &CompensatorState<T> {
-        &self.state
-    }
-
-    /// The state, to restore a snapshot.
-    pub fn state_mut(&mut self) -> &mut CompensatorState<T> {
-        &mut self.state
     }
 }
 
@@ -934,22 +894,6 @@ pub(crate) mod tests {
     #[test]
     fn hybrid_switches_f64() {
         hybrid_switches_load_compensation::<f64>();
-    }
-
-    #[test]
-    fn drive_matches_split_form() {
-        let cfg = config::<f64>(Scheme::Hybrid);
-        let mut drive = Drive::try_new(&cfg).unwrap();
-        let comp = cfg.try_build().unwrap();
-        let mut st = comp.state();
-        for k in 0..50 {
-            let i = input::<f64>(0.008 * k as f64, k as f64 * 1e-3);
-            assert_eq!(drive.step(&i), comp.step(&mut st, &i));
-        }
-        assert_eq!(drive.end_execution(), comp.end_execution(&mut st));
-        assert_eq!(*drive.state(), st);
-        drive.reset();
-        assert_eq!(*drive.state(), comp.state());
     }
 
     #[test]

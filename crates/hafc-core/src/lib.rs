@@ -25,8 +25,8 @@ pub mod trajectory;
 
 pub use axis::{Axis, AxisConfig, AxisOutput, AxisState, Sensors};
 pub use compensator::{
-    Compensator, CompensatorConfig, CompensatorState, Drive, Flags, Input, LoadAcceleration,
-    Output, Scheme,
+    Compensator, CompensatorConfig, CompensatorState, Flags, Input, LoadAcceleration, Output,
+    Scheme,
 };
 pub use error::Error;
 pub use float::Real;

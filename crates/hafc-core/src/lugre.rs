@@ -285,14 +285,6 @@ impl<T: Real> LuGre<T> {
         friction_and_rate(s, self.beta, self.g(v), v, z)
     }
 
-    /// The steady state of (4) at a constant speed `v`:
-    /// `z_ss = sgn(v) g(v) / beta`, rad. There `F = (sigma0/beta) g(v) sgn(v)
-    /// + sigma2 v`, the static map (31) when `sigma0 = beta`.
-    #[inline]
-    pub fn z_steady(&self, v: T) -> T {
-        steady_state(self.inv_beta, self.g(v), v)
-    }
-
     /// Property 1's bound on the internal state: `|z| <= Fs/beta`, rad.
     #[inline]
     pub fn z_bound(&self) -> T {

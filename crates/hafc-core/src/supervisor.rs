@@ -72,6 +72,16 @@ pub enum Mode {
     Q1,
 }
 
+impl Mode {
+    /// `"q0"` or `"q1"`, as logs and reports write it.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Mode::Q0 => "q0",
+            Mode::Q1 => "q1",
+        }
+    }
+}
+
 /// The supervisor's switching rule; see the [module documentation](self).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum SupervisorConfig<T> {
@@ -93,21 +103,30 @@ pub enum SupervisorConfig<T> {
     },
 }
 
+/// The settling rule's default `enter`: a relative change of `Theta_m` of
+/// at most 5 % counts as converged.
+pub const DEFAULT_ENTER: f64 = 0.05;
+/// The settling rule's default `leave`: a rise of more than 25 % above the
+/// level of `q1` counts as a degradation.
+pub const DEFAULT_LEAVE: f64 = 0.25;
+/// The literal rule's default threshold `delta`, rad.
+pub const DEFAULT_DELTA: f64 = 0.03;
+
 impl<T: Real> SupervisorConfig<T> {
-    /// The default rule with its default thresholds: enter at a change of at
-    /// most 5 %, leave at a rise of more than 25 % above the level of `q1`.
+    /// The default rule with its default thresholds ([`DEFAULT_ENTER`],
+    /// [`DEFAULT_LEAVE`]).
     ///
-    /// The thresholds come from the testbed's family of plants (default,
+    /// The thresholds are chosen on the testbed's family of plants (default,
     /// payload x0.5 and x2, load friction x0.5 and x1.5, motor friction x2,
     /// gear ratio 50 and 120, a one-sample delay; hafc-sim's
-    /// `tests/scenarios.rs`): with `enter = 0.05` every plant enters `q1`
-    /// within 15 executions (the slowest, load friction x0.5, after 15), no
-    /// plant crosses `leave = 0.25` in `q1` without a change, and the stress
-    /// suite's changes of the motor-side friction by 50 % either way do.
+    /// `tests/scenarios.rs` checks them): with `enter` every plant enters
+    /// `q1` within the test's bound, no plant crosses `leave` in `q1` without
+    /// a change, and the stress suite's changes of the motor-side friction by
+    /// 50 % either way do. The README gives the measured figures.
     pub fn recommended() -> Self {
         SupervisorConfig::Settling {
-            enter: T::of(0.05),
-            leave: T::of(0.25),
+            enter: T::of(DEFAULT_ENTER),
+            leave: T::of(DEFAULT_LEAVE),
         }
     }
 

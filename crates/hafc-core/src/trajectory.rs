@@ -263,11 +263,6 @@ impl<T: Real> Profile<T> {
         self.durations
     }
 
-    /// Start and target positions, rad.
-    pub fn endpoints(&self) -> (T, T) {
-        (self.start, self.target)
-    }
-
     /// Position and derivatives at time `t` (s) from the start of the move;
     /// at rest at the start before `0` and at the target after `T`.
     ///

@@ -13,9 +13,7 @@ use hafc_core::joint::JointConfig;
 use hafc_core::lugre::{LuGre as CoreLuGre, LuGreConfig};
 use hafc_core::observer::{FeedbackState, Observer, ObserverConfig};
 use hafc_core::reference::{LoadReference, Reference, ReferenceConfig, ReferenceState};
-use hafc_core::supervisor::{
-    Mode, Supervisor as CoreSupervisor, SupervisorConfig, SupervisorState,
-};
+use hafc_core::supervisor::{Supervisor as CoreSupervisor, SupervisorConfig, SupervisorState};
 use hafc_core::trajectory::{Limits, Profile};
 use hafc_core::{Compensator as CoreCompensator, CompensatorState, Input};
 use hafc_sim::rig::Rig;
@@ -279,7 +277,13 @@ pub(crate) struct Supervisor {
 #[pymethods]
 impl Supervisor {
     #[new]
-    #[pyo3(signature = (*, rule="settling", enter=0.05, leave=0.25, delta=0.03))]
+    #[pyo3(signature = (
+        *,
+        rule="settling",
+        enter=hafc_core::supervisor::DEFAULT_ENTER,
+        leave=hafc_core::supervisor::DEFAULT_LEAVE,
+        delta=hafc_core::supervisor::DEFAULT_DELTA,
+    ))]
     fn new(rule: &str, enter: f64, leave: f64, delta: f64) -> PyResult<Self> {
         let config = match rule {
             "settling" => SupervisorConfig::Settling { enter, leave },
@@ -304,14 +308,7 @@ impl Supervisor {
     /// Ends an execution: `(Theta_m, mode_before, mode_after)`.
     fn end_execution(&mut self) -> (f64, &'static str, &'static str) {
         let t = self.inner.end_execution(&mut self.state);
-        (t.theta, mode_name(t.from), mode_name(t.to))
-    }
-}
-
-fn mode_name(m: Mode) -> &'static str {
-    match m {
-        Mode::Q0 => "q0",
-        Mode::Q1 => "q1",
+        (t.theta, t.from.name(), t.to.name())
     }
 }
 
@@ -518,7 +515,7 @@ impl Compensator {
         d.set_item("z_hat", (o.z_hat[0], o.z_hat[1], o.z_hat[2]))?;
         let m = o.motor_reference;
         d.set_item("th_md", (m.theta, m.velocity, m.acceleration))?;
-        d.set_item("mode", mode_name(o.mode))?;
+        d.set_item("mode", o.mode.name())?;
         d.set_item("saturated", o.flags.saturated)?;
         d.set_item("rejected", o.flags.rejected)?;
         Ok(d)
@@ -526,7 +523,7 @@ impl Compensator {
     /// Ends an execution: `(Theta_m, mode_before, mode_after)`.
     fn end_execution(&mut self) -> (f64, &'static str, &'static str) {
         let t = self.inner.end_execution(&mut self.state);
-        (t.theta, mode_name(t.from), mode_name(t.to))
+        (t.theta, t.from.name(), t.to.name())
     }
 }
 

@@ -2,13 +2,13 @@
 //! dotted keys.
 
 use crate::convert::json_of;
-use crate::errors::sim_err;
+use crate::errors::{sim_err, HafcError};
+use hafc_sim::keys;
 use hafc_sim::setup::MapCache;
 use hafc_sim::testbed::FrictionMap;
 use hafc_sim::Testbed as SimTestbed;
 use pyo3::exceptions::{PyKeyError, PyTypeError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
 use std::path::PathBuf;
 
 pub(crate) fn json<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
@@ -89,32 +89,19 @@ impl Testbed {
 
     /// The value at a dotted key such as `"drive.k_j"`.
     fn get<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
-        let mut v = serde_json::to_value(&self.inner).expect("serialisable");
-        for part in key.split('.') {
-            v = v
-                .get(part)
-                .cloned()
-                .ok_or_else(|| PyKeyError::new_err(format!("unknown key `{key}`")))?;
-        }
-        json(py, &v)
+        let root = toml::Value::try_from(&self.inner).expect("a testbed is TOML");
+        let v = keys::get(&root, key)
+            .ok_or_else(|| PyKeyError::new_err(format!("unknown key `{key}`")))?;
+        json(py, &serde_json::to_value(v).expect("TOML values are JSON"))
     }
 
     /// Sets the value at a dotted key; the testbed is validated and left
     /// unchanged if the value is invalid.
-    fn set(&mut self, py: Python<'_>, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
-        let d = PyDict::new(py);
-        let mut cur = d.clone();
-        let parts: Vec<&str> = key.split('.').collect();
-        for (i, p) in parts.iter().enumerate() {
-            if i + 1 == parts.len() {
-                cur.set_item(*p, value)?;
-            } else {
-                let next = PyDict::new(py);
-                cur.set_item(*p, &next)?;
-                cur = next;
-            }
-        }
-        *self = self.updated(d.as_any())?;
+    fn set(&mut self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
+        let v: toml::Value = toml::Value::try_from(json_of(value, key)?)
+            .map_err(|e| PyTypeError::new_err(format!("{key}: {e}")))?;
+        let user = keys::nest([(key, v)]).map_err(HafcError::new_err)?;
+        self.inner = self.inner.overridden(user).map_err(sim_err)?;
         Ok(())
     }
 

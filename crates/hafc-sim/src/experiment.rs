@@ -44,6 +44,12 @@ impl Norms {
     }
 }
 
+/// The improvement of `x` over `base` (a norm, an error), percent:
+/// `100 (1 - x / base)`.
+pub fn improvement(x: f64, base: f64) -> f64 {
+    100.0 * (1.0 - x / base)
+}
+
 /// What one execution left behind.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Execution {
@@ -117,13 +123,6 @@ impl SchemeRun {
     /// Norms of the last execution.
     pub fn final_norms(&self) -> Norms {
         self.executions.last().map(|e| e.norms).unwrap_or_default()
-    }
-}
-
-fn mode_name(m: Mode) -> &'static str {
-    match m {
-        Mode::Q0 => "q0",
-        Mode::Q1 => "q1",
     }
 }
 
@@ -216,8 +215,8 @@ pub fn run_scheme(
         run.executions.push(Execution {
             norms: m.norms(),
             theta_m: k.theta,
-            mode: mode_name(k.from),
-            next_mode: mode_name(k.to),
+            mode: k.from.name(),
+            next_mode: k.to.name(),
             k_hat: [k_hat[0], k_hat[1], k_hat[2]],
             r_hat_l: cs.load.r_hat,
             estimator_rms: (m.est_sq / f64::from(per)).sqrt(),

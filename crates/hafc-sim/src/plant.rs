@@ -61,10 +61,11 @@ use serde::{Deserialize, Serialize};
 /// Standard gravity, m/s^2.
 pub const GRAVITY: f64 = 9.806_65;
 
-/// One standard LuGre friction, in the units of the side it acts on.
+/// One friction element of the plant (a standard LuGre model), in the units
+/// of the side it acts on.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct LuGre {
+pub struct FrictionElement {
     /// Coulomb level `Fc`, N m.
     pub fc: f64,
     /// Static level `Fs`, N m.
@@ -79,7 +80,7 @@ pub struct LuGre {
     pub sigma2: f64,
 }
 
-impl LuGre {
+impl FrictionElement {
     /// `g(v)`, with the levels scaled by `asym` for `v < 0`.
     #[inline]
     pub fn g(&self, v: f64, asym: f64) -> f64 {
@@ -134,7 +135,7 @@ struct FastLuGre {
 }
 
 impl FastLuGre {
-    fn new(e: &LuGre) -> Self {
+    fn new(e: &FrictionElement) -> Self {
         FastLuGre {
             fc: e.fc,
             dfs: e.fs - e.fc,
@@ -238,11 +239,11 @@ pub struct PlantParams {
     /// Joint damping, N m s/rad.
     pub d_j: f64,
     /// Motor bearing friction (motor side).
-    pub motor: LuGre,
+    pub motor: FrictionElement,
     /// Gear meshing friction (motor side).
-    pub gear: LuGre,
+    pub gear: FrictionElement,
     /// Load bearing friction (load side).
-    pub load: LuGre,
+    pub load: FrictionElement,
     /// Level ratio for negative velocities (1 = symmetric).
     pub asymmetry: f64,
     /// Transmission error amplitude, rad (load side).
@@ -334,15 +335,6 @@ impl PlantParams {
             *s = start;
         }
         k.substeps(s, u, fine, integration.substeps, slaved_above, false);
-    }
-
-    /// Total energy (kinetic plus joint spring), J, for tests.
-    pub fn energy(&self, s: &PlantState) -> f64 {
-        let (e, _) = self.te(s.theta_m);
-        let defl = s.theta_m / self.n + e - s.theta_l;
-        0.5 * self.j_m * s.omega_m * s.omega_m
-            + 0.5 * self.j_l * s.omega_l * s.omega_l
-            + 0.5 * self.k_j * defl * defl
     }
 }
 

@@ -365,7 +365,7 @@ impl Replay {
                 _ => String::new(),
             };
             let explained = if none > 0.0 {
-                format!("{:+.1} %", 100.0 * (1.0 - o.rms / none))
+                format!("{:+.1} %", crate::experiment::improvement(o.rms, none))
             } else {
                 "-".into()
             };

@@ -6,7 +6,7 @@
 //! process can leave the hidden staging directory `.hafc-*` beside it).
 
 use crate::error::SimError;
-use crate::experiment::{run_scheme, Norms, RunOptions, SchemeRun};
+use crate::experiment::{improvement, run_scheme, Norms, RunOptions, SchemeRun};
 use crate::log::McapLog;
 use crate::output::Staging;
 use crate::signals::Signals;
@@ -47,10 +47,6 @@ pub struct Reproduction {
     pub runs: Vec<SchemeRun>,
     /// Files written into the output directory.
     pub files: Vec<String>,
-}
-
-fn improvement(x: f64, base: f64) -> f64 {
-    100.0 * (1.0 - x / base)
 }
 
 fn norms_json(n: &Norms) -> Value {

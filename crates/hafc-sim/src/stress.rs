@@ -151,7 +151,7 @@ pub struct StressReport {
 pub fn case_events(tb: &Testbed, name: &str, k: u32) -> Result<Vec<Event>, SimError> {
     let at = tb.task()?.period() / 4.0;
     let f = &tb.friction;
-    let scaled = |section: &str, p: &crate::plant::LuGre, x: f64| {
+    let scaled = |section: &str, p: &crate::plant::FrictionElement, x: f64| {
         [
             (format!("friction.{section}.fc"), p.fc * x),
             (format!("friction.{section}.fs"), p.fs * x),

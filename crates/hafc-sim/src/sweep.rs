@@ -601,7 +601,7 @@ fn row(plant: usize, values: &[f64], seed: u64, r: &SchemeRun, base: &[f64; 4]) 
         if r.scheme == Scheme::NoComp {
             f64::NAN
         } else {
-            100.0 * (1.0 - norms[i] / base[i])
+            crate::experiment::improvement(norms[i], base[i])
         }
     });
     let hybrid = r.scheme == Scheme::Hybrid;

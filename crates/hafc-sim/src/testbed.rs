@@ -54,7 +54,7 @@
 //!   29.7, 31.2, 29.5, 27.2, 20.7 % at 8, 10, 12, 15, 20, 40 Hz).
 
 use crate::error::SimError;
-use crate::plant::{LuGre, PlantParams};
+use crate::plant::{FrictionElement, PlantParams};
 use crate::scenario::Event;
 use hafc_core::trajectory::{Limits, Task, TaskConfig};
 use serde::{Deserialize, Serialize};
@@ -105,7 +105,7 @@ impl Timing {
 /// The drive train.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Drive {
+pub struct DriveSpec {
     /// Gear ratio `N`.
     pub n: f64,
     /// Motor-side inertia `Jm`, kg m^2.
@@ -127,11 +127,11 @@ pub struct Drive {
 #[serde(deny_unknown_fields)]
 pub struct Friction {
     /// Motor bearing (motor side).
-    pub motor: LuGre,
+    pub motor: FrictionElement,
     /// Gear meshing (motor side).
-    pub gear: LuGre,
+    pub gear: FrictionElement,
     /// Load bearing (load side).
-    pub load: LuGre,
+    pub load: FrictionElement,
     /// Ratio of the friction levels for negative over positive velocities.
     pub asymmetry: f64,
 }
@@ -151,7 +151,7 @@ pub struct TransmissionError {
 /// Sensors.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Sensors {
+pub struct SensorSpec {
     /// Motor encoder counts per revolution.
     pub encoder_counts: u32,
     /// Load encoder counts per revolution (evaluation only).
@@ -194,7 +194,7 @@ pub struct TaskSpec {
 /// Feedback gains of (11).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Controller {
+pub struct ControllerGains {
     /// `k_p`, 1/s.
     pub k_p: f64,
     /// `k_v`, N m s/rad.
@@ -206,7 +206,7 @@ pub struct Controller {
 /// Observer gains (the initial values come from the identification).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Observer {
+pub struct ObserverGains {
     /// Nominal micro-stiffness `beta`, N m/rad.
     pub beta: f64,
     /// `Gamma = diag(gamma0, gamma1, gamma2)`.
@@ -291,19 +291,19 @@ pub struct Testbed {
     /// Sample time and integration.
     pub timing: Timing,
     /// Drive train.
-    pub drive: Drive,
+    pub drive: DriveSpec,
     /// Frictions.
     pub friction: Friction,
     /// Transmission error.
     pub transmission_error: TransmissionError,
     /// Sensors.
-    pub sensors: Sensors,
+    pub sensors: SensorSpec,
     /// Task.
     pub task: TaskSpec,
     /// Feedback gains.
-    pub controller: Controller,
+    pub controller: ControllerGains,
     /// Observer gains.
-    pub observer: Observer,
+    pub observer: ObserverGains,
     /// Hybrid scheme.
     pub hybrid: Hybrid,
     /// DOB baseline.
@@ -421,7 +421,7 @@ impl Default for Testbed {
                 sliding_substeps: default_sliding_substeps(),
                 slaved_rate: SLAVED_RATE,
             },
-            drive: Drive {
+            drive: DriveSpec {
                 n,
                 j_m,
                 j_l,
@@ -431,7 +431,7 @@ impl Default for Testbed {
                 delay: false,
             },
             friction: Friction {
-                motor: LuGre {
+                motor: FrictionElement {
                     fc: 0.010,
                     fs: 0.015,
                     vs: 10.0,
@@ -439,7 +439,7 @@ impl Default for Testbed {
                     sigma1: 0.05,
                     sigma2: 2e-5,
                 },
-                gear: LuGre {
+                gear: FrictionElement {
                     fc: 0.055,
                     fs: 0.085,
                     vs: 4.0,
@@ -447,7 +447,7 @@ impl Default for Testbed {
                     sigma1: 0.1,
                     sigma2: 1.5e-4,
                 },
-                load: LuGre {
+                load: FrictionElement {
                     fc: 1.2,
                     fs: 1.8,
                     vs: 0.05,
@@ -462,7 +462,7 @@ impl Default for Testbed {
                 harmonic: 2.0,
                 phase: 0.0,
             },
-            sensors: Sensors {
+            sensors: SensorSpec {
                 encoder_counts: 20_000,
                 load_encoder_counts: 1_440_000,
                 gyro_noise: 8.7e-4,
@@ -481,12 +481,12 @@ impl Default for Testbed {
                 snap: 5000.0,
                 dwell: 0.3,
             },
-            controller: Controller {
+            controller: ControllerGains {
                 k_p: 40.0,
                 k_v: 0.05,
                 k_i: 1.0,
             },
-            observer: Observer {
+            observer: ObserverGains {
                 beta: 2000.0,
                 gamma: [1e-3, 2e7, 0.0],
                 gamma3: 0.01,
@@ -498,9 +498,9 @@ impl Default for Testbed {
                 filter_hz: 3.0,
                 load_form: LoadFormSpec::Anticipating,
                 rule: SupervisorRule::Settling,
-                enter: 0.05,
-                leave: 0.25,
-                delta: 0.03,
+                enter: hafc_core::supervisor::DEFAULT_ENTER,
+                leave: hafc_core::supervisor::DEFAULT_LEAVE,
+                delta: hafc_core::supervisor::DEFAULT_DELTA,
             },
             dob: DobTuning { bandwidth_hz: 12.0 },
             estimator: EstimatorTuning {
@@ -534,7 +534,7 @@ fn non_negative(key: &str, x: f64) -> Result<(), SimError> {
     }
 }
 
-fn lugre(key: &str, f: &LuGre, allow_zero: bool) -> Result<(), SimError> {
+fn lugre(key: &str, f: &FrictionElement, allow_zero: bool) -> Result<(), SimError> {
     let k = |s: &str| format!("{key}.{s}");
     if allow_zero && f.fs == 0.0 && f.fc == 0.0 {
         non_negative(&k("sigma2"), f.sigma2)?;

@@ -3,7 +3,7 @@
 //! cannot identify the model.
 
 use hafc_sim::identify::*;
-use hafc_sim::plant::LuGre;
+use hafc_sim::plant::FrictionElement;
 use hafc_sim::Testbed;
 
 fn map(p: [f64; 4], v: f64) -> f64 {
@@ -45,7 +45,7 @@ fn noise_free_map_recovered_to_1e_6() {
 #[test]
 fn sweep_on_an_exact_plant() {
     let mut tb = Testbed::default();
-    let none = LuGre {
+    let none = FrictionElement {
         fc: 0.0,
         fs: 0.0,
         vs: 1.0,
@@ -53,7 +53,7 @@ fn sweep_on_an_exact_plant() {
         sigma1: 0.0,
         sigma2: 0.0,
     };
-    tb.friction.motor = LuGre {
+    tb.friction.motor = FrictionElement {
         fc: 0.08,
         fs: 0.12,
         vs: 3.0,

@@ -6,7 +6,7 @@ use hafc_core::lugre::Sigma;
 use hafc_core::nalgebra::Vector3;
 use hafc_core::{Input, Scheme};
 use hafc_sim::experiment::{run_scheme, RunOptions};
-use hafc_sim::plant::{LuGre, PlantState};
+use hafc_sim::plant::{FrictionElement, PlantState};
 use hafc_sim::reproduce::{reproduce, Options, Reproduction};
 use hafc_sim::Testbed;
 use std::sync::OnceLock;
@@ -263,7 +263,7 @@ fn theorem1_on_the_two_mass_plant() {
         sigma1: 0.01,
         sigma2: 2e-4,
     };
-    tb.friction.motor = LuGre {
+    tb.friction.motor = FrictionElement {
         fc: id.fc,
         fs: id.fs,
         vs: id.vs,
@@ -271,7 +271,7 @@ fn theorem1_on_the_two_mass_plant() {
         sigma1: sigma.sigma1,
         sigma2: sigma.sigma2,
     };
-    let none = LuGre {
+    let none = FrictionElement {
         fc: 0.0,
         fs: 0.0,
         vs: 1.0,
@@ -376,6 +376,84 @@ fn testbed_toml_round_trip_and_errors() {
         .contains("identify.fastest: must exceed identify.slowest"));
     assert!(err("[identify]\nper_direction = 3\n").contains("identify.per_direction"));
     assert!(err("[identify]\nwindow = 1.0\n").contains("unknown key `identify.window`"));
+}
+
+/// The Python stub states the supervisor's defaults as the core defines
+/// them (the binding takes them from the core).
+#[test]
+fn the_python_stub_has_the_cores_supervisor_defaults() {
+    use hafc_core::supervisor::{DEFAULT_DELTA, DEFAULT_ENTER, DEFAULT_LEAVE};
+    let stub = include_str!("../../hafc-py/python/hafc/_hafc.pyi");
+    let want = format!(
+        "rule: str = \"settling\", enter: float = {DEFAULT_ENTER}, leave: float = {DEFAULT_LEAVE}, \
+         delta: float = {DEFAULT_DELTA}"
+    );
+    assert!(
+        stub.contains(&want),
+        "the stub's Supervisor defaults differ from: {want}"
+    );
+}
+
+/// A controller parameter the core refuses is named by the testbed key the
+/// user wrote, not by the core's field: one case per controller section.
+#[test]
+fn controller_errors_name_the_testbed_key() {
+    let cases = [
+        (
+            "[hybrid]\nenter = 1.5\n",
+            "hybrid.enter: out of range: outside (0, 1)",
+        ),
+        (
+            "[hybrid]\nfilter_hz = 0\n",
+            "hybrid.filter_hz: must be positive",
+        ),
+        ("[hybrid]\nleave = -0.1\n", "hybrid.leave: must be positive"),
+        (
+            "[hybrid]\nrule = \"literal\"\ndelta = 0\n",
+            "hybrid.delta: must be positive",
+        ),
+        (
+            "[hybrid]\ngamma_rl = -1\n",
+            "hybrid.gamma_rl: must not be negative",
+        ),
+        (
+            "[controller]\nk_p = 0\n",
+            "controller.k_p: must be positive",
+        ),
+        (
+            "[controller]\nk_i = -1\n",
+            "controller.k_i: must not be negative",
+        ),
+        ("[observer]\nbeta = 0\n", "observer.beta: must be positive"),
+        (
+            "[observer]\ngamma = [1e-2, -1.0, 0.0]\n",
+            "observer.gamma: must not be negative",
+        ),
+        (
+            "[observer]\ngamma3 = -1\n",
+            "observer.gamma3: must not be negative",
+        ),
+        ("[observer]\nk_s = 0\n", "observer.k_s: must be positive"),
+        (
+            "[dob]\nbandwidth_hz = 0\n",
+            "dob.bandwidth_hz: must be positive",
+        ),
+        (
+            "[estimator]\noffset_walk = -1\n",
+            "estimator.offset_walk: must not be negative",
+        ),
+        (
+            "[estimator]\nsliding_speed = -1\n",
+            "estimator.sliding_speed: must not be negative",
+        ),
+        ("[task]\nvelocity = 0\n", "task.velocity: must be positive"),
+        ("[task]\nsnap = -5\n", "task.snap: must be positive"),
+        ("[task]\ndwell = -1\n", "task.dwell: must not be negative"),
+    ];
+    for (text, want) in cases {
+        let e = Testbed::from_toml(text).unwrap_err().to_string();
+        assert!(e.starts_with(want), "{text:?}: {e}");
+    }
 }
 
 #[test]

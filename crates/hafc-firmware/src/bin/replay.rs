@@ -206,10 +206,12 @@ fn run<const WORST: bool>(
         });
         // (28)-(29) with the anticipating form's friction ahead
         acc[8].time::<WORST, _>(i, || {
-            let v = r.joint().n() * o.load_velocity_ahead.unwrap_or(o.reference.velocity);
-            let f_ahead =
-                comp.observer()
-                    .nominal_friction(&sh.feedforward.k_hat, &mut sh.load.z_ahead, v);
+            let f_ahead = comp.friction_ahead(
+                &sh.feedforward.k_hat,
+                &mut sh.load.z_ahead,
+                o.load_velocity_ahead,
+                o.reference.velocity,
+            );
             let input = LoadInput {
                 f_hat: c.f_hat,
                 f_ahead,

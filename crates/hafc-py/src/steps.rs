@@ -277,13 +277,11 @@ pub(crate) struct Supervisor {
 #[pymethods]
 impl Supervisor {
     #[new]
-    #[pyo3(signature = (
-        *,
-        rule="settling",
-        enter=hafc_core::supervisor::DEFAULT_ENTER,
-        leave=hafc_core::supervisor::DEFAULT_LEAVE,
-        delta=hafc_core::supervisor::DEFAULT_DELTA,
-    ))]
+    // the core's DEFAULT_ENTER, DEFAULT_LEAVE, DEFAULT_DELTA, as literals so
+    // that Python shows them: the stub is checked against the core's
+    // constants (hafc-sim's tests) and the runtime against the stub
+    // (stubtest)
+    #[pyo3(signature = (*, rule="settling", enter=0.05, leave=0.25, delta=0.03))]
     fn new(rule: &str, enter: f64, leave: f64, delta: f64) -> PyResult<Self> {
         let config = match rule {
             "settling" => SupervisorConfig::Settling { enter, leave },

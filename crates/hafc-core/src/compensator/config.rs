@@ -1,0 +1,150 @@
+//! The compensator's configuration: the scheme, the acceleration F2 uses,
+//! and every block's parameters, validated into a [`Compensator`].
+
+use super::Compensator;
+use crate::controller::ControllerConfig;
+use crate::dob::DobConfig;
+use crate::error::{check, Error};
+use crate::feedforward::{Coulomb, StaticMap};
+use crate::joint::JointConfig;
+use crate::load_compensation::LoadCompensationConfig;
+use crate::lugre::LuGreConfig;
+use crate::observer::ObserverConfig;
+use crate::reference::ReferenceConfig;
+use crate::supervisor::SupervisorConfig;
+use crate::Real;
+
+/// The compensation schemes: the paper's five and two industrial baselines.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Scheme {
+    /// No friction compensation (F1, F2 without `Fhat`, and `Cfb`).
+    NoComp,
+    /// Coulomb feedforward `Fchat sgn(th_md')`.
+    FfC,
+    /// The identified static map (31) on `th_md'` as torque feedforward (a
+    /// drive's friction table; [`crate::feedforward::StaticMap`]).
+    FfS,
+    /// A motor-side disturbance observer, its estimate fed back as torque
+    /// ([`crate::dob`]).
+    Dob,
+    /// Adaptive observer, feedback form (16)-(18).
+    FbA,
+    /// Adaptive observer, feedforward form (27).
+    FfA,
+    /// FF-A plus the supervisor, with load-side compensation in `q1`.
+    Hybrid,
+}
+
+impl Scheme {
+    /// All seven: the baselines, then the paper's adaptive schemes in its
+    /// order.
+    pub const ALL: [Scheme; 7] = [
+        Scheme::NoComp,
+        Scheme::FfC,
+        Scheme::FfS,
+        Scheme::Dob,
+        Scheme::FbA,
+        Scheme::FfA,
+        Scheme::Hybrid,
+    ];
+
+    /// The name: `"No-Comp"`, `"FF-C"`, `"FF-S"`, `"DOB"`, `"FB-A"`, `"FF-A"`,
+    /// `"Hybrid"`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Scheme::NoComp => "No-Comp",
+            Scheme::FfC => "FF-C",
+            Scheme::FfS => "FF-S",
+            Scheme::Dob => "DOB",
+            Scheme::FbA => "FB-A",
+            Scheme::FfA => "FF-A",
+            Scheme::Hybrid => "Hybrid",
+        }
+    }
+}
+
+/// Which load acceleration F2 (9) uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LoadAcceleration {
+    /// The desired `th_ld''` (the paper's experiments).
+    #[default]
+    Desired,
+    /// The measured `th_l''` from [`Input::load_acceleration`] (Theorem 1);
+    /// falls back to `th_ld''` for a sample without a valid measurement.
+    Measured,
+}
+
+/// Complete configuration, in SI units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CompensatorConfig<T> {
+    /// Sample time, s.
+    pub dt: T,
+    /// Compensation scheme.
+    pub scheme: Scheme,
+    /// The joint's nominal parameters (F1/F2, the controller's and DOB's
+    /// motor inertia, and, in an [`crate::AxisConfig`], the load estimator).
+    pub joint: JointConfig<T>,
+    /// F1's load-friction filter.
+    pub reference: ReferenceConfig<T>,
+    /// Gains of (11) and the torque limit.
+    pub controller: ControllerConfig<T>,
+    /// The modified LuGre model (4)-(5).
+    pub lugre: LuGreConfig<T>,
+    /// Observer gains and initial parameters (FB-A, FF-A, Hybrid).
+    pub observer: ObserverConfig<T>,
+    /// FF-C's Coulomb level `Fchat`, N m.
+    pub coulomb_fc: T,
+    /// FF-S's viscous coefficient `sigma2` of (31), N m s/rad (its `Fc`,
+    /// `Fs`, `vs` are the friction model's).
+    pub static_sigma2: T,
+    /// The disturbance observer (DOB; validated only for that scheme).
+    pub dob: DobConfig<T>,
+    /// Load-side compensation (Hybrid).
+    pub load: LoadCompensationConfig<T>,
+    /// Supervisor rule (Hybrid).
+    pub supervisor: SupervisorConfig<T>,
+    /// Acceleration used in (9).
+    pub load_acceleration: LoadAcceleration,
+}
+
+impl<T: Real> CompensatorConfig<T> {
+    /// The Theorem 1 setting: gains from `(h, k_s)` by (21) with the
+    /// observer's `k_s`, `k_i = 0`, and the measured load acceleration in (9).
+    pub fn theorem1(mut self, h: T) -> Self {
+        self.controller = ControllerConfig::from_h_ks(
+            h,
+            self.observer.k_s,
+            self.joint.j_m,
+            T::zero(),
+            self.controller.u_max,
+        );
+        self.load_acceleration = LoadAcceleration::Measured;
+        self
+    }
+
+    /// Validates every block and precomputes the discrete coefficients.
+    pub fn try_build(&self) -> Result<Compensator<T>, Error> {
+        let dt = check::positive(self.dt, "dt")?;
+        let lugre = self.lugre.try_build()?;
+        let joint = self.joint.try_build()?;
+        let reference = self.reference.try_build(dt, &joint)?;
+        let controller = self.controller.try_build(dt, joint.j_m())?;
+        let dob = match self.scheme {
+            Scheme::Dob => Some(self.dob.try_build(dt, joint.j_m(), &controller)?),
+            _ => None,
+        };
+        Ok(Compensator {
+            scheme: self.scheme,
+            dt,
+            reference,
+            controller,
+            observer: self.observer.try_build(lugre, dt)?,
+            coulomb: Coulomb::try_new(self.coulomb_fc)?,
+            static_map: StaticMap::try_new(self.static_sigma2)?,
+            dob,
+            load: self.load.try_build(dt, joint.n())?,
+            supervisor: self.supervisor.try_build()?,
+            load_acceleration: self.load_acceleration,
+        })
+    }
+}

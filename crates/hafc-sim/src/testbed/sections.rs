@@ -1,0 +1,319 @@
+//! The testbed's sections: each TOML table's keys, units and meaning (the
+//! defaults and where they come from are in the [testbed's
+//! documentation](super)).
+
+use crate::error::SimError;
+use crate::plant::FrictionElement;
+use serde::{Deserialize, Serialize};
+
+/// Sample time and plant integration.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Timing {
+    /// Control period, s.
+    pub dt: f64,
+    /// Plant integration substeps per control period (RK4), where a bristle
+    /// state is not slaved: stick, pre-sliding, reversals.
+    pub substeps: u32,
+    /// Substeps of a period in which every bristle state stays slaved
+    /// (sliding); `substeps` disables the shortcut.
+    #[serde(default = "default_sliding_substeps")]
+    pub sliding_substeps: u32,
+    /// A bristle state is slaved to its steady state (its force the static
+    /// map) when its rate `sigma0 |v| / g` times the substep exceeds this;
+    /// `inf` never slaves (the integration before slaving).
+    #[serde(default = "default_slaved_rate")]
+    pub slaved_rate: f64,
+}
+
+pub(super) fn default_sliding_substeps() -> u32 {
+    1
+}
+
+fn default_slaved_rate() -> f64 {
+    SLAVED_RATE
+}
+
+/// The default [`Timing::slaved_rate`].
+pub const SLAVED_RATE: f64 = 5.0;
+
+impl Timing {
+    /// The plant integration these settings describe.
+    pub fn integration(&self) -> crate::plant::Integration {
+        crate::plant::Integration {
+            substeps: self.substeps,
+            sliding_substeps: self.sliding_substeps,
+            slaved_rate: self.slaved_rate,
+        }
+    }
+}
+
+/// The drive train.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DriveSpec {
+    /// Gear ratio `N`.
+    pub n: f64,
+    /// Motor-side inertia `Jm`, kg m^2.
+    pub j_m: f64,
+    /// Load inertia `Jl`, kg m^2.
+    pub j_l: f64,
+    /// Joint stiffness `k_j`, N m/rad (load side).
+    pub k_j: f64,
+    /// Joint damping `d_j`, N m s/rad.
+    pub d_j: f64,
+    /// Motor torque limit, N m.
+    pub u_max: f64,
+    /// One-sample computation delay between measurement and torque.
+    pub delay: bool,
+}
+
+/// The three frictions of the plant.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Friction {
+    /// Motor bearing (motor side).
+    pub motor: FrictionElement,
+    /// Gear meshing (motor side).
+    pub gear: FrictionElement,
+    /// Load bearing (load side).
+    pub load: FrictionElement,
+    /// Ratio of the friction levels for negative over positive velocities.
+    pub asymmetry: f64,
+}
+
+/// Harmonic-drive transmission error `A sin(h th_m + phi)` (load side).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransmissionError {
+    /// Amplitude `A`, rad (0 disables it).
+    pub amplitude: f64,
+    /// Harmonic `h` of the motor angle (2: twice the wave generator's).
+    pub harmonic: f64,
+    /// Phase `phi`, rad.
+    pub phase: f64,
+}
+
+/// Sensors.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorSpec {
+    /// Motor encoder counts per revolution.
+    pub encoder_counts: u32,
+    /// Load encoder counts per revolution (evaluation only).
+    pub load_encoder_counts: u32,
+    /// Gyro noise density, (rad/s)/sqrt(Hz).
+    pub gyro_noise: f64,
+    /// Gyro bias at start, rad/s.
+    pub gyro_bias: f64,
+    /// Gyro bias random walk, (rad/s)/sqrt(s).
+    pub gyro_bias_walk: f64,
+    /// Accelerometer noise density per axis, (m/s^2)/sqrt(Hz).
+    pub accel_noise: f64,
+    /// Distance of each accelerometer from the axis, m.
+    pub accel_radius: f64,
+    /// Horizontal joint axis: gravity lies in the plane of motion.
+    pub gravity_in_plane: bool,
+    /// Ideal sensors: no quantisation, noise or bias (for numerical studies;
+    /// the estimator keeps the configured noise levels as its model).
+    pub ideal: bool,
+}
+
+/// The repeated task (load side).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskSpec {
+    /// Move distance, rad.
+    pub distance: f64,
+    /// Velocity limit, rad/s.
+    pub velocity: f64,
+    /// Acceleration limit, rad/s^2.
+    pub acceleration: f64,
+    /// Jerk limit, rad/s^3.
+    pub jerk: f64,
+    /// Snap limit, rad/s^4.
+    pub snap: f64,
+    /// Dwell at each end, s.
+    pub dwell: f64,
+}
+
+/// Feedback gains of (11).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerGains {
+    /// `k_p`, 1/s.
+    pub k_p: f64,
+    /// `k_v`, N m s/rad.
+    pub k_v: f64,
+    /// `k_i`, N m/rad.
+    pub k_i: f64,
+}
+
+/// Observer gains (the initial values come from the identification).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObserverGains {
+    /// Nominal micro-stiffness `beta`, N m/rad.
+    pub beta: f64,
+    /// `Gamma = diag(gamma0, gamma1, gamma2)`.
+    pub gamma: [f64; 3],
+    /// `gamma3` of (17).
+    pub gamma3: f64,
+    /// `gamma4` of (18).
+    pub gamma4: f64,
+    /// `k_s`, 1/s.
+    pub k_s: f64,
+}
+
+/// The supervisor's switching rule ([`hafc_core::supervisor`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SupervisorRule {
+    /// Relative enter/leave conditions against the level of `q1` (default).
+    Settling,
+    /// Section 8 literally: `|Theta_m,k+1 - Theta_m,k| < delta`.
+    Literal,
+}
+
+/// The form of the load-side compensation ([`hafc_core::load_compensation`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LoadFormSpec {
+    /// `Fhat` along the desired motion a lead ahead (default).
+    Anticipating,
+    /// The paper's (28)-(29) on FF-A's `Fhat` of the sample.
+    Paper,
+}
+
+/// Load-side compensation and supervisor.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Hybrid {
+    /// `gamma_rl` of (29).
+    pub gamma_rl: f64,
+    /// Smoothing filter of `fhat_l` in F1, Hz.
+    pub filter_hz: f64,
+    /// Form of (28)-(29).
+    pub load_form: LoadFormSpec,
+    /// Supervisor rule.
+    pub rule: SupervisorRule,
+    /// Settling rule: relative change of `Theta_m` that counts as converged.
+    pub enter: f64,
+    /// Settling rule: relative rise above the level of `q1` that counts as a
+    /// degradation.
+    pub leave: f64,
+    /// Literal rule: threshold `delta`, rad.
+    pub delta: f64,
+}
+
+/// The disturbance observer baseline (DOB).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DobTuning {
+    /// Natural frequency of the Q-filter, Hz (its nominal inertia is the
+    /// rigid-body `Jm + Jl/N^2`).
+    pub bandwidth_hz: f64,
+}
+
+/// Load-position estimator tuning.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EstimatorTuning {
+    /// Random walk of the deflection offset, rad/sqrt(s).
+    pub offset_walk: f64,
+    /// Load speed above which the load counts as sliding, so that its
+    /// friction has the direction of its motion, rad/s (the load bearing's
+    /// Stribeck velocity); below it the deflection counts as unknown.
+    pub sliding_speed: f64,
+    /// Use the true load angle instead of the estimate (separates estimator
+    /// error from compensation error).
+    pub oracle: bool,
+}
+
+/// Settings of the identification experiments: the `[identify]` section of
+/// the testbed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IdentifySpec {
+    /// Slowest motor speed of the grid, rad/s.
+    pub slowest: f64,
+    /// Fastest motor speed, rad/s.
+    pub fastest: f64,
+    /// Grid points per direction.
+    pub per_direction: usize,
+    /// Distance of each point, rad (motor side).
+    pub distance: f64,
+    /// Time after the end of the acceleration, s, before the torque is
+    /// averaged (at least 20 % of the constant-velocity part is skipped in
+    /// any case): the joint's resonance, excited by the acceleration, rings
+    /// through the window until it has decayed (time constant
+    /// `2 Jl / d_j`, 0.29 s on the default testbed).
+    pub settle: f64,
+}
+
+impl IdentifySpec {
+    /// Checks the settings; the error names the key (`identify.*`).
+    pub fn validate(&self) -> Result<(), SimError> {
+        let bad =
+            |key: &str, reason: &str| Err(SimError::invalid(format!("identify.{key}"), reason));
+        for (key, x) in [
+            ("slowest", self.slowest),
+            ("fastest", self.fastest),
+            ("distance", self.distance),
+        ] {
+            if !(x.is_finite() && x > 0.0) {
+                return bad(key, "must be positive and finite");
+            }
+        }
+        if !(self.settle.is_finite() && self.settle >= 0.0) {
+            return bad("settle", "must be finite and not negative");
+        }
+        if self.fastest <= self.slowest {
+            return bad("fastest", "must exceed identify.slowest");
+        }
+        if self.per_direction < 4 {
+            return bad(
+                "per_direction",
+                "at least 4 points per direction fit four parameters",
+            );
+        }
+        Ok(())
+    }
+}
+
+impl Default for IdentifySpec {
+    fn default() -> Self {
+        // motor speeds of the task reach 64 rad/s; the Stribeck drop lives
+        // below a few rad/s
+        IdentifySpec {
+            slowest: 0.2,
+            fastest: 80.0,
+            per_direction: 16,
+            distance: 100.0,
+            settle: 0.0,
+        }
+    }
+}
+
+/// The lumped static friction map referred to the motor side, (31).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FrictionMap {
+    /// Coulomb level, N m.
+    pub fc: f64,
+    /// Static level, N m.
+    pub fs: f64,
+    /// Stribeck velocity, rad/s (motor side).
+    pub vs: f64,
+    /// Viscous coefficient, N m s/rad.
+    pub sigma2: f64,
+}
+
+impl FrictionMap {
+    /// The map (31) at speed `v` (rad/s), N m, with hafc-core's (5) and
+    /// (31).
+    pub fn torque(&self, v: f64) -> f64 {
+        let g =
+            hafc_core::lugre::stribeck(self.fc, self.fs - self.fc, 1.0 / (self.vs * self.vs), v);
+        hafc_core::lugre::static_map(g, self.sigma2, v)
+    }
+}

@@ -4,6 +4,7 @@
 use clap::Args;
 use hafc_sim::identify::log::{points_from_log, read_log, LogSpec, Window};
 use hafc_sim::identify::{self, Model, Side, StaticFit};
+use hafc_sim::testbed::FrictionMap;
 use hafc_sim::{SimError, Testbed};
 use std::path::{Path, PathBuf};
 
@@ -145,30 +146,46 @@ fn windows_csv(w: &[Window]) -> String {
     s
 }
 
-/// `hafc identify`.
-pub fn identify(
-    source: Source,
+/// The points an identification fits, from where `source` says, with what
+/// is known of them.
+struct Loaded {
+    velocity: Vec<f64>,
+    torque: Vec<f64>,
+    side: Option<Side>,
+    ratio: Option<f64>,
+    /// The testbed's exact lumped map.
+    truth: Option<FrictionMap>,
+    /// The fit to the testbed's exact steady-state friction.
+    best: Option<StaticFit>,
+    origin: String,
+}
+
+/// Reads or measures the points; what the report records of their source
+/// goes into `report` and `extra`.
+fn load(
+    source: &Source,
     side_flag: Option<Side>,
     ratio: Option<f64>,
-    asymmetric: bool,
-    out: PathBuf,
     seed: u64,
-) -> Result<(), SimError> {
+    report: &mut serde_json::Map<String, serde_json::Value>,
+    extra: &mut Vec<(&'static str, String)>,
+) -> Result<Loaded, SimError> {
     use identify::*;
-    if let Some(r) = ratio {
-        if !(r.is_finite() && r > 0.0) {
-            return Err(SimError::invalid("--ratio", "must be positive and finite"));
-        }
-    }
-    let mut report = serde_json::Map::new();
-    let mut extra = Vec::new();
-    let (velocity, torque, side, ratio, truth, best, origin) = match &source {
+    Ok(match &source {
         Source::Data(path) => {
             let name = path.display().to_string();
             let p = read_points(&read(path)?, &name)?;
             let side = side_of(p.side, side_flag, &name)?;
             report.insert("units_read".into(), p.units.clone().into());
-            (p.velocity, p.torque, side, ratio, None, None, name)
+            Loaded {
+                velocity: p.velocity,
+                torque: p.torque,
+                side,
+                ratio,
+                truth: None,
+                best: None,
+                origin: name,
+            }
         }
         Source::Log(path, args) => {
             let name = path.display().to_string();
@@ -189,8 +206,16 @@ pub fn identify(
                 serde_json::json!({"spec": spec, "windows": w}),
             );
             extra.push(("points.csv", windows_csv(&w)));
-            let (v, u) = w.iter().map(|x| (x.velocity, x.torque)).unzip();
-            (v, u, side, ratio, None, None, name)
+            let (v, u): (Vec<f64>, Vec<f64>) = w.iter().map(|x| (x.velocity, x.torque)).unzip();
+            Loaded {
+                velocity: v,
+                torque: u,
+                side,
+                ratio,
+                truth: None,
+                best: None,
+                origin: name,
+            }
         }
         Source::Testbed(file) => {
             let tb = match file {
@@ -205,28 +230,131 @@ pub fn identify(
                 "presliding".into(),
                 serde_json::to_value(&id.presliding).expect("serialisable"),
             );
-            let p = &id.presliding;
-            match p.sigma0 {
-                Some(s) => println!("sigma0 (pre-sliding stiffness, torque ramp): {s:.4e} N m/rad"),
-                None => println!(
-                    "sigma0: not resolved by the encoder (pre-sliding moved {:.2e} rad, one count is {:.2e} rad); sigma0 > {:.3e} N m/rad",
-                    p.displacement, p.resolution, p.sigma0_lower_bound
-                ),
+            print_presliding(&id.presliding);
+            Loaded {
+                velocity: id.velocity,
+                torque: id.torque,
+                side: Some(Side::Motor),
+                ratio: Some(tb.drive.n),
+                truth: Some(tb.lumped_static_map()),
+                best: Some(id.best),
+                origin: "testbed".to_string(),
             }
-            if let Some(s) = p.sigma0_steps {
-                println!("sigma0 (pre-sliding stiffness, torque steps): {s:.4e} N m/rad");
-            }
-            (
-                id.velocity,
-                id.torque,
-                Some(Side::Motor),
-                Some(tb.drive.n),
-                Some(tb.lumped_static_map()),
-                Some(id.best),
-                "testbed".to_string(),
-            )
         }
-    };
+    })
+}
+
+fn print_presliding(p: &identify::Presliding) {
+    match p.sigma0 {
+        Some(s) => println!("sigma0 (pre-sliding stiffness, torque ramp): {s:.4e} N m/rad"),
+        None => println!(
+            "sigma0: not resolved by the encoder (pre-sliding moved {:.2e} rad, one count is {:.2e} rad); sigma0 > {:.3e} N m/rad",
+            p.displacement, p.resolution, p.sigma0_lower_bound
+        ),
+    }
+    if let Some(s) = p.sigma0_steps {
+        println!("sigma0 (pre-sliding stiffness, torque steps): {s:.4e} N m/rad");
+    }
+}
+
+fn json<T: serde::Serialize>(x: &T) -> serde_json::Value {
+    serde_json::to_value(x).expect("serialisable")
+}
+
+/// The identification's report: its source and side, the fit, the points
+/// and, on the testbed, the references the fit is compared with.
+#[allow(clippy::too_many_arguments)]
+fn record(
+    report: &mut serde_json::Map<String, serde_json::Value>,
+    origin: &str,
+    side: Option<Side>,
+    ratio: Option<f64>,
+    fit: Option<&StaticFit>,
+    velocity: &[f64],
+    torque: &[f64],
+    truth: &Option<FrictionMap>,
+    best: &Option<StaticFit>,
+) {
+    report.insert("source".into(), origin.into());
+    report.insert("side".into(), json(&side));
+    report.insert("ratio".into(), json(&ratio));
+    report.insert("units".into(), "rad/s, N m".into());
+    if let Some(f) = fit {
+        report.insert("fit".into(), json(f));
+    }
+    report.insert(
+        "points".into(),
+        serde_json::json!({"velocity": velocity, "torque": torque}),
+    );
+    if let Some(t) = truth {
+        report.insert("true_lumped_map".into(), json(t));
+    }
+    if let Some(b) = best {
+        report.insert("best_static_map".into(), json(b));
+    }
+}
+
+/// The fits of each direction into the report; a direction that could not
+/// be fitted is named in `failed`, and nothing fitted at all is an error.
+fn record_directions(
+    report: &mut serde_json::Map<String, serde_json::Value>,
+    a: &identify::Asymmetric,
+    symmetric: bool,
+    failed: &mut Vec<String>,
+    origin: &str,
+) -> Result<(), SimError> {
+    for (name, r) in [("positive", &a.positive), ("negative", &a.negative)] {
+        match r {
+            Ok(f) => {
+                print_fit(&format!("{name} direction"), f, &[]);
+                report.insert(name.into(), json(f));
+            }
+            Err(e) => {
+                println!("{name} direction: not fitted: {e}");
+                report.insert(name.into(), serde_json::json!({"error": e}));
+                failed.push(e.clone());
+            }
+        }
+    }
+    if !symmetric {
+        failed.insert(0, "the symmetric fit (above)".into());
+        if a.positive.is_err() && a.negative.is_err() {
+            return Err(SimError::Invalid {
+                origin: format!("{origin}: "),
+                key: "identification data".into(),
+                reason: format!("nothing could be fitted: {}", failed.join("; ")),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// `hafc identify`.
+pub fn identify(
+    source: Source,
+    side_flag: Option<Side>,
+    ratio: Option<f64>,
+    asymmetric: bool,
+    out: PathBuf,
+    seed: u64,
+) -> Result<(), SimError> {
+    use identify::*;
+    if let Some(r) = ratio {
+        if !(r.is_finite() && r > 0.0) {
+            return Err(SimError::invalid("--ratio", "must be positive and finite"));
+        }
+    }
+    let mut report = serde_json::Map::new();
+    let mut extra = Vec::new();
+    let Loaded {
+        velocity,
+        torque,
+        side,
+        ratio,
+        truth,
+        best,
+        origin,
+    } = load(&source, side_flag, ratio, seed, &mut report, &mut extra)?;
     let in_file = |e: SimError| match &source {
         Source::Data(p) | Source::Log(p, _) => e.in_file(p),
         Source::Testbed(_) => e,
@@ -260,64 +388,25 @@ pub fn identify(
     if side.is_none() {
         println!("side: not given; firmware-config refuses this map until it is known (--side motor|joint or a motor_/joint_ column)");
     }
-    report.insert("source".into(), origin.clone().into());
-    report.insert(
-        "side".into(),
-        serde_json::to_value(side).expect("serialisable"),
+    record(
+        &mut report,
+        &origin,
+        side,
+        ratio,
+        fit.as_ref(),
+        &velocity,
+        &torque,
+        &truth,
+        &best,
     );
-    report.insert(
-        "ratio".into(),
-        serde_json::to_value(ratio).expect("serialisable"),
-    );
-    report.insert("units".into(), "rad/s, N m".into());
-    if let Some(f) = &fit {
-        report.insert("fit".into(), serde_json::to_value(f).expect("serialisable"));
-    }
-    report.insert(
-        "points".into(),
-        serde_json::json!({"velocity": velocity, "torque": torque}),
-    );
-    if let Some(t) = &truth {
-        report.insert(
-            "true_lumped_map".into(),
-            serde_json::to_value(t).expect("serialisable"),
-        );
-    }
-    if let Some(b) = &best {
-        report.insert(
-            "best_static_map".into(),
-            serde_json::to_value(b).expect("serialisable"),
-        );
-    }
     let mut failed = Vec::new();
-    let mut directions = None;
-    if asymmetric {
+    let directions = if asymmetric {
         let a = fit_asymmetric(&velocity, &torque).map_err(in_file)?;
-        for (name, r) in [("positive", &a.positive), ("negative", &a.negative)] {
-            match r {
-                Ok(f) => {
-                    print_fit(&format!("{name} direction"), f, &[]);
-                    report.insert(name.into(), serde_json::to_value(f).expect("serialisable"));
-                }
-                Err(e) => {
-                    println!("{name} direction: not fitted: {e}");
-                    report.insert(name.into(), serde_json::json!({"error": e}));
-                    failed.push(e.clone());
-                }
-            }
-        }
-        if fit.is_none() {
-            failed.insert(0, "the symmetric fit (above)".into());
-        }
-        if fit.is_none() && a.positive.is_err() && a.negative.is_err() {
-            return Err(SimError::Invalid {
-                origin: format!("{origin}: "),
-                key: "identification data".into(),
-                reason: format!("nothing could be fitted: {}", failed.join("; ")),
-            });
-        }
-        directions = Some(a);
-    }
+        record_directions(&mut report, &a, fit.is_some(), &mut failed, &origin)?;
+        Some(a)
+    } else {
+        None
+    };
     // the figure shows the symmetric fit, else a direction's
     let shown = fit
         .clone()

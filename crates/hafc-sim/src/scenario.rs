@@ -150,21 +150,164 @@ pub struct Event {
 /// Sections an event may change: the plant and the sensors.
 pub const WORLD_SECTIONS: [&str; 4] = ["drive", "friction", "transmission_error", "sensors"];
 
+/// The fault of an event (its `fault` key and the fault's parameters),
+/// removed from `t`; errors name the key through `key`.
+fn parse_fault(
+    t: &mut toml::Table,
+    key: &dyn Fn(&str) -> String,
+) -> Result<Option<Fault>, SimError> {
+    let bad = |k: &str, reason: &str| SimError::invalid(key(k), reason);
+    let number = |t: &mut toml::Table, k: &str| -> Result<Option<f64>, SimError> {
+        match t.remove(k) {
+            None => Ok(None),
+            Some(toml::Value::Float(x)) if x.is_finite() => Ok(Some(x)),
+            Some(toml::Value::Integer(i)) => Ok(Some(i as f64)),
+            Some(toml::Value::Float(_)) => Err(bad(k, "must be finite")),
+            Some(_) => Err(bad(k, "must be a number")),
+        }
+    };
+    let kind = match t.remove("fault") {
+        None => None,
+        Some(toml::Value::String(s)) => Some(s),
+        Some(_) => return Err(bad("fault", "must be a string")),
+    };
+    let duration = number(t, "duration")?;
+    let limit = number(t, "limit")?;
+    let factor = number(t, "factor")?;
+    let counts = match t.remove("counts") {
+        None => None,
+        Some(toml::Value::Integer(0)) => return Err(bad("counts", "must not be zero")),
+        Some(toml::Value::Integer(i)) => Some(i),
+        Some(_) => return Err(bad("counts", "must be an integer")),
+    };
+    let sensor = match t.remove("sensor") {
+        None => None,
+        Some(v) => Some(
+            FaultSensor::deserialize(v)
+                .map_err(|_| bad("sensor", "must be one of encoder, gyro, accel, all"))?,
+        ),
+    };
+    let need_duration = || match duration {
+        Some(d) if d > 0.0 => Ok(d),
+        Some(_) => Err(bad("duration", "must be positive")),
+        None => Err(bad("duration", "is required for this fault")),
+    };
+    let fault = match kind.as_deref() {
+        None => None,
+        Some("encoder_stuck") => Some(Fault::EncoderStuck {
+            duration: need_duration()?,
+        }),
+        Some("encoder_spike") => Some(Fault::EncoderSpike {
+            counts: counts.ok_or_else(|| bad("counts", "is required for this fault"))?,
+        }),
+        Some("non_finite") => Some(Fault::NonFinite {
+            sensor: sensor.ok_or_else(|| bad("sensor", "is required for this fault"))?,
+            duration: need_duration()?,
+        }),
+        Some("gyro_dropout") => Some(Fault::GyroDropout {
+            duration: need_duration()?,
+        }),
+        Some("accel_saturation") => Some(Fault::AccelSaturation {
+            limit: match limit {
+                Some(l) if l > 0.0 => l,
+                Some(_) => return Err(bad("limit", "must be positive")),
+                None => return Err(bad("limit", "is required for this fault")),
+            },
+            duration: need_duration()?,
+        }),
+        Some("accel_dropout") => Some(Fault::AccelDropout {
+            duration: need_duration()?,
+        }),
+        Some("torque_derating") => Some(Fault::TorqueDerating {
+            factor: match factor {
+                Some(f) if f > 0.0 && f <= 1.0 => f,
+                Some(_) => return Err(bad("factor", "must lie in (0, 1]")),
+                None => return Err(bad("factor", "is required for this fault")),
+            },
+            duration: duration
+                .map(|d| {
+                    if d > 0.0 {
+                        Ok(d)
+                    } else {
+                        Err(bad("duration", "must be positive"))
+                    }
+                })
+                .transpose()?,
+        }),
+        Some(other) => {
+            return Err(bad(
+                "fault",
+                &format!(
+                    "unknown fault `{other}` (encoder_stuck, encoder_spike, non_finite, \
+                     gyro_dropout, accel_saturation, accel_dropout, torque_derating)"
+                ),
+            ))
+        }
+    };
+    // parameters that belong to no fault of this event
+    let used: &[&str] = match &fault {
+        None => &[],
+        Some(Fault::EncoderSpike { .. }) => &["counts"],
+        Some(Fault::NonFinite { .. }) => &["sensor", "duration"],
+        Some(Fault::AccelSaturation { .. }) => &["limit", "duration"],
+        Some(Fault::TorqueDerating { .. }) => &["factor", "duration"],
+        Some(_) => &["duration"],
+    };
+    for (k, present) in [
+        ("duration", duration.is_some()),
+        ("limit", limit.is_some()),
+        ("factor", factor.is_some()),
+        ("counts", counts.is_some()),
+        ("sensor", sensor.is_some()),
+    ] {
+        if present && !used.contains(&k) {
+            return Err(bad(k, "is not a parameter of this event's fault"));
+        }
+    }
+    Ok(fault)
+}
+
+/// The testbed keys an event changes, as dotted keys (a quoted `"a.b.c"`
+/// key and nested tables alike), each checked to be one an event may change.
+fn parse_changes(
+    t: toml::Table,
+    key: &dyn Fn(&str) -> String,
+) -> Result<Vec<(String, toml::Value)>, SimError> {
+    let bad = |k: &str, reason: &str| SimError::invalid(key(k), reason);
+    let mut changes = Vec::new();
+    for (k, v) in t {
+        crate::keys::flatten(&k, v, &mut changes);
+    }
+    for (k, _) in &changes {
+        let section = k.split('.').next().unwrap_or_default();
+        if !WORLD_SECTIONS.contains(&section) {
+            return Err(SimError::invalid(
+                key(k),
+                "not a key an event can change: events change the plant and the sensors \
+                 (drive, friction, transmission_error, sensors); the controller's sections \
+                 are built once before the run",
+            ));
+        }
+        if k == "drive.n" {
+            return Err(bad(k, "the gear ratio cannot change during a run"));
+        }
+        if k == "drive.u_max" {
+            return Err(bad(
+                k,
+                "a derated torque limit is a fault the drive knows of: use \
+                 fault = \"torque_derating\" with a factor",
+            ));
+        }
+    }
+    Ok(changes)
+}
+
 impl Event {
     /// Parses one event table; errors name `events[index].KEY`.
     pub fn parse(index: usize, table: toml::Table) -> Result<Self, SimError> {
         let key = |k: &str| format!("events[{index}].{k}");
         let bad = |k: &str, reason: &str| SimError::invalid(key(k), reason);
         let mut t = table;
-        let number = |t: &mut toml::Table, k: &str| -> Result<Option<f64>, SimError> {
-            match t.remove(k) {
-                None => Ok(None),
-                Some(toml::Value::Float(x)) if x.is_finite() => Ok(Some(x)),
-                Some(toml::Value::Integer(i)) => Ok(Some(i as f64)),
-                Some(toml::Value::Float(_)) => Err(bad(k, "must be finite")),
-                Some(_) => Err(bad(k, "must be a number")),
-            }
-        };
         let execution = match t.remove("execution") {
             Some(toml::Value::Integer(i)) if (0..=i64::from(u32::MAX)).contains(&i) => i as u32,
             Some(toml::Value::Integer(_)) => {
@@ -173,143 +316,18 @@ impl Event {
             Some(_) => return Err(bad("execution", "must be an integer")),
             None => return Err(bad("execution", "is required")),
         };
-        let at = number(&mut t, "at")?.unwrap_or(0.0);
+        let at = match t.remove("at") {
+            None => 0.0,
+            Some(toml::Value::Float(x)) if x.is_finite() => x,
+            Some(toml::Value::Integer(i)) => i as f64,
+            Some(toml::Value::Float(_)) => return Err(bad("at", "must be finite")),
+            Some(_) => return Err(bad("at", "must be a number")),
+        };
         if at < 0.0 {
             return Err(bad("at", "must not be negative"));
         }
-        let kind = match t.remove("fault") {
-            None => None,
-            Some(toml::Value::String(s)) => Some(s),
-            Some(_) => return Err(bad("fault", "must be a string")),
-        };
-        let duration = number(&mut t, "duration")?;
-        let limit = number(&mut t, "limit")?;
-        let factor = number(&mut t, "factor")?;
-        let counts = match t.remove("counts") {
-            None => None,
-            Some(toml::Value::Integer(0)) => return Err(bad("counts", "must not be zero")),
-            Some(toml::Value::Integer(i)) => Some(i),
-            Some(_) => return Err(bad("counts", "must be an integer")),
-        };
-        let sensor = match t.remove("sensor") {
-            None => None,
-            Some(v) => Some(
-                FaultSensor::deserialize(v)
-                    .map_err(|_| bad("sensor", "must be one of encoder, gyro, accel, all"))?,
-            ),
-        };
-        let need_duration = || match duration {
-            Some(d) if d > 0.0 => Ok(d),
-            Some(_) => Err(bad("duration", "must be positive")),
-            None => Err(bad("duration", "is required for this fault")),
-        };
-        let fault = match kind.as_deref() {
-            None => None,
-            Some("encoder_stuck") => Some(Fault::EncoderStuck {
-                duration: need_duration()?,
-            }),
-            Some("encoder_spike") => Some(Fault::EncoderSpike {
-                counts: counts.ok_or_else(|| bad("counts", "is required for this fault"))?,
-            }),
-            Some("non_finite") => Some(Fault::NonFinite {
-                sensor: sensor.ok_or_else(|| bad("sensor", "is required for this fault"))?,
-                duration: need_duration()?,
-            }),
-            Some("gyro_dropout") => Some(Fault::GyroDropout {
-                duration: need_duration()?,
-            }),
-            Some("accel_saturation") => Some(Fault::AccelSaturation {
-                limit: match limit {
-                    Some(l) if l > 0.0 => l,
-                    Some(_) => return Err(bad("limit", "must be positive")),
-                    None => return Err(bad("limit", "is required for this fault")),
-                },
-                duration: need_duration()?,
-            }),
-            Some("accel_dropout") => Some(Fault::AccelDropout {
-                duration: need_duration()?,
-            }),
-            Some("torque_derating") => Some(Fault::TorqueDerating {
-                factor: match factor {
-                    Some(f) if f > 0.0 && f <= 1.0 => f,
-                    Some(_) => return Err(bad("factor", "must lie in (0, 1]")),
-                    None => return Err(bad("factor", "is required for this fault")),
-                },
-                duration: duration
-                    .map(|d| {
-                        if d > 0.0 {
-                            Ok(d)
-                        } else {
-                            Err(bad("duration", "must be positive"))
-                        }
-                    })
-                    .transpose()?,
-            }),
-            Some(other) => {
-                return Err(bad(
-                    "fault",
-                    &format!(
-                        "unknown fault `{other}` (encoder_stuck, encoder_spike, non_finite, \
-                         gyro_dropout, accel_saturation, accel_dropout, torque_derating)"
-                    ),
-                ))
-            }
-        };
-        // parameters that belong to no fault of this event
-        let used: &[&str] = match &fault {
-            None => &[],
-            Some(Fault::EncoderSpike { .. }) => &["counts"],
-            Some(Fault::NonFinite { .. }) => &["sensor", "duration"],
-            Some(Fault::AccelSaturation { .. }) => &["limit", "duration"],
-            Some(Fault::TorqueDerating { .. }) => &["factor", "duration"],
-            Some(_) => &["duration"],
-        };
-        for (k, present) in [
-            ("duration", duration.is_some()),
-            ("limit", limit.is_some()),
-            ("factor", factor.is_some()),
-            ("counts", counts.is_some()),
-            ("sensor", sensor.is_some()),
-        ] {
-            if present && !used.contains(&k) {
-                return Err(bad(k, "is not a parameter of this event's fault"));
-            }
-        }
-        let mut changes = Vec::new();
-        for (k, v) in t {
-            // a quoted "a.b.c" key or nested tables: both become dotted keys
-            let mut parts = k.split('.');
-            let first = parts.next().unwrap_or_default().to_string();
-            let rest: Vec<&str> = parts.collect();
-            let mut value = v;
-            for p in rest.iter().rev() {
-                let mut table = toml::Table::new();
-                table.insert((*p).to_string(), value);
-                value = toml::Value::Table(table);
-            }
-            crate::keys::flatten(&first, value, &mut changes);
-        }
-        for (k, _) in &changes {
-            let section = k.split('.').next().unwrap_or_default();
-            if !WORLD_SECTIONS.contains(&section) {
-                return Err(SimError::invalid(
-                    key(k),
-                    "not a key an event can change: events change the plant and the sensors \
-                     (drive, friction, transmission_error, sensors); the controller's sections \
-                     are built once before the run",
-                ));
-            }
-            if k == "drive.n" {
-                return Err(bad(k, "the gear ratio cannot change during a run"));
-            }
-            if k == "drive.u_max" {
-                return Err(bad(
-                    k,
-                    "a derated torque limit is a fault the drive knows of: use \
-                     fault = \"torque_derating\" with a factor",
-                ));
-            }
-        }
+        let fault = parse_fault(&mut t, &key)?;
+        let changes = parse_changes(t, &key)?;
         if changes.is_empty() && fault.is_none() {
             return Err(SimError::invalid(
                 format!("events[{index}]"),

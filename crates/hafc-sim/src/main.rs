@@ -274,45 +274,8 @@ fn main() -> ExitCode {
             executions,
             out,
             seed,
-        } => (|| {
-            let tb = load(&testbed)?;
-            let rep = hafc_sim::stress::stress(
-                &tb,
-                &hafc_sim::stress::StressOptions {
-                    executions,
-                    seed,
-                    out: Some(out.clone()),
-                    progress: std::io::stderr().is_terminal(),
-                },
-            )?;
-            print!("{}", rep.table());
-            println!("wrote {} files to {}", rep.files.len(), out.display());
-            Ok(())
-        })(),
-        Command::Sweep { spec, out, jobs } => (|| {
-            let spec = SweepSpec::from_file(&spec)?;
-            let jobs =
-                jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-            let tasks = spec.tasks().len();
-            eprintln!(
-                "{} plants x {} seeds, {} schemes, {} executions each: {tasks} tasks on {jobs} threads",
-                spec.plants().len(),
-                spec.seeds.len(),
-                spec.schemes.len(),
-                spec.executions
-            );
-            let o =
-                hafc_sim::sweep::run_to_dir(&spec, &out, jobs, std::io::stderr().is_terminal())?;
-            print!("{}", hafc_sim::sweep::summary_table(&spec.schemes, &o.rows));
-            println!(
-                "{} runs ({} tasks run now, {} resumed); wrote {}",
-                o.rows.len(),
-                o.ran,
-                o.resumed,
-                out.join("sweep.csv").display()
-            );
-            Ok(())
-        })(),
+        } => stress(testbed, executions, out, seed),
+        Command::Sweep { spec, out, jobs } => sweep(spec, out, jobs),
         Command::Reproduce {
             testbed,
             executions,
@@ -321,38 +284,7 @@ fn main() -> ExitCode {
             no_logs,
             signals,
             every,
-        } => (|| {
-            if executions == 0 {
-                return Err(SimError::Invalid {
-                    origin: String::new(),
-                    key: "--executions".into(),
-                    reason: "must be at least 1".into(),
-                });
-            }
-            let tb = load(&testbed)?;
-            let (fa, fr) = tb.resonances();
-            eprintln!(
-                "testbed: anti-resonance {fa:.1} Hz, resonance {fr:.1} Hz; {executions} executions per scheme, seed {seed}"
-            );
-            let rep = reproduce(
-                &tb,
-                &Options {
-                    executions,
-                    seed,
-                    out: Some(out.clone()),
-                    progress: std::io::stderr().is_terminal(),
-                    signals: match (no_logs, signals) {
-                        (true, _) => Signals::none(),
-                        (false, None) => Signals::all().every(every)?,
-                        (false, Some(s)) => Signals::select(&s, every)?,
-                    },
-                    map: None,
-                },
-            )?;
-            print!("{}", rep.table());
-            println!("wrote {} files to {}", rep.files.len(), out.display());
-            Ok(())
-        })(),
+        } => reproduce_command(testbed, executions, out, seed, no_logs, signals, every),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -365,4 +297,92 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// `hafc stress`.
+fn stress(
+    testbed: Option<PathBuf>,
+    executions: u32,
+    out: PathBuf,
+    seed: u64,
+) -> Result<(), SimError> {
+    let tb = load(&testbed)?;
+    let rep = hafc_sim::stress::stress(
+        &tb,
+        &hafc_sim::stress::StressOptions {
+            executions,
+            seed,
+            out: Some(out.clone()),
+            progress: std::io::stderr().is_terminal(),
+        },
+    )?;
+    print!("{}", rep.table());
+    println!("wrote {} files to {}", rep.files.len(), out.display());
+    Ok(())
+}
+
+/// `hafc sweep`.
+fn sweep(spec: PathBuf, out: PathBuf, jobs: Option<usize>) -> Result<(), SimError> {
+    let spec = SweepSpec::from_file(&spec)?;
+    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let tasks = spec.tasks().len();
+    eprintln!(
+        "{} plants x {} seeds, {} schemes, {} executions each: {tasks} tasks on {jobs} threads",
+        spec.plants().len(),
+        spec.seeds.len(),
+        spec.schemes.len(),
+        spec.executions
+    );
+    let o = hafc_sim::sweep::run_to_dir(&spec, &out, jobs, std::io::stderr().is_terminal())?;
+    print!("{}", hafc_sim::sweep::summary_table(&spec.schemes, &o.rows));
+    println!(
+        "{} runs ({} tasks run now, {} resumed); wrote {}",
+        o.rows.len(),
+        o.ran,
+        o.resumed,
+        out.join("sweep.csv").display()
+    );
+    Ok(())
+}
+
+/// `hafc reproduce`.
+fn reproduce_command(
+    testbed: Option<PathBuf>,
+    executions: u32,
+    out: PathBuf,
+    seed: u64,
+    no_logs: bool,
+    signals: Option<Vec<String>>,
+    every: u32,
+) -> Result<(), SimError> {
+    if executions == 0 {
+        return Err(SimError::Invalid {
+            origin: String::new(),
+            key: "--executions".into(),
+            reason: "must be at least 1".into(),
+        });
+    }
+    let tb = load(&testbed)?;
+    let (fa, fr) = tb.resonances();
+    eprintln!(
+        "testbed: anti-resonance {fa:.1} Hz, resonance {fr:.1} Hz; {executions} executions per scheme, seed {seed}"
+    );
+    let rep = reproduce(
+        &tb,
+        &Options {
+            executions,
+            seed,
+            out: Some(out.clone()),
+            progress: std::io::stderr().is_terminal(),
+            signals: match (no_logs, signals) {
+                (true, _) => Signals::none(),
+                (false, None) => Signals::all().every(every)?,
+                (false, Some(s)) => Signals::select(&s, every)?,
+            },
+            map: None,
+        },
+    )?;
+    print!("{}", rep.table());
+    println!("wrote {} files to {}", rep.files.len(), out.display());
+    Ok(())
 }

@@ -133,111 +133,128 @@ pub fn write_all(dir: &Path, runs: &[SchemeRun]) -> Result<Vec<String>, SimError
         .iter()
         .filter(|r| matches!(r.scheme, Scheme::FbA | Scheme::FfA | Scheme::Hybrid))
         .collect();
-    if let Some(first) = adaptive.first() {
-        let mut s = vec![Series {
-            name: "true F (motor side)".into(),
-            x: first.last.t.clone(),
-            y: first.last.f_true.clone(),
-            markers: false,
-        }];
-        for r in &adaptive {
-            s.push(Series {
-                name: format!("Fhat {}", r.scheme.name()),
-                x: r.last.t.clone(),
-                y: r.last.f_hat.clone(),
-                markers: false,
-            });
-        }
-        emit(
-            "friction.svg",
-            "Friction and its estimates, last execution",
-            "time in execution (s)",
-            "N m",
-            &s,
-        )?;
-        let execs: Vec<Vec<f64>> = adaptive
-            .iter()
-            .map(|r| (1..=r.executions.len()).map(|k| k as f64).collect())
-            .collect();
-        for (idx, name, what) in [
-            (0usize, "k0_hat.svg", "k0hat = sigma1 + sigma2"),
-            (1, "k1_hat.svg", "k1hat = sigma0"),
-        ] {
-            let s: Vec<Series> = adaptive
-                .iter()
-                .zip(&execs)
-                .map(|(r, x)| Series {
-                    name: r.scheme.name().into(),
-                    x: x.clone(),
-                    y: r.executions.iter().map(|e| e.k_hat[idx]).collect(),
-                    markers: false,
-                })
-                .collect();
-            emit(
-                name,
-                &format!("{what} at the end of each execution"),
-                "execution",
-                "",
-                &s,
-            )?;
-        }
-    }
+    adaptive_figures(&adaptive, &mut emit)?;
     if let Some(h) = runs.iter().find(|r| r.scheme == Scheme::Hybrid) {
-        let x: Vec<f64> = (1..=h.executions.len()).map(|k| k as f64).collect();
-        emit(
-            "r_hat_l.svg",
-            "Hybrid: rhat_l at the end of each execution",
-            "execution",
-            "",
-            &[Series {
-                name: "rhat_l".into(),
-                x: x.clone(),
-                y: h.executions.iter().map(|e| e.r_hat_l).collect(),
-                markers: false,
-            }],
-        )?;
-        emit(
-            "f_hat_l.svg",
-            "Hybrid: load friction estimate fhat_l, last execution",
-            "time in execution (s)",
-            "N m",
-            &[Series {
-                name: "fhat_l".into(),
-                x: h.last.t.clone(),
-                y: h.last.f_hat_l.clone(),
-                markers: false,
-            }],
-        )?;
-        let theta: Vec<f64> = h.executions.iter().map(|e| e.theta_m).collect();
-        let (q1_x, q1_y): (Vec<f64>, Vec<f64>) = h
-            .executions
-            .iter()
-            .enumerate()
-            .filter(|(_, e)| e.mode == "q1")
-            .map(|(k, e)| ((k + 1) as f64, e.theta_m))
-            .unzip();
-        emit(
-            "supervisor.svg",
-            "Hybrid: Theta_m,k (30) per execution and the executions run in q1",
-            "execution",
-            "rad",
-            &[
-                Series {
-                    name: "Theta_m,k".into(),
-                    x,
-                    y: theta,
-                    markers: false,
-                },
-                Series {
-                    name: "executions in q1".into(),
-                    x: q1_x,
-                    y: q1_y,
-                    markers: true,
-                },
-            ],
-        )?;
+        hybrid_figures(h, &mut emit)?;
     }
     Ok(files)
+}
+
+/// A figure's writer: file name, title, axis labels, series.
+type Emit<'a> = dyn FnMut(&str, &str, &str, &str, &[Series]) -> Result<(), SimError> + 'a;
+
+/// The adaptive schemes' friction estimates in the last execution and their
+/// `Khat` per execution.
+fn adaptive_figures(adaptive: &[&SchemeRun], emit: &mut Emit<'_>) -> Result<(), SimError> {
+    let Some(first) = adaptive.first() else {
+        return Ok(());
+    };
+    let mut s = vec![Series {
+        name: "true F (motor side)".into(),
+        x: first.last.t.clone(),
+        y: first.last.f_true.clone(),
+        markers: false,
+    }];
+    for r in adaptive {
+        s.push(Series {
+            name: format!("Fhat {}", r.scheme.name()),
+            x: r.last.t.clone(),
+            y: r.last.f_hat.clone(),
+            markers: false,
+        });
+    }
+    emit(
+        "friction.svg",
+        "Friction and its estimates, last execution",
+        "time in execution (s)",
+        "N m",
+        &s,
+    )?;
+    let execs: Vec<Vec<f64>> = adaptive
+        .iter()
+        .map(|r| (1..=r.executions.len()).map(|k| k as f64).collect())
+        .collect();
+    for (idx, name, what) in [
+        (0usize, "k0_hat.svg", "k0hat = sigma1 + sigma2"),
+        (1, "k1_hat.svg", "k1hat = sigma0"),
+    ] {
+        let s: Vec<Series> = adaptive
+            .iter()
+            .zip(&execs)
+            .map(|(r, x)| Series {
+                name: r.scheme.name().into(),
+                x: x.clone(),
+                y: r.executions.iter().map(|e| e.k_hat[idx]).collect(),
+                markers: false,
+            })
+            .collect();
+        emit(
+            name,
+            &format!("{what} at the end of each execution"),
+            "execution",
+            "",
+            &s,
+        )?;
+    }
+    Ok(())
+}
+
+/// Hybrid's load-side terms and its supervisor.
+fn hybrid_figures(h: &SchemeRun, emit: &mut Emit<'_>) -> Result<(), SimError> {
+    let x: Vec<f64> = (1..=h.executions.len()).map(|k| k as f64).collect();
+    emit(
+        "r_hat_l.svg",
+        "Hybrid: rhat_l at the end of each execution",
+        "execution",
+        "",
+        &[Series {
+            name: "rhat_l".into(),
+            x: x.clone(),
+            y: h.executions.iter().map(|e| e.r_hat_l).collect(),
+            markers: false,
+        }],
+    )?;
+    emit(
+        "f_hat_l.svg",
+        "Hybrid: load friction estimate fhat_l, last execution",
+        "time in execution (s)",
+        "N m",
+        &[Series {
+            name: "fhat_l".into(),
+            x: h.last.t.clone(),
+            y: h.last.f_hat_l.clone(),
+            markers: false,
+        }],
+    )?;
+    let theta: Vec<f64> = h.executions.iter().map(|e| e.theta_m).collect();
+    let (q1_x, q1_y): (Vec<f64>, Vec<f64>) = h
+        .executions
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.mode == "q1")
+        .map(|(k, e)| ((k + 1) as f64, e.theta_m))
+        .unzip();
+    emit(
+        "supervisor.svg",
+        "Hybrid: Theta_m,k (30) per execution and the executions run in q1",
+        "execution",
+        "rad",
+        &[
+            Series {
+                name: "Theta_m,k".into(),
+                x,
+                y: theta,
+                markers: false,
+            },
+            Series {
+                name: "executions in q1".into(),
+                x: q1_x,
+                y: q1_y,
+                markers: true,
+            },
+        ],
+    )?;
+    Ok(())
 }
 
 /// What an identification figure shows.

@@ -608,16 +608,7 @@ fn fit_nonzero(vv: &[f64], uu: &[f64], range: SpeedRange) -> Result<StaticFit, S
     let mean = uu.iter().sum::<f64>() / m as f64;
     let tss: f64 = uu.iter().map(|y| (y - mean) * (y - mean)).sum();
     let rms = (chosen.rss / m as f64).sqrt();
-    // a robust scale of the residuals, which the outliers do not inflate:
-    // 1.4826 times their median absolute value (the standard deviation for
-    // normal residuals)
-    let residual: Vec<f64> = vv.iter().zip(uu).map(|(&v, &u)| map(&cp, v) - u).collect();
-    let mut abs: Vec<f64> = residual.iter().map(|r| r.abs()).collect();
-    abs.sort_by(f64::total_cmp);
-    let scale = 1.4826 * abs[abs.len() / 2];
-    let outliers = (0..m)
-        .filter(|&i| scale > 0.0 && residual[i].abs() > 4.0 * scale)
-        .collect();
+    let outliers = outliers(vv, uu, &cp);
     Ok(StaticFit {
         fc: cp[0],
         fs: cp[1],
@@ -636,6 +627,20 @@ fn fit_nonzero(vv: &[f64], uu: &[f64], range: SpeedRange) -> Result<StaticFit, S
         stage: stage.into(),
         outliers,
     })
+}
+
+/// The points more than 4 robust standard deviations from the map `p`: a
+/// robust scale of the residuals, which the outliers do not inflate, is
+/// 1.4826 times their median absolute value (the standard deviation for
+/// normal residuals).
+fn outliers(vv: &[f64], uu: &[f64], p: &Vector4<f64>) -> Vec<usize> {
+    let residual: Vec<f64> = vv.iter().zip(uu).map(|(&v, &u)| map(p, v) - u).collect();
+    let mut abs: Vec<f64> = residual.iter().map(|r| r.abs()).collect();
+    abs.sort_by(f64::total_cmp);
+    let scale = 1.4826 * abs[abs.len() / 2];
+    (0..vv.len())
+        .filter(|&i| scale > 0.0 && residual[i].abs() > 4.0 * scale)
+        .collect()
 }
 
 /// What the asymmetric option gives: each direction fitted on its own, or

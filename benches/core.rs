@@ -6,14 +6,15 @@
 //! motor speed) and passed through `black_box`, so nothing is folded at
 //! compile time.
 
-use criterion::{criterion_main, Criterion};
+use criterion::measurement::WallTime;
+use criterion::{criterion_main, BenchmarkGroup, Criterion};
 use hafc_core::controller::ControllerState;
 use hafc_core::estimator::{EstimatorConfig, EstimatorInput, Gain};
 use hafc_core::load_compensation::LoadInput;
 use hafc_core::reference::{LoadReference, ReferenceState};
 use hafc_core::supervisor::Mode;
 use hafc_core::trajectory::Profile;
-use hafc_core::{Input, Real, Sensors};
+use hafc_core::{AxisConfig, Input, Real, Sensors};
 use std::hint::black_box;
 
 /// Speeds swept by the benches: -50..50 rad/s in 1024 steps.
@@ -106,6 +107,15 @@ fn bench_type<T: Real>(c: &mut Criterion, ty: &str) {
             sup.accumulate(&mut st, black_box(speed::<T>(i) * T::of(1e-5)))
         })
     });
+    bench_steps(&mut g, &axis_cfg);
+    g.finish();
+}
+
+/// The trajectory, the estimator and the whole steps (compensator, axis).
+fn bench_steps<T: Real>(g: &mut BenchmarkGroup<'_, WallTime>, axis_cfg: &AxisConfig<T>) {
+    let cfg = axis_cfg.compensator;
+    let joint = cfg.joint.try_build().unwrap();
+    let mut i = 0usize;
     let lim = axis_cfg.task.limits;
     let task = axis_cfg.task.try_build().unwrap();
     let period = task.period().to_f64();
@@ -181,7 +191,7 @@ fn bench_type<T: Real>(c: &mut Criterion, ty: &str) {
         ("axis/step_full", Gain::Full),
         ("axis/step_steady_state", Gain::SteadyState),
     ] {
-        let mut c = axis_cfg;
+        let mut c = *axis_cfg;
         c.estimator.gain = gain;
         let axis = c.try_build().unwrap();
         g.bench_function(name, |b| {
@@ -202,7 +212,6 @@ fn bench_type<T: Real>(c: &mut Criterion, ty: &str) {
             })
         });
     }
-    g.finish();
 }
 
 fn benches(c: &mut Criterion) {

@@ -129,23 +129,18 @@ fn replay_dir() -> PathBuf {
 
 fn inputs(dir: &std::path::Path) -> Vec<Sensors<f64>> {
     let bytes = std::fs::read(dir.join("inputs.bin")).expect("inputs.bin is readable");
-    assert_eq!(bytes.len() % 24, 0, "inputs.bin: whole samples of 24 bytes");
+    let n = Sensors::<f32>::RECORD_BYTES;
+    assert_eq!(bytes.len() % n, 0, "inputs.bin: whole samples of {n} bytes");
     bytes
-        .chunks_exact(24)
+        .chunks_exact(n)
         .map(|c| {
-            let w = |k: usize| {
-                f64::from(f32::from_le_bytes([
-                    c[4 * k],
-                    c[4 * k + 1],
-                    c[4 * k + 2],
-                    c[4 * k + 3],
-                ]))
-            };
+            let s = Sensors::from_record(c.try_into().expect("a whole record"));
+            let w = f64::from;
             Sensors {
-                theta_m: w(0),
-                gyro: w(1),
-                accel_plus: [w(2), w(3)],
-                accel_minus: [w(4), w(5)],
+                theta_m: w(s.theta_m),
+                gyro: w(s.gyro),
+                accel_plus: s.accel_plus.map(w),
+                accel_minus: s.accel_minus.map(w),
                 theta_l: None,
             }
         })

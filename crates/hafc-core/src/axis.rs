@@ -94,6 +94,42 @@ pub struct Sensors<T> {
     pub theta_l: Option<T>,
 }
 
+impl Sensors<f32> {
+    /// Bytes of one recorded sample ([`Sensors::to_record`]).
+    pub const RECORD_BYTES: usize = 24;
+
+    /// The sample as a recorded input sequence stores it (the host's
+    /// recording, the firmware's replay): `theta_m`, `gyro`, `accel_plus`,
+    /// `accel_minus` as little-endian `f32`; `theta_l` is not recorded.
+    pub fn to_record(&self) -> [u8; Self::RECORD_BYTES] {
+        let mut b = [0u8; Self::RECORD_BYTES];
+        let words = [
+            self.theta_m,
+            self.gyro,
+            self.accel_plus[0],
+            self.accel_plus[1],
+            self.accel_minus[0],
+            self.accel_minus[1],
+        ];
+        for (chunk, w) in b.chunks_exact_mut(4).zip(words) {
+            chunk.copy_from_slice(&w.to_le_bytes());
+        }
+        b
+    }
+
+    /// The sample of a record of [`Sensors::to_record`].
+    pub fn from_record(b: &[u8; Self::RECORD_BYTES]) -> Self {
+        let w = |k: usize| f32::from_le_bytes([b[4 * k], b[4 * k + 1], b[4 * k + 2], b[4 * k + 3]]);
+        Sensors {
+            theta_m: w(0),
+            gyro: w(1),
+            accel_plus: [w(2), w(3)],
+            accel_minus: [w(4), w(5)],
+            theta_l: None,
+        }
+    }
+}
+
 /// Every result of one sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AxisOutput<T> {

@@ -9,28 +9,28 @@ use hafc_core::Sensors;
 pub static INPUTS: &[u8] = include_bytes!(concat!(env!("HAFC_REPLAY_DIR"), "/inputs.bin"));
 
 /// Bytes per recorded sample.
-pub const SAMPLE_BYTES: usize = 24;
+pub const SAMPLE_BYTES: usize = Sensors::<f32>::RECORD_BYTES;
 
 /// Recorded samples.
 pub fn samples() -> usize {
     INPUTS.len() / SAMPLE_BYTES
 }
 
-/// Sample `i` (`< samples()`), as the axis reads it.
+/// Sample `i` (`< samples()`), as the axis reads it; non-finite past the
+/// end.
 pub fn sensors(i: usize) -> Sensors<f32> {
-    let w = |k: usize| {
-        let at = i * SAMPLE_BYTES + 4 * k;
-        match INPUTS.get(at..at + 4) {
-            Some(b) => f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
-            None => f32::NAN,
-        }
-    };
-    Sensors {
-        theta_m: w(0),
-        gyro: w(1),
-        accel_plus: [w(2), w(3)],
-        accel_minus: [w(4), w(5)],
-        theta_l: None,
+    match INPUTS
+        .get(i * SAMPLE_BYTES..(i + 1) * SAMPLE_BYTES)
+        .and_then(|b| b.try_into().ok())
+    {
+        Some(record) => Sensors::from_record(record),
+        None => Sensors {
+            theta_m: f32::NAN,
+            gyro: f32::NAN,
+            accel_plus: [f32::NAN; 2],
+            accel_minus: [f32::NAN; 2],
+            theta_l: None,
+        },
     }
 }
 

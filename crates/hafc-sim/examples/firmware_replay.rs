@@ -42,16 +42,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         },
         &mut |s| {
             let r = &s.sensors;
-            for x in [
-                r.encoder_m,
-                r.gyro,
-                r.accel_plus[0],
-                r.accel_plus[1],
-                r.accel_minus[0],
-                r.accel_minus[1],
-            ] {
-                bytes.extend_from_slice(&(x as f32).to_le_bytes());
-            }
+            let f = |x: f64| x as f32;
+            let reading = hafc_core::Sensors {
+                theta_m: f(r.encoder_m),
+                gyro: f(r.gyro),
+                accel_plus: r.accel_plus.map(f),
+                accel_minus: r.accel_minus.map(f),
+                theta_l: None,
+            };
+            bytes.extend_from_slice(&reading.to_record());
             Ok(())
         },
         &|| {},
@@ -67,7 +66,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     )?;
     println!(
         "wrote {} samples ({} executions) to {}",
-        bytes.len() / 24,
+        bytes.len() / hafc_core::Sensors::<f32>::RECORD_BYTES,
         executions,
         dir.display()
     );

@@ -5,20 +5,41 @@ claims (scripts/family-report)."""
 import json
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
-# name -> testbed TOML overriding the default
-PLANTS = {
-    "default": "",
-    "payload x0.5": "[drive]\nj_l = 0.6347107438016529\n",
-    "payload x2": "[drive]\nj_l = 2.5388429752066118\n",
-    "load friction x0.5": "[friction.load]\nfc = 0.6\nfs = 0.9\n",
-    "load friction x1.5": "[friction.load]\nfc = 1.8\nfs = 2.7\n",
-    "motor friction x2": "[friction.motor]\nfc = 0.02\nfs = 0.03\n[friction.gear]\nfc = 0.11\nfs = 0.17\n",
-    "gear ratio 50": "[drive]\nn = 50\n",
-    "gear ratio 120": "[drive]\nn = 120\n",
-    "one-sample delay": "[drive]\ndelay = true\n",
-}
+FAMILY = Path(__file__).resolve().parent.parent / "crates" / "hafc-sim" / "family.toml"
+
+
+def toml_value(v) -> str:
+    return ("true" if v else "false") if isinstance(v, bool) else repr(v)
+
+
+def plants(hafc: str) -> dict:
+    """name -> testbed TOML overriding the default, from family.toml (its
+    factors applied to the default testbed that `hafc testbed` prints)."""
+    default = tomllib.loads(subprocess.run([hafc, "testbed"], check=True,
+                                           capture_output=True, text=True).stdout)
+
+    def get(key: str):
+        v = default
+        for part in key.split("."):
+            v = v[part]
+        return v
+
+    out = {}
+    for p in tomllib.loads(FAMILY.read_text())["plant"]:
+        keys = {k: get(k) * f for k, f in p.get("scale", {}).items()}
+        keys.update(p.get("set", {}))
+        sections: dict = {}
+        for k, v in keys.items():
+            section, _, name = k.rpartition(".")
+            sections.setdefault(section, []).append(f"{name} = {toml_value(v)}")
+        out[p["name"]] = "".join(f"[{s}]\n" + "\n".join(lines) + "\n"
+                                 for s, lines in sections.items())
+    return out
+
+
 NORMS = ["load_2norm", "load_infnorm", "motor_2norm", "motor_infnorm"]
 
 
@@ -47,7 +68,7 @@ def orderings(imp: dict) -> list:
 def main(hafc: str, out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
     rows = []
-    for name, toml in PLANTS.items():
+    for name, toml in plants(hafc).items():
         slug = name.replace(" ", "_").replace(".", "")
         tb = out / f"{slug}.toml"
         tb.write_text(toml)

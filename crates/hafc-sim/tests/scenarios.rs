@@ -6,6 +6,7 @@
 use hafc_core::Scheme;
 use hafc_sim::experiment::{par_map, run_scheme, RunOptions, SchemeRun};
 use hafc_sim::stress::{stress, StressOptions, StressReport, CASES, PLANT_CHANGES};
+use hafc_sim::keys;
 use hafc_sim::Testbed;
 use std::sync::OnceLock;
 
@@ -33,46 +34,28 @@ fn modes(r: &SchemeRun) -> String {
         .collect()
 }
 
-/// The family of plants: the default and plants nobody tuned for.
-fn family() -> Vec<(&'static str, Testbed)> {
+/// The family of plants (`family.toml`): the default and plants nobody
+/// tuned for.
+fn family() -> Vec<(String, Testbed)> {
     let tb = Testbed::default();
-    let with = |f: &dyn Fn(&mut Testbed)| {
-        let mut t = tb.clone();
-        f(&mut t);
-        t.validate().unwrap();
-        t
-    };
-    vec![
-        ("default", tb.clone()),
-        ("payload x0.5", with(&|t| t.drive.j_l *= 0.5)),
-        ("payload x2", with(&|t| t.drive.j_l *= 2.0)),
-        (
-            "load friction x0.5",
-            with(&|t| {
-                t.friction.load.fc *= 0.5;
-                t.friction.load.fs *= 0.5;
-            }),
-        ),
-        (
-            "load friction x1.5",
-            with(&|t| {
-                t.friction.load.fc *= 1.5;
-                t.friction.load.fs *= 1.5;
-            }),
-        ),
-        (
-            "motor friction x2",
-            with(&|t| {
-                for f in [&mut t.friction.motor, &mut t.friction.gear] {
-                    f.fc *= 2.0;
-                    f.fs *= 2.0;
-                }
-            }),
-        ),
-        ("gear ratio 50", with(&|t| t.drive.n = 50.0)),
-        ("gear ratio 120", with(&|t| t.drive.n = 120.0)),
-        ("one-sample delay", with(&|t| t.drive.delay = true)),
-    ]
+    let base = toml::Value::try_from(&tb).unwrap();
+    let file: toml::Value = toml::from_str(include_str!("../family.toml")).unwrap();
+    let plants = file["plant"].as_array().expect("[[plant]] tables");
+    plants
+        .iter()
+        .map(|p| {
+            let mut pairs = Vec::new();
+            let table = |k: &str| p.get(k).and_then(|t| t.as_table()).cloned().unwrap_or_default();
+            for (k, f) in table("scale") {
+                let x = keys::get(&base, &k).and_then(|v| v.as_float()).expect("a number");
+                pairs.push((k, toml::Value::Float(x * f.as_float().expect("a factor"))));
+            }
+            pairs.extend(table("set"));
+            let user = keys::nest(pairs.iter().map(|(k, v)| (k.as_str(), v.clone()))).unwrap();
+            let name = p["name"].as_str().expect("a name").to_string();
+            (name, tb.overridden(user).unwrap())
+        })
+        .collect()
 }
 
 #[test]

@@ -35,8 +35,8 @@
 //!   friction changed, a new payload). The level is that of `q1` itself, not
 //!   the one before the switch: switching the load compensation on moves
 //!   `th_md` and so `Theta_m`, and it keeps moving it while `rhat_l` adapts
-//!   (by +25 % over three executions on the default testbed, by +75 % with a
-//!   doubled payload); that change is the switch's, not a degradation. A
+//!   (by tens of percent over the first executions, more with a larger
+//!   payload); that change is the switch's, not a degradation. A
 //!   change of the plant within those first executions of `q1` is taken for
 //!   part of the switch.
 //! - An execution in which the state changed has no predecessor in its

@@ -46,8 +46,8 @@
 //!
 //! Slaving is what makes sliding cheap and accurate: the splitting of a
 //! frozen state is formally second order, but its error constant grows with
-//! `a`, so in sliding it converged only like `h` (8 substeps: 1.1 % on FF-A's
-//! metrics). A period in which every bristle state stays slaved needs only
+//! `a`, so in sliding it converged only like `h` (BENCHMARKS.md gives the
+//! figures). A period in which every bristle state stays slaved needs only
 //! the mechanics resolved, so it is taken in `sliding_substeps` (default 1)
 //! substeps, and redone with `substeps` (default 8) as soon as a state is not
 //! slaved. Accuracy is checked by a test: the experiment's metrics at the

@@ -41,17 +41,15 @@
 //!   values, as in the paper (see [`crate::setup::compensator`]).
 //! - **FB-A's dual observer** (`observer.gamma3`, `gamma4`): positive, as in
 //!   the paper's FB-A experiment. `gamma3 = 0.01` corrects `zhat0` by the
-//!   sliding variable; over 40 executions on the default testbed FB-A's load
-//!   2-norm improvement rises from 17.3 % at `gamma3 = 0` to 25.6 % at 3e-3,
-//!   31.3 % at 0.01, 32.1 % at 0.03 and 31.6 % at 0.1 (motor 2-norm 59.9,
-//!   75.0, 86.3, 87.4, 86.8 %): 0.01 is the knee, the smallest gain with all
-//!   but a point of the benefit. `gamma4` corrects `zhat1`, which enters
-//!   `Fhat` only through `k2 = beta sigma1`; with the paper's `gamma2 = 0` and
-//!   `sigma1 = 0` that term is zero and `gamma4` has no effect (0.01, for a
-//!   configuration that adapts `k2`).
+//!   sliding variable: the knee of FB-A's load 2-norm over `gamma3`, the
+//!   smallest gain with all but a point of the benefit (the README gives the
+//!   sweep). `gamma4` corrects `zhat1`, which enters `Fhat` only through
+//!   `k2 = beta sigma1`; with the paper's `gamma2 = 0` and `sigma1 = 0` that
+//!   term is zero and `gamma4` has no effect (0.01, for a configuration that
+//!   adapts `k2`).
 //! - **Baselines**: FF-S evaluates the identified map (31); DOB's Q-filter at
-//!   12 Hz is the best of 8-40 Hz on the default testbed's load 2-norm (24.2,
-//!   29.7, 31.2, 29.5, 27.2, 20.7 % at 8, 10, 12, 15, 20, 40 Hz).
+//!   12 Hz is the best of 8-40 Hz on the default testbed's load 2-norm (the
+//!   README gives the sweep).
 
 use crate::error::SimError;
 use crate::plant::{FrictionElement, PlantParams};

@@ -4,7 +4,8 @@
 
 /// The default testbed's Hybrid axis as a generic configuration, the one the
 /// Cortex-M4F firmware runs (`crates/hafc-firmware/src/config.rs`, checked
-/// against [`hafc_sim::Testbed::axis`] by `tests/firmware.rs`).
+/// against [`hafc_sim::setup::axis`] on the default testbed's
+/// identification by `tests/firmware.rs`).
 pub mod firmware {
     include!("../crates/hafc-firmware/src/config.rs");
 }

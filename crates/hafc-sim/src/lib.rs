@@ -1,12 +1,22 @@
 //! hafc-sim: the virtual testbed of hafc.
 //!
-//! The two-mass plant (1)-(2) with three dynamic frictions ([`plant`]),
-//! seeded sensors ([`sensors`]), the paper's repeated-task experiment for
-//! each compensation scheme ([`experiment`]), the seven-scheme comparison
-//! with its table, logs and figures ([`reproduce`]), the friction
-//! identification that initialises the observers ([`identify`]), and the
-//! testbed configuration ([`testbed`]) that every one of them reads. The
-//! `hafc` command line drives it all.
+//! - The testbed configuration ([`testbed`]) that everything reads, named by
+//!   dotted keys ([`keys`]), with events that change it during a run
+//!   ([`scenario`]).
+//! - The two-mass plant (1)-(2) with three dynamic frictions ([`plant`]) and
+//!   seeded sensors ([`sensors`]), stepped together by the [`rig`]: every
+//!   loop that runs the plant (the experiment, the identification, Python's
+//!   `Plant`) runs it through the rig.
+//! - The friction identification that initialises the observers
+//!   ([`identify`]), and the controller built from a testbed and an
+//!   identified map ([`setup`]).
+//! - The paper's repeated-task experiment for each compensation scheme
+//!   ([`experiment`], every signal of a sample in [`sample`]), the
+//!   seven-scheme comparison with its table, logs and figures
+//!   ([`reproduce`]), the stress suite ([`stress`]), sweeps ([`sweep`]) and
+//!   the observers replayed on a recorded log ([`replay`]).
+//!
+//! The `hafc` command line drives it all.
 
 pub mod error;
 pub mod experiment;

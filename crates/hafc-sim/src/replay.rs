@@ -22,7 +22,7 @@
 //!   adapt.
 //!
 //! Both adaptive observers start, as in the paper, at half of the
-//! identified values (the testbed's [`crate::Testbed::compensator_from`]).
+//! identified values ([`crate::setup::compensator`]).
 //! After an interruption in the log (a gap) their internal states and `p`
 //! restart at rest; `Khat`, what they learned, is kept.
 //!

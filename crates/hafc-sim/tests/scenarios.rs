@@ -5,8 +5,8 @@
 
 use hafc_core::Scheme;
 use hafc_sim::experiment::{par_map, run_scheme, RunOptions, SchemeRun};
-use hafc_sim::stress::{stress, StressOptions, StressReport, CASES, PLANT_CHANGES};
 use hafc_sim::keys;
+use hafc_sim::stress::{stress, StressOptions, StressReport, CASES, PLANT_CHANGES};
 use hafc_sim::Testbed;
 use std::sync::OnceLock;
 
@@ -45,9 +45,16 @@ fn family() -> Vec<(String, Testbed)> {
         .iter()
         .map(|p| {
             let mut pairs = Vec::new();
-            let table = |k: &str| p.get(k).and_then(|t| t.as_table()).cloned().unwrap_or_default();
+            let table = |k: &str| {
+                p.get(k)
+                    .and_then(|t| t.as_table())
+                    .cloned()
+                    .unwrap_or_default()
+            };
             for (k, f) in table("scale") {
-                let x = keys::get(&base, &k).and_then(|v| v.as_float()).expect("a number");
+                let x = keys::get(&base, &k)
+                    .and_then(|v| v.as_float())
+                    .expect("a number");
                 pairs.push((k, toml::Value::Float(x * f.as_float().expect("a factor"))));
             }
             pairs.extend(table("set"));

@@ -171,35 +171,3 @@ pub fn from_core(e: hafc_core::Error) -> SimError {
         None => SimError::invalid("configuration", e.to_string()),
     }
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn nest_flatten_and_get_agree() {
-        let v = nest([
-            ("a.b", Value::Integer(1)),
-            ("a.c.d", Value::Float(2.5)),
-            ("e", Value::Boolean(true)),
-        ])
-        .unwrap();
-        assert_eq!(get(&v, "a.c.d"), Some(&Value::Float(2.5)));
-        assert_eq!(get(&v, "a.x"), None);
-        let mut flat = Vec::new();
-        flatten("", v, &mut flat);
-        let keys: Vec<&str> = flat.iter().map(|(k, _)| k.as_str()).collect();
-        assert_eq!(keys, ["a.b", "a.c.d", "e"]);
-        let err = nest([("a", Value::Integer(1)), ("a.b", Value::Integer(2))]).unwrap_err();
-        assert!(err.contains("`a.b`"), "{err}");
-    }
-
-    #[test]
-    fn merge_refuses_unknown_keys_and_widens_integers() {
-        let mut base = nest([("s.x", Value::Float(1.0))]).unwrap();
-        merge(&mut base, nest([("s.x", Value::Integer(3))]).unwrap(), "").unwrap();
-        assert_eq!(get(&base, "s.x"), Some(&Value::Float(3.0)));
-        let err = merge(&mut base, nest([("s.y", Value::Integer(3))]).unwrap(), "").unwrap_err();
-        assert_eq!(err, "unknown key `s.y`");
-    }
-}

@@ -484,3 +484,100 @@ fn commands_identify_log_replay_and_firmware_config() {
         serde_json::from_slice(&std::fs::read(aout.join("identification.json")).unwrap()).unwrap();
     assert!(rep["positive"]["fc"].is_number() && rep["negative"]["error"].is_string());
 }
+
+/// Points files: units, sides and line numbers.
+mod data_units {
+    use hafc_sim::identify::{read_points, Side};
+
+    #[test]
+    fn units_sides_and_line_numbers() {
+        let p = read_points(
+            "# a sweep\nvelocity (deg/s), torque [mN m]\n180, 100\n\n-180,-100\n",
+            "f.csv",
+        )
+        .unwrap();
+        assert!((p.velocity[0] - std::f64::consts::PI).abs() < 1e-12);
+        assert!((p.torque[1] + 0.1).abs() < 1e-15);
+        assert_eq!((p.line.clone(), p.side), (vec![3, 5], None));
+        let p = read_points("motor_velocity_rad_s,torque_nm\n1,0.1\n", "f").unwrap();
+        assert_eq!(p.side, Some(Side::Motor));
+        // no header: rad/s and N m
+        let p = read_points("1.0, 0.1\n-1.0,-0.1\n", "f").unwrap();
+        assert_eq!(
+            (p.velocity, p.units.as_str()),
+            (vec![1.0, -1.0], "rad/s, N m")
+        );
+    }
+
+    #[test]
+    fn refusals_name_the_line_and_the_reason() {
+        let e = |t: &str| read_points(t, "f.csv").unwrap_err().to_string();
+        assert!(e("v,u\n1,2\n3,4\n5,6\n7,8\n9,10\nnan,1\n")
+            .contains("f.csv line 7: the velocity is not finite"));
+        assert!(e("v,u\n1,2\n2\n").contains("f.csv line 3: 1 columns, expected 2"));
+        assert!(e("v,u\n1,x\n").contains("line 2: the torque \"x\" is not a number"));
+        assert!(e("{\"entries\": []}").contains("a JSON file") && e("{}").contains("--log"));
+        assert!(e("time,position,torque\n0,0,0\n").contains("a time series"));
+        assert!(e("position,current\n0,0\n").contains("without a velocity and a torque column"));
+        assert!(e("motor_velocity,joint_torque\n1,1\n")
+            .contains("motor side but the torque on the joint"));
+    }
+}
+
+/// Time-series logs: columns, units, refusals and differentiation.
+mod log_units {
+    use hafc_sim::identify::log::*;
+    use hafc_sim::identify::Side;
+
+    /// A quadratic position is differentiated exactly (the local quadratic
+    /// fit), also on jittered time stamps.
+    #[test]
+    fn a_parabola_is_differentiated_exactly() {
+        let t: Vec<f64> = (0..201)
+            .map(|i| i as f64 * 1e-3 + 1e-5 * ((i * 7) % 3) as f64)
+            .collect();
+        let x: Vec<f64> = t.iter().map(|t| 1.0 + 2.0 * t + 1.5 * t * t).collect();
+        let log = Log {
+            time: t.clone(),
+            position: x,
+            torque: vec![0.0; t.len()],
+            side: Some(Side::Motor),
+        };
+        let m = motion(&log, &LogSpec::default()).unwrap();
+        for i in [20, 100, 180] {
+            let (v, a) = (m.velocity[i], m.acceleration[i]);
+            assert!(
+                (v - (2.0 + 3.0 * t[i])).abs() < 1e-9 && (a - 3.0).abs() < 1e-6,
+                "sample {i}: {v} {a}"
+            );
+        }
+    }
+
+    #[test]
+    fn log_columns_units_and_refusals() {
+        let spec = LogSpec {
+            counts_per_rev: Some(4096.0),
+            torque_constant: Some(2.0),
+            ..LogSpec::default()
+        };
+        let l = read_log(
+            "time_ms,motor_position_counts,current_ma\n0,0,100\n10,1024,200\n",
+            "f.csv",
+            &spec,
+        )
+        .unwrap();
+        assert_eq!(l.time, vec![0.0, 0.01]);
+        assert!((l.position[1] - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        assert!((l.torque[1] - 0.4).abs() < 1e-12 && l.side == Some(Side::Motor));
+        let e = |t: &str, s: &LogSpec| read_log(t, "f.csv", s).unwrap_err().to_string();
+        let plain = LogSpec::default();
+        assert!(e("t,position,current\n0,0,1\n", &plain).contains("torque constant"));
+        assert!(e("t,position_counts,torque\n0,0,1\n", &plain).contains("counts_per_rev"));
+        assert!(e("t,torque\n0,1\n", &plain).contains("no position column"));
+        assert!(e("t,position,torque\n0,0,1\n0,1,1\n", &plain)
+            .contains("f.csv line 3: the time 0 s does not increase"));
+        assert!(e("t,position,torque\n0,0,1\n1,nan,1\n", &plain)
+            .contains("line 3: the position is not finite"));
+        assert!(e("{\"entries\": []}", &plain).contains("JSON"));
+    }
+}

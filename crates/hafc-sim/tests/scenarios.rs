@@ -253,3 +253,66 @@ fn a_derated_drive_stays_within_the_derated_limit() {
     assert_eq!(r.executions[0].saturated, 0);
     assert!(r.executions[2].saturated > 0, "{:?}", r.executions[2]);
 }
+
+/// The stress suite's cell: recovery and re-adaptation counts.
+mod stress_units {
+    use hafc_core::Scheme;
+    use hafc_sim::experiment::{Execution, Norms, SchemeRun};
+    use hafc_sim::stress::cell;
+
+    fn run(l2: &[f64], modes: &[&'static str]) -> SchemeRun {
+        SchemeRun {
+            scheme: Scheme::Hybrid,
+            executions: l2
+                .iter()
+                .zip(modes.iter().zip(modes.iter().skip(1).chain(modes.last())))
+                .map(|(&x, (&m, &n))| Execution {
+                    norms: Norms {
+                        load_2norm: x,
+                        load_infnorm: x / 10.0,
+                        motor_2norm: 0.0,
+                        motor_infnorm: 0.0,
+                    },
+                    theta_m: 0.0,
+                    mode: m,
+                    next_mode: n,
+                    k_hat: [0.0; 3],
+                    r_hat_l: 0.0,
+                    estimator_rms: 0.0,
+                    estimator_offset: 0.0,
+                    rejected: 0,
+                    saturated: 0,
+                })
+                .collect(),
+            last: Default::default(),
+            non_finite_torque: 0,
+            torque_limit_violations: 0,
+        }
+    }
+
+    #[test]
+    fn recovery_counts_executions_until_the_new_level_holds() {
+        // event at 3: 1.0 -> 2.0 spike, then 1.5, 1.2, settling on 1.0
+        let l2 = [1.0, 1.0, 1.0, 2.0, 1.5, 1.2, 1.05, 1.0, 0.98, 1.0, 1.01];
+        let modes = [
+            "q0", "q1", "q1", "q1", "q0", "q0", "q1", "q1", "q1", "q1", "q1",
+        ];
+        let c = cell(&run(&l2, &modes), 3);
+        // steady = median(1.05, 1.0, 0.98, 1.0, 1.01) = 1.0; the last
+        // execution outside 10 % is 5 (1.2), so recovery takes 5 + 1 - 3 = 3
+        assert_eq!(c.recovered_executions, Some(3));
+        assert_eq!((c.load_2norm_before, c.load_2norm_after), (1.0, 1.01));
+        assert!((c.peak_load_error - 0.2).abs() < 1e-15);
+        assert_eq!(c.transitions, 3);
+        // q0 in executions 4 and 5 after the event at 3: back in q1 after 3
+        assert_eq!(c.readapted_executions, Some(3));
+        // no change at all: recovered at once
+        assert_eq!(
+            cell(&run(&[1.0; 8], &["q0"; 8]), 3).recovered_executions,
+            Some(0)
+        );
+        // still drifting at the end: no steady level
+        let drift = [1.0, 1.0, 1.0, 1.2, 1.4, 1.6, 1.8, 2.0, 2.2];
+        assert_eq!(cell(&run(&drift, &["q0"; 9]), 3).recovered_executions, None);
+    }
+}

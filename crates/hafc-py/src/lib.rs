@@ -21,6 +21,7 @@ use pyo3::prelude::*;
 /// The compiled module.
 #[pymodule]
 fn _hafc(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("HafcError", m.py().get_type::<errors::HafcError>())?;
     m.add_class::<testbed::Testbed>()?;
     m.add_class::<steps::FrictionModel>()?;

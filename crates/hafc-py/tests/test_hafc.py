@@ -26,6 +26,13 @@ def cli() -> list:
     return ["cargo", "run", "-q", "--release", "-p", "hafc-sim", "--"]
 
 
+def test_version_is_the_command_lines() -> None:
+    r = subprocess.run(cli() + ["--version"], check=True, cwd=ROOT, capture_output=True,
+                       text=True)
+    assert r.stdout.split() == ["hafc", hafc.__version__]
+    assert hafc.__version__.count(".") == 2
+
+
 def test_results_equal_the_cli(tmp_path: Path) -> None:
     out = tmp_path / "cli"
     subprocess.run(

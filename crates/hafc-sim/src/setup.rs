@@ -219,7 +219,11 @@ impl MapCache {
         let map = match found {
             Some(m) => m,
             None => {
-                let m = crate::identify::identify_map(tb).map_err(|e| e.to_string());
+                let m = match crate::identify::identify_map(tb) {
+                    // not a property of the testbed: nothing to remember
+                    Err(SimError::Interrupted) => return Err(SimError::Interrupted),
+                    m => m.map_err(|e| e.to_string()),
+                };
                 lock().push((key, m.clone()));
                 m
             }

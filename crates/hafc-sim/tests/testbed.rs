@@ -378,6 +378,53 @@ fn testbed_toml_round_trip_and_errors() {
     assert!(err("[identify]\nwindow = 1.0\n").contains("unknown key `identify.window`"));
 }
 
+/// Ctrl-C during the friction identification (the long first part of
+/// `hafc reproduce` and all of `hafc identify`) stops the command promptly,
+/// with exit code 130 and no output directory left behind. The bound is
+/// loose for a loaded machine; before the identification checked for an
+/// interruption the command ran on for 10 to 35 s.
+#[cfg(unix)]
+#[test]
+fn ctrl_c_stops_a_command_promptly_and_leaves_no_output() {
+    use std::time::{Duration, Instant};
+    let exe = env!("CARGO_BIN_EXE_hafc");
+    let dir = tempfile::tempdir().unwrap();
+    for command in ["reproduce", "identify"] {
+        let out = dir.path().join(command);
+        let mut child = std::process::Command::new(exe)
+            .args([command, "--out", out.to_str().unwrap()])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(1500));
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "{command} ended before the signal"
+        );
+        let sent = Instant::now();
+        let kill = std::process::Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(kill.success());
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break s;
+            }
+            assert!(
+                sent.elapsed() < Duration::from_secs(3),
+                "{command} still running 3 s after Ctrl-C"
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        };
+        let took = sent.elapsed();
+        println!("{command}: exited {:.3} s after SIGINT", took.as_secs_f64());
+        assert_eq!(status.code(), Some(130), "{command}");
+        assert!(!out.exists(), "{command} left {}", out.display());
+    }
+}
+
 #[test]
 fn command_line_errors_name_file_key_and_reason() {
     let exe = env!("CARGO_BIN_EXE_hafc");

@@ -26,6 +26,7 @@ from ._hafc import (
     Supervisor,
     Testbed,
     Trajectory,
+    __version__,
     identify_static_map,
     points_from_log,
     replay_log,

@@ -8,6 +8,8 @@ import numpy.typing as npt
 
 _Reference = Tuple[float, float, float, float, float]
 
+__version__: str
+
 class HafcError(ValueError): ...
 
 @final

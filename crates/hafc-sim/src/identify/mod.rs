@@ -54,6 +54,11 @@ pub fn velocity_grid(slowest: f64, fastest: f64, per_direction: usize) -> Vec<f6
     g
 }
 
+/// Samples between two checks for an interruption in the identification's
+/// long experiments (a slow sweep point simulates minutes; 100 samples take
+/// well under a millisecond to compute).
+const INTERRUPT_CHECK: usize = 100;
+
 /// One point of the sweep: the testbed's controller (no compensation) holds
 /// the motor at speed `v` (rad/s) over `distance` (rad, motor side); returns
 /// the motor speed measured by the encoder and the torque, both averaged over
@@ -86,6 +91,11 @@ pub fn sweep_point(
     let (mut th_a, mut th_b, mut ta, mut tbb) = (None, 0.0, 0.0, 0.0);
     let steps = ((prof.duration() + 0.2) / dt).ceil() as usize;
     for k in 0..steps {
+        // a slow point simulates minutes: stop within a fraction of a
+        // second of an interruption
+        if k % INTERRUPT_CHECK == 0 {
+            crate::output::check_interrupt()?;
+        }
         let t = k as f64 * dt;
         let r = rig.read();
         let out = comp.step(
@@ -165,6 +175,7 @@ pub fn presliding(tb: &Testbed, fs: f64, seed: u64) -> Result<Presliding, SimErr
     let mut moved = 0.0f64;
     let peak = 0.1 * fs;
     for sign in [1.0, -1.0] {
+        crate::output::check_interrupt()?;
         rig.rest();
         let steps = (2.0 / dt) as usize;
         let (mut sxx, mut sxy) = (0.0, 0.0);

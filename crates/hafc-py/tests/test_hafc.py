@@ -172,6 +172,13 @@ def test_mcap_round_trip(tmp_path: Path) -> None:
     assert set(log) == set(sim)
     for k in sim:
         assert_array_equal(log[k], sim[k], err_msg=k)
+    # the log says what produced it, and that reproduces it
+    run = log.run
+    assert run is not None
+    assert (run["scheme"], run["seed"], run["executions"]) == ("FF-A", 4, 2)
+    assert run["version"] == hafc.__version__
+    assert run["identified_map"] == hafc.Testbed().identified()
+    assert hafc.Testbed.from_toml(run["testbed"]) == hafc.Testbed()
 
 
 def test_step_level_classes_reproduce_simulate() -> None:

@@ -6,6 +6,7 @@
 use crate::error::SimError;
 use crate::experiment::Sample;
 use crate::signals::Signals;
+use crate::testbed::FrictionMap;
 use mcap::records::MessageHeader;
 use mcap::{WriteOptions, Writer};
 use serde_json::{json, Value};
@@ -36,6 +37,88 @@ fn schema_of(v: &Value) -> Value {
     }
 }
 
+/// The name of the metadata record that describes the run a log comes from.
+pub const RUN_RECORD: &str = "hafc.run";
+
+/// What produced a log, as its `hafc.run` metadata record holds it: enough
+/// to run it again ([`read_run`], `hafc reproduce --from-log`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunRecord {
+    /// The hafc version that wrote the log.
+    pub version: String,
+    /// The scheme of this log.
+    pub scheme: String,
+    /// The complete testbed, events included, as TOML.
+    pub testbed: String,
+    /// The friction map the observers started from.
+    pub map: FrictionMap,
+    /// Sensor noise seed.
+    pub seed: u64,
+    /// Executions of the run.
+    pub executions: u32,
+}
+
+impl RunRecord {
+    fn to_map(&self) -> BTreeMap<String, String> {
+        BTreeMap::from([
+            ("version".into(), self.version.clone()),
+            ("scheme".into(), self.scheme.clone()),
+            ("testbed".into(), self.testbed.clone()),
+            (
+                "identified_map".into(),
+                serde_json::to_string(&self.map).expect("serialisable"),
+            ),
+            ("seed".into(), self.seed.to_string()),
+            ("executions".into(), self.executions.to_string()),
+        ])
+    }
+
+    fn from_map(m: &BTreeMap<String, String>, path: &Path) -> Result<Self, SimError> {
+        let bad = |key: &str, reason: String| SimError::Log {
+            path: path.to_path_buf(),
+            message: format!("{RUN_RECORD}.{key}: {reason}"),
+        };
+        let get = |key: &str| m.get(key).ok_or_else(|| bad(key, "missing".into()));
+        Ok(RunRecord {
+            version: get("version")?.clone(),
+            scheme: get("scheme")?.clone(),
+            testbed: get("testbed")?.clone(),
+            map: serde_json::from_str(get("identified_map")?)
+                .map_err(|e| bad("identified_map", e.to_string()))?,
+            seed: get("seed")?
+                .parse()
+                .map_err(|e| bad("seed", format!("{e}")))?,
+            executions: get("executions")?
+                .parse()
+                .map_err(|e| bad("executions", format!("{e}")))?,
+        })
+    }
+}
+
+/// The run record of the MCAP log `path` (written by `hafc reproduce`).
+pub fn read_run(path: &Path) -> Result<RunRecord, SimError> {
+    let bytes = std::fs::read(path).map_err(|source| SimError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let err = |message: String| SimError::Log {
+        path: path.to_path_buf(),
+        message,
+    };
+    let summary = mcap::Summary::read(&bytes)
+        .map_err(|e| err(format!("not a complete MCAP file: {e}")))?
+        .ok_or_else(|| err("not a complete MCAP file: it has no summary".into()))?;
+    for index in &summary.metadata_indexes {
+        if index.name == RUN_RECORD {
+            let m = mcap::read::metadata(&bytes, index).map_err(|e| err(e.to_string()))?;
+            return RunRecord::from_map(&m.metadata, path);
+        }
+    }
+    Err(err(format!(
+        "no {RUN_RECORD} metadata record: not a log of hafc reproduce, or one written before logs described their run"
+    )))
+}
+
 /// A log being written.
 pub struct McapLog {
     writer: Writer<BufWriter<File>>,
@@ -50,11 +133,7 @@ pub struct McapLog {
 impl McapLog {
     /// Creates `path` and writes the header, schema and channel of the
     /// `signals` kept.
-    pub fn create(
-        path: &Path,
-        metadata: BTreeMap<String, String>,
-        signals: &Signals,
-    ) -> Result<Self, SimError> {
+    pub fn create(path: &Path, run: &RunRecord, signals: &Signals) -> Result<Self, SimError> {
         let err = |e: mcap::McapError| SimError::Log {
             path: path.to_path_buf(),
             message: e.to_string(),
@@ -78,8 +157,18 @@ impl McapLog {
                 &serde_json::to_vec(&schema).expect("serialisable"),
             )
             .map_err(err)?;
+        let channel_metadata = BTreeMap::from([
+            ("scheme".to_string(), run.scheme.clone()),
+            ("seed".to_string(), run.seed.to_string()),
+        ]);
         let channel = writer
-            .add_channel(schema, TOPIC, "json", &metadata)
+            .add_channel(schema, TOPIC, "json", &channel_metadata)
+            .map_err(err)?;
+        writer
+            .write_metadata(&mcap::records::Metadata {
+                name: RUN_RECORD.into(),
+                metadata: run.to_map(),
+            })
             .map_err(err)?;
         Ok(McapLog {
             writer,

@@ -2,7 +2,7 @@
 
 mod commands;
 
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
 use hafc_sim::identify;
 use hafc_sim::reproduce::{reproduce, Options};
 use hafc_sim::signals::Signals;
@@ -24,32 +24,7 @@ struct Cli {
 enum Command {
     /// Runs the paper's comparison (its five schemes and two industrial
     /// baselines) and prints its Table 2.
-    Reproduce {
-        /// Testbed TOML overriding the default (any subset of keys).
-        #[arg(long)]
-        testbed: Option<PathBuf>,
-        /// Executions of the task per scheme.
-        #[arg(long, default_value_t = 40)]
-        executions: u32,
-        /// Output directory for summary.json, logs and figures.
-        #[arg(long, default_value = "hafc-out")]
-        out: PathBuf,
-        /// Sensor noise seed.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Write no MCAP logs (summary.json and the figures only): for long
-        /// runs such as a soak of 10,000 executions.
-        #[arg(long, conflicts_with = "signals")]
-        no_logs: bool,
-        /// Log only these signals (comma-separated field paths such as
-        /// `plant.theta_l,compensator.u`, or a group such as `estimator`);
-        /// default: every signal.
-        #[arg(long, value_delimiter = ',')]
-        signals: Option<Vec<String>>,
-        /// Log every k-th sample only.
-        #[arg(long, default_value_t = 1)]
-        every: u32,
-    },
+    Reproduce(ReproduceArgs),
     /// Runs a sweep over a family of plants (SPEC.toml: the varied testbed
     /// keys, schemes, executions, seeds; see `hafc_sim::sweep`). Each
     /// finished run is kept in DIR/runs; a rerun resumes.
@@ -214,6 +189,39 @@ fn firmware_config(
     Ok(())
 }
 
+/// `hafc reproduce`'s arguments.
+#[derive(Args, Debug)]
+struct ReproduceArgs {
+    /// Testbed TOML overriding the default (any subset of keys).
+    #[arg(long, conflicts_with = "from_log")]
+    testbed: Option<PathBuf>,
+    /// Run again what an MCAP log of `hafc reproduce` describes (its
+    /// testbed, identified map, seed and executions), every scheme.
+    #[arg(long, conflicts_with_all = ["executions", "seed"])]
+    from_log: Option<PathBuf>,
+    /// Executions of the task per scheme.
+    #[arg(long, default_value_t = 40)]
+    executions: u32,
+    /// Output directory for summary.json, logs and figures.
+    #[arg(long, default_value = "hafc-out")]
+    out: PathBuf,
+    /// Sensor noise seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Write no MCAP logs (summary.json and the figures only): for long
+    /// runs such as a soak of 10,000 executions.
+    #[arg(long, conflicts_with = "signals")]
+    no_logs: bool,
+    /// Log only these signals (comma-separated field paths such as
+    /// `plant.theta_l,compensator.u`, or a group such as `estimator`);
+    /// default: every signal.
+    #[arg(long, value_delimiter = ',')]
+    signals: Option<Vec<String>>,
+    /// Log every k-th sample only.
+    #[arg(long, default_value_t = 1)]
+    every: u32,
+}
+
 fn load(path: &Option<PathBuf>) -> Result<Testbed, SimError> {
     match path {
         Some(p) => Testbed::from_file(p),
@@ -276,15 +284,7 @@ fn main() -> ExitCode {
             seed,
         } => stress(testbed, executions, out, seed),
         Command::Sweep { spec, out, jobs } => sweep(spec, out, jobs),
-        Command::Reproduce {
-            testbed,
-            executions,
-            out,
-            seed,
-            no_logs,
-            signals,
-            every,
-        } => reproduce_command(testbed, executions, out, seed, no_logs, signals, every),
+        Command::Reproduce(args) => reproduce_command(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -346,23 +346,36 @@ fn sweep(spec: PathBuf, out: PathBuf, jobs: Option<usize>) -> Result<(), SimErro
 }
 
 /// `hafc reproduce`.
-fn reproduce_command(
-    testbed: Option<PathBuf>,
-    executions: u32,
-    out: PathBuf,
-    seed: u64,
-    no_logs: bool,
-    signals: Option<Vec<String>>,
-    every: u32,
-) -> Result<(), SimError> {
+fn reproduce_command(args: ReproduceArgs) -> Result<(), SimError> {
+    let ReproduceArgs {
+        testbed,
+        from_log,
+        executions,
+        out,
+        seed,
+        no_logs,
+        signals,
+        every,
+    } = args;
     if executions == 0 {
-        return Err(SimError::Invalid {
-            origin: String::new(),
-            key: "--executions".into(),
-            reason: "must be at least 1".into(),
-        });
+        return Err(SimError::invalid("--executions", "must be at least 1"));
     }
-    let tb = load(&testbed)?;
+    let (tb, executions, seed, map) = match &from_log {
+        Some(path) => {
+            let run = hafc_sim::log::read_run(path)?;
+            let here = env!("CARGO_PKG_VERSION");
+            if run.version != here {
+                eprintln!(
+                    "{}: written by hafc {}, rerun by {here}: results may differ",
+                    path.display(),
+                    run.version
+                );
+            }
+            let tb = Testbed::from_toml(&run.testbed).map_err(|e| e.in_file(path))?;
+            (tb, run.executions, run.seed, Some(run.map))
+        }
+        None => (load(&testbed)?, executions, seed, None),
+    };
     let (fa, fr) = tb.resonances();
     eprintln!(
         "testbed: anti-resonance {fa:.1} Hz, resonance {fr:.1} Hz; {executions} executions per scheme, seed {seed}"
@@ -379,7 +392,7 @@ fn reproduce_command(
                 (false, None) => Signals::all().every(every)?,
                 (false, Some(s)) => Signals::select(&s, every)?,
             },
-            map: None,
+            map,
         },
     )?;
     print!("{}", rep.table());

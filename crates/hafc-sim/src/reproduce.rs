@@ -7,13 +7,12 @@
 
 use crate::error::SimError;
 use crate::experiment::{improvement, run_scheme, Norms, RunOptions, SchemeRun};
-use crate::log::McapLog;
+use crate::log::{McapLog, RunRecord};
 use crate::output::Staging;
 use crate::signals::Signals;
 use crate::testbed::{FrictionMap, Testbed};
 use hafc_core::Scheme;
 use serde_json::{json, Map, Value};
-use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 /// Options of a reproduction.
@@ -187,10 +186,15 @@ pub fn reproduce(tb: &Testbed, opts: &Options) -> Result<Reproduction, SimError>
         match &stage_dir {
             Some(dir) => {
                 let path = dir.join(format!("{}.mcap", scheme.name()));
-                let mut meta = BTreeMap::new();
-                meta.insert("scheme".to_string(), scheme.name().to_string());
-                meta.insert("seed".to_string(), opts.seed.to_string());
-                let mut log = McapLog::create(&path, meta, &opts.signals)?;
+                let run = RunRecord {
+                    version: env!("CARGO_PKG_VERSION").into(),
+                    scheme: scheme.name().into(),
+                    testbed: tb.to_toml(),
+                    map,
+                    seed: opts.seed,
+                    executions: opts.executions,
+                };
+                let mut log = McapLog::create(&path, &run, &opts.signals)?;
                 let run = run_scheme(tb, &map, scheme, run_opts, &mut |s| log.write(s), &tick)?;
                 log.finish()?;
                 Ok(run)

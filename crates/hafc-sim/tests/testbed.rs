@@ -425,6 +425,76 @@ fn ctrl_c_stops_a_command_promptly_and_leaves_no_output() {
     }
 }
 
+/// A log carries the run that wrote it (testbed with its events, identified
+/// map, version, seed, executions), and `--from-log` runs it again with the
+/// same norms.
+#[test]
+fn a_log_reruns_from_itself() {
+    let exe = env!("CARGO_BIN_EXE_hafc");
+    let dir = tempfile::tempdir().unwrap();
+    let tb = dir.path().join("tb.toml");
+    std::fs::write(
+        &tb,
+        "[drive]\nj_l = 1.5\n[[events]]\nexecution = 1\nfriction.load.fc = 1.5\n",
+    )
+    .unwrap();
+    let run = |args: &[&str]| {
+        let o = std::process::Command::new(exe).args(args).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let tb_arg = tb.to_str().unwrap();
+    run(&[
+        "reproduce",
+        "--testbed",
+        tb_arg,
+        "--executions",
+        "2",
+        "--seed",
+        "9",
+        "--signals",
+        "compensator.u",
+        "--every",
+        "50",
+        "--out",
+        a.to_str().unwrap(),
+    ]);
+    let log = a.join("FB-A.mcap");
+    let record = hafc_sim::log::read_run(&log).unwrap();
+    assert_eq!((record.seed, record.executions), (9, 2));
+    assert_eq!(record.scheme, "FB-A");
+    assert_eq!(record.version, env!("CARGO_PKG_VERSION"));
+    let logged = Testbed::from_toml(&record.testbed).unwrap();
+    assert_eq!(logged, Testbed::from_file(&tb).unwrap());
+    assert_eq!(logged.events.len(), 1);
+    run(&[
+        "reproduce",
+        "--from-log",
+        log.to_str().unwrap(),
+        "--no-logs",
+        "--out",
+        b.to_str().unwrap(),
+    ]);
+    let schemes = |d: &std::path::Path| {
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap())
+                .unwrap();
+        s["schemes"].clone()
+    };
+    assert_eq!(schemes(&a), schemes(&b));
+    // what is not such a log is refused, naming the file
+    let e = hafc_sim::log::read_run(&tb).unwrap_err().to_string();
+    assert!(
+        e.contains("tb.toml") && e.contains("not a complete MCAP file"),
+        "{e}"
+    );
+    let o = std::process::Command::new(exe)
+        .args(["reproduce", "--from-log", tb_arg, "--seed", "3"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+}
+
 #[test]
 fn command_line_errors_name_file_key_and_reason() {
     let exe = env!("CARGO_BIN_EXE_hafc");

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Dict, Union
+from typing import Any, Dict, Optional, Union
 
 import numpy as np
 
@@ -42,6 +42,7 @@ __all__ = [
     "FrictionModel",
     "HafcError",
     "LoadEstimator",
+    "McapLog",
     "Plant",
     "ReferenceGenerator",
     "Supervisor",
@@ -68,14 +69,40 @@ def _flatten(prefix: str, value: object, out: Dict[str, list]) -> None:
         out.setdefault(prefix, []).append(float(value))  # type: ignore[arg-type]
 
 
-def read_mcap(path: Union[str, Path]) -> Dict[str, np.ndarray]:
+class McapLog(Dict[str, np.ndarray]):
+    """The signals of a log as numpy arrays, one per signal (a dict), and in
+    :attr:`run` what produced it: ``version``, ``scheme``, ``testbed`` (the
+    complete testbed with its events, as TOML), ``identified_map`` (the
+    friction map the observers started from), ``seed`` and ``executions``
+    (``None`` for a log written before logs described their run).
+    ``hafc reproduce --from-log FILE`` runs it again."""
+
+    run: Optional[Dict[str, Any]]
+
+
+def read_mcap(path: Union[str, Path]) -> McapLog:
     """A log written by ``hafc reproduce`` as numpy arrays, one per signal,
-    with the names :func:`simulate` uses for its ``signals``."""
+    with the names :func:`simulate` uses for its ``signals``, and the run
+    that wrote it (:class:`McapLog`)."""
     from mcap.reader import make_reader
 
     columns: Dict[str, list] = {}
+    run: Optional[Dict[str, Any]] = None
     with open(path, "rb") as f:
         reader = make_reader(f)
         for _schema, channel, message in reader.iter_messages(topics=["/hafc"]):
             _flatten("", json.loads(message.data), columns)
-    return {k: np.asarray(v, dtype=np.float64) for k, v in columns.items()}
+        for record in reader.iter_metadata():
+            if record.name == "hafc.run":
+                m = dict(record.metadata)
+                run = {
+                    "version": m["version"],
+                    "scheme": m["scheme"],
+                    "testbed": m["testbed"],
+                    "identified_map": json.loads(m["identified_map"]),
+                    "seed": int(m["seed"]),
+                    "executions": int(m["executions"]),
+                }
+    log = McapLog({k: np.asarray(v, dtype=np.float64) for k, v in columns.items()})
+    log.run = run
+    return log

@@ -35,6 +35,7 @@ fn _hafc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<steps::Plant>()?;
     m.add_function(wrap_pyfunction!(simulation::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulation::reproduce, m)?)?;
+    m.add_function(wrap_pyfunction!(simulation::stress, m)?)?;
     m.add_function(wrap_pyfunction!(identification::identify_static_map, m)?)?;
     m.add_function(wrap_pyfunction!(identification::points_from_log, m)?)?;
     m.add_function(wrap_pyfunction!(identification::replay_log, m)?)?;

@@ -171,9 +171,11 @@ pub(crate) fn simulate<'py>(
     Ok(out)
 }
 
-/// The seven-scheme comparison: `summary.json`'s content plus `table`, a flat
-/// dict per scheme (`pandas.DataFrame(result["table"]).T`). With `out`, also
-/// writes the logs and figures there. Releases the GIL while it runs.
+/// The seven-scheme comparison: `(summary, text)`, the summary
+/// `summary.json`'s content plus `table`, a flat dict per scheme, and the
+/// text the command line's table (`hafc.reproduce` joins them into a
+/// `SchemeTable`). With `out`, also writes the logs and figures there.
+/// Releases the GIL while it runs.
 #[pyfunction]
 #[pyo3(signature = (testbed=None, executions=40, seed=1, out=None))]
 pub(crate) fn reproduce<'py>(
@@ -182,7 +184,7 @@ pub(crate) fn reproduce<'py>(
     executions: u32,
     seed: u64,
     out: Option<PathBuf>,
-) -> PyResult<Bound<'py, PyAny>> {
+) -> PyResult<(Bound<'py, PyAny>, String)> {
     let tb = testbed_or_default(testbed);
     if executions == 0 {
         return Err(HafcError::new_err("executions: must be at least 1"));
@@ -214,7 +216,33 @@ pub(crate) fn reproduce<'py>(
         table.insert(r.scheme.name().into(), serde_json::Value::Object(row));
     }
     summary["table"] = serde_json::Value::Object(table);
-    json(py, &summary)
+    Ok((json(py, &summary)?, rep.table()))
+}
+
+/// `hafc stress`: every scheme through the built-in plant changes and
+/// sensor faults; `(stress.json's content, the command line's table)`.
+/// With `out`, writes `stress.json` and the figures there. Releases the GIL
+/// while it runs.
+#[pyfunction]
+#[pyo3(signature = (testbed=None, executions=40, seed=1, out=None))]
+pub(crate) fn stress<'py>(
+    py: Python<'py>,
+    testbed: Option<&Testbed>,
+    executions: u32,
+    seed: u64,
+    out: Option<PathBuf>,
+) -> PyResult<(Bound<'py, PyAny>, String)> {
+    let tb = testbed_or_default(testbed);
+    let opts = hafc_sim::stress::StressOptions {
+        executions,
+        seed,
+        out,
+        progress: false,
+    };
+    let rep = py
+        .detach(|| hafc_sim::stress::stress(&tb, &opts))
+        .map_err(sim_err)?;
+    Ok((json(py, &rep.json())?, rep.table()))
 }
 
 /// `sweep_plan`'s result: spec TOML, keys, plants, tasks.

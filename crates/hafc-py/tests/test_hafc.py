@@ -26,6 +26,33 @@ def cli() -> list:
     return ["cargo", "run", "-q", "--release", "-p", "hafc-sim", "--"]
 
 
+def test_results_print_as_the_command_lines_tables() -> None:
+    t = hafc.reproduce(executions=2, seed=3)["table"]
+    lines = str(t).splitlines()
+    assert lines[0].split()[0] == "scheme" and len(lines) == 1 + 7 + 1
+    assert [row.split()[0] for row in lines[1:8]] == list(t)
+    # still the dict of numbers it was
+    assert isinstance(t, dict) and t["Hybrid"]["load_2norm"] > 0
+    assert "improvement" in repr(t) and "+" not in repr(t).split("{")[0]
+    page = t._repr_html_()
+    assert page.startswith("<table>") and page.count("<tr>") == 1 + 7
+    s = hafc.stress(executions=6, seed=2)
+    assert str(s).splitlines()[0].split()[:2] == ["case", "scheme"]
+    assert s["executions"] == 6 and "payload_x2" in s["cases"]
+    assert s["cases"]["payload_x2"]["Hybrid"]["non_finite_torque"] == 0
+    assert s._repr_html_().count("<tr>") == 1 + 7 * len(s["cases"])
+    with pytest.raises(hafc.HafcError, match="--executions"):
+        hafc.stress(executions=3)
+    try:
+        import pandas  # noqa: F401
+    except ImportError:
+        return
+    df = t.to_pandas()
+    assert df.loc["Hybrid", "load_2norm"] == t["Hybrid"]["load_2norm"]
+    sd = s.to_pandas()
+    assert sd.loc[("payload_x2", "Hybrid"), "non_finite_torque"] == 0
+
+
 def test_version_is_the_command_lines() -> None:
     r = subprocess.run(cli() + ["--version"], check=True, cwd=ROOT, capture_output=True,
                        text=True)

@@ -30,10 +30,10 @@ from ._hafc import (
     identify_static_map,
     points_from_log,
     replay_log,
-    reproduce,
     simulate,
 )
 from .sweep import SweepResult, sweep
+from .tables import SchemeTable, StressResult, reproduce, stress
 
 __all__ = [
     "AdaptiveObserver",
@@ -45,6 +45,8 @@ __all__ = [
     "McapLog",
     "Plant",
     "ReferenceGenerator",
+    "SchemeTable",
+    "StressResult",
     "Supervisor",
     "SweepResult",
     "Testbed",
@@ -55,6 +57,7 @@ __all__ = [
     "replay_log",
     "reproduce",
     "simulate",
+    "stress",
     "sweep",
 ]
 

@@ -47,7 +47,13 @@ def reproduce(
     executions: int = 40,
     seed: int = 1,
     out: Optional[Union[str, PathLike[str]]] = None,
-) -> Dict[str, Any]: ...
+) -> Tuple[Dict[str, Any], str]: ...
+def stress(
+    testbed: Optional[Testbed] = None,
+    executions: int = 40,
+    seed: int = 1,
+    out: Optional[Union[str, PathLike[str]]] = None,
+) -> Tuple[Dict[str, Any], str]: ...
 
 def identify_static_map(
     velocity: npt.ArrayLike,

@@ -22,7 +22,7 @@ fn speed<T: Real>(i: usize) -> T {
     T::of((i % 1024) as f64 / 1024.0 * 100.0 - 50.0)
 }
 
-fn bench_type<T: Real>(c: &mut Criterion, ty: &str) {
+fn bench_type<T: hafc::firmware::Configured>(c: &mut Criterion, ty: &str) {
     let axis_cfg = hafc::firmware::config::<T>();
     let cfg = axis_cfg.compensator;
     let lugre = cfg.lugre.try_build().unwrap();

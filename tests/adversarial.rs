@@ -101,7 +101,7 @@ fn without_skips<T: Real>(st: &AxisState<T>) -> hafc_core::CompensatorState<T> {
     c
 }
 
-fn adversarial<T: Real>(gain: Gain, seed: u64) {
+fn adversarial<T: firmware::Configured>(gain: Gain, seed: u64) {
     let mut config = firmware::config::<T>();
     config.estimator.gain = gain;
     let axis: Axis<T> = config

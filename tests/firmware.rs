@@ -13,7 +13,7 @@
 
 use hafc_core::estimator::Gain;
 use hafc_core::supervisor::Mode;
-use hafc_core::{AxisConfig, Real, Scheme, Sensors};
+use hafc_core::{AxisConfig, HybridOnly, Real, Scheme, Sensors};
 use hafc_sim::Testbed;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -44,12 +44,15 @@ fn the_firmware_configuration_is_the_default_testbeds() {
 fn the_firmware_configuration_is_what_firmware_config_writes() {
     let text = hafc_sim::firmware::rust_config(&default_axis(), "the default testbed");
     let committed = include_str!("../crates/hafc-firmware/src/config.rs");
-    let squeeze = |s: &str| s.split_whitespace().collect::<String>().replace(",}", "}");
+    let squeeze = |s: &str| {
+        let s = s.split_whitespace().collect::<String>();
+        s.replace(",}", "}").replace(",]", "]")
+    };
     assert_eq!(squeeze(&text), squeeze(committed));
 }
 
 /// The four runs of the firmware: estimator gain and held supervisor mode.
-fn configured<T: Real>(run: &str) -> (AxisConfig<T>, Mode) {
+fn configured<T: firmware::Configured>(run: &str) -> (AxisConfig<T>, Mode) {
     let (gain, mode) = run.split_once('-').expect("run names are gain-mode");
     let mut config = firmware::config::<T>();
     config.estimator.gain = match gain {
@@ -326,9 +329,11 @@ fn the_shared_control_loop_is_the_axis_and_counts_faults() {
         }
     }
     let config = firmware::config::<f32>();
-    assert!(ControlLoop::try_new(&config, Encoder::try_new(20_000, 16, 0).unwrap(), 0).is_err());
-    let mut lp =
-        ControlLoop::try_new(&config, Encoder::try_new(20_000, 16, 0).unwrap(), 5).unwrap();
+    let encoder = Encoder::try_new(20_000, 16, 0).unwrap();
+    assert!(ControlLoop::<HybridOnly>::try_new(&config, encoder, 0).is_err());
+    // the loop compiles the Hybrid scheme only; the axis it is checked
+    // against chooses the scheme at run time: the same arithmetic
+    let mut lp = ControlLoop::<HybridOnly>::try_new(&config, encoder, 5).unwrap();
     let axis = config.try_build().unwrap();
     let mut st = axis.state(0.0);
     let (mut imu, mut mirror) = (Level(0), Level(0));

@@ -22,7 +22,9 @@
 //! estimator skips the affected update and the compensator ignores or rejects
 //! the sample as its documentation says.
 
-use crate::compensator::{Compensator, CompensatorConfig, CompensatorState, Input, Output};
+use crate::compensator::{
+    AnyScheme, Compensator, CompensatorConfig, CompensatorState, Input, Output, Schemes,
+};
 use crate::error::{check, Error};
 use crate::estimator::{
     AccelerometerPair, Estimator, EstimatorConfig, EstimatorInput, EstimatorOutput, EstimatorState,
@@ -52,10 +54,11 @@ pub struct AxisConfig<T> {
     pub gravity_in_plane: bool,
 }
 
-/// Validated axis: the built blocks and the task's length in samples.
+/// Validated axis: the built blocks and the task's length in samples. `S`:
+/// the schemes its compensator's code contains ([`Schemes`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Axis<T> {
-    compensator: Compensator<T>,
+pub struct Axis<T, S: Schemes = AnyScheme> {
+    compensator: Compensator<T, S>,
     estimator: Estimator<T>,
     pair: AccelerometerPair<T>,
     task: Task<T>,
@@ -157,16 +160,24 @@ impl<T: Real> AxisConfig<T> {
     /// `"task.period / dt > u32::MAX"` when the task is not a usable number
     /// of samples.
     pub fn try_build(&self) -> Result<Axis<T>, Error> {
-        let compensator = self.compensator.try_build()?;
+        self.try_build_for::<AnyScheme>()
+    }
+
+    /// [`Self::try_build`] for a build that contains the schemes `S` only
+    /// ([`CompensatorConfig::try_build_for`]): a Hybrid drive's firmware
+    /// builds `try_build_for::<HybridOnly>()`.
+    ///
+    /// [`HybridOnly`]: crate::compensator::HybridOnly
+    pub fn try_build_for<S: Schemes>(&self) -> Result<Axis<T, S>, Error> {
+        let compensator = self.compensator.try_build_for::<S>()?;
         let task = self.task.try_build()?;
         let dt = compensator.dt();
         if task.period() < dt {
             return Err(Error::OutOfRange("task.period < dt"));
         }
-        let per = (task.period() / dt).round();
-        if per.to_f64() > f64::from(u32::MAX) {
+        let Some(samples) = (task.period() / dt).round().count() else {
             return Err(Error::OutOfRange("task.period / dt > u32::MAX"));
-        }
+        };
         Ok(Axis {
             compensator,
             estimator: self.estimator.try_build(dt, compensator.joint())?,
@@ -174,20 +185,20 @@ impl<T: Real> AxisConfig<T> {
             task,
             sliding_speed: check::non_negative(self.sliding_speed, "axis.sliding_speed")?,
             gravity_in_plane: self.gravity_in_plane,
-            samples: per.to_f64() as u32,
+            samples,
             lead: compensator.lead_time(),
         })
     }
 }
 
-impl<T: Real> Axis<T> {
+impl<T: Real, S: Schemes> Axis<T, S> {
     /// Samples in one execution of the task: `round(period / dt)`.
     pub fn samples_per_execution(&self) -> u32 {
         self.samples
     }
 
     /// The compensator.
-    pub fn compensator(&self) -> &Compensator<T> {
+    pub fn compensator(&self) -> &Compensator<T, S> {
         &self.compensator
     }
 

@@ -233,14 +233,14 @@ pub(crate) fn spectral_radius_below_one<T: Real, const N: usize>(mut a: SMatrix<
             return n == T::zero();
         }
         a /= n;
-        log_norm = (log_norm + n.ln()) * T::of(2.0);
+        log_norm = (log_norm + n.log_e()) * T::of(2.0);
         a = a * a;
     }
     let n = a.norm();
     if n == T::zero() {
         return true;
     }
-    let log_rho = (log_norm + n.ln()) / T::of_u32(1 << 20);
+    let log_rho = (log_norm + n.log_e()) / T::of_u32(1 << 20);
     // rounding leaves a mode on the circle within 1e-12 (f64) or 1e-8 (f32)
     // of it either way
     log_rho.finite() && log_rho < T::of(-1e-7)

@@ -469,7 +469,7 @@ impl<T: Real> Estimator<T> {
             st.accel
         };
         let s = if input.friction_direction.finite() {
-            input.friction_direction.clamp(-T::one(), T::one())
+            input.friction_direction.within(-T::one(), T::one())
         } else {
             T::zero()
         };

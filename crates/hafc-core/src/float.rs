@@ -33,6 +33,40 @@ pub trait Real: RealField + Copy + core::fmt::Debug + Default + 'static {
     /// takes is at start-up (the trajectory plan), where `exp` and `ln` are
     /// linked anyway.
     fn power(self, y: Self) -> Self;
+    /// Natural logarithm, out of line in `f32`: hafc takes logarithms only
+    /// at start-up (the trajectory plan's powers, the controller's
+    /// stability test), and one copy of `logf` serves them all.
+    fn log_e(self) -> Self;
+    /// The value as a count: `None` if negative, non-finite or above
+    /// `u32::MAX` (the fraction is dropped). One conversion instruction in
+    /// `f32`, where going through `f64` would link the soft-float library.
+    fn count(self) -> Option<u32>;
+    /// `max(self, lo)` by one comparison: on this FPU `RealField::max`
+    /// is a call to `fmaxf`. A NaN `self` stays NaN (the blocks' finiteness
+    /// checks catch it; `fmax` would hide it).
+    #[inline]
+    fn at_least(self, lo: Self) -> Self {
+        if self < lo {
+            lo
+        } else {
+            self
+        }
+    }
+    /// `min(self, hi)` by one comparison; a NaN `self` stays NaN.
+    #[inline]
+    fn at_most(self, hi: Self) -> Self {
+        if self > hi {
+            hi
+        } else {
+            self
+        }
+    }
+    /// `self` clamped to `[lo, hi]` (`lo <= hi`) by two comparisons; a NaN
+    /// `self` stays NaN.
+    #[inline]
+    fn within(self, lo: Self, hi: Self) -> Self {
+        self.at_least(lo).at_most(hi)
+    }
     /// Sign with `sgn(0) = 0` (the convention of (4) and FF-C).
     #[inline]
     fn sgn(self) -> Self {
@@ -47,10 +81,20 @@ pub trait Real: RealField + Copy + core::fmt::Debug + Default + 'static {
 }
 
 impl Real for f32 {
-    // out of line: one copy of `ln` for the plan's two powers
+    // out of line: one copy of `ln` for the plan's two powers and the
+    // controller's test
     #[inline(never)]
     fn power(self, y: Self) -> Self {
-        ComplexField::exp(y * ComplexField::ln(self))
+        ComplexField::exp(y * self.log_e())
+    }
+    #[inline(never)]
+    fn log_e(self) -> Self {
+        ComplexField::ln(self)
+    }
+    #[inline]
+    fn count(self) -> Option<u32> {
+        // 2^32 is exact in f32; `as` truncates toward zero
+        (0.0..4_294_967_296.0).contains(&self).then_some(self as u32)
     }
     #[inline]
     fn of_i32(n: i32) -> Self {
@@ -78,6 +122,14 @@ impl Real for f64 {
     #[inline]
     fn power(self, y: Self) -> Self {
         ComplexField::powf(self, y)
+    }
+    #[inline]
+    fn log_e(self) -> Self {
+        ComplexField::ln(self)
+    }
+    #[inline]
+    fn count(self) -> Option<u32> {
+        (0.0..4_294_967_296.0).contains(&self).then_some(self as u32)
     }
     #[inline]
     fn of_i32(n: i32) -> Self {
@@ -113,7 +165,26 @@ pub(crate) fn all_finite<T: Real>(xs: impl IntoIterator<Item = T>) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::all_finite;
+    use super::{all_finite, Real};
+
+    #[test]
+    fn comparisons_bound_and_keep_nan() {
+        assert_eq!(2.0f32.within(0.0, 1.0), 1.0);
+        assert_eq!((-2.0f64).within(0.0, 1.0), 0.0);
+        assert_eq!(0.5f32.at_least(0.0).at_most(1.0), 0.5);
+        assert!(f32::NAN.within(0.0, 1.0).is_nan());
+        assert!(f64::NAN.at_least(0.0).is_nan());
+    }
+
+    #[test]
+    fn counts_refuse_what_no_u32_holds() {
+        assert_eq!(3.7f32.count(), Some(3));
+        assert_eq!(4_294_967_295.0f64.count(), Some(u32::MAX));
+        for bad in [-1.0, 4_294_967_296.0, f64::NAN, f64::INFINITY] {
+            assert_eq!(bad.count(), None);
+            assert_eq!((bad as f32).count(), None);
+        }
+    }
 
     #[test]
     fn all_finite_finds_any_nan_or_infinity() {

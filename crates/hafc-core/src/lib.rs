@@ -25,8 +25,8 @@ pub mod trajectory;
 
 pub use axis::{Axis, AxisConfig, AxisOutput, AxisState, Sensors};
 pub use compensator::{
-    Compensator, CompensatorConfig, CompensatorState, Flags, Input, LoadAcceleration, Output,
-    Scheme,
+    AnyScheme, Compensator, CompensatorConfig, CompensatorState, Flags, HybridOnly, Input,
+    LoadAcceleration, Output, Scheme, Schemes,
 };
 pub use error::Error;
 pub use float::Real;

@@ -216,7 +216,7 @@ impl<T: Real> LoadCompensation<T> {
         }
         if input.theta_l_hat.is_some() {
             st.r_hat =
-                (st.r_hat - self.gamma_dt * regressor * e_l_hat).clamp(T::zero(), self.r_max);
+                (st.r_hat - self.gamma_dt * regressor * e_l_hat).within(T::zero(), self.r_max);
         }
         LoadCompensationOutput {
             f_hat_l: r * x,

@@ -262,7 +262,7 @@ impl<T: Real> Supervisor<T> {
                 }
                 (Mode::Q1, level) => {
                     st.degraded = false;
-                    st.level = Some(level.map_or(theta, |l| l.min(theta)));
+                    st.level = Some(level.map_or(theta, |l| l.at_most(theta)));
                     Mode::Q1
                 }
             },

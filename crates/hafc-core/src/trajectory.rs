@@ -166,13 +166,15 @@ impl<T: Real> Profile<T> {
         if d > T::zero() {
             // t1: jerk, acceleration, velocity, distance with t2 = t3 = t4 = 0
             let t1 = (j / s)
-                .min((a / s).sqrt())
-                .min((v / (two * s)).power(third))
-                .min((d / (eight * s)).power(quarter));
+                .at_most((a / s).sqrt())
+                .at_most((v / (two * s)).power(third))
+                .at_most((d / (eight * s)).power(quarter));
             // t2: acceleration S t1 (t1 + t2) <= A
-            let mut t2 = (a / (s * t1) - t1).max(T::zero());
+            let mut t2 = (a / (s * t1) - t1).at_least(T::zero());
             // velocity S t1 (t1+t2)(2t1+t2) <= V: t2^2 + 3 t1 t2 + 2 t1^2 - V/(S t1) <= 0
-            t2 = t2.min(quad_root(T::of(3.0) * t1, two * t1 * t1 - v / (s * t1)).max(T::zero()));
+            t2 = t2.at_most(
+                quad_root(T::of(3.0) * t1, two * t1 * t1 - v / (s * t1)).at_least(T::zero()),
+            );
             // distance 2 S t1 (t1 + t2)(2 t1 + t2)^2 <= D: increasing and convex
             // in t2, so Newton from above converges monotonically.
             let f = |x: T| two * s * t1 * (t1 + x) * (two * t1 + x) * (two * t1 + x) - d;
@@ -183,7 +185,7 @@ impl<T: Real> Profile<T> {
                         * s
                         * t1
                         * ((two * t1 + x) * (two * t1 + x) + two * (t1 + x) * (two * t1 + x));
-                    let next = (x - f(x) / df).max(T::zero());
+                    let next = (x - f(x) / df).at_least(T::zero());
                     if next >= x || !next.finite() {
                         break;
                     }
@@ -195,12 +197,12 @@ impl<T: Real> Profile<T> {
             let p = s * t1 * (t1 + t2);
             let b = two * t1 + t2;
             let c = four * t1 + two * t2;
-            let mut t3 = (v / p - b).max(T::zero());
+            let mut t3 = (v / p - b).at_least(T::zero());
             // distance P (b + t3)(c + t3) <= D
-            t3 = t3.min(quad_root(b + c, b * c - d / p).max(T::zero()));
+            t3 = t3.at_most(quad_root(b + c, b * c - d / p).at_least(T::zero()));
             // t4: the rest at the peak velocity
             let v_peak = p * (b + t3);
-            let t4 = (d / v_peak - (c + t3)).max(T::zero());
+            let t4 = (d / v_peak - (c + t3)).at_least(T::zero());
             durations = [t1, t2, t3, t4];
         }
         Ok(Self::from_durations(start, target, dir, s, durations))
@@ -300,7 +302,9 @@ impl<T: Real> Profile<T> {
         // Clamped to the segment's own duration: in f32 the accumulated
         // boundary times carry rounding that, times a large snap, would push
         // the jerk past its limit in a very short segment.
-        let h = (tt - t0).max(T::zero()).min(self.durations[PATTERN[k].0]);
+        let h = (tt - t0)
+            .at_least(T::zero())
+            .at_most(self.durations[PATTERN[k].0]);
         let x = advance(self.starts[k], s, h);
         // for |D| from 0; mirror in time (second half) and sign (direction)
         let d = self.dir;

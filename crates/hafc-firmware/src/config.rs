@@ -11,85 +11,108 @@ use hafc_core::supervisor::SupervisorConfig;
 use hafc_core::trajectory::{Limits, TaskConfig};
 use hafc_core::{AxisConfig, Real};
 use hafc_core::{CompensatorConfig, LoadAcceleration, Scheme};
-/// The Hybrid axis of the default testbed, for `AxisConfig::try_build` at start-up.
-pub fn config<T: Real>() -> AxisConfig<T> {
-    AxisConfig {
-        compensator: CompensatorConfig {
-            dt: T::of(0.001),
-            scheme: Scheme::Hybrid,
-            joint: JointConfig {
-                n: T::of(80.0),
-                k_j: T::of(6063.884944029301),
-                d_j: T::of(8.77361148347986),
-                j_m: T::of(0.0001),
-                j_l: T::of(1.2694214876033059),
-            },
-            reference: ReferenceConfig {
-                filter_hz: T::of(3.0),
-            },
-            controller: ControllerConfig {
-                k_p: T::of(40.0),
-                k_v: T::of(0.05),
-                k_i: T::of(1.0),
-                u_max: T::of(2.0),
-            },
-            lugre: LuGreConfig {
-                beta: T::of(2000.0),
-                fc: T::of(0.08118641805992587),
-                fs: T::of(0.12236505482281207),
-                vs: T::of(4.282635167574385),
-            },
-            observer: ObserverConfig {
-                gamma: [T::of(0.001), T::of(20000000.0), T::of(0.0)],
-                gamma3: T::of(0.01),
-                gamma4: T::of(0.01),
-                k_s: T::of(30.0),
-                initial: Sigma {
-                    sigma0: T::of(1000.0),
-                    sigma1: T::of(0.0),
-                    sigma2: T::of(9.809742717961904e-5),
+/// The Hybrid axis of the default testbed in the float type `$t`, as a constant expression.
+macro_rules! axis {
+    ($t:ty) => {
+        AxisConfig::<$t> {
+            compensator: CompensatorConfig {
+                dt: 0.001_f64 as $t,
+                scheme: Scheme::Hybrid,
+                joint: JointConfig {
+                    n: 80.0_f64 as $t,
+                    k_j: 6063.884944029301_f64 as $t,
+                    d_j: 8.77361148347986_f64 as $t,
+                    j_m: 0.0001_f64 as $t,
+                    j_l: 1.2694214876033059_f64 as $t,
                 },
+                reference: ReferenceConfig {
+                    filter_hz: 3.0_f64 as $t,
+                },
+                controller: ControllerConfig {
+                    k_p: 40.0_f64 as $t,
+                    k_v: 0.05_f64 as $t,
+                    k_i: 1.0_f64 as $t,
+                    u_max: 2.0_f64 as $t,
+                },
+                lugre: LuGreConfig {
+                    beta: 2000.0_f64 as $t,
+                    fc: 0.08118641805992587_f64 as $t,
+                    fs: 0.12236505482281207_f64 as $t,
+                    vs: 4.282635167574385_f64 as $t,
+                },
+                observer: ObserverConfig {
+                    gamma: [0.001_f64 as $t, 20000000.0_f64 as $t, 0.0_f64 as $t],
+                    gamma3: 0.01_f64 as $t,
+                    gamma4: 0.01_f64 as $t,
+                    k_s: 30.0_f64 as $t,
+                    initial: Sigma {
+                        sigma0: 1000.0_f64 as $t,
+                        sigma1: 0.0_f64 as $t,
+                        sigma2: 9.809742717961904e-5_f64 as $t,
+                    },
+                },
+                coulomb_fc: 0.08118641805992587_f64 as $t,
+                static_sigma2: 0.00019619485435923807_f64 as $t,
+                dob: DobConfig {
+                    bandwidth_hz: 12.0_f64 as $t,
+                    inertia: 0.00029834710743801657_f64 as $t,
+                },
+                load: LoadCompensationConfig {
+                    gamma_rl: 100000.0_f64 as $t,
+                    r_l_initial: 0.0_f64 as $t,
+                    form: LoadForm::Anticipating,
+                },
+                supervisor: SupervisorConfig::Settling {
+                    enter: 0.05_f64 as $t,
+                    leave: 0.25_f64 as $t,
+                },
+                load_acceleration: LoadAcceleration::Desired,
             },
-            coulomb_fc: T::of(0.08118641805992587),
-            static_sigma2: T::of(0.00019619485435923807),
-            dob: DobConfig {
-                bandwidth_hz: T::of(12.0),
-                inertia: T::of(0.00029834710743801657),
+            estimator: EstimatorConfig {
+                gyro_noise: 0.00087_f64 as $t,
+                gyro_bias_walk: 0.0001_f64 as $t,
+                accel_noise: 0.0008838834764831845_f64 as $t,
+                encoder_resolution: 0.0003141592653589793_f64 as $t,
+                offset_walk: 3e-5_f64 as $t,
+                gravity_angle_noise: 0.00040307822500145043_f64 as $t,
+                initial_std: [
+                    0.001_f64 as $t,
+                    0.01_f64 as $t,
+                    0.0174_f64 as $t,
+                    0.001_f64 as $t,
+                ],
+                gain: Gain::Full,
             },
-            load: LoadCompensationConfig {
-                gamma_rl: T::of(100000.0),
-                r_l_initial: T::of(0.0),
-                form: LoadForm::Anticipating,
+            task: TaskConfig {
+                start: 0.0_f64 as $t,
+                target: 0.5_f64 as $t,
+                limits: Limits {
+                    velocity: 0.8_f64 as $t,
+                    acceleration: 8.0_f64 as $t,
+                    jerk: 150.0_f64 as $t,
+                    snap: 5000.0_f64 as $t,
+                },
+                dwell: 0.3_f64 as $t,
             },
-            supervisor: SupervisorConfig::Settling {
-                enter: T::of(0.05),
-                leave: T::of(0.25),
-            },
-            load_acceleration: LoadAcceleration::Desired,
-        },
-        estimator: EstimatorConfig {
-            gyro_noise: T::of(0.00087),
-            gyro_bias_walk: T::of(0.0001),
-            accel_noise: T::of(0.0008838834764831845),
-            encoder_resolution: T::of(0.0003141592653589793),
-            offset_walk: T::of(3e-5),
-            gravity_angle_noise: T::of(0.00040307822500145043),
-            initial_std: [T::of(0.001), T::of(0.01), T::of(0.0174), T::of(0.001)],
-            gain: Gain::Full,
-        },
-        task: TaskConfig {
-            start: T::of(0.0),
-            target: T::of(0.5),
-            limits: Limits {
-                velocity: T::of(0.8),
-                acceleration: T::of(8.0),
-                jerk: T::of(150.0),
-                snap: T::of(5000.0),
-            },
-            dwell: T::of(0.3),
-        },
-        accel_radius: T::of(0.2),
-        sliding_speed: T::of(0.05),
-        gravity_in_plane: true,
-    }
+            accel_radius: 0.2_f64 as $t,
+            sliding_speed: 0.05_f64 as $t,
+            gravity_in_plane: true,
+        }
+    };
+}
+
+/// The float types the configuration is written for.
+pub trait Configured: Real {
+    /// The configuration in this float type, for `AxisConfig::try_build` at start-up.
+    const AXIS: AxisConfig<Self>;
+}
+impl Configured for f32 {
+    const AXIS: AxisConfig<f32> = axis!(f32);
+}
+impl Configured for f64 {
+    const AXIS: AxisConfig<f64> = axis!(f64);
+}
+/// The configuration in the float type `T`.
+pub fn config<T: Configured>() -> AxisConfig<T> {
+    T::AXIS
 }

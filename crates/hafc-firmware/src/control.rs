@@ -17,7 +17,7 @@
 //! [`Faults`] for the application to judge.
 
 use hafc_core::supervisor::{Mode, Transition};
-use hafc_core::{Axis, AxisConfig, AxisState, Error, Sensors};
+use hafc_core::{Axis, AxisConfig, AxisState, Error, HybridOnly, Schemes, Sensors};
 
 /// One reading of the load-side inertial sensors, as the axis takes them.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -125,10 +125,11 @@ pub struct Faults {
 }
 
 /// The control loop of one axis: the validated [`Axis`], its state, the
-/// encoder, and the fault bookkeeping.
+/// encoder, and the fault bookkeeping. `S`: the schemes compiled in, the
+/// Hybrid scheme only unless a board asks for more.
 #[derive(Debug, Clone, Copy)]
-pub struct ControlLoop {
-    axis: Axis<f32>,
+pub struct ControlLoop<S: Schemes = HybridOnly> {
+    axis: Axis<f32, S>,
     state: AxisState<f32>,
     encoder: Encoder,
     trip_after: u32,
@@ -136,14 +137,15 @@ pub struct ControlLoop {
     end: Option<Transition<f32>>,
 }
 
-impl ControlLoop {
+impl<S: Schemes> ControlLoop<S> {
     /// Builds the axis from `config` (at start-up, before the control
     /// interrupt is enabled), with the load at rest at angle 0. The loop
     /// trips after `trip_after` rejected samples in a row (at least 1).
     ///
     /// # Errors
-    /// The configuration's [`Error`] (it names the field), or
-    /// [`Error::OutOfRange`] for `trip_after = 0`.
+    /// The configuration's [`Error`] (it names the field; a scheme `S` does
+    /// not contain is refused), or [`Error::OutOfRange`] for
+    /// `trip_after = 0`.
     pub fn try_new(
         config: &AxisConfig<f32>,
         encoder: Encoder,
@@ -152,7 +154,7 @@ impl ControlLoop {
         if trip_after == 0 {
             return Err(Error::OutOfRange("control.trip_after: must be at least 1"));
         }
-        let axis = config.try_build()?;
+        let axis = config.try_build_for::<S>()?;
         Ok(ControlLoop {
             state: axis.state(0.0),
             axis,

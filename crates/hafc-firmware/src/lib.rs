@@ -3,7 +3,7 @@
 //! feature, its measurement under QEMU.
 //!
 //! The configuration is `src/config.rs`, the default testbed's Hybrid axis
-//! as a generic function, written by
+//! as a constant of either float type ([`AXIS`] in `f32`), written by
 //! `hafc firmware-config --out crates/hafc-firmware/src/config.rs`; the
 //! workspace test `tests/firmware.rs` checks that it still equals the
 //! testbed's. The input sequence is `$HAFC_REPLAY_DIR/inputs.bin` from
@@ -28,11 +28,16 @@ mod generated {
     include!("config.rs");
 }
 
-pub use generated::config;
+pub use generated::{config, Configured};
 
-/// The axis configuration in `f32`.
+/// The axis configuration in `f32`, in read-only data: build it in place
+/// with `AXIS.try_build_for::<HybridOnly>()`.
+pub static AXIS: AxisConfig<f32> = <f32 as Configured>::AXIS;
+
+/// A copy of [`AXIS`], to change before building (the replay's estimator
+/// gains).
 pub fn axis_config() -> AxisConfig<f32> {
-    config::<f32>()
+    AXIS
 }
 
 #[cfg(feature = "qemu")]

@@ -1,7 +1,10 @@
 //! A joint's controller as firmware source, for `hafc firmware-config` and
-//! the Cortex-M4F replay: the generic Rust function `config::<T>()` that
-//! returns its [`AxisConfig`], to `include!` (or paste) into firmware and
-//! build once at start-up with [`AxisConfig::try_build`].
+//! the Cortex-M4F replay: its [`AxisConfig`] as a constant of either float
+//! type (`<f32 as Configured>::AXIS`, or `config::<T>()`), to `include!` (or
+//! paste) into firmware and build once at start-up with
+//! [`AxisConfig::try_build`]. A constant, not a function that returns one:
+//! the target keeps its 80 values as read-only data (4 bytes each) instead
+//! of code that stores them one by one (12 bytes each).
 
 use hafc_core::supervisor::SupervisorConfig;
 use hafc_core::{AxisConfig, CompensatorConfig};
@@ -24,16 +27,17 @@ const IMPORTS: [&str; 12] = [
 ];
 
 /// `c` as Rust source: the `use` lines it needs and
-/// `pub fn config<T: Real>() -> AxisConfig<T>`, every value written in
-/// full (the shortest decimal that reads back to the same `f64`), so that
-/// `config::<f64>()` equals `c` exactly and `config::<f32>()` is its nearest
-/// `f32`. `origin` says where the configuration came from (a comment).
+/// the constant `AXIS` of a trait `Configured` for `f32` and `f64`, and
+/// `pub fn config<T: Configured>() -> AxisConfig<T>`, every value written in
+/// full (the shortest decimal that reads back to the same `f64`, cast with
+/// `as`), so that `config::<f64>()` equals `c` exactly and `config::<f32>()`
+/// is its nearest `f32`. `origin` says where the configuration came from (a comment).
 pub fn rust_config(c: &AxisConfig<f64>, origin: &str) -> String {
     written(c, origin).expect("formatting into a String does not fail")
 }
 
 fn written(c: &AxisConfig<f64>, origin: &str) -> Result<String, std::fmt::Error> {
-    let v = |x: f64| format!("T::of({x:?})");
+    let v = value;
     let k = &c.compensator;
     let (e, t) = (&c.estimator, &c.task);
     let mut s = String::new();
@@ -43,13 +47,10 @@ fn written(c: &AxisConfig<f64>, origin: &str) -> Result<String, std::fmt::Error>
     }
     writeln!(
         s,
-        "/// The {:?} axis of {origin}, for `AxisConfig::try_build` at start-up.",
+        "/// The {:?} axis of {origin} in the float type `$t`, as a constant expression.",
         k.scheme
     )?;
-    writeln!(
-        s,
-        "pub fn config<T: Real>() -> AxisConfig<T> {{ AxisConfig {{"
-    )?;
+    writeln!(s, "macro_rules! axis {{ ($t:ty) => {{ AxisConfig::<$t> {{")?;
     compensator_text(&mut s, k)?;
     writeln!(
         s,
@@ -83,17 +84,43 @@ fn written(c: &AxisConfig<f64>, origin: &str) -> Result<String, std::fmt::Error>
     )?;
     writeln!(
         s,
-        "accel_radius: {}, sliding_speed: {}, gravity_in_plane: {} }} }}",
+        "accel_radius: {}, sliding_speed: {}, gravity_in_plane: {} }} }}; }}",
         v(c.accel_radius),
         v(c.sliding_speed),
         c.gravity_in_plane
     )?;
+    s.push_str(TRAIT);
     Ok(s)
 }
 
+/// A value as it reads in the generated constant: the shortest decimal that
+/// reads back to the same `f64`, cast to the macro's float type.
+fn value(x: f64) -> String {
+    format!("{x:?}_f64 as $t")
+}
+
+/// What the generated file declares after its macro.
+const TRAIT: &str = "
+/// The float types the configuration is written for.
+pub trait Configured: Real {
+    /// The configuration in this float type, for `AxisConfig::try_build` at start-up.
+    const AXIS: AxisConfig<Self>;
+}
+impl Configured for f32 {
+    const AXIS: AxisConfig<f32> = axis!(f32);
+}
+impl Configured for f64 {
+    const AXIS: AxisConfig<f64> = axis!(f64);
+}
+/// The configuration in the float type `T`.
+pub fn config<T: Configured>() -> AxisConfig<T> {
+    T::AXIS
+}
+";
+
 /// The compensator's part of [`rust_config`]'s text.
 fn compensator_text(s: &mut String, k: &CompensatorConfig<f64>) -> std::fmt::Result {
-    let v = |x: f64| format!("T::of({x:?})");
+    let v = value;
     let (r, ct, l, o) = (&k.reference, &k.controller, &k.lugre, &k.observer);
     writeln!(
         s,

@@ -13,6 +13,7 @@ use crate::observer::ObserverConfig;
 use crate::reference::ReferenceConfig;
 use crate::supervisor::SupervisorConfig;
 use crate::Real;
+use core::marker::PhantomData;
 
 /// The compensation schemes: the paper's five and two industrial baselines.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -61,6 +62,38 @@ impl Scheme {
             Scheme::Hybrid => "Hybrid",
         }
     }
+}
+
+/// The schemes a compensator's code contains, chosen at compile time.
+///
+/// The testbed and the Python bindings build [`AnyScheme`] compensators,
+/// whose scheme is the configuration's, chosen at run time. A drive's
+/// firmware runs one scheme: with [`HybridOnly`] the scheme is a constant,
+/// every branch of the other schemes folds away, and the image contains no
+/// FF-C, FF-S, DOB or FB-A code (see the firmware report's flash figure).
+/// The arithmetic of the scheme kept is the same in both.
+pub trait Schemes: Copy + core::fmt::Debug + PartialEq {
+    /// `Some(s)`: the build contains `s` only, and refuses a configuration
+    /// of another scheme; `None`: every scheme, the configuration's at run
+    /// time.
+    const ONLY: Option<Scheme>;
+}
+
+/// Every scheme, the configuration's chosen at run time (the default).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct AnyScheme;
+
+impl Schemes for AnyScheme {
+    const ONLY: Option<Scheme> = None;
+}
+
+/// The Hybrid scheme only: what a drive running the paper's method compiles
+/// ([`CompensatorConfig::try_build_for`], [`crate::AxisConfig::try_build_for`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct HybridOnly;
+
+impl Schemes for HybridOnly {
+    const ONLY: Option<Scheme> = Some(Scheme::Hybrid);
 }
 
 /// Which load acceleration F2 (9) uses.
@@ -124,6 +157,20 @@ impl<T: Real> CompensatorConfig<T> {
 
     /// Validates every block and precomputes the discrete coefficients.
     pub fn try_build(&self) -> Result<Compensator<T>, Error> {
+        self.try_build_for::<AnyScheme>()
+    }
+
+    /// [`Self::try_build`] for a build that contains the schemes `S` only.
+    ///
+    /// # Errors
+    /// As [`Self::try_build`], and `"scheme: not the scheme this build
+    /// contains"` when `S` does not contain [`Self::scheme`].
+    pub fn try_build_for<S: Schemes>(&self) -> Result<Compensator<T, S>, Error> {
+        if S::ONLY.is_some_and(|s| s != self.scheme) {
+            return Err(Error::OutOfRange(
+                "scheme: not the scheme this build contains",
+            ));
+        }
         let dt = check::positive(self.dt, "dt")?;
         let lugre = self.lugre.try_build()?;
         let joint = self.joint.try_build()?;
@@ -145,6 +192,7 @@ impl<T: Real> CompensatorConfig<T> {
             load: self.load.try_build(dt, joint.n())?,
             supervisor: self.supervisor.try_build()?,
             load_acceleration: self.load_acceleration,
+            schemes: PhantomData,
         })
     }
 }

@@ -46,12 +46,13 @@ use crate::Real;
 use nalgebra::Vector3;
 
 mod config;
-pub use config::{CompensatorConfig, LoadAcceleration, Scheme};
+pub use config::{AnyScheme, CompensatorConfig, HybridOnly, LoadAcceleration, Scheme, Schemes};
 
 /// Validated compensator: immutable, `Copy`; one instance can serve many
-/// joints with one [`CompensatorState`] each.
+/// joints with one [`CompensatorState`] each. `S`: the schemes its code
+/// contains ([`Schemes`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Compensator<T> {
+pub struct Compensator<T, S: Schemes = AnyScheme> {
     scheme: Scheme,
     dt: T,
     reference: Reference<T>,
@@ -63,6 +64,7 @@ pub struct Compensator<T> {
     load: LoadCompensation<T>,
     supervisor: Supervisor<T>,
     load_acceleration: LoadAcceleration,
+    schemes: core::marker::PhantomData<S>,
 }
 
 /// Everything the compensator remembers between samples.
@@ -277,10 +279,14 @@ impl<T: Real> Advanced<T> {
     }
 }
 
-impl<T: Real> Compensator<T> {
-    /// The configured scheme.
+impl<T: Real, S: Schemes> Compensator<T, S> {
+    /// The configured scheme (a constant where `S` contains one only).
+    #[inline]
     pub fn scheme(&self) -> Scheme {
-        self.scheme
+        match S::ONLY {
+            Some(s) => s,
+            None => self.scheme,
+        }
     }
 
     /// Sample time, s.
@@ -337,7 +343,7 @@ impl<T: Real> Compensator<T> {
 
     /// Hybrid with the anticipating load compensation.
     fn anticipates(&self) -> bool {
-        self.scheme == Scheme::Hybrid && self.load.form() == LoadForm::Anticipating
+        self.scheme() == Scheme::Hybrid && self.load.form() == LoadForm::Anticipating
     }
 
     /// The lead `tau` (s) at which [`Input::load_velocity_ahead`] is wanted:
@@ -386,13 +392,13 @@ impl<T: Real> Compensator<T> {
     /// ```
     pub fn set_torque_limit(&self, st: &mut CompensatorState<T>, limit: T) -> T {
         if limit.finite() {
-            st.u_limit = limit.clamp(T::zero(), self.controller.u_max());
+            st.u_limit = limit.within(T::zero(), self.controller.u_max());
         }
         st.u_limit
     }
 
     fn k_hat(&self, st: &CompensatorState<T>) -> Vector3<T> {
-        match self.scheme {
+        match self.scheme() {
             Scheme::FbA => st.feedback.k_hat,
             Scheme::FfA | Scheme::Hybrid => st.feedforward.k_hat,
             Scheme::NoComp | Scheme::FfC | Scheme::FfS | Scheme::Dob => self.observer.k_initial(),
@@ -430,12 +436,12 @@ impl<T: Real> Compensator<T> {
             (None, None) => (T::zero(), T::zero()),
         };
         let p = self.observer.sliding(e, e_dot);
-        let mode = match self.scheme {
+        let mode = match self.scheme() {
             Scheme::Hybrid => st.supervisor.mode,
             _ => Mode::Q0,
         };
         let adapt = mode == Mode::Q0;
-        let (f_hat, mut advanced) = match self.scheme {
+        let (f_hat, mut advanced) = match self.scheme() {
             Scheme::NoComp => (T::zero(), Advanced::Nothing),
             Scheme::FfC => (self.coulomb.f_hat(m.velocity), Advanced::Nothing),
             Scheme::FfS => (
@@ -482,7 +488,7 @@ impl<T: Real> Compensator<T> {
                 f_smoothed: st.reference.f,
                 theta_l_hat,
                 theta_ld: r.theta,
-                active: self.scheme == Scheme::Hybrid && mode == Mode::Q1,
+                active: self.scheme() == Scheme::Hybrid && mode == Mode::Q1,
             },
         );
         self.reference
@@ -555,7 +561,7 @@ impl<T: Real> Compensator<T> {
     /// others report `Theta_m,k` and stay in `q0`.
     pub fn end_execution(&self, st: &mut CompensatorState<T>) -> Transition<T> {
         let mut t = self.supervisor.end_execution(&mut st.supervisor);
-        if self.scheme != Scheme::Hybrid {
+        if self.scheme() != Scheme::Hybrid {
             st.supervisor.mode = Mode::Q0;
             t.to = Mode::Q0;
         }

@@ -228,6 +228,53 @@ fn rejects_invalid_config() {
     assert_eq!(c.try_build().err(), Some(Error::NonFinite("coulomb_fc")));
 }
 
+/// A Hybrid-only build refuses every other scheme's configuration, naming
+/// the field, and steps exactly as the build that chooses at run time.
+#[test]
+fn a_hybrid_only_build_is_the_hybrid_scheme() {
+    for scheme in Scheme::ALL {
+        let built = config::<f32>(scheme).try_build_for::<HybridOnly>();
+        match scheme {
+            Scheme::Hybrid => assert!(built.is_ok()),
+            _ => {
+                let e = built.err().unwrap();
+                assert_eq!(
+                    (e.field(), e.reason()),
+                    ("scheme", "not the scheme this build contains")
+                );
+            }
+        }
+    }
+    let any = config::<f32>(Scheme::Hybrid).try_build().unwrap();
+    let only = config::<f32>(Scheme::Hybrid)
+        .try_build_for::<HybridOnly>()
+        .unwrap();
+    let (mut a, mut b) = (any.state(), only.state());
+    for k in 0..2000 {
+        let t = k as f32 * 1e-3;
+        let input = Input {
+            theta_m: 80.0 * 0.3 * (t * 3.0).sin() + 1e-3 * (t * 40.0).cos(),
+            reference: LoadReference {
+                theta: 0.3 * (t * 3.0).sin(),
+                velocity: 0.9 * (t * 3.0).cos(),
+                acceleration: -2.7 * (t * 3.0).sin(),
+                ..LoadReference::default()
+            },
+            theta_l_hat: Some(0.3 * (t * 3.0).sin()),
+            load_velocity_ahead: Some(0.9 * ((t + 0.09) * 3.0).cos()),
+            ..Input::default()
+        };
+        assert_eq!(
+            any.step(&mut a, &input),
+            only.step(&mut b, &input),
+            "sample {k}"
+        );
+        if k % 500 == 499 {
+            assert_eq!(any.end_execution(&mut a), only.end_execution(&mut b));
+        }
+    }
+}
+
 proptest! {
     /// Any finite input gives a finite output, for every scheme, in f32
     /// and f64: either a finite torque or a rejection with u = 0.

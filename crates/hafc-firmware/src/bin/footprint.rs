@@ -6,13 +6,14 @@
 
 use cortex_m_rt::entry;
 use cortex_m_semihosting::debug;
-use hafc_firmware::{axis_config, drive, exit, paint_stack};
+use hafc_core::HybridOnly;
+use hafc_firmware::{drive, exit, paint_stack, AXIS};
 use panic_semihosting as _;
 
 #[entry]
 fn main() -> ! {
     let bottom = paint_stack();
-    let Ok(axis) = axis_config().try_build() else {
+    let Ok(axis) = AXIS.try_build_for::<HybridOnly>() else {
         exit(debug::EXIT_FAILURE)
     };
     let mut st = axis.state(0.0);

@@ -38,7 +38,7 @@ use hafc_core::estimator::Gain;
 use hafc_core::feedforward::StaticMap;
 use hafc_core::load_compensation::LoadInput;
 use hafc_core::supervisor::Mode;
-use hafc_core::{Axis, AxisState, Input};
+use hafc_core::{Axis, AxisState, HybridOnly, Input};
 use hafc_firmware::control::{ControlLoop, Encoder, Imu, Inertial, TorqueStage};
 use hafc_firmware::{axis_config, exit, paint_stack, samples, sensors, stack_used};
 use panic_semihosting as _;
@@ -122,7 +122,7 @@ enum Readings {
 /// One run: with `WORST`, the worst case of every block (`worst` lines),
 /// else the means (`block` and `out` lines).
 fn run<const WORST: bool>(
-    axis: &Axis<f32>,
+    axis: &Axis<f32, HybridOnly>,
     base: &Baselines,
     gain: &str,
     readings: Readings,
@@ -310,11 +310,11 @@ fn control_loop(out: &mut impl Write) {
     let (Ok(enc), Ok(mut check), Ok(axis)) = (
         Encoder::try_new(counts_per_rev, 16, first),
         Encoder::try_new(counts_per_rev, 32, first),
-        config.try_build(),
+        config.try_build_for::<HybridOnly>(),
     ) else {
         exit(debug::EXIT_FAILURE)
     };
-    let Ok(mut lp) = ControlLoop::try_new(&config, enc, 5) else {
+    let Ok(mut lp) = ControlLoop::<HybridOnly>::try_new(&config, enc, 5) else {
         exit(debug::EXIT_FAILURE)
     };
     let mut st = axis.state(0.0);
@@ -395,12 +395,16 @@ fn main() -> ! {
         "bytes AxisState {}",
         core::mem::size_of::<AxisState<f32>>()
     );
-    let _ = writeln!(out, "bytes Axis {}", core::mem::size_of::<Axis<f32>>());
+    let _ = writeln!(
+        out,
+        "bytes Axis {}",
+        core::mem::size_of::<Axis<f32, HybridOnly>>()
+    );
     for (name, gain) in [("full", Gain::Full), ("steady", Gain::SteadyState)] {
         let mut config = axis_config();
         config.estimator.gain = gain;
         let c = &config.compensator;
-        let built = config.try_build().and_then(|axis| {
+        let built = config.try_build_for::<HybridOnly>().and_then(|axis| {
             let base = Baselines {
                 ffs: StaticMap::try_new(c.static_sigma2)?,
                 dob: c

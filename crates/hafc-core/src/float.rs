@@ -67,6 +67,11 @@ pub trait Real: RealField + Copy + core::fmt::Debug + Default + 'static {
     fn within(self, lo: Self, hi: Self) -> Self {
         self.at_least(lo).at_most(hi)
     }
+    /// The `x` above which `exp(-x) < ulp(1) / 8`: there `-expm1(-x)`
+    /// rounds to exactly 1 in this type for any faithful `expm1` (`libm`
+    /// itself returns `-1` from this point on: `27 ln 2` in `f32`, `56 ln 2`
+    /// in `f64`), so that the call can be skipped without changing a bit.
+    const EXPM1_SATURATED: Self;
     /// Sign with `sgn(0) = 0` (the convention of (4) and FF-C).
     #[inline]
     fn sgn(self) -> Self {
@@ -81,6 +86,7 @@ pub trait Real: RealField + Copy + core::fmt::Debug + Default + 'static {
 }
 
 impl Real for f32 {
+    const EXPM1_SATURATED: f32 = 27.0 * core::f32::consts::LN_2;
     // out of line: one copy of `ln` for the plan's two powers and the
     // controller's test
     #[inline(never)]
@@ -94,7 +100,9 @@ impl Real for f32 {
     #[inline]
     fn count(self) -> Option<u32> {
         // 2^32 is exact in f32; `as` truncates toward zero
-        (0.0..4_294_967_296.0).contains(&self).then_some(self as u32)
+        (0.0..4_294_967_296.0)
+            .contains(&self)
+            .then_some(self as u32)
     }
     #[inline]
     fn of_i32(n: i32) -> Self {
@@ -119,6 +127,7 @@ impl Real for f32 {
 }
 
 impl Real for f64 {
+    const EXPM1_SATURATED: f64 = 56.0 * core::f64::consts::LN_2;
     #[inline]
     fn power(self, y: Self) -> Self {
         ComplexField::powf(self, y)
@@ -129,7 +138,9 @@ impl Real for f64 {
     }
     #[inline]
     fn count(self) -> Option<u32> {
-        (0.0..4_294_967_296.0).contains(&self).then_some(self as u32)
+        (0.0..4_294_967_296.0)
+            .contains(&self)
+            .then_some(self as u32)
     }
     #[inline]
     fn of_i32(n: i32) -> Self {

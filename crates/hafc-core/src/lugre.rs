@@ -57,6 +57,8 @@ pub struct LuGre<T> {
     dfs: T,
     inv_vs2: T,
     inv_beta: T,
+    /// `(v/vs)^2` from which `g(v)` rounds to exactly `Fc` ([`LuGre::g`]).
+    flat: T,
 }
 
 impl<T: Real> LuGreConfig<T> {
@@ -80,12 +82,17 @@ impl<T: Real> LuGreConfig<T> {
         if !inv_vs2.finite() {
             return Err(Error::OutOfRange("lugre.vs: too small, 1/vs^2 overflows"));
         }
+        let dfs = fs - fc;
+        // (Fs - Fc) exp(-x) <= Fc eps / 16 < ulp(Fc) / 4 from x = flat on:
+        // Fc plus that rounds to Fc, whatever the exponential's own rounding
+        let flat = (dfs * T::of(16.0) / (fc * T::default_epsilon())).log_e();
         Ok(LuGre {
             beta,
             fc,
-            dfs: fs - fc,
+            dfs,
             inv_vs2,
             inv_beta: T::one() / beta,
+            flat: flat.at_least(T::zero()),
         })
     }
 }
@@ -211,7 +218,14 @@ pub fn steady_state<T: Real>(inv_beta: T, g: T, v: T) -> T {
 pub fn exact_step<T: Real>(beta: T, inv_beta: T, g: T, v: T, dt: T) -> InternalStep<T> {
     let z_ss = steady_state(inv_beta, g, v);
     let a = decay_rate(beta, g, v);
-    let gain = -(-(a * dt)).exp_m1();
+    // past `EXPM1_SATURATED` the exponential is below the rounding of 1: the
+    // same bits without the call (most samples of a fast bristle)
+    let x = a * dt;
+    let gain = if x > T::EXPM1_SATURATED {
+        T::one()
+    } else {
+        -(-x).exp_m1()
+    };
     let hold = if a > T::zero() { gain / a } else { dt };
     InternalStep {
         decay: T::one() - gain,
@@ -241,7 +255,13 @@ impl<T: Real> LuGre<T> {
     /// ```
     #[inline]
     pub fn g(&self, v: T) -> T {
-        stribeck(self.fc, self.dfs, self.inv_vs2, v)
+        // Beyond a few `vs` the Stribeck term is below the rounding of `Fc`:
+        // the same bits without the exponential (most samples in motion).
+        if v * v * self.inv_vs2 >= self.flat {
+            self.fc
+        } else {
+            stribeck(self.fc, self.dfs, self.inv_vs2, v)
+        }
     }
 
     /// The gross-sliding steady state (`z' = 0`) of (4)-(6): the static map
@@ -401,6 +421,62 @@ mod tests {
     #[test]
     fn exact_step_f64() {
         exact_step_matches_ode::<f64>(1e-12);
+    }
+
+    /// The skips of `g` (past the Stribeck term's rounding) and of the
+    /// exact step (past the exponential's) change no bit: against the full
+    /// evaluation on a fine grid through both thresholds, for models from
+    /// no Stribeck hump to a large one, in `f32` and `f64`.
+    fn skips_are_exact<T: Real>() {
+        for (fc, fs, vs) in [
+            (0.1, 0.3, 2.0),
+            (0.081, 0.122, 4.28),
+            (0.05, 0.05, 1.0),
+            (1e-3, 2.0, 0.01),
+        ] {
+            let m = LuGreConfig {
+                beta: T::of(1e4),
+                fc: T::of(fc),
+                fs: T::of(fs),
+                vs: T::of(vs),
+            }
+            .try_build()
+            .unwrap();
+            let dt = T::of(1e-3);
+            for i in 0..20_000 {
+                let v = T::of(vs * 20.0 * (f64::from(i) / 20_000.0 - 0.5));
+                let full = stribeck(m.fc, m.dfs, m.inv_vs2, v);
+                assert_eq!(
+                    m.g(v).to_f64().to_bits(),
+                    full.to_f64().to_bits(),
+                    "g({v:?})"
+                );
+                let s = m.internal_step(v, dt);
+                let a = decay_rate(m.beta, m.g(v), v);
+                let gain = -(-(a * dt)).exp_m1();
+                assert_eq!(
+                    s.gain.to_f64().to_bits(),
+                    gain.to_f64().to_bits(),
+                    "gain at {v:?}"
+                );
+            }
+        }
+        // the step's own threshold, approached from both sides
+        for k in -2000..2000 {
+            let x = T::EXPM1_SATURATED * (T::one() + T::of(f64::from(k) * 1e-5));
+            let s = exact_step(T::one(), T::one(), T::one(), x, T::one());
+            assert_eq!(s.gain.to_f64(), (-(-x).exp_m1()).to_f64(), "x = {x:?}");
+        }
+    }
+
+    #[test]
+    fn skips_are_exact_f32() {
+        skips_are_exact::<f32>();
+    }
+
+    #[test]
+    fn skips_are_exact_f64() {
+        skips_are_exact::<f64>();
     }
 
     #[test]

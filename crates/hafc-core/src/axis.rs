@@ -269,7 +269,7 @@ impl<T: Real, S: Schemes> Axis<T, S> {
         let theta_l_hat = sensors.theta_l.unwrap_or(estimate.theta_l);
         let load_velocity_ahead = (self.lead > T::zero()).then(|| {
             let t = T::of_u32(st.sample) * self.compensator.dt() + self.lead;
-            self.task.sample(t).velocity
+            self.task.velocity(t)
         });
         let compensator = self.compensator.step(
             &mut st.compensator,

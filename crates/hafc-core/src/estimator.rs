@@ -361,9 +361,18 @@ impl<T: Real> Estimator<T> {
         x[0] += dt * w + dt * dt * (a0 + a0 + a1) / T::of(6.0);
         x[1] = w + dt * (a0 + a1) * T::of(0.5);
         if let Some(p) = p {
-            let mut f = Matrix4::identity();
-            f[(0, 1)] = dt;
-            *p = f * *p * f.transpose() + self.q;
+            // F P F^T + Q with F = I + dt e0 e1^T: F adds dt times row 1
+            // to row 0, F^T dt times column 1 to column 0; the other
+            // products of the dense form are by exact zeros and ones
+            for j in 0..4 {
+                let below = p[(1, j)];
+                p[(0, j)] += dt * below;
+            }
+            for i in 0..4 {
+                let right = p[(i, 1)];
+                p[(i, 0)] += dt * right;
+            }
+            *p += self.q;
         }
     }
 
@@ -528,5 +537,45 @@ impl<T: Real> Estimator<T> {
             var_offset: st.p[(3, 3)],
             skipped,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::joint::JointConfig;
+
+    /// The prediction's covariance step is the dense `F P F^T + Q` to the
+    /// bit, on a full symmetric `P`.
+    #[test]
+    fn the_sparse_prediction_is_the_dense_one() {
+        let joint = JointConfig {
+            n: 80.0,
+            k_j: 6000.0,
+            d_j: 0.0,
+            j_m: 1e-4,
+            j_l: 1.27,
+        }
+        .try_build()
+        .unwrap();
+        let est = EstimatorConfig {
+            gyro_noise: 8.7e-4,
+            gyro_bias_walk: 1e-4,
+            accel_noise: 8.7e-4,
+            encoder_resolution: 3.1e-4,
+            offset_walk: 3e-5,
+            gravity_angle_noise: 4e-4,
+            initial_std: [1e-3, 1e-2, 1e-2, 1e-3],
+            gain: Gain::Full,
+        }
+        .try_build(1e-3, &joint)
+        .unwrap();
+        let m = Matrix4::from_fn(|i, j| 1e-3 * (1.0 + (3 * i + 7 * j) as f64).sin());
+        let mut p = m * m.transpose() + Matrix4::identity() * 1e-6;
+        let mut f = Matrix4::identity();
+        f[(0, 1)] = 1e-3;
+        let dense = f * p * f.transpose() + est.q;
+        est.predict(&mut Vector4::zeros(), Some(&mut p), 0.0, 0.0);
+        assert_eq!(p, dense);
     }
 }

@@ -279,15 +279,55 @@ impl<T: Real> Profile<T> {
     /// ```
     #[inline]
     pub fn sample(&self, t: T) -> LoadReference<T> {
-        let half = self.total / T::of(2.0);
-        let target = self.target;
+        let p = match self.piece(t) {
+            Ok(p) => p,
+            Err(theta) => return LoadReference::at_rest(theta),
+        };
+        let x = advance(p.from, p.snap, p.h);
+        // for |D| from 0; mirror in time (second half) and sign (direction)
+        let d = self.dir;
+        if p.mirrored {
+            LoadReference {
+                theta: self.target - d * x[0],
+                velocity: d * x[1],
+                acceleration: -d * x[2],
+                jerk: d * x[3],
+                snap: -d * p.snap,
+            }
+        } else {
+            LoadReference {
+                theta: self.start + d * x[0],
+                velocity: d * x[1],
+                acceleration: d * x[2],
+                jerk: d * x[3],
+                snap: d * p.snap,
+            }
+        }
+    }
+
+    /// The velocity of [`Self::sample`] alone, rad/s (the anticipating
+    /// compensation's look-ahead needs no more): the same bits, without the
+    /// position, acceleration and jerk.
+    #[inline]
+    pub fn velocity(&self, t: T) -> T {
+        match self.piece(t) {
+            Ok(p) => self.dir * advanced_velocity(p.from, p.snap, p.h),
+            Err(_) => T::zero(),
+        }
+    }
+
+    /// Where `t` falls: the segment's start state (for `|D|` from 0), its
+    /// snap and the time into it; or, at rest, the angle.
+    #[inline]
+    fn piece(&self, t: T) -> Result<Piece<T>, T> {
         if t >= self.total {
-            return LoadReference::at_rest(target);
+            return Err(self.target);
         }
         // before the start, and NaN: at rest at the start
         if t.partial_cmp(&T::zero()) != Some(core::cmp::Ordering::Greater) {
-            return LoadReference::at_rest(self.start);
+            return Err(self.start);
         }
+        let half = self.total / T::of(2.0);
         let (tt, mirrored) = if t > half {
             (self.total - t, true)
         } else {
@@ -298,34 +338,27 @@ impl<T: Real> Profile<T> {
             k += 1;
         }
         let t0 = if k == 0 { T::zero() } else { self.ends[k - 1] };
-        let s = T::of_i32(i32::from(PATTERN[k].1)) * self.snap;
         // Clamped to the segment's own duration: in f32 the accumulated
         // boundary times carry rounding that, times a large snap, would push
         // the jerk past its limit in a very short segment.
         let h = (tt - t0)
             .at_least(T::zero())
             .at_most(self.durations[PATTERN[k].0]);
-        let x = advance(self.starts[k], s, h);
-        // for |D| from 0; mirror in time (second half) and sign (direction)
-        let d = self.dir;
-        if mirrored {
-            LoadReference {
-                theta: target - d * x[0],
-                velocity: d * x[1],
-                acceleration: -d * x[2],
-                jerk: d * x[3],
-                snap: -d * s,
-            }
-        } else {
-            LoadReference {
-                theta: self.start + d * x[0],
-                velocity: d * x[1],
-                acceleration: d * x[2],
-                jerk: d * x[3],
-                snap: d * s,
-            }
-        }
+        Ok(Piece {
+            from: self.starts[k],
+            snap: T::of_i32(i32::from(PATTERN[k].1)) * self.snap,
+            h,
+            mirrored,
+        })
     }
+}
+
+/// A point within a segment of a [`Profile`].
+struct Piece<T> {
+    from: [T; 4],
+    snap: T,
+    h: T,
+    mirrored: bool,
 }
 
 /// Exact integration of `[p, v, a, j]` over `h` at constant snap `s`.
@@ -336,10 +369,18 @@ fn advance<T: Real>(x: [T; 4], s: T, h: T) -> [T; 4] {
     let h4 = h3 * h / T::of(4.0);
     [
         x[0] + x[1] * h + x[2] * h2 + x[3] * h3 + s * h4,
-        x[1] + x[2] * h + x[3] * h2 + s * h3,
+        advanced_velocity(x, s, h),
         x[2] + x[3] * h + s * h2,
         x[3] + s * h,
     ]
+}
+
+/// The velocity row of [`advance`].
+#[inline]
+fn advanced_velocity<T: Real>(x: [T; 4], s: T, h: T) -> T {
+    let h2 = h * h / T::of(2.0);
+    let h3 = h2 * h / T::of(3.0);
+    x[1] + x[2] * h + x[3] * h2 + s * h3
 }
 
 /// Parameters of a [`Task`].
@@ -425,6 +466,20 @@ impl<T: Real> Task<T> {
     /// ```
     #[inline]
     pub fn sample(&self, t: T) -> LoadReference<T> {
+        let (move_, t) = self.within(t);
+        move_.sample(t)
+    }
+
+    /// The velocity of [`Self::sample`] alone, rad/s (the same bits).
+    #[inline]
+    pub fn velocity(&self, t: T) -> T {
+        let (move_, t) = self.within(t);
+        move_.velocity(t)
+    }
+
+    /// The move `t` falls in, and the time into it.
+    #[inline]
+    fn within(&self, t: T) -> (&Profile<T>, T) {
         let p = self.period();
         let t = if t >= T::zero() && t < p {
             t
@@ -433,9 +488,9 @@ impl<T: Real> Task<T> {
         };
         let half = p / T::of(2.0);
         if t < half {
-            self.forward.sample(t)
+            (&self.forward, t)
         } else {
-            self.back.sample(t - half)
+            (&self.back, t - half)
         }
     }
 }
@@ -461,6 +516,29 @@ mod tests {
         // far from the period: still in range, close to the remainder
         let t = 1e6 + 0.3;
         assert!((wrapped(t, p) - t.rem_euclid(p)).abs() < 1e-9);
+    }
+
+    /// The look-ahead's velocity alone is the sample's velocity, bit for
+    /// bit, in every segment, at rest, wrapped and for NaN.
+    fn velocity_alone<T: Real>() {
+        let task = Task::try_new(T::of(0.1), T::of(-0.4), &lim(), T::of(0.05)).unwrap();
+        let p = task.period().to_f64();
+        for k in -300..2300 {
+            let t = T::of(f64::from(k) * p / 1000.0);
+            let (a, b) = (task.velocity(t), task.sample(t).velocity);
+            assert_eq!(a.to_f64().to_bits(), b.to_f64().to_bits(), "t = {t:?}");
+        }
+        assert_eq!(task.velocity(T::of(f64::NAN)).to_f64(), 0.0);
+    }
+
+    #[test]
+    fn velocity_alone_f32() {
+        velocity_alone::<f32>();
+    }
+
+    #[test]
+    fn velocity_alone_f64() {
+        velocity_alone::<f64>();
     }
 
     fn lim<T: Real>() -> Limits<T> {

@@ -50,11 +50,11 @@ def symbols(path: Path) -> dict[str, int]:
 
 # (figure, target, enforced limit); the figures are computed in main()
 BUDGETS = [
-    ("compensator step, mean, instructions", 300, 870),
-    ("whole axis step (torque out), steady-state estimator, mean", 700, 1550),
-    ("whole axis step (torque out), steady-state estimator, worst", 900, 1720),
-    ("whole axis step (torque out), full estimator, mean", 1200, 2100),
-    ("flash: hafc, bytes", 16384, 16384),
+    ("compensator step, mean, instructions", 450, 660),
+    ("whole axis step (torque out), steady-state estimator, mean", 900, 1400),
+    ("whole axis step (torque out), steady-state estimator, worst", 1200, 1560),
+    ("whole axis step (torque out), full estimator, mean", 1400, 1780),
+    ("flash: hafc (Hybrid-only build), bytes", 14336, 14336),
 ]
 
 
@@ -112,6 +112,7 @@ def main(out: Path) -> None:
     stack_replay = next(int(l[1]) for l in lines if l[0] == "stack")
 
     fp, base = sections(out / "footprint.size"), sections(out / "baseline.size")
+    loaded = sections(out / "loaded.size")
     flash = lambda s: s.get(".text", 0) + s.get(".rodata", 0) + s.get(".data", 0)
     stack = {
         b: int((out / f"{b}.log").read_text().split()[1]) for b in ("footprint", "baseline")
@@ -146,6 +147,8 @@ def main(out: Path) -> None:
     print("|---|---:|")
     print(f"| flash: hafc (footprint image - baseline image, .text+.rodata+.data) | "
           f"{flash(fp) - flash(base)} |")
+    print(f"| flash: hafc with the parameters loaded at run time (`loaded` image - baseline) | "
+          f"{flash(loaded) - flash(base)} |")
     print(f"| RAM: axis state (`AxisState<f32>`) | {size['AxisState']} |")
     print(f"| RAM: axis parameters (`Axis<f32>`, built at start-up) | {size['Axis']} |")
     print(f"| stack: build + step (footprint - baseline) | "

@@ -17,7 +17,9 @@
 //!   the whole step gave it; prints counts and the outputs.
 //! - `footprint` and `baseline`: one axis driven from volatile inputs, and
 //!   the same program without it; their section sizes differ by the
-//!   compensator's flash and RAM.
+//!   compensator's flash and RAM. `loaded`: `footprint` with the
+//!   configuration opaque to the compiler, as for parameters loaded at run
+//!   time.
 #![no_std]
 
 pub mod control;

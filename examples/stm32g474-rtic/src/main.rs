@@ -65,12 +65,12 @@ mod app {
         board::lamp_init(&dp.RCC, &dp.GPIOA);
         let stage = board::CurrentCommand::new(dp.TIM1, &dp.RCC, &dp.GPIOA, dp.GPIOB, K_T, I_MAX);
         let encoder = board::encoder(dp.TIM2, &dp.RCC, &dp.GPIOA);
-        let config = hafc_firmware::axis_config();
+        let config = &hafc_firmware::AXIS;
         // the encoder's counts per revolution from the configuration's
         // resolution (rad per count)
         let counts = core::f32::consts::TAU / config.estimator.encoder_resolution + 0.5;
         let control = Encoder::try_new(counts as u32, 32, board::encoder_count(&encoder))
-            .and_then(|e| ControlLoop::try_new(&config, e, TRIP_AFTER))
+            .and_then(|e| ControlLoop::try_new(config, e, TRIP_AFTER))
             .ok();
         let mut faults = Faults::default();
         let tick = if control.is_some() {

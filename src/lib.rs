@@ -2,7 +2,7 @@
 //! Workspace root: hosts the cross-crate tests in `tests/` and the benchmarks
 //! in `benches/`.
 
-/// The default testbed's Hybrid axis as a generic configuration, the one the
+/// The default testbed's Hybrid axis as a constant of either float type, the one the
 /// Cortex-M4F firmware runs (`crates/hafc-firmware/src/config.rs`, checked
 /// against [`hafc_sim::setup::axis`] on the default testbed's
 /// identification by `tests/firmware.rs`).

@@ -1,8 +1,8 @@
 //! Writes the replay data of the Cortex-M4F measurement
 //! (`crates/hafc-firmware`, run by `scripts/firmware-report`):
 //!
-//! - `DIR/config.rs`: the default testbed's Hybrid axis as a generic Rust
-//!   function `config::<T>()` ([`hafc_sim::firmware::rust_config`], what
+//! - `DIR/config.rs`: the default testbed's Hybrid axis as a constant of
+//!   either float type ([`hafc_sim::firmware::rust_config`], what
 //!   `hafc firmware-config` writes);
 //! - `DIR/inputs.bin`: the sensor readings of a closed-loop Hybrid run on the
 //!   testbed (seed 1), six little-endian `f32` per sample (motor encoder,

@@ -124,9 +124,9 @@ enum Command {
     },
     /// Prints the complete default testbed as TOML.
     Testbed,
-    /// Writes a joint's controller as firmware source: the Rust function
-    /// `config::<T>()` returning its `AxisConfig<T>` (see
-    /// crates/hafc-core/README.md, "Integration").
+    /// Writes a joint's controller as firmware source: its `AxisConfig` as
+    /// a constant of either float type, `<f32 as Configured>::AXIS` and
+    /// `config::<T>()` (see crates/hafc-core/README.md, "Integration").
     FirmwareConfig {
         /// Testbed TOML overriding the default: the joint, the sensors, the
         /// gains and the task.

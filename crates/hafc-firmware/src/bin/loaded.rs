@@ -1,4 +1,4 @@
-//! [`footprint`](../footprint/index.html) with the configuration read as if
+//! The `footprint` image with the configuration read as if
 //! from a parameter store at run time (`black_box`): the compiler cannot
 //! evaluate any of the start-up validation, as it does for the compiled-in
 //! constant. The difference to `baseline` is the flash of a drive whose

@@ -141,6 +141,7 @@ fn run_from<T: Real>(oracle: Option<Signs>, execs: usize, init: Sigma<f64>) -> R
                     load_acceleration: Some(T::of(plant.accel / N)),
                     theta_l_hat: None,
                     load_velocity_ahead: None,
+                    torque_feedforward: Default::default(),
                 },
             );
             if o.flags.rejected || o.flags.saturated {

@@ -1,9 +1,22 @@
-//! One joint's controller, sample by sample: the repeated task's reference
-//! ([`crate::trajectory`]), the load estimator ([`crate::estimator`]) and the
-//! compensator ([`crate::compensator`]), wired as a drive runs them.
+//! One joint's controller, sample by sample: the desired motion, the load
+//! estimator ([`crate::estimator`]) and the compensator
+//! ([`crate::compensator`]), wired as a drive runs them.
+//!
+//! The desired motion of a sample is a [`Motion`]: the load reference, the
+//! load velocity a lead ahead, a torque feed-forward, the task it belongs to
+//! and whether it starts or ends an execution. It comes from one of two
+//! sources, both executed by [`Axis::step_motion`]:
+//! - the axis's own repeated task ([`Axis::step`], [`Axis::motion`]): the
+//!   snap-limited forward-and-back task of the configuration, task 0, each
+//!   execution `round(period / dt)` samples;
+//! - setpoints streamed by a motion controller through a look-ahead buffer
+//!   ([`crate::stream`]).
 //!
 //! # One sample
-//! 1. The task's reference `th_ld` at `t = i dt` within the execution.
+//! 0. Where the motion starts an execution or changes task, the execution in
+//!    progress is ended (if the source could not say so at its last sample)
+//!    and the compensator switches task ([`Compensator::begin_task`]).
+//! 1. The reference `th_ld` of the motion.
 //! 2. The accelerometer pair is decoded into `th_l''` (and, where the motion
 //!    plane contains gravity, the absolute load angle).
 //! 3. The estimator updates `thhat_l`. Its friction direction `s` is the sign
@@ -12,11 +25,11 @@
 //!    stiction holds an unknown deflection.
 //! 4. The compensator runs on `th_m`, the reference, the decoded `th_l''`,
 //!    `thhat_l` (or a load angle supplied in [`Sensors::theta_l`]) and, for
-//!    the anticipating load compensation, the task's load velocity
-//!    [`Compensator::lead_time`] ahead (wrapping into the next execution).
+//!    the anticipating load compensation, the motion's load velocity
+//!    [`Compensator::lead_time`] ahead (the own task's wraps into its next
+//!    execution).
 //! 5. After the last sample of an execution, the supervisor's decision
-//!    ([`Compensator::end_execution`]) is taken and reported, and the next
-//!    sample starts the next execution.
+//!    ([`Compensator::end_execution`]) is taken and reported.
 //!
 //! Non-finite sensor values are handled by the blocks themselves: the
 //! estimator skips the affected update and the compensator ignores or rejects
@@ -24,6 +37,7 @@
 
 use crate::compensator::{
     AnyScheme, Compensator, CompensatorConfig, CompensatorState, Input, Output, Schemes,
+    SnapshotKey, SNAPSHOT_BYTES,
 };
 use crate::error::{check, Error};
 use crate::estimator::{
@@ -31,7 +45,7 @@ use crate::estimator::{
     PairReading,
 };
 use crate::reference::LoadReference;
-use crate::supervisor::Transition;
+use crate::supervisor::{TaskId, Transition};
 use crate::trajectory::{Task, TaskConfig};
 use crate::Real;
 
@@ -65,7 +79,7 @@ pub struct Axis<T, S: Schemes = AnyScheme> {
     sliding_speed: T,
     gravity_in_plane: bool,
     samples: u32,
-    lead: T,
+    lead: u32,
 }
 
 /// State of an axis.
@@ -133,6 +147,27 @@ impl Sensors<f32> {
     }
 }
 
+/// The desired motion of one sample, from the axis's own task
+/// ([`Axis::motion`]) or a setpoint stream ([`crate::stream`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Motion<T> {
+    /// The load reference.
+    pub reference: LoadReference<T>,
+    /// The desired load velocity [`Compensator::lead_time`] ahead, rad/s
+    /// (`None`: no preview).
+    pub velocity_ahead: Option<T>,
+    /// Torque feed-forward from the motion controller, N m, motor side
+    /// ([`Input::torque_feedforward`]).
+    pub torque_feedforward: T,
+    /// The task the sample belongs to (`None`: a motion without one).
+    pub task: Option<TaskId>,
+    /// The first sample of an execution.
+    pub starts: bool,
+    /// The last sample of an execution (`false` where the source does not
+    /// know yet: the execution then ends when the next one starts).
+    pub ends: bool,
+}
+
 /// Every result of one sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AxisOutput<T> {
@@ -148,7 +183,8 @@ pub struct AxisOutput<T> {
     pub load_velocity_ahead: Option<T>,
     /// The compensator's results; `compensator.u` is the torque command.
     pub compensator: Output<T>,
-    /// The supervisor's decision, after the last sample of an execution.
+    /// The supervisor's decision on the execution that ended at this
+    /// sample (after its last sample, or before the first of the next).
     pub end: Option<Transition<T>>,
 }
 
@@ -186,7 +222,7 @@ impl<T: Real> AxisConfig<T> {
             sliding_speed: check::non_negative(self.sliding_speed, "axis.sliding_speed")?,
             gravity_in_plane: self.gravity_in_plane,
             samples,
-            lead: compensator.lead_time(),
+            lead: compensator.lead_samples(),
         })
     }
 }
@@ -207,6 +243,13 @@ impl<T: Real, S: Schemes> Axis<T, S> {
         &self.estimator
     }
 
+    /// The same axis with the load compensation's form `form`.
+    pub(crate) fn with_load_form(mut self, form: crate::load_compensation::LoadForm) -> Self {
+        self.compensator = self.compensator.with_load_form(form);
+        self.lead = self.compensator.lead_samples();
+        self
+    }
+
     /// The task.
     pub fn task(&self) -> &Task<T> {
         &self.task
@@ -221,6 +264,32 @@ impl<T: Real, S: Schemes> Axis<T, S> {
             omega_l_hat: T::zero(),
             sample: 0,
         }
+    }
+
+    /// The learned part of the state as a record for non-volatile memory
+    /// ([`Compensator::snapshot`]; `key` from
+    /// [`CompensatorConfig::snapshot_key`] of this axis's compensator).
+    pub fn snapshot(&self, st: &AxisState<T>, key: &SnapshotKey) -> [u8; SNAPSHOT_BYTES] {
+        self.compensator.snapshot(&st.compensator, key)
+    }
+
+    /// The state at start-up (at rest, the motor encoder at `theta_m`) with
+    /// what `record` kept, if it is valid for `key`
+    /// ([`Compensator::restore`]); the own task starts a new execution.
+    ///
+    /// # Errors
+    /// Why the record is refused; the drive then starts from
+    /// [`Self::state`].
+    pub fn restore(
+        &self,
+        record: &[u8],
+        key: &SnapshotKey,
+        theta_m: T,
+    ) -> Result<AxisState<T>, Error> {
+        Ok(AxisState {
+            compensator: self.compensator.restore(record, key)?,
+            ..self.state(theta_m)
+        })
     }
 
     /// Sets the torque limit in effect (derating); see
@@ -260,18 +329,72 @@ impl<T: Real, S: Schemes> Axis<T, S> {
         (accel, input)
     }
 
-    /// One sample; see the [module documentation](self).
+    /// The own task's motion at sample `sample` of an execution: task 0,
+    /// the velocity [`Compensator::lead_samples`] ahead for the anticipating
+    /// load compensation (into the next execution at the end, which starts
+    /// after `samples_per_execution` samples).
+    #[inline]
+    pub fn motion(&self, sample: u32) -> Motion<T> {
+        let dt = self.compensator.dt();
+        let ahead = |k: u32| T::of_u32(k.checked_rem(self.samples).unwrap_or(0)) * dt;
+        Motion {
+            reference: self.task.sample(T::of_u32(sample) * dt),
+            velocity_ahead: (self.lead > 0)
+                .then(|| self.task.velocity(ahead(sample.saturating_add(self.lead)))),
+            torque_feedforward: T::zero(),
+            task: Some(0),
+            starts: sample == 0,
+            ends: sample.saturating_add(1) >= self.samples,
+        }
+    }
+
+    /// One sample of the own task; see the [module documentation](self).
+    /// The own task runs as whichever task the compensator is running (task
+    /// 0 from [`Self::state`]): it never switches, and it ends each
+    /// execution at its last sample.
     pub fn step(&self, st: &mut AxisState<T>, sensors: &Sensors<T>) -> AxisOutput<T> {
-        let reference = self.reference(st.sample);
+        let motion = self.motion(st.sample);
+        st.sample = if motion.ends { 0 } else { st.sample + 1 };
+        self.execute(st, sensors, &motion, None)
+    }
+
+    /// One sample of the desired motion `motion`; see the
+    /// [module documentation](self).
+    pub fn step_motion(
+        &self,
+        st: &mut AxisState<T>,
+        sensors: &Sensors<T>,
+        motion: &Motion<T>,
+    ) -> AxisOutput<T> {
+        let c = &self.compensator;
+        let mut end = None;
+        if motion.starts || motion.task != st.compensator.task {
+            if st.compensator.supervisor.samples > 0 {
+                end = Some(c.end_execution(&mut st.compensator));
+            }
+            c.begin_task(&mut st.compensator, motion.task);
+        }
+        self.execute(st, sensors, motion, end)
+    }
+
+    /// Steps 1 to 5 of a sample whose execution and task are settled;
+    /// `end`: the decision taken before it.
+    #[inline]
+    fn execute(
+        &self,
+        st: &mut AxisState<T>,
+        sensors: &Sensors<T>,
+        motion: &Motion<T>,
+        mut end: Option<Transition<T>>,
+    ) -> AxisOutput<T> {
+        let c = &self.compensator;
+        let reference = motion.reference;
         let (accel, input) = self.estimator_input(st.omega_l_hat, sensors);
         let estimate = self.estimator.step(&mut st.estimator, &input);
         st.omega_l_hat = estimate.omega_l;
         let theta_l_hat = sensors.theta_l.unwrap_or(estimate.theta_l);
-        let load_velocity_ahead = (self.lead > T::zero()).then(|| {
-            let t = T::of_u32(st.sample) * self.compensator.dt() + self.lead;
-            self.task.velocity(t)
-        });
-        let compensator = self.compensator.step(
+        let load_velocity_ahead = motion.velocity_ahead;
+        let compensator = c.step(
             &mut st.compensator,
             &Input {
                 theta_m: sensors.theta_m,
@@ -280,15 +403,12 @@ impl<T: Real, S: Schemes> Axis<T, S> {
                 load_acceleration: Some(accel.angular_acceleration),
                 theta_l_hat: Some(theta_l_hat),
                 load_velocity_ahead,
+                torque_feedforward: motion.torque_feedforward,
             },
         );
-        st.sample += 1;
-        let end = if st.sample >= self.samples {
-            st.sample = 0;
-            Some(self.compensator.end_execution(&mut st.compensator))
-        } else {
-            None
-        };
+        if motion.ends {
+            end = Some(c.end_execution(&mut st.compensator));
+        }
         AxisOutput {
             reference,
             accel,
@@ -302,13 +422,13 @@ impl<T: Real, S: Schemes> Axis<T, S> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::compensator::{tests::config as compensator, Scheme};
     use crate::estimator::Gain;
     use crate::trajectory::Limits;
 
-    fn config<T: Real>() -> AxisConfig<T> {
+    pub(crate) fn config<T: Real>() -> AxisConfig<T> {
         AxisConfig {
             compensator: compensator(Scheme::Hybrid),
             estimator: EstimatorConfig {
@@ -339,7 +459,7 @@ mod tests {
     }
 
     /// The load at rest at angle `th` (rad), as the sensors see it.
-    fn at_rest<T: Real>(th: f64) -> Sensors<T> {
+    pub(crate) fn at_rest<T: Real>(th: f64) -> Sensors<T> {
         let f = [T::of(9.81 * th.sin()), T::of(9.81 * th.cos())];
         Sensors {
             theta_m: T::of(80.0 * th),

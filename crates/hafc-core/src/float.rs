@@ -16,6 +16,11 @@ pub trait Real: RealField + Copy + core::fmt::Debug + Default + 'static {
     fn of(x: f64) -> Self;
     /// Converts `self` to `f64` (exact for both implementations).
     fn to_f64(self) -> f64;
+    /// Converts `self` to `f32` (rounding for `f64`; what a stored record
+    /// holds, [`crate::compensator::SNAPSHOT_BYTES`]).
+    fn to_f32(self) -> f32;
+    /// Converts an `f32` to `Self` (exact).
+    fn of_f32(x: f32) -> Self;
     /// Converts a small integer (a count or a sign) to `Self`: a single
     /// conversion instruction on an FPU, where going through `f64` would call
     /// the soft-float library. Exact for `|n| <= 2^24` in `f32`.
@@ -120,6 +125,17 @@ impl Real for f32 {
     fn to_f64(self) -> f64 {
         f64::from(self)
     }
+
+    #[inline]
+    fn to_f32(self) -> f32 {
+        self
+    }
+
+    #[inline]
+    fn of_f32(x: f32) -> Self {
+        x
+    }
+
     #[inline]
     fn finite(self) -> bool {
         self.is_finite()
@@ -157,6 +173,14 @@ impl Real for f64 {
     #[inline]
     fn to_f64(self) -> f64 {
         self
+    }
+    #[inline]
+    fn to_f32(self) -> f32 {
+        self as f32
+    }
+    #[inline]
+    fn of_f32(x: f32) -> Self {
+        f64::from(x)
     }
     #[inline]
     fn finite(self) -> bool {

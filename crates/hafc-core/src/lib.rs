@@ -20,10 +20,11 @@ pub mod load_compensation;
 pub mod lugre;
 pub mod observer;
 pub mod reference;
+pub mod stream;
 pub mod supervisor;
 pub mod trajectory;
 
-pub use axis::{Axis, AxisConfig, AxisOutput, AxisState, Sensors};
+pub use axis::{Axis, AxisConfig, AxisOutput, AxisState, Motion, Sensors};
 pub use compensator::{
     AnyScheme, Compensator, CompensatorConfig, CompensatorState, Flags, HybridOnly, Input,
     LoadAcceleration, Output, Scheme, Schemes,
@@ -31,4 +32,5 @@ pub use compensator::{
 pub use error::Error;
 pub use float::Real;
 pub use nalgebra;
+pub use stream::{Setpoint, Stream, StreamConfig, StreamState};
 pub use trajectory::TaskConfig;

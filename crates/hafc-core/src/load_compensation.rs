@@ -167,6 +167,12 @@ impl<T: Real> LoadCompensation<T> {
         self.form
     }
 
+    /// The same gains with the form `form`.
+    pub fn with_form(mut self, form: LoadForm) -> Self {
+        self.form = form;
+        self
+    }
+
     /// One sample. Inactive: `fhat_l = 0` (F1's filter decays to zero) and
     /// `rhat_l` holds. Active: (28), then (29) if a load estimate is
     /// available (else `rhat_l` holds). `zhat_a` is advanced by the caller

@@ -47,6 +47,44 @@
 //!
 //! A `Theta_m` of zero compares as converged (`0 <= enter * 0`).
 //!
+//! # Many tasks ([`TaskTable`])
+//! Theorem 1 is a statement about one motion: the Lyapunov function of the
+//! motor side decreases along any trajectory, and section 8 compares
+//! executions of the same repeated task in the iteration domain, where
+//! `Theta_m` converges because the motion repeats. A joint that runs several
+//! programs therefore keeps one supervisor state per task: a [`TaskId`]
+//! names the task, each has its own mode, `Theta_m` history and level, and
+//! only executions of the same task are compared. What the joint has learned
+//! (`Khat`, `rhat_l`) is shared by all, because friction belongs to the
+//! joint, not to a motion. What this guarantees, and what it does not:
+//!
+//! - **A repeated task** (tracked): the paper's argument holds for it as for
+//!   the single task, with one caveat: another task's executions in `q0`
+//!   adapt the shared `Khat`, so the motor side this task sees may change
+//!   between two of its own executions. Once `Khat` has converged on the
+//!   joint (the motor-side friction is the same for every motion) that
+//!   change is small; before, it can delay this task's entry into `q1`, and
+//!   a large change can look like a degradation in `q1` (two executions
+//!   above `(1 + leave) B` send only this task back to `q0`).
+//! - **A motion that never repeats** (untracked, `None`): no iteration-domain
+//!   argument applies, since there is nothing to compare. It runs in the
+//!   mode the joint was last left in (the last tracked execution's
+//!   decision), with what has been learned; its `Theta_m` is reported but
+//!   decides nothing, so it neither freezes nor unfreezes `Khat`. Theorem 1
+//!   still bounds its motor error in `q0` (the Lyapunov argument does not
+//!   need repetition); in `q1` the load compensation `rhat_l` keeps adapting
+//!   by (29), which is a gradient law on the load error of whatever motion
+//!   runs.
+//! - **A task that changed** (a program edited): each tracked execution
+//!   leaves a signature of its motion (samples, and the mean and RMS of the
+//!   reference relative to its first sample). An execution whose signature
+//!   differs from the task's last one by more than [`TASK_TOLERANCE`] is a
+//!   new program: that task restarts in `q0` with no history, as a new task
+//!   does; the other tasks keep their states. A drive that knows of an edit
+//!   declares it with [`TaskTable::forget`].
+//! - **More tasks than the table holds** ([`TASKS`]): the least recently run
+//!   task's state is dropped; when it runs again it starts in `q0`.
+//!
 //! # [`SupervisorConfig::Literal`]
 //! Section 8 as the paper writes it: after execution `k+1`, if
 //! `Theta_m,k+1 - Theta_m,k` lies in `(-delta, delta)` switch to (or stay in)
@@ -61,6 +99,18 @@ use crate::Real;
 /// Settling rule: executions of `q1` that belong to the switch's transient
 /// (the load compensation adapting in) before its level `B` is taken.
 pub const SETTLING_EXECUTIONS: u32 = 2;
+
+/// Tasks whose supervisor states a [`TaskTable`] keeps.
+pub const TASKS: usize = 8;
+
+/// Relative change of an execution's motion signature (duration, mean and
+/// RMS of the reference relative to its start) above which a tracked task
+/// counts as a new program: 1 %.
+pub const TASK_TOLERANCE: f64 = 0.01;
+
+/// The identifier of a repeated task (a program number); `None` where a
+/// motion has none.
+pub type TaskId = u16;
 
 /// Discrete state of the hybrid supervisor.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
@@ -187,10 +237,40 @@ pub struct SupervisorState<T> {
     pub degraded: bool,
     /// Executions completed.
     pub executions: u32,
+    /// The execution in progress: its first reference `th_ld(0)`, and
+    /// `sum (th_ld - th_ld(0))`, `sum (th_ld - th_ld(0))^2` (rad, rad^2).
+    pub trace: [T; 3],
+    /// The signature of the last execution ([`TASK_TOLERANCE`]).
+    pub signature: Option<Signature<T>>,
+}
+
+/// What identifies one execution's motion: its samples, and the mean and RMS
+/// of its reference relative to the first sample (rad).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Signature<T> {
+    /// Samples.
+    pub samples: u32,
+    /// Mean of `th_ld - th_ld(0)`, rad.
+    pub mean: T,
+    /// RMS of `th_ld - th_ld(0)`, rad.
+    pub rms: T,
+}
+
+impl<T: Real> Signature<T> {
+    /// `true` if `other` is the same motion within [`TASK_TOLERANCE`].
+    pub fn matches(&self, other: &Signature<T>) -> bool {
+        let tol = T::of(TASK_TOLERANCE);
+        let (a, b) = (self.samples, other.samples);
+        let longer = if a > b { a } else { b };
+        let scale = self.rms.at_least(other.rms);
+        T::of_u32(a.abs_diff(b)) <= tol * T::of_u32(longer)
+            && (self.mean - other.mean).abs() <= tol * scale
+            && (self.rms - other.rms).abs() <= tol * scale
+    }
 }
 
 /// What the supervisor decided at the end of an execution.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Transition<T> {
     /// `Theta_m,k` of the execution that ended, rad.
     pub theta: T,
@@ -200,6 +280,9 @@ pub struct Transition<T> {
     pub from: Mode,
     /// Mode for the next execution.
     pub to: Mode,
+    /// The execution's motion differed from the task's last one: the task
+    /// restarted in `q0` as a new program ([`TASK_TOLERANCE`]).
+    pub changed: bool,
 }
 
 impl<T: Real> Supervisor<T> {
@@ -215,8 +298,48 @@ impl<T: Real> Supervisor<T> {
         st.samples = st.samples.saturating_add(1);
     }
 
+    /// Adds one sample's load reference `th_ld` (rad) to the execution's
+    /// motion signature.
+    #[inline]
+    pub fn trace(&self, st: &mut SupervisorState<T>, theta_ld: T) {
+        if st.samples == 0 {
+            st.trace = [theta_ld, T::zero(), T::zero()];
+        }
+        let d = theta_ld - st.trace[0];
+        st.trace[1] += d;
+        st.trace[2] += d * d;
+    }
+
+    /// The signature of the execution in progress.
+    fn signature(st: &SupervisorState<T>) -> Signature<T> {
+        let n = T::of_u32(st.samples.max(1));
+        Signature {
+            samples: st.samples,
+            mean: st.trace[1] / n,
+            rms: (st.trace[2] / n).sqrt(),
+        }
+    }
+
+    /// Ends an execution of a motion without a task: `Theta_m,k` (30) is
+    /// computed and reported, nothing is decided (the mode stays), and a new
+    /// accumulation starts.
+    pub fn end_untracked(&self, st: &mut SupervisorState<T>) -> Transition<T> {
+        let t = Transition {
+            theta: st.sum_sq.sqrt(),
+            samples: st.samples,
+            from: st.mode,
+            to: st.mode,
+            changed: false,
+        };
+        st.sum_sq = T::zero();
+        st.samples = 0;
+        st.trace = [T::zero(); 3];
+        t
+    }
+
     /// Ends the execution: computes `Theta_m,k` (30), decides the next mode
-    /// and starts a new accumulation.
+    /// and starts a new accumulation. An execution whose motion differs from
+    /// the last one's ([`Signature::matches`]) restarts the state in `q0`.
     ///
     /// ```
     /// # use hafc_core::supervisor::{Mode, SupervisorConfig, SupervisorState};
@@ -236,6 +359,24 @@ impl<T: Real> Supervisor<T> {
     pub fn end_execution(&self, st: &mut SupervisorState<T>) -> Transition<T> {
         let theta = st.sum_sq.sqrt();
         let from = st.mode;
+        let signature = Self::signature(st);
+        let changed = st.signature.is_some_and(|s| !s.matches(&signature));
+        if changed {
+            let samples = st.samples;
+            *st = SupervisorState {
+                executions: st.executions.saturating_add(1),
+                signature: Some(signature),
+                ..SupervisorState::default()
+            };
+            return Transition {
+                theta,
+                samples,
+                from,
+                to: Mode::Q0,
+                changed: true,
+            };
+        }
+        st.signature = Some(signature);
         let to = match self.rule {
             SupervisorConfig::Literal { delta } => match st.last_theta {
                 Some(prev) if (theta - prev).abs() < delta => Mode::Q1,
@@ -286,13 +427,129 @@ impl<T: Real> Supervisor<T> {
         st.mode = to;
         st.sum_sq = T::zero();
         st.samples = 0;
+        st.trace = [T::zero(); 3];
         st.executions = st.executions.saturating_add(1);
         Transition {
             theta,
             samples,
             from,
             to,
+            changed: false,
         }
+    }
+}
+
+/// One task's supervisor state in a [`TaskTable`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TaskEntry<T> {
+    /// The task.
+    pub id: TaskId,
+    /// Its supervisor state (between executions: nothing accumulated).
+    pub state: SupervisorState<T>,
+    /// When it last ran, in switches of the table's clock.
+    pub used: u32,
+}
+
+/// The supervisor states of up to [`TASKS`] tasks that are not running (the
+/// running one's is the compensator's), allocation-free; see the
+/// [module documentation](self).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TaskTable<T> {
+    /// The entries; `None` is a free slot.
+    pub entries: [Option<TaskEntry<T>>; TASKS],
+    /// Switches so far (the age of an entry, for replacing the least
+    /// recently run).
+    pub clock: u32,
+}
+
+impl<T: Real> TaskTable<T> {
+    /// Switches from the running task `current` (its state `st`) to `next`.
+    /// A tracked task's state is kept in the table and the next one's taken
+    /// from it (a task not in it starts in `q0`); a motion without a task
+    /// starts in the mode `st` is in, with nothing to compare. The same task
+    /// again continues as it is.
+    pub fn switch(
+        &mut self,
+        st: &mut SupervisorState<T>,
+        current: &mut Option<TaskId>,
+        next: Option<TaskId>,
+    ) {
+        if *current == next {
+            return;
+        }
+        self.clock = self.clock.wrapping_add(1);
+        let mode = st.mode;
+        let mut leaving = *st;
+        leaving.sum_sq = T::zero();
+        leaving.samples = 0;
+        leaving.trace = [T::zero(); 3];
+        if let Some(id) = *current {
+            self.store(id, leaving);
+        }
+        *st = match next {
+            Some(id) => self.take(id).unwrap_or_default(),
+            None => SupervisorState {
+                mode,
+                ..SupervisorState::default()
+            },
+        };
+        *current = next;
+    }
+
+    /// Drops task `id`'s state (a program edited): it starts in `q0` when it
+    /// runs next. Returns whether it was kept.
+    pub fn forget(&mut self, id: TaskId) -> bool {
+        let mut found = false;
+        for e in self.entries.iter_mut() {
+            if e.is_some_and(|e| e.id == id) {
+                *e = None;
+                found = true;
+            }
+        }
+        found
+    }
+
+    /// Task `id`'s kept state, if any.
+    pub fn get(&self, id: TaskId) -> Option<&SupervisorState<T>> {
+        self.entries
+            .iter()
+            .flatten()
+            .find(|e| e.id == id)
+            .map(|e| &e.state)
+    }
+
+    fn take(&mut self, id: TaskId) -> Option<SupervisorState<T>> {
+        let slot = self
+            .entries
+            .iter_mut()
+            .find(|e| e.is_some_and(|e| e.id == id))?;
+        slot.take().map(|e| e.state)
+    }
+
+    fn store(&mut self, id: TaskId, state: SupervisorState<T>) {
+        let entry = TaskEntry {
+            id,
+            state,
+            used: self.clock,
+        };
+        // its own slot, else a free one, else the least recently run
+        let own = self
+            .entries
+            .iter()
+            .position(|e| e.is_some_and(|e| e.id == id));
+        let free = || self.entries.iter().position(Option::is_none);
+        let oldest = || {
+            let age = |e: &Option<TaskEntry<T>>| e.map_or(0, |e| self.clock.wrapping_sub(e.used));
+            (0..TASKS).fold(0, |k, j| {
+                if age(&self.entries[j]) > age(&self.entries[k]) {
+                    j
+                } else {
+                    k
+                }
+            })
+        };
+        let pick = own.or_else(free).unwrap_or_else(oldest);
+        self.entries[pick] = Some(entry);
     }
 }
 
@@ -403,6 +660,99 @@ mod tests {
     #[test]
     fn settling_f64() {
         settling::<f64>();
+    }
+
+    /// One execution of `n` samples of motor error `th / sqrt(n)` on a
+    /// reference ramp of slope `slope` (the motion's signature).
+    fn run<T: Real>(
+        sup: &Supervisor<T>,
+        st: &mut SupervisorState<T>,
+        th: f64,
+        n: u32,
+        slope: f64,
+    ) -> Transition<T> {
+        for i in 0..n {
+            sup.trace(st, T::of(slope * f64::from(i)));
+            sup.accumulate(st, T::of(th / f64::from(n).sqrt()));
+        }
+        sup.end_execution(st)
+    }
+
+    #[test]
+    fn each_task_keeps_its_own_state_and_history() {
+        use Mode::*;
+        let sup = SupervisorConfig::<f64>::recommended().try_build().unwrap();
+        let mut table = TaskTable::default();
+        let (mut st, mut task) = (SupervisorState::default(), Some(1));
+        // task 1 converges into q1
+        let modes: std::vec::Vec<Mode> = [0.3, 0.2, 0.2, 0.2]
+            .iter()
+            .map(|th| run(&sup, &mut st, *th, 100, 1e-3).to)
+            .collect();
+        assert_eq!(modes, [Q0, Q0, Q1, Q1]);
+        // task 2, a different motion, starts in q0 with no history
+        table.switch(&mut st, &mut task, Some(2));
+        assert_eq!((st.mode, st.last_theta), (Q0, None));
+        assert_eq!(run(&sup, &mut st, 0.5, 80, 2e-3).to, Q0);
+        // task 1 again: q1, its level and history as it left them
+        table.switch(&mut st, &mut task, Some(1));
+        assert_eq!((st.mode, st.executions), (Q1, 4));
+        assert_eq!(table.get(2).map(|s| s.executions), Some(1));
+        let t = run(&sup, &mut st, 0.2, 100, 1e-3);
+        assert_eq!((t.to, t.changed), (Q1, false));
+        // a motion without a task runs in the mode left, and decides nothing
+        table.switch(&mut st, &mut task, None);
+        assert_eq!(st.mode, Q1);
+        for _ in 0..10 {
+            sup.accumulate(&mut st, 5.0);
+        }
+        let t = sup.end_untracked(&mut st);
+        assert_eq!((t.from, t.to, t.samples), (Q1, Q1, 10));
+        assert!((t.theta - 250f64.sqrt()).abs() < 1e-12);
+        // task 1's program edited: detected by its signature, restarted alone
+        table.switch(&mut st, &mut task, Some(1));
+        let t = run(&sup, &mut st, 0.2, 100, 1.5e-3);
+        assert!(t.changed && t.to == Q0 && st.last_theta.is_none());
+        assert!(!run(&sup, &mut st, 0.2, 100, 1.5e-3).changed);
+        assert_eq!(table.get(2).map(|s| s.executions), Some(1));
+        // declared instead
+        assert!(table.forget(2) && !table.forget(2));
+        table.switch(&mut st, &mut task, Some(2));
+        assert_eq!(st.executions, 0);
+    }
+
+    #[test]
+    fn a_full_table_drops_the_least_recently_run_task() {
+        let sup = SupervisorConfig::<f32>::recommended().try_build().unwrap();
+        let mut table = TaskTable::default();
+        let (mut st, mut task) = (SupervisorState::default(), Some(0));
+        let visit = |id: TaskId,
+                     table: &mut TaskTable<f32>,
+                     st: &mut SupervisorState<f32>,
+                     task: &mut Option<TaskId>| {
+            table.switch(st, task, Some(id));
+            run(&sup, st, 0.1, 10, 1e-3);
+        };
+        for id in 0..=(TASKS as TaskId) {
+            visit(id, &mut table, &mut st, &mut task);
+        }
+        // 9 tasks seen, the running one (8) outside the table: all kept
+        assert!((0..TASKS as TaskId).all(|id| table.get(id).is_some()));
+        visit(0, &mut table, &mut st, &mut task); // 0 runs again: 8 stored
+        visit(9, &mut table, &mut st, &mut task); // 0 stored; 1, the oldest, dropped
+        assert!(table.get(1).is_none() && table.get(0).is_some() && table.get(8).is_some());
+    }
+
+    #[test]
+    fn signatures_compare_within_the_tolerance() {
+        let s = |samples, mean: f64, rms: f64| Signature { samples, mean, rms };
+        let a = s(1000, 0.02, 0.03);
+        assert!(a.matches(&s(1005, 0.0202, 0.0301)));
+        assert!(!a.matches(&s(1020, 0.02, 0.03)));
+        assert!(!a.matches(&s(1000, 0.021, 0.03)));
+        assert!(!a.matches(&s(1000, 0.02, 0.0305)));
+        // a motion that does not move matches itself
+        assert!(s(10, 0.0, 0.0).matches(&s(10, 0.0, 0.0)));
     }
 
     #[test]

@@ -471,7 +471,7 @@ impl Compensator {
         })
     }
     /// One sample; returns a dict of every term.
-    #[pyo3(signature = (theta_m, reference, *, omega_m=None, load_acceleration=None, theta_l_hat=None, load_velocity_ahead=None))]
+    #[pyo3(signature = (theta_m, reference, *, omega_m=None, load_acceleration=None, theta_l_hat=None, load_velocity_ahead=None, torque_feedforward=0.0))]
     #[allow(clippy::too_many_arguments)]
     fn step<'py>(
         &mut self,
@@ -482,6 +482,7 @@ impl Compensator {
         load_acceleration: Option<f64>,
         theta_l_hat: Option<f64>,
         load_velocity_ahead: Option<f64>,
+        torque_feedforward: f64,
     ) -> PyResult<Bound<'py, PyDict>> {
         let o = self.inner.step(
             &mut self.state,
@@ -492,6 +493,7 @@ impl Compensator {
                 load_acceleration,
                 theta_l_hat,
                 load_velocity_ahead,
+                torque_feedforward,
             },
         );
         let d = PyDict::new(py);

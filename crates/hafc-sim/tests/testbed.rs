@@ -323,6 +323,7 @@ fn theorem1_on_the_two_mass_plant() {
                     load_acceleration: Some(f.alpha_l),
                     theta_l_hat: None,
                     load_velocity_ahead: None,
+                    torque_feedforward: Default::default(),
                 },
             );
             assert!(!out.flags.saturated && !out.flags.rejected);

@@ -155,6 +155,62 @@ impl<T: Real> CompensatorConfig<T> {
         self
     }
 
+    /// What a learned state's record ([`Compensator::snapshot`]) is tied
+    /// to: the drive's `identity` (a serial number, an axis index) and the
+    /// [`Self::fingerprint`] of this configuration, the one the compensator
+    /// is built from. Computed where a drive stores or restores a record,
+    /// so that a firmware without records carries no checksum code.
+    pub fn snapshot_key(&self, identity: u32) -> super::SnapshotKey {
+        super::SnapshotKey {
+            identity,
+            configuration: self.fingerprint(),
+        }
+    }
+
+    /// A CRC-32 of every value of the configuration (as `f32`, so that the
+    /// `f32` and `f64` builds of one configuration agree).
+    pub fn fingerprint(&self) -> u32 {
+        let mut d = super::snapshot::CRC.digest();
+        let mut put = |xs: &[T]| {
+            for x in xs {
+                d.update(&x.to_f32().to_le_bytes());
+            }
+        };
+        let (j, c, l, o) = (&self.joint, &self.controller, &self.lugre, &self.observer);
+        put(&[
+            self.dt,
+            j.n,
+            j.k_j,
+            j.d_j,
+            j.j_m,
+            j.j_l,
+            self.reference.filter_hz,
+        ]);
+        put(&[c.k_p, c.k_v, c.k_i, c.u_max, l.beta, l.fc, l.fs, l.vs]);
+        put(&o.gamma);
+        let s = &o.initial;
+        put(&[o.gamma3, o.gamma4, o.k_s, s.sigma0, s.sigma1, s.sigma2]);
+        put(&[self.coulomb_fc, self.static_sigma2]);
+        put(&[self.dob.bandwidth_hz, self.dob.inertia]);
+        put(&[self.load.gamma_rl, self.load.r_l_initial]);
+        let (rule, a, b) = match self.supervisor {
+            SupervisorConfig::Settling { enter, leave } => (0u8, enter, leave),
+            SupervisorConfig::Literal { delta } => (1, delta, T::zero()),
+        };
+        put(&[a, b]);
+        let tags = [
+            Scheme::ALL
+                .iter()
+                .position(|s| *s == self.scheme)
+                .unwrap_or(0) as u8,
+            self.load.form as u8,
+            rule,
+            self.load_acceleration as u8,
+        ];
+        d.update(&tags);
+        d.finalize()
+    }
+
     /// Validates every block and precomputes the discrete coefficients.
     pub fn try_build(&self) -> Result<Compensator<T>, Error> {
         self.try_build_for::<AnyScheme>()

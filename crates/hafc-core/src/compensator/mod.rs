@@ -31,8 +31,9 @@
 //!   ignored as if absent for that sample (load acceleration falls back to
 //!   `th_ld''`; `rhat_l` holds), and [`Flags::ignored_input`] is set.
 //! - Should any updated state or the torque be non-finite (e.g. overflow from
-//!   absurd but finite inputs), the sample is rejected the same way: a
-//!   non-finite value never enters the state.
+//!   absurd but finite inputs, or a non-finite
+//!   [`Input::torque_feedforward`], which reaches `u_ff`), the sample is
+//!   rejected the same way: a non-finite value never enters the state.
 
 use crate::controller::{Controller, ControllerState};
 use crate::dob::{Dob, DobState};
@@ -41,12 +42,14 @@ use crate::joint::Joint;
 use crate::load_compensation::{LoadCompensation, LoadCompensationState, LoadForm, LoadInput};
 use crate::observer::{FeedbackState, Observer};
 use crate::reference::{LoadReference, MotorReference, Reference, ReferenceState};
-use crate::supervisor::{Mode, Supervisor, SupervisorState, Transition};
+use crate::supervisor::{Mode, Supervisor, SupervisorState, TaskId, TaskTable, Transition};
 use crate::Real;
 use nalgebra::Vector3;
 
 mod config;
+mod snapshot;
 pub use config::{AnyScheme, CompensatorConfig, HybridOnly, LoadAcceleration, Scheme, Schemes};
+pub use snapshot::{SnapshotKey, SNAPSHOT_BYTES, SNAPSHOT_VERSION};
 
 /// Validated compensator: immutable, `Copy`; one instance can serve many
 /// joints with one [`CompensatorState`] each. `S`: the schemes its code
@@ -80,8 +83,12 @@ pub struct CompensatorState<T> {
     pub feedforward: FeedforwardState<T>,
     /// Load-side compensation.
     pub load: LoadCompensationState<T>,
-    /// Supervisor.
+    /// Supervisor of the running task.
     pub supervisor: SupervisorState<T>,
+    /// The running task ([`Compensator::begin_task`]); task 0 at start-up.
+    pub task: Option<TaskId>,
+    /// The supervisor states of the other tasks.
+    pub tasks: TaskTable<T>,
     /// Disturbance observer (DOB).
     pub dob: DobState<T>,
     /// `e` and `th_m` of the last accepted sample; `None` before the first.
@@ -112,6 +119,10 @@ pub struct Input<T> {
     /// `tau` = [`Compensator::lead_time`], rad/s: the anticipating load
     /// compensation's preview (without it, the lead is zero).
     pub load_velocity_ahead: Option<T>,
+    /// A torque the motion controller adds (gravity, a process force; the
+    /// torque offset of a fieldbus drive profile), N m, motor side: added to
+    /// `u_ff` of (9). Zero when none.
+    pub torque_feedforward: T,
 }
 
 /// Conditions of one sample; see the [module documentation](self).
@@ -346,15 +357,31 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         self.scheme() == Scheme::Hybrid && self.load.form() == LoadForm::Anticipating
     }
 
-    /// The lead `tau` (s) at which [`Input::load_velocity_ahead`] is wanted:
-    /// F1's half delay plus one sample for the anticipating load
-    /// compensation ([`crate::load_compensation`]), 0 otherwise.
-    pub fn lead_time(&self) -> T {
+    /// The lead `tau` in samples at which [`Input::load_velocity_ahead`] is
+    /// wanted: F1's half delay plus one sample, rounded to whole samples
+    /// (the setpoint a stream holds that far ahead, [`crate::stream`]), for
+    /// the anticipating load compensation ([`crate::load_compensation`]); 0
+    /// otherwise.
+    pub fn lead_samples(&self) -> u32 {
         if self.anticipates() {
-            self.reference.half_delay() + self.dt
+            let lead = (self.reference.half_delay() + self.dt) / self.dt;
+            lead.round().count().unwrap_or(u32::MAX)
         } else {
-            T::zero()
+            0
         }
+    }
+
+    /// The lead `tau` = [`Self::lead_samples`] `dt`, s.
+    pub fn lead_time(&self) -> T {
+        T::of_u32(self.lead_samples()) * self.dt
+    }
+
+    /// The same compensator with the load compensation's form `form` (a
+    /// streamed axis without enough look-ahead falls back to the paper's,
+    /// [`crate::stream`]).
+    pub fn with_load_form(mut self, form: LoadForm) -> Self {
+        self.load = self.load.with_form(form);
+        self
     }
 
     /// The state at start-up: at rest, `Khat(0)` from the configuration,
@@ -367,6 +394,8 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             feedforward: self.observer.feedforward_state(),
             load: self.load.state(),
             supervisor: SupervisorState::default(),
+            task: Some(0),
+            tasks: TaskTable::default(),
             dob: DobState::default(),
             last: None,
             skipped: 0,
@@ -499,7 +528,8 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         };
         let u_ff = self
             .reference
-            .torque_feedforward(m.acceleration, a_l, f_hat);
+            .torque_feedforward(m.acceleration, a_l, f_hat)
+            + input.torque_feedforward;
         let mut controller = st.controller;
         let c = self
             .controller
@@ -508,6 +538,7 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             advanced.keep_k_hat(st);
         }
         let mut supervisor = st.supervisor;
+        self.supervisor.trace(&mut supervisor, r.theta);
         self.supervisor.accumulate(&mut supervisor, e);
         flags.saturated = c.saturated;
 
@@ -556,10 +587,23 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         }
     }
 
-    /// Ends an execution of the repeated task: `Theta_m,k` (30) and the
+    /// Starts running `task` (its supervisor state from the table; `None`:
+    /// a motion without a task, which runs in the mode the last task left
+    /// and decides nothing). See [`crate::supervisor`]'s many tasks. The
+    /// running task's execution should have ended first
+    /// ([`Self::end_execution`]); what it accumulated is discarded.
+    pub fn begin_task(&self, st: &mut CompensatorState<T>, task: Option<TaskId>) {
+        st.tasks.switch(&mut st.supervisor, &mut st.task, task);
+    }
+
+    /// Ends an execution of the running task: `Theta_m,k` (30) and the
     /// supervisor's decision. Only the Hybrid scheme acts on the mode; the
-    /// others report `Theta_m,k` and stay in `q0`.
+    /// others report `Theta_m,k` and stay in `q0`. A motion without a task
+    /// reports `Theta_m,k` and decides nothing.
     pub fn end_execution(&self, st: &mut CompensatorState<T>) -> Transition<T> {
+        if st.task.is_none() {
+            return self.supervisor.end_untracked(&mut st.supervisor);
+        }
         let mut t = self.supervisor.end_execution(&mut st.supervisor);
         if self.scheme() != Scheme::Hybrid {
             st.supervisor.mode = Mode::Q0;

@@ -297,6 +297,7 @@ proptest! {
                 load_acceleration: Some(a),
                 theta_l_hat: thl,
                 load_velocity_ahead: None,
+                torque_feedforward: Default::default(),
             };
             let o = c64.step(&mut s64, &i);
             prop_assert!(o.u.is_finite() && o.u.abs() <= 2.5);
@@ -309,6 +310,7 @@ proptest! {
                 load_acceleration: Some(a as f32),
                 theta_l_hat: thl.map(|x| x as f32),
                 load_velocity_ahead: None,
+                torque_feedforward: Default::default(),
             };
             let o = c32.step(&mut s32, &i32);
             prop_assert!(o.u.is_finite() && o.u.abs() <= 2.5);
@@ -333,4 +335,37 @@ proptest! {
         }
         prop_assert!(c.try_build().is_err());
     }
+}
+
+#[test]
+fn a_torque_feedforward_adds_to_u_ff_and_a_non_finite_one_is_rejected() {
+    let c = config::<f64>(Scheme::FfA).try_build().unwrap();
+    let input = Input {
+        theta_m: 0.01,
+        reference: LoadReference::at_rest(0.0),
+        ..Input::default()
+    };
+    let (mut a, mut b) = (c.state(), c.state());
+    let plain = c.step(&mut a, &input);
+    let added = c.step(
+        &mut b,
+        &Input {
+            torque_feedforward: 0.05,
+            ..input
+        },
+    );
+    assert!((added.u_ff - plain.u_ff - 0.05).abs() < 1e-15);
+    let before = b;
+    let bad = c.step(
+        &mut b,
+        &Input {
+            torque_feedforward: f64::NAN,
+            ..input
+        },
+    );
+    assert!(bad.flags.rejected && bad.u == 0.0);
+    assert_eq!(
+        (b.controller, b.feedforward),
+        (before.controller, before.feedforward)
+    );
 }

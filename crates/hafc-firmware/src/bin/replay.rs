@@ -181,6 +181,7 @@ fn run<const WORST: bool>(
                     load_acceleration: Some(o.accel.angular_acceleration),
                     theta_l_hat: Some(o.theta_l_hat),
                     load_velocity_ahead: o.load_velocity_ahead,
+                    torque_feedforward: Default::default(),
                 },
             )
         });

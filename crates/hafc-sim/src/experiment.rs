@@ -2,17 +2,28 @@
 //! for one compensation scheme on the testbed, with the load position from
 //! the load estimator (or the true load angle, `oracle`), per-execution
 //! metrics and the supervisor's transitions.
+//!
+//! Without a `[program]` the drive runs its own task ([`hafc_core::Axis::step`]);
+//! with one, the testbed plays the motion controller and streams the
+//! program's setpoints through the drive's look-ahead buffer
+//! ([`crate::program`], [`hafc_core::stream`]). An execution is what the
+//! executed motion marks as one (its first sample to the next one's), and
+//! its record is closed with the supervisor's decision on it. The drive
+//! stores its learned state ([`hafc_core::Axis::snapshot`]) after each
+//! decision, which a power-cycle event restores ([`crate::scenario`]).
 
 use crate::error::SimError;
+use crate::program::{Feed, CAPACITY};
 use crate::rig::Rig;
 pub use crate::sample::{
     CompensatorSignals, EstimatorSignals, PlantSignals, ReferenceSignals, Sample,
 };
+use crate::scenario::PowerCycle;
 use crate::sensors::Reading;
 use crate::setup;
 use crate::testbed::{FrictionMap, Testbed};
-use hafc_core::supervisor::Mode;
-use hafc_core::{AxisOutput, Scheme, Sensors};
+use hafc_core::supervisor::{Mode, Transition};
+use hafc_core::{AnyScheme, Axis, AxisOutput, Scheme, Sensors, Stream, StreamConfig, StreamState};
 use serde::Serialize;
 
 /// The four norms of one execution (30), rad.
@@ -74,6 +85,14 @@ pub struct Execution {
     pub rejected: u32,
     /// Samples whose torque was clamped at the limit in effect.
     pub saturated: u32,
+    /// The program task it ran (its index in `program.tasks`; 0 for the
+    /// drive's own task).
+    pub task: u32,
+    /// The supervisor found the task's motion changed (a new program).
+    pub changed: bool,
+    /// Samples whose look-ahead was shorter than the lead (a streamed
+    /// motion that stalled or ended).
+    pub short_lookahead: u32,
 }
 
 /// Traces of the last execution, for figures.
@@ -106,6 +125,9 @@ pub struct SchemeRun {
     pub non_finite_torque: u64,
     /// Samples whose torque command exceeded the limit in effect.
     pub torque_limit_violations: u64,
+    /// A streamed program ran without enough look-ahead: the load
+    /// compensation in the paper's form.
+    pub paper_form: bool,
 }
 
 impl Traces {
@@ -135,14 +157,80 @@ pub struct RunOptions {
     pub seed: u64,
 }
 
-/// Runs `scheme` on the testbed, with its events ([`crate::scenario`]),
-/// its controller built from the friction map `map` ([`crate::setup`]);
-/// `sink` sees every sample (for logging); `progress` is called after each
-/// execution.
+/// The identity the testbed's drive writes into its learned-state records.
+pub const DRIVE_IDENTITY: u32 = 1;
+
+/// Where the motion of each sample comes from.
+enum Source {
+    /// The drive's own task.
+    Own { per: u32 },
+    /// A program streamed through the look-ahead buffer.
+    Streamed {
+        stream: Stream<f64, CAPACITY>,
+        state: Box<StreamState<f64, CAPACITY>>,
+        feed: Feed,
+        next: usize,
+    },
+}
+
+impl Source {
+    /// The first sample of execution `ex`, from the run's start.
+    fn start_of(&self, ex: u32) -> u64 {
+        match self {
+            Source::Own { per } => u64::from(ex) * u64::from(*per),
+            Source::Streamed { feed, .. } => {
+                let last = feed.starts.len() - 1;
+                feed.starts[(ex as usize).min(last)]
+            }
+        }
+    }
+
+    /// A streamed program from its execution `ex` on: the buffer emptied and
+    /// filled with the `depth` setpoints the controller sends before the
+    /// first cycle.
+    fn restart(&mut self, ex: u32) {
+        if let Source::Streamed {
+            stream,
+            state,
+            feed,
+            next,
+        } = self
+        {
+            let from = feed.starts[ex as usize] as usize;
+            **state = stream.state(feed.setpoints[from].position);
+            *next = from;
+            for _ in 0..stream.depth() {
+                Self::send(stream, state, feed, next);
+            }
+        }
+    }
+
+    /// The controller's setpoint of one cycle.
+    fn send(
+        stream: &Stream<f64, CAPACITY>,
+        state: &mut StreamState<f64, CAPACITY>,
+        feed: &Feed,
+        next: &mut usize,
+    ) {
+        match feed.setpoints.get(*next) {
+            Some(sp) => {
+                // the feed's setpoints are finite and sent at the buffer's pace
+                let _ = stream.push(state, sp);
+            }
+            None => stream.missed(state),
+        }
+        *next += 1;
+    }
+}
+
+/// Runs `scheme` on the testbed, with its events ([`crate::scenario`]) and
+/// its program if it has one ([`crate::program`]), its controller built from
+/// the friction map `map` ([`crate::setup`]); `sink` sees every sample (for
+/// logging); `progress` is called after each execution.
 ///
 /// The controller is built once, from the testbed as it is at the start;
 /// a plant or sensor change takes effect at the first sample of its
-/// execution, a fault at its sample.
+/// execution, a fault at its sample, a power cycle before the first sample.
 pub fn run_scheme(
     tb: &Testbed,
     map: &FrictionMap,
@@ -151,9 +239,48 @@ pub fn run_scheme(
     sink: &mut dyn FnMut(&Sample) -> Result<(), SimError>,
     progress: &dyn Fn(),
 ) -> Result<SchemeRun, SimError> {
-    let axis = setup::axis(tb, scheme, map)?.try_build()?;
-    let per = axis.samples_per_execution();
-    let mut rig = Rig::with_events(tb, opts.seed, per)?;
+    let config = setup::axis(tb, scheme, map)?;
+    let key = config.compensator.snapshot_key(DRIVE_IDENTITY);
+    let own: Axis<f64> = config.try_build()?;
+    let (axis, mut source) = match &tb.program {
+        None => {
+            let per = own.samples_per_execution();
+            (own, Source::Own { per })
+        }
+        Some(p) => {
+            let lead = own.compensator().lead_samples();
+            let rec = StreamConfig::recommended(lead, tb.timing.dt);
+            let sc = StreamConfig {
+                depth: p.depth.unwrap_or(rec.depth),
+                derivative_step: p.derivative_step.unwrap_or(rec.derivative_step),
+            };
+            let (axis, stream) = config
+                .try_build_streamed::<AnyScheme, CAPACITY>(&sc)
+                .map_err(crate::keys::from_core)?;
+            let mut changes: Vec<(u32, Vec<String>)> = tb
+                .events
+                .iter()
+                .filter_map(|e| Some((e.execution, e.sequence.clone()?)))
+                .collect();
+            changes.sort_by_key(|(k, _)| *k);
+            let feed = p.feed(tb, opts.executions, &changes, sc.capacity() + 2)?;
+            let state = Box::new(stream.state(0.0));
+            let mut source = Source::Streamed {
+                stream,
+                state,
+                feed,
+                next: 0,
+            };
+            source.restart(0);
+            (axis, source)
+        }
+    };
+    let mut rig = Rig::with_events(tb, opts.seed, &|ex| source.start_of(ex))?;
+    let power_cycles: Vec<(u32, PowerCycle)> = tb
+        .events
+        .iter()
+        .filter_map(|e| Some((e.execution, e.power_cycle?)))
+        .collect();
     let u_max = axis.compensator().controller().u_max();
     let mut st = axis.state(0.0);
     let mut run = SchemeRun {
@@ -162,71 +289,173 @@ pub fn run_scheme(
         last: Traces::default(),
         non_finite_torque: 0,
         torque_limit_violations: 0,
+        paper_form: false,
     };
-    for ex in 0..opts.executions {
-        crate::output::check_interrupt()?;
-        rig.begin_execution(ex);
-        let last = ex + 1 == opts.executions;
-        if last {
-            run.last = Traces::default();
+    // the execution in progress, its metrics, the decision on the last one
+    let mut ex: Option<u32> = None;
+    let mut m = ExecutionMetrics::default();
+    let mut decided: Option<Decision> = None;
+    let mut record: Option<[u8; hafc_core::compensator::SNAPSHOT_BYTES]> = None;
+    let mut i_in: u32 = 0;
+    let mut encoder = 0.0;
+    loop {
+        let (motion, flags) = match &mut source {
+            Source::Own { .. } => (None, Default::default()),
+            Source::Streamed {
+                stream,
+                state,
+                feed,
+                next,
+            } => {
+                Source::send(stream, state, feed, next);
+                let (motion, flags) = stream.next(state);
+                (Some(motion), flags)
+            }
+        };
+        let starts = match &motion {
+            None => st.sample == 0,
+            Some(mo) => mo.starts,
+        };
+        let mut closing = None;
+        let mut motion = motion;
+        if starts {
+            let next_ex = ex.map_or(0, |k| k + 1);
+            if let Some(k) = ex {
+                closing = Some((k, std::mem::take(&mut m)));
+            }
+            ex = Some(next_ex);
+            i_in = 0;
+            if next_ex < opts.executions {
+                crate::output::check_interrupt()?;
+                rig.begin_execution(next_ex);
+                if let Some((_, kind)) = power_cycles.iter().find(|(k, _)| *k == next_ex && *k > 0)
+                {
+                    // the drive decides on the execution that ended, stores
+                    // its record, and is switched off and on
+                    if st.compensator.supervisor.samples > 0 {
+                        let t = axis.compensator().end_execution(&mut st.compensator);
+                        decided = Some(Decision::of(&axis, &st, t));
+                        record = Some(axis.snapshot(&st, &key));
+                    }
+                    st = match (kind, &record) {
+                        (PowerCycle::Restore, Some(rec)) => axis
+                            .restore(rec, &key, encoder)
+                            .map_err(crate::keys::from_core)?,
+                        _ => axis.state(encoder),
+                    };
+                    rig.power_cycle();
+                    axis.set_torque_limit(&mut st, rig.torque_factor() * u_max);
+                    source.restart(next_ex);
+                    if let Source::Streamed {
+                        stream,
+                        state,
+                        feed,
+                        next,
+                    } = &mut source
+                    {
+                        Source::send(stream, state, feed, next);
+                        motion = Some(stream.next(state).0);
+                    }
+                }
+            }
+            if next_ex + 1 == opts.executions {
+                run.last = Traces::default();
+            }
         }
-        let mut m = ExecutionMetrics::default();
-        let mut end = None;
-        for i in 0..per {
-            if let Some(factor) = rig.derating() {
-                axis.set_torque_limit(&mut st, factor * u_max);
-            }
-            let limit = st.compensator.u_limit;
-            let reading = rig.read();
-            let truth = *rig.state();
-            let a = axis.step(
-                &mut st,
-                &Sensors {
-                    theta_m: reading.encoder_m,
-                    gyro: reading.gyro,
-                    accel_plus: reading.accel_plus,
-                    accel_minus: reading.accel_minus,
-                    theta_l: tb.estimator.oracle.then_some(truth.theta_l),
-                },
-            );
-            end = a.end.or(end);
-            let u_cmd = a.compensator.u;
-            if !u_cmd.is_finite() {
-                run.non_finite_torque += 1;
-            } else if u_cmd.abs() > limit {
-                run.torque_limit_violations += 1;
-            }
-            rig.actuate(u_cmd);
-            let sample = record(&rig, &reading, &a, ex);
-            m.add(&sample, a.compensator.flags.rejected);
-            if last {
-                run.last.push(f64::from(i) * tb.timing.dt, &sample);
-            }
-            sink(&sample)?;
-            rig.advance();
+        if let Some(factor) = rig.derating() {
+            axis.set_torque_limit(&mut st, factor * u_max);
         }
-        let k = end.expect("the axis ends an execution every samples_per_execution samples");
+        let limit = st.compensator.u_limit;
+        let reading = rig.read();
+        encoder = reading.encoder_m;
+        let truth = *rig.state();
+        let sensors = Sensors {
+            theta_m: reading.encoder_m,
+            gyro: reading.gyro,
+            accel_plus: reading.accel_plus,
+            accel_minus: reading.accel_minus,
+            theta_l: tb.estimator.oracle.then_some(truth.theta_l),
+        };
+        let a = match &motion {
+            None => axis.step(&mut st, &sensors),
+            Some(mo) => axis.step_motion(&mut st, &sensors, mo),
+        };
+        run.paper_form |= flags.paper_form;
+        if let Some(t) = a.end {
+            decided = Some(Decision::of(&axis, &st, t));
+            record = Some(axis.snapshot(&st, &key));
+        }
+        if let Some((k, done)) = closing {
+            let d = decided.take().unwrap_or_else(|| Decision::none(&axis, &st));
+            let task = match &source {
+                Source::Own { .. } => 0,
+                Source::Streamed { feed, .. } => feed.tasks[k as usize] as u32,
+            };
+            run.executions.push(done.execution(&d, task));
+            progress();
+        }
+        let k = ex.expect("the first sample starts an execution");
+        if k >= opts.executions {
+            break;
+        }
+        let u_cmd = a.compensator.u;
+        if !u_cmd.is_finite() {
+            run.non_finite_torque += 1;
+        } else if u_cmd.abs() > limit {
+            run.torque_limit_violations += 1;
+        }
+        rig.actuate(u_cmd);
+        let sample = record_sample(&rig, &reading, &a, k);
+        m.add(&sample, a.compensator.flags.rejected);
+        m.short += u32::from(flags.short);
+        if k + 1 == opts.executions {
+            run.last.push(f64::from(i_in) * tb.timing.dt, &sample);
+        }
+        i_in += 1;
+        sink(&sample)?;
+        rig.advance();
+    }
+    Ok(run)
+}
+
+/// The supervisor's decision on an execution and what the drive had learned
+/// when it took it.
+struct Decision {
+    transition: Transition<f64>,
+    k_hat: [f64; 3],
+    r_hat_l: f64,
+    offset: f64,
+}
+
+impl Decision {
+    fn of(axis: &Axis<f64>, st: &hafc_core::AxisState<f64>, transition: Transition<f64>) -> Self {
         let cs = &st.compensator;
-        let k_hat = match scheme {
+        let k = match axis.compensator().scheme() {
             Scheme::FbA => cs.feedback.k_hat,
             Scheme::FfA | Scheme::Hybrid => cs.feedforward.k_hat,
             _ => axis.compensator().observer().k_initial(),
         };
-        run.executions.push(Execution {
-            norms: m.norms(),
-            theta_m: k.theta,
-            mode: k.from.name(),
-            next_mode: k.to.name(),
-            k_hat: [k_hat[0], k_hat[1], k_hat[2]],
+        Decision {
+            transition,
+            k_hat: [k[0], k[1], k[2]],
             r_hat_l: cs.load.r_hat,
-            estimator_rms: (m.est_sq / f64::from(per)).sqrt(),
-            estimator_offset: st.estimator.x[3],
-            rejected: m.rejected,
-            saturated: m.saturated,
-        });
-        progress();
+            offset: st.estimator.x[3],
+        }
     }
-    Ok(run)
+
+    /// An execution on which nothing was decided (every sample rejected).
+    fn none(axis: &Axis<f64>, st: &hafc_core::AxisState<f64>) -> Self {
+        let mode = st.compensator.supervisor.mode;
+        Decision::of(
+            axis,
+            st,
+            Transition {
+                from: mode,
+                to: mode,
+                ..Transition::default()
+            },
+        )
+    }
 }
 
 /// What one execution accumulates, sample by sample.
@@ -234,11 +463,33 @@ pub fn run_scheme(
 struct ExecutionMetrics {
     sums: [f64; 4],
     est_sq: f64,
+    samples: u32,
     rejected: u32,
     saturated: u32,
+    short: u32,
 }
 
 impl ExecutionMetrics {
+    /// The execution's record, with the decision taken on it.
+    fn execution(&self, d: &Decision, task: u32) -> Execution {
+        let t = &d.transition;
+        Execution {
+            norms: self.norms(),
+            theta_m: t.theta,
+            mode: t.from.name(),
+            next_mode: t.to.name(),
+            k_hat: d.k_hat,
+            r_hat_l: d.r_hat_l,
+            estimator_rms: (self.est_sq / f64::from(self.samples.max(1))).sqrt(),
+            estimator_offset: d.offset,
+            rejected: self.rejected,
+            saturated: self.saturated,
+            task,
+            changed: t.changed,
+            short_lookahead: self.short,
+        }
+    }
+
     fn add(&mut self, s: &Sample, rejected: bool) {
         let e_l = s.sensors.encoder_l - s.reference.th_ld[0];
         let e_m = s.compensator.e;
@@ -249,6 +500,7 @@ impl ExecutionMetrics {
         acc[3] = acc[3].max(e_m.abs());
         let de = s.estimator.theta_l - s.plant.theta_l;
         self.est_sq += de * de;
+        self.samples += 1;
         self.rejected += u32::from(rejected);
         self.saturated += u32::from(s.compensator.saturated);
     }
@@ -267,7 +519,7 @@ impl ExecutionMetrics {
 
 /// The sample of this period: the plant's truth before it advances, the
 /// reading, the axis's terms.
-fn record(rig: &Rig, reading: &Reading, a: &AxisOutput<f64>, execution: u32) -> Sample {
+fn record_sample(rig: &Rig, reading: &Reading, a: &AxisOutput<f64>, execution: u32) -> Sample {
     let (x, forces) = (rig.state(), rig.forces());
     let (r, e, out) = (&a.reference, &a.estimate, &a.compensator);
     let m = &out.motor_reference;

@@ -151,6 +151,8 @@ const CORE_FIELDS: &[(&str, &str)] = &[
     ("estimator.accel_noise", "sensors.accel_noise"),
     ("estimator.encoder_resolution", "sensors.encoder_counts"),
     ("estimator.offset_walk", "estimator.offset_walk"),
+    ("stream.depth", "program.depth"),
+    ("stream.derivative_step", "program.derivative_step"),
 ];
 
 /// The testbed key a core field is built from (`None`: a field with no

@@ -15,6 +15,8 @@
 //!   seven-scheme comparison with its table, logs and figures
 //!   ([`reproduce`]), the stress suite ([`stress`]), sweeps ([`sweep`]) and
 //!   the observers replayed on a recorded log ([`replay`]).
+//! - Motion programs streamed to the drive instead of its own task: several
+//!   tasks, random moves, pauses ([`program`]).
 //!
 //! The `hafc` command line drives it all.
 
@@ -27,6 +29,7 @@ pub mod keys;
 pub mod log;
 pub mod output;
 pub mod plant;
+pub mod program;
 pub mod replay;
 pub mod reproduce;
 pub mod rig;

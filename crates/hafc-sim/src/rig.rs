@@ -47,7 +47,7 @@ impl Rig {
         Rig {
             plant: world.plant(),
             sensors: SensorModel::new(&world, seed),
-            faults: FaultInjector::new(&world, 1),
+            faults: FaultInjector::new(&world, &u64::from),
             stages: Vec::new(),
             integration: world.timing.integration(),
             dt: world.timing.dt,
@@ -61,16 +61,16 @@ impl Rig {
         }
     }
 
-    /// [`Rig::new`] with the testbed's events, for executions of
-    /// `samples_per_execution` samples.
+    /// [`Rig::new`] with the testbed's events, for executions whose first
+    /// samples `start_of` gives.
     pub fn with_events(
         tb: &Testbed,
         seed: u64,
-        samples_per_execution: u32,
+        start_of: &dyn Fn(u32) -> u64,
     ) -> Result<Self, SimError> {
         Ok(Rig {
             stages: tb.stages()?,
-            faults: FaultInjector::new(tb, samples_per_execution),
+            faults: FaultInjector::new(tb, start_of),
             ..Rig::new(tb, seed)
         })
     }
@@ -128,12 +128,24 @@ impl Rig {
         self.sample += 1;
     }
 
+    /// The drive switched off and on: the torque it applied and the one
+    /// held for the delay are gone (the plant moves on as it is).
+    pub fn power_cycle(&mut self) {
+        self.u_applied = 0.0;
+        self.u_prev = 0.0;
+    }
+
     /// Puts the plant back at rest (the sensors keep their random state, the
     /// sample count goes on).
     pub fn rest(&mut self) {
         self.x = PlantState::default();
         self.u_applied = 0.0;
         self.u_prev = 0.0;
+    }
+
+    /// The torque limit's fault factor in effect (1 without a derating).
+    pub fn torque_factor(&self) -> f64 {
+        self.factor
     }
 
     /// The plant's true state.

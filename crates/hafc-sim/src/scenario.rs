@@ -40,6 +40,23 @@
 //! | `accel_saturation` | `limit` (m/s^2, positive), `duration` | each accelerometer axis clipped at `+-limit` |
 //! | `accel_dropout` | `duration` | both accelerometers read 0 |
 //! | `torque_derating` | `factor` in `(0, 1]`, optional `duration` (default: for good) | the amplifier delivers at most `factor u_max`, and the drive's firmware is told ([`hafc_core::Axis::set_torque_limit`]) |
+//!
+//! # Program changes
+//! `sequence = ["B", "A"]` replaces the motion program's sequence from the
+//! start of the execution on (`at` must be 0; the testbed needs a
+//! `[program]` naming those tasks, [`crate::program`]): the motion
+//! controller switches to other tasks.
+//!
+//! # Power cycles
+//! `power_cycle = "restore"` or `"lost"` switches the drive off and on at the
+//! start of the execution (`at` must be 0): the plant stays where it is (at
+//! rest), the drive's controller restarts, its load estimator from the
+//! encoder reading and its compensator either from the learned-state record
+//! it stored after its last completed execution
+//! ([`hafc_core::Compensator::snapshot`], `"restore"`) or from the
+//! configuration, as a drive without non-volatile memory does (`"lost"`).
+//! A streamed motion ([`crate::program`]) is sent again from that
+//! execution's first setpoint, the look-ahead filled before the first cycle.
 
 use crate::error::SimError;
 use serde::{Deserialize, Serialize};
@@ -133,6 +150,16 @@ impl Fault {
     }
 }
 
+/// What a power cycle keeps; see the [module documentation](self).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PowerCycle {
+    /// The learned state restored from the last record.
+    Restore,
+    /// Nothing kept: the drive starts from its configuration.
+    Lost,
+}
+
 /// One event of a scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "toml::Table", into = "toml::Table")]
@@ -145,6 +172,11 @@ pub struct Event {
     pub changes: Vec<(String, toml::Value)>,
     /// A fault, if any.
     pub fault: Option<Fault>,
+    /// A power cycle of the drive at the start of the execution, if any.
+    pub power_cycle: Option<PowerCycle>,
+    /// The program's sequence from this execution on, if it changes
+    /// ([`crate::program`]).
+    pub sequence: Option<Vec<String>>,
 }
 
 /// Sections an event may change: the plant and the sensors.
@@ -327,11 +359,43 @@ impl Event {
             return Err(bad("at", "must not be negative"));
         }
         let fault = parse_fault(&mut t, &key)?;
+        let power_cycle = match t.remove("power_cycle") {
+            None => None,
+            Some(v) => Some(
+                PowerCycle::deserialize(v)
+                    .map_err(|_| bad("power_cycle", "must be \"restore\" or \"lost\""))?,
+            ),
+        };
+        if power_cycle.is_some() && at != 0.0 {
+            return Err(bad(
+                "at",
+                "a power cycle happens at the start of an execution (at = 0)",
+            ));
+        }
+        let sequence = match t.remove("sequence") {
+            None => None,
+            Some(toml::Value::Array(items)) => Some(
+                items
+                    .into_iter()
+                    .map(|v| match v {
+                        toml::Value::String(s) => Ok(s),
+                        _ => Err(bad("sequence", "must be an array of task names")),
+                    })
+                    .collect::<Result<Vec<_>, _>>()?,
+            ),
+            Some(_) => return Err(bad("sequence", "must be an array of task names")),
+        };
+        if sequence.is_some() && at != 0.0 {
+            return Err(bad(
+                "at",
+                "a program's sequence changes at the start of an execution (at = 0)",
+            ));
+        }
         let changes = parse_changes(t, &key)?;
-        if changes.is_empty() && fault.is_none() {
+        if changes.is_empty() && fault.is_none() && power_cycle.is_none() && sequence.is_none() {
             return Err(SimError::invalid(
                 format!("events[{index}]"),
-                "changes nothing: give testbed keys or a fault",
+                "changes nothing: give testbed keys, a fault, a power cycle or a sequence",
             ));
         }
         // a key given both as a value and as a section
@@ -342,6 +406,8 @@ impl Event {
             at,
             changes,
             fault,
+            power_cycle,
+            sequence,
         })
     }
 
@@ -384,6 +450,14 @@ impl From<Event> for toml::Table {
         t.insert("execution".into(), toml::Value::Integer(e.execution.into()));
         if e.at != 0.0 {
             t.insert("at".into(), toml::Value::Float(e.at));
+        }
+        if let Some(p) = e.power_cycle {
+            let v = toml::Value::try_from(p).expect("a unit variant serialises");
+            t.insert("power_cycle".into(), v);
+        }
+        if let Some(seq) = e.sequence {
+            let v = seq.into_iter().map(toml::Value::String).collect();
+            t.insert("sequence".into(), toml::Value::Array(v));
         }
         if let Some(f) = e.fault {
             t.insert("fault".into(), toml::Value::String(f.kind().into()));

@@ -157,17 +157,16 @@ pub struct FaultInjector {
 }
 
 impl FaultInjector {
-    /// The faults of `tb`'s events, for a task of `samples_per_execution`
-    /// samples of `tb.timing.dt`.
-    pub fn new(tb: &Testbed, samples_per_execution: u32) -> Self {
+    /// The faults of `tb`'s events, for executions whose first samples
+    /// (of `tb.timing.dt`, counted from the run's start) `start_of` gives.
+    pub fn new(tb: &Testbed, start_of: &dyn Fn(u32) -> u64) -> Self {
         let dt = tb.timing.dt;
         let windows = tb
             .events
             .iter()
             .filter_map(|e| {
                 let fault = e.fault?;
-                let start = u64::from(e.execution) * u64::from(samples_per_execution)
-                    + (e.at / dt).round() as u64;
+                let start = start_of(e.execution) + (e.at / dt).round() as u64;
                 let end = match fault.duration() {
                     None => u64::MAX,
                     Some(d) => start + ((d / dt).round() as u64).max(1),

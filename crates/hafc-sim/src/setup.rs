@@ -210,7 +210,13 @@ impl MapCache {
     /// identified on the first call for that testbed. Two threads asking for
     /// a new testbed at once may both identify it (with the same result).
     pub fn get(&self, tb: &Testbed) -> Result<FrictionMap, SimError> {
-        let key = tb.without_events().to_toml();
+        // the identification runs its own experiments: neither the events
+        // nor the motion program take part
+        let key = Testbed {
+            program: None,
+            ..tb.without_events()
+        }
+        .to_toml();
         let lock = || self.maps.lock().unwrap_or_else(|e| e.into_inner());
         let found = lock()
             .iter()

@@ -19,6 +19,10 @@
 //! | `gyro_dropout` | the gyro reads 0 for 0.5 s |
 //! | `accel_fault` | both accelerometers read 0 for 0.5 s |
 //! | `torque_derating` | the torque limit derated to 60 % for good |
+//! | `task_switch` | the testbed's task streamed by a motion controller ([`crate::program`]), switched to another (40 % of the distance at 1.5 times the velocity) from the event, and back to the first at twice the event's execution |
+//! | `random_moves` | the task streamed, then random point-to-point moves (targets within the task's distance) from the event |
+//! | `power_cycle` | the drive switched off and on before the event's execution, its learned state restored from its record |
+//! | `no_lookahead` | the task streamed without look-ahead (`depth = 0`): the load compensation in the paper's form for the whole run |
 //!
 //! # What is reported, per case and scheme
 //! - `non_finite_torque`, `torque_limit_violations`: samples whose torque
@@ -47,7 +51,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 /// Names of the built-in cases, in the order they run.
-pub const CASES: [&str; 10] = [
+pub const CASES: [&str; 14] = [
     "friction_up",
     "friction_down",
     "load_friction_up",
@@ -58,9 +62,16 @@ pub const CASES: [&str; 10] = [
     "gyro_dropout",
     "accel_fault",
     "torque_derating",
+    "task_switch",
+    "random_moves",
+    "power_cycle",
+    "no_lookahead",
 ];
 
-/// The cases that change the plant (the others are faults).
+/// The cases that change the motion or power-cycle the drive.
+pub const MOTION_CASES: [&str; 4] = ["task_switch", "random_moves", "power_cycle", "no_lookahead"];
+
+/// The cases that change the plant (the others are faults and motion).
 pub const PLANT_CHANGES: [&str; 4] = [
     "friction_up",
     "friction_down",
@@ -147,7 +158,63 @@ pub struct StressReport {
     pub files: Vec<String>,
 }
 
-/// The events of case `name` on `tb` at execution `k`.
+/// The testbed of case `name` on `tb`, its event at execution `k`.
+pub fn case_testbed(tb: &Testbed, name: &str, k: u32) -> Result<Testbed, SimError> {
+    let program = |extra: &str| -> Result<Testbed, SimError> {
+        let t = &tb.task;
+        let text = format!(
+            "[program]\nsequence = [\"A\"]\n{extra}\n\
+             [[program.tasks]]\nname = \"A\"\n\
+             [[program.tasks]]\nname = \"B\"\ndistance = {}\nvelocity = {}\n\
+             [[program.tasks]]\nname = \"R\"\nkind = \"random\"\ndistance = {}\nseed = 1\n",
+            0.4 * t.distance,
+            1.5 * t.velocity,
+            t.distance,
+        );
+        let user: toml::Value =
+            toml::from_str(&text).map_err(|e| SimError::invalid("program", e.to_string()))?;
+        Testbed {
+            events: Vec::new(),
+            ..tb.clone()
+        }
+        .overridden(user)
+    };
+    let event = |power_cycle, sequence: Option<&str>, at: u32| Event {
+        execution: at,
+        at: 0.0,
+        changes: Vec::new(),
+        fault: None,
+        power_cycle,
+        sequence: sequence.map(|s| vec![s.to_string()]),
+    };
+    let mut t = match name {
+        "task_switch" => {
+            let mut t = program("")?;
+            t.events = vec![event(None, Some("B"), k), event(None, Some("A"), 2 * k)];
+            t
+        }
+        "random_moves" => {
+            let mut t = program("")?;
+            t.events = vec![event(None, Some("R"), k)];
+            t
+        }
+        "no_lookahead" => program("depth = 0")?,
+        "power_cycle" => Testbed {
+            events: vec![event(Some(crate::scenario::PowerCycle::Restore), None, k)],
+            ..tb.clone()
+        },
+        _ => Testbed {
+            events: case_events(tb, name, k)?,
+            ..tb.clone()
+        },
+    };
+    t.validate()?;
+    t.events.sort_by_key(|e| e.execution);
+    Ok(t)
+}
+
+/// The events of the plant-change and fault case `name` on `tb` at
+/// execution `k`.
 pub fn case_events(tb: &Testbed, name: &str, k: u32) -> Result<Vec<Event>, SimError> {
     let at = tb.task()?.period() / 4.0;
     let f = &tb.friction;
@@ -166,12 +233,16 @@ pub fn case_events(tb: &Testbed, name: &str, k: u32) -> Result<Vec<Event>, SimEr
             .map(|(key, v)| (key, toml::Value::Float(v)))
             .collect(),
         fault: None,
+        power_cycle: None,
+        sequence: None,
     };
     let fault = |fault: Fault| Event {
         execution: k,
         at,
         changes: Vec::new(),
         fault: Some(fault),
+        power_cycle: None,
+        sequence: None,
     };
     let motor = |x: f64| {
         let mut v = scaled("motor", &f.motor, x).to_vec();
@@ -252,9 +323,7 @@ pub fn stress(tb: &Testbed, opts: &StressOptions) -> Result<StressReport, SimErr
     // by their events, so this is one identification of `tb`)
     let maps = crate::setup::MapCache::new();
     for case in CASES {
-        let mut t = tb.clone();
-        t.events = case_events(tb, case, k)?;
-        t.validate()?;
+        let t = case_testbed(tb, case, k)?;
         let map = maps.get(&t)?;
         for scheme in Scheme::ALL {
             jobs.push((case, scheme, t.clone(), map));

@@ -6,7 +6,7 @@
 use hafc_core::Scheme;
 use hafc_sim::experiment::{par_map, run_scheme, RunOptions, SchemeRun};
 use hafc_sim::keys;
-use hafc_sim::stress::{stress, StressOptions, StressReport, CASES, PLANT_CHANGES};
+use hafc_sim::stress::{stress, StressOptions, StressReport, CASES, MOTION_CASES, PLANT_CHANGES};
 use hafc_sim::Testbed;
 use std::sync::OnceLock;
 
@@ -147,13 +147,41 @@ fn hybrid_readapts_after_a_real_change_and_rides_out_faults() {
         );
     }
     // One-off sensor faults and the derating do not send it back to q0.
-    for case in CASES.iter().filter(|c| !PLANT_CHANGES.contains(c)) {
+    let faults = CASES
+        .iter()
+        .filter(|c| !PLANT_CHANGES.contains(c) && !MOTION_CASES.contains(c));
+    for case in faults {
         assert_eq!(
             rep.cell(case, Scheme::Hybrid).unwrap().transitions,
             1,
             "{case}"
         );
     }
+}
+
+#[test]
+fn hybrid_keeps_what_it_learned_through_motion_changes_and_a_power_cycle() {
+    let rep = stress_report();
+    let cell = |case| rep.cell(case, Scheme::Hybrid).unwrap();
+    // one switch each: into q1 at the start, never out (random moves decide
+    // nothing; the restored record resumes q1; without look-ahead the
+    // paper's form still settles)
+    for case in ["random_moves", "power_cycle", "no_lookahead"] {
+        assert_eq!(cell(case).transitions, 1, "{case}: {:?}", cell(case));
+    }
+    // the second task enters q1 on its own (from q0, as a new task does);
+    // the first, back at twice the event's execution, is in q1 as it left
+    // it: the last execution in q0 is one of the second task's first
+    let c = cell("task_switch");
+    let k = rep.event_execution;
+    assert_eq!(c.transitions, 2, "{c:?}");
+    assert!(c.readapted_executions.is_some_and(|r| r < k), "{c:?}");
+    // the restored drive is as good as before
+    let c = cell("power_cycle");
+    assert!(c.load_2norm_after < 1.1 * c.load_2norm_before, "{c:?}");
+    // random moves: Hybrid ahead of FF-A on the load side
+    let ffa = rep.cell("random_moves", Scheme::FfA).unwrap();
+    assert!(cell("random_moves").load_2norm_after < 0.7 * ffa.load_2norm_after);
 }
 
 #[test]
@@ -282,11 +310,15 @@ mod stress_units {
                     estimator_offset: 0.0,
                     rejected: 0,
                     saturated: 0,
+                    task: 0,
+                    changed: false,
+                    short_lookahead: 0,
                 })
                 .collect(),
             last: Default::default(),
             non_finite_torque: 0,
             torque_limit_violations: 0,
+            paper_form: false,
         }
     }
 

@@ -53,6 +53,7 @@
 
 use crate::error::SimError;
 use crate::plant::{FrictionElement, PlantParams};
+use crate::program::Program;
 use crate::scenario::Event;
 use hafc_core::trajectory::{Limits, Task, TaskConfig};
 use serde::{Deserialize, Serialize};
@@ -90,6 +91,10 @@ pub struct Testbed {
     pub estimator: EstimatorTuning,
     /// The friction identification the compensators start from.
     pub identify: IdentifySpec,
+    /// The motion program a motion controller streams ([`crate::program`]);
+    /// without one the drive runs its own task (`[task]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub program: Option<Program>,
     /// What changes during a run ([`crate::scenario`]); empty by default.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub events: Vec<Event>,
@@ -199,6 +204,7 @@ impl Default for Testbed {
                 oracle: false,
             },
             identify: IdentifySpec::default(),
+            program: None,
             events: Vec::new(),
         }
     }
@@ -270,15 +276,27 @@ impl Testbed {
     ///
     /// An `events` array replaces this testbed's events (see
     /// [`crate::scenario`]); each event is checked against the testbed as it
-    /// stands at that execution, and errors name the event.
+    /// stands at that execution, and errors name the event. A `[program]`
+    /// replaces this testbed's program as a whole ([`crate::program`]).
     pub fn overridden(&self, mut user: toml::Value) -> Result<Self, SimError> {
-        let events = match &mut user {
-            toml::Value::Table(t) => t.remove("events").map(Event::parse_all).transpose()?,
-            _ => None,
+        let (events, program) = match &mut user {
+            toml::Value::Table(t) => (
+                t.remove("events").map(Event::parse_all).transpose()?,
+                t.remove("program"),
+            ),
+            _ => (None, None),
         };
+        let program = program
+            .map(|v| {
+                Program::deserialize(v).map_err(|e| toml_err(format!("program: {}", e.message())))
+            })
+            .transpose()?;
         let mut tb = self.merged(user)?;
         if let Some(events) = events {
             tb.events = events;
+        }
+        if program.is_some() {
+            tb.program = program;
         }
         tb.validate()?;
         Ok(tb)
@@ -286,13 +304,17 @@ impl Testbed {
 
     /// This testbed with `user`'s keys replaced, events kept, not validated.
     fn merged(&self, user: toml::Value) -> Result<Self, SimError> {
-        let mut base =
-            toml::Value::try_from(self.without_events()).map_err(|e| toml_err(e.to_string()))?;
+        let world = Testbed {
+            program: None,
+            ..self.without_events()
+        };
+        let mut base = toml::Value::try_from(world).map_err(|e| toml_err(e.to_string()))?;
         crate::keys::merge(&mut base, user, "").map_err(toml_err)?;
         let mut tb: Testbed = base
             .try_into()
             .map_err(|e: toml::de::Error| toml_err(e.to_string()))?;
         tb.events = self.events.clone();
+        tb.program = self.program.clone();
         Ok(tb)
     }
 
@@ -317,7 +339,7 @@ impl Testbed {
         for i in order {
             let e = &self.events[i];
             let name = |k: &str| format!("events[{i}].{k}");
-            if e.at >= period {
+            if e.at >= period && self.program.is_none() {
                 return Err(SimError::invalid(
                     name("at"),
                     format!("must be below the task's period, {period} s"),
@@ -386,6 +408,20 @@ impl Testbed {
         // validation, named by the testbed keys
         crate::setup::check(self)?;
         self.task()?;
+        if let Some(p) = &self.program {
+            p.validate(self)?;
+        }
+        for (i, e) in self.events.iter().enumerate() {
+            if let Some(seq) = &e.sequence {
+                let Some(p) = &self.program else {
+                    return Err(SimError::invalid(
+                        format!("events[{i}].sequence"),
+                        "changes a program: the testbed has no [program]",
+                    ));
+                };
+                p.check_sequence(seq, &format!("events[{i}].sequence"))?;
+            }
+        }
         self.stages()?;
         Ok(())
     }

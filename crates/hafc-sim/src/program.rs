@@ -1,0 +1,387 @@
+//! Motion programs: what a motion controller streams to the drive, one
+//! setpoint per cycle through the look-ahead buffer of
+//! [`hafc_core::stream`], instead of the drive's own repeated task.
+//!
+//! ```toml
+//! [program]
+//! sequence = ["A", "B", "C"]   # run in turn, one execution each, cycled
+//! depth = 90                   # look-ahead, samples (default: the lead, at least 2 h)
+//! sends = "all"                # what the controller sends: all, velocity, position
+//!
+//! [[program.tasks]]            # a repeated snap-limited move, there and back
+//! name = "A"                   # limits not given are [task]'s
+//! distance = 0.5
+//!
+//! [[program.tasks]]
+//! name = "B"
+//! distance = 0.2
+//! velocity = 1.2
+//!
+//! [[program.tasks]]            # point-to-point moves to random targets
+//! name = "R"
+//! kind = "random"
+//! distance = 0.4               # targets uniform in [-0.4, 0.4] rad
+//! seed = 7
+//!
+//! [[program.tasks]]            # at rest
+//! name = "P"
+//! kind = "pause"
+//! duration = 0.5
+//! ```
+//!
+//! # Tasks
+//! - `kind = "move"` (the default): the forward-and-back move of [`hafc_core::trajectory`]
+//!   from where the joint is, `distance` forward and back with the dwell at
+//!   each end; a repeated task, tracked by the supervisor as task number
+//!   (its index in `tasks`). Limits (`velocity`, `acceleration`, `jerk`,
+//!   `snap`) and `dwell` default to `[task]`'s.
+//! - `kind = "random"`: one point-to-point move per execution, from where
+//!   the joint is to a target drawn uniformly in `[-distance, distance]` (at
+//!   least a tenth of `distance` away), at a velocity limit drawn in
+//!   `[0.5, 1]` times `velocity`, then the dwell; seeded by `seed`. Never the
+//!   same twice: untracked (no task number).
+//! - `kind = "pause"`: at rest for `duration` s; untracked.
+//!
+//! Each entry of `sequence` is one execution; the sequence is cycled for the
+//! run's executions, and an event can replace it from an execution on
+//! (`sequence = ["B"]` in an `[[events]]` table, [`crate::scenario`]).
+//!
+//! # The stream
+//! The setpoints are generated in advance and pushed one per cycle, `depth`
+//! cycles ahead of their execution (the first `depth` before the first
+//! cycle). `sends` says what a setpoint carries: `"all"` (position and its
+//! four derivatives, as the testbed's own task has them), `"velocity"`
+//! (position and velocity, the CiA 402 cyclic-synchronous position mode
+//! with a velocity offset), or `"position"`; what is not sent is derived by
+//! the stream. With `depth` below the compensator's lead the paper's form of
+//! the load compensation runs ([`hafc_core::stream`]).
+
+use crate::error::SimError;
+use crate::testbed::Testbed;
+use hafc_core::reference::LoadReference;
+use hafc_core::supervisor::TaskId;
+use hafc_core::trajectory::{Limits, Profile, TaskConfig};
+use hafc_core::Setpoint;
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use serde::{Deserialize, Serialize};
+
+/// What the motion controller sends with each position.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Sends {
+    /// Position and its four derivatives.
+    #[default]
+    All,
+    /// Position and velocity.
+    Velocity,
+    /// Position only.
+    Position,
+}
+
+/// The kind of a program's task.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TaskKind {
+    /// A repeated forward-and-back move (tracked).
+    #[default]
+    Move,
+    /// Random point-to-point moves (untracked).
+    Random,
+    /// At rest (untracked).
+    Pause,
+}
+
+/// One task of a program; see the [module documentation](self).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProgramTask {
+    /// Its name in `sequence`.
+    pub name: String,
+    /// What it is.
+    #[serde(default)]
+    pub kind: TaskKind,
+    /// Move: distance forward, rad; random: the range of targets, rad.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub distance: Option<f64>,
+    /// Velocity limit, rad/s (default `task.velocity`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<f64>,
+    /// Acceleration limit, rad/s^2 (default `task.acceleration`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub acceleration: Option<f64>,
+    /// Jerk limit, rad/s^3 (default `task.jerk`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub jerk: Option<f64>,
+    /// Snap limit, rad/s^4 (default `task.snap`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub snap: Option<f64>,
+    /// Dwell after each move, s (default `task.dwell`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dwell: Option<f64>,
+    /// Random: the seed of the targets.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    /// Pause: how long, s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub duration: Option<f64>,
+}
+
+/// A motion program; see the [module documentation](self).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Program {
+    /// The tasks.
+    pub tasks: Vec<ProgramTask>,
+    /// Their order, one execution each, cycled.
+    pub sequence: Vec<String>,
+    /// Look-ahead, samples (default: the compensator's lead, at least
+    /// `2 derivative_step`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub depth: Option<u32>,
+    /// Step of the derivatives the stream derives, samples (default: 8 ms).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub derivative_step: Option<u32>,
+    /// What each setpoint carries.
+    #[serde(default)]
+    pub sends: Sends,
+}
+
+/// The largest look-ahead the testbed's stream holds, samples.
+pub const MAX_DEPTH: u32 = 2000;
+
+/// The stream's capacity in the testbed.
+pub const CAPACITY: usize = 2048;
+
+/// The setpoints of a whole run, as the controller sends them.
+#[derive(Debug, Clone)]
+pub struct Feed {
+    /// One per sample, the executions in order (those of the run and those
+    /// the controller sends after it), then a tail at rest.
+    pub setpoints: Vec<Setpoint<f64>>,
+    /// The first sample of each execution, and one past the last.
+    pub starts: Vec<u64>,
+    /// The program task of each execution (index in `tasks`).
+    pub tasks: Vec<usize>,
+}
+
+impl ProgramTask {
+    fn limits(&self, tb: &Testbed) -> Limits<f64> {
+        let t = &tb.task;
+        Limits {
+            velocity: self.velocity.unwrap_or(t.velocity),
+            acceleration: self.acceleration.unwrap_or(t.acceleration),
+            jerk: self.jerk.unwrap_or(t.jerk),
+            snap: self.snap.unwrap_or(t.snap),
+        }
+    }
+}
+
+impl Program {
+    /// Checks the program against the testbed; errors name
+    /// `program.KEY` (`program.tasks[1].distance`).
+    pub fn validate(&self, tb: &Testbed) -> Result<(), SimError> {
+        let bad = |k: String, reason: &str| Err(SimError::invalid(k, reason));
+        if self.tasks.is_empty() {
+            return bad("program.tasks".into(), "must name at least one task");
+        }
+        if self.tasks.len() > usize::from(TaskId::MAX) {
+            return bad("program.tasks".into(), "too many tasks");
+        }
+        for (i, t) in self.tasks.iter().enumerate() {
+            let key = |k: &str| format!("program.tasks[{i}].{k}");
+            if self.tasks[..i].iter().any(|u| u.name == t.name) {
+                return bad(key("name"), "is given twice");
+            }
+            let positive = |k: &str, x: Option<f64>| match x {
+                Some(v) if !(v.is_finite() && v > 0.0) => bad(key(k), "must be positive"),
+                _ => Ok(()),
+            };
+            positive("distance", t.distance)?;
+            positive("velocity", t.velocity)?;
+            positive("acceleration", t.acceleration)?;
+            positive("jerk", t.jerk)?;
+            positive("snap", t.snap)?;
+            positive("duration", t.duration)?;
+            if t.dwell.is_some_and(|d| !(d.is_finite() && d >= 0.0)) {
+                return bad(key("dwell"), "must not be negative");
+            }
+            let not_for = |k: &str, given: bool| {
+                if given {
+                    bad(key(k), "is not a parameter of this kind of task")
+                } else {
+                    Ok(())
+                }
+            };
+            match t.kind {
+                TaskKind::Move => {
+                    not_for("seed", t.seed.is_some())?;
+                    not_for("duration", t.duration.is_some())?;
+                    TaskConfig {
+                        start: 0.0,
+                        target: t.distance.unwrap_or(tb.task.distance),
+                        limits: t.limits(tb),
+                        dwell: t.dwell.unwrap_or(tb.task.dwell),
+                    }
+                    .try_build()
+                    .map_err(|e| SimError::invalid(key("distance"), e.to_string()))?;
+                }
+                TaskKind::Random => {
+                    not_for("duration", t.duration.is_some())?;
+                    if t.distance.is_none() {
+                        return bad(key("distance"), "is required for random moves");
+                    }
+                }
+                TaskKind::Pause => {
+                    for (k, given) in [
+                        ("distance", t.distance.is_some()),
+                        ("velocity", t.velocity.is_some()),
+                        ("acceleration", t.acceleration.is_some()),
+                        ("jerk", t.jerk.is_some()),
+                        ("snap", t.snap.is_some()),
+                        ("dwell", t.dwell.is_some()),
+                        ("seed", t.seed.is_some()),
+                    ] {
+                        not_for(k, given)?;
+                    }
+                    if t.duration.is_none() {
+                        return bad(key("duration"), "is required for a pause");
+                    }
+                }
+            }
+        }
+        self.check_sequence(&self.sequence, "program.sequence")?;
+        if self.depth.is_some_and(|d| d > MAX_DEPTH) {
+            return bad(
+                "program.depth".into(),
+                &format!("at most {MAX_DEPTH} samples"),
+            );
+        }
+        if self.derivative_step.is_some_and(|h| h == 0 || h > 100) {
+            return bad("program.derivative_step".into(), "must lie in 1..=100");
+        }
+        Ok(())
+    }
+
+    /// Checks that `seq` names tasks of the program.
+    pub fn check_sequence(&self, seq: &[String], key: &str) -> Result<(), SimError> {
+        if seq.is_empty() {
+            return Err(SimError::invalid(key, "must name at least one task"));
+        }
+        for (i, name) in seq.iter().enumerate() {
+            if !self.tasks.iter().any(|t| &t.name == name) {
+                return Err(SimError::invalid(
+                    format!("{key}[{i}]"),
+                    format!("`{name}` is not a task of the program"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The setpoints of `executions` executions, the sequence replaced by
+    /// `changes` (`(execution, sequence)`, in execution order) from their
+    /// executions on; then the program goes on for at least `tail` samples
+    /// (what the look-ahead of the last executions sees: the controller
+    /// keeps running the program after the run stops observing), and ends
+    /// at rest.
+    pub fn feed(
+        &self,
+        tb: &Testbed,
+        executions: u32,
+        changes: &[(u32, Vec<String>)],
+        tail: u32,
+    ) -> Result<Feed, SimError> {
+        let dt = tb.timing.dt;
+        let mut feed = Feed {
+            setpoints: Vec::new(),
+            starts: Vec::new(),
+            tasks: Vec::new(),
+        };
+        let mut pos = 0.0;
+        let mut draws = vec![0u64; self.tasks.len()];
+        let mut ex = 0;
+        while ex < executions
+            || feed
+                .starts
+                .get(executions as usize)
+                .is_none_or(|&s| (feed.setpoints.len() as u64) < s + u64::from(tail))
+        {
+            let (from, seq) = changes
+                .iter()
+                .rev()
+                .find(|(k, _)| *k <= ex)
+                .map_or((0, &self.sequence), |(k, s)| (*k, s));
+            let name = &seq[((ex - from) as usize) % seq.len()];
+            let index = self
+                .tasks
+                .iter()
+                .position(|t| &t.name == name)
+                .ok_or_else(|| {
+                    SimError::invalid("program.sequence", format!("no task `{name}`"))
+                })?;
+            let t = &self.tasks[index];
+            feed.starts.push(feed.setpoints.len() as u64);
+            feed.tasks.push(index);
+            let dwell = t.dwell.unwrap_or(tb.task.dwell);
+            let samples: Vec<LoadReference<f64>> = match t.kind {
+                TaskKind::Move => {
+                    let task = TaskConfig {
+                        start: pos,
+                        target: pos + t.distance.unwrap_or(tb.task.distance),
+                        limits: t.limits(tb),
+                        dwell,
+                    }
+                    .try_build()?;
+                    let n = (task.period() / dt).round() as u32;
+                    (0..n).map(|i| task.sample(f64::from(i) * dt)).collect()
+                }
+                TaskKind::Random => {
+                    let range = t.distance.unwrap_or(1.0);
+                    let seed = t.seed.unwrap_or(0) ^ (draws[index] << 32);
+                    draws[index] += 1;
+                    let mut rng = StdRng::seed_from_u64(seed);
+                    let target = loop {
+                        let x = rng.random_range(-range..=range);
+                        if (x - pos).abs() >= 0.1 * range {
+                            break x;
+                        }
+                    };
+                    let mut limits = t.limits(tb);
+                    limits.velocity *= rng.random_range(0.5..=1.0);
+                    let p = Profile::try_new(pos, target, &limits)?;
+                    let n = ((p.duration() + dwell) / dt).round() as u32;
+                    (0..n).map(|i| p.sample(f64::from(i) * dt)).collect()
+                }
+                TaskKind::Pause => {
+                    let n = (t.duration.unwrap_or(0.0) / dt).round().max(1.0) as u32;
+                    vec![LoadReference::at_rest(pos); n as usize]
+                }
+            };
+            let id = (t.kind == TaskKind::Move).then_some(index as TaskId);
+            for (i, r) in samples.iter().enumerate() {
+                feed.setpoints.push(self.setpoint(r).of_task(id, i == 0));
+            }
+            pos = samples.last().map_or(pos, |r| r.theta);
+            ex += 1;
+        }
+        feed.starts.push(feed.setpoints.len() as u64);
+        for i in 0..tail.max(1) {
+            let rest = self.setpoint(&LoadReference::at_rest(pos));
+            feed.setpoints.push(rest.of_task(None, i == 0));
+        }
+        Ok(feed)
+    }
+
+    /// What the controller sends of `r`.
+    fn setpoint(&self, r: &LoadReference<f64>) -> Setpoint<f64> {
+        match self.sends {
+            Sends::All => Setpoint::from_reference(r),
+            Sends::Velocity => Setpoint {
+                velocity: Some(r.velocity),
+                ..Setpoint::position(r.theta)
+            },
+            Sends::Position => Setpoint::position(r.theta),
+        }
+    }
+}

@@ -1,0 +1,196 @@
+//! Motion programs streamed to the drive: the streamed own task is the own
+//! task, several tasks share what the joint learned, random moves keep
+//! Hybrid ahead, and a power cycle with a restored record costs at most an
+//! execution.
+
+use hafc_core::Scheme;
+use hafc_sim::experiment::{improvement, run_scheme, RunOptions, Sample, SchemeRun};
+use hafc_sim::Testbed;
+
+mod common;
+
+fn run_logged(tb: &Testbed, scheme: Scheme, executions: u32, log: &mut Vec<Sample>) -> SchemeRun {
+    run_scheme(
+        tb,
+        &common::map(tb),
+        scheme,
+        RunOptions {
+            executions,
+            seed: 1,
+        },
+        &mut |s| {
+            log.push(*s);
+            Ok(())
+        },
+        &|| {},
+    )
+    .unwrap()
+}
+
+fn with_program(text: &str) -> Testbed {
+    Testbed::default()
+        .overridden(toml::from_str(text).unwrap())
+        .unwrap()
+}
+
+#[test]
+fn the_streamed_own_task_is_the_own_task() {
+    let own = Testbed::default();
+    let streamed =
+        with_program("[program]\nsequence = [\"main\"]\n[[program.tasks]]\nname = \"main\"\n");
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    let x = run_logged(&own, Scheme::Hybrid, 40, &mut a);
+    let y = run_logged(&streamed, Scheme::Hybrid, 40, &mut b);
+    assert_eq!(a.len(), b.len());
+    for (i, (p, q)) in a.iter().zip(&b).enumerate() {
+        assert_eq!(p.reference.th_ld, q.reference.th_ld, "sample {i}");
+        assert_eq!(
+            p.compensator.u, q.compensator.u,
+            "sample {i} ex {} mode {} {}",
+            p.execution, p.compensator.mode, q.compensator.mode
+        );
+    }
+    assert_eq!(x.executions.len(), y.executions.len());
+}
+
+fn run(tb: &Testbed, scheme: Scheme, executions: u32) -> SchemeRun {
+    run_logged(tb, scheme, executions, &mut Vec::new())
+}
+
+const MOVES: &str = r#"
+[[program.tasks]]
+name = "A"
+[[program.tasks]]
+name = "B"
+distance = 0.2
+velocity = 0.5
+dwell = 0.2
+[[program.tasks]]
+name = "C"
+distance = 0.8
+velocity = 1.0
+"#;
+
+/// The last load 2-norm of each task in `run`, by task index.
+fn last_by_task(run: &SchemeRun) -> [f64; 3] {
+    let mut out = [f64::NAN; 3];
+    for e in &run.executions {
+        out[e.task as usize] = e.norms.load_2norm;
+    }
+    out
+}
+
+#[test]
+fn interleaved_moves_learn_as_each_alone() {
+    let mixed = with_program(&format!(
+        "[program]\nsequence = [\"A\", \"B\", \"C\"]\n{MOVES}"
+    ));
+    let hybrid = run(&mixed, Scheme::Hybrid, 120);
+    let none = last_by_task(&run(&mixed, Scheme::NoComp, 3));
+    let mixed_l2 = last_by_task(&hybrid);
+    for (k, name) in ["A", "B", "C"].iter().enumerate() {
+        let alone = with_program(&format!("[program]\nsequence = [\"{name}\"]\n{MOVES}"));
+        let l2 = run(&alone, Scheme::Hybrid, 40)
+            .executions
+            .last()
+            .unwrap()
+            .norms
+            .load_2norm;
+        let imp = |x: f64| improvement(x, none[k]);
+        let (a, b) = (imp(l2), imp(mixed_l2[k]));
+        eprintln!("{name}: alone {a:.1} %, interleaved {b:.1} %");
+        assert!(
+            (a - b).abs() <= 5.0,
+            "{name}: alone {a:.1} %, interleaved {b:.1} %"
+        );
+        // in q1 from some execution on, and never sent back to q0
+        let own: Vec<bool> = hybrid
+            .executions
+            .iter()
+            .filter(|e| e.task as usize == k)
+            .map(|e| e.mode == "q1")
+            .collect();
+        let first = own.iter().position(|&q1| q1).expect("enters q1");
+        assert!(own[first..].iter().all(|&q1| q1), "{name} left q1: {own:?}");
+        assert!(first <= 10, "{name} entered q1 at its execution {first}");
+    }
+}
+
+/// Random point-to-point moves after a learning phase on a repeated task:
+/// the learned friction carries over.
+#[test]
+fn random_moves_after_learning_keep_hybrid_ahead() {
+    let tb = with_program(&format!(
+        "[program]\nsequence = [\"A\"]\n{MOVES}\n[[program.tasks]]\nname = \"R\"\nkind = \"random\"\ndistance = 0.5\nseed = 11\n\n[[events]]\nexecution = 20\nsequence = [\"R\"]\n"
+    ));
+    let runs: Vec<SchemeRun> = [Scheme::NoComp, Scheme::FfA, Scheme::Hybrid]
+        .iter()
+        .map(|s| run(&tb, *s, 40))
+        .collect();
+    let mean_imp = |r: &SchemeRun| {
+        let imps: Vec<f64> = (20..40)
+            .map(|k| {
+                improvement(
+                    r.executions[k].norms.load_2norm,
+                    runs[0].executions[k].norms.load_2norm,
+                )
+            })
+            .collect();
+        imps.iter().sum::<f64>() / imps.len() as f64
+    };
+    let (ffa, hybrid) = (mean_imp(&runs[1]), mean_imp(&runs[2]));
+    eprintln!(
+        "random moves: FF-A {ffa:.1} %, Hybrid {hybrid:.1} % (mean improvement over No-Comp)"
+    );
+    // untracked: no decision is taken on them, so Hybrid stays in q1
+    assert!(runs[2].executions[20..]
+        .iter()
+        .all(|e| e.mode == "q1" && e.next_mode == "q1"));
+    assert!(
+        hybrid - ffa >= 20.0,
+        "FF-A {ffa:.1} %, Hybrid {hybrid:.1} %"
+    );
+}
+
+/// A power cycle with the learned state restored from the drive's record
+/// costs at most one execution; without the record the drive starts over.
+#[test]
+fn a_power_cycle_with_a_restored_record_costs_at_most_one_execution() {
+    let cycle = |kind: &str| {
+        Testbed::default()
+            .overridden(
+                toml::from_str(&format!(
+                    "[[events]]\nexecution = 20\npower_cycle = \"{kind}\"\n"
+                ))
+                .unwrap(),
+            )
+            .unwrap()
+    };
+    let l2 =
+        |r: &SchemeRun| -> Vec<f64> { r.executions.iter().map(|e| e.norms.load_2norm).collect() };
+    let base = run(&Testbed::default(), Scheme::Hybrid, 30);
+    let restored = run(&cycle("restore"), Scheme::Hybrid, 30);
+    let lost = run(&cycle("lost"), Scheme::Hybrid, 30);
+    let (b, r, l) = (l2(&base), l2(&restored), l2(&lost));
+    for k in 18..30 {
+        eprintln!(
+            "{k}: {:.3e} {:.3e} {:.3e}  {} {} {}",
+            b[k],
+            r[k],
+            l[k],
+            base.executions[k].mode,
+            restored.executions[k].mode,
+            lost.executions[k].mode
+        );
+    }
+    let degraded = (20..30).filter(|&k| r[k] > 1.2 * b[k]).count();
+    assert!(
+        degraded <= 1,
+        "{degraded} executions degraded after the restore"
+    );
+    assert!(restored.executions[20..].iter().all(|e| e.mode == "q1"));
+    // without the record: back to q0 at half the friction, for several
+    // executions
+    assert!(lost.executions[20].mode == "q0" && l[20] > 2.0 * b[20]);
+    assert!((20..30).filter(|&k| l[k] > 1.2 * b[k]).count() >= 5);
+}

@@ -154,6 +154,23 @@ def main(out: Path) -> None:
     print(f"| stack: build + step (footprint - baseline) | "
           f"{stack['footprint'] - stack['baseline']} |")
     print(f"| stack: whole replay harness | {stack_replay} |")
+    if "StreamState" in size:
+        print(f"| RAM: setpoint stream (`StreamState<f32, 160>`, recommended depth) | "
+              f"{size['StreamState']} |")
+    streams = [l for l in lines if l[0] == "stream"]
+    if streams:
+        print()
+        print("Streamed setpoints: the front end per sample (a push and the next motion), "
+              "instructions, on top of the axis step")
+        print()
+        print("| setpoints carry | mean | worst |")
+        print("|---|---:|---:|")
+        for l in streams:
+            sends, calls, t, mx = l[1], int(l[2]), int(l[3]), int(l[4])
+            what = "position only (4 derivatives derived)" if sends == "position" else \
+                "position and 4 derivatives"
+            print(f"| {what} | {(t / calls - probe) * per_tick - overhead:.0f} | "
+                  f"{(mx - probe) * per_tick:.0f} |")
     if (out / "footprint.nm").exists():
         fs, bs = symbols(out / "footprint.nm"), symbols(out / "baseline.nm")
         extra = sorted(((n, v - bs.get(n, 0)) for n, v in fs.items() if v > bs.get(n, 0)),

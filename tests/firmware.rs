@@ -124,6 +124,13 @@ const U_BOUND: f64 = 2e-3;
 /// rad load-side quantum.
 const THETA_L_BOUND: f64 = 2e-5;
 
+/// Torque with the derivatives derived from `f32` positions: the derived
+/// jerk's error, `3 q / (8 D^3)` with `q` the `f32` spacing at the task's
+/// positions (6e-8 rad) and `D` = 8 ms, is 0.04 rad/s^3; through F1 it moves
+/// `th_md'` by 7e-4 rad/s, which near a reversal (where the observer's
+/// friction turns with the velocity's sign) is a few 1e-3 N m for a sample.
+const U_BOUND_DERIVED: f64 = 5e-3;
+
 fn replay_dir() -> PathBuf {
     PathBuf::from(std::env::var_os("HAFC_REPLAY_DIR").expect(
         "HAFC_REPLAY_DIR names the directory scripts/firmware-report wrote (inputs.bin, target.log)",
@@ -234,6 +241,131 @@ fn f32_on_the_target_follows_the_f64_host() {
     }
     print!("{report}");
     std::fs::write(dir.join("deviation.txt"), report).expect("deviation.txt is writable");
+}
+
+/// The torque of the streamed axis (the own task's references as setpoints,
+/// positions only or with every derivative, at the recommended depth;
+/// supervisor free) on the recorded readings: `(u, snap)` per sample.
+fn replay_streamed<T: Real>(
+    config: &AxisConfig<T>,
+    sends: &str,
+    sensors: &[Sensors<f64>],
+) -> Vec<[f64; 2]> {
+    let own = config
+        .try_build()
+        .expect("the firmware configuration builds");
+    let sc = hafc_core::StreamConfig::recommended(
+        own.compensator().lead_samples(),
+        config.compensator.dt,
+    );
+    let (axis, stream) = config
+        .try_build_streamed::<hafc_core::AnyScheme, 160>(&sc)
+        .expect("the recommended stream fits");
+    let per = own.samples_per_execution();
+    let setpoint = |i: usize| {
+        let k = i as u32 % per;
+        let r = own.reference(k);
+        let sp = match sends {
+            "position" => hafc_core::Setpoint::position(r.theta),
+            _ => hafc_core::Setpoint::from_reference(&r),
+        };
+        sp.of_task(Some(0), k == 0)
+    };
+    let mut st = stream.state(T::zero());
+    for i in 0..sc.depth as usize {
+        stream.push(&mut st, &setpoint(i)).unwrap();
+    }
+    let mut ast = axis.state(T::of(sensors[0].theta_m));
+    sensors
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            stream
+                .push(&mut st, &setpoint(i + sc.depth as usize))
+                .unwrap();
+            let (m, _) = stream.next(&mut st);
+            let s = Sensors {
+                theta_m: T::of(s.theta_m),
+                gyro: T::of(s.gyro),
+                accel_plus: s.accel_plus.map(T::of),
+                accel_minus: s.accel_minus.map(T::of),
+                theta_l: None,
+            };
+            let o = axis.step_motion(&mut ast, &s, &m);
+            [o.compensator.u.to_f64(), m.reference.snap.to_f64()]
+        })
+        .collect()
+}
+
+/// The streamed front end on the target follows the host, sample for
+/// sample, within the bounds of the own task's comparison (a snap switching
+/// at a sample instant counted apart, as there).
+#[test]
+#[ignore = "needs the QEMU run of scripts/firmware-report (HAFC_REPLAY_DIR)"]
+fn the_streamed_axis_on_the_target_follows_the_f64_host() {
+    let dir = replay_dir();
+    let sensors = inputs(&dir);
+    let log = std::fs::read_to_string(dir.join("target.log")).expect("target.log is readable");
+    let c64 = firmware::config::<f64>();
+    let c32 = firmware::config::<f32>();
+    let c = &c64.compensator;
+    let snap = c64.task.limits.snap;
+    let jump = c.joint.j_m * c.joint.n * c.joint.j_l * snap / c.joint.k_j;
+    for sends in ["position", "all"] {
+        let got: Vec<f64> = log
+            .lines()
+            .filter_map(|l| {
+                l.strip_prefix("sout ")?
+                    .strip_prefix(sends)?
+                    .strip_prefix(' ')
+            })
+            .map(|l| {
+                let (_, bits) = l.split_once(' ').expect("sout <sends> <i> <u>");
+                let bits = u32::from_str_radix(bits, 16).expect("hex f32 bits");
+                f64::from(f32::from_bits(bits))
+            })
+            .collect();
+        assert_eq!(got.len(), sensors.len(), "{sends}: one output per sample");
+        let host64 = replay_streamed(&c64, sends, &sensors);
+        let host32 = replay_streamed(&c32, sends, &sensors);
+        let (mut du, mut du_tie, mut ties) = (0.0f64, 0.0f64, 0);
+        for ((h, h32), g) in host64.iter().zip(&host32).zip(&got) {
+            let d = (h[0] - g).abs();
+            // (a derived snap is smooth: no switch to land on either side of)
+            if sends == "all" && (h[1] - h32[1]).abs() > 1e-3 * snap {
+                ties += 1;
+                du_tie = du_tie.max(d);
+            } else {
+                du = du.max(d);
+            }
+        }
+        let d32 = host32
+            .iter()
+            .zip(&got)
+            .map(|(h, g)| (h[0] - g).abs())
+            .fold(0.0, f64::max);
+        let over = host64
+            .iter()
+            .zip(&got)
+            .filter(|(h, g)| (h[0] - *g).abs() > U_BOUND)
+            .count();
+        println!(
+            "streamed ({sends}): max |du| {du:.3e} N m ({over} samples above {U_BOUND:e}); \
+             {ties} snap ties, max |du| there {du_tie:.3e}; f32 host vs target {d32:.3e}"
+        );
+        // the target runs the host's f32 arithmetic
+        assert!(d32 <= 1e-6, "{sends}: f32 host vs target {d32:.3e} N m");
+        let bound = if sends == "all" {
+            U_BOUND
+        } else {
+            U_BOUND_DERIVED
+        };
+        assert!(du <= bound, "{sends}: max |du| = {du:.3e} N m");
+        assert!(
+            du_tie <= jump + U_BOUND,
+            "{sends}: at ties {du_tie:.3e} N m"
+        );
+    }
 }
 
 /// The shared control loop of `hafc_firmware::control`, the part every

@@ -28,24 +28,28 @@
 //! # Derivatives not sent
 //! The compensator needs `th_ld` through its fourth derivative (F1 (10) and
 //! F2 (9)). Each derivative a setpoint does not carry is derived from the
-//! positions by the central difference of step `h` =
-//! [`StreamConfig::derivative_step`] samples (`D = h dt`):
+//! positions by a central difference, of step `D = h dt` (`h` =
+//! [`StreamConfig::derivative_step`] samples) for the velocity and the
+//! acceleration and of step `2D` for the jerk and the snap:
 //!
 //! ```text
-//! v = (x(+h) - x(-h)) / (2 D)            a = (x(+h) - 2 x(0) + x(-h)) / D^2
-//! j = (x(+2h) - 2 x(+h) + 2 x(-h) - x(-2h)) / (2 D^3)
-//! s = (x(+2h) - 4 x(+h) + 6 x(0) - 4 x(-h) + x(-2h)) / D^4
+//! v = (x(+D) - x(-D)) / (2 D)            a = (x(+D) - 2 x(0) + x(-D)) / D^2
+//! j = (x(+2E) - 2 x(+E) + 2 x(-E) - x(-2E)) / (2 E^3)
+//! s = (x(+2E) - 4 x(+E) + 6 x(0) - 4 x(-E) + x(-2E)) / E^4,   E = 2 D
 //! ```
 //!
 //! exact for polynomials up to the derivative's order plus one, zero-lag
-//! (the future is in the buffer), and with a noise gain that falls as
-//! `D^-k`: a position quantised at `q` gives a velocity noise of at most
-//! `q / D` and a snap noise of at most `16 q / D^4`, instead of `q / dt` and
-//! `16 q / dt^4` for differences of neighbouring samples (at `h = 8`, 4096
-//! times less on the snap). The price is smoothing: a derivative that
-//! changes within `2 D` is averaged over `+-2 D`. Where the buffer holds
-//! fewer than `2h` setpoints ahead (`depth < 2h`, or a stream that stalled),
-//! the newest stencil that fits is used, so the derivative lags by the
+//! (the future is in the buffer), and evaluated on the differences to the
+//! centre sample, so that an `f32` build loses nothing to the absolute
+//! position. Positions off by at most `q` (an encoder count, the rounding
+//! of `f32`) give errors of at most `q / D` on the velocity, `4 q / D^2` on
+//! the acceleration, `3 q / (8 D^3)` on the jerk and `q / D^4` on the snap,
+//! where differences of neighbouring samples would give `q / dt` ...
+//! `16 q / dt^4` (at `h = 8`, 65,536 times less on the snap). The price is
+//! smoothing: a derivative that changes within `2 D` (`4 D` for jerk and
+//! snap) is averaged over that span. Where the buffer holds fewer setpoints
+//! ahead than a stencil reaches (`depth < 4h`, or a stream that stalled),
+//! the newest stencil that fits is used, so that derivative lags by the
 //! missing samples; before the first setpoint the motion is taken at rest.
 //!
 //! # Tasks and executions
@@ -63,7 +67,7 @@
 //! derivatives, so they are derived), so that the buffer keeps its timing,
 //! and counted in [`StreamState::substituted`]. A setpoint that would
 //! overwrite the samples the derivatives still need (more than
-//! `capacity - 2h` waiting) is refused with `"stream: full"`. When no
+//! `capacity - 4h` waiting) is refused with `"stream: full"`. When no
 //! setpoint is waiting at all, the axis holds the last position at rest
 //! ([`StreamFlags::holding`]).
 
@@ -80,34 +84,39 @@ use crate::{Axis, AxisConfig, Real};
 pub struct StreamConfig {
     /// Cycles between a setpoint's arrival and its execution (the preview
     /// the compensator gets); at least [`crate::Compensator::lead_samples`]
-    /// for the anticipating load compensation, and `2 derivative_step` for
+    /// for the anticipating load compensation, and `4 derivative_step` for
     /// zero-lag derivatives.
     pub depth: u32,
     /// Step `h` of the central differences that derive what a setpoint does
-    /// not carry, samples, at least 1 (see the
-    /// [module documentation](self)).
+    /// not carry, samples, at least 1 (`2h` for the jerk and the snap; see
+    /// the [module documentation](self)).
     pub derivative_step: u32,
 }
 
 impl StreamConfig {
     /// The recommended buffer for an axis whose lead is `lead` samples
-    /// ([`crate::Compensator::lead_samples`]) at sample time `dt`: the lead
-    /// as depth (at least `2h`), and `h` = 8 ms in samples (at least 1).
+    /// ([`crate::Compensator::lead_samples`]) at sample time `dt`: `h` = 8 ms
+    /// in samples (at least 1), and as depth the lead plus `h` (at least
+    /// `4h`), so that the velocity the preview reads is zero-lag also where
+    /// it is derived from positions.
     pub fn recommended<T: Real>(lead: u32, dt: T) -> Self {
         let h = (T::of(0.008) / dt).round().count().unwrap_or(1).max(1);
         StreamConfig {
-            depth: lead.max(2 * h),
+            depth: lead.saturating_add(h).max(4 * h),
             derivative_step: h,
         }
     }
 
-    /// The buffer capacity this configuration needs: `depth + 2h + 1`
+    /// Samples of the past the derivatives reach back, `4h`.
+    fn reach(&self) -> u32 {
+        self.derivative_step.saturating_mul(4)
+    }
+
+    /// The buffer capacity this configuration needs: `depth + 4h + 1`
     /// setpoints (the future, the one executing, and the past the
     /// derivatives use); a larger one absorbs setpoints that arrive early.
     pub fn capacity(&self) -> u32 {
-        self.depth
-            .saturating_add(self.derivative_step.saturating_mul(2))
-            .saturating_add(1)
+        self.depth.saturating_add(self.reach()).saturating_add(1)
     }
 }
 
@@ -203,7 +212,7 @@ pub struct Stream<T, const N: usize> {
     h: u32,
     lead: u32,
     paper_form: bool,
-    /// `1/(2D), 1/D^2, 1/(2D^3), 1/D^4`.
+    /// `1/(2D), 1/D^2, 1/(2E^3), 1/E^4` with `E = 2D`.
     scale: [T; 4],
 }
 
@@ -233,7 +242,7 @@ impl<T: Real> AxisConfig<T> {
     ///
     /// # Errors
     /// The axis's errors; `"stream.derivative_step: must be at least 1"`;
-    /// `"stream.depth: capacity below depth + 2 derivative_step + 1"`.
+    /// `"stream.depth: capacity below depth + 4 derivative_step + 1"`.
     pub fn try_build_streamed<S: Schemes, const N: usize>(
         &self,
         stream: &StreamConfig,
@@ -246,7 +255,7 @@ impl<T: Real> AxisConfig<T> {
         }
         if stream.capacity() as usize > N {
             return Err(Error::OutOfRange(
-                "stream.depth: capacity below depth + 2 derivative_step + 1",
+                "stream.depth: capacity below depth + 4 derivative_step + 1",
             ));
         }
         let lead = axis.compensator().lead_samples();
@@ -258,6 +267,7 @@ impl<T: Real> AxisConfig<T> {
         };
         let d = T::of_u32(stream.derivative_step) * axis.compensator().dt();
         let two = T::of(2.0);
+        let e = two * d;
         Ok((
             axis,
             Stream {
@@ -268,8 +278,8 @@ impl<T: Real> AxisConfig<T> {
                 scale: [
                     T::one() / (two * d),
                     T::one() / (d * d),
-                    T::one() / (two * d * d * d),
-                    T::one() / (d * d * d * d),
+                    T::one() / (two * e * e * e),
+                    T::one() / (e * e * e * e),
                 ],
             },
         ))
@@ -308,11 +318,11 @@ impl<T: Real, const N: usize> Stream<T, N> {
     /// Takes the controller's setpoint of this cycle.
     ///
     /// # Errors
-    /// `"stream: full"` when more than `N - 2h` setpoints wait (the setpoint
+    /// `"stream: full"` when more than `N - 4h` setpoints wait (the setpoint
     /// is dropped); a non-finite field's name (`"setpoint.velocity"`), the
     /// setpoint then replaced by an extrapolation.
     pub fn push(&self, st: &mut StreamState<T, N>, sp: &Setpoint<T>) -> Result<(), Error> {
-        if self.waiting(st) as usize + 2 * self.h as usize >= N {
+        if self.waiting(st) as usize + 4 * self.h as usize >= N {
             return Err(Error::OutOfRange("stream: full"));
         }
         if let Some(field) = sp.invalid() {
@@ -326,7 +336,7 @@ impl<T: Real, const N: usize> Stream<T, N> {
     /// A cycle without a setpoint (a lost frame): the extrapolation of the
     /// last two positions takes its place.
     pub fn missed(&self, st: &mut StreamState<T, N>) {
-        if self.waiting(st) as usize + 2 * self.h as usize >= N {
+        if self.waiting(st) as usize + 4 * self.h as usize >= N {
             return;
         }
         let sp = match st.received {
@@ -365,31 +375,64 @@ impl<T: Real, const N: usize> Stream<T, N> {
         self.at(st, i.clamp(0, last) as u32).position
     }
 
-    /// Derivative `k` (1 to 4) at index `i`: the setpoint's, or the central
-    /// difference of the newest stencil that fits.
-    fn derivative(&self, st: &StreamState<T, N>, i: u32, k: usize) -> T {
-        let sp = self.at(st, i);
-        let given = match k {
-            1 => sp.velocity,
-            2 => sp.acceleration,
-            3 => sp.jerk,
-            _ => sp.snap,
-        };
-        if let Some(v) = given {
-            return v;
-        }
-        let h = i64::from(self.h);
-        let reach = if k <= 2 { h } else { 2 * h };
+    /// The central differences of orders `1, 2` (step `h`) or `3, 4` (step
+    /// `2h`, `high`) of the newest stencil that fits around index `i`.
+    fn differences(&self, st: &StreamState<T, N>, i: u32, high: bool) -> [T; 2] {
+        let h = i64::from(self.h) << u32::from(high);
         let newest = i64::from(st.received) - 1;
-        let c = i64::from(i).min(newest - reach);
-        let x = |o: i64| self.x(st, c + o);
-        let d = match k {
-            1 => x(h) - x(-h),
-            2 => x(h) - T::of(2.0) * x(0) + x(-h),
-            3 => x(2 * h) - T::of(2.0) * (x(h) - x(-h)) - x(-2 * h),
-            _ => x(2 * h) + x(-2 * h) - T::of(4.0) * (x(h) + x(-h)) + T::of(6.0) * x(0),
+        let c = i64::from(i).min(newest - if high { 2 * h } else { h });
+        // differences to the centre: the absolute position cancels exactly
+        let x0 = self.x(st, c);
+        let x = |o: i64| self.x(st, c + o) - x0;
+        let (p, m) = (x(h), x(-h));
+        if high {
+            let (p2, m2) = (x(2 * h), x(-2 * h));
+            [
+                (p2 - m2 - T::of(2.0) * (p - m)) * self.scale[2],
+                (p2 + m2 - T::of(4.0) * (p + m)) * self.scale[3],
+            ]
+        } else {
+            [(p - m) * self.scale[0], (p + m) * self.scale[1]]
+        }
+    }
+
+    /// The reference at index `i`: the setpoint's derivatives, and the
+    /// central differences of those it does not carry.
+    fn reference(&self, st: &StreamState<T, N>, i: u32) -> LoadReference<T> {
+        let sp = self.at(st, i);
+        let low = match (sp.velocity, sp.acceleration) {
+            (Some(v), Some(a)) => [v, a],
+            (v, a) => {
+                let d = self.differences(st, i, false);
+                [v.unwrap_or(d[0]), a.unwrap_or(d[1])]
+            }
         };
-        d * self.scale[k - 1]
+        let high = match (sp.jerk, sp.snap) {
+            (Some(j), Some(s)) => [j, s],
+            (j, s) => {
+                let d = self.differences(st, i, true);
+                [j.unwrap_or(d[0]), s.unwrap_or(d[1])]
+            }
+        };
+        LoadReference {
+            theta: sp.position,
+            velocity: low[0],
+            acceleration: low[1],
+            jerk: high[0],
+            snap: high[1],
+        }
+    }
+
+    /// The velocity at index `i` (the setpoint's, or derived).
+    fn velocity(&self, st: &StreamState<T, N>, i: u32) -> T {
+        match self.at(st, i).velocity {
+            Some(v) => v,
+            None => {
+                let h = i64::from(self.h);
+                let c = i64::from(i).min(i64::from(st.received) - 1 - h);
+                (self.x(st, c + h) - self.x(st, c - h)) * self.scale[0]
+            }
+        }
     }
 
     /// The motion of this cycle, and its conditions.
@@ -417,18 +460,12 @@ impl<T: Real, const N: usize> Stream<T, N> {
         }
         let i = st.executed;
         let sp = self.at(st, i);
-        let reference = LoadReference {
-            theta: sp.position,
-            velocity: self.derivative(st, i, 1),
-            acceleration: self.derivative(st, i, 2),
-            jerk: self.derivative(st, i, 3),
-            snap: self.derivative(st, i, 4),
-        };
+        let reference = self.reference(st, i);
         let velocity_ahead = (self.lead > 0).then(|| {
             let newest = st.received - 1;
             let ahead = i.saturating_add(self.lead);
             flags.short = ahead > newest;
-            self.derivative(st, ahead.min(newest), 1)
+            self.velocity(st, ahead.min(newest))
         });
         let ends = waiting > 1 && {
             let next = self.at(st, i + 1);

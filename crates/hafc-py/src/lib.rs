@@ -32,6 +32,7 @@ fn _hafc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<steps::Trajectory>()?;
     m.add_class::<steps::LoadEstimator>()?;
     m.add_class::<steps::Compensator>()?;
+    m.add_class::<steps::SetpointStream>()?;
     m.add_class::<steps::Plant>()?;
     m.add_function(wrap_pyfunction!(simulation::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulation::reproduce, m)?)?;

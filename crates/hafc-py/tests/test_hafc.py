@@ -387,3 +387,57 @@ def test_points_from_log_and_replay() -> None:
     assert r["f_hat"]["FF-A"].shape == t.shape and r["k_hat"]["FF-A"].shape == (t.size, 3)
     rms = {o["scheme"]: o["rms"] for o in r["summary"]["observers"]}
     assert rms["FF-S"] < 0.5 * rms["none"]
+
+
+def test_recorded_setpoints_stream_through_the_look_ahead() -> None:
+    tb = hafc.Testbed()
+    stream = hafc.SetpointStream(tb)
+    assert stream.depth >= stream.lead > 0
+    traj = hafc.Trajectory.task(tb)
+    t = np.arange(2217) * 1e-3
+    ref = np.array([traj.sample(x) for x in t])
+    # positions quantised at the motor encoder's resolution, referred to the load
+    q = 2 * np.pi / 20000 / 80
+    out = stream.run(np.round(ref[:, 0] / q) * q)
+    assert out["theta"].shape == t.shape and out["short"] == stream.lead
+    # the derived velocity and acceleration stay close to the planner's
+    assert np.max(np.abs(out["velocity"] - ref[:, 1])) < 0.02 * np.max(np.abs(ref[:, 1]))
+    assert np.max(np.abs(out["acceleration"] - ref[:, 2])) < 0.1 * np.max(np.abs(ref[:, 2]))
+    # the preview is the velocity `lead` samples ahead
+    lead = stream.lead
+    inner = slice(50, 2217 - lead - 50)
+    ahead = out["velocity"][lead:][: 2217 - lead]
+    assert_allclose(out["velocity_ahead"][: 2217 - lead][inner], ahead[inner], atol=1e-9)
+    # step by step: held until depth setpoints arrived, then executed in order
+    s = hafc.SetpointStream(tb, depth=10, derivative_step=2)
+    assert s.lead == 0  # shorter than the lead: the paper's form
+    for k in range(11):
+        s.push(0.001 * k, velocity=1.0, task=3, starts=k == 0)
+    m = s.next()
+    assert m["reference"][0] == 0.0 and m["reference"][1] == 1.0
+    assert m["task"] == 3 and m["starts"] and m["paper_form"] and not m["holding"]
+    with pytest.raises(hafc.HafcError, match="setpoint.velocity"):
+        s.push(0.02, velocity=float("nan"))
+
+
+def test_a_compensators_learned_state_survives_as_bytes() -> None:
+    tb = hafc.Testbed()
+    c = hafc.Compensator(tb, "Hybrid")
+    for k in range(200):
+        c.step(1e-4 * np.sin(k / 20), (0.0, 0.0, 0.0, 0.0, 0.0))
+    c.end_execution()
+    rec = c.snapshot(identity=7)
+    assert isinstance(rec, bytes) and len(rec) == 412
+    d = hafc.Compensator(tb, "Hybrid")
+    d.restore(rec, identity=7)
+    assert d.step(0.0, (0.0,) * 5)["k_hat"] == pytest.approx(c.step(0.0, (0.0,) * 5)["k_hat"], rel=1e-6)
+    with pytest.raises(hafc.HafcError, match="another identity"):
+        d.restore(rec, identity=8)
+    bad = bytearray(rec)
+    bad[100] ^= 4
+    with pytest.raises(hafc.HafcError, match="checksum"):
+        d.restore(bytes(bad), identity=7)
+    with pytest.raises(hafc.HafcError, match="another scheme"):
+        hafc.Compensator(tb, "FF-A").restore(rec, identity=7)
+    d.begin_task(5)
+    assert d.task == 5

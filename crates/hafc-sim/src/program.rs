@@ -5,7 +5,7 @@
 //! ```toml
 //! [program]
 //! sequence = ["A", "B", "C"]   # run in turn, one execution each, cycled
-//! depth = 90                   # look-ahead, samples (default: the lead, at least 2 h)
+//! depth = 98                   # look-ahead, samples (default: the lead plus h, at least 4 h)
 //! sends = "all"                # what the controller sends: all, velocity, position
 //!
 //! [[program.tasks]]            # a repeated snap-limited move, there and back
@@ -135,8 +135,9 @@ pub struct Program {
     pub tasks: Vec<ProgramTask>,
     /// Their order, one execution each, cycled.
     pub sequence: Vec<String>,
-    /// Look-ahead, samples (default: the compensator's lead, at least
-    /// `2 derivative_step`).
+    /// Look-ahead, samples (default: the compensator's lead plus
+    /// `derivative_step`, at least `4 derivative_step`:
+    /// [`hafc_core::StreamConfig::recommended`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub depth: Option<u32>,
     /// Step of the derivatives the stream derives, samples (default: 8 ms).
@@ -148,7 +149,7 @@ pub struct Program {
 }
 
 /// The largest look-ahead the testbed's stream holds, samples.
-pub const MAX_DEPTH: u32 = 2000;
+pub const MAX_DEPTH: u32 = 1600;
 
 /// The stream's capacity in the testbed.
 pub const CAPACITY: usize = 2048;

@@ -55,7 +55,7 @@ fn derived_derivatives_are_exact_on_polynomials_of_their_order_plus_one() {
         (4, vec![0.0, 0.3, -2.0, 5.0, 40.0, -90.0]),
     ] {
         let ms = stream_positions(40, 8, &c, 200);
-        for (i, m) in ms.iter().enumerate().skip(16) {
+        for (i, m) in ms.iter().enumerate().skip(32) {
             let t = i as f64 * dt;
             let exact = deriv(&c, k, t);
             let got = [
@@ -107,10 +107,12 @@ fn quantised_positions_give_bounded_derivative_noise() {
             }
         }
     }
+    // the documented bounds (each position within q of the ramp)
     let d = 8.0 * dt;
     assert!(worst[0] <= q / d, "{worst:?}");
-    assert!(worst[1] <= 2.0 * q / (d * d), "{worst:?}");
-    assert!(worst[3] <= 8.0 * q / d.powi(4), "{worst:?}");
+    assert!(worst[1] <= 4.0 * q / (d * d), "{worst:?}");
+    assert!(worst[2] <= 3.0 * q / (8.0 * d.powi(3)), "{worst:?}");
+    assert!(worst[3] <= q / d.powi(4), "{worst:?}");
 }
 
 #[test]
@@ -189,7 +191,7 @@ fn bad_and_missing_setpoints_are_replaced_and_counted() {
     while s.push(&mut st, &Setpoint::position(0.0)).is_ok() {
         n += 1;
     }
-    assert_eq!(n, 256 - 4);
+    assert_eq!(n, 256 - 8);
     assert_eq!(
         s.push(&mut st, &Setpoint::position(0.0)),
         Err(Error::OutOfRange("stream: full"))
@@ -201,7 +203,7 @@ fn a_buffer_too_small_or_a_zero_step_is_refused() {
     let c = config::<f64>();
     let e = c
         .try_build_streamed::<AnyScheme, 64>(&StreamConfig {
-            depth: 60,
+            depth: 40,
             derivative_step: 8,
         })
         .unwrap_err();

@@ -10,6 +10,12 @@
 //! - `worst <run> <name> <calls> <ticks> <max> <at>`: the same run again,
 //!   with the most ticks one call took and the sample where it did;
 //! - `out <run> <i> <u> <thhat_l> <f_hat>`, `f32` bit patterns in hex;
+//! - `stream <sends> <calls> <ticks> <max>`: the setpoint stream's front end
+//!   (a push and the next motion, [`hafc_core::stream`]) on the own task's
+//!   references sent as positions only (every derivative derived) or with
+//!   all four derivatives, at the recommended depth; `sout <sends> <i> <u>`:
+//!   the torque of the streamed axis on the recorded readings (supervisor
+//!   free), an `f32` bit pattern in hex;
 //! - `loop <samples> <max abs(dtheta_m)> <max abs(du)> <rejected> <tripped>`:
 //!   the shared [`ControlLoop`] on the same readings, its encoder fed the
 //!   recorded angle as the raw count of a wrapping 16-bit timer, against
@@ -347,6 +353,65 @@ fn control_loop(out: &mut impl Write) {
     );
 }
 
+/// The buffer the streamed front end is timed with: the recommended depth
+/// (the lead plus 8 ms) and its derivative steps.
+const STREAM: usize = 160;
+
+/// The stream's front end per sample (`stream` lines).
+fn stream_blocks(out: &mut impl Write) {
+    let config = axis_config();
+    let Ok(own) = config.try_build_for::<HybridOnly>() else {
+        exit(debug::EXIT_FAILURE)
+    };
+    let sc = hafc_core::StreamConfig::recommended(
+        own.compensator().lead_samples(),
+        config.compensator.dt,
+    );
+    let Ok((axis, stream)) = config.try_build_streamed::<HybridOnly, STREAM>(&sc) else {
+        exit(debug::EXIT_FAILURE)
+    };
+    let per = own.samples_per_execution();
+    for sends in ["position", "all"] {
+        let mut st = stream.state(0.0);
+        let setpoint = |i: usize| {
+            let k = i as u32 % per;
+            let r = own.reference(k);
+            let sp = match sends {
+                "position" => hafc_core::Setpoint::position(r.theta),
+                _ => hafc_core::Setpoint::from_reference(&r),
+            };
+            sp.of_task(Some(0), k == 0)
+        };
+        for i in 0..sc.depth as usize {
+            let _ = stream.push(&mut st, &setpoint(i));
+        }
+        let mut acc = Acc::default();
+        let mut ast = axis.state(sensors(0).theta_m);
+        for i in 0..samples() {
+            let sp = setpoint(i + sc.depth as usize);
+            let (motion, _) = acc.time::<true, _>(i, || {
+                let _ = stream.push(&mut st, black_box(&sp));
+                stream.next(&mut st)
+            });
+            let u = axis
+                .step_motion(&mut ast, &sensors(i), &motion)
+                .compensator
+                .u;
+            let _ = writeln!(out, "sout {sends} {i} {:08x}", u.to_bits());
+        }
+        let _ = writeln!(
+            out,
+            "stream {sends} {} {} {}",
+            acc.calls, acc.ticks, acc.max
+        );
+    }
+    let _ = writeln!(
+        out,
+        "bytes StreamState {}",
+        core::mem::size_of::<hafc_core::StreamState<f32, STREAM>>()
+    );
+}
+
 /// `x` rounded half away from zero (`f32::round` needs std).
 fn libm_round(x: f32) -> f32 {
     let t = (x.abs() + 0.5) as i32 as f32;
@@ -431,6 +496,7 @@ fn main() -> ! {
         }
     }
     control_loop(&mut out);
+    stream_blocks(&mut out);
     let _ = writeln!(out, "stack {}", stack_used(bottom));
     let _ = writeln!(out, "end");
     exit(debug::EXIT_SUCCESS)

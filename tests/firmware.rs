@@ -499,3 +499,77 @@ fn the_shared_control_loop_is_the_axis_and_counts_faults() {
     lp.clear_trip();
     assert_eq!(lp.faults().rejected_in_a_row, 0);
 }
+
+/// The shared control loop on streamed setpoints is the streamed axis, and
+/// a loop started from the record of another resumes where it was.
+#[test]
+fn the_streamed_control_loop_is_the_streamed_axis_and_resumes_from_its_record() {
+    use control::{ControlLoop, Encoder, Imu, Inertial, TorqueStage};
+    struct Still;
+    impl Imu for Still {
+        fn read(&mut self) -> Inertial {
+            Inertial {
+                gyro: 0.0,
+                accel_plus: [0.0, 9.81],
+                accel_minus: [0.0, 9.81],
+            }
+        }
+    }
+    struct Stage;
+    impl TorqueStage for Stage {
+        fn command(&mut self, _: f32) {}
+        fn disable(&mut self) {}
+    }
+    let config = firmware::config::<f32>();
+    let own = config.try_build().unwrap();
+    let sc = hafc_core::StreamConfig::recommended(
+        own.compensator().lead_samples(),
+        config.compensator.dt,
+    );
+    let encoder = Encoder::try_new(20_000, 32, 0).unwrap();
+    let (mut lp, stream) =
+        ControlLoop::<HybridOnly>::try_new_streamed::<160>(&config, &sc, encoder, 5).unwrap();
+    let (axis, _) = config.try_build_streamed::<HybridOnly, 160>(&sc).unwrap();
+    let mut st = axis.state(0.0);
+    let mut buffer = stream.state(0.0);
+    let per = own.samples_per_execution();
+    let setpoint = |i: u32| {
+        let r = own.reference(i % per);
+        hafc_core::Setpoint::position(r.theta).of_task(Some(0), i % per == 0)
+    };
+    for i in 0..sc.depth {
+        stream.push(&mut buffer, &setpoint(i)).unwrap();
+    }
+    let n = 3 * per;
+    for k in 0..n {
+        stream.push(&mut buffer, &setpoint(k + sc.depth)).unwrap();
+        let (m, _) = stream.next(&mut buffer);
+        // the motor 1e-4 rad behind the reference, in counts
+        let theta = 80.0 * m.reference.theta - 1e-4;
+        let count = (theta / (std::f32::consts::TAU / 20_000.0)).round() as i32;
+        let u = lp.sample_motion(count as u32, &m, &mut Still, &mut Stage);
+        let want = axis.step_motion(
+            &mut st,
+            &Sensors {
+                theta_m: count as f32 * (std::f32::consts::TAU / 20_000.0),
+                gyro: 0.0,
+                accel_plus: [0.0, 9.81],
+                accel_minus: [0.0, 9.81],
+                theta_l: None,
+            },
+            &m,
+        );
+        assert_eq!(u.to_bits(), want.compensator.u.to_bits(), "sample {k}");
+    }
+    let key = config.compensator.snapshot_key(7);
+    let record = lp.snapshot(&key);
+    let encoder = Encoder::try_new(20_000, 32, 0).unwrap();
+    let (mut again, _) =
+        ControlLoop::<HybridOnly>::try_new_streamed::<160>(&config, &sc, encoder, 5).unwrap();
+    assert!(again
+        .restore(&record, &config.compensator.snapshot_key(8))
+        .is_err());
+    again.restore(&record, &key).unwrap();
+    assert_eq!(again.snapshot(&key), record);
+    assert_eq!(again.mode(), lp.mode());
+}

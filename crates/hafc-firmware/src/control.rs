@@ -10,14 +10,23 @@
 //! - the torque output stage (a current command or a PWM duty), behind
 //!   [`TorqueStage`].
 //!
+//! A drive whose motion comes from a motion controller builds the loop with
+//! [`ControlLoop::try_new_streamed`] and calls [`ControlLoop::sample_motion`]
+//! with the motion its setpoint stream gives each cycle; a drive with
+//! non-volatile memory stores [`ControlLoop::snapshot`] and resumes with
+//! [`ControlLoop::restore`] at power-up.
+//!
 //! Faults are handled as the guide's table says: a run of rejected samples
 //! (a dead or implausible encoder) trips the loop, which then holds the
 //! output stage disabled until [`ControlLoop::clear_trip`]; ignored inputs
 //! (a non-finite IMU reading) and saturated samples are counted in
 //! [`Faults`] for the application to judge.
 
+use hafc_core::compensator::{SnapshotKey, SNAPSHOT_BYTES};
 use hafc_core::supervisor::{Mode, Transition};
-use hafc_core::{Axis, AxisConfig, AxisState, Error, HybridOnly, Schemes, Sensors};
+use hafc_core::{
+    Axis, AxisConfig, AxisState, Error, HybridOnly, Motion, Schemes, Sensors, Stream, StreamConfig,
+};
 
 /// One reading of the load-side inertial sensors, as the axis takes them.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -104,6 +113,11 @@ impl Encoder {
         let moved = (now.wrapping_sub(self.last) as i32) >> self.shift;
         self.last = now;
         self.count = self.count.wrapping_add(moved);
+        self.current()
+    }
+
+    /// The angle at the last reading, rad.
+    pub fn current(&self) -> f32 {
         self.count as f32 * self.rad_per_count
     }
 }
@@ -165,12 +179,78 @@ impl<S: Schemes> ControlLoop<S> {
         })
     }
 
-    /// One control sample: reads the sensors, steps the axis, commands the
-    /// torque (or disables the stage when tripped) and returns the torque
-    /// applied, N m.
+    /// [`Self::try_new`] for setpoints streamed by a motion controller: the
+    /// loop and the look-ahead buffer of `N` setpoints its samples take
+    /// their motion from ([`Self::sample_motion`], `hafc_core::stream`).
+    ///
+    /// # Errors
+    /// As [`Self::try_new`], and the stream's (`stream.depth`,
+    /// `stream.derivative_step`).
+    pub fn try_new_streamed<const N: usize>(
+        config: &AxisConfig<f32>,
+        stream: &StreamConfig,
+        encoder: Encoder,
+        trip_after: u32,
+    ) -> Result<(Self, Stream<f32, N>), Error> {
+        let mut lp = Self::try_new(config, encoder, trip_after)?;
+        let (axis, stream) = config.try_build_streamed::<S, N>(stream)?;
+        lp.axis = axis;
+        lp.state = axis.state(0.0);
+        Ok((lp, stream))
+    }
+
+    /// The axis.
+    pub fn axis(&self) -> &Axis<f32, S> {
+        &self.axis
+    }
+
+    /// One control sample of the axis's own task: reads the sensors, steps
+    /// the axis, commands the torque (or disables the stage when tripped)
+    /// and returns the torque applied, N m.
     pub fn sample(
         &mut self,
         encoder_raw: u32,
+        imu: &mut impl Imu,
+        stage: &mut impl TorqueStage,
+    ) -> f32 {
+        self.run(encoder_raw, None, imu, stage)
+    }
+
+    /// [`Self::sample`] on the motion `motion` of a setpoint stream
+    /// (`Stream::next`), for a loop of [`Self::try_new_streamed`].
+    pub fn sample_motion(
+        &mut self,
+        encoder_raw: u32,
+        motion: &Motion<f32>,
+        imu: &mut impl Imu,
+        stage: &mut impl TorqueStage,
+    ) -> f32 {
+        self.run(encoder_raw, Some(motion), imu, stage)
+    }
+
+    /// The learned state as a record for non-volatile memory
+    /// (`Axis::snapshot`; `key` from the configuration's
+    /// `compensator.snapshot_key(identity)`).
+    pub fn snapshot(&self, key: &SnapshotKey) -> [u8; SNAPSHOT_BYTES] {
+        self.axis.snapshot(&self.state, key)
+    }
+
+    /// At start-up, before the first sample: resumes from `record`
+    /// (`Axis::restore`, at the encoder's current angle).
+    ///
+    /// # Errors
+    /// Why the record is refused; the loop's state is then unchanged (as
+    /// from the configuration).
+    pub fn restore(&mut self, record: &[u8], key: &SnapshotKey) -> Result<(), Error> {
+        self.state = self.axis.restore(record, key, self.encoder.current())?;
+        Ok(())
+    }
+
+    #[inline(always)]
+    fn run(
+        &mut self,
+        encoder_raw: u32,
+        motion: Option<&Motion<f32>>,
         imu: &mut impl Imu,
         stage: &mut impl TorqueStage,
     ) -> f32 {
@@ -180,16 +260,17 @@ impl<S: Schemes> ControlLoop<S> {
             return 0.0;
         }
         let i = imu.read();
-        let out = self.axis.step(
-            &mut self.state,
-            &Sensors {
-                theta_m,
-                gyro: i.gyro,
-                accel_plus: i.accel_plus,
-                accel_minus: i.accel_minus,
-                theta_l: None,
-            },
-        );
+        let sensors = Sensors {
+            theta_m,
+            gyro: i.gyro,
+            accel_plus: i.accel_plus,
+            accel_minus: i.accel_minus,
+            theta_l: None,
+        };
+        let out = match motion {
+            None => self.axis.step(&mut self.state, &sensors),
+            Some(m) => self.axis.step_motion(&mut self.state, &sensors, m),
+        };
         let c = &out.compensator;
         let f = &mut self.faults;
         if c.flags.rejected {

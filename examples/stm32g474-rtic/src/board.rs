@@ -10,7 +10,10 @@
 //! | current set value to the servo amplifier, 20 kHz PWM | TIM1 channel 1 | PA8, AF6 |
 //! | amplifier enable | GPIO output | PB0 |
 //! | fault lamp (LD2) | GPIO output | PA5 |
+//! | the learned-state record | FLASH, the last 2 KiB page of bank 2 (dual-bank mode, the reset default), outside the image (`memory.x`) | |
 
+use hafc_core::compensator::SNAPSHOT_BYTES;
+use hafc_core::Setpoint;
 use hafc_firmware::control::{Imu, Inertial, TorqueStage};
 use stm32g4::stm32g474::{FLASH, GPIOA, GPIOB, PWR, RCC, TIM1, TIM2, TIM6};
 
@@ -206,4 +209,118 @@ impl Imu for ImuMailbox {
     fn read(&mut self) -> Inertial {
         self.latest
     }
+}
+
+/// The setpoint of the coming cycle, as a fieldbus stack delivers it: the
+/// stack's frame handler (here the `fieldbus` task) publishes one per
+/// cycle, the control interrupt takes it; a cycle without one is a lost
+/// frame.
+pub struct SetpointMailbox {
+    latest: Option<Setpoint<f32>>,
+}
+
+impl SetpointMailbox {
+    /// Empty.
+    pub const fn new() -> Self {
+        SetpointMailbox { latest: None }
+    }
+
+    /// A setpoint arrived (a second one before the first was taken
+    /// replaces it, as a cyclic fieldbus's process image does).
+    pub fn publish(&mut self, sp: Setpoint<f32>) {
+        self.latest = Some(sp);
+    }
+
+    /// The setpoint of this cycle, if one arrived.
+    pub fn take(&mut self) -> Option<Setpoint<f32>> {
+        self.latest.take()
+    }
+}
+
+/// Start of the flash page that holds the learned-state record.
+const RECORD_ADDRESS: usize = 0x0807_F800;
+/// That page's number within bank 2 (2 KiB pages, dual-bank mode).
+const RECORD_PAGE: u8 = 127;
+/// The record's bytes rounded up to the flash's 64-bit programming unit.
+const RECORD_WORDS: usize = SNAPSHOT_BYTES.div_ceil(8);
+
+/// The record as it is in flash: what the drive stored before it was last
+/// switched off, or erased flash (all ones), which `restore` refuses.
+pub fn stored_record() -> &'static [u8] {
+    // SAFETY: the page is mapped, readable flash outside the image
+    // (memory.x), written only by `store_record`, which runs at a lower
+    // priority than nothing that reads it (only `init` reads it).
+    unsafe { core::slice::from_raw_parts(RECORD_ADDRESS as *const u8, SNAPSHOT_BYTES) }
+}
+
+/// Why the flash refused an operation: the status register's error bits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FlashError(pub u32);
+
+/// The status register's error flags (OPERR, PROGERR, WRPERR, PGAERR,
+/// SIZERR, PGSERR, MISERR, FASTERR, RDERR, OPTVERR); written as ones to
+/// clear them.
+const FLASH_ERRORS: u32 = 0x0000_C3FA;
+
+fn flash_wait(flash: &FLASH) -> Result<(), FlashError> {
+    while flash.sr().read().bsy().bit_is_set() {}
+    let errors = flash.sr().read().bits() & FLASH_ERRORS;
+    if errors != 0 {
+        flash.sr().write(|w| unsafe { w.bits(errors) });
+        return Err(FlashError(errors));
+    }
+    Ok(())
+}
+
+/// Erases the record's page and programs `record` into it, 64 bits at a
+/// time (RM0440, 3.3.7 and 3.3.8); the flash is locked again whatever
+/// happens. Bank 2 is programmed while the code runs from bank 1, so the
+/// control interrupt keeps its timing (the erase takes about 22 ms).
+pub fn store_record(flash: &FLASH, record: &[u8; SNAPSHOT_BYTES]) -> Result<(), FlashError> {
+    while flash.sr().read().bsy().bit_is_set() {}
+    flash.sr().write(|w| unsafe { w.bits(FLASH_ERRORS) });
+    if flash.cr().read().lock().bit_is_set() {
+        flash
+            .keyr()
+            .write(|w| unsafe { w.keyr().bits(0x4567_0123) });
+        flash
+            .keyr()
+            .write(|w| unsafe { w.keyr().bits(0xCDEF_89AB) });
+    }
+    let result = (|| {
+        flash
+            .cr()
+            .modify(|_, w| unsafe { w.per().set_bit().bker().set_bit().pnb().bits(RECORD_PAGE) });
+        flash.cr().modify(|_, w| w.strt().set_bit());
+        let erased = flash_wait(flash);
+        flash
+            .cr()
+            .modify(|_, w| w.per().clear_bit().bker().clear_bit());
+        erased?;
+        flash.cr().modify(|_, w| w.pg().set_bit());
+        let mut programmed = Ok(());
+        for k in 0..RECORD_WORDS {
+            let mut dw = [0xFFu8; 8];
+            let bytes = &record[8 * k..(8 * k + 8).min(SNAPSHOT_BYTES)];
+            dw[..bytes.len()].copy_from_slice(bytes);
+            let lo = u32::from_le_bytes([dw[0], dw[1], dw[2], dw[3]]);
+            let hi = u32::from_le_bytes([dw[4], dw[5], dw[6], dw[7]]);
+            let at = (RECORD_ADDRESS + 8 * k) as *mut u32;
+            // SAFETY: an aligned double word of the erased record page, in
+            // programming mode; the two halves in order, as the flash
+            // interface requires.
+            unsafe {
+                core::ptr::write_volatile(at, lo);
+                core::ptr::write_volatile(at.add(1), hi);
+            }
+            programmed = flash_wait(flash);
+            if programmed.is_err() {
+                break;
+            }
+        }
+        flash.cr().modify(|_, w| w.pg().clear_bit());
+        programmed
+    })();
+    flash.cr().modify(|_, w| w.lock().set_bit());
+    result
 }

@@ -530,12 +530,13 @@ fn the_streamed_control_loop_is_the_streamed_axis_and_resumes_from_its_record() 
     let (mut lp, stream) =
         ControlLoop::<HybridOnly>::try_new_streamed::<160>(&config, &sc, encoder, 5).unwrap();
     let (axis, _) = config.try_build_streamed::<HybridOnly, 160>(&sc).unwrap();
+    assert_eq!(lp.axis(), &axis);
     let mut st = axis.state(0.0);
     let mut buffer = stream.state(0.0);
     let per = own.samples_per_execution();
     let setpoint = |i: u32| {
         let r = own.reference(i % per);
-        hafc_core::Setpoint::position(r.theta).of_task(Some(0), i % per == 0)
+        hafc_core::Setpoint::position(r.theta).of_task(Some(0), i.is_multiple_of(per))
     };
     for i in 0..sc.depth {
         stream.push(&mut buffer, &setpoint(i)).unwrap();

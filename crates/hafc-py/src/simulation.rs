@@ -158,6 +158,10 @@ pub(crate) fn simulate<'py>(
         "saturated",
         PyArray1::from_vec(py, col(&|e| f64::from(e.saturated))),
     )?;
+    let task: Vec<i64> = run.executions.iter().map(|e| i64::from(e.task)).collect();
+    ex.set_item("task", PyArray1::from_vec(py, task))?;
+    let changed: Vec<bool> = run.executions.iter().map(|e| e.changed).collect();
+    ex.set_item("changed", PyList::new(py, changed)?)?;
     let k: Vec<f64> = run.executions.iter().flat_map(|e| e.k_hat).collect();
     ex.set_item(
         "k_hat",

@@ -441,3 +441,15 @@ def test_a_compensators_learned_state_survives_as_bytes() -> None:
         hafc.Compensator(tb, "FF-A").restore(rec, identity=7)
     d.begin_task(5)
     assert d.task == 5
+
+
+def test_a_streamed_program_runs_from_simulate() -> None:
+    tb = hafc.Testbed.from_toml(
+        '[program]\nsequence = ["A", "B"]\nsends = "position"\n'
+        '[[program.tasks]]\nname = "A"\n'
+        '[[program.tasks]]\nname = "B"\ndistance = 0.2\nvelocity = 0.5\n'
+    )
+    r = hafc.simulate(tb, "Hybrid", executions=4, signals="compensator.u")
+    e = r["executions"]
+    assert list(e["task"]) == [0, 1, 0, 1] and e["changed"] == [False] * 4
+    assert e["load_2norm"].shape == (4,) and r["non_finite_torque"] == 0

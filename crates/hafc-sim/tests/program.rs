@@ -28,9 +28,11 @@ fn run_logged(tb: &Testbed, scheme: Scheme, executions: u32, log: &mut Vec<Sampl
 }
 
 fn with_program(text: &str) -> Testbed {
-    Testbed::default()
-        .overridden(toml::from_str(text).unwrap())
-        .unwrap()
+    program_on(&Testbed::default(), text)
+}
+
+fn program_on(tb: &Testbed, text: &str) -> Testbed {
+    tb.overridden(toml::from_str(text).unwrap()).unwrap()
 }
 
 #[test]
@@ -82,15 +84,22 @@ fn last_by_task(run: &SchemeRun) -> [f64; 3] {
 
 #[test]
 fn interleaved_moves_learn_as_each_alone() {
-    let mixed = with_program(&format!(
-        "[program]\nsequence = [\"A\", \"B\", \"C\"]\n{MOVES}"
-    ));
-    let hybrid = run(&mixed, Scheme::Hybrid, 120);
+    interleaved(&Testbed::default(), "default", 40);
+}
+
+/// The three moves interleaved, `each` executions of each, against each
+/// alone on plant `tb`.
+fn interleaved(tb: &Testbed, plant: &str, each: u32) {
+    let mixed = program_on(
+        tb,
+        &format!("[program]\nsequence = [\"A\", \"B\", \"C\"]\n{MOVES}"),
+    );
+    let hybrid = run(&mixed, Scheme::Hybrid, 3 * each);
     let none = last_by_task(&run(&mixed, Scheme::NoComp, 3));
     let mixed_l2 = last_by_task(&hybrid);
     for (k, name) in ["A", "B", "C"].iter().enumerate() {
-        let alone = with_program(&format!("[program]\nsequence = [\"{name}\"]\n{MOVES}"));
-        let l2 = run(&alone, Scheme::Hybrid, 40)
+        let alone = program_on(tb, &format!("[program]\nsequence = [\"{name}\"]\n{MOVES}"));
+        let l2 = run(&alone, Scheme::Hybrid, each)
             .executions
             .last()
             .unwrap()
@@ -98,10 +107,10 @@ fn interleaved_moves_learn_as_each_alone() {
             .load_2norm;
         let imp = |x: f64| improvement(x, none[k]);
         let (a, b) = (imp(l2), imp(mixed_l2[k]));
-        eprintln!("{name}: alone {a:.1} %, interleaved {b:.1} %");
+        eprintln!("{plant}, {name}: alone {a:.1} %, interleaved {b:.1} %");
         assert!(
             (a - b).abs() <= 5.0,
-            "{name}: alone {a:.1} %, interleaved {b:.1} %"
+            "{plant}, {name}: alone {a:.1} %, interleaved {b:.1} %"
         );
         // in q1 from some execution on, and never sent back to q0
         let own: Vec<bool> = hybrid
@@ -111,8 +120,14 @@ fn interleaved_moves_learn_as_each_alone() {
             .map(|e| e.mode == "q1")
             .collect();
         let first = own.iter().position(|&q1| q1).expect("enters q1");
-        assert!(own[first..].iter().all(|&q1| q1), "{name} left q1: {own:?}");
-        assert!(first <= 10, "{name} entered q1 at its execution {first}");
+        assert!(
+            own[first..].iter().all(|&q1| q1),
+            "{plant}, {name} left q1: {own:?}"
+        );
+        assert!(
+            first <= 10,
+            "{plant}, {name} entered q1 at its execution {first}"
+        );
     }
 }
 
@@ -120,7 +135,35 @@ fn interleaved_moves_learn_as_each_alone() {
 /// the learned friction carries over.
 #[test]
 fn random_moves_after_learning_keep_hybrid_ahead() {
-    let tb = with_program(&format!(
+    random_moves(&Testbed::default(), "default");
+}
+
+/// On the plants of the family nobody tuned for: a heavier payload, another
+/// gear ratio, more motor friction, a one-sample delay.
+#[test]
+fn tasks_and_random_moves_hold_on_the_family() {
+    let plants: Vec<(String, Testbed)> = common::family()
+        .into_iter()
+        .filter(|(n, _)| {
+            [
+                "payload x2",
+                "gear ratio 120",
+                "motor friction x2",
+                "one-sample delay",
+            ]
+            .contains(&n.as_str())
+        })
+        .collect();
+    assert_eq!(plants.len(), 4);
+    hafc_sim::experiment::par_map(&plants, 2, |(name, tb)| {
+        interleaved(tb, name, 30);
+        random_moves(tb, name);
+    });
+}
+
+/// Random moves after 20 executions of A on plant `tb`.
+fn random_moves(plant_tb: &Testbed, plant: &str) {
+    let tb = program_on(plant_tb, &format!(
         "[program]\nsequence = [\"A\"]\n{MOVES}\n[[program.tasks]]\nname = \"R\"\nkind = \"random\"\ndistance = 0.5\nseed = 11\n\n[[events]]\nexecution = 20\nsequence = [\"R\"]\n"
     ));
     let runs: Vec<SchemeRun> = [Scheme::NoComp, Scheme::FfA, Scheme::Hybrid]
@@ -140,7 +183,7 @@ fn random_moves_after_learning_keep_hybrid_ahead() {
     };
     let (ffa, hybrid) = (mean_imp(&runs[1]), mean_imp(&runs[2]));
     eprintln!(
-        "random moves: FF-A {ffa:.1} %, Hybrid {hybrid:.1} % (mean improvement over No-Comp)"
+        "{plant}, random moves: FF-A {ffa:.1} %, Hybrid {hybrid:.1} % (mean improvement over No-Comp)"
     );
     // untracked: no decision is taken on them, so Hybrid stays in q1
     assert!(runs[2].executions[20..]
@@ -148,7 +191,7 @@ fn random_moves_after_learning_keep_hybrid_ahead() {
         .all(|e| e.mode == "q1" && e.next_mode == "q1"));
     assert!(
         hybrid - ffa >= 20.0,
-        "FF-A {ffa:.1} %, Hybrid {hybrid:.1} %"
+        "{plant}: FF-A {ffa:.1} %, Hybrid {hybrid:.1} %"
     );
 }
 

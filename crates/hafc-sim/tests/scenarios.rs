@@ -5,7 +5,6 @@
 
 use hafc_core::Scheme;
 use hafc_sim::experiment::{par_map, run_scheme, RunOptions, SchemeRun};
-use hafc_sim::keys;
 use hafc_sim::stress::{stress, StressOptions, StressReport, CASES, MOTION_CASES, PLANT_CHANGES};
 use hafc_sim::Testbed;
 use std::sync::OnceLock;
@@ -34,40 +33,9 @@ fn modes(r: &SchemeRun) -> String {
         .collect()
 }
 
-/// The family of plants (`family.toml`): the default and plants nobody
-/// tuned for.
-fn family() -> Vec<(String, Testbed)> {
-    let tb = Testbed::default();
-    let base = toml::Value::try_from(&tb).unwrap();
-    let file: toml::Value = toml::from_str(include_str!("../family.toml")).unwrap();
-    let plants = file["plant"].as_array().expect("[[plant]] tables");
-    plants
-        .iter()
-        .map(|p| {
-            let mut pairs = Vec::new();
-            let table = |k: &str| {
-                p.get(k)
-                    .and_then(|t| t.as_table())
-                    .cloned()
-                    .unwrap_or_default()
-            };
-            for (k, f) in table("scale") {
-                let x = keys::get(&base, &k)
-                    .and_then(|v| v.as_float())
-                    .expect("a number");
-                pairs.push((k, toml::Value::Float(x * f.as_float().expect("a factor"))));
-            }
-            pairs.extend(table("set"));
-            let user = keys::nest(pairs.iter().map(|(k, v)| (k.as_str(), v.clone()))).unwrap();
-            let name = p["name"].as_str().expect("a name").to_string();
-            (name, tb.overridden(user).unwrap())
-        })
-        .collect()
-}
-
 #[test]
 fn supervisor_settles_on_the_family_and_stays() {
-    let plants = family();
+    let plants = common::family();
     let runs = par_map(&plants, 2, |(_, tb)| run(tb, Scheme::Hybrid, 30));
     for ((name, _), r) in plants.iter().zip(&runs) {
         let m = modes(r);

@@ -13,3 +13,35 @@ pub static MAPS: MapCache = MapCache::new();
 pub fn map(tb: &Testbed) -> FrictionMap {
     MAPS.get(tb).expect("the testbed identifies")
 }
+
+/// The family of plants (`family.toml`): the default and plants nobody
+/// tuned for.
+pub fn family() -> Vec<(String, Testbed)> {
+    let tb = Testbed::default();
+    let base = toml::Value::try_from(&tb).unwrap();
+    let file: toml::Value = toml::from_str(include_str!("../../family.toml")).unwrap();
+    let plants = file["plant"].as_array().expect("[[plant]] tables");
+    plants
+        .iter()
+        .map(|p| {
+            let mut pairs = Vec::new();
+            let table = |k: &str| {
+                p.get(k)
+                    .and_then(|t| t.as_table())
+                    .cloned()
+                    .unwrap_or_default()
+            };
+            for (k, f) in table("scale") {
+                let x = hafc_sim::keys::get(&base, &k)
+                    .and_then(|v| v.as_float())
+                    .expect("a number");
+                pairs.push((k, toml::Value::Float(x * f.as_float().expect("a factor"))));
+            }
+            pairs.extend(table("set"));
+            let user =
+                hafc_sim::keys::nest(pairs.iter().map(|(k, v)| (k.as_str(), v.clone()))).unwrap();
+            let name = p["name"].as_str().expect("a name").to_string();
+            (name, tb.overridden(user).unwrap())
+        })
+        .collect()
+}

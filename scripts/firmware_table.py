@@ -48,12 +48,16 @@ def symbols(path: Path) -> dict[str, int]:
     return out
 
 
-# (figure, target, enforced limit); the figures are computed in main()
+# (figure, target, enforced limit); the figures are computed in main(). The
+# axis step's limits include the gating of finite but wrong readings (about
+# 50 instructions in the estimator's two innovation gates and 80 in the
+# accelerometer pair's plausibility test), added after the limits were set
+# at the measured level.
 BUDGETS = [
     ("compensator step, mean, instructions", 450, 660),
-    ("whole axis step (torque out), steady-state estimator, mean", 900, 1400),
-    ("whole axis step (torque out), steady-state estimator, worst", 1200, 1560),
-    ("whole axis step (torque out), full estimator, mean", 1400, 1780),
+    ("whole axis step (torque out), steady-state estimator, mean", 900, 1540),
+    ("whole axis step (torque out), steady-state estimator, worst", 1200, 1680),
+    ("whole axis step (torque out), full estimator, mean", 1400, 1940),
     ("flash: hafc (Hybrid-only build), bytes", 14336, 14336),
 ]
 

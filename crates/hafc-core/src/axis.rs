@@ -19,6 +19,14 @@
 //! 1. The reference `th_ld` of the motion.
 //! 2. The accelerometer pair is decoded into `th_l''` (and, where the motion
 //!    plane contains gravity, the absolute load angle).
+//!    The pair is tested for plausibility first: where the motion plane
+//!    contains gravity, the half-sum's magnitude must lie within
+//!    [`GRAVITY_TOLERANCE`] of standard gravity (a dropout reads 0, a
+//!    saturated axis clips gravity); and while the load moves, readings
+//!    that repeat bit for bit for [`STUCK_SAMPLES`] samples are a sensor
+//!    that stopped updating. An implausible pair is gated: the estimator
+//!    predicts with the reference's acceleration instead and takes no
+//!    gravity angle from it ([`EstimatorOutput::gated`]).
 //! 3. The estimator updates `thhat_l`. Its friction direction `s` is the sign
 //!    of the previous sample's load-rate estimate while that exceeds
 //!    [`AxisConfig::sliding_speed`] in magnitude, and `0` below it, where
@@ -48,6 +56,19 @@ use crate::reference::LoadReference;
 use crate::supervisor::{TaskId, Transition};
 use crate::trajectory::{Task, TaskConfig};
 use crate::Real;
+
+/// Relative deviation of the accelerometer pair's gravity magnitude from
+/// standard gravity beyond which the pair is implausible (5 %: a MEMS
+/// accelerometer's offset and scale errors are a fraction of it; a dropout,
+/// a clipped axis or a gross fault are far outside).
+pub const GRAVITY_TOLERANCE: f64 = 0.05;
+
+/// Samples in a row of identical accelerometer readings, while the load
+/// moves, that make the pair a stuck sensor.
+pub const STUCK_SAMPLES: u16 = 3;
+
+/// Standard gravity, m/s^2.
+const G0: f64 = 9.806_65;
 
 /// Everything one joint's controller needs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -93,6 +114,9 @@ pub struct AxisState<T> {
     pub omega_l_hat: T,
     /// Index of the next sample within the execution.
     pub sample: u32,
+    /// The last accelerometer readings `[+r x, +r y, -r x, -r y]`, m/s^2,
+    /// and the samples in a row they repeated (the stuck test).
+    pub accel_last: ([T; 4], u16),
 }
 
 /// Measurements of one sample.
@@ -263,6 +287,7 @@ impl<T: Real, S: Schemes> Axis<T, S> {
             estimator: self.estimator.state(theta_m),
             omega_l_hat: T::zero(),
             sample: 0,
+            accel_last: ([T::zero(); 4], 0),
         }
     }
 
@@ -348,6 +373,42 @@ impl<T: Real, S: Schemes> Axis<T, S> {
         }
     }
 
+    /// Step 2's plausibility test of the accelerometer pair (see the
+    /// [module documentation](self)); advances the stuck test's state.
+    /// Non-finite readings are not implausible: the estimator skips them.
+    #[inline]
+    fn implausible(&self, st: &mut AxisState<T>, s: &Sensors<T>, accel: &PairReading<T>) -> bool {
+        let [sx, sy] = accel.gravity;
+        let m2 = sx * sx + sy * sy;
+        // (non-finite when any of the four readings is)
+        if !m2.finite() {
+            return false;
+        }
+        let raw = [
+            s.accel_plus[0],
+            s.accel_plus[1],
+            s.accel_minus[0],
+            s.accel_minus[1],
+        ];
+        let (last, same) = &mut st.accel_last;
+        let moving = st.omega_l_hat.abs() > self.sliding_speed;
+        *same = if moving && raw == *last {
+            same.saturating_add(1)
+        } else {
+            0
+        };
+        *last = raw;
+        let stuck = *same + 1 >= STUCK_SAMPLES;
+        let off_gravity = self.gravity_in_plane && {
+            let (lo, hi) = (
+                T::of(G0 * (1.0 - GRAVITY_TOLERANCE)),
+                T::of(G0 * (1.0 + GRAVITY_TOLERANCE)),
+            );
+            !(m2 >= lo * lo && m2 <= hi * hi)
+        };
+        stuck || off_gravity
+    }
+
     /// One sample of the own task; see the [module documentation](self).
     /// The own task runs as whichever task the compensator is running (task
     /// 0 from [`Self::state`]): it never switches, and it ends each
@@ -389,8 +450,14 @@ impl<T: Real, S: Schemes> Axis<T, S> {
     ) -> AxisOutput<T> {
         let c = &self.compensator;
         let reference = motion.reference;
-        let (accel, input) = self.estimator_input(st.omega_l_hat, sensors);
-        let estimate = self.estimator.step(&mut st.estimator, &input);
+        let (accel, mut input) = self.estimator_input(st.omega_l_hat, sensors);
+        let implausible = self.implausible(st, sensors, &accel);
+        if implausible {
+            input.angular_acceleration = reference.acceleration;
+            input.gravity_angle = None;
+        }
+        let mut estimate = self.estimator.step(&mut st.estimator, &input);
+        estimate.gated[2] = implausible;
         st.omega_l_hat = estimate.omega_l;
         let theta_l_hat = sensors.theta_l.unwrap_or(estimate.theta_l);
         let load_velocity_ahead = motion.velocity_ahead;
@@ -516,6 +583,109 @@ pub(crate) mod tests {
         for (w, want) in [(0.2, 1.0), (-0.2, -1.0), (0.04, 0.0), (-0.05, 0.0)] {
             assert_eq!(axis.estimator_input(w, &s).1.friction_direction, want);
         }
+    }
+
+    /// The load swinging `0.1 (1 - cos 2t)` rad from rest: its reference.
+    fn swing(t: f64) -> LoadReference<f64> {
+        LoadReference {
+            theta: 0.1 * (1.0 - (2.0 * t).cos()),
+            velocity: 0.2 * (2.0 * t).sin(),
+            acceleration: 0.4 * (2.0 * t).cos(),
+            jerk: -0.8 * (2.0 * t).sin(),
+            snap: -1.6 * (2.0 * t).cos(),
+        }
+    }
+
+    /// The swing as ideal sensors see it (rigid joint, `N = 80` as in the
+    /// test configuration).
+    fn swinging(t: f64) -> Sensors<f64> {
+        let r = swing(t);
+        let (th, w, a) = (r.theta, r.velocity, r.acceleration);
+        let g = 9.81;
+        let f = |r: f64| [-r * w * w + g * th.sin(), r * a + g * th.cos()];
+        Sensors {
+            theta_m: 80.0 * th,
+            gyro: w,
+            accel_plus: f(0.2),
+            accel_minus: f(-0.2),
+            theta_l: None,
+        }
+    }
+
+    /// Runs the axis on `sensors(i)` for `n` samples; the largest load
+    /// angle error and the samples each sensor was gated, over `window`.
+    fn gated_run(
+        n: usize,
+        window: core::ops::Range<usize>,
+        sensors: impl Fn(usize) -> Sensors<f64>,
+    ) -> (f64, [u32; 4]) {
+        let axis = config::<f64>().try_build().unwrap();
+        let mut st = axis.state(0.0);
+        let (mut err, mut gated) = (0.0f64, [0u32; 4]);
+        for i in 0..n {
+            let s = sensors(i);
+            let motion = Motion {
+                reference: swing(i as f64 * 1e-3),
+                task: Some(0),
+                ..Motion::default()
+            };
+            let o = axis.step_motion(&mut st, &s, &motion);
+            if window.contains(&i) {
+                let truth = swinging(i as f64 * 1e-3).theta_m / 80.0;
+                err = err.max((o.theta_l_hat - truth).abs());
+                for (g, x) in gated.iter_mut().zip(o.estimate.gated) {
+                    *g += u32::from(x);
+                }
+            }
+        }
+        (err, gated)
+    }
+
+    #[test]
+    fn plausible_readings_are_never_gated() {
+        let t = |i: usize| i as f64 * 1e-3;
+        let (err, gated) = gated_run(6000, 0..6000, |i| swinging(t(i)));
+        assert_eq!(gated, [0; 4], "good readings gated");
+        assert!(err < 2e-4, "{err:e}");
+    }
+
+    #[test]
+    fn a_gated_sensor_is_taken_again_when_it_recovers() {
+        let t = |i: usize| i as f64 * 1e-3;
+        // the gyro reads 0 for 2 s while the load swings (up to 0.2 rad/s)
+        let dead_gyro = |i: usize| {
+            let mut s = swinging(t(i));
+            if (1000..3000).contains(&i) {
+                s.gyro = 0.0;
+            }
+            s
+        };
+        let (_, during) = gated_run(3000, 1000..3000, dead_gyro);
+        assert!(during[1] > 1000, "the dead gyro was believed: {during:?}");
+        let (err, after) = gated_run(6000, 3100..6000, dead_gyro);
+        assert_eq!(after[1], 0, "latched out after it recovered: {after:?}");
+        assert!(err < 2e-4, "{err:e}");
+        // both accelerometers stuck for 1 s, and zero for 0.5 s
+        let bad_pair = |i: usize| {
+            let mut s = swinging(t(i));
+            if (1000..2000).contains(&i) {
+                let held = swinging(1.0);
+                s.accel_plus = held.accel_plus;
+                s.accel_minus = held.accel_minus;
+            }
+            if (3000..3500).contains(&i) {
+                s.accel_plus = [0.0; 2];
+                s.accel_minus = [0.0; 2];
+            }
+            s
+        };
+        let (_, stuck) = gated_run(2000, 1000..2000, bad_pair);
+        let (_, zero) = gated_run(3500, 3000..3500, bad_pair);
+        // (stuck is seen while the load moves faster than the sliding speed)
+        assert!(stuck[2] > 500 && zero[2] == 500, "{stuck:?} {zero:?}");
+        let (err, after) = gated_run(6000, 3600..6000, bad_pair);
+        assert_eq!(after[2], 0, "{after:?}");
+        assert!(err < 2e-4, "{err:e}");
     }
 
     #[test]

@@ -73,6 +73,23 @@
 //! for the prediction. The state never sees a non-finite value; the output
 //! flags say what was skipped.
 //!
+//! # Gating: readings that are finite but wrong
+//! A gyro or gravity-angle reading is tested against its prediction before
+//! it is used: its normalised innovation squared `nu^2 / S`, with `S = h P
+//! h^T + r` the innovation variance the configured noise gives, above
+//! [`GATE`] (25, five standard deviations: a chi-square(1) tail of 6e-7) is
+//! gated, skipped like a non-finite reading and flagged in
+//! [`EstimatorOutput::gated`]. A gyro reading 0 while the load moves, a
+//! gravity angle from accelerometers that stopped or jumped, fail it. So that
+//! a sensor whose readings changed for good (a bias step beyond the gate)
+//! is not locked out, a sensor gated for [`GATE_RELEASE`] s in a row is taken
+//! again: its next reading is used, and the filter follows it as it would a
+//! new bias. The encoder is the filter's reference and is not gated (a
+//! stuck or jumping encoder is the compensator's concern: it drives the
+//! motor loop). The accelerometer pair's plausibility (gravity magnitude, a
+//! stuck reading) is tested where the raw readings are, in
+//! [`crate::axis`].
+//!
 //! # Steady-state variant
 //! [`EstimatorConfig::try_build`] with [`Gain::SteadyState`] precomputes the
 //! converged gains of the sequential updates (encoder, gyro, and the gravity
@@ -88,6 +105,14 @@ use crate::error::{check, Error};
 use crate::joint::Joint;
 use crate::Real;
 use nalgebra::{Matrix4, Vector4};
+
+/// Normalised innovation squared above which a gyro or gravity-angle
+/// reading is gated (five standard deviations).
+pub const GATE: f64 = 25.0;
+
+/// Seconds a sensor may be gated in a row before its readings are taken
+/// again.
+pub const GATE_RELEASE: f64 = 0.1;
 
 /// Decodes a pair of two-axis accelerometers at `+r` and `-r` on the payload
 /// (geometry in the [module documentation](self)).
@@ -201,6 +226,7 @@ pub struct Estimator<T> {
     r_grav: Option<T>,
     p0: Matrix4<T>,
     steady: Option<Steady<T>>,
+    release: u16,
 }
 
 /// Converged gains of the sequential updates (encoder, gyro, gravity) and
@@ -210,6 +236,9 @@ struct Gains<T> {
     enc: Vector4<T>,
     gyro: Vector4<T>,
     grav: Vector4<T>,
+    /// The innovation variances of the gyro and the gravity angle, times
+    /// [`GATE`].
+    gate: [T; 2],
     p: Matrix4<T>,
 }
 
@@ -230,6 +259,8 @@ pub struct EstimatorState<T> {
     pub p: Matrix4<T>,
     /// Last valid angular acceleration, rad/s^2.
     pub accel: T,
+    /// Samples the gyro and the gravity angle have been gated in a row.
+    pub gated_run: [u16; 2],
 }
 
 /// Measurements of one sample.
@@ -268,6 +299,10 @@ pub struct EstimatorOutput<T> {
     pub var_offset: T,
     /// Measurements skipped as non-finite: encoder, gyro, acceleration, gravity.
     pub skipped: [bool; 4],
+    /// Readings gated as implausible (see the [module documentation](self)),
+    /// in the same order: the gyro and the gravity angle here, the
+    /// acceleration by the axis's plausibility test; the encoder never.
+    pub gated: [bool; 4],
 }
 
 impl<T: Real> EstimatorConfig<T> {
@@ -323,6 +358,11 @@ impl<T: Real> EstimatorConfig<T> {
             r_grav: if ga > T::zero() { Some(ga * ga) } else { None },
             p0,
             steady: None,
+            release: (T::of(GATE_RELEASE) / dt)
+                .round()
+                .count()
+                .unwrap_or(u32::MAX)
+                .min(u32::from(u16::MAX)) as u16,
         };
         if self.gain == Gain::SteadyState {
             est.steady = Some(est.steady_gains()?);
@@ -347,6 +387,7 @@ impl<T: Real> Estimator<T> {
             x,
             p: self.steady.map_or(self.p0, |s| s.moving.p),
             accel: T::zero(),
+            gated_run: [0; 2],
         }
     }
 
@@ -415,6 +456,33 @@ impl<T: Real> Estimator<T> {
         }
     }
 
+    /// The gate of (`which`) 0 the gyro or 1 the gravity angle: `true`
+    /// (use the reading) when `nu^2 <= GATE S` or the sensor has been gated
+    /// for the release time in a row; counts the run of gated readings.
+    /// `S` is the innovation variance: the steady-state one, or from the
+    /// covariance, `P11 + 2 P12 + P22 + r` for the gyro (`h = e1 + e2`) and
+    /// `P00 + r` for the gravity angle (`h = e0`).
+    #[inline]
+    fn gate(&self, p: &Matrix4<T>, run: &mut u16, which: usize, nu: T, r: T, s: T) -> bool {
+        let bound = match &self.steady {
+            Some(g) => (if s == T::zero() { &g.rest } else { &g.moving }).gate[which],
+            None => {
+                let var = match which {
+                    0 => p[(1, 1)] + p[(1, 2)] + p[(1, 2)] + p[(2, 2)] + r,
+                    _ => p[(0, 0)] + r,
+                };
+                T::of(GATE) * var
+            }
+        };
+        if nu * nu <= bound || *run >= self.release {
+            *run = 0;
+            true
+        } else {
+            *run += 1;
+            false
+        }
+    }
+
     fn steady_gains(&self) -> Result<Steady<T>, Error> {
         Ok(Steady {
             moving: self.converge(T::one())?,
@@ -431,6 +499,7 @@ impl<T: Real> Estimator<T> {
         let h_gyro = Vector4::new(T::zero(), T::one(), T::one(), T::zero());
         let h_grav = Vector4::new(T::one(), T::zero(), T::zero(), T::zero());
         let mut last = [Vector4::zeros(); 3];
+        let var = |p: &Matrix4<T>, h: &Vector4<T>, r: T| h.dot(&(*p * h)) + r;
         for i in 0..200_000u32 {
             self.predict(&mut x, Some(&mut p), T::zero(), T::zero());
             let ke = if s == T::zero() {
@@ -438,7 +507,9 @@ impl<T: Real> Estimator<T> {
             } else {
                 Self::update(&mut x, &mut p, &h_enc, T::zero(), self.r_enc)
             };
+            let var_gyro = var(&p, &h_gyro, self.r_gyro);
             let kg = Self::update(&mut x, &mut p, &h_gyro, T::zero(), self.r_gyro);
+            let var_grav = self.r_grav.map_or(T::zero(), |r| var(&p, &h_grav, r));
             let ka = match self.r_grav {
                 Some(r) => Self::update(&mut x, &mut p, &h_grav, T::zero(), r),
                 None => Vector4::zeros(),
@@ -454,6 +525,7 @@ impl<T: Real> Estimator<T> {
                     enc: ke,
                     gyro: kg,
                     grav: ka,
+                    gate: [T::of(GATE) * var_gyro, T::of(GATE) * var_grav],
                     p,
                 });
             }
@@ -471,6 +543,8 @@ impl<T: Real> Estimator<T> {
         input: &EstimatorInput<T>,
     ) -> EstimatorOutput<T> {
         let mut skipped = [false; 4];
+        let mut gated = [false; 4];
+        let mut run = st.gated_run;
         let a = if input.angular_acceleration.finite() {
             input.angular_acceleration
         } else {
@@ -500,14 +574,22 @@ impl<T: Real> Estimator<T> {
         }
         if input.gyro.finite() {
             let nu = input.gyro - (x[1] + x[2]);
-            self.correct(&mut x, &mut p, &h_gyro, nu, self.r_gyro, s, |g| g.gyro);
+            if self.gate(&p, &mut run[0], 0, nu, self.r_gyro, s) {
+                self.correct(&mut x, &mut p, &h_gyro, nu, self.r_gyro, s, |g| g.gyro);
+            } else {
+                gated[1] = true;
+            }
         } else {
             skipped[1] = true;
         }
         if let (Some(r), Some(y)) = (self.r_grav, input.gravity_angle) {
             if y.finite() {
                 let nu = wrap(y - x[0]);
-                self.correct(&mut x, &mut p, &h_grav, nu, r, s, |g| g.grav);
+                if self.gate(&p, &mut run[1], 1, nu, r, s) {
+                    self.correct(&mut x, &mut p, &h_grav, nu, r, s, |g| g.grav);
+                } else {
+                    gated[3] = true;
+                }
             } else {
                 skipped[3] = true;
             }
@@ -524,6 +606,7 @@ impl<T: Real> Estimator<T> {
             st.x = x;
             st.p = p;
             st.accel = a;
+            st.gated_run = run;
         } else {
             skipped = [true; 4];
         }
@@ -536,6 +619,7 @@ impl<T: Real> Estimator<T> {
             var_omega_l: st.p[(1, 1)],
             var_offset: st.p[(3, 3)],
             skipped,
+            gated,
         }
     }
 }

@@ -133,6 +133,10 @@ pub struct Faults {
     pub saturated: u32,
     /// Samples with a non-finite optional input (a load-side sensor).
     pub ignored_input: u32,
+    /// Readings gated as implausible, per sensor (encoder, gyro,
+    /// accelerometer pair, gravity angle; `estimate.gated`): the sensors'
+    /// health counters.
+    pub gated: [u32; 4],
     /// The loop tripped on `trip_after` rejections in a row: the output
     /// stage is held disabled.
     pub tripped: bool,
@@ -283,6 +287,9 @@ impl<S: Schemes> ControlLoop<S> {
         f.ignored_input = f
             .ignored_input
             .saturating_add(u32::from(c.flags.ignored_input));
+        for (n, g) in f.gated.iter_mut().zip(out.estimate.gated) {
+            *n = n.saturating_add(u32::from(g));
+        }
         if out.end.is_some() {
             self.end = out.end;
         }

@@ -443,6 +443,7 @@ impl LoadEstimator {
         d.set_item("var_omega_l", o.var_omega_l)?;
         d.set_item("var_offset", o.var_offset)?;
         d.set_item("skipped", o.skipped.to_vec())?;
+        d.set_item("gated", o.gated.to_vec())?;
         Ok(d)
     }
 }

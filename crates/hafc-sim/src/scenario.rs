@@ -40,6 +40,10 @@
 //! | `accel_saturation` | `limit` (m/s^2, positive), `duration` | each accelerometer axis clipped at `+-limit` |
 //! | `accel_dropout` | `duration` | both accelerometers read 0 |
 //! | `torque_derating` | `factor` in `(0, 1]`, optional `duration` (default: for good) | the amplifier delivers at most `factor u_max`, and the drive's firmware is told ([`hafc_core::Axis::set_torque_limit`]) |
+//! | `accel_stuck` | `duration` | both accelerometers hold their readings (a sensor that stopped updating) |
+//! | `accel_bias_step` | `bias` (m/s^2, non-zero), optional `duration` (default: for good) | the tangential axis of the accelerometer at `+r` reads `bias` more |
+//! | `gyro_bias_step` | `bias` (rad/s, non-zero), optional `duration` (default: for good) | the gyro reads `bias` more |
+//! | `encoder_count_loss` | `fraction` in `(0, 1]`, `duration` | the motor encoder's counter misses that fraction of the counts (a dirty disc); the counts lost stay lost |
 //!
 //! # Program changes
 //! `sequence = ["B", "A"]` replaces the motion program's sequence from the
@@ -120,6 +124,32 @@ pub enum Fault {
         /// s; `None`: until the end of the run.
         duration: Option<f64>,
     },
+    /// Both accelerometers hold their readings for `duration` s.
+    AccelStuck {
+        /// s.
+        duration: f64,
+    },
+    /// The `+r` accelerometer's tangential axis reads `bias` more.
+    AccelBiasStep {
+        /// m/s^2, non-zero.
+        bias: f64,
+        /// s; `None`: until the end of the run.
+        duration: Option<f64>,
+    },
+    /// The gyro reads `bias` more.
+    GyroBiasStep {
+        /// rad/s, non-zero.
+        bias: f64,
+        /// s; `None`: until the end of the run.
+        duration: Option<f64>,
+    },
+    /// The motor encoder misses `fraction` of its counts for `duration` s.
+    EncoderCountLoss {
+        /// In `(0, 1]`.
+        fraction: f64,
+        /// s.
+        duration: f64,
+    },
 }
 
 impl Fault {
@@ -133,6 +163,10 @@ impl Fault {
             Fault::AccelSaturation { .. } => "accel_saturation",
             Fault::AccelDropout { .. } => "accel_dropout",
             Fault::TorqueDerating { .. } => "torque_derating",
+            Fault::AccelStuck { .. } => "accel_stuck",
+            Fault::AccelBiasStep { .. } => "accel_bias_step",
+            Fault::GyroBiasStep { .. } => "gyro_bias_step",
+            Fault::EncoderCountLoss { .. } => "encoder_count_loss",
         }
     }
 
@@ -143,9 +177,13 @@ impl Fault {
             | Fault::NonFinite { duration, .. }
             | Fault::GyroDropout { duration }
             | Fault::AccelSaturation { duration, .. }
-            | Fault::AccelDropout { duration } => Some(duration),
+            | Fault::AccelDropout { duration }
+            | Fault::AccelStuck { duration }
+            | Fault::EncoderCountLoss { duration, .. } => Some(duration),
             Fault::EncoderSpike { .. } => Some(0.0),
-            Fault::TorqueDerating { duration, .. } => duration,
+            Fault::TorqueDerating { duration, .. }
+            | Fault::AccelBiasStep { duration, .. }
+            | Fault::GyroBiasStep { duration, .. } => duration,
         }
     }
 }
@@ -206,6 +244,8 @@ fn parse_fault(
     let duration = number(t, "duration")?;
     let limit = number(t, "limit")?;
     let factor = number(t, "factor")?;
+    let bias = number(t, "bias")?;
+    let fraction = number(t, "fraction")?;
     let counts = match t.remove("counts") {
         None => None,
         Some(toml::Value::Integer(0)) => return Err(bad("counts", "must not be zero")),
@@ -218,6 +258,17 @@ fn parse_fault(
             FaultSensor::deserialize(v)
                 .map_err(|_| bad("sensor", "must be one of encoder, gyro, accel, all"))?,
         ),
+    };
+    let optional_duration = || {
+        duration
+            .map(|d| {
+                if d > 0.0 {
+                    Ok(d)
+                } else {
+                    Err(bad("duration", "must be positive"))
+                }
+            })
+            .transpose()
     };
     let need_duration = || match duration {
         Some(d) if d > 0.0 => Ok(d),
@@ -256,22 +307,39 @@ fn parse_fault(
                 Some(_) => return Err(bad("factor", "must lie in (0, 1]")),
                 None => return Err(bad("factor", "is required for this fault")),
             },
-            duration: duration
-                .map(|d| {
-                    if d > 0.0 {
-                        Ok(d)
-                    } else {
-                        Err(bad("duration", "must be positive"))
-                    }
-                })
-                .transpose()?,
+            duration: optional_duration()?,
+        }),
+        Some("accel_stuck") => Some(Fault::AccelStuck {
+            duration: need_duration()?,
+        }),
+        Some(kind @ ("accel_bias_step" | "gyro_bias_step")) => {
+            let bias = match bias {
+                Some(b) if b != 0.0 => b,
+                Some(_) => return Err(bad("bias", "must not be zero")),
+                None => return Err(bad("bias", "is required for this fault")),
+            };
+            let duration = optional_duration()?;
+            Some(if kind == "accel_bias_step" {
+                Fault::AccelBiasStep { bias, duration }
+            } else {
+                Fault::GyroBiasStep { bias, duration }
+            })
+        }
+        Some("encoder_count_loss") => Some(Fault::EncoderCountLoss {
+            fraction: match fraction {
+                Some(f) if f > 0.0 && f <= 1.0 => f,
+                Some(_) => return Err(bad("fraction", "must lie in (0, 1]")),
+                None => return Err(bad("fraction", "is required for this fault")),
+            },
+            duration: need_duration()?,
         }),
         Some(other) => {
             return Err(bad(
                 "fault",
                 &format!(
                     "unknown fault `{other}` (encoder_stuck, encoder_spike, non_finite, \
-                     gyro_dropout, accel_saturation, accel_dropout, torque_derating)"
+                     gyro_dropout, accel_saturation, accel_dropout, torque_derating, \
+                     accel_stuck, accel_bias_step, gyro_bias_step, encoder_count_loss)"
                 ),
             ))
         }
@@ -283,12 +351,16 @@ fn parse_fault(
         Some(Fault::NonFinite { .. }) => &["sensor", "duration"],
         Some(Fault::AccelSaturation { .. }) => &["limit", "duration"],
         Some(Fault::TorqueDerating { .. }) => &["factor", "duration"],
+        Some(Fault::AccelBiasStep { .. } | Fault::GyroBiasStep { .. }) => &["bias", "duration"],
+        Some(Fault::EncoderCountLoss { .. }) => &["fraction", "duration"],
         Some(_) => &["duration"],
     };
     for (k, present) in [
         ("duration", duration.is_some()),
         ("limit", limit.is_some()),
         ("factor", factor.is_some()),
+        ("bias", bias.is_some()),
+        ("fraction", fraction.is_some()),
         ("counts", counts.is_some()),
         ("sensor", sensor.is_some()),
     ] {
@@ -481,9 +553,21 @@ impl From<Event> for toml::Table {
                         put("duration", toml::Value::Float(d));
                     }
                 }
+                Fault::AccelBiasStep { bias, duration }
+                | Fault::GyroBiasStep { bias, duration } => {
+                    put("bias", toml::Value::Float(bias));
+                    if let Some(d) = duration {
+                        put("duration", toml::Value::Float(d));
+                    }
+                }
+                Fault::EncoderCountLoss { fraction, duration } => {
+                    put("fraction", toml::Value::Float(fraction));
+                    put("duration", toml::Value::Float(duration));
+                }
                 Fault::EncoderStuck { duration }
                 | Fault::GyroDropout { duration }
-                | Fault::AccelDropout { duration } => put("duration", toml::Value::Float(duration)),
+                | Fault::AccelDropout { duration }
+                | Fault::AccelStuck { duration } => put("duration", toml::Value::Float(duration)),
             }
         }
         t

@@ -146,6 +146,10 @@ struct Window {
     end: u64,
     fault: Fault,
     held: Option<f64>,
+    /// `accel_stuck`: the readings held.
+    held_accel: Option<([f64; 2], [f64; 2])>,
+    /// `encoder_count_loss`: the last true reading and the counts lost.
+    counted: Option<(f64, f64)>,
 }
 
 /// The testbed's faults ([`crate::scenario`]), applied to the readings
@@ -176,6 +180,8 @@ impl FaultInjector {
                     end,
                     fault,
                     held: None,
+                    held_accel: None,
+                    counted: None,
                 })
             })
             .collect();
@@ -190,10 +196,32 @@ impl FaultInjector {
         const BAD: [f64; 3] = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
         let bad = BAD[(sample % 3) as usize];
         for w in &mut self.windows {
+            // the counts a dirty disc made the counter miss stay missed
+            if let (Fault::EncoderCountLoss { .. }, Some((_, lost))) = (w.fault, w.counted) {
+                if sample >= w.end {
+                    r.encoder_m -= lost.trunc() * self.res_m;
+                }
+            }
             if sample < w.start || sample >= w.end {
                 continue;
             }
             match w.fault {
+                Fault::AccelStuck { .. } => {
+                    let (p, m) = *w.held_accel.get_or_insert((r.accel_plus, r.accel_minus));
+                    r.accel_plus = p;
+                    r.accel_minus = m;
+                }
+                Fault::AccelBiasStep { bias, .. } => r.accel_plus[1] += bias,
+                Fault::GyroBiasStep { bias, .. } => r.gyro += bias,
+                Fault::EncoderCountLoss { fraction, .. } => {
+                    let (last, lost) = w.counted.unwrap_or((r.encoder_m, 0.0));
+                    // every 1/fraction-th count of the motion missed (the
+                    // whole counts of the running sum)
+                    let moved = ((r.encoder_m - last) / self.res_m).round();
+                    let lost = lost + moved * fraction;
+                    w.counted = Some((r.encoder_m, lost));
+                    r.encoder_m -= lost.trunc() * self.res_m;
+                }
                 Fault::EncoderStuck { .. } => r.encoder_m = *w.held.get_or_insert(r.encoder_m),
                 Fault::EncoderSpike { counts } => r.encoder_m += counts as f64 * self.res_m,
                 Fault::NonFinite { sensor, .. } => {

@@ -19,6 +19,10 @@
 //! | `gyro_dropout` | the gyro reads 0 for 0.5 s |
 //! | `accel_fault` | both accelerometers read 0 for 0.5 s |
 //! | `torque_derating` | the torque limit derated to 60 % for good |
+//! | `accel_stuck` | both accelerometers hold their readings for 0.5 s |
+//! | `accel_bias_step` | the `+r` accelerometer's tangential axis reads 0.2 m/s^2 more, for good |
+//! | `gyro_bias_step` | the gyro reads 0.01 rad/s more, for good |
+//! | `encoder_count_loss` | the motor encoder misses one count in 1000 for 0.5 s (the counts stay lost) |
 //! | `task_switch` | the testbed's task streamed by a motion controller ([`crate::program`]), switched to another (40 % of the distance at 1.5 times the velocity) from the event, and back to the first at twice the event's execution |
 //! | `random_moves` | the task streamed, then random point-to-point moves (targets within the task's distance) from the event |
 //! | `power_cycle` | the drive switched off and on before the event's execution, its learned state restored from its record |
@@ -51,7 +55,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 /// Names of the built-in cases, in the order they run.
-pub const CASES: [&str; 14] = [
+pub const CASES: [&str; 18] = [
     "friction_up",
     "friction_down",
     "load_friction_up",
@@ -62,6 +66,10 @@ pub const CASES: [&str; 14] = [
     "gyro_dropout",
     "accel_fault",
     "torque_derating",
+    "accel_stuck",
+    "accel_bias_step",
+    "gyro_bias_step",
+    "encoder_count_loss",
     "task_switch",
     "random_moves",
     "power_cycle",
@@ -262,6 +270,19 @@ pub fn case_events(tb: &Testbed, name: &str, k: u32) -> Result<Vec<Event>, SimEr
         }),
         "gyro_dropout" => fault(Fault::GyroDropout { duration: 0.5 }),
         "accel_fault" => fault(Fault::AccelDropout { duration: 0.5 }),
+        "accel_stuck" => fault(Fault::AccelStuck { duration: 0.5 }),
+        "accel_bias_step" => fault(Fault::AccelBiasStep {
+            bias: 0.2,
+            duration: None,
+        }),
+        "gyro_bias_step" => fault(Fault::GyroBiasStep {
+            bias: 0.01,
+            duration: None,
+        }),
+        "encoder_count_loss" => fault(Fault::EncoderCountLoss {
+            fraction: 1e-3,
+            duration: 0.5,
+        }),
         "torque_derating" => fault(Fault::TorqueDerating {
             factor: 0.6,
             duration: None,

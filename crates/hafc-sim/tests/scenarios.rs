@@ -127,6 +127,36 @@ fn hybrid_readapts_after_a_real_change_and_rides_out_faults() {
     }
 }
 
+/// Finite but wrong readings: with the estimator's gating, Hybrid's peak
+/// load error from the event on stays within 1.5 times its peak over the
+/// same executions without a fault, and it stays in q1.
+#[test]
+fn gating_rides_out_readings_that_are_finite_but_wrong() {
+    let rep = stress_report();
+    let k = rep.event_execution as usize;
+    let clean = run(&Testbed::default(), Scheme::Hybrid, rep.executions);
+    let peak = clean.executions[k..]
+        .iter()
+        .map(|e| e.norms.load_infnorm)
+        .fold(0.0, f64::max);
+    for case in [
+        "accel_fault",
+        "accel_stuck",
+        "accel_bias_step",
+        "gyro_bias_step",
+        "encoder_count_loss",
+    ] {
+        let c = rep.cell(case, Scheme::Hybrid).unwrap();
+        println!(
+            "{case}: peak {:.3e} rad, {:.2} times the fault-free {peak:.3e}",
+            c.peak_load_error,
+            c.peak_load_error / peak
+        );
+        assert!(c.peak_load_error <= 1.5 * peak, "{case}: {c:?}");
+        assert_eq!(c.transitions, 1, "{case}: left q1");
+    }
+}
+
 #[test]
 fn hybrid_keeps_what_it_learned_through_motion_changes_and_a_power_cycle() {
     let rep = stress_report();

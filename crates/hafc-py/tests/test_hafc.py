@@ -449,7 +449,7 @@ def test_a_streamed_program_runs_from_simulate() -> None:
         '[[program.tasks]]\nname = "A"\n'
         '[[program.tasks]]\nname = "B"\ndistance = 0.2\nvelocity = 0.5\n'
     )
-    r = hafc.simulate(tb, "Hybrid", executions=4, signals="compensator.u")
+    r = hafc.simulate(tb, "Hybrid", executions=4, signals=["compensator.u"])
     e = r["executions"]
     assert list(e["task"]) == [0, 1, 0, 1] and e["changed"] == [False] * 4
     assert e["load_2norm"].shape == (4,) and r["non_finite_torque"] == 0

@@ -57,7 +57,7 @@
 //! the load compensation runs ([`hafc_core::stream`]).
 
 use crate::error::SimError;
-use crate::testbed::Testbed;
+use crate::testbed::{positive, Testbed};
 use hafc_core::reference::LoadReference;
 use hafc_core::supervisor::TaskId;
 use hafc_core::trajectory::{Limits, Profile, TaskConfig};
@@ -194,10 +194,7 @@ impl Program {
             if self.tasks[..i].iter().any(|u| u.name == t.name) {
                 return bad(key("name"), "is given twice");
             }
-            let positive = |k: &str, x: Option<f64>| match x {
-                Some(v) if !(v.is_finite() && v > 0.0) => bad(key(k), "must be positive"),
-                _ => Ok(()),
-            };
+            let positive = |k: &str, x: Option<f64>| x.map_or(Ok(()), |v| positive(&key(k), v));
             positive("distance", t.distance)?;
             positive("velocity", t.velocity)?;
             positive("acceleration", t.acceleration)?;

@@ -4,28 +4,10 @@
 //! execution.
 
 use hafc_core::Scheme;
-use hafc_sim::experiment::{improvement, run_scheme, RunOptions, Sample, SchemeRun};
+use hafc_sim::experiment::{improvement, SchemeRun};
 use hafc_sim::Testbed;
 
 mod common;
-
-fn run_logged(tb: &Testbed, scheme: Scheme, executions: u32, log: &mut Vec<Sample>) -> SchemeRun {
-    run_scheme(
-        tb,
-        &common::map(tb),
-        scheme,
-        RunOptions {
-            executions,
-            seed: 1,
-        },
-        &mut |s| {
-            log.push(*s);
-            Ok(())
-        },
-        &|| {},
-    )
-    .unwrap()
-}
 
 fn with_program(text: &str) -> Testbed {
     program_on(&Testbed::default(), text)
@@ -41,8 +23,8 @@ fn the_streamed_own_task_is_the_own_task() {
     let streamed =
         with_program("[program]\nsequence = [\"main\"]\n[[program.tasks]]\nname = \"main\"\n");
     let (mut a, mut b) = (Vec::new(), Vec::new());
-    let x = run_logged(&own, Scheme::Hybrid, 40, &mut a);
-    let y = run_logged(&streamed, Scheme::Hybrid, 40, &mut b);
+    let x = common::run_logged(&own, Scheme::Hybrid, 40, Some(&mut a));
+    let y = common::run_logged(&streamed, Scheme::Hybrid, 40, Some(&mut b));
     assert_eq!(a.len(), b.len());
     for (i, (p, q)) in a.iter().zip(&b).enumerate() {
         assert_eq!(p.reference.th_ld, q.reference.th_ld, "sample {i}");
@@ -53,10 +35,6 @@ fn the_streamed_own_task_is_the_own_task() {
         );
     }
     assert_eq!(x.executions.len(), y.executions.len());
-}
-
-fn run(tb: &Testbed, scheme: Scheme, executions: u32) -> SchemeRun {
-    run_logged(tb, scheme, executions, &mut Vec::new())
 }
 
 const MOVES: &str = r#"
@@ -94,12 +72,12 @@ fn interleaved(tb: &Testbed, plant: &str, each: u32) {
         tb,
         &format!("[program]\nsequence = [\"A\", \"B\", \"C\"]\n{MOVES}"),
     );
-    let hybrid = run(&mixed, Scheme::Hybrid, 3 * each);
-    let none = last_by_task(&run(&mixed, Scheme::NoComp, 3));
+    let hybrid = common::run(&mixed, Scheme::Hybrid, 3 * each);
+    let none = last_by_task(&common::run(&mixed, Scheme::NoComp, 3));
     let mixed_l2 = last_by_task(&hybrid);
     for (k, name) in ["A", "B", "C"].iter().enumerate() {
         let alone = program_on(tb, &format!("[program]\nsequence = [\"{name}\"]\n{MOVES}"));
-        let l2 = run(&alone, Scheme::Hybrid, each)
+        let l2 = common::run(&alone, Scheme::Hybrid, each)
             .executions
             .last()
             .unwrap()
@@ -168,7 +146,7 @@ fn random_moves(plant_tb: &Testbed, plant: &str) {
     ));
     let runs: Vec<SchemeRun> = [Scheme::NoComp, Scheme::FfA, Scheme::Hybrid]
         .iter()
-        .map(|s| run(&tb, *s, 40))
+        .map(|s| common::run(&tb, *s, 40))
         .collect();
     let mean_imp = |r: &SchemeRun| {
         let imps: Vec<f64> = (20..40)
@@ -211,9 +189,9 @@ fn a_power_cycle_with_a_restored_record_costs_at_most_one_execution() {
     };
     let l2 =
         |r: &SchemeRun| -> Vec<f64> { r.executions.iter().map(|e| e.norms.load_2norm).collect() };
-    let base = run(&Testbed::default(), Scheme::Hybrid, 30);
-    let restored = run(&cycle("restore"), Scheme::Hybrid, 30);
-    let lost = run(&cycle("lost"), Scheme::Hybrid, 30);
+    let base = common::run(&Testbed::default(), Scheme::Hybrid, 30);
+    let restored = common::run(&cycle("restore"), Scheme::Hybrid, 30);
+    let lost = common::run(&cycle("lost"), Scheme::Hybrid, 30);
     let (b, r, l) = (l2(&base), l2(&restored), l2(&lost));
     for k in 18..30 {
         eprintln!(

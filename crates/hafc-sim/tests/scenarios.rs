@@ -11,20 +11,7 @@ use std::sync::OnceLock;
 
 mod common;
 
-fn run(tb: &Testbed, scheme: Scheme, executions: u32) -> SchemeRun {
-    run_scheme(
-        tb,
-        &common::map(tb),
-        scheme,
-        RunOptions {
-            executions,
-            seed: 1,
-        },
-        &mut |_| Ok(()),
-        &|| {},
-    )
-    .unwrap()
-}
+use common::run;
 
 fn modes(r: &SchemeRun) -> String {
     r.executions

@@ -49,6 +49,11 @@ impl Scheme {
         Scheme::Hybrid,
     ];
 
+    /// Its position in [`Scheme::ALL`] (what records store).
+    pub const fn index(self) -> u8 {
+        self as u8
+    }
+
     /// The name: `"No-Comp"`, `"FF-C"`, `"FF-S"`, `"DOB"`, `"FB-A"`, `"FF-A"`,
     /// `"Hybrid"`.
     pub const fn name(self) -> &'static str {
@@ -199,10 +204,7 @@ impl<T: Real> CompensatorConfig<T> {
         };
         put(&[a, b]);
         let tags = [
-            Scheme::ALL
-                .iter()
-                .position(|s| *s == self.scheme)
-                .unwrap_or(0) as u8,
+            self.scheme.index(),
             self.load.form as u8,
             rule,
             self.load_acceleration as u8,

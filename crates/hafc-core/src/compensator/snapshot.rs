@@ -203,7 +203,7 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         let mut w = Writer { b: &mut b, at: 0 };
         w.bytes(&MAGIC);
         w.bytes(&SNAPSHOT_VERSION.to_le_bytes());
-        w.bytes(&[self.scheme_index(), 0]);
+        w.bytes(&[self.scheme().index(), 0]);
         w.u32(key.identity);
         w.u32(key.configuration);
         for k in st.feedforward.k_hat.iter().chain(st.feedback.k_hat.iter()) {
@@ -258,7 +258,7 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         if r.u16() != SNAPSHOT_VERSION {
             return refuse("snapshot: version");
         }
-        if r.u8() != self.scheme_index() {
+        if r.u8() != self.scheme().index() {
             return refuse("snapshot: another scheme");
         }
         r.u8();
@@ -292,13 +292,6 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             *slot = present.then_some(TaskEntry { id, state, used });
         }
         Ok(st)
-    }
-
-    fn scheme_index(&self) -> u8 {
-        super::Scheme::ALL
-            .iter()
-            .position(|s| *s == self.scheme())
-            .unwrap_or(0) as u8
     }
 }
 
@@ -372,6 +365,13 @@ mod tests {
         let c32 = config::<f32>(Scheme::Hybrid).try_build().unwrap();
         let back32 = c32.restore(&rec, &key(42)).unwrap();
         assert_eq!(back32.load.r_hat, 12.5);
+    }
+
+    #[test]
+    fn a_schemes_index_is_its_position_in_all() {
+        for (i, s) in Scheme::ALL.iter().enumerate() {
+            assert_eq!(usize::from(s.index()), i);
+        }
     }
 
     #[test]

@@ -210,7 +210,8 @@ impl Default for Testbed {
     }
 }
 
-fn positive(key: &str, x: f64) -> Result<(), SimError> {
+/// `x` finite and positive, else an error naming `key`.
+pub(crate) fn positive(key: &str, x: f64) -> Result<(), SimError> {
     if !x.is_finite() {
         Err(SimError::invalid(key, "must be finite"))
     } else if x <= 0.0 {

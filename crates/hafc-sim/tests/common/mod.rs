@@ -9,6 +9,42 @@ use hafc_sim::Testbed;
 /// The identifications of the testbeds this binary's tests run.
 pub static MAPS: MapCache = MapCache::new();
 
+/// `scheme`'s run of `executions` on `tb` (seed 1), every sample pushed to
+/// `log` where one is given.
+pub fn run_logged(
+    tb: &Testbed,
+    scheme: hafc_core::Scheme,
+    executions: u32,
+    mut log: Option<&mut Vec<hafc_sim::experiment::Sample>>,
+) -> hafc_sim::experiment::SchemeRun {
+    hafc_sim::experiment::run_scheme(
+        tb,
+        &map(tb),
+        scheme,
+        hafc_sim::experiment::RunOptions {
+            executions,
+            seed: 1,
+        },
+        &mut |s| {
+            if let Some(l) = log.as_deref_mut() {
+                l.push(*s);
+            }
+            Ok(())
+        },
+        &|| {},
+    )
+    .unwrap()
+}
+
+/// [`run_logged`] without a log.
+pub fn run(
+    tb: &Testbed,
+    scheme: hafc_core::Scheme,
+    executions: u32,
+) -> hafc_sim::experiment::SchemeRun {
+    run_logged(tb, scheme, executions, None)
+}
+
 /// The friction map identified on `tb`, once per testbed.
 pub fn map(tb: &Testbed) -> FrictionMap {
     MAPS.get(tb).expect("the testbed identifies")

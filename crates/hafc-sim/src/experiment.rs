@@ -536,6 +536,7 @@ fn record_sample(rig: &Rig, reading: &Reading, a: &AxisOutput<f64>, execution: u
             friction: forces.friction,
             friction_total: rig.friction_total(),
             u_applied: rig.u_applied(),
+            temperature: x.temperature,
         },
         sensors: *reading,
         reference: ReferenceSignals {

@@ -22,6 +22,34 @@
 //! with optionally different levels `Fc, Fs` for negative velocities
 //! (`Fc = Fs = 0` makes an element purely viscous).
 //!
+//! # Friction that changes with the state
+//! A strain-wave gear's friction is not constant; each element optionally
+//! has levels that depend on the torque it carries, the motor angle and the
+//! drive's temperature:
+//!
+//! ```text
+//! g(v) = k_th k_pos (g0(v) + mu |tau_c|),   sigma2 -> k_th sigma2
+//! k_pos = 1 + a sin(h th_m + phi),   k_th = exp(-kappa T)
+//! tau_c = |tau_j| / N (motor side: motor bearing, gear meshing),  |tau_j| (load bearing)
+//! T' = (R P - T) / tau_T,   P = |f_m th_m'| + |f_h th_m'| + |f_l th_l'|
+//! ```
+//!
+//! `g0` is the element's own `g` of its constant levels, so that its
+//! Coulomb and static levels both rise by `mu |tau_c|` (meshing friction
+//! grows with the transmitted torque; Tuttle and Seering, "A nonlinear model
+//! of a harmonic drive gear transmission", IEEE T-RA 12(3), 1996, fitted
+//! such a rise), ripple with harmonic `h` of the motor angle (the wave
+//! generator turns with the motor), and fall with the temperature rise `T`
+//! (K) of a first-order thermal state driven by the dissipated friction
+//! power, as the grease warms (Wolf, Iskandar and Hirzinger model the
+//! thermal and load dependence of a harmonic drive's friction this way:
+//! "Extending a dynamic friction model with nonlinear viscous and thermal
+//! dependency for a motor and harmonic drive gear", ICRA 2018). The bristle
+//! stiffness and damping do not change. With `mu = a = kappa = 0` (the
+//! defaults) the element is today's constant LuGre model, to the bit. The
+//! temperature is advanced once per control period (its time constant is
+//! seconds to minutes), with the power at the period's end.
+//!
 //! # Integration
 //! The torque is held over each control period, which is split into
 //! substeps, each a classical RK4 step of the state
@@ -78,13 +106,126 @@ pub struct FrictionElement {
     pub sigma1: f64,
     /// Viscous coefficient `sigma2`, N m s/rad.
     pub sigma2: f64,
+    /// Rise `mu` of both levels per N m of the torque the element carries
+    /// (`|tau_j| / N` on the motor side, `|tau_j|` on the load side), `>= 0`.
+    #[serde(default)]
+    pub load_coefficient: f64,
+    /// Relative amplitude `a` of the levels' ripple with the motor angle, in
+    /// `[0, 1)`.
+    #[serde(default)]
+    pub ripple: f64,
+    /// Harmonic `h` of the motor angle of the ripple (2: twice per turn of
+    /// the wave generator).
+    #[serde(default = "default_ripple_harmonic")]
+    pub ripple_harmonic: f64,
+    /// Phase `phi` of the ripple, rad.
+    #[serde(default)]
+    pub ripple_phase: f64,
+    /// Fall `kappa` of the levels and of `sigma2` with the drive's temperature
+    /// rise, 1/K (`>= 0`): they are `exp(-kappa T)` times their cold values.
+    #[serde(default)]
+    pub thermal_sensitivity: f64,
+}
+
+fn default_ripple_harmonic() -> f64 {
+    2.0
+}
+
+/// The drive's thermal state `T' = (R P - T) / tau_T` (see the [module
+/// documentation](self)).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Thermal {
+    /// Time constant `tau_T`, s, positive.
+    pub time_constant: f64,
+    /// Thermal resistance `R` from the friction power to the temperature
+    /// rise, K/W, `>= 0` (0: the drive does not warm up).
+    pub resistance: f64,
+}
+
+impl Default for Thermal {
+    fn default() -> Self {
+        Thermal {
+            time_constant: 600.0,
+            resistance: 0.0,
+        }
+    }
+}
+
+/// How the state modulates an element (see the [module
+/// documentation](self)): levels `scale (g0 + add)`, viscous `visc sigma2`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Level {
+    scale: f64,
+    add: f64,
+    visc: f64,
+}
+
+/// The element's own constant levels.
+const NOMINAL: Level = Level {
+    scale: 1.0,
+    add: 0.0,
+    visc: 1.0,
+};
+
+impl FrictionElement {
+    /// A constant LuGre element (no load, position or temperature
+    /// dependence).
+    pub const fn constant(
+        fc: f64,
+        fs: f64,
+        vs: f64,
+        sigma0: f64,
+        sigma1: f64,
+        sigma2: f64,
+    ) -> Self {
+        FrictionElement {
+            fc,
+            fs,
+            vs,
+            sigma0,
+            sigma1,
+            sigma2,
+            load_coefficient: 0.0,
+            ripple: 0.0,
+            ripple_harmonic: 2.0,
+            ripple_phase: 0.0,
+            thermal_sensitivity: 0.0,
+        }
+    }
+
+    /// `true` when the element's friction depends on the state.
+    fn modulated(&self) -> bool {
+        self.load_coefficient != 0.0 || self.ripple != 0.0 || self.thermal_sensitivity != 0.0
+    }
+
+    /// The modulation at carried torque `tau_c`, motor angle `theta_m` and
+    /// temperature rise `temp`.
+    #[inline]
+    fn level(&self, tau_c: f64, theta_m: f64, temp: f64) -> Level {
+        let thermal = if self.thermal_sensitivity == 0.0 {
+            1.0
+        } else {
+            (-self.thermal_sensitivity * temp).exp()
+        };
+        let position = if self.ripple == 0.0 {
+            1.0
+        } else {
+            1.0 + self.ripple * (self.ripple_harmonic * theta_m + self.ripple_phase).sin()
+        };
+        Level {
+            scale: thermal * position,
+            add: self.load_coefficient * tau_c.abs(),
+            visc: thermal,
+        }
+    }
 }
 
 impl FrictionElement {
     /// `g(v)`, with the levels scaled by `asym` for `v < 0`.
     #[inline]
     pub fn g(&self, v: f64, asym: f64) -> f64 {
-        FastLuGre::new(self).g(v, asym)
+        FastLuGre::new(self).g(v, asym, &NOMINAL)
     }
 
     /// `false` for a purely viscous element (`Fc = Fs = 0`: no bristles).
@@ -93,15 +234,16 @@ impl FrictionElement {
         self.fs > 0.0
     }
 
-    /// Friction torque for speed `v` and bristle state `z`.
+    /// Friction torque for speed `v` and bristle state `z` (at the
+    /// element's constant levels).
     #[inline]
     pub fn force(&self, v: f64, z: f64, asym: f64) -> f64 {
-        FastLuGre::new(self).eval(v, z, asym).0
+        FastLuGre::new(self).eval(v, z, asym, &NOMINAL).0
     }
 
     /// Steady-state friction at the constant speed `v`, the element's static
     /// map (31) (hafc-core's): `g(v) sgn(v) + sigma2 v` (`sigma2 v` without
-    /// bristles).
+    /// bristles), at its constant levels.
     #[inline]
     pub fn steady(&self, v: f64, asym: f64) -> f64 {
         let g = if self.has_bristles() {
@@ -115,7 +257,7 @@ impl FrictionElement {
     /// Exact solution of `z' = v - sigma0 |v| / g z` over `h` with `v` held.
     #[inline]
     pub fn advance_z(&self, z: f64, v: f64, h: f64, asym: f64) -> f64 {
-        FastLuGre::new(self).advance_z(z, v, h, asym)
+        FastLuGre::new(self).advance_z(z, v, h, asym, &NOMINAL)
     }
 }
 
@@ -150,40 +292,53 @@ impl FastLuGre {
         }
     }
 
-    /// `g(v)`, the levels scaled by `asym` for `v < 0`.
+    /// `g(v)`, the levels scaled by `asym` for `v < 0` and modulated by
+    /// `lv`.
     #[inline]
-    fn g(&self, v: f64, asym: f64) -> f64 {
+    fn g(&self, v: f64, asym: f64, lv: &Level) -> f64 {
         let s = if v < 0.0 { asym } else { 1.0 };
         // Beyond (v/vs)^2 = 50 the Stribeck term is below 2e-22 of Fs: no
         // longer representable next to Fc, so skip the exp (the result is
         // the same).
-        if v * v * self.inv_vs2 > 50.0 {
-            return s * self.fc;
-        }
-        s * lugre::stribeck(self.fc, self.dfs, self.inv_vs2, v)
+        let g0 = if v * v * self.inv_vs2 > 50.0 {
+            self.fc
+        } else {
+            lugre::stribeck(self.fc, self.dfs, self.inv_vs2, v)
+        };
+        s * (lv.scale * (g0 + lv.add))
+    }
+
+    /// `sigma2` modulated by `lv`.
+    #[inline]
+    fn sigma2(&self, lv: &Level) -> f64 {
+        lv.visc * self.sigma.sigma2
     }
 
     #[inline]
-    fn eval(&self, v: f64, z: f64, asym: f64) -> (f64, f64) {
+    fn eval(&self, v: f64, z: f64, asym: f64, lv: &Level) -> (f64, f64) {
         if !self.bristles {
-            return (self.sigma.sigma2 * v, 0.0);
+            return (self.sigma2(lv) * v, 0.0);
         }
-        lugre::friction_and_rate(&self.sigma, self.sigma.sigma0, self.g(v, asym), v, z)
+        let sigma = Sigma {
+            sigma2: self.sigma2(lv),
+            ..self.sigma
+        };
+        lugre::friction_and_rate(&sigma, sigma.sigma0, self.g(v, asym, lv), v, z)
     }
 
     #[inline]
-    fn advance_z(&self, z: f64, v: f64, h: f64, asym: f64) -> f64 {
+    fn advance_z(&self, z: f64, v: f64, h: f64, asym: f64, lv: &Level) -> f64 {
         if v == 0.0 || !self.bristles {
             return z;
         }
-        let g = self.g(v, asym);
+        let g = self.g(v, asym, lv);
         lugre::exact_step(self.sigma.sigma0, self.inv_sigma0, g, v, h).apply(z, 0.0)
     }
 
     /// The steady state `sgn(v) g(v) / sigma0` at the speed `v`.
     #[inline]
-    fn z_ss(&self, v: f64, asym: f64) -> f64 {
-        lugre::steady_state(self.inv_sigma0, self.g(v, asym), v)
+    fn z_ss(&self, v: f64, asym: f64, lv: &Level) -> f64 {
+        lugre::steady_state(self.inv_sigma0, self.g(v, asym, lv), v)
     }
 }
 
@@ -196,6 +351,8 @@ struct Fast<'a> {
     inv_jl: f64,
     // motor bearing, gear meshing (at th_m'), load bearing (at th_l')
     el: [FastLuGre; 3],
+    /// Some element's friction depends on the state.
+    modulated: bool,
 }
 
 /// How [`PlantParams::advance`] integrates a control period.
@@ -254,6 +411,8 @@ pub struct PlantParams {
     pub te_phase: f64,
     /// Motor torque limit, N m.
     pub u_max: f64,
+    /// The drive's thermal state.
+    pub thermal: Thermal,
 }
 
 /// Plant state.
@@ -269,6 +428,8 @@ pub struct PlantState {
     pub omega_l: f64,
     /// Bristle states `[motor, gear, load]`, rad.
     pub z: [f64; 3],
+    /// The drive's temperature rise, K.
+    pub temperature: f64,
 }
 
 /// Accelerations and forces at a state.
@@ -309,13 +470,15 @@ impl PlantParams {
                 FastLuGre::new(&self.gear),
                 FastLuGre::new(&self.load),
             ],
+            modulated: self.motor.modulated() || self.gear.modulated() || self.load.modulated(),
         }
     }
 
     /// Accelerations at a state with torque `u` (N m, already limited).
     #[inline]
     pub fn forces(&self, s: &PlantState, u: f64) -> PlantForces {
-        self.fast().forces_and_rates(s, u, [false; 3]).0
+        let k = self.fast();
+        k.forces_and_rates(s, u, [false; 3], &k.levels(s)).0
     }
 
     /// Advances by `dt` with the torque `u` held (clamped to the limit), as
@@ -326,40 +489,72 @@ impl PlantParams {
         let fine = dt / f64::from(integration.substeps);
         let slaved_above = integration.slaved_rate / fine;
         let coarse = integration.sliding_substeps;
-        if coarse < integration.substeps {
-            // sliding: every bristle state slaved over the whole period
-            let start = *s;
-            if k.substeps(s, u, dt / f64::from(coarse), coarse, slaved_above, true) {
-                return;
-            }
+        let start = *s;
+        // sliding: every bristle state slaved over the whole period
+        let sliding = coarse < integration.substeps
+            && k.substeps(s, u, dt / f64::from(coarse), coarse, slaved_above, true);
+        if !sliding {
             *s = start;
+            k.substeps(s, u, fine, integration.substeps, slaved_above, false);
         }
-        k.substeps(s, u, fine, integration.substeps, slaved_above, false);
+        let th = &self.thermal;
+        if th.resistance > 0.0 {
+            let f = k
+                .forces_and_rates(s, u, [false; 3], &k.levels(s))
+                .0
+                .friction;
+            let power =
+                (f[0] * s.omega_m).abs() + (f[1] * s.omega_m).abs() + (f[2] * s.omega_l).abs();
+            let target = th.resistance * power;
+            s.temperature = target + (s.temperature - target) * (-dt / th.time_constant).exp();
+        }
     }
 }
 
 impl Fast<'_> {
-    /// Accelerations and the bristle rates `z'`.
+    /// The joint torque `tau_j` and the transmission ratio `1/N + e'`.
+    #[inline]
+    fn joint_torque(&self, s: &PlantState) -> (f64, f64) {
+        let p = self.p;
+        let (e, de) = p.te(s.theta_m);
+        let ratio = self.inv_n + de;
+        let defl = s.theta_m * self.inv_n + e - s.theta_l;
+        let rate = ratio * s.omega_m - s.omega_l;
+        (p.k_j * defl + p.d_j * rate, ratio)
+    }
+
+    /// Each element's modulation at the state `s`.
+    #[inline]
+    fn levels(&self, s: &PlantState) -> [Level; 3] {
+        if !self.modulated {
+            return [NOMINAL; 3];
+        }
+        let p = self.p;
+        let tau = self.joint_torque(s).0.abs();
+        let carried = [tau * self.inv_n, tau * self.inv_n, tau];
+        let el = [&p.motor, &p.gear, &p.load];
+        std::array::from_fn(|i| el[i].level(carried[i], s.theta_m, s.temperature))
+    }
+
+    /// Accelerations and the bristle rates `z'`, with the elements
+    /// modulated by `lv` (the state's [`Self::levels`]).
     #[inline]
     fn forces_and_rates(
         &self,
         s: &PlantState,
         u: f64,
         slaved: [bool; 3],
+        lv: &[Level; 3],
     ) -> (PlantForces, [f64; 3]) {
         let p = self.p;
-        let (e, de) = p.te(s.theta_m);
-        let ratio = self.inv_n + de;
-        let defl = s.theta_m * self.inv_n + e - s.theta_l;
-        let rate = ratio * s.omega_m - s.omega_l;
-        let tau_j = p.k_j * defl + p.d_j * rate;
+        let (tau_j, ratio) = self.joint_torque(s);
         let eval = |i: usize, v: f64| {
             let e = &self.el[i];
             if slaved[i] {
                 // on the steady state: sigma0 z_ss = sign(v) g(v), z' = 0
-                (e.sigma.sigma0 * s.z[i] + e.sigma.sigma2 * v, 0.0)
+                (e.sigma.sigma0 * s.z[i] + e.sigma2(&lv[i]) * v, 0.0)
             } else {
-                e.eval(v, s.z[i], p.asymmetry)
+                e.eval(v, s.z[i], p.asymmetry, &lv[i])
             }
         };
         let (f_m, zd_m) = eval(0, s.omega_m);
@@ -393,7 +588,8 @@ impl Fast<'_> {
         let asym = self.p.asymmetry;
         for _ in 0..n {
             let speeds = [s.omega_m, s.omega_m, s.omega_l];
-            let g: [f64; 3] = std::array::from_fn(|i| self.el[i].g(speeds[i], asym));
+            let lv = self.levels(s);
+            let g: [f64; 3] = std::array::from_fn(|i| self.el[i].g(speeds[i], asym, &lv[i]));
             let rates: [f64; 3] = std::array::from_fn(|i| {
                 if self.el[i].bristles {
                     lugre::decay_rate(self.el[i].sigma.sigma0, g[i], speeds[i])
@@ -434,10 +630,10 @@ impl Fast<'_> {
             ];
             let at =
                 |d: &[f64; 7], c: f64| -> [f64; 7] { std::array::from_fn(|i| y[i] + c * d[i]) };
-            let k1 = self.deriv(&y, u, frozen, slaved);
-            let k2 = self.deriv(&at(&k1, 0.5 * h), u, frozen, slaved);
-            let k3 = self.deriv(&at(&k2, 0.5 * h), u, frozen, slaved);
-            let k4 = self.deriv(&at(&k3, h), u, frozen, slaved);
+            let k1 = self.deriv(&y, u, frozen, slaved, s.temperature);
+            let k2 = self.deriv(&at(&k1, 0.5 * h), u, frozen, slaved, s.temperature);
+            let k3 = self.deriv(&at(&k2, 0.5 * h), u, frozen, slaved, s.temperature);
+            let k4 = self.deriv(&at(&k3, h), u, frozen, slaved, s.temperature);
             let y1: [f64; 7] = std::array::from_fn(|i| {
                 y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
             });
@@ -448,34 +644,45 @@ impl Fast<'_> {
             s.z = [y1[4], y1[5], y1[6]];
             self.exact_half_steps(s, 0.5 * h, frozen, slaved);
             let speeds = [s.omega_m, s.omega_m, s.omega_l];
+            let lv = self.levels(s);
             for i in 0..3 {
                 if slaved[i] {
-                    s.z[i] = self.el[i].z_ss(speeds[i], asym) + dev[i];
+                    s.z[i] = self.el[i].z_ss(speeds[i], asym, &lv[i]) + dev[i];
                 }
             }
         }
         true
     }
 
-    /// Derivative of `[th_m, th_m', th_l, th_l', z0, z1, z2]`; the bristle
+    /// Derivative of `[th_m, th_m', th_l, th_l', z0, z1, z2]` at the
+    /// temperature rise `temperature`; the bristle
     /// states marked `frozen` get a zero derivative, and those marked
     /// `slaved` sit on their steady state at the current speed.
     #[inline]
-    fn deriv(&self, y: &[f64; 7], u: f64, frozen: [bool; 3], slaved: [bool; 3]) -> [f64; 7] {
+    fn deriv(
+        &self,
+        y: &[f64; 7],
+        u: f64,
+        frozen: [bool; 3],
+        slaved: [bool; 3],
+        temperature: f64,
+    ) -> [f64; 7] {
         let mut x = PlantState {
             theta_m: y[0],
             omega_m: y[1],
             theta_l: y[2],
             omega_l: y[3],
             z: [y[4], y[5], y[6]],
+            temperature,
         };
+        let lv = self.levels(&x);
         let speeds = [x.omega_m, x.omega_m, x.omega_l];
         for i in 0..3 {
             if slaved[i] {
-                x.z[i] = self.el[i].z_ss(speeds[i], self.p.asymmetry);
+                x.z[i] = self.el[i].z_ss(speeds[i], self.p.asymmetry, &lv[i]);
             }
         }
-        let (f, zd) = self.forces_and_rates(&x, u, slaved);
+        let (f, zd) = self.forces_and_rates(&x, u, slaved, &lv);
         let mut d = [y[1], f.alpha_m, y[3], f.alpha_l, 0.0, 0.0, 0.0];
         for i in 0..3 {
             if !frozen[i] {
@@ -487,9 +694,10 @@ impl Fast<'_> {
 
     fn exact_half_steps(&self, s: &mut PlantState, h: f64, frozen: [bool; 3], slaved: [bool; 3]) {
         let speeds = [s.omega_m, s.omega_m, s.omega_l];
+        let lv = self.levels(s);
         for i in 0..3 {
             if frozen[i] && !slaved[i] {
-                s.z[i] = self.el[i].advance_z(s.z[i], speeds[i], h, self.p.asymmetry);
+                s.z[i] = self.el[i].advance_z(s.z[i], speeds[i], h, self.p.asymmetry, &lv[i]);
             }
         }
     }

@@ -121,6 +121,8 @@ signals! {
         pub friction_total: f64,
         /// Torque applied, N m.
         pub u_applied: f64,
+        /// The drive's temperature rise, K.
+        pub temperature: f64,
     }
 }
 

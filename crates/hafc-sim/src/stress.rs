@@ -27,6 +27,8 @@
 //! | `random_moves` | the task streamed, then random point-to-point moves (targets within the task's distance) from the event |
 //! | `power_cycle` | the drive switched off and on before the event's execution, its learned state restored from its record |
 //! | `no_lookahead` | the task streamed without look-ahead (`depth = 0`): the load compensation in the paper's form for the whole run |
+//! | `load_dependent` | the gear meshing's and the load bearing's Coulomb and static levels rise with the torque they carry, by their Coulomb level at the task's peak joint torque (`J_l` times the task's acceleration plus the load's Coulomb level): Coulomb doubles at the peak |
+//! | `warm_up` | the drive starts warming up: its friction levels and viscous coefficients fall with the temperature, towards -40 % at the task's friction power (time constant a third of 100 executions: 95 % of the fall within 100) |
 //!
 //! # What is reported, per case and scheme
 //! - `non_finite_torque`, `torque_limit_violations`: samples whose torque
@@ -55,7 +57,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 /// Names of the built-in cases, in the order they run.
-pub const CASES: [&str; 18] = [
+pub const CASES: [&str; 20] = [
     "friction_up",
     "friction_down",
     "load_friction_up",
@@ -74,12 +76,19 @@ pub const CASES: [&str; 18] = [
     "random_moves",
     "power_cycle",
     "no_lookahead",
+    "load_dependent",
+    "warm_up",
 ];
 
 /// The cases that change the motion or power-cycle the drive.
 pub const MOTION_CASES: [&str; 4] = ["task_switch", "random_moves", "power_cycle", "no_lookahead"];
 
-/// The cases that change the plant (the others are faults and motion).
+/// The cases whose friction comes to depend on the load torque or the
+/// temperature.
+pub const STATE_DEPENDENT: [&str; 2] = ["load_dependent", "warm_up"];
+
+/// The cases that change the plant by a fixed amount (the others are
+/// faults, motion and [`STATE_DEPENDENT`]).
 pub const PLANT_CHANGES: [&str; 4] = [
     "friction_up",
     "friction_down",
@@ -262,6 +271,35 @@ pub fn case_events(tb: &Testbed, name: &str, k: u32) -> Result<Vec<Event>, SimEr
         "friction_down" => change(motor(0.5)),
         "load_friction_up" => change(scaled("load", &f.load, 1.5).to_vec()),
         "payload_x2" => change(vec![("drive.j_l".into(), 2.0 * tb.drive.j_l)]),
+        "load_dependent" => {
+            let peak = tb.drive.j_l * tb.task.acceleration + f.load.fc;
+            change(vec![
+                (
+                    "friction.gear.load_coefficient".into(),
+                    f.gear.fc * tb.drive.n / peak,
+                ),
+                ("friction.load.load_coefficient".into(), f.load.fc / peak),
+            ])
+        }
+        "warm_up" => {
+            // k_th = exp(-kappa R P) with the power P itself k_th times the
+            // cold power P0 (levels and viscous parts fall together): -40 %
+            // at the fixed point kappa R P0 0.6 = ln(1 / 0.6)
+            const FALL: f64 = 0.6;
+            const RESISTANCE: f64 = 1.0;
+            let kappa = (1.0 / FALL).ln() / (FALL * RESISTANCE * friction_power(tb)?);
+            let mut pairs = vec![
+                ("friction.thermal.resistance".into(), RESISTANCE),
+                (
+                    "friction.thermal.time_constant".into(),
+                    100.0 * tb.task()?.period() / 3.0,
+                ),
+            ];
+            for section in ["motor", "gear", "load"] {
+                pairs.push((format!("friction.{section}.thermal_sensitivity"), kappa));
+            }
+            change(pairs)
+        }
         "encoder_spike" => fault(Fault::EncoderSpike { counts: 100 }),
         "encoder_stuck" => fault(Fault::EncoderStuck { duration: 0.02 }),
         "non_finite_burst" => fault(Fault::NonFinite {
@@ -294,6 +332,22 @@ pub fn case_events(tb: &Testbed, name: &str, k: u32) -> Result<Vec<Event>, SimEr
             ))
         }
     }])
+}
+
+/// The mean friction power of the task on `tb`'s cold plant, W: the three
+/// elements' static maps at the reference's speeds, over one period.
+fn friction_power(tb: &Testbed) -> Result<f64, SimError> {
+    let task = tb.task()?;
+    let (f, n, a) = (&tb.friction, tb.drive.n, tb.friction.asymmetry);
+    let samples = (task.period() / tb.timing.dt).round().max(1.0) as u32;
+    let mut sum = 0.0;
+    for i in 0..samples {
+        let v = task.sample(f64::from(i) * tb.timing.dt).velocity;
+        let vm = n * v;
+        sum += ((f.motor.steady(vm, a) + f.gear.steady(vm, a)) * vm).abs()
+            + (f.load.steady(v, a) * v).abs();
+    }
+    Ok(sum / f64::from(samples))
 }
 
 /// What one run says about the event at execution `k`.

@@ -45,22 +45,8 @@ fn noise_free_map_recovered_to_1e_6() {
 #[test]
 fn sweep_on_an_exact_plant() {
     let mut tb = Testbed::default();
-    let none = FrictionElement {
-        fc: 0.0,
-        fs: 0.0,
-        vs: 1.0,
-        sigma0: 1.0,
-        sigma1: 0.0,
-        sigma2: 0.0,
-    };
-    tb.friction.motor = FrictionElement {
-        fc: 0.08,
-        fs: 0.12,
-        vs: 3.0,
-        sigma0: 2000.0,
-        sigma1: 0.05,
-        sigma2: 2e-4,
-    };
+    let none = FrictionElement::constant(0.0, 0.0, 1.0, 1.0, 0.0, 0.0);
+    tb.friction.motor = FrictionElement::constant(0.08, 0.12, 3.0, 2000.0, 0.05, 2e-4);
     tb.friction.gear = none;
     tb.friction.load = none;
     tb.sensors.ideal = true;

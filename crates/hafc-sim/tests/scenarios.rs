@@ -5,7 +5,9 @@
 
 use hafc_core::Scheme;
 use hafc_sim::experiment::{par_map, run_scheme, RunOptions, SchemeRun};
-use hafc_sim::stress::{stress, StressOptions, StressReport, CASES, MOTION_CASES, PLANT_CHANGES};
+use hafc_sim::stress::{
+    stress, StressOptions, StressReport, CASES, MOTION_CASES, PLANT_CHANGES, STATE_DEPENDENT,
+};
 use hafc_sim::Testbed;
 use std::sync::OnceLock;
 
@@ -102,9 +104,9 @@ fn hybrid_readapts_after_a_real_change_and_rides_out_faults() {
         );
     }
     // One-off sensor faults and the derating do not send it back to q0.
-    let faults = CASES
-        .iter()
-        .filter(|c| !PLANT_CHANGES.contains(c) && !MOTION_CASES.contains(c));
+    let faults = CASES.iter().filter(|c| {
+        !PLANT_CHANGES.contains(c) && !MOTION_CASES.contains(c) && !STATE_DEPENDENT.contains(c)
+    });
     for case in faults {
         assert_eq!(
             rep.cell(case, Scheme::Hybrid).unwrap().transitions,
@@ -331,5 +333,31 @@ mod stress_units {
         // still drifting at the end: no steady level
         let drift = [1.0, 1.0, 1.0, 1.2, 1.4, 1.6, 1.8, 2.0, 2.2];
         assert_eq!(cell(&run(&drift, &["q0"; 9]), 3).recovered_executions, None);
+    }
+}
+
+/// Friction that comes to depend on the load torque (Coulomb doubling at
+/// the task's peak) or falls as the drive warms up: no constant `Khat`
+/// matches it, and Hybrid still returns to q1 and stays ahead of FF-A on
+/// the load side.
+#[test]
+fn hybrid_readapts_to_friction_that_depends_on_the_state() {
+    let rep = stress_report();
+    for case in STATE_DEPENDENT {
+        let h = rep.cell(case, Scheme::Hybrid).unwrap();
+        let ffa = rep.cell(case, Scheme::FfA).unwrap();
+        println!(
+            "{case}: Hybrid {:.3e} -> {:.3e} rad (back in q1 after {:?}), FF-A {:.3e} -> {:.3e}",
+            h.load_2norm_before,
+            h.load_2norm_after,
+            h.readapted_executions,
+            ffa.load_2norm_before,
+            ffa.load_2norm_after
+        );
+        assert!(h.readapted_executions.is_some(), "{case}: {h:?}");
+        assert!(
+            h.load_2norm_after < 0.7 * ffa.load_2norm_after,
+            "{case}: {h:?} {ffa:?}"
+        );
     }
 }

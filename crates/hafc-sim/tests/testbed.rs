@@ -263,22 +263,9 @@ fn theorem1_on_the_two_mass_plant() {
         sigma1: 0.01,
         sigma2: 2e-4,
     };
-    tb.friction.motor = FrictionElement {
-        fc: id.fc,
-        fs: id.fs,
-        vs: id.vs,
-        sigma0: beta,
-        sigma1: sigma.sigma1,
-        sigma2: sigma.sigma2,
-    };
-    let none = FrictionElement {
-        fc: 0.0,
-        fs: 0.0,
-        vs: 1.0,
-        sigma0: 1.0,
-        sigma1: 0.0,
-        sigma2: 0.0,
-    };
+    tb.friction.motor =
+        FrictionElement::constant(id.fc, id.fs, id.vs, beta, sigma.sigma1, sigma.sigma2);
+    let none = FrictionElement::constant(0.0, 0.0, 1.0, 1.0, 0.0, 0.0);
     tb.friction.gear = none;
     tb.friction.load = none;
     let dt = 1e-4;

@@ -24,7 +24,11 @@
 //!   rad/s on the motor side; bristle stiffnesses giving pre-sliding
 //!   displacements of 1e-5 to 5e-5 rad; bristle damping well below critical.
 //!   The load friction deflects the joint by `1.2 / 6064 = 2e-4 rad`: the
-//!   offset the load-side compensation removes.
+//!   offset the load-side compensation removes. Its dependence on the state
+//!   ([`crate::plant`]: load torque, motor angle, temperature) is off
+//!   (`load_coefficient = ripple = thermal_sensitivity = 0`;
+//!   `[friction.thermal]` `resistance = 0`, `time_constant = 600 s`); the
+//!   stress suite's `load_dependent` and `warm_up` cases switch it on.
 //! - **Sensors**: 20,000 count/rev motor encoder and 1,440,000 count/rev load
 //!   encoder (the paper's); MEMS gyroscope with 0.05 deg/s/sqrt(Hz) noise,
 //!   0.5 deg/s bias, 1e-4 rad/s/sqrt(s) bias random walk; low-noise MEMS
@@ -52,7 +56,7 @@
 //!   README gives the sweep).
 
 use crate::error::SimError;
-use crate::plant::{FrictionElement, PlantParams};
+use crate::plant::{FrictionElement, PlantParams, Thermal};
 use crate::program::Program;
 use crate::scenario::Event;
 use hafc_core::trajectory::{Limits, Task, TaskConfig};
@@ -126,31 +130,11 @@ impl Default for Testbed {
                 delay: false,
             },
             friction: Friction {
-                motor: FrictionElement {
-                    fc: 0.010,
-                    fs: 0.015,
-                    vs: 10.0,
-                    sigma0: 1000.0,
-                    sigma1: 0.05,
-                    sigma2: 2e-5,
-                },
-                gear: FrictionElement {
-                    fc: 0.055,
-                    fs: 0.085,
-                    vs: 4.0,
-                    sigma0: 2000.0,
-                    sigma1: 0.1,
-                    sigma2: 1.5e-4,
-                },
-                load: FrictionElement {
-                    fc: 1.2,
-                    fs: 1.8,
-                    vs: 0.05,
-                    sigma0: 2e5,
-                    sigma1: 100.0,
-                    sigma2: 0.3,
-                },
+                motor: FrictionElement::constant(0.010, 0.015, 10.0, 1000.0, 0.05, 2e-5),
+                gear: FrictionElement::constant(0.055, 0.085, 4.0, 2000.0, 0.1, 1.5e-4),
+                load: FrictionElement::constant(1.2, 1.8, 0.05, 2e5, 100.0, 0.3),
                 asymmetry: 1.0,
+                thermal: Thermal::default(),
             },
             transmission_error: TransmissionError {
                 amplitude: 0.0,
@@ -235,7 +219,7 @@ fn lugre(key: &str, f: &FrictionElement, allow_zero: bool) -> Result<(), SimErro
     let k = |s: &str| format!("{key}.{s}");
     if allow_zero && f.fs == 0.0 && f.fc == 0.0 {
         non_negative(&k("sigma2"), f.sigma2)?;
-        return Ok(());
+        return state_dependence(key, f);
     }
     positive(&k("fc"), f.fc)?;
     positive(&k("fs"), f.fs)?;
@@ -245,7 +229,23 @@ fn lugre(key: &str, f: &FrictionElement, allow_zero: bool) -> Result<(), SimErro
     positive(&k("vs"), f.vs)?;
     positive(&k("sigma0"), f.sigma0)?;
     non_negative(&k("sigma1"), f.sigma1)?;
-    non_negative(&k("sigma2"), f.sigma2)
+    non_negative(&k("sigma2"), f.sigma2)?;
+    state_dependence(key, f)
+}
+
+/// The keys of an element's load, position and temperature dependence.
+fn state_dependence(key: &str, f: &FrictionElement) -> Result<(), SimError> {
+    let k = |s: &str| format!("{key}.{s}");
+    non_negative(&k("load_coefficient"), f.load_coefficient)?;
+    non_negative(&k("ripple"), f.ripple)?;
+    if f.ripple >= 1.0 {
+        return Err(SimError::invalid(k("ripple"), "must be below 1"));
+    }
+    positive(&k("ripple_harmonic"), f.ripple_harmonic)?;
+    if !f.ripple_phase.is_finite() {
+        return Err(SimError::invalid(k("ripple_phase"), "must be finite"));
+    }
+    non_negative(&k("thermal_sensitivity"), f.thermal_sensitivity)
 }
 
 impl Testbed {
@@ -440,6 +440,14 @@ impl Testbed {
         lugre("friction.gear", &self.friction.gear, true)?;
         lugre("friction.load", &self.friction.load, true)?;
         positive("friction.asymmetry", self.friction.asymmetry)?;
+        positive(
+            "friction.thermal.time_constant",
+            self.friction.thermal.time_constant,
+        )?;
+        non_negative(
+            "friction.thermal.resistance",
+            self.friction.thermal.resistance,
+        )?;
         let te = &self.transmission_error;
         non_negative("transmission_error.amplitude", te.amplitude)?;
         non_negative("transmission_error.harmonic", te.harmonic)?;
@@ -490,6 +498,7 @@ impl Testbed {
             te_harmonic: te.harmonic,
             te_phase: te.phase,
             u_max: d.u_max,
+            thermal: self.friction.thermal,
         }
     }
 

@@ -80,6 +80,10 @@ pub struct Friction {
     pub load: FrictionElement,
     /// Ratio of the friction levels for negative over positive velocities.
     pub asymmetry: f64,
+    /// The drive's thermal state, which the elements'
+    /// `thermal_sensitivity` follows.
+    #[serde(default)]
+    pub thermal: crate::plant::Thermal,
 }
 
 /// Harmonic-drive transmission error `A sin(h th_m + phi)` (load side).

@@ -3,26 +3,55 @@
 //! the modified LuGre model, the Lyapunov function (24) does not increase
 //! beyond discretisation error and `e -> 0`. A sign error in any of (16)-(18)
 //! makes it increase: an independent transcription of FB-A with each sign
-//! flipped in turn shows it.
+//! flipped in turn shows it. The same holds with the load-torque term (7a)
+//! in the plant and in the observer, (16a) and (18a), and the terms they add
+//! to (24).
 
 mod common;
 use common::*;
 use hafc_core::lugre::{LuGreConfig, Sigma};
 use hafc_core::nalgebra::Vector3;
+use hafc_core::observer::LoadTorqueConfig;
 use hafc_core::{Input, Real, Scheme};
 
 const DT: f64 = 1e-4;
 const SUB: usize = 10;
 const H: f64 = 0.02;
 
-/// Signs of the three update laws in an oracle transcription of FB-A
+/// Signs of the update laws in an oracle transcription of FB-A
 /// (`+1` = as in the method).
 #[derive(Clone, Copy, Debug)]
 struct Signs {
     s16: f64,
     s17: f64,
     s18: f64,
+    s16a: f64,
+    s18a: f64,
 }
+
+const OK: Signs = Signs {
+    s16: 1.0,
+    s17: 1.0,
+    s18: 1.0,
+    s16a: 1.0,
+    s18a: 1.0,
+};
+
+/// The load-torque term (7a): the plant's `mu` and the gains of (16a), (18a).
+#[derive(Clone, Copy, Debug)]
+struct LoadTerm {
+    mu: f64,
+    gamma: f64,
+    gamma5: f64,
+}
+
+/// A load-dependent friction about half the Coulomb level at the task's peak
+/// torque (`mu |tau| = 4 * 0.2 * 3.95 / 80 = 0.04 N m`).
+const LOAD: LoadTerm = LoadTerm {
+    mu: 4.0,
+    gamma: 300.0,
+    gamma5: 0.1,
+};
 
 /// FB-A (16)-(18), transcribed from the method independently of the crate's
 /// observer, with the same exact internal-state step.
@@ -30,12 +59,15 @@ struct Oracle {
     k: Vector3<f64>,
     z0: f64,
     z1: f64,
+    mu: f64,
+    z2: f64,
     signs: Signs,
     gamma: [f64; 5],
+    load: Option<LoadTerm>,
 }
 
 impl Oracle {
-    fn step(&mut self, v: f64, p: f64) -> f64 {
+    fn step(&mut self, v: f64, tau: f64, p: f64) -> f64 {
         let m = LuGreConfig {
             beta: BETA,
             fc: FC,
@@ -46,9 +78,15 @@ impl Oracle {
         .unwrap();
         let st = m.internal_step(v, DT);
         let phi = st.regressor(v, self.z0, self.z1);
-        let f = self.k.dot(&phi);
+        let mut f = self.k.dot(&phi);
         for i in 0..3 {
             self.k[i] -= self.signs.s16 * DT * self.gamma[i] * phi[i] * p;
+        }
+        if let Some(l) = self.load {
+            let c = BETA * tau.abs() / st.g;
+            f += self.mu * c * self.z2;
+            self.mu -= self.signs.s16a * DT * l.gamma * c * self.z2 * p;
+            self.z2 = st.apply(self.z2, -self.signs.s18a * l.gamma5 * c * p);
         }
         self.z0 = st.apply(self.z0, -self.signs.s17 * self.gamma[3] * p);
         self.z1 = st.apply(self.z1, 0.0) + self.signs.s18 * self.gamma[4] * p * st.gain / BETA;
@@ -58,37 +96,59 @@ impl Oracle {
 
 struct Run {
     v: Vec<f64>,
+    /// `muhat` at the end (with the load-torque term).
+    mu_final: f64,
     e_final_rms: f64,
     e_first_rms: f64,
     /// Smallest component of `Khat` along the run.
     k_min: f64,
 }
 
-/// Lyapunov function (24).
-fn lyapunov(p: f64, k_hat: &Vector3<f64>, z: f64, z0: f64, z1: f64, gamma: &[f64; 5]) -> f64 {
+/// The estimates V is evaluated on: `Khat, zhat0, zhat1, muhat, zhat2`.
+#[derive(Clone, Copy, Debug)]
+struct Estimates {
+    k: Vector3<f64>,
+    z0: f64,
+    z1: f64,
+    mu: f64,
+    z2: f64,
+}
+
+/// Lyapunov function (24), with the load-torque term's
+/// `1/2 mut^2 / gamma_mu + mu/(2 gamma5) zt2^2` where it is on.
+fn lyapunov(p: f64, x: &Estimates, z: f64, gamma: &[f64; 5], load: Option<LoadTerm>) -> f64 {
     let k = TRUE.to_k(BETA);
-    let kt = k - k_hat;
+    let kt = k - x.k;
     let (k1, k2) = (TRUE.sigma0, BETA * TRUE.sigma1);
+    let extra = load.map_or(0.0, |l| {
+        0.5 * (l.mu - x.mu).powi(2) / l.gamma + l.mu / (2.0 * l.gamma5) * (z - x.z2).powi(2)
+    });
     0.5 * JM * p * p
         + 0.5 * (kt[0] * kt[0] / gamma[0] + kt[1] * kt[1] / gamma[1] + kt[2] * kt[2] / gamma[2])
-        + k1 / (2.0 * gamma[3]) * (z - z0).powi(2)
-        + k2 / (2.0 * gamma[4]) * (z - z1).powi(2)
+        + k1 / (2.0 * gamma[3]) * (z - x.z0).powi(2)
+        + k2 / (2.0 * gamma[4]) * (z - x.z1).powi(2)
+        + extra
 }
 
 /// Theorem-1 closed loop over `execs` executions of a 1 s task. With
 /// `oracle`, the friction estimate comes from the oracle transcription
 /// (added to a No-Comp compensator's torque, which is otherwise identical).
-fn run<T: Real>(oracle: Option<Signs>, execs: usize) -> Run {
+fn run<T: Real>(oracle: Option<Signs>, execs: usize, load: Option<LoadTerm>) -> Run {
     let half = Sigma {
         sigma0: TRUE.sigma0 / 2.0,
         sigma1: TRUE.sigma1 / 2.0,
         sigma2: TRUE.sigma2 / 2.0,
     };
-    run_from::<T>(oracle, execs, half)
+    run_from::<T>(oracle, execs, half, load)
 }
 
-/// [`run`] with the observers starting at `init`.
-fn run_from<T: Real>(oracle: Option<Signs>, execs: usize, init: Sigma<f64>) -> Run {
+/// [`run`] with the observers starting at `init` (and `mu(0) = mu/2`).
+fn run_from<T: Real>(
+    oracle: Option<Signs>,
+    execs: usize,
+    init: Sigma<f64>,
+    load: Option<LoadTerm>,
+) -> Run {
     let base = config::<T>(
         if oracle.is_some() {
             Scheme::NoComp
@@ -103,6 +163,13 @@ fn run_from<T: Real>(oracle: Option<Signs>, execs: usize, init: Sigma<f64>) -> R
         sigma1: T::of(init.sigma1),
         sigma2: T::of(init.sigma2),
     };
+    if let (Some(l), None) = (load, oracle) {
+        cfg.observer.load_torque = LoadTorqueConfig {
+            gamma: T::of(l.gamma),
+            gamma5: T::of(l.gamma5),
+            initial: T::of(l.mu / 2.0),
+        };
+    }
     let o = &cfg.observer;
     let gamma = [
         o.gamma[0].to_f64(),
@@ -117,13 +184,18 @@ fn run_from<T: Real>(oracle: Option<Signs>, execs: usize, init: Sigma<f64>) -> R
         k: init.to_k(BETA),
         z0: 0.0,
         z1: 0.0,
+        mu: load.map_or(0.0, |l| l.mu / 2.0),
+        z2: 0.0,
         signs,
         gamma,
+        load,
     });
     let mut plant = RigidPlant::new();
+    plant.mu = load.map_or(0.0, |l| l.mu);
     let samples = (1.0 / DT) as usize;
     let mut out = Run {
         v: Vec::new(),
+        mu_final: 0.0,
         e_final_rms: 0.0,
         e_first_rms: 0.0,
         k_min: f64::INFINITY,
@@ -132,6 +204,9 @@ fn run_from<T: Real>(oracle: Option<Signs>, execs: usize, init: Sigma<f64>) -> R
         let mut sum = 0.0;
         for i in 0..samples {
             let r = task::<T>(i as f64 * DT, 0.2, 1.0);
+            // the transmitted torque the compensator takes, (Jl th_ld'')/N
+            // (no load compensation), held by the plant over the sample
+            plant.tau = JL * r.acceleration.to_f64() / N;
             let o = comp.step(
                 &mut st,
                 &Input {
@@ -152,28 +227,42 @@ fn run_from<T: Real>(oracle: Option<Signs>, execs: usize, init: Sigma<f64>) -> R
                 return out;
             }
             let p = o.p.to_f64();
-            let (u, k_hat, z0, z1) = match orc.as_mut() {
+            let (u, x) = match orc.as_mut() {
                 Some(orc) => {
-                    let f = orc.step(plant.omega, p);
-                    (o.u.to_f64() + f, orc.k, orc.z0, orc.z1)
+                    let f = orc.step(plant.omega, plant.tau, p);
+                    let x = Estimates {
+                        k: orc.k,
+                        z0: orc.z0,
+                        z1: orc.z1,
+                        mu: orc.mu,
+                        z2: orc.z2,
+                    };
+                    (o.u.to_f64() + f, x)
                 }
                 None => {
-                    let k = Vector3::new(
-                        o.k_hat[0].to_f64(),
-                        o.k_hat[1].to_f64(),
-                        o.k_hat[2].to_f64(),
-                    );
-                    (o.u.to_f64(), k, o.z_hat[0].to_f64(), o.z_hat[1].to_f64())
+                    let x = Estimates {
+                        k: Vector3::new(
+                            o.k_hat[0].to_f64(),
+                            o.k_hat[1].to_f64(),
+                            o.k_hat[2].to_f64(),
+                        ),
+                        z0: o.z_hat[0].to_f64(),
+                        z1: o.z_hat[1].to_f64(),
+                        mu: o.mu_hat.to_f64(),
+                        z2: st.feedback.z2.to_f64(),
+                    };
+                    (o.u.to_f64(), x)
                 }
             };
-            out.k_min = out.k_min.min(k_hat.min());
+            out.k_min = out.k_min.min(x.k.min());
+            out.mu_final = x.mu;
             // V is evaluated after the plant step: post-update estimates
             // against the plant's new state and the next reference.
             plant.advance(u, DT, SUB);
             let e = o.e.to_f64();
             sum += e * e;
             out.v
-                .push(lyapunov_after(&comp, &st, &plant, k_hat, z0, z1, &gamma, i));
+                .push(lyapunov_after(&comp, &st, &plant, &x, &gamma, load, i));
         }
         let rms = (sum / samples as f64).sqrt();
         if ex == 0 {
@@ -187,15 +276,13 @@ fn run_from<T: Real>(oracle: Option<Signs>, execs: usize, init: Sigma<f64>) -> R
 
 /// V (24) at the state after a sample: `p` from the plant's new state
 /// against the reference at the next instant.
-#[allow(clippy::too_many_arguments)]
 fn lyapunov_after<T: Real>(
     comp: &hafc_core::Compensator<T>,
     st: &hafc_core::CompensatorState<T>,
     plant: &RigidPlant,
-    k_hat: Vector3<f64>,
-    z0: f64,
-    z1: f64,
+    x: &Estimates,
     gamma: &[f64; 5],
+    load: Option<LoadTerm>,
     i: usize,
 ) -> f64 {
     // The motor reference at the next instant, from a copy of F1's state.
@@ -205,7 +292,7 @@ fn lyapunov_after<T: Real>(
     let e = plant.theta - m.theta.to_f64();
     let e_dot = plant.omega - m.velocity.to_f64();
     let p = e_dot + comp.observer().k_s().to_f64() * e;
-    lyapunov(p, &k_hat, plant.z, z0, z1, gamma)
+    lyapunov(p, x, plant.z, gamma, load)
 }
 
 /// Largest rise of `v` above its running minimum, relative to `v[0]`.
@@ -219,8 +306,8 @@ fn worst_rise(v: &[f64]) -> f64 {
     worst / v[0]
 }
 
-fn theorem1_holds<T: Real>(rise_tol: f64) {
-    let r = run::<T>(None, 5);
+fn theorem1_holds<T: Real>(rise_tol: f64, load: Option<LoadTerm>) {
+    let r = run::<T>(None, 5, load);
     let v0 = r.v[0];
     let v_end = *r.v.last().unwrap();
     let rise = worst_rise(&r.v);
@@ -235,12 +322,34 @@ fn theorem1_holds<T: Real>(rise_tol: f64) {
 
 #[test]
 fn theorem1_f64() {
-    theorem1_holds::<f64>(1e-4);
+    theorem1_holds::<f64>(1e-4, None);
 }
 
 #[test]
 fn theorem1_f32() {
-    theorem1_holds::<f32>(1e-3);
+    theorem1_holds::<f32>(1e-3, None);
+}
+
+/// Theorem 1 with the load-torque term (7a) in the plant and (16a), (18a)
+/// in the observer: V with its two added terms does not rise, and `muhat`,
+/// started at half the plant's `mu`, moves towards it.
+#[test]
+fn theorem1_with_the_load_torque_term() {
+    theorem1_holds::<f64>(1e-4, Some(LOAD));
+    theorem1_holds::<f32>(1e-3, Some(LOAD));
+    let r = run::<f64>(None, 5, Some(LOAD));
+    println!(
+        "muhat {:.3} (plant {}, start {})",
+        r.mu_final,
+        LOAD.mu,
+        LOAD.mu / 2.0
+    );
+    assert!(
+        (r.mu_final - LOAD.mu).abs() < 0.5 * (LOAD.mu / 2.0),
+        "muhat {} did not approach {}",
+        r.mu_final,
+        LOAD.mu
+    );
 }
 
 /// The projection of `Khat` onto `K >= 0` (crate::observer) keeps Theorem 1:
@@ -254,17 +363,9 @@ fn projection_keeps_theorem1() {
         sigma1: 0.0,
         sigma2: 0.0,
     };
-    let free = run_from::<f64>(
-        Some(Signs {
-            s16: 1.0,
-            s17: 1.0,
-            s18: 1.0,
-        }),
-        3,
-        edge,
-    );
+    let free = run_from::<f64>(Some(OK), 3, edge, None);
     assert!(free.k_min < 0.0, "the projection is never needed here");
-    let r = run_from::<f64>(None, 3, edge);
+    let r = run_from::<f64>(None, 3, edge, None);
     let rise = worst_rise(&r.v);
     println!(
         "unprojected min Khat {:.3e}, projected {:.3e}; worst rise of V {rise:.2e} V(0)",
@@ -277,55 +378,35 @@ fn projection_keeps_theorem1() {
 
 #[test]
 fn oracle_matches_crate() {
-    let a = run::<f64>(None, 1);
-    let b = run::<f64>(
-        Some(Signs {
-            s16: 1.0,
-            s17: 1.0,
-            s18: 1.0,
-        }),
-        1,
-    );
-    for (x, y) in a.v.iter().zip(&b.v) {
-        assert!((x - y).abs() <= 1e-9 * x.abs(), "{x} vs {y}");
+    for load in [None, Some(LOAD)] {
+        let a = run::<f64>(None, 1, load);
+        let b = run::<f64>(Some(OK), 1, load);
+        for (x, y) in a.v.iter().zip(&b.v) {
+            assert!((x - y).abs() <= 1e-9 * x.abs(), "{load:?}: {x} vs {y}");
+        }
     }
 }
 
 #[test]
 fn sign_errors_make_v_grow() {
-    let ok = worst_rise(
-        &run::<f64>(
-            Some(Signs {
-                s16: 1.0,
-                s17: 1.0,
-                s18: 1.0,
-            }),
-            2,
-        )
-        .v,
-    );
-    for signs in [
-        Signs {
-            s16: -1.0,
-            s17: 1.0,
-            s18: 1.0,
-        },
-        Signs {
-            s16: 1.0,
-            s17: -1.0,
-            s18: 1.0,
-        },
-        Signs {
-            s16: 1.0,
-            s17: 1.0,
-            s18: -1.0,
-        },
-    ] {
-        let rise = worst_rise(&run::<f64>(Some(signs), 2).v);
-        println!("{signs:?}: worst rise of V {rise:.3e} V(0) (correct signs: {ok:.3e})");
-        assert!(
-            rise > 100.0 * ok.max(1e-9),
-            "{signs:?} did not make V grow: {rise}"
-        );
+    for load in [None, Some(LOAD)] {
+        let ok = worst_rise(&run::<f64>(Some(OK), 2, load).v);
+        let mut flips = vec![
+            Signs { s16: -1.0, ..OK },
+            Signs { s17: -1.0, ..OK },
+            Signs { s18: -1.0, ..OK },
+        ];
+        if load.is_some() {
+            flips.push(Signs { s16a: -1.0, ..OK });
+            flips.push(Signs { s18a: -1.0, ..OK });
+        }
+        for signs in flips {
+            let rise = worst_rise(&run::<f64>(Some(signs), 2, load).v);
+            println!("{signs:?}: worst rise of V {rise:.3e} V(0) (correct signs: {ok:.3e})");
+            assert!(
+                rise > 100.0 * ok.max(1e-9),
+                "{signs:?} did not make V grow: {rise}"
+            );
+        }
     }
 }

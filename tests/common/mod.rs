@@ -30,13 +30,19 @@ pub const TRUE: Sigma<f64> = Sigma {
 };
 
 /// Rigid joint: `(Jm + Jl/N^2) th'' = u - F`, `F` the modified LuGre (4)-(6)
-/// with the true parameters. RK4 with `substeps` per control sample.
+/// with the true parameters (and, with `mu > 0`, the load-torque term (7a)
+/// at the motor-referred transmitted torque `tau`, held over a sample). RK4
+/// with `substeps` per control sample.
 #[derive(Clone, Copy, Debug)]
 pub struct RigidPlant {
     pub theta: f64,
     pub omega: f64,
     pub z: f64,
     pub accel: f64,
+    /// `mu` of (7a) (0: the model (7)).
+    pub mu: f64,
+    /// `tau = tau_l / N` of (7a), N m.
+    pub tau: f64,
 }
 
 impl RigidPlant {
@@ -46,6 +52,8 @@ impl RigidPlant {
             omega: 0.0,
             z: 0.0,
             accel: 0.0,
+            mu: 0.0,
+            tau: 0.0,
         }
     }
 
@@ -65,9 +73,13 @@ impl RigidPlant {
         Self::model().friction(&TRUE, v, z)
     }
 
-    fn deriv(s: [f64; 3], u: f64) -> [f64; 3] {
+    fn deriv(&self, s: [f64; 3], u: f64) -> [f64; 3] {
         let (v, z) = (s[1], s[2]);
-        let (f, zd) = Self::model().friction_and_rate(&TRUE, v, z);
+        let m = Self::model();
+        let (mut f, zd) = m.friction_and_rate(&TRUE, v, z);
+        if self.mu != 0.0 {
+            f += self.mu * hafc_core::lugre::load_weight(BETA, m.g(v), self.tau) * z;
+        }
         [v, (u - f) / (JM + JL / (N * N)), zd]
     }
 
@@ -76,10 +88,10 @@ impl RigidPlant {
         let h = dt / substeps as f64;
         let mut s = [self.theta, self.omega, self.z];
         for _ in 0..substeps {
-            let k1 = Self::deriv(s, u);
-            let k2 = Self::deriv(add(s, k1, h / 2.0), u);
-            let k3 = Self::deriv(add(s, k2, h / 2.0), u);
-            let k4 = Self::deriv(add(s, k3, h), u);
+            let k1 = self.deriv(s, u);
+            let k2 = self.deriv(add(s, k1, h / 2.0), u);
+            let k3 = self.deriv(add(s, k2, h / 2.0), u);
+            let k4 = self.deriv(add(s, k3, h), u);
             for i in 0..3 {
                 s[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
             }
@@ -87,7 +99,7 @@ impl RigidPlant {
         self.theta = s[0];
         self.omega = s[1];
         self.z = s[2];
-        self.accel = Self::deriv(s, u)[1];
+        self.accel = self.deriv(s, u)[1];
     }
 }
 
@@ -148,6 +160,7 @@ pub fn config<T: Real>(scheme: Scheme, dt: f64) -> CompensatorConfig<T> {
                 sigma1: T::of(TRUE.sigma1 / 2.0),
                 sigma2: T::of(TRUE.sigma2 / 2.0),
             },
+            load_torque: Default::default(),
         },
         coulomb_fc: T::of(FC / 2.0),
         static_sigma2: T::zero(),

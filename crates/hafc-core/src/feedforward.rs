@@ -5,6 +5,8 @@
 //! Phihat_d = [th_md', zhat_d, -|th_md'| zhat_d / g(th_md')]^T
 //! zhat_d'  = th_md' - beta |th_md'| / g(th_md') zhat_d               (27)
 //! Fhat     = Khat^T Phihat_d,  Khat adapted by (16) with Phihat_d
+//!            (+ muhat c(th_md') zhat_d with the load-torque term (7a),
+//!            muhat adapted by (16a))
 //! FF-C:  Fhat = Fchat sgn(th_md')
 //! ```
 //!
@@ -25,6 +27,9 @@ use nalgebra::Vector3;
 pub struct FeedforwardState<T> {
     /// Parameter estimate `Khat`, adapted by (16).
     pub k_hat: Vector3<T>,
+    /// Load-torque coefficient `muhat`, adapted by (16a) (`mu(0)`, held,
+    /// with the term off).
+    pub mu_hat: T,
     /// Nominal internal state `zhat_d` of (27), rad.
     pub z_d: T,
 }
@@ -34,23 +39,26 @@ impl<T: Real> Observer<T> {
     pub fn feedforward_state(&self) -> FeedforwardState<T> {
         FeedforwardState {
             k_hat: self.k_initial(),
+            mu_hat: self.mu_initial(),
             z_d: T::zero(),
         }
     }
 
-    /// One FF-A step at desired motor speed `v_d = th_md'` (rad/s) and
-    /// sliding variable `p`: `Fhat` for this sample, then (16) and (27)
-    /// advance.
+    /// One FF-A step at desired motor speed `v_d = th_md'` (rad/s),
+    /// motor-referred transmitted torque `tau` (N m; the load-torque term's
+    /// only) and sliding variable `p`: `Fhat` for this sample, then (16),
+    /// (16a) and (27) advance.
     ///
     /// ```
     /// # use hafc_core::{lugre::{LuGreConfig, Sigma}, observer::ObserverConfig};
     /// let m = LuGreConfig { beta: 1e4f64, fc: 0.1, fs: 0.2, vs: 0.5 }.try_build().unwrap();
     /// let obs = ObserverConfig { gamma: [0.0; 3], gamma3: 0.0, gamma4: 0.0, k_s: 50.0,
-    ///     initial: Sigma { sigma0: 1e4, sigma1: 0.0, sigma2: 0.0 } }.try_build(m, 1e-3).unwrap();
+    ///     initial: Sigma { sigma0: 1e4, sigma1: 0.0, sigma2: 0.0 },
+    ///     load_torque: Default::default() }.try_build(m, 1e-3).unwrap();
     /// let mut st = obs.feedforward_state();
-    /// obs.step_feedforward(&mut st, -2.0, 0.0, true);
+    /// obs.step_feedforward(&mut st, -2.0, 0.0, 0.0, true);
     /// // zhat_d jumped to its steady state -g(2)/beta: Fhat = -g(2).
-    /// let f = obs.step_feedforward(&mut st, -2.0, 0.0, true).f_hat;
+    /// let f = obs.step_feedforward(&mut st, -2.0, 0.0, 0.0, true).f_hat;
     /// assert!((f + m.g(2.0)).abs() < 1e-12);
     /// ```
     #[inline]
@@ -58,20 +66,31 @@ impl<T: Real> Observer<T> {
         &self,
         st: &mut FeedforwardState<T>,
         v_d: T,
+        tau: T,
         p: T,
         adapt: bool,
     ) -> Estimate<T> {
         let (phi, step) = self.regressor_d(st.z_d, v_d);
-        let f_hat = st.k_hat.dot(&phi);
+        let mut f_hat = st.k_hat.dot(&phi);
         if adapt {
             self.adapt(&mut st.k_hat, &phi, p);
         }
+        let mut phi_tau = T::zero();
+        if let Some((f, ph, _)) = self.load_term(&step, &mut st.mu_hat, st.z_d, tau, p, adapt) {
+            f_hat += f;
+            phi_tau = ph;
+        }
         st.z_d = step.apply(st.z_d, T::zero());
-        Estimate { f_hat, phi }
+        Estimate {
+            f_hat,
+            phi,
+            phi_tau,
+        }
     }
 
-    /// `Fhat = Khat^T Phihat_d` along the desired speed `v_d` (rad/s) from
-    /// the nominal state `z` (rad), which then advances by (27); no
+    /// `Fhat = Khat^T Phihat_d (+ muhat Phihat_tau,d)` along the desired
+    /// speed `v_d` (rad/s) and motor-referred transmitted torque `tau` (N m)
+    /// from the nominal state `z` (rad), which then advances by (27); no
     /// adaptation. The anticipating load compensation runs it along the
     /// motion ahead ([`crate::load_compensation`]).
     ///
@@ -79,17 +98,23 @@ impl<T: Real> Observer<T> {
     /// # use hafc_core::{lugre::{LuGreConfig, Sigma}, observer::ObserverConfig};
     /// let m = LuGreConfig { beta: 1e4f64, fc: 0.1, fs: 0.2, vs: 0.5 }.try_build().unwrap();
     /// let obs = ObserverConfig { gamma: [0.0; 3], gamma3: 0.0, gamma4: 0.0, k_s: 50.0,
-    ///     initial: Sigma { sigma0: 1e4, sigma1: 0.0, sigma2: 0.0 } }.try_build(m, 1e-3).unwrap();
+    ///     initial: Sigma { sigma0: 1e4, sigma1: 0.0, sigma2: 0.0 },
+    ///     load_torque: Default::default() }.try_build(m, 1e-3).unwrap();
     /// let mut z = 0.0;
-    /// obs.nominal_friction(&obs.k_initial(), &mut z, 2.0);
+    /// obs.nominal_friction(&obs.k_initial(), 0.0, &mut z, 2.0, 0.0);
     /// // z jumped to its steady state g(2)/beta: Fhat = g(2), as FF-A would give
-    /// assert!((obs.nominal_friction(&obs.k_initial(), &mut z, 2.0) - m.g(2.0)).abs() < 1e-12);
+    /// let f = obs.nominal_friction(&obs.k_initial(), 0.0, &mut z, 2.0, 0.0);
+    /// assert!((f - m.g(2.0)).abs() < 1e-12);
     /// ```
     #[inline]
-    pub fn nominal_friction(&self, k_hat: &Vector3<T>, z: &mut T, v_d: T) -> T {
+    pub fn nominal_friction(&self, k_hat: &Vector3<T>, mu_hat: T, z: &mut T, v_d: T, tau: T) -> T {
         let (phi, step) = self.regressor_d(*z, v_d);
+        let mut f = k_hat.dot(&phi);
+        if let Some(l) = self.nominal_load_term(&step, mu_hat, *z, tau) {
+            f += l;
+        }
         *z = step.apply(*z, T::zero());
-        k_hat.dot(&phi)
+        f
     }
 
     /// `Phihat_d = [v_d, z_d, -|v_d| z_d / g(v_d)]` of (27), with the exact
@@ -189,16 +214,17 @@ mod tests {
                 sigma1: T::zero(),
                 sigma2: T::of(0.01),
             },
+            load_torque: Default::default(),
         }
         .try_build(m, T::of(1e-3))
         .unwrap();
         let mut st = o.feedforward_state();
-        o.step_feedforward(&mut st, T::of(2.0), T::of(0.5), true);
+        o.step_feedforward(&mut st, T::of(2.0), T::zero(), T::of(0.5), true);
         // k0 <- 0.01 - 1e-3 * 1 * 2 * 0.5 = 9e-3
         assert!((st.k_hat[0].to_f64() - 9e-3).abs() < 1e-9);
         // internal state is bounded by Fs/beta whatever the speed
         for v in [1e-6, 1.0, 1e3, -1e5] {
-            o.step_feedforward(&mut st, T::of(v), T::zero(), false);
+            o.step_feedforward(&mut st, T::of(v), T::zero(), T::zero(), false);
             assert!(st.z_d.abs() <= m.z_bound());
         }
     }

@@ -91,6 +91,10 @@ pub struct LoadCompensationState<T> {
     /// `zhat_a`, FF-A's nominal internal state along the motion ahead, rad
     /// (anticipating form).
     pub z_ahead: T,
+    /// The desired load velocity ahead of the last sample, rad/s: its
+    /// difference gives the acceleration ahead, from which the load-torque
+    /// term (7a) takes the torque ahead ([`crate::compensator`]).
+    pub v_ahead: T,
 }
 
 /// What one sample of (28)-(29) needs.
@@ -159,6 +163,7 @@ impl<T: Real> LoadCompensation<T> {
         LoadCompensationState {
             r_hat: self.r0,
             z_ahead: T::zero(),
+            v_ahead: T::zero(),
         }
     }
 

@@ -30,6 +30,27 @@
 //! exact for constant `v`, and, because `z(k+1)` is a convex combination of
 //! `z(k)` and `z_ss` with `|z_ss| <= Fs/beta`, it keeps Property 1 in floating
 //! point for every speed and sample time. See [`InternalStep`].
+//!
+//! # The load-torque term (7a), an extension
+//!
+//! The meshing friction of a strain-wave gear and a bearing's friction grow
+//! with the torque they carry (Tuttle and Seering, IEEE T-RA 1996, fit the
+//! Coulomb level of a harmonic drive rising about linearly with the
+//! transmitted torque). hafc extends (7) by one term that keeps `F` linear
+//! in its parameters:
+//!
+//! ```text
+//! F = K^T Phi + mu Phi_tau,  Phi_tau = c z,  c = beta |tau_l| / (N g(v))   (7a)
+//! ```
+//!
+//! `tau_l` is the torque the joint transmits (load side, N m), so
+//! `|tau_l|/N` is its motor-referred magnitude and `mu` (dimensionless) the
+//! rise of the Coulomb level per unit of it, the load-dependent elements'
+//! coefficients summed as they act on the motor side. `beta z / g` is the
+//! bristle state normalised to its steady state: it is `sgn(v)` in gross
+//! sliding, so there `F` gains `mu |tau_l| sgn(v) / N`, and it follows the
+//! pre-sliding transition as the rest of the model does (at rest, no torque
+//! from the term that the bristle has not built up). `mu = 0` is (7).
 
 use crate::error::{check, Error};
 use crate::Real;
@@ -164,6 +185,13 @@ impl<T: Real> InternalStep<T> {
     pub fn regressor(&self, v: T, z: T, z_third: T) -> Vector3<T> {
         regressor(v, z, z_third, self.g)
     }
+
+    /// `c` of (7a) at the step's speed for the motor-referred transmitted
+    /// torque `tau` (N m), with the model's `beta`.
+    #[inline]
+    pub fn load_weight(&self, beta: T, tau: T) -> T {
+        load_weight(beta, self.g, tau)
+    }
 }
 
 /// `g(v) = Fc + (Fs - Fc) exp(-(v/vs)^2)` of (5) from `Fc`, `Fs - Fc` and
@@ -234,6 +262,14 @@ pub fn exact_step<T: Real>(beta: T, inv_beta: T, g: T, v: T, dt: T) -> InternalS
         z_ss,
         g,
     }
+}
+
+/// `c = beta |tau| / g` of (7a), 1/rad, from `g = g(v)` and the
+/// motor-referred transmitted torque `tau = tau_l / N` (N m): the load-torque
+/// regressor is `Phi_tau = c z`.
+#[inline]
+pub fn load_weight<T: Real>(beta: T, g: T, tau: T) -> T {
+    beta * tau.abs() / g
 }
 
 /// The regressor `Phi = [v, z, -|v| z_third / g]` of (7) from `g = g(v)`

@@ -33,12 +33,35 @@
 //! observer then injects friction that pushes the motor
 //! (`hafc stress`, case `payload_x2`).
 //!
+//! # The load-torque term (7a)
+//! With [`LoadTorqueConfig`] on, `Fhat` gains `muhat Phihat_tau` and the
+//! observer a third internal state, adapted like the elements of `Khat`:
+//!
+//! ```text
+//! Fhat    = Khat^T Phihat + muhat c zhat2,  c = beta |tau| / g(v)
+//! muhat'  = -gamma_mu c zhat2 p                                  (16a)
+//! zhat2'  = v - beta |v| / g(v) zhat2 - gamma5 c p               (18a)
+//! ```
+//!
+//! with `tau = tau_l / N` the motor-referred transmitted torque (a known
+//! signal: the compensator takes the one its reference asks for,
+//! [`crate::compensator`]). Theorem 1 carries over: with
+//! `zt2 = z - zhat2`, `zt2' = -beta |v|/g zt2 + gamma5 c p`, and adding
+//! `1/2 mut^2 / gamma_mu + mu/(2 gamma5) zt2^2` to (24) adds
+//! `-mu beta |v| / (gamma5 g) zt2^2` to (26): the `p` terms cancel as those
+//! of `zhat0` do (tests/theorem1.rs checks it along a closed loop). `muhat`
+//! is projected onto `mu >= 0` with `Khat`: friction does not fall as the
+//! load rises. FF-A uses `Phihat_tau,d = c(th_md') zhat_d` with its nominal
+//! state ([`crate::feedforward`]). Off (the default, `gamma_mu = 0` and
+//! `mu(0) = 0`), nothing of it is computed and the observers are (16)-(18)
+//! and (27) to the bit.
+//!
 //! The adaptation of `Khat` can be frozen per step (`adapt = false`): the
 //! hybrid supervisor's state `q1` and torque saturation do so; the internal
 //! states keep running so they stay consistent with the motion.
 
 use crate::error::{check, Error};
-use crate::lugre::{LuGre, Sigma};
+use crate::lugre::{InternalStep, LuGre, Sigma};
 use crate::Real;
 use nalgebra::Vector3;
 
@@ -57,6 +80,50 @@ pub struct ObserverConfig<T> {
     /// Initial parameters, as physical `(sigma0, sigma1, sigma2)`; mapped to
     /// `Khat(0)` by (7).
     pub initial: Sigma<T>,
+    /// The load-torque term (7a); [`LoadTorqueConfig::off`] for (7).
+    pub load_torque: LoadTorqueConfig<T>,
+}
+
+/// Gains of the load-torque term (7a), (16a) and (18a).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoadTorqueConfig<T> {
+    /// `gamma_mu` of (16a), `>= 0`, 1/(N m rad/s s) per unit `Phi_tau p`.
+    pub gamma: T,
+    /// `gamma5` of (18a) (FB-A's `zhat2`), `>= 0`, rad/(rad/s) per unit
+    /// `c p`.
+    pub gamma5: T,
+    /// `mu(0)`, `>= 0`.
+    pub initial: T,
+}
+
+impl<T: Real> LoadTorqueConfig<T> {
+    /// The term off: `Fhat` is (7).
+    pub fn off() -> Self {
+        LoadTorqueConfig {
+            gamma: T::zero(),
+            gamma5: T::zero(),
+            initial: T::zero(),
+        }
+    }
+
+    /// On when it can contribute: `mu(0) > 0` or `gamma_mu > 0`.
+    pub fn is_on(&self) -> bool {
+        self.gamma > T::zero() || self.initial > T::zero()
+    }
+}
+
+impl<T: Real> Default for LoadTorqueConfig<T> {
+    fn default() -> Self {
+        Self::off()
+    }
+}
+
+/// Validated gains of (16a) and (18a), with the sample time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct LoadTorque<T> {
+    gamma_dt: T,
+    gamma5: T,
+    mu0: T,
 }
 
 /// Validated observer gains with the sample time.
@@ -69,6 +136,7 @@ pub struct Observer<T> {
     k_s: T,
     dt: T,
     k0: Vector3<T>,
+    load_torque: Option<LoadTorque<T>>,
 }
 
 impl<T: Real> ObserverConfig<T> {
@@ -79,7 +147,8 @@ impl<T: Real> ObserverConfig<T> {
     /// # use hafc_core::{lugre::{LuGreConfig, Sigma}, observer::ObserverConfig, Error};
     /// let m = LuGreConfig { beta: 1e4, fc: 0.1, fs: 0.2, vs: 0.5 }.try_build().unwrap();
     /// let c = ObserverConfig { gamma: [1.0, -1.0, 0.0], gamma3: 0.0, gamma4: 0.0,
-    ///                          k_s: 50.0, initial: Sigma::default() };
+    ///                          k_s: 50.0, initial: Sigma::default(),
+    ///                          load_torque: Default::default() };
     /// assert_eq!(c.try_build(m, 1e-3), Err(Error::Negative("observer.gamma[1]")));
     /// ```
     pub fn try_build(&self, lugre: LuGre<T>, dt: T) -> Result<Observer<T>, Error> {
@@ -98,6 +167,12 @@ impl<T: Real> ObserverConfig<T> {
         check::non_negative(s.sigma0, "observer.initial.sigma0")?;
         check::non_negative(s.sigma1, "observer.initial.sigma1")?;
         check::non_negative(s.sigma2, "observer.initial.sigma2")?;
+        let l = &self.load_torque;
+        let load = LoadTorque {
+            gamma_dt: check::non_negative(l.gamma, "observer.load_torque.gamma")? * dt,
+            gamma5: check::non_negative(l.gamma5, "observer.load_torque.gamma5")?,
+            mu0: check::non_negative(l.initial, "observer.load_torque.initial")?,
+        };
         Ok(Observer {
             lugre,
             gamma_dt,
@@ -106,19 +181,26 @@ impl<T: Real> ObserverConfig<T> {
             k_s: check::positive(self.k_s, "observer.k_s")?,
             dt,
             k0: s.to_k(lugre.beta()),
+            load_torque: l.is_on().then_some(load),
         })
     }
 }
 
-/// State of the FB-A observer: `Khat`, `zhat0`, `zhat1`.
+/// State of the FB-A observer: `Khat`, `zhat0`, `zhat1` (and `muhat`,
+/// `zhat2` of the load-torque term).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FeedbackState<T> {
     /// Parameter estimate `Khat` of (16).
     pub k_hat: Vector3<T>,
+    /// Load-torque coefficient `muhat` of (16a) (`mu(0)`, held, with the
+    /// term off).
+    pub mu_hat: T,
     /// Internal-state estimate `zhat0` of (17), rad.
     pub z0: T,
     /// Internal-state estimate `zhat1` of (18), rad.
     pub z1: T,
+    /// Internal-state estimate `zhat2` of (18a), rad (0 with the term off).
+    pub z2: T,
 }
 
 /// What one observer step estimated.
@@ -128,6 +210,8 @@ pub struct Estimate<T> {
     pub f_hat: T,
     /// The regressor used, `Phihat` of (16) or `Phihat_d` of (27).
     pub phi: Vector3<T>,
+    /// The load-torque regressor `Phihat_tau` of (16a) (0 with the term off).
+    pub phi_tau: T,
 }
 
 impl<T: Real> Observer<T> {
@@ -151,12 +235,25 @@ impl<T: Real> Observer<T> {
         self.k0
     }
 
-    /// The FB-A state at start-up: `Khat(0)` and both internal states at rest.
+    /// `mu(0)` of the load-torque term (0 with it off).
+    pub fn mu_initial(&self) -> T {
+        self.load_torque.map_or(T::zero(), |l| l.mu0)
+    }
+
+    /// The load-torque term (7a) is on.
+    pub fn has_load_torque(&self) -> bool {
+        self.load_torque.is_some()
+    }
+
+    /// The FB-A state at start-up: `Khat(0)`, `mu(0)` and the internal
+    /// states at rest.
     pub fn feedback_state(&self) -> FeedbackState<T> {
         FeedbackState {
             k_hat: self.k0,
+            mu_hat: self.mu_initial(),
             z0: T::zero(),
             z1: T::zero(),
+            z2: T::zero(),
         }
     }
 
@@ -174,7 +271,8 @@ impl<T: Real> Observer<T> {
     /// # use hafc_core::{lugre::{LuGreConfig, Sigma}, observer::ObserverConfig, nalgebra::Vector3};
     /// let m = LuGreConfig { beta: 1e3f64, fc: 0.1, fs: 0.2, vs: 0.5 }.try_build().unwrap();
     /// let obs = ObserverConfig { gamma: [1.0, 1e6, 0.0], gamma3: 0.0, gamma4: 0.0, k_s: 50.0,
-    ///     initial: Sigma { sigma0: 10.0, sigma1: 0.0, sigma2: 0.0 } }.try_build(m, 1e-3).unwrap();
+    ///     initial: Sigma { sigma0: 10.0, sigma1: 0.0, sigma2: 0.0 },
+    ///     load_torque: Default::default() }.try_build(m, 1e-3).unwrap();
     /// let mut k = obs.k_initial(); // [0, 10, 0]
     /// // k1 <- 10 - 1e-3 * 1e6 * 1e-4 * 50 = 5; k0 would go to -1e-3 * 2 * 50 = -0.1: held at 0
     /// obs.adapt(&mut k, &Vector3::new(2.0, 1e-4, 0.0), 50.0);
@@ -191,34 +289,98 @@ impl<T: Real> Observer<T> {
         }
     }
 
-    /// One FB-A step at measured speed `v` (rad/s) and sliding variable `p`:
-    /// returns `Fhat` for this sample, then advances (16)-(18) to the next.
+    /// The load-torque term of one sample, `(muhat Phi_tau, Phi_tau, c)` for
+    /// the internal state `z` at the step's speed and the motor-referred
+    /// transmitted torque `tau`, and (16a) applied to `mu_hat` when `adapt`;
+    /// `None` with the term off.
+    #[inline]
+    pub(crate) fn load_term(
+        &self,
+        step: &InternalStep<T>,
+        mu_hat: &mut T,
+        z: T,
+        tau: T,
+        p: T,
+        adapt: bool,
+    ) -> Option<(T, T, T)> {
+        let l = self.load_torque?;
+        let c = step.load_weight(self.lugre.beta(), tau);
+        let phi = c * z;
+        let f = *mu_hat * phi;
+        if adapt {
+            *mu_hat -= l.gamma_dt * phi * p;
+            if *mu_hat < T::zero() {
+                *mu_hat = T::zero();
+            }
+        }
+        Some((f, phi, c))
+    }
+
+    /// `muhat Phi_tau` along the desired motion from the nominal state `z`
+    /// without adaptation (`None` with the term off): the anticipating load
+    /// compensation's share of (7a).
+    #[inline]
+    pub(crate) fn nominal_load_term(
+        &self,
+        step: &InternalStep<T>,
+        mu_hat: T,
+        z: T,
+        tau: T,
+    ) -> Option<T> {
+        let mut mu = mu_hat;
+        self.load_term(step, &mut mu, z, tau, T::zero(), false)
+            .map(|t| t.0)
+    }
+
+    /// One FB-A step at measured speed `v` (rad/s), motor-referred
+    /// transmitted torque `tau` (N m; used by the load-torque term only) and
+    /// sliding variable `p`: returns `Fhat` for this sample, then advances
+    /// (16)-(18) (and (16a), (18a)) to the next.
     ///
     /// ```
     /// # use hafc_core::{lugre::{LuGreConfig, Sigma}, observer::ObserverConfig};
     /// let m = LuGreConfig { beta: 1e4f64, fc: 0.1, fs: 0.2, vs: 0.5 }.try_build().unwrap();
     /// let init = Sigma { sigma0: 1e4, sigma1: 0.0, sigma2: 0.01 };
     /// let obs = ObserverConfig { gamma: [1.0, 1e6, 0.0], gamma3: 0.0, gamma4: 0.0,
-    ///                            k_s: 50.0, initial: init }.try_build(m, 1e-3).unwrap();
+    ///                            k_s: 50.0, initial: init, load_torque: Default::default() }.try_build(m, 1e-3).unwrap();
     /// let mut st = obs.feedback_state();
     /// // Steady sliding at 1 rad/s: zhat0 settles on g(1)/beta, so
     /// // Fhat -> sigma0 g(1)/beta + sigma2 = g(1) + 0.01 with p = 0.
-    /// for _ in 0..10 { obs.step_feedback(&mut st, 1.0, 0.0, true); }
-    /// let f = obs.step_feedback(&mut st, 1.0, 0.0, true).f_hat;
+    /// for _ in 0..10 { obs.step_feedback(&mut st, 1.0, 0.0, 0.0, true); }
+    /// let f = obs.step_feedback(&mut st, 1.0, 0.0, 0.0, true).f_hat;
     /// assert!((f - (m.g(1.0) + 0.01)).abs() < 1e-12);
     /// ```
     #[inline]
-    pub fn step_feedback(&self, st: &mut FeedbackState<T>, v: T, p: T, adapt: bool) -> Estimate<T> {
+    pub fn step_feedback(
+        &self,
+        st: &mut FeedbackState<T>,
+        v: T,
+        tau: T,
+        p: T,
+        adapt: bool,
+    ) -> Estimate<T> {
         let step = self.lugre.internal_step(v, self.dt);
         let phi = step.regressor(v, st.z0, st.z1);
-        let f_hat = st.k_hat.dot(&phi);
+        let mut f_hat = st.k_hat.dot(&phi);
         if adapt {
             self.adapt(&mut st.k_hat, &phi, p);
+        }
+        let mut phi_tau = T::zero();
+        if let Some((f, ph, c)) = self.load_term(&step, &mut st.mu_hat, st.z2, tau, p, adapt) {
+            f_hat += f;
+            phi_tau = ph;
+            // (18a): held forcing -gamma5 c p
+            let gamma5 = self.load_torque.map_or(T::zero(), |l| l.gamma5);
+            st.z2 = step.apply(st.z2, -gamma5 * c * p);
         }
         // (17): held forcing -gamma3 p; (18): D * gamma4 |v|/g p = gamma4 p (1-E)/beta.
         st.z0 = step.apply(st.z0, -self.gamma3 * p);
         st.z1 = step.apply(st.z1, T::zero()) + self.gamma4 * p * step.gain / self.lugre.beta();
-        Estimate { f_hat, phi }
+        Estimate {
+            f_hat,
+            phi,
+            phi_tau,
+        }
     }
 }
 
@@ -246,6 +408,7 @@ mod tests {
                 sigma1: T::of(0.5),
                 sigma2: T::of(0.01),
             },
+            load_torque: Default::default(),
         }
         .try_build(m, T::of(1e-3))
         .unwrap()
@@ -257,7 +420,7 @@ mod tests {
         let o = obs::<T>(0.5, 0.7);
         let mut st = o.feedback_state();
         st.z0 = T::of(1e-4);
-        let est = o.step_feedback(&mut st, T::zero(), T::of(0.2), true);
+        let est = o.step_feedback(&mut st, T::zero(), T::zero(), T::of(0.2), true);
         // Fhat = 100 * 1e-4 = 0.01
         assert!((est.f_hat.to_f64() - 0.01).abs() < tol);
         // Khat1 <- 100 - dt*3*1e-4*0.2 = 100 - 6e-8
@@ -269,7 +432,7 @@ mod tests {
         // Moving: v = 0.5, g = 0.1 + 0.1/e = 0.136788, a = 1e3*0.5/0.136788 = 3655.3,
         // a dt = 3.6553, 1-E = 0.974153; z1 <- 0.974153*z_ss + 0.7*0.2*0.974153/1e3
         let mut st = o.feedback_state();
-        o.step_feedback(&mut st, T::of(0.5), T::of(0.2), false);
+        o.step_feedback(&mut st, T::of(0.5), T::zero(), T::of(0.2), false);
         let zss = 0.136_787_944 / 1e3;
         let want = 0.974_153 * zss + 0.7 * 0.2 * 0.974_153 / 1e3;
         assert!(
@@ -304,6 +467,7 @@ mod tests {
             gamma4: 0.0,
             k_s: 1.0,
             initial: Sigma::default(),
+            load_torque: Default::default(),
         };
         assert!(ok.try_build(m, 1e-3).is_ok());
         assert_eq!(

@@ -5,7 +5,7 @@ use hafc_core::estimator::{EstimatorConfig, Gain};
 use hafc_core::joint::JointConfig;
 use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};
 use hafc_core::lugre::{LuGreConfig, Sigma};
-use hafc_core::observer::ObserverConfig;
+use hafc_core::observer::{LoadTorqueConfig, ObserverConfig};
 use hafc_core::reference::ReferenceConfig;
 use hafc_core::supervisor::SupervisorConfig;
 use hafc_core::trajectory::{Limits, TaskConfig};
@@ -49,6 +49,11 @@ macro_rules! axis {
                         sigma0: 1000.0_f64 as $t,
                         sigma1: 0.0_f64 as $t,
                         sigma2: 9.809742717961904e-5_f64 as $t,
+                    },
+                    load_torque: LoadTorqueConfig {
+                        gamma: 0.0_f64 as $t,
+                        gamma5: 0.0_f64 as $t,
+                        initial: 0.0_f64 as $t,
                     },
                 },
                 coulomb_fc: 0.08118641805992587_f64 as $t,

@@ -93,7 +93,7 @@ pub(crate) struct AdaptiveObserver {
 #[pymethods]
 impl AdaptiveObserver {
     #[new]
-    #[pyo3(signature = (*, form, beta, fc, fs, vs, gamma, gamma3, gamma4, k_s, sigma0, sigma1, sigma2, dt))]
+    #[pyo3(signature = (*, form, beta, fc, fs, vs, gamma, gamma3, gamma4, k_s, sigma0, sigma1, sigma2, dt, load_torque=(0.0, 0.0, 0.0)))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         form: &str,
@@ -109,6 +109,7 @@ impl AdaptiveObserver {
         sigma1: f64,
         sigma2: f64,
         dt: f64,
+        load_torque: (f64, f64, f64),
     ) -> PyResult<Self> {
         let feedback = match form {
             "feedback" => true,
@@ -132,6 +133,11 @@ impl AdaptiveObserver {
                 sigma1,
                 sigma2,
             },
+            load_torque: hafc_core::observer::LoadTorqueConfig {
+                gamma: load_torque.0,
+                gamma5: load_torque.1,
+                initial: load_torque.2,
+            },
         }
         .try_build(lugre, dt)
         .map_err(core_err)?;
@@ -143,15 +149,30 @@ impl AdaptiveObserver {
         })
     }
     /// One sample at speed `v` (measured for FB-A, desired for FF-A) and
-    /// sliding variable `p`: returns `Fhat`.
-    #[pyo3(signature = (v, p, adapt=true))]
-    fn step(&mut self, v: f64, p: f64, adapt: bool) -> PyResult<f64> {
-        let (v, p) = (finite("v", v)?, finite("p", p)?);
+    /// sliding variable `p`: returns `Fhat`. `tau` is the motor-referred
+    /// transmitted torque of the load-torque term (7a) (`load_torque =
+    /// (gamma_mu, gamma5, mu0)` at construction; off by default).
+    #[pyo3(signature = (v, p, adapt=true, tau=0.0))]
+    fn step(&mut self, v: f64, p: f64, adapt: bool, tau: f64) -> PyResult<f64> {
+        let (v, p, tau) = (finite("v", v)?, finite("p", p)?, finite("tau", tau)?);
         Ok(if self.feedback {
-            self.inner.step_feedback(&mut self.fb, v, p, adapt).f_hat
+            self.inner
+                .step_feedback(&mut self.fb, v, tau, p, adapt)
+                .f_hat
         } else {
-            self.inner.step_feedforward(&mut self.ff, v, p, adapt).f_hat
+            self.inner
+                .step_feedforward(&mut self.ff, v, tau, p, adapt)
+                .f_hat
         })
+    }
+    /// `muhat` of the load-torque term (7a).
+    #[getter]
+    fn mu_hat(&self) -> f64 {
+        if self.feedback {
+            self.fb.mu_hat
+        } else {
+            self.ff.mu_hat
+        }
     }
     /// `Khat`.
     #[getter]

@@ -18,7 +18,7 @@ const IMPORTS: [&str; 12] = [
     "use hafc_core::joint::JointConfig;",
     "use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};",
     "use hafc_core::lugre::{LuGreConfig, Sigma};",
-    "use hafc_core::observer::ObserverConfig;",
+    "use hafc_core::observer::{LoadTorqueConfig, ObserverConfig};",
     "use hafc_core::reference::ReferenceConfig;",
     "use hafc_core::supervisor::SupervisorConfig;",
     "use hafc_core::trajectory::{Limits, TaskConfig};",
@@ -162,7 +162,8 @@ fn compensator_text(s: &mut String, k: &CompensatorConfig<f64>) -> std::fmt::Res
     writeln!(
         s,
         "observer: ObserverConfig {{ gamma: [{}, {}, {}], gamma3: {}, gamma4: {}, k_s: {}, \
-         initial: Sigma {{ sigma0: {}, sigma1: {}, sigma2: {} }} }},",
+         initial: Sigma {{ sigma0: {}, sigma1: {}, sigma2: {} }}, \
+         load_torque: LoadTorqueConfig {{ gamma: {}, gamma5: {}, initial: {} }} }},",
         v(o.gamma[0]),
         v(o.gamma[1]),
         v(o.gamma[2]),
@@ -171,7 +172,10 @@ fn compensator_text(s: &mut String, k: &CompensatorConfig<f64>) -> std::fmt::Res
         v(o.k_s),
         v(o.initial.sigma0),
         v(o.initial.sigma1),
-        v(o.initial.sigma2)
+        v(o.initial.sigma2),
+        v(o.load_torque.gamma),
+        v(o.load_torque.gamma5),
+        v(o.load_torque.initial)
     )?;
     writeln!(
         s,

@@ -19,7 +19,7 @@ use hafc_core::estimator::{EstimatorConfig, Gain};
 use hafc_core::joint::JointConfig;
 use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};
 use hafc_core::lugre::{LuGreConfig, Sigma};
-use hafc_core::observer::ObserverConfig;
+use hafc_core::observer::{LoadTorqueConfig, ObserverConfig};
 use hafc_core::reference::ReferenceConfig;
 use hafc_core::supervisor::SupervisorConfig;
 use hafc_core::{AxisConfig, CompensatorConfig, LoadAcceleration, Scheme};
@@ -68,6 +68,11 @@ pub fn compensator(
                 sigma0: o.beta / 2.0,
                 sigma1: 0.0,
                 sigma2: map.sigma2 / 2.0,
+            },
+            load_torque: LoadTorqueConfig {
+                gamma: o.load_torque.gamma,
+                gamma5: o.load_torque.gamma5,
+                initial: o.load_torque.initial,
             },
         },
         coulomb_fc: map.fc,

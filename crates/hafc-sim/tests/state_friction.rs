@@ -92,3 +92,39 @@ fn the_warming_drive_loses_friction() {
     let fall = 1.0 - rms(29) / rms(0);
     assert!(fall > 0.1 && fall < 0.4, "{fall}");
 }
+
+/// The recommended gains of the compensator's load-torque term (7a) on the
+/// default joint (`[observer.load_torque]`, README "State-dependent
+/// friction").
+fn with_load_torque_term(tb: &Testbed) -> Testbed {
+    let gains: toml::Value = toml::from_str("[observer.load_torque]\ngamma = 100.0\n").unwrap();
+    tb.overridden(gains).unwrap()
+}
+
+/// The load-torque term in the compensator: on the plant whose meshing and
+/// load-bearing Coulomb levels double at the task's peak torque, Hybrid with
+/// the term is at least 10 points (of improvement over No-Comp, load 2-norm
+/// of the last execution) ahead of Hybrid without it; on the default plant,
+/// where friction does not depend on the load, it costs at most 1 point.
+#[test]
+fn the_load_torque_term_recovers_what_the_load_dependence_costs() {
+    for (name, tb, gain_at_least) in [
+        ("load-dependent", with_case("load_dependent"), 10.0),
+        ("default", Testbed::default(), -1.0),
+    ] {
+        let base = common::run(&tb, Scheme::NoComp, 40)
+            .final_norms()
+            .load_2norm;
+        let pct = |t: &Testbed| {
+            let r = common::run(t, Scheme::Hybrid, 40);
+            assert_eq!(r.non_finite_torque + r.torque_limit_violations, 0);
+            hafc_sim::experiment::improvement(r.final_norms().load_2norm, base)
+        };
+        let (without, with) = (pct(&tb), pct(&with_load_torque_term(&tb)));
+        println!("{name}: Hybrid {without:+.1} % without the term, {with:+.1} % with it (No-Comp {base:.3e} rad)");
+        assert!(
+            with - without >= gain_at_least,
+            "{name}: {without} -> {with}"
+        );
+    }
+}

@@ -195,6 +195,8 @@ impl<T: Real> CompensatorConfig<T> {
         put(&o.gamma);
         let s = &o.initial;
         put(&[o.gamma3, o.gamma4, o.k_s, s.sigma0, s.sigma1, s.sigma2]);
+        let t = &o.load_torque;
+        put(&[t.gamma, t.gamma5, t.initial]);
         put(&[self.coulomb_fc, self.static_sigma2]);
         put(&[self.dob.bandwidth_hz, self.dob.inertia]);
         put(&[self.load.gamma_rl, self.load.r_l_initial]);

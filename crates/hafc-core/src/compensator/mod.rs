@@ -12,7 +12,12 @@
 //! 3. The scheme's friction estimate `Fhat`: none, FF-C or FF-S (the static
 //!    map (31)) on `th_md'`, the disturbance observer's estimate on the
 //!    measured velocity and the last torque (DOB), FB-A (16)-(18) on the
-//!    measured velocity, or FF-A (27) on `th_md'`.
+//!    measured velocity, or FF-A (27) on `th_md'`. With the load-torque term
+//!    (7a) on, FB-A and FF-A take the transmitted torque the reference asks
+//!    for, `tau_l = Jl th_ld'' + fhat_l` (the bracket of (10), with F1's
+//!    smoothed `fhat_l`): known to the controller, free of measurement noise,
+//!    and known ahead (the anticipating load compensation takes it at the
+//!    acceleration ahead, the difference of successive velocities ahead).
 //! 4. Hybrid in `q1`: `fhat_l` (28), `rhat_l` (29), handed to F1 for the next
 //!    sample (in the anticipating form, along the motion ahead).
 //! 5. `u_ff` by F2 (9), `u = clamp(u_ff + u_fb)` by (11).
@@ -156,6 +161,9 @@ pub struct Output<T> {
     /// `Khat` after the sample (of the scheme's observer; initial value for
     /// the non-adaptive schemes).
     pub k_hat: Vector3<T>,
+    /// `muhat` of the load-torque term (7a) after the sample (as `k_hat`; 0
+    /// with the term off).
+    pub mu_hat: T,
     /// Internal-state estimates after the sample: `[zhat0, zhat1, zhat_d]`, rad.
     pub z_hat: [T; 3],
     /// Sliding variable `p = e' + k_s e`, rad/s.
@@ -175,7 +183,7 @@ pub struct Output<T> {
 }
 
 impl<T: Real> Output<T> {
-    fn rejected(st: &CompensatorState<T>, k_hat: Vector3<T>, flags: Flags) -> Self {
+    fn rejected(st: &CompensatorState<T>, (k_hat, mu_hat): (Vector3<T>, T), flags: Flags) -> Self {
         Output {
             u: T::zero(),
             u_ff: T::zero(),
@@ -185,6 +193,7 @@ impl<T: Real> Output<T> {
             r_hat_l: st.load.r_hat,
             e_l_hat: T::zero(),
             k_hat,
+            mu_hat,
             z_hat: [st.feedback.z0, st.feedback.z1, st.feedforward.z_d],
             p: T::zero(),
             e: T::zero(),
@@ -223,8 +232,11 @@ impl<T: Real> CompensatorState<T> {
             f[0],
             f[1],
             f[2],
+            self.feedback.mu_hat,
+            self.feedforward.mu_hat,
             self.feedback.z0,
             self.feedback.z1,
+            self.feedback.z2,
             self.feedforward.z_d,
             self.controller.integral,
             self.reference.f,
@@ -233,6 +245,7 @@ impl<T: Real> CompensatorState<T> {
             self.reference.gain,
             self.load.r_hat,
             self.load.z_ahead,
+            self.load.v_ahead,
             self.dob.velocity[0],
             self.dob.velocity[1],
             self.dob.torque[0],
@@ -259,8 +272,14 @@ impl<T: Real> Advanced<T> {
     /// A saturated sample: the adaptation of `Khat` is undone.
     fn keep_k_hat(&mut self, st: &CompensatorState<T>) {
         match self {
-            Advanced::Feedback(s) => s.k_hat = st.feedback.k_hat,
-            Advanced::Feedforward(s) => s.k_hat = st.feedforward.k_hat,
+            Advanced::Feedback(s) => {
+                s.k_hat = st.feedback.k_hat;
+                s.mu_hat = st.feedback.mu_hat;
+            }
+            Advanced::Feedforward(s) => {
+                s.k_hat = st.feedforward.k_hat;
+                s.mu_hat = st.feedforward.mu_hat;
+            }
             Advanced::Nothing | Advanced::Dob(_) => {}
         }
     }
@@ -268,11 +287,11 @@ impl<T: Real> Advanced<T> {
     fn is_finite(&self) -> bool {
         match self {
             Advanced::Nothing => true,
-            Advanced::Feedback(s) => {
-                crate::all_finite([s.k_hat[0], s.k_hat[1], s.k_hat[2], s.z0, s.z1])
-            }
+            Advanced::Feedback(s) => crate::all_finite([
+                s.k_hat[0], s.k_hat[1], s.k_hat[2], s.mu_hat, s.z0, s.z1, s.z2,
+            ]),
             Advanced::Feedforward(s) => {
-                crate::all_finite([s.k_hat[0], s.k_hat[1], s.k_hat[2], s.z_d])
+                crate::all_finite([s.k_hat[0], s.k_hat[1], s.k_hat[2], s.mu_hat, s.z_d])
             }
             Advanced::Dob(s) => {
                 crate::all_finite([s.velocity[0], s.velocity[1], s.torque[0], s.torque[1]])
@@ -335,21 +354,34 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         &self.supervisor
     }
 
-    /// The anticipating form's friction ahead: the nominal friction (7) with
-    /// `k_hat` along the desired motor motion at the load velocity `v_ahead`
-    /// a lead ahead ([`Self::lead_time`]), or at the sample's desired load
-    /// velocity `velocity` where none is given; advances its bristle state
-    /// `z_ahead`.
+    /// The anticipating form's friction ahead: the nominal friction (7)
+    /// (with (7a), `mu_hat` and the motor-referred transmitted torque
+    /// `tau_ahead`) with `k_hat` along the desired motor motion at the load
+    /// velocity `v_ahead` a lead ahead ([`Self::lead_time`]), or at the
+    /// sample's desired load velocity `velocity` where none is given;
+    /// advances its bristle state `z_ahead`.
     #[inline]
     pub fn friction_ahead(
         &self,
-        k_hat: &Vector3<T>,
+        (k_hat, mu_hat): (&Vector3<T>, T),
         z_ahead: &mut T,
         v_ahead: Option<T>,
         velocity: T,
+        tau_ahead: T,
     ) -> T {
         let v = self.reference.joint().n() * v_ahead.unwrap_or(velocity);
-        self.observer.nominal_friction(k_hat, z_ahead, v)
+        self.observer
+            .nominal_friction(k_hat, mu_hat, z_ahead, v, tau_ahead)
+    }
+
+    /// The motor-referred transmitted torque the reference asks for,
+    /// `(Jl a_l + fhat_l) / N` N m, at load acceleration `a_l` (rad/s^2) with
+    /// F1's smoothed load friction in `rs`: the load-torque term's signal
+    /// (see the [module documentation](self)).
+    #[inline]
+    pub fn transmitted_torque(&self, a_l: T, rs: &ReferenceState<T>) -> T {
+        let j = self.reference.joint();
+        j.j_l_over_n() * a_l + rs.gain * rs.f / j.n()
     }
 
     /// Hybrid with the anticipating load compensation.
@@ -426,11 +458,13 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         st.u_limit
     }
 
-    fn k_hat(&self, st: &CompensatorState<T>) -> Vector3<T> {
+    fn k_hat(&self, st: &CompensatorState<T>) -> (Vector3<T>, T) {
         match self.scheme() {
-            Scheme::FbA => st.feedback.k_hat,
-            Scheme::FfA | Scheme::Hybrid => st.feedforward.k_hat,
-            Scheme::NoComp | Scheme::FfC | Scheme::FfS | Scheme::Dob => self.observer.k_initial(),
+            Scheme::FbA => (st.feedback.k_hat, st.feedback.mu_hat),
+            Scheme::FfA | Scheme::Hybrid => (st.feedforward.k_hat, st.feedforward.mu_hat),
+            Scheme::NoComp | Scheme::FfC | Scheme::FfS | Scheme::Dob => {
+                (self.observer.k_initial(), self.observer.mu_initial())
+            }
         }
     }
 
@@ -455,6 +489,12 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         // rejected sample leaves `st` as it was without copying the whole
         // state twice or scanning what it did not touch.
         let r = &input.reference;
+        let load_torque = self.observer.has_load_torque();
+        let tau = if load_torque {
+            self.transmitted_torque(r.acceleration, &st.reference)
+        } else {
+            T::zero()
+        };
         let mut reference = st.reference;
         let m = self.reference.step(&mut reference, r);
         let e = input.theta_m - m.theta;
@@ -486,25 +526,38 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             },
             Scheme::FbA => {
                 let mut s = st.feedback;
-                let f = self.observer.step_feedback(&mut s, v, p, adapt).f_hat;
+                let f = self.observer.step_feedback(&mut s, v, tau, p, adapt).f_hat;
                 (f, Advanced::Feedback(s))
             }
             Scheme::FfA | Scheme::Hybrid => {
                 let mut s = st.feedforward;
                 let f = self
                     .observer
-                    .step_feedforward(&mut s, m.velocity, p, adapt)
+                    .step_feedforward(&mut s, m.velocity, tau, p, adapt)
                     .f_hat;
                 (f, Advanced::Feedforward(s))
             }
         };
         let mut load = st.load;
         let f_ahead = if self.anticipates() {
+            let tau_ahead = match (load_torque, v_ahead, st.last) {
+                (false, _, _) => T::zero(),
+                (true, Some(w), Some(_)) => {
+                    let a = (w - load.v_ahead) / span;
+                    load.v_ahead = w;
+                    self.transmitted_torque(a, &st.reference)
+                }
+                (true, w, _) => {
+                    load.v_ahead = w.unwrap_or(r.velocity);
+                    tau
+                }
+            };
             self.friction_ahead(
-                &st.feedforward.k_hat,
+                (&st.feedforward.k_hat, st.feedforward.mu_hat),
                 &mut load.z_ahead,
                 v_ahead,
                 r.velocity,
+                tau_ahead,
             )
         } else {
             T::zero()
@@ -550,6 +603,7 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             controller.integral,
             load.r_hat,
             load.z_ahead,
+            load.v_ahead,
             supervisor.sum_sq,
             c.u,
             u_ff,
@@ -567,6 +621,7 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         st.dob.u_last = c.u;
         st.last = Some((e, input.theta_m));
         st.skipped = 0;
+        let (k_hat, mu_hat) = self.k_hat(st);
         Output {
             u: c.u,
             u_ff,
@@ -575,7 +630,8 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             f_hat_l: lc.f_hat_l,
             r_hat_l: st.load.r_hat,
             e_l_hat: lc.e_l_hat,
-            k_hat: self.k_hat(st),
+            k_hat,
+            mu_hat,
             z_hat: [st.feedback.z0, st.feedback.z1, st.feedforward.z_d],
             p,
             e,

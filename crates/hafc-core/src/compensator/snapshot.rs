@@ -3,7 +3,7 @@
 //! [`Compensator::restore`].
 //!
 //! # What is kept
-//! The learned friction (`Khat` of FF-A and of FB-A, `rhat_l`) and the
+//! The learned friction (`Khat` and `muhat` of FF-A and of FB-A, `rhat_l`) and the
 //! supervisor's states (the running task's and the table's: mode, `Theta_m`
 //! history, level, motion signature). Not kept: what describes the motion
 //! at the instant of the snapshot (the observers' internal states `zhat`, the
@@ -21,9 +21,10 @@
 //! | 8 | identity (`u32`, the drive's, e.g. its serial number and axis) |
 //! | 12 | configuration fingerprint (`u32`, [`CompensatorConfig::fingerprint`]) |
 //! | 16 | FF-A's `Khat`, FB-A's `Khat` (`6 x f32`), `rhat_l` (`f32`) |
-//! | 44 | the table's clock (`u32`) |
-//! | 48 | 9 supervisor entries of 40 bytes: the running task's, then the table's 8 |
-//! | 408 | CRC-32 (ISO-HDLC) of bytes 0 to 407 |
+//! | 44 | FF-A's `muhat`, FB-A's `muhat` (`2 x f32`, the load-torque term (7a)) |
+//! | 52 | the table's clock (`u32`) |
+//! | 56 | 9 supervisor entries of 40 bytes: the running task's, then the table's 8 |
+//! | 416 | CRC-32 (ISO-HDLC) of bytes 0 to 415 |
 //!
 //! An entry: flags (`u8`: bit 0 present/tracked, 1 degraded, 2 last
 //! `Theta_m`, 3 the one before, 4 level, 5 signature), mode (`u8`), task
@@ -40,11 +41,12 @@
 //! scheme, another identity or another configuration (any value of the
 //! [`CompensatorConfig`] different: a record from another joint, or from
 //! before a re-identification, must never be loaded); or when a value is
-//! outside what the configuration allows (`Khat < 0` or non-finite, `rhat_l`
+//! outside what the configuration allows (`Khat < 0`, `muhat < 0` or non-finite, `rhat_l`
 //! outside `[0, N]`, a `Theta_m` negative or non-finite, a mode that does not
 //! exist). The drive then starts from [`Compensator::state`], as without a
 //! record. The CRC-32 detects every error of up to 3 bits and every burst
-//! of up to 32 in the 408 bytes it covers.
+//! of up to 32 in the 416 bytes it covers. Version 1 (without `muhat`) is
+//! refused as another version.
 
 #[cfg(doc)]
 use super::CompensatorConfig;
@@ -58,12 +60,12 @@ pub(crate) const CRC: crc::Crc<u32, crc::NoTable> =
     crc::Crc::<u32, crc::NoTable>::new(&crc::CRC_32_ISO_HDLC);
 
 /// The record's format version.
-pub const SNAPSHOT_VERSION: u16 = 1;
+pub const SNAPSHOT_VERSION: u16 = 2;
 
 const MAGIC: [u8; 4] = *b"HAFC";
 const ENTRY: usize = 40;
 const ENTRIES: usize = 1 + TASKS;
-const BODY: usize = 48 + ENTRIES * ENTRY;
+const BODY: usize = 56 + ENTRIES * ENTRY;
 
 /// Bytes of a learned-state record.
 pub const SNAPSHOT_BYTES: usize = BODY + 4;
@@ -210,6 +212,8 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             w.real(*k);
         }
         w.real(st.load.r_hat);
+        w.real(st.feedforward.mu_hat);
+        w.real(st.feedback.mu_hat);
         w.u32(st.tasks.clock);
         put_entry(
             &mut w,
@@ -283,6 +287,12 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             return refuse("snapshot.r_hat_l: outside [0, N]");
         }
         st.load.r_hat = r_hat;
+        for mu in [&mut st.feedforward.mu_hat, &mut st.feedback.mu_hat] {
+            *mu = r.real();
+            if !(mu.finite() && *mu >= T::zero()) {
+                return refuse("snapshot.mu_hat: outside mu >= 0");
+            }
+        }
         st.tasks.clock = r.u32();
         let (tracked, id, running, _) = get_entry::<T>(&mut r)?;
         st.supervisor = running;
@@ -307,6 +317,8 @@ mod tests {
         let mut st = c.state();
         st.feedforward.k_hat = Vector3::new(0.011, 900.0, 0.25);
         st.feedback.k_hat = Vector3::new(0.01, 800.0, 0.0);
+        st.feedforward.mu_hat = 0.375;
+        st.feedback.mu_hat = 0.5;
         st.load.r_hat = 12.5;
         let sup = c.supervisor();
         for task in [3u16, 7, 3, 1] {
@@ -334,6 +346,8 @@ mod tests {
             assert_eq!(b.feedback.k_hat[i], f(a.feedback.k_hat[i]));
         }
         assert_eq!(b.load.r_hat, f(a.load.r_hat));
+        assert_eq!(b.feedforward.mu_hat, f(a.feedforward.mu_hat));
+        assert_eq!(b.feedback.mu_hat, f(a.feedback.mu_hat));
         assert_eq!(b.task, a.task);
         assert_eq!(b.supervisor.mode, a.supervisor.mode);
         assert_eq!(b.supervisor.level, a.supervisor.level.map(f));
@@ -416,11 +430,19 @@ mod tests {
             why(c.restore(&c.snapshot(&bad, &key(42)), &key(42))),
             "outside K >= 0"
         );
-        // with a version from the future
-        let mut v2 = rec;
-        v2[4] = 2;
-        let crc = CRC.checksum(&v2[..BODY]).to_le_bytes();
-        v2[BODY..].copy_from_slice(&crc);
-        assert_eq!(why(c.restore(&v2, &key(42))), "version");
+        let mut bad = st;
+        bad.feedforward.mu_hat = -0.1;
+        assert_eq!(
+            why(c.restore(&c.snapshot(&bad, &key(42)), &key(42))),
+            "outside mu >= 0"
+        );
+        // with a version from the past (before muhat) and one from the future
+        for version in [1, SNAPSHOT_VERSION + 1] {
+            let mut other = rec;
+            other[4..6].copy_from_slice(&version.to_le_bytes());
+            let crc = CRC.checksum(&other[..BODY]).to_le_bytes();
+            other[BODY..].copy_from_slice(&crc);
+            assert_eq!(why(c.restore(&other, &key(42))), "version");
+        }
     }
 }

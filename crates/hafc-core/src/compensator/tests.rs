@@ -50,6 +50,7 @@ pub(crate) fn config<T: Real>(scheme: Scheme) -> CompensatorConfig<T> {
                 sigma1: T::of(0.005),
                 sigma2: T::of(1e-4),
             },
+            load_torque: Default::default(),
         },
         coulomb_fc: T::of(0.04),
         static_sigma2: T::of(2e-4),

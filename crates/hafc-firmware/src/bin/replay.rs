@@ -205,7 +205,7 @@ fn run<const WORST: bool>(
         });
         acc[6].time::<WORST, _>(i, || {
             comp.observer()
-                .step_feedforward(&mut sh.feedforward, m.velocity, c.p, !q1)
+                .step_feedforward(&mut sh.feedforward, m.velocity, 0.0, c.p, !q1)
         });
         acc[7].time::<WORST, _>(i, || {
             comp.controller()
@@ -214,10 +214,11 @@ fn run<const WORST: bool>(
         // (28)-(29) with the anticipating form's friction ahead
         acc[8].time::<WORST, _>(i, || {
             let f_ahead = comp.friction_ahead(
-                &sh.feedforward.k_hat,
+                (&sh.feedforward.k_hat, sh.feedforward.mu_hat),
                 &mut sh.load.z_ahead,
                 o.load_velocity_ahead,
                 o.reference.velocity,
+                0.0,
             );
             let input = LoadInput {
                 f_hat: c.f_hat,

@@ -171,6 +171,7 @@ impl Default for Testbed {
                 gamma3: 0.01,
                 gamma4: 0.01,
                 k_s: 30.0,
+                load_torque: LoadTorqueGains::default(),
             },
             hybrid: Hybrid {
                 gamma_rl: 1e5,

@@ -167,6 +167,23 @@ pub struct ObserverGains {
     pub gamma4: f64,
     /// `k_s`, 1/s.
     pub k_s: f64,
+    /// The load-torque term (7a) of the compensator's friction model
+    /// (`[observer.load_torque]`; off unless a gain or `initial` is set).
+    #[serde(default)]
+    pub load_torque: LoadTorqueGains,
+}
+
+/// Gains of the load-torque term (7a) ([`hafc_core::observer`]): all zero
+/// (the default) leaves the compensator's model as (7).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LoadTorqueGains {
+    /// `gamma_mu` of (16a).
+    pub gamma: f64,
+    /// `gamma5` of (18a) (FB-A).
+    pub gamma5: f64,
+    /// `mu(0)`.
+    pub initial: f64,
 }
 
 /// The supervisor's switching rule ([`hafc_core::supervisor`]).

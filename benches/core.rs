@@ -44,20 +44,14 @@ fn bench_type<T: hafc::firmware::Configured>(c: &mut Criterion, ty: &str) {
         let mut st = obs.feedback_state();
         b.iter(|| {
             i += 1;
-            black_box(obs.step_feedback(&mut st, black_box(speed(i)), T::zero(), T::of(1e-3), true))
+            black_box(obs.step_feedback(&mut st, black_box(speed(i)), None, T::of(1e-3), true))
         })
     });
     g.bench_function("feedforward/ff_a", |b| {
         let mut st = obs.feedforward_state();
         b.iter(|| {
             i += 1;
-            black_box(obs.step_feedforward(
-                &mut st,
-                black_box(speed(i)),
-                T::zero(),
-                T::of(1e-3),
-                true,
-            ))
+            black_box(obs.step_feedforward(&mut st, black_box(speed(i)), None, T::of(1e-3), true))
         })
     });
     let ctrl = cfg.controller.try_build(cfg.dt, cfg.joint.j_m).unwrap();

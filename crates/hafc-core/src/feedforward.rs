@@ -46,7 +46,7 @@ impl<T: Real> Observer<T> {
 
     /// One FF-A step at desired motor speed `v_d = th_md'` (rad/s),
     /// motor-referred transmitted torque `tau` (N m; the load-torque term's
-    /// only) and sliding variable `p`: `Fhat` for this sample, then (16),
+    /// only, `None` in a build without it) and sliding variable `p`: `Fhat` for this sample, then (16),
     /// (16a) and (27) advance.
     ///
     /// ```
@@ -56,9 +56,9 @@ impl<T: Real> Observer<T> {
     ///     initial: Sigma { sigma0: 1e4, sigma1: 0.0, sigma2: 0.0 },
     ///     load_torque: Default::default() }.try_build(m, 1e-3).unwrap();
     /// let mut st = obs.feedforward_state();
-    /// obs.step_feedforward(&mut st, -2.0, 0.0, 0.0, true);
+    /// obs.step_feedforward(&mut st, -2.0, None, 0.0, true);
     /// // zhat_d jumped to its steady state -g(2)/beta: Fhat = -g(2).
-    /// let f = obs.step_feedforward(&mut st, -2.0, 0.0, 0.0, true).f_hat;
+    /// let f = obs.step_feedforward(&mut st, -2.0, None, 0.0, true).f_hat;
     /// assert!((f + m.g(2.0)).abs() < 1e-12);
     /// ```
     #[inline]
@@ -66,7 +66,7 @@ impl<T: Real> Observer<T> {
         &self,
         st: &mut FeedforwardState<T>,
         v_d: T,
-        tau: T,
+        tau: Option<T>,
         p: T,
         adapt: bool,
     ) -> Estimate<T> {
@@ -101,13 +101,20 @@ impl<T: Real> Observer<T> {
     ///     initial: Sigma { sigma0: 1e4, sigma1: 0.0, sigma2: 0.0 },
     ///     load_torque: Default::default() }.try_build(m, 1e-3).unwrap();
     /// let mut z = 0.0;
-    /// obs.nominal_friction(&obs.k_initial(), 0.0, &mut z, 2.0, 0.0);
+    /// obs.nominal_friction(&obs.k_initial(), 0.0, &mut z, 2.0, None);
     /// // z jumped to its steady state g(2)/beta: Fhat = g(2), as FF-A would give
-    /// let f = obs.nominal_friction(&obs.k_initial(), 0.0, &mut z, 2.0, 0.0);
+    /// let f = obs.nominal_friction(&obs.k_initial(), 0.0, &mut z, 2.0, None);
     /// assert!((f - m.g(2.0)).abs() < 1e-12);
     /// ```
     #[inline]
-    pub fn nominal_friction(&self, k_hat: &Vector3<T>, mu_hat: T, z: &mut T, v_d: T, tau: T) -> T {
+    pub fn nominal_friction(
+        &self,
+        k_hat: &Vector3<T>,
+        mu_hat: T,
+        z: &mut T,
+        v_d: T,
+        tau: Option<T>,
+    ) -> T {
         let (phi, step) = self.regressor_d(*z, v_d);
         let mut f = k_hat.dot(&phi);
         if let Some(l) = self.nominal_load_term(&step, mu_hat, *z, tau) {
@@ -219,12 +226,12 @@ mod tests {
         .try_build(m, T::of(1e-3))
         .unwrap();
         let mut st = o.feedforward_state();
-        o.step_feedforward(&mut st, T::of(2.0), T::zero(), T::of(0.5), true);
+        o.step_feedforward(&mut st, T::of(2.0), None, T::of(0.5), true);
         // k0 <- 0.01 - 1e-3 * 1 * 2 * 0.5 = 9e-3
         assert!((st.k_hat[0].to_f64() - 9e-3).abs() < 1e-9);
         // internal state is bounded by Fs/beta whatever the speed
         for v in [1e-6, 1.0, 1e3, -1e5] {
-            o.step_feedforward(&mut st, T::of(v), T::zero(), T::zero(), false);
+            o.step_feedforward(&mut st, T::of(v), None, T::zero(), false);
             assert!(st.z_d.abs() <= m.z_bound());
         }
     }

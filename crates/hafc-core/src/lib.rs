@@ -26,8 +26,8 @@ pub mod trajectory;
 
 pub use axis::{Axis, AxisConfig, AxisOutput, AxisState, Motion, Sensors};
 pub use compensator::{
-    AnyScheme, Compensator, CompensatorConfig, CompensatorState, Flags, HybridOnly, Input,
-    LoadAcceleration, Output, Scheme, Schemes,
+    AnyScheme, Compensator, CompensatorConfig, CompensatorState, Flags, HybridLoadTorque,
+    HybridOnly, Input, LoadAcceleration, Output, Scheme, Schemes,
 };
 pub use error::Error;
 pub use float::Real;

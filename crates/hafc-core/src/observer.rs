@@ -299,11 +299,11 @@ impl<T: Real> Observer<T> {
         step: &InternalStep<T>,
         mu_hat: &mut T,
         z: T,
-        tau: T,
+        tau: Option<T>,
         p: T,
         adapt: bool,
     ) -> Option<(T, T, T)> {
-        let l = self.load_torque?;
+        let (l, tau) = (self.load_torque?, tau?);
         let c = step.load_weight(self.lugre.beta(), tau);
         let phi = c * z;
         let f = *mu_hat * phi;
@@ -325,7 +325,7 @@ impl<T: Real> Observer<T> {
         step: &InternalStep<T>,
         mu_hat: T,
         z: T,
-        tau: T,
+        tau: Option<T>,
     ) -> Option<T> {
         let mut mu = mu_hat;
         self.load_term(step, &mut mu, z, tau, T::zero(), false)
@@ -333,7 +333,8 @@ impl<T: Real> Observer<T> {
     }
 
     /// One FB-A step at measured speed `v` (rad/s), motor-referred
-    /// transmitted torque `tau` (N m; used by the load-torque term only) and
+    /// transmitted torque `tau` (N m; the load-torque term's, which a build
+    /// without it passes as `None` so that none of it is compiled) and
     /// sliding variable `p`: returns `Fhat` for this sample, then advances
     /// (16)-(18) (and (16a), (18a)) to the next.
     ///
@@ -346,8 +347,8 @@ impl<T: Real> Observer<T> {
     /// let mut st = obs.feedback_state();
     /// // Steady sliding at 1 rad/s: zhat0 settles on g(1)/beta, so
     /// // Fhat -> sigma0 g(1)/beta + sigma2 = g(1) + 0.01 with p = 0.
-    /// for _ in 0..10 { obs.step_feedback(&mut st, 1.0, 0.0, 0.0, true); }
-    /// let f = obs.step_feedback(&mut st, 1.0, 0.0, 0.0, true).f_hat;
+    /// for _ in 0..10 { obs.step_feedback(&mut st, 1.0, None, 0.0, true); }
+    /// let f = obs.step_feedback(&mut st, 1.0, None, 0.0, true).f_hat;
     /// assert!((f - (m.g(1.0) + 0.01)).abs() < 1e-12);
     /// ```
     #[inline]
@@ -355,7 +356,7 @@ impl<T: Real> Observer<T> {
         &self,
         st: &mut FeedbackState<T>,
         v: T,
-        tau: T,
+        tau: Option<T>,
         p: T,
         adapt: bool,
     ) -> Estimate<T> {
@@ -420,7 +421,7 @@ mod tests {
         let o = obs::<T>(0.5, 0.7);
         let mut st = o.feedback_state();
         st.z0 = T::of(1e-4);
-        let est = o.step_feedback(&mut st, T::zero(), T::zero(), T::of(0.2), true);
+        let est = o.step_feedback(&mut st, T::zero(), None, T::of(0.2), true);
         // Fhat = 100 * 1e-4 = 0.01
         assert!((est.f_hat.to_f64() - 0.01).abs() < tol);
         // Khat1 <- 100 - dt*3*1e-4*0.2 = 100 - 6e-8
@@ -432,7 +433,7 @@ mod tests {
         // Moving: v = 0.5, g = 0.1 + 0.1/e = 0.136788, a = 1e3*0.5/0.136788 = 3655.3,
         // a dt = 3.6553, 1-E = 0.974153; z1 <- 0.974153*z_ss + 0.7*0.2*0.974153/1e3
         let mut st = o.feedback_state();
-        o.step_feedback(&mut st, T::of(0.5), T::zero(), T::of(0.2), false);
+        o.step_feedback(&mut st, T::of(0.5), None, T::of(0.2), false);
         let zss = 0.136_787_944 / 1e3;
         let want = 0.974_153 * zss + 0.7 * 0.2 * 0.974_153 / 1e3;
         assert!(

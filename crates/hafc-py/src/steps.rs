@@ -157,11 +157,11 @@ impl AdaptiveObserver {
         let (v, p, tau) = (finite("v", v)?, finite("p", p)?, finite("tau", tau)?);
         Ok(if self.feedback {
             self.inner
-                .step_feedback(&mut self.fb, v, tau, p, adapt)
+                .step_feedback(&mut self.fb, v, Some(tau), p, adapt)
                 .f_hat
         } else {
             self.inner
-                .step_feedforward(&mut self.ff, v, tau, p, adapt)
+                .step_feedforward(&mut self.ff, v, Some(tau), p, adapt)
                 .f_hat
         })
     }

@@ -136,9 +136,9 @@ pub fn replay(tb: &Testbed, map: &FrictionMap, m: &Motion) -> Result<Replay, Sim
             (m.position[k] - m.position[k - 1]) / (m.time[k] - m.time[k - 1])
         };
         let f = m.friction[k];
-        // a motor-side log carries no transmitted torque: the load-torque term (7a) sees 0
-        let e_ff = obs.step_feedforward(&mut ff, v, 0.0, p_ff, true).f_hat;
-        let e_fb = obs.step_feedback(&mut fb, v_fb, 0.0, p_fb, true).f_hat;
+        // a motor-side log carries no transmitted torque: the load-torque term (7a) is left out
+        let e_ff = obs.step_feedforward(&mut ff, v, None, p_ff, true).f_hat;
+        let e_fb = obs.step_feedback(&mut fb, v_fb, None, p_fb, true).f_hat;
         p_ff = decay * p_ff + gain * (e_ff - f);
         p_fb = decay * p_fb + gain * (e_fb - f);
         out[0].push(0.0);

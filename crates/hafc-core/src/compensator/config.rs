@@ -76,12 +76,17 @@ impl Scheme {
 /// firmware runs one scheme: with [`HybridOnly`] the scheme is a constant,
 /// every branch of the other schemes folds away, and the image contains no
 /// FF-C, FF-S, DOB or FB-A code (see the firmware report's flash figure).
-/// The arithmetic of the scheme kept is the same in both.
+/// The arithmetic of the scheme kept is the same in both. Likewise the
+/// load-torque term (7a) ([`crate::observer`]): [`HybridOnly`] contains
+/// none of it, [`HybridLoadTorque`] does.
 pub trait Schemes: Copy + core::fmt::Debug + PartialEq {
     /// `Some(s)`: the build contains `s` only, and refuses a configuration
     /// of another scheme; `None`: every scheme, the configuration's at run
     /// time.
     const ONLY: Option<Scheme>;
+    /// The build contains the load-torque term (7a); without it, a
+    /// configuration that turns the term on is refused.
+    const LOAD_TORQUE: bool;
 }
 
 /// Every scheme, the configuration's chosen at run time (the default).
@@ -90,6 +95,7 @@ pub struct AnyScheme;
 
 impl Schemes for AnyScheme {
     const ONLY: Option<Scheme> = None;
+    const LOAD_TORQUE: bool = true;
 }
 
 /// The Hybrid scheme only: what a drive running the paper's method compiles
@@ -99,6 +105,17 @@ pub struct HybridOnly;
 
 impl Schemes for HybridOnly {
     const ONLY: Option<Scheme> = Some(Scheme::Hybrid);
+    const LOAD_TORQUE: bool = false;
+}
+
+/// The Hybrid scheme with the load-torque term (7a): a drive whose friction
+/// grows with the torque its gear carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct HybridLoadTorque;
+
+impl Schemes for HybridLoadTorque {
+    const ONLY: Option<Scheme> = Some(Scheme::Hybrid);
+    const LOAD_TORQUE: bool = true;
 }
 
 /// Which load acceleration F2 (9) uses.
@@ -224,12 +241,17 @@ impl<T: Real> CompensatorConfig<T> {
     ///
     /// # Errors
     /// As [`Self::try_build`], and `"scheme: not the scheme this build
-    /// contains"` when `S` does not contain [`Self::scheme`].
+    /// contains"` when `S` does not contain [`Self::scheme`],
+    /// `"observer.load_torque: not in this build"` when the configuration
+    /// turns the load-torque term on and `S` does not contain it.
     pub fn try_build_for<S: Schemes>(&self) -> Result<Compensator<T, S>, Error> {
         if S::ONLY.is_some_and(|s| s != self.scheme) {
             return Err(Error::OutOfRange(
                 "scheme: not the scheme this build contains",
             ));
+        }
+        if !S::LOAD_TORQUE && self.observer.load_torque.is_on() {
+            return Err(Error::OutOfRange("observer.load_torque: not in this build"));
         }
         let dt = check::positive(self.dt, "dt")?;
         let lugre = self.lugre.try_build()?;

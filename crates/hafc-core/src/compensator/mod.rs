@@ -53,7 +53,9 @@ use nalgebra::Vector3;
 
 mod config;
 mod snapshot;
-pub use config::{AnyScheme, CompensatorConfig, HybridOnly, LoadAcceleration, Scheme, Schemes};
+pub use config::{
+    AnyScheme, CompensatorConfig, HybridLoadTorque, HybridOnly, LoadAcceleration, Scheme, Schemes,
+};
 pub use snapshot::{SnapshotKey, SNAPSHOT_BYTES, SNAPSHOT_VERSION};
 
 /// Validated compensator: immutable, `Copy`; one instance can serve many
@@ -269,29 +271,38 @@ enum Advanced<T> {
 }
 
 impl<T: Real> Advanced<T> {
-    /// A saturated sample: the adaptation of `Khat` is undone.
-    fn keep_k_hat(&mut self, st: &CompensatorState<T>) {
+    /// A saturated sample: the adaptation of `Khat` (and, where the build
+    /// has the load-torque term, of `muhat`) is undone.
+    fn keep_k_hat(&mut self, st: &CompensatorState<T>, load_torque: bool) {
         match self {
             Advanced::Feedback(s) => {
                 s.k_hat = st.feedback.k_hat;
-                s.mu_hat = st.feedback.mu_hat;
+                if load_torque {
+                    s.mu_hat = st.feedback.mu_hat;
+                }
             }
             Advanced::Feedforward(s) => {
                 s.k_hat = st.feedforward.k_hat;
-                s.mu_hat = st.feedforward.mu_hat;
+                if load_torque {
+                    s.mu_hat = st.feedforward.mu_hat;
+                }
             }
             Advanced::Nothing | Advanced::Dob(_) => {}
         }
     }
 
-    fn is_finite(&self) -> bool {
+    /// Every value the sample changed is finite (`muhat`, `zhat2` only
+    /// change in a build with the load-torque term).
+    fn is_finite(&self, load_torque: bool) -> bool {
         match self {
             Advanced::Nothing => true,
-            Advanced::Feedback(s) => crate::all_finite([
-                s.k_hat[0], s.k_hat[1], s.k_hat[2], s.mu_hat, s.z0, s.z1, s.z2,
-            ]),
+            Advanced::Feedback(s) => {
+                crate::all_finite([s.k_hat[0], s.k_hat[1], s.k_hat[2], s.z0, s.z1])
+                    && (!load_torque || crate::all_finite([s.mu_hat, s.z2]))
+            }
             Advanced::Feedforward(s) => {
-                crate::all_finite([s.k_hat[0], s.k_hat[1], s.k_hat[2], s.mu_hat, s.z_d])
+                crate::all_finite([s.k_hat[0], s.k_hat[1], s.k_hat[2], s.z_d])
+                    && (!load_torque || s.mu_hat.finite())
             }
             Advanced::Dob(s) => {
                 crate::all_finite([s.velocity[0], s.velocity[1], s.torque[0], s.torque[1]])
@@ -317,6 +328,12 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             Some(s) => s,
             None => self.scheme,
         }
+    }
+
+    /// The build contains `scheme`'s code ([`Schemes::ONLY`]).
+    #[inline]
+    fn contains(scheme: Scheme) -> bool {
+        S::ONLY.is_none_or(|s| s == scheme)
     }
 
     /// Sample time, s.
@@ -367,7 +384,7 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         z_ahead: &mut T,
         v_ahead: Option<T>,
         velocity: T,
-        tau_ahead: T,
+        tau_ahead: Option<T>,
     ) -> T {
         let v = self.reference.joint().n() * v_ahead.unwrap_or(velocity);
         self.observer
@@ -459,13 +476,15 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
     }
 
     fn k_hat(&self, st: &CompensatorState<T>) -> (Vector3<T>, T) {
-        match self.scheme() {
+        let (k, mu) = match self.scheme() {
             Scheme::FbA => (st.feedback.k_hat, st.feedback.mu_hat),
             Scheme::FfA | Scheme::Hybrid => (st.feedforward.k_hat, st.feedforward.mu_hat),
             Scheme::NoComp | Scheme::FfC | Scheme::FfS | Scheme::Dob => {
                 (self.observer.k_initial(), self.observer.mu_initial())
             }
-        }
+        };
+        // a build without the term: `muhat` is `mu(0) = 0` for good
+        (k, if S::LOAD_TORQUE { mu } else { T::zero() })
     }
 
     /// One sample: the torque command and every term behind it.
@@ -489,12 +508,10 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         // rejected sample leaves `st` as it was without copying the whole
         // state twice or scanning what it did not touch.
         let r = &input.reference;
-        let load_torque = self.observer.has_load_torque();
-        let tau = if load_torque {
-            self.transmitted_torque(r.acceleration, &st.reference)
-        } else {
-            T::zero()
-        };
+        // `None` unless the build and the configuration have the term: a
+        // build without it compiles none of it
+        let load_torque = S::LOAD_TORQUE && self.observer.has_load_torque();
+        let tau = load_torque.then(|| self.transmitted_torque(r.acceleration, &st.reference));
         let mut reference = st.reference;
         let m = self.reference.step(&mut reference, r);
         let e = input.theta_m - m.theta;
@@ -540,16 +557,16 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         };
         let mut load = st.load;
         let f_ahead = if self.anticipates() {
-            let tau_ahead = match (load_torque, v_ahead, st.last) {
-                (false, _, _) => T::zero(),
-                (true, Some(w), Some(_)) => {
+            let tau_ahead = match (tau, v_ahead, st.last) {
+                (None, _, _) => None,
+                (Some(_), Some(w), Some(_)) => {
                     let a = (w - load.v_ahead) / span;
                     load.v_ahead = w;
-                    self.transmitted_torque(a, &st.reference)
+                    Some(self.transmitted_torque(a, &st.reference))
                 }
-                (true, w, _) => {
+                (Some(t), w, _) => {
                     load.v_ahead = w.unwrap_or(r.velocity);
-                    tau
+                    Some(t)
                 }
             };
             self.friction_ahead(
@@ -588,7 +605,7 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             .controller
             .step(&mut controller, e, e_dot, u_ff, st.u_limit);
         if c.saturated {
-            advanced.keep_k_hat(st);
+            advanced.keep_k_hat(st, S::LOAD_TORQUE);
         }
         let mut supervisor = st.supervisor;
         self.supervisor.trace(&mut supervisor, r.theta);
@@ -603,13 +620,13 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             controller.integral,
             load.r_hat,
             load.z_ahead,
-            load.v_ahead,
             supervisor.sum_sq,
             c.u,
             u_ff,
             p,
         ]);
-        if !(computed && advanced.is_finite()) {
+        let loaded = !S::LOAD_TORQUE || load.v_ahead.finite();
+        if !(computed && loaded && advanced.is_finite(S::LOAD_TORQUE)) {
             st.skipped = st.skipped.saturating_add(1);
             return Output::rejected(st, self.k_hat(st), flags);
         }
@@ -618,7 +635,9 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         st.load = load;
         st.supervisor = supervisor;
         advanced.commit(st);
-        st.dob.u_last = c.u;
+        if Self::contains(Scheme::Dob) {
+            st.dob.u_last = c.u;
+        }
         st.last = Some((e, input.theta_m));
         st.skipped = 0;
         let (k_hat, mu_hat) = self.k_hat(st);
@@ -632,7 +651,12 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             e_l_hat: lc.e_l_hat,
             k_hat,
             mu_hat,
-            z_hat: [st.feedback.z0, st.feedback.z1, st.feedforward.z_d],
+            z_hat: if Self::contains(Scheme::FbA) {
+                [st.feedback.z0, st.feedback.z1, st.feedforward.z_d]
+            } else {
+                // FB-A's states stay at rest in a build without it
+                [T::zero(), T::zero(), st.feedforward.z_d]
+            },
             p,
             e,
             e_dot,

@@ -250,29 +250,76 @@ fn a_hybrid_only_build_is_the_hybrid_scheme() {
     let only = config::<f32>(Scheme::Hybrid)
         .try_build_for::<HybridOnly>()
         .unwrap();
-    let (mut a, mut b) = (any.state(), only.state());
+    same_steps(&any, &only);
+}
+
+/// Sample `k` of a motion that reverses (the supervisor's executions last
+/// 500 samples).
+fn moving_input(k: u32) -> Input<f32> {
+    let t = k as f32 * 1e-3;
+    Input {
+        theta_m: 80.0 * 0.3 * (t * 3.0).sin() + 1e-3 * (t * 40.0).cos(),
+        reference: LoadReference {
+            theta: 0.3 * (t * 3.0).sin(),
+            velocity: 0.9 * (t * 3.0).cos(),
+            acceleration: -2.7 * (t * 3.0).sin(),
+            ..LoadReference::default()
+        },
+        theta_l_hat: Some(0.3 * (t * 3.0).sin()),
+        load_velocity_ahead: Some(0.9 * ((t + 0.09) * 3.0).cos()),
+        ..Input::default()
+    }
+}
+
+/// Two builds step alike, sample for sample, along [`moving_input`];
+/// returns the last sample's output.
+fn same_steps<S: Schemes, R: Schemes>(
+    x: &Compensator<f32, S>,
+    y: &Compensator<f32, R>,
+) -> Output<f32> {
+    let (mut a, mut b) = (x.state(), y.state());
+    let mut last = None;
     for k in 0..2000 {
-        let t = k as f32 * 1e-3;
-        let input = Input {
-            theta_m: 80.0 * 0.3 * (t * 3.0).sin() + 1e-3 * (t * 40.0).cos(),
-            reference: LoadReference {
-                theta: 0.3 * (t * 3.0).sin(),
-                velocity: 0.9 * (t * 3.0).cos(),
-                acceleration: -2.7 * (t * 3.0).sin(),
-                ..LoadReference::default()
-            },
-            theta_l_hat: Some(0.3 * (t * 3.0).sin()),
-            load_velocity_ahead: Some(0.9 * ((t + 0.09) * 3.0).cos()),
-            ..Input::default()
-        };
-        assert_eq!(
-            any.step(&mut a, &input),
-            only.step(&mut b, &input),
-            "sample {k}"
-        );
+        let input = moving_input(k);
+        let o = x.step(&mut a, &input);
+        assert_eq!(o, y.step(&mut b, &input), "sample {k}");
         if k % 500 == 499 {
-            assert_eq!(any.end_execution(&mut a), only.end_execution(&mut b));
+            assert_eq!(x.end_execution(&mut a), y.end_execution(&mut b));
         }
+        last = Some(o);
+    }
+    last.unwrap()
+}
+
+/// The load-torque term (7a): a build without it refuses a configuration
+/// that turns it on; the Hybrid build with it steps as the run-time build,
+/// and the term adapts (`muhat` leaves `mu(0)`) and changes `Fhat`.
+#[test]
+fn the_load_torque_term_is_in_the_builds_that_contain_it() {
+    let mut on = config::<f32>(Scheme::Hybrid);
+    on.observer.load_torque = crate::observer::LoadTorqueConfig {
+        gamma: 100.0,
+        gamma5: 0.1,
+        initial: 0.2,
+    };
+    let e = on.try_build_for::<HybridOnly>().err().unwrap();
+    assert_eq!(
+        (e.field(), e.reason()),
+        ("observer.load_torque", "not in this build")
+    );
+    let any = on.try_build().unwrap();
+    let last = same_steps(&any, &on.try_build_for::<HybridLoadTorque>().unwrap());
+    assert!(last.mu_hat != 0.2 && last.mu_hat >= 0.0, "{last:?}");
+    let off = config::<f32>(Scheme::Hybrid).try_build().unwrap();
+    let (mut a, mut b) = (off.state(), any.state());
+    // from the second sample on: the bristle state has built up
+    for k in 0..2 {
+        let input = moving_input(k);
+        let (x, y) = (off.step(&mut a, &input), any.step(&mut b, &input));
+        assert!(
+            (x.f_hat != y.f_hat) == (k > 0) && x.mu_hat == 0.0,
+            "{x:?} {y:?}"
+        );
     }
 }
 

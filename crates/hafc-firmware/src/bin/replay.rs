@@ -205,7 +205,7 @@ fn run<const WORST: bool>(
         });
         acc[6].time::<WORST, _>(i, || {
             comp.observer()
-                .step_feedforward(&mut sh.feedforward, m.velocity, 0.0, c.p, !q1)
+                .step_feedforward(&mut sh.feedforward, m.velocity, None, c.p, !q1)
         });
         acc[7].time::<WORST, _>(i, || {
             comp.controller()
@@ -218,7 +218,7 @@ fn run<const WORST: bool>(
                 &mut sh.load.z_ahead,
                 o.load_velocity_ahead,
                 o.reference.velocity,
-                0.0,
+                None,
             );
             let input = LoadInput {
                 f_hat: c.f_hat,

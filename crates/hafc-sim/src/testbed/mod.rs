@@ -51,6 +51,11 @@
 //!   `k2 = beta sigma1`; with the paper's `gamma2 = 0` and `sigma1 = 0` that
 //!   term is zero and `gamma4` has no effect (0.01, for a configuration that
 //!   adapts `k2`).
+//! - **The load-torque term** (`[observer.load_torque]`: `gamma`, `gamma5`,
+//!   `initial`; [`hafc_core::observer`]): off (all zero), so that the
+//!   paper's reproduction runs the paper's model. On a joint whose friction
+//!   grows with the torque it carries, `gamma = 100` is the best of 10, 30,
+//!   100 and 300 on the default joint (README, "The stress suite").
 //! - **Baselines**: FF-S evaluates the identified map (31); DOB's Q-filter at
 //!   12 Hz is the best of 8-40 Hz on the default testbed's load 2-norm (the
 //!   README gives the sweep).

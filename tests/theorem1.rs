@@ -12,6 +12,7 @@ use common::*;
 use hafc_core::lugre::{LuGreConfig, Sigma};
 use hafc_core::nalgebra::Vector3;
 use hafc_core::observer::LoadTorqueConfig;
+use hafc_core::payload::PayloadConfig;
 use hafc_core::{Input, Real, Scheme};
 
 const DT: f64 = 1e-4;
@@ -98,13 +99,16 @@ struct Run {
     v: Vec<f64>,
     /// `muhat` at the end (with the load-torque term).
     mu_final: f64,
+    /// `Jlhat` at the end.
+    j_l_final: f64,
     e_final_rms: f64,
     e_first_rms: f64,
     /// Smallest component of `Khat` along the run.
     k_min: f64,
 }
 
-/// The estimates V is evaluated on: `Khat, zhat0, zhat1, muhat, zhat2`.
+/// The estimates V is evaluated on: `Khat, zhat0, zhat1, muhat, zhat2` and
+/// the payload estimate `Jlhat`.
 #[derive(Clone, Copy, Debug)]
 struct Estimates {
     k: Vector3<f64>,
@@ -112,22 +116,37 @@ struct Estimates {
     z1: f64,
     mu: f64,
     z2: f64,
+    j_l: f64,
 }
 
+/// The payload estimate (9a): the compensator configured with half the
+/// plant's load inertia, `gamma_J`.
+const PAYLOAD_GAMMA: f64 = 2e3;
+
 /// Lyapunov function (24), with the load-torque term's
-/// `1/2 mut^2 / gamma_mu + mu/(2 gamma5) zt2^2` where it is on.
-fn lyapunov(p: f64, x: &Estimates, z: f64, gamma: &[f64; 5], load: Option<LoadTerm>) -> f64 {
+/// `1/2 mut^2 / gamma_mu + mu/(2 gamma5) zt2^2` and the payload estimate's
+/// `1/2 Jt^2 / gamma_J` where they are on.
+fn lyapunov(
+    p: f64,
+    x: &Estimates,
+    z: f64,
+    gamma: &[f64; 5],
+    load: Option<LoadTerm>,
+    payload: Option<f64>,
+) -> f64 {
     let k = TRUE.to_k(BETA);
     let kt = k - x.k;
     let (k1, k2) = (TRUE.sigma0, BETA * TRUE.sigma1);
     let extra = load.map_or(0.0, |l| {
         0.5 * (l.mu - x.mu).powi(2) / l.gamma + l.mu / (2.0 * l.gamma5) * (z - x.z2).powi(2)
     });
+    let inertia = payload.map_or(0.0, |g| 0.5 * (JL - x.j_l).powi(2) / g);
     0.5 * JM * p * p
         + 0.5 * (kt[0] * kt[0] / gamma[0] + kt[1] * kt[1] / gamma[1] + kt[2] * kt[2] / gamma[2])
         + k1 / (2.0 * gamma[3]) * (z - x.z0).powi(2)
         + k2 / (2.0 * gamma[4]) * (z - x.z1).powi(2)
         + extra
+        + inertia
 }
 
 /// Theorem-1 closed loop over `execs` executions of a 1 s task. With
@@ -139,15 +158,18 @@ fn run<T: Real>(oracle: Option<Signs>, execs: usize, load: Option<LoadTerm>) -> 
         sigma1: TRUE.sigma1 / 2.0,
         sigma2: TRUE.sigma2 / 2.0,
     };
-    run_from::<T>(oracle, execs, half, load)
+    run_from::<T>(oracle, execs, half, load, None)
 }
 
-/// [`run`] with the observers starting at `init` (and `mu(0) = mu/2`).
+/// [`run`] with the observers starting at `init` (and `mu(0) = mu/2`);
+/// with `payload = Some(gamma_J)` the compensator is configured with half
+/// the plant's load inertia and estimates it by (9a).
 fn run_from<T: Real>(
     oracle: Option<Signs>,
     execs: usize,
     init: Sigma<f64>,
     load: Option<LoadTerm>,
+    payload: Option<f64>,
 ) -> Run {
     let base = config::<T>(
         if oracle.is_some() {
@@ -168,6 +190,15 @@ fn run_from<T: Real>(
             gamma: T::of(l.gamma),
             gamma5: T::of(l.gamma5),
             initial: T::of(l.mu / 2.0),
+        };
+    }
+    if let Some(g) = payload {
+        cfg.joint.j_l = T::of(JL / 2.0);
+        cfg.payload = PayloadConfig {
+            gamma: T::of(g),
+            j_min: T::of(JL / 4.0),
+            j_max: T::of(2.0 * JL),
+            min_acceleration: T::zero(),
         };
     }
     let o = &cfg.observer;
@@ -196,6 +227,7 @@ fn run_from<T: Real>(
     let mut out = Run {
         v: Vec::new(),
         mu_final: 0.0,
+        j_l_final: 0.0,
         e_final_rms: 0.0,
         e_first_rms: 0.0,
         k_min: f64::INFINITY,
@@ -236,6 +268,7 @@ fn run_from<T: Real>(
                         z1: orc.z1,
                         mu: orc.mu,
                         z2: orc.z2,
+                        j_l: st.j_l_hat.to_f64(),
                     };
                     (o.u.to_f64() + f, x)
                 }
@@ -250,19 +283,28 @@ fn run_from<T: Real>(
                         z1: o.z_hat[1].to_f64(),
                         mu: o.mu_hat.to_f64(),
                         z2: st.feedback.z2.to_f64(),
+                        j_l: st.j_l_hat.to_f64(),
                     };
                     (o.u.to_f64(), x)
                 }
             };
             out.k_min = out.k_min.min(x.k.min());
             out.mu_final = x.mu;
+            out.j_l_final = x.j_l;
             // V is evaluated after the plant step: post-update estimates
             // against the plant's new state and the next reference.
             plant.advance(u, DT, SUB);
             let e = o.e.to_f64();
             sum += e * e;
-            out.v
-                .push(lyapunov_after(&comp, &st, &plant, &x, &gamma, load, i));
+            out.v.push(lyapunov_after(
+                &comp,
+                &st,
+                &plant,
+                &x,
+                &gamma,
+                (load, payload),
+                i,
+            ));
         }
         let rms = (sum / samples as f64).sqrt();
         if ex == 0 {
@@ -282,7 +324,7 @@ fn lyapunov_after<T: Real>(
     plant: &RigidPlant,
     x: &Estimates,
     gamma: &[f64; 5],
-    load: Option<LoadTerm>,
+    (load, payload): (Option<LoadTerm>, Option<f64>),
     i: usize,
 ) -> f64 {
     // The motor reference at the next instant, from a copy of F1's state.
@@ -292,7 +334,7 @@ fn lyapunov_after<T: Real>(
     let e = plant.theta - m.theta.to_f64();
     let e_dot = plant.omega - m.velocity.to_f64();
     let p = e_dot + comp.observer().k_s().to_f64() * e;
-    lyapunov(p, x, plant.z, gamma, load)
+    lyapunov(p, x, plant.z, gamma, load, payload)
 }
 
 /// Largest rise of `v` above its running minimum, relative to `v[0]`.
@@ -363,9 +405,9 @@ fn projection_keeps_theorem1() {
         sigma1: 0.0,
         sigma2: 0.0,
     };
-    let free = run_from::<f64>(Some(OK), 3, edge, None);
+    let free = run_from::<f64>(Some(OK), 3, edge, None, None);
     assert!(free.k_min < 0.0, "the projection is never needed here");
-    let r = run_from::<f64>(None, 3, edge, None);
+    let r = run_from::<f64>(None, 3, edge, None, None);
     let rise = worst_rise(&r.v);
     println!(
         "unprojected min Khat {:.3e}, projected {:.3e}; worst rise of V {rise:.2e} V(0)",
@@ -374,6 +416,40 @@ fn projection_keeps_theorem1() {
     assert!(r.k_min >= 0.0);
     assert!(rise < 1e-4, "V rose by {rise:.3e} of V(0)");
     assert!(*r.v.last().unwrap() < 0.9 * r.v[0]);
+}
+
+/// Theorem 1 with the payload estimate (9a): the compensator knows half the
+/// load inertia. The observer starts at the true friction, so that V(0) is
+/// the inertia's `1/2 Jt^2 / gamma_J` alone: at half the friction its error,
+/// ten times the inertia's here and largest at the reversals, where the
+/// acceleration peaks, moves `Jlhat` as much as the inertia does (V still
+/// decreases, as the proof allows). V falls below 2 % of V(0), and `Jlhat`
+/// reaches the plant's (with (9a)'s sign flipped it runs to `J_min` and V
+/// ends at 8 V(0)). The stick-slip transient at the reversal that starts
+/// each execution raises V by about 0.4 V(0) = 1e-6 for some 30 samples,
+/// the discretisation error the base test sees against a V(0) 15,000 times
+/// larger.
+#[test]
+fn theorem1_with_the_payload_estimate() {
+    for r in [
+        run_from::<f64>(None, 5, TRUE, None, Some(PAYLOAD_GAMMA)),
+        run_from::<f32>(None, 5, TRUE, None, Some(PAYLOAD_GAMMA)),
+    ] {
+        let rise = worst_rise(&r.v);
+        let (v0, v_end) = (r.v[0], *r.v.last().unwrap());
+        println!(
+            "V(0) = {v0:.4e}, V(end) = {v_end:.4e}, worst rise {rise:.2e} V(0); Jlhat {:.4} (plant {JL}, start {})",
+            r.j_l_final,
+            JL / 2.0
+        );
+        assert!(v_end < 0.02 * v0, "V did not decrease: {v0} -> {v_end}");
+        assert!(rise < 0.5, "V rose by {rise:.3e} of V(0)");
+        assert!(
+            (r.j_l_final - JL).abs() < 0.02 * JL,
+            "Jlhat {} did not reach {JL}",
+            r.j_l_final
+        );
+    }
 }
 
 #[test]

@@ -175,5 +175,6 @@ pub fn config<T: Real>(scheme: Scheme, dt: f64) -> CompensatorConfig<T> {
         },
         supervisor: SupervisorConfig::recommended(),
         load_acceleration: LoadAcceleration::Desired,
+        payload: Default::default(),
     }
 }

@@ -456,7 +456,14 @@ impl<T: Real, S: Schemes> Axis<T, S> {
             input.angular_acceleration = reference.acceleration;
             input.gravity_angle = None;
         }
-        let mut estimate = self.estimator.step(&mut st.estimator, &input);
+        let mut estimate = if S::EXTENSIONS && c.payload().is_on() {
+            // the payload estimate's Jl in the encoder measurement
+            let jl_over_kj = st.compensator.j_l_hat / c.joint().k_j();
+            self.estimator
+                .step_with(&mut st.estimator, &input, jl_over_kj)
+        } else {
+            self.estimator.step(&mut st.estimator, &input)
+        };
         estimate.gated[2] = implausible;
         st.omega_l_hat = estimate.omega_l;
         let theta_l_hat = sensors.theta_l.unwrap_or(estimate.theta_l);

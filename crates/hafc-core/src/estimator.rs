@@ -537,10 +537,22 @@ impl<T: Real> Estimator<T> {
 
     /// One sample: predict with the measured acceleration, then update with
     /// the encoder, the gyro and (if given) the gravity angle.
+    #[inline]
     pub fn step(
         &self,
         st: &mut EstimatorState<T>,
         input: &EstimatorInput<T>,
+    ) -> EstimatorOutput<T> {
+        self.step_with(st, input, self.joint.jl_over_kj())
+    }
+
+    /// [`Self::step`] with `Jl/k_j` given as `jl_over_kj` (s^2) in the
+    /// encoder measurement: an estimated payload's ([`crate::payload`]).
+    pub fn step_with(
+        &self,
+        st: &mut EstimatorState<T>,
+        input: &EstimatorInput<T>,
+        jl_over_kj: T,
     ) -> EstimatorOutput<T> {
         let mut skipped = [false; 4];
         let mut gated = [false; 4];
@@ -561,7 +573,7 @@ impl<T: Real> Estimator<T> {
         let full = self.steady.is_none();
         self.predict(&mut x, if full { Some(&mut p) } else { None }, st.accel, a);
 
-        let y_e = self.joint.load_angle(input.theta_m, a);
+        let y_e = self.joint.load_angle_with(input.theta_m, a, jl_over_kj);
         let h_enc = Vector4::new(T::one(), T::zero(), T::zero(), s);
         let h_gyro = Vector4::new(T::zero(), T::one(), T::one(), T::zero());
         let h_grav = Vector4::new(T::one(), T::zero(), T::zero(), T::zero());

@@ -139,7 +139,20 @@ impl<T: Real> Joint<T> {
     /// `th_m / N - (Jl/k_j) accel` (the estimator's encoder measurement).
     #[inline]
     pub fn load_angle(&self, theta_m: T, accel: T) -> T {
-        theta_m * self.inv_n - self.jl_over_kj * accel
+        self.load_angle_with(theta_m, accel, self.jl_over_kj)
+    }
+
+    /// [`Self::load_angle`] with `Jl/k_j` given as `jl_over_kj` (s^2; an
+    /// estimated payload's, [`crate::payload`]).
+    #[inline]
+    pub fn load_angle_with(&self, theta_m: T, accel: T, jl_over_kj: T) -> T {
+        theta_m * self.inv_n - jl_over_kj * accel
+    }
+
+    /// `1/N`.
+    #[inline]
+    pub fn inv_n(&self) -> T {
+        self.inv_n
     }
 }
 

@@ -19,6 +19,7 @@ pub mod joint;
 pub mod load_compensation;
 pub mod lugre;
 pub mod observer;
+pub mod payload;
 pub mod reference;
 pub mod stream;
 pub mod supervisor;
@@ -26,8 +27,8 @@ pub mod trajectory;
 
 pub use axis::{Axis, AxisConfig, AxisOutput, AxisState, Motion, Sensors};
 pub use compensator::{
-    AnyScheme, Compensator, CompensatorConfig, CompensatorState, Flags, HybridLoadTorque,
-    HybridOnly, Input, LoadAcceleration, Output, Scheme, Schemes,
+    AnyScheme, Compensator, CompensatorConfig, CompensatorState, Flags, HybridExtended, HybridOnly,
+    Input, LoadAcceleration, Output, Scheme, Schemes,
 };
 pub use error::Error;
 pub use float::Real;

@@ -165,10 +165,22 @@ impl<T: Real> Reference<T> {
     /// ```
     #[inline]
     pub fn step(&self, st: &mut ReferenceState<T>, r: &LoadReference<T>) -> MotorReference<T> {
+        self.step_with(st, r, self.joint.j_l())
+    }
+
+    /// [`Self::step`] with the load inertia `j_l` (kg m^2) in place of the
+    /// joint's (an estimated payload, [`crate::payload`]).
+    #[inline]
+    pub fn step_with(
+        &self,
+        st: &mut ReferenceState<T>,
+        r: &LoadReference<T>,
+        j_l: T,
+    ) -> MotorReference<T> {
         let mut x = [st.f, st.f_dot];
         let f_ddot = self.filter.second_derivative(x, st.input);
         let g = st.gain;
-        let (j, j_l) = (&self.joint, self.joint.j_l());
+        let j = &self.joint;
         // the joint torque Jl th_ld'' + r f and its derivatives, through (10)
         let m = MotorReference {
             theta: j.motor_angle(r.theta, j_l * r.acceleration + g * st.f),
@@ -209,7 +221,20 @@ impl<T: Real> Reference<T> {
     /// ```
     #[inline]
     pub fn torque_feedforward(&self, motor_accel: T, load_accel: T, f_hat: T) -> T {
-        self.joint.j_m() * motor_accel + self.joint.j_l_over_n() * load_accel + f_hat
+        self.torque_feedforward_with(motor_accel, load_accel, f_hat, self.joint.j_l_over_n())
+    }
+
+    /// [`Self::torque_feedforward`] with `Jl/N` given as `j_l_over_n`
+    /// (kg m^2, an estimated payload's, [`crate::payload`]).
+    #[inline]
+    pub fn torque_feedforward_with(
+        &self,
+        motor_accel: T,
+        load_accel: T,
+        f_hat: T,
+        j_l_over_n: T,
+    ) -> T {
+        self.joint.j_m() * motor_accel + j_l_over_n * load_accel + f_hat
     }
 }
 

@@ -6,6 +6,7 @@ use hafc_core::joint::JointConfig;
 use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};
 use hafc_core::lugre::{LuGreConfig, Sigma};
 use hafc_core::observer::{LoadTorqueConfig, ObserverConfig};
+use hafc_core::payload::PayloadConfig;
 use hafc_core::reference::ReferenceConfig;
 use hafc_core::supervisor::SupervisorConfig;
 use hafc_core::trajectory::{Limits, TaskConfig};
@@ -72,6 +73,12 @@ macro_rules! axis {
                     leave: 0.25_f64 as $t,
                 },
                 load_acceleration: LoadAcceleration::Desired,
+                payload: PayloadConfig {
+                    gamma: 0.0_f64 as $t,
+                    j_min: 0.6347107438016529_f64 as $t,
+                    j_max: 5.0776859504132235_f64 as $t,
+                    min_acceleration: 1.0_f64 as $t,
+                },
             },
             estimator: EstimatorConfig {
                 gyro_noise: 0.00087_f64 as $t,

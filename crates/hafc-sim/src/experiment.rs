@@ -77,6 +77,10 @@ pub struct Execution {
     pub k_hat: [f64; 3],
     /// `rhat_l` at the end.
     pub r_hat_l: f64,
+    /// `muhat` of the load-torque term (7a) at the end (0 with it off).
+    pub mu_hat: f64,
+    /// `Jlhat` of the payload estimate (9a) at the end, kg m^2.
+    pub j_l_hat: f64,
     /// RMS of the load-angle estimation error over the execution, rad.
     pub estimator_rms: f64,
     /// The load estimator's deflection offset at the end, rad.
@@ -405,7 +409,7 @@ pub fn run_scheme(
             run.torque_limit_violations += 1;
         }
         rig.actuate(u_cmd);
-        let sample = record_sample(&rig, &reading, &a, k);
+        let sample = record_sample(&rig, &reading, &a, k, st.compensator.j_l_hat);
         m.add(&sample, a.compensator.flags.rejected);
         m.short += u32::from(flags.short);
         if k + 1 == opts.executions {
@@ -424,21 +428,28 @@ struct Decision {
     transition: Transition<f64>,
     k_hat: [f64; 3],
     r_hat_l: f64,
+    mu_hat: f64,
+    j_l_hat: f64,
     offset: f64,
 }
 
 impl Decision {
     fn of(axis: &Axis<f64>, st: &hafc_core::AxisState<f64>, transition: Transition<f64>) -> Self {
         let cs = &st.compensator;
-        let k = match axis.compensator().scheme() {
-            Scheme::FbA => cs.feedback.k_hat,
-            Scheme::FfA | Scheme::Hybrid => cs.feedforward.k_hat,
-            _ => axis.compensator().observer().k_initial(),
+        let (k, mu) = match axis.compensator().scheme() {
+            Scheme::FbA => (cs.feedback.k_hat, cs.feedback.mu_hat),
+            Scheme::FfA | Scheme::Hybrid => (cs.feedforward.k_hat, cs.feedforward.mu_hat),
+            _ => {
+                let o = axis.compensator().observer();
+                (o.k_initial(), o.mu_initial())
+            }
         };
         Decision {
             transition,
             k_hat: [k[0], k[1], k[2]],
             r_hat_l: cs.load.r_hat,
+            mu_hat: mu,
+            j_l_hat: cs.j_l_hat,
             offset: st.estimator.x[3],
         }
     }
@@ -480,6 +491,8 @@ impl ExecutionMetrics {
             next_mode: t.to.name(),
             k_hat: d.k_hat,
             r_hat_l: d.r_hat_l,
+            mu_hat: d.mu_hat,
+            j_l_hat: d.j_l_hat,
             estimator_rms: (self.est_sq / f64::from(self.samples.max(1))).sqrt(),
             estimator_offset: d.offset,
             rejected: self.rejected,
@@ -519,7 +532,13 @@ impl ExecutionMetrics {
 
 /// The sample of this period: the plant's truth before it advances, the
 /// reading, the axis's terms.
-fn record_sample(rig: &Rig, reading: &Reading, a: &AxisOutput<f64>, execution: u32) -> Sample {
+fn record_sample(
+    rig: &Rig,
+    reading: &Reading,
+    a: &AxisOutput<f64>,
+    execution: u32,
+    j_l_hat: f64,
+) -> Sample {
     let (x, forces) = (rig.state(), rig.forces());
     let (r, e, out) = (&a.reference, &a.estimate, &a.compensator);
     let m = &out.motor_reference;
@@ -554,6 +573,8 @@ fn record_sample(rig: &Rig, reading: &Reading, a: &AxisOutput<f64>, execution: u
             e: out.e,
             f_hat_l: out.f_hat_l,
             r_hat_l: out.r_hat_l,
+            mu_hat: out.mu_hat,
+            j_l_hat,
             thhat_l: a.theta_l_hat,
             mode: (out.mode == Mode::Q1) as u8,
             saturated: out.flags.saturated,

@@ -11,7 +11,7 @@ use hafc_core::{AxisConfig, CompensatorConfig};
 use std::fmt::Write as _;
 
 /// The `use` lines the generated function needs.
-const IMPORTS: [&str; 12] = [
+const IMPORTS: [&str; 13] = [
     "use hafc_core::controller::ControllerConfig;",
     "use hafc_core::dob::DobConfig;",
     "use hafc_core::estimator::{EstimatorConfig, Gain};",
@@ -19,6 +19,7 @@ const IMPORTS: [&str; 12] = [
     "use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};",
     "use hafc_core::lugre::{LuGreConfig, Sigma};",
     "use hafc_core::observer::{LoadTorqueConfig, ObserverConfig};",
+    "use hafc_core::payload::PayloadConfig;",
     "use hafc_core::reference::ReferenceConfig;",
     "use hafc_core::supervisor::SupervisorConfig;",
     "use hafc_core::trajectory::{Limits, TaskConfig};",
@@ -199,10 +200,16 @@ fn compensator_text(s: &mut String, k: &CompensatorConfig<f64>) -> std::fmt::Res
             format!("SupervisorConfig::Literal {{ delta: {} }}", v(delta))
         }
     };
+    let w = &k.payload;
     writeln!(
         s,
-        "supervisor: {supervisor}, load_acceleration: LoadAcceleration::{:?} }},",
-        k.load_acceleration
+        "supervisor: {supervisor}, load_acceleration: LoadAcceleration::{:?}, \
+         payload: PayloadConfig {{ gamma: {}, j_min: {}, j_max: {}, min_acceleration: {} }} }},",
+        k.load_acceleration,
+        v(w.gamma),
+        v(w.j_min),
+        v(w.j_max),
+        v(w.min_acceleration)
     )?;
     Ok(())
 }

@@ -159,6 +159,11 @@ signals! {
         pub f_hat_l: f64,
         /// `rhat_l`.
         pub r_hat_l: f64,
+        /// `muhat` of the load-torque term (7a) (0 with it off).
+        pub mu_hat: f64,
+        /// `Jlhat` of the payload estimate (9a), kg m^2 (the configured
+        /// `J_l` with it off).
+        pub j_l_hat: f64,
         /// `thhat_l` used by (29), rad.
         pub thhat_l: f64,
         /// Supervisor state (0 = q0, 1 = q1).

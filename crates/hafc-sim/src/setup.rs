@@ -20,6 +20,7 @@ use hafc_core::joint::JointConfig;
 use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};
 use hafc_core::lugre::{LuGreConfig, Sigma};
 use hafc_core::observer::{LoadTorqueConfig, ObserverConfig};
+use hafc_core::payload::PayloadConfig;
 use hafc_core::reference::ReferenceConfig;
 use hafc_core::supervisor::SupervisorConfig;
 use hafc_core::{AxisConfig, CompensatorConfig, LoadAcceleration, Scheme};
@@ -97,6 +98,12 @@ pub fn compensator(
             SupervisorRule::Literal => SupervisorConfig::Literal { delta: h.delta },
         },
         load_acceleration: LoadAcceleration::Desired,
+        payload: PayloadConfig {
+            gamma: tb.payload.gamma,
+            j_min: tb.payload.min_factor * d.j_l,
+            j_max: tb.payload.max_factor * d.j_l,
+            min_acceleration: tb.payload.min_acceleration,
+        },
     })
 }
 

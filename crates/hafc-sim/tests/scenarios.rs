@@ -293,6 +293,8 @@ mod stress_units {
                     next_mode: n,
                     k_hat: [0.0; 3],
                     r_hat_l: 0.0,
+                    mu_hat: 0.0,
+                    j_l_hat: 1.0,
                     estimator_rms: 0.0,
                     estimator_offset: 0.0,
                     rejected: 0,

@@ -10,6 +10,7 @@ use crate::joint::JointConfig;
 use crate::load_compensation::LoadCompensationConfig;
 use crate::lugre::LuGreConfig;
 use crate::observer::ObserverConfig;
+use crate::payload::PayloadConfig;
 use crate::reference::ReferenceConfig;
 use crate::supervisor::SupervisorConfig;
 use crate::Real;
@@ -77,16 +78,18 @@ impl Scheme {
 /// every branch of the other schemes folds away, and the image contains no
 /// FF-C, FF-S, DOB or FB-A code (see the firmware report's flash figure).
 /// The arithmetic of the scheme kept is the same in both. Likewise the
-/// load-torque term (7a) ([`crate::observer`]): [`HybridOnly`] contains
-/// none of it, [`HybridLoadTorque`] does.
+/// extensions, the load-torque term (7a) ([`crate::observer`]) and the
+/// payload estimate (9a) ([`crate::payload`]): [`HybridOnly`] contains none
+/// of them, [`HybridExtended`] does.
 pub trait Schemes: Copy + core::fmt::Debug + PartialEq {
     /// `Some(s)`: the build contains `s` only, and refuses a configuration
     /// of another scheme; `None`: every scheme, the configuration's at run
     /// time.
     const ONLY: Option<Scheme>;
-    /// The build contains the load-torque term (7a); without it, a
-    /// configuration that turns the term on is refused.
-    const LOAD_TORQUE: bool;
+    /// The build contains the extensions (the load-torque term (7a), the
+    /// payload estimate (9a)); without them, a configuration that turns one
+    /// on is refused.
+    const EXTENSIONS: bool;
 }
 
 /// Every scheme, the configuration's chosen at run time (the default).
@@ -95,7 +98,7 @@ pub struct AnyScheme;
 
 impl Schemes for AnyScheme {
     const ONLY: Option<Scheme> = None;
-    const LOAD_TORQUE: bool = true;
+    const EXTENSIONS: bool = true;
 }
 
 /// The Hybrid scheme only: what a drive running the paper's method compiles
@@ -105,17 +108,18 @@ pub struct HybridOnly;
 
 impl Schemes for HybridOnly {
     const ONLY: Option<Scheme> = Some(Scheme::Hybrid);
-    const LOAD_TORQUE: bool = false;
+    const EXTENSIONS: bool = false;
 }
 
-/// The Hybrid scheme with the load-torque term (7a): a drive whose friction
-/// grows with the torque its gear carries.
+/// The Hybrid scheme with the extensions, the load-torque term (7a) and the
+/// payload estimate (9a): a drive whose friction grows with the torque its
+/// gear carries, or that picks up loads it is not told of.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct HybridLoadTorque;
+pub struct HybridExtended;
 
-impl Schemes for HybridLoadTorque {
+impl Schemes for HybridExtended {
     const ONLY: Option<Scheme> = Some(Scheme::Hybrid);
-    const LOAD_TORQUE: bool = true;
+    const EXTENSIONS: bool = true;
 }
 
 /// Which load acceleration F2 (9) uses.
@@ -156,6 +160,9 @@ pub struct CompensatorConfig<T> {
     pub dob: DobConfig<T>,
     /// Load-side compensation (Hybrid).
     pub load: LoadCompensationConfig<T>,
+    /// The payload estimate (9a) ([`PayloadConfig::off`]: the configured
+    /// `Jl`).
+    pub payload: PayloadConfig<T>,
     /// Supervisor rule (Hybrid).
     pub supervisor: SupervisorConfig<T>,
     /// Acceleration used in (9).
@@ -214,6 +221,8 @@ impl<T: Real> CompensatorConfig<T> {
         put(&[o.gamma3, o.gamma4, o.k_s, s.sigma0, s.sigma1, s.sigma2]);
         let t = &o.load_torque;
         put(&[t.gamma, t.gamma5, t.initial]);
+        let w = &self.payload;
+        put(&[w.gamma, w.j_min, w.j_max, w.min_acceleration]);
         put(&[self.coulomb_fc, self.static_sigma2]);
         put(&[self.dob.bandwidth_hz, self.dob.inertia]);
         put(&[self.load.gamma_rl, self.load.r_l_initial]);
@@ -242,16 +251,20 @@ impl<T: Real> CompensatorConfig<T> {
     /// # Errors
     /// As [`Self::try_build`], and `"scheme: not the scheme this build
     /// contains"` when `S` does not contain [`Self::scheme`],
-    /// `"observer.load_torque: not in this build"` when the configuration
-    /// turns the load-torque term on and `S` does not contain it.
+    /// `"observer.load_torque: not in this build"` or `"payload: not in
+    /// this build"` when the configuration turns an extension on and `S`
+    /// does not contain the extensions.
     pub fn try_build_for<S: Schemes>(&self) -> Result<Compensator<T, S>, Error> {
         if S::ONLY.is_some_and(|s| s != self.scheme) {
             return Err(Error::OutOfRange(
                 "scheme: not the scheme this build contains",
             ));
         }
-        if !S::LOAD_TORQUE && self.observer.load_torque.is_on() {
+        if !S::EXTENSIONS && self.observer.load_torque.is_on() {
             return Err(Error::OutOfRange("observer.load_torque: not in this build"));
+        }
+        if !S::EXTENSIONS && self.payload.is_on() {
+            return Err(Error::OutOfRange("payload: not in this build"));
         }
         let dt = check::positive(self.dt, "dt")?;
         let lugre = self.lugre.try_build()?;
@@ -272,6 +285,7 @@ impl<T: Real> CompensatorConfig<T> {
             static_map: StaticMap::try_new(self.static_sigma2)?,
             dob,
             load: self.load.try_build(dt, joint.n())?,
+            payload: self.payload.try_build(dt, joint.j_l())?,
             supervisor: self.supervisor.try_build()?,
             load_acceleration: self.load_acceleration,
             schemes: PhantomData,

@@ -21,6 +21,8 @@
 //! 4. Hybrid in `q1`: `fhat_l` (28), `rhat_l` (29), handed to F1 for the next
 //!    sample (in the anticipating form, along the motion ahead).
 //! 5. `u_ff` by F2 (9), `u = clamp(u_ff + u_fb)` by (11).
+//! 6. With the payload estimate on ([`crate::payload`]), F1 and F2 take
+//!    `Jlhat` for `Jl`, and (9a) adapts it where `Khat` adapts.
 //!
 //! Adaptation of `Khat` runs in FB-A, FF-A and Hybrid's `q0`; it is undone
 //! for a sample whose torque saturated (see [`crate::controller`]).
@@ -46,6 +48,7 @@ use crate::feedforward::{Coulomb, FeedforwardState, StaticMap};
 use crate::joint::Joint;
 use crate::load_compensation::{LoadCompensation, LoadCompensationState, LoadForm, LoadInput};
 use crate::observer::{FeedbackState, Observer};
+use crate::payload::Payload;
 use crate::reference::{LoadReference, MotorReference, Reference, ReferenceState};
 use crate::supervisor::{Mode, Supervisor, SupervisorState, TaskId, TaskTable, Transition};
 use crate::Real;
@@ -54,7 +57,7 @@ use nalgebra::Vector3;
 mod config;
 mod snapshot;
 pub use config::{
-    AnyScheme, CompensatorConfig, HybridLoadTorque, HybridOnly, LoadAcceleration, Scheme, Schemes,
+    AnyScheme, CompensatorConfig, HybridExtended, HybridOnly, LoadAcceleration, Scheme, Schemes,
 };
 pub use snapshot::{SnapshotKey, SNAPSHOT_BYTES, SNAPSHOT_VERSION};
 
@@ -72,6 +75,7 @@ pub struct Compensator<T, S: Schemes = AnyScheme> {
     static_map: StaticMap<T>,
     dob: Option<Dob<T>>,
     load: LoadCompensation<T>,
+    payload: Payload<T>,
     supervisor: Supervisor<T>,
     load_acceleration: LoadAcceleration,
     schemes: core::marker::PhantomData<S>,
@@ -105,6 +109,9 @@ pub struct CompensatorState<T> {
     /// Torque limit in effect, N m: `u_max` unless the drive derates it
     /// ([`Compensator::set_torque_limit`]).
     pub u_limit: T,
+    /// Load inertia estimate `Jlhat` of (9a), kg m^2 (the configured `Jl`
+    /// with the estimate off).
+    pub j_l_hat: T,
 }
 
 /// Measurements and reference for one sample.
@@ -254,6 +261,7 @@ impl<T: Real> CompensatorState<T> {
             self.dob.torque[1],
             self.dob.u_last,
             self.supervisor.sum_sq,
+            self.j_l_hat,
         ])
     }
 }
@@ -393,12 +401,30 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
 
     /// The motor-referred transmitted torque the reference asks for,
     /// `(Jl a_l + fhat_l) / N` N m, at load acceleration `a_l` (rad/s^2) with
-    /// F1's smoothed load friction in `rs`: the load-torque term's signal
+    /// F1's smoothed load friction in `rs` and `Jl/N` = `j_l_over_n` (the
+    /// joint's, or the payload estimate's): the load-torque term's signal
     /// (see the [module documentation](self)).
     #[inline]
-    pub fn transmitted_torque(&self, a_l: T, rs: &ReferenceState<T>) -> T {
+    pub fn transmitted_torque(&self, a_l: T, rs: &ReferenceState<T>, j_l_over_n: T) -> T {
+        j_l_over_n * a_l + rs.gain * rs.f / self.reference.joint().n()
+    }
+
+    /// The payload estimate (9a) in use.
+    pub fn payload(&self) -> &Payload<T> {
+        &self.payload
+    }
+
+    /// `(Jl, Jl/N)` for F1, F2 and the load-torque term: `Jlhat`'s where the
+    /// build and the configuration estimate the payload, the joint's
+    /// otherwise.
+    #[inline]
+    pub fn load_inertia(&self, st: &CompensatorState<T>) -> (T, T) {
         let j = self.reference.joint();
-        j.j_l_over_n() * a_l + rs.gain * rs.f / j.n()
+        if S::EXTENSIONS && self.payload.is_on() {
+            (st.j_l_hat, st.j_l_hat / j.n())
+        } else {
+            (j.j_l(), j.j_l_over_n())
+        }
     }
 
     /// Hybrid with the anticipating load compensation.
@@ -449,6 +475,7 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             last: None,
             skipped: 0,
             u_limit: self.controller.u_max(),
+            j_l_hat: self.joint().j_l(),
         }
     }
 
@@ -484,7 +511,7 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             }
         };
         // a build without the term: `muhat` is `mu(0) = 0` for good
-        (k, if S::LOAD_TORQUE { mu } else { T::zero() })
+        (k, if S::EXTENSIONS { mu } else { T::zero() })
     }
 
     /// One sample: the torque command and every term behind it.
@@ -510,10 +537,18 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         let r = &input.reference;
         // `None` unless the build and the configuration have the term: a
         // build without it compiles none of it
-        let load_torque = S::LOAD_TORQUE && self.observer.has_load_torque();
-        let tau = load_torque.then(|| self.transmitted_torque(r.acceleration, &st.reference));
+        let load_torque = S::EXTENSIONS && self.observer.has_load_torque();
+        let payload = S::EXTENSIONS && self.payload.is_on();
+        let (j_l, j_l_n) = self.load_inertia(st);
+        let tau =
+            load_torque.then(|| self.transmitted_torque(r.acceleration, &st.reference, j_l_n));
         let mut reference = st.reference;
-        let m = self.reference.step(&mut reference, r);
+        // (the build without the extensions runs the configured joint's)
+        let m = if payload {
+            self.reference.step_with(&mut reference, r, j_l)
+        } else {
+            self.reference.step(&mut reference, r)
+        };
         let e = input.theta_m - m.theta;
         let span = self.dt * T::of_u32(st.skipped.saturating_add(1));
         let (e_dot, v) = match (omega_m, st.last) {
@@ -562,7 +597,7 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
                 (Some(_), Some(w), Some(_)) => {
                     let a = (w - load.v_ahead) / span;
                     load.v_ahead = w;
-                    Some(self.transmitted_torque(a, &st.reference))
+                    Some(self.transmitted_torque(a, &st.reference, j_l_n))
                 }
                 (Some(t), w, _) => {
                     load.v_ahead = w.unwrap_or(r.velocity);
@@ -596,16 +631,25 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             LoadAcceleration::Desired => r.acceleration,
             LoadAcceleration::Measured => load_accel.unwrap_or(r.acceleration),
         };
-        let u_ff = self
-            .reference
-            .torque_feedforward(m.acceleration, a_l, f_hat)
-            + input.torque_feedforward;
+        let u_ff = if payload {
+            self.reference
+                .torque_feedforward_with(m.acceleration, a_l, f_hat, j_l_n)
+        } else {
+            self.reference
+                .torque_feedforward(m.acceleration, a_l, f_hat)
+        } + input.torque_feedforward;
         let mut controller = st.controller;
         let c = self
             .controller
             .step(&mut controller, e, e_dot, u_ff, st.u_limit);
         if c.saturated {
-            advanced.keep_k_hat(st, S::LOAD_TORQUE);
+            advanced.keep_k_hat(st, S::EXTENSIONS);
+        }
+        let mut j_l_hat = st.j_l_hat;
+        let adaptive = matches!(self.scheme(), Scheme::FbA | Scheme::FfA | Scheme::Hybrid);
+        if payload && adaptive && adapt && !c.saturated {
+            self.payload
+                .adapt(&mut j_l_hat, a_l, self.joint().inv_n(), p);
         }
         let mut supervisor = st.supervisor;
         self.supervisor.trace(&mut supervisor, r.theta);
@@ -625,8 +669,8 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             u_ff,
             p,
         ]);
-        let loaded = !S::LOAD_TORQUE || load.v_ahead.finite();
-        if !(computed && loaded && advanced.is_finite(S::LOAD_TORQUE)) {
+        let loaded = !S::EXTENSIONS || crate::all_finite([load.v_ahead, j_l_hat]);
+        if !(computed && loaded && advanced.is_finite(S::EXTENSIONS)) {
             st.skipped = st.skipped.saturating_add(1);
             return Output::rejected(st, self.k_hat(st), flags);
         }
@@ -634,6 +678,9 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         st.controller = controller;
         st.load = load;
         st.supervisor = supervisor;
+        if payload {
+            st.j_l_hat = j_l_hat;
+        }
         advanced.commit(st);
         if Self::contains(Scheme::Dob) {
             st.dob.u_last = c.u;

@@ -3,7 +3,8 @@
 //! [`Compensator::restore`].
 //!
 //! # What is kept
-//! The learned friction (`Khat` and `muhat` of FF-A and of FB-A, `rhat_l`) and the
+//! The learned friction (`Khat` and `muhat` of FF-A and of FB-A, `rhat_l`),
+//! the payload estimate `Jlhat` and the
 //! supervisor's states (the running task's and the table's: mode, `Theta_m`
 //! history, level, motion signature). Not kept: what describes the motion
 //! at the instant of the snapshot (the observers' internal states `zhat`, the
@@ -22,9 +23,10 @@
 //! | 12 | configuration fingerprint (`u32`, [`CompensatorConfig::fingerprint`]) |
 //! | 16 | FF-A's `Khat`, FB-A's `Khat` (`6 x f32`), `rhat_l` (`f32`) |
 //! | 44 | FF-A's `muhat`, FB-A's `muhat` (`2 x f32`, the load-torque term (7a)) |
-//! | 52 | the table's clock (`u32`) |
-//! | 56 | 9 supervisor entries of 40 bytes: the running task's, then the table's 8 |
-//! | 416 | CRC-32 (ISO-HDLC) of bytes 0 to 415 |
+//! | 52 | `Jlhat` (`f32`, the payload estimate (9a)) |
+//! | 56 | the table's clock (`u32`) |
+//! | 60 | 9 supervisor entries of 40 bytes: the running task's, then the table's 8 |
+//! | 420 | CRC-32 (ISO-HDLC) of bytes 0 to 419 |
 //!
 //! An entry: flags (`u8`: bit 0 present/tracked, 1 degraded, 2 last
 //! `Theta_m`, 3 the one before, 4 level, 5 signature), mode (`u8`), task
@@ -41,12 +43,13 @@
 //! scheme, another identity or another configuration (any value of the
 //! [`CompensatorConfig`] different: a record from another joint, or from
 //! before a re-identification, must never be loaded); or when a value is
-//! outside what the configuration allows (`Khat < 0`, `muhat < 0` or non-finite, `rhat_l`
+//! outside what the configuration allows (`Khat < 0`, `muhat < 0` or non-finite,
+//! `Jlhat` outside the payload bounds, `rhat_l`
 //! outside `[0, N]`, a `Theta_m` negative or non-finite, a mode that does not
 //! exist). The drive then starts from [`Compensator::state`], as without a
 //! record. The CRC-32 detects every error of up to 3 bits and every burst
-//! of up to 32 in the 416 bytes it covers. Version 1 (without `muhat`) is
-//! refused as another version.
+//! of up to 32 in the 420 bytes it covers. Version 1 (without `muhat` and
+//! `Jlhat`) is refused as another version.
 
 #[cfg(doc)]
 use super::CompensatorConfig;
@@ -65,7 +68,7 @@ pub const SNAPSHOT_VERSION: u16 = 2;
 const MAGIC: [u8; 4] = *b"HAFC";
 const ENTRY: usize = 40;
 const ENTRIES: usize = 1 + TASKS;
-const BODY: usize = 56 + ENTRIES * ENTRY;
+const BODY: usize = 60 + ENTRIES * ENTRY;
 
 /// Bytes of a learned-state record.
 pub const SNAPSHOT_BYTES: usize = BODY + 4;
@@ -214,6 +217,7 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         w.real(st.load.r_hat);
         w.real(st.feedforward.mu_hat);
         w.real(st.feedback.mu_hat);
+        w.real(st.j_l_hat);
         w.u32(st.tasks.clock);
         put_entry(
             &mut w,
@@ -293,6 +297,14 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
                 return refuse("snapshot.mu_hat: outside mu >= 0");
             }
         }
+        let j_l_hat: T = r.real();
+        let (lo, hi) = self.payload.bounds();
+        // (an f32 record of an f64 state may round just past a bound)
+        let slack = T::of(1e-6) * hi;
+        if !(j_l_hat.finite() && j_l_hat >= lo - slack && j_l_hat <= hi + slack) {
+            return refuse("snapshot.j_l_hat: outside the payload bounds");
+        }
+        st.j_l_hat = j_l_hat.within(lo, hi);
         st.tasks.clock = r.u32();
         let (tracked, id, running, _) = get_entry::<T>(&mut r)?;
         st.supervisor = running;
@@ -348,6 +360,7 @@ mod tests {
         assert_eq!(b.load.r_hat, f(a.load.r_hat));
         assert_eq!(b.feedforward.mu_hat, f(a.feedforward.mu_hat));
         assert_eq!(b.feedback.mu_hat, f(a.feedback.mu_hat));
+        assert_eq!(b.j_l_hat, a.j_l_hat);
         assert_eq!(b.task, a.task);
         assert_eq!(b.supervisor.mode, a.supervisor.mode);
         assert_eq!(b.supervisor.level, a.supervisor.level.map(f));

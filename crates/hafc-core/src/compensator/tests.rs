@@ -65,6 +65,7 @@ pub(crate) fn config<T: Real>(scheme: Scheme) -> CompensatorConfig<T> {
         },
         supervisor: SupervisorConfig::recommended(),
         load_acceleration: LoadAcceleration::Desired,
+        payload: Default::default(),
     }
 }
 
@@ -308,7 +309,7 @@ fn the_load_torque_term_is_in_the_builds_that_contain_it() {
         ("observer.load_torque", "not in this build")
     );
     let any = on.try_build().unwrap();
-    let last = same_steps(&any, &on.try_build_for::<HybridLoadTorque>().unwrap());
+    let last = same_steps(&any, &on.try_build_for::<HybridExtended>().unwrap());
     assert!(last.mu_hat != 0.2 && last.mu_hat >= 0.0, "{last:?}");
     let off = config::<f32>(Scheme::Hybrid).try_build().unwrap();
     let (mut a, mut b) = (off.state(), any.state());
@@ -416,4 +417,36 @@ fn a_torque_feedforward_adds_to_u_ff_and_a_non_finite_one_is_rejected() {
         (b.controller, b.feedforward),
         (before.controller, before.feedforward)
     );
+}
+
+/// The payload estimate (9a): refused by a build without the extensions;
+/// the Hybrid build with them steps as the run-time build, `Jlhat` moves
+/// within its bounds, and a record keeps it.
+#[test]
+fn the_payload_estimate_is_in_the_builds_that_contain_it() {
+    let mut on = config::<f32>(Scheme::Hybrid);
+    let j_l = on.joint.j_l;
+    on.payload = crate::payload::PayloadConfig {
+        gamma: 30.0,
+        j_min: 0.5 * j_l,
+        j_max: 4.0 * j_l,
+        min_acceleration: 0.5,
+    };
+    let e = on.try_build_for::<HybridOnly>().err().unwrap();
+    assert_eq!((e.field(), e.reason()), ("payload", "not in this build"));
+    let any = on.try_build().unwrap();
+    same_steps(&any, &on.try_build_for::<HybridExtended>().unwrap());
+    let mut st = any.state();
+    for k in 0..1000 {
+        any.step(&mut st, &moving_input(k));
+    }
+    assert!(st.j_l_hat != j_l && st.j_l_hat >= 0.5 * j_l && st.j_l_hat <= 4.0 * j_l);
+    let key = on.snapshot_key(7);
+    let back = any.restore(&any.snapshot(&st, &key), &key).unwrap();
+    assert_eq!(back.j_l_hat, st.j_l_hat);
+    // a record whose Jlhat the bounds exclude is refused
+    let mut out = st;
+    out.j_l_hat = 5.0 * j_l;
+    let e = any.restore(&any.snapshot(&out, &key), &key).err().unwrap();
+    assert_eq!(e.reason(), "outside the payload bounds");
 }

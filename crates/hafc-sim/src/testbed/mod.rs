@@ -56,6 +56,11 @@
 //!   paper's reproduction runs the paper's model. On a joint whose friction
 //!   grows with the torque it carries, `gamma = 100` is the best of 10, 30,
 //!   100 and 300 on the default joint (README, "The stress suite").
+//! - **The payload estimate** (`[payload]`: `gamma`, `min_factor`,
+//!   `max_factor`, `min_acceleration`; [`hafc_core::payload`]): off, so
+//!   that the paper's reproduction runs with the configured `J_l`. The
+//!   bounds are factors of `drive.j_l` (0.5 and 4 by default) and
+//!   `min_acceleration` (1 rad/s^2) is an eighth of the task's peak.
 //! - **Baselines**: FF-S evaluates the identified map (31); DOB's Q-filter at
 //!   12 Hz is the best of 8-40 Hz on the default testbed's load 2-norm (the
 //!   README gives the sweep).
@@ -94,6 +99,9 @@ pub struct Testbed {
     pub observer: ObserverGains,
     /// Hybrid scheme.
     pub hybrid: Hybrid,
+    /// The payload estimate (9a) (`[payload]`; off unless `gamma` is set).
+    #[serde(default)]
+    pub payload: PayloadGains,
     /// DOB baseline.
     pub dob: DobTuning,
     /// Load estimator.
@@ -187,6 +195,7 @@ impl Default for Testbed {
                 leave: hafc_core::supervisor::DEFAULT_LEAVE,
                 delta: hafc_core::supervisor::DEFAULT_DELTA,
             },
+            payload: PayloadGains::default(),
             dob: DobTuning { bandwidth_hz: 12.0 },
             estimator: EstimatorTuning {
                 offset_walk: 3e-5,

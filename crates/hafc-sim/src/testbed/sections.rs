@@ -173,6 +173,32 @@ pub struct ObserverGains {
     pub load_torque: LoadTorqueGains,
 }
 
+/// The payload estimate (9a) ([`hafc_core::payload`]): `gamma = 0` (the
+/// default) keeps the configured `drive.j_l`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PayloadGains {
+    /// `gamma_J` of (9a).
+    pub gamma: f64,
+    /// `J_min` as a factor of `drive.j_l`, in `(0, 1]`.
+    pub min_factor: f64,
+    /// `J_max` as a factor of `drive.j_l`, at least 1.
+    pub max_factor: f64,
+    /// `a_min` of (9a), rad/s^2.
+    pub min_acceleration: f64,
+}
+
+impl Default for PayloadGains {
+    fn default() -> Self {
+        PayloadGains {
+            gamma: 0.0,
+            min_factor: 0.5,
+            max_factor: 4.0,
+            min_acceleration: 1.0,
+        }
+    }
+}
+
 /// Gains of the load-torque term (7a) ([`hafc_core::observer`]): all zero
 /// (the default) leaves the compensator's model as (7).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]

@@ -427,7 +427,7 @@ def test_a_compensators_learned_state_survives_as_bytes() -> None:
         c.step(1e-4 * np.sin(k / 20), (0.0, 0.0, 0.0, 0.0, 0.0))
     c.end_execution()
     rec = c.snapshot(identity=7)
-    assert isinstance(rec, bytes) and len(rec) == 420
+    assert isinstance(rec, bytes) and len(rec) == 424
     d = hafc.Compensator(tb, "Hybrid")
     d.restore(rec, identity=7)
     assert d.step(0.0, (0.0,) * 5)["k_hat"] == pytest.approx(c.step(0.0, (0.0,) * 5)["k_hat"], rel=1e-6)

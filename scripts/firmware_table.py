@@ -175,6 +175,46 @@ def main(out: Path) -> None:
                 "position and 4 derivatives"
             print(f"| {what} | {(t / calls - probe) * per_tick - overhead:.0f} | "
                   f"{(mx - probe) * per_tick:.0f} |")
+    ext = [r for r in ("extended-q0", "extended-q1") if (r, "compensator") in blocks]
+    if ext:
+        print()
+        print("With the extensions (`HybridExtended`: the load-torque term (7a) and the payload "
+              "estimate (9a) on, as the README configures them; steady-state estimator), "
+              "instructions per call, the Hybrid-only build on the same readings in brackets")
+        print()
+        print("| run | compensator step | whole axis step (torque out) |")
+        print("|---|---:|---:|")
+        for r in ext:
+            b = "steady-" + r.split("-")[1]
+            print(f"| {r} | {blocks[(r, 'compensator')]:.0f} ({blocks[(b, 'compensator')]:.0f}) | "
+                  f"{blocks[(r, 'step_torque')]:.0f} ({blocks[(b, 'step_torque')]:.0f}) |")
+    ext_log = out / "extended_replay.log"
+    if ext_log.exists():
+        el = [l.split() for l in ext_log.read_text().splitlines()]
+        if ["end"] not in el:
+            sys.exit(f"{ext_log}: the firmware did not finish")
+        ei, et = next((int(l[1]), int(l[2])) for l in el if l[0] == "calibration")
+        ep = next(int(l[1]) / int(l[2]) for l in el if l[0] == "probe")
+        ext = {(l[1], l[2]): (int(l[4]) / int(l[3]) - ep) * ei / et for l in el if l[0] == "block"}
+        ext_fp = sections(out / "extended.size")
+        ext_stack = int((out / "extended.log").read_text().split()[1])
+        print()
+        print("With the extensions (`HybridExtended`: the load-torque term (7a) and the payload "
+              "estimate (9a) on, as the README configures them; steady-state estimator; "
+              "image `extended_replay`), instructions per call, the Hybrid-only build's on the "
+              "same readings in brackets")
+        print()
+        print("| run | compensator step | whole axis step (torque out) |")
+        print("|---|---:|---:|")
+        for m in ("q0", "q1"):
+            r, b = f"extended-{m}", f"steady-{m}"
+            print(f"| {r} | {ext[(r, 'compensator')]:.0f} ({blocks[(b, 'compensator')]:.0f}) | "
+                  f"{ext[(r, 'step_torque')]:.0f} ({blocks[(b, 'step_torque')]:.0f}) |")
+        print()
+        print(f"| flash: hafc with the extensions (`extended` image - baseline) | "
+              f"{flash(ext_fp) - flash(base)} B (Hybrid-only {flash(fp) - flash(base)} B) |")
+        print(f"| stack: build + step with the extensions (`extended` - baseline) | "
+              f"{ext_stack - stack['baseline']} B |")
     if (out / "footprint.nm").exists():
         fs, bs = symbols(out / "footprint.nm"), symbols(out / "baseline.nm")
         extra = sorted(((n, v - bs.get(n, 0)) for n, v in fs.items() if v > bs.get(n, 0)),

@@ -20,6 +20,11 @@
 //!   compensator's flash and RAM. `loaded`: `footprint` with the
 //!   configuration opaque to the compiler, as for parameters loaded at run
 //!   time.
+//! - `extended` and `extended_replay`: the same for the build with the
+//!   extensions ([`EXTENDED`], `HybridExtended`): its flash and stack
+//!   against `baseline`, and its whole step and compensator step timed on
+//!   the recorded readings (a separate image, so that the Hybrid-only
+//!   figures stay those of a firmware without them).
 #![no_std]
 
 pub mod control;
@@ -40,6 +45,34 @@ pub static AXIS: AxisConfig<f32> = <f32 as Configured>::AXIS;
 /// gains).
 pub fn axis_config() -> AxisConfig<f32> {
     AXIS
+}
+
+/// [`AXIS`] with both extensions on, as the README configures them: the
+/// load-torque term (7a) with `gamma_mu = 100`, the payload estimate (9a)
+/// with `gamma_J = 30` within 0.5 and 4 times `Jl` above 1 rad/s^2; in
+/// read-only data like [`AXIS`]: build it with
+/// `EXTENDED.try_build_for::<HybridExtended>()`.
+pub static EXTENDED: AxisConfig<f32> = {
+    let mut config = <f32 as Configured>::AXIS;
+    let c = &mut config.compensator;
+    c.observer.load_torque = hafc_core::observer::LoadTorqueConfig {
+        gamma: 100.0,
+        gamma5: 0.0,
+        initial: 0.0,
+    };
+    let j_l = c.joint.j_l;
+    c.payload = hafc_core::payload::PayloadConfig {
+        gamma: 30.0,
+        j_min: 0.5 * j_l,
+        j_max: 4.0 * j_l,
+        min_acceleration: 1.0,
+    };
+    config
+};
+
+/// A copy of [`EXTENDED`], to change before building.
+pub fn extended_config() -> AxisConfig<f32> {
+    EXTENDED
 }
 
 #[cfg(feature = "qemu")]

@@ -2,6 +2,8 @@
 //! measurement, the exit, and the volatile control loop of the footprint.
 
 use core::ptr::{addr_of, addr_of_mut, read_volatile, write_volatile};
+use cortex_m::peripheral::syst::SystClkSource;
+use cortex_m::peripheral::SYST;
 use cortex_m_semihosting::{debug, hprintln};
 use hafc_core::Sensors;
 
@@ -111,4 +113,34 @@ pub fn drive(bottom: usize, step: &mut dyn FnMut(&Sensors<f32>) -> f32) -> ! {
     }
     hprintln!("stack {}", stack_used(bottom));
     exit(debug::EXIT_SUCCESS)
+}
+
+/// Starts SysTick counting core clock cycles down from its 24-bit maximum,
+/// for the timed images; `false` if the peripherals were taken already.
+pub fn start_systick() -> bool {
+    let Some(mut p) = cortex_m::Peripherals::take() else {
+        return false;
+    };
+    p.SYST.set_clock_source(SystClkSource::Core);
+    p.SYST.set_reload(0x00FF_FFFF);
+    p.SYST.clear_current();
+    p.SYST.enable_counter();
+    true
+}
+
+/// SysTick ticks counted down from `t0` to `t1` (24-bit counter).
+#[inline(always)]
+pub fn elapsed(t0: u32, t1: u32) -> u64 {
+    u64::from(t0.wrapping_sub(t1) & 0x00FF_FFFF)
+}
+
+/// SysTick ticks of 40,000 `nop`s: the ticks-per-instruction factor. Out of
+/// line, so that the 80 KB of `nop`s sit between no code and its literals.
+#[inline(never)]
+pub fn calibration() -> u64 {
+    let t0 = SYST::get_current();
+    // SAFETY: `nop` has no effect.
+    unsafe { core::arch::asm!(".rept 40000", "nop", ".endr", options(nomem, nostack)) };
+    let t1 = SYST::get_current();
+    elapsed(t0, t1)
 }

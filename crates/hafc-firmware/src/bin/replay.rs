@@ -35,7 +35,6 @@
 
 use core::fmt::Write;
 use core::hint::black_box;
-use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::SYST;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hio};
@@ -46,14 +45,11 @@ use hafc_core::load_compensation::LoadInput;
 use hafc_core::supervisor::Mode;
 use hafc_core::{Axis, AxisState, HybridOnly, Input};
 use hafc_firmware::control::{ControlLoop, Encoder, Imu, Inertial, TorqueStage};
-use hafc_firmware::{axis_config, exit, paint_stack, samples, sensors, stack_used};
+use hafc_firmware::{
+    axis_config, calibration, elapsed, exit, paint_stack, samples, sensors, stack_used,
+    start_systick,
+};
 use panic_semihosting as _;
-
-/// SysTick ticks counted down from `t0` to `t1` (24-bit counter).
-#[inline(always)]
-fn elapsed(t0: u32, t1: u32) -> u64 {
-    u64::from(t0.wrapping_sub(t1) & 0x00FF_FFFF)
-}
 
 /// Ticks spent in each timed block.
 #[derive(Default, Clone, Copy)]
@@ -423,17 +419,6 @@ fn libm_round(x: f32) -> f32 {
     }
 }
 
-/// SysTick ticks of 40,000 `nop`s: the ticks-per-instruction factor. Out of
-/// line, so that the 80 KB of `nop`s sit between no code and its literals.
-#[inline(never)]
-fn calibration() -> u64 {
-    let t0 = SYST::get_current();
-    // SAFETY: `nop` has no effect.
-    unsafe { core::arch::asm!(".rept 40000", "nop", ".endr", options(nomem, nostack)) };
-    let t1 = SYST::get_current();
-    elapsed(t0, t1)
-}
-
 #[entry]
 fn main() -> ! {
     let bottom = paint_stack();
@@ -441,13 +426,9 @@ fn main() -> ! {
         Ok(o) => o,
         Err(()) => exit(debug::EXIT_FAILURE),
     };
-    let Some(mut p) = cortex_m::Peripherals::take() else {
+    if !start_systick() {
         exit(debug::EXIT_FAILURE);
-    };
-    p.SYST.set_clock_source(SystClkSource::Core);
-    p.SYST.set_reload(0x00FF_FFFF);
-    p.SYST.clear_current();
-    p.SYST.enable_counter();
+    }
 
     let _ = writeln!(out, "calibration 40000 {}", calibration());
     let mut probe = Acc::default();

@@ -118,7 +118,7 @@ class AdaptiveObserver:
         sigma1: float,
         sigma2: float,
         dt: float,
-        load_torque: Tuple[float, float, float] = (0.0, 0.0, 0.0),
+        load_torque: Tuple[float, float, float] = ...,
     ) -> AdaptiveObserver: ...
     def step(self, v: float, p: float, adapt: bool = True, tau: float = 0.0) -> float: ...
     @property

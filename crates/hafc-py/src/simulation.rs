@@ -146,6 +146,8 @@ pub(crate) fn simulate<'py>(
     }
     ex.set_item("theta_m", PyArray1::from_vec(py, col(&|e| e.theta_m)))?;
     ex.set_item("r_hat_l", PyArray1::from_vec(py, col(&|e| e.r_hat_l)))?;
+    ex.set_item("mu_hat", PyArray1::from_vec(py, col(&|e| e.mu_hat)))?;
+    ex.set_item("j_l_hat", PyArray1::from_vec(py, col(&|e| e.j_l_hat)))?;
     ex.set_item(
         "estimator_rms",
         PyArray1::from_vec(py, col(&|e| e.estimator_rms)),

@@ -561,6 +561,8 @@ impl Compensator {
             ("f_hat", o.f_hat),
             ("f_hat_l", o.f_hat_l),
             ("r_hat_l", o.r_hat_l),
+            ("mu_hat", o.mu_hat),
+            ("j_l_hat", self.state.j_l_hat),
             ("p", o.p),
             ("e", o.e),
             ("e_dot", o.e_dot),

@@ -453,3 +453,20 @@ def test_a_streamed_program_runs_from_simulate() -> None:
     e = r["executions"]
     assert list(e["task"]) == [0, 1, 0, 1] and e["changed"] == [False] * 4
     assert e["load_2norm"].shape == (4,) and r["non_finite_torque"] == 0
+
+
+def test_the_payload_estimate_follows_an_unknown_payload() -> None:
+    """With ``[payload]`` on and the load inertia doubled from the second
+    execution (the compensator not told), ``Jlhat`` rises towards it; off,
+    it stays at the configured inertia."""
+    tb = hafc.Testbed.from_toml(
+        "[payload]\ngamma = 30.0\n[[events]]\nexecution = 1\ndrive.j_l = 2.5388\n"
+    )
+    r = hafc.simulate(tb, scheme="FF-A", executions=4, seed=1)
+    j = r["executions"]["j_l_hat"]
+    j_l = hafc.Testbed().get("drive.j_l")
+    assert j.shape == (4,) and abs(j[0] / j_l - 1.0) < 0.1
+    assert j[-1] > 1.5 * j_l and j[-1] <= 4.0 * j_l
+    assert r["signals"]["compensator.j_l_hat"].shape == r["signals"]["t"].shape
+    off = hafc.simulate(scheme="FF-A", executions=2, seed=1)["executions"]["j_l_hat"]
+    assert_array_equal(off, [j_l, j_l])

@@ -75,17 +75,11 @@ impl<T: Real> Observer<T> {
         if adapt {
             self.adapt(&mut st.k_hat, &phi, p);
         }
-        let mut phi_tau = T::zero();
-        if let Some((f, ph, _)) = self.load_term(&step, &mut st.mu_hat, st.z_d, tau, p, adapt) {
+        if let Some((f, _)) = self.load_term(&step, &mut st.mu_hat, st.z_d, tau, p, adapt) {
             f_hat += f;
-            phi_tau = ph;
         }
         st.z_d = step.apply(st.z_d, T::zero());
-        Estimate {
-            f_hat,
-            phi,
-            phi_tau,
-        }
+        Estimate { f_hat, phi }
     }
 
     /// `Fhat = Khat^T Phihat_d (+ muhat Phihat_tau,d)` along the desired

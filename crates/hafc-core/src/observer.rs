@@ -210,8 +210,6 @@ pub struct Estimate<T> {
     pub f_hat: T,
     /// The regressor used, `Phihat` of (16) or `Phihat_d` of (27).
     pub phi: Vector3<T>,
-    /// The load-torque regressor `Phihat_tau` of (16a) (0 with the term off).
-    pub phi_tau: T,
 }
 
 impl<T: Real> Observer<T> {
@@ -289,10 +287,10 @@ impl<T: Real> Observer<T> {
         }
     }
 
-    /// The load-torque term of one sample, `(muhat Phi_tau, Phi_tau, c)` for
-    /// the internal state `z` at the step's speed and the motor-referred
-    /// transmitted torque `tau`, and (16a) applied to `mu_hat` when `adapt`;
-    /// `None` with the term off.
+    /// The load-torque term of one sample, `(muhat Phi_tau, gamma5 c)` (the
+    /// term, and the gain of (18a)'s correction) for the internal state `z`
+    /// at the step's speed and the motor-referred transmitted torque `tau`,
+    /// and (16a) applied to `mu_hat` when `adapt`; `None` with the term off.
     #[inline]
     pub(crate) fn load_term(
         &self,
@@ -302,7 +300,7 @@ impl<T: Real> Observer<T> {
         tau: Option<T>,
         p: T,
         adapt: bool,
-    ) -> Option<(T, T, T)> {
+    ) -> Option<(T, T)> {
         let (l, tau) = (self.load_torque?, tau?);
         let c = step.load_weight(self.lugre.beta(), tau);
         let phi = c * z;
@@ -313,7 +311,7 @@ impl<T: Real> Observer<T> {
                 *mu_hat = T::zero();
             }
         }
-        Some((f, phi, c))
+        Some((f, l.gamma5 * c))
     }
 
     /// `muhat Phi_tau` along the desired motion from the nominal state `z`
@@ -366,22 +364,15 @@ impl<T: Real> Observer<T> {
         if adapt {
             self.adapt(&mut st.k_hat, &phi, p);
         }
-        let mut phi_tau = T::zero();
-        if let Some((f, ph, c)) = self.load_term(&step, &mut st.mu_hat, st.z2, tau, p, adapt) {
+        if let Some((f, gain)) = self.load_term(&step, &mut st.mu_hat, st.z2, tau, p, adapt) {
             f_hat += f;
-            phi_tau = ph;
             // (18a): held forcing -gamma5 c p
-            let gamma5 = self.load_torque.map_or(T::zero(), |l| l.gamma5);
-            st.z2 = step.apply(st.z2, -gamma5 * c * p);
+            st.z2 = step.apply(st.z2, -gain * p);
         }
         // (17): held forcing -gamma3 p; (18): D * gamma4 |v|/g p = gamma4 p (1-E)/beta.
         st.z0 = step.apply(st.z0, -self.gamma3 * p);
         st.z1 = step.apply(st.z1, T::zero()) + self.gamma4 * p * step.gain / self.lugre.beta();
-        Estimate {
-            f_hat,
-            phi,
-            phi_tau,
-        }
+        Estimate { f_hat, phi }
     }
 }
 

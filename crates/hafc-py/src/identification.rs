@@ -19,19 +19,34 @@ use pyo3::types::PyDict;
 /// (`None` where not determined), `rms`, `r2`, `points`, `active_bounds`,
 /// `speed_range`, `aicc`, `stage` and `outliers`. With `asymmetric`, a dict
 /// of `positive` and `negative` fits, `None` for a direction that could not
-/// be fitted, whose reason is in `errors`. Data that cannot identify the
-/// model raise `HafcError` naming what is missing.
+/// be fitted, whose reason is in `errors`. With `load` (the magnitude of
+/// the load torque each point's joint transmitted, on the torque's side:
+/// `|tau_l| / N` for motor-side points), the load dependence (31a) as well:
+/// the dict's `load` gives `mu`, its `std_err`, `correlation`, `fitted`,
+/// `reason` (why it was not kept), `levels` and `range`. Data that cannot
+/// identify the model raise `HafcError` naming what is missing.
 #[pyfunction]
-#[pyo3(signature = (velocity, torque, asymmetric=false))]
+#[pyo3(signature = (velocity, torque, asymmetric=false, *, load=None))]
 pub(crate) fn identify_static_map<'py>(
     py: Python<'py>,
     velocity: &Bound<'py, PyAny>,
     torque: &Bound<'py, PyAny>,
     asymmetric: bool,
+    load: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let v = real_vector(py, "velocity", velocity)?;
     let u = real_vector(py, "torque", torque)?;
     let (v, u) = (v.as_slice(), u.as_slice());
+    if let Some(load) = load {
+        if asymmetric {
+            return Err(crate::errors::HafcError::new_err(
+                "load: the load dependence is fitted on both directions together (not with asymmetric)",
+            ));
+        }
+        let w = real_vector(py, "load", load)?;
+        let f = hafc_sim::identify::fit_load_dependent(v, u, w.as_slice()).map_err(sim_err)?;
+        return json(py, &serde_json::to_value(f).expect("serialisable"));
+    }
     let value = if asymmetric {
         let a = hafc_sim::identify::fit_asymmetric(v, u).map_err(sim_err)?;
         if let (Err(p), Err(n)) = (&a.positive, &a.negative) {
@@ -62,9 +77,10 @@ pub(crate) fn identify_static_map<'py>(
 /// current times its torque constant); gravity `m g l` (N m, at the joint)
 /// with `angle_down`, `inertia` on the log's side, `side` and `ratio` as
 /// for the command line. Returns a dict of arrays: the windows' `velocity`,
-/// `torque`, `torque_std`, `t_start`, `t_end`, `samples`, and per sample
-/// the smoothed `sample_velocity`, `sample_acceleration` and
-/// `sample_friction`.
+/// `torque`, `torque_std`, `t_start`, `t_end`, `samples`, `load` (the mean
+/// magnitude of the gravity and inertia torque removed, the `load` of
+/// `identify_static_map`), and per sample the smoothed `sample_velocity`,
+/// `sample_acceleration` and `sample_friction`.
 #[pyfunction]
 #[pyo3(signature = (time, position, torque, *, gravity=0.0, angle_down=0.0, inertia=0.0,
     side=None, ratio=None, window=0.05, min_duration=0.3, tolerance=0.05))]
@@ -110,6 +126,7 @@ pub(crate) fn points_from_log<'py>(
     d.set_item("velocity", PyArray1::from_vec(py, col(|x| x.velocity)))?;
     d.set_item("torque", PyArray1::from_vec(py, col(|x| x.torque)))?;
     d.set_item("torque_std", PyArray1::from_vec(py, col(|x| x.torque_std)))?;
+    d.set_item("load", PyArray1::from_vec(py, col(|x| x.load)))?;
     d.set_item("t_start", PyArray1::from_vec(py, col(|x| x.t[0])))?;
     d.set_item("t_end", PyArray1::from_vec(py, col(|x| x.t[1])))?;
     d.set_item(

@@ -352,6 +352,26 @@ def test_identify_static_map_stays_physical() -> None:
     assert both["negative"] is None and "negative direction" in both["errors"]["negative"]
 
 
+def test_identify_static_map_fits_the_load_dependence() -> None:
+    # friction whose Coulomb level rises by 0.4 per N m of the load, swept
+    # against three loads
+    speeds = np.concatenate([np.geomspace(0.2, 80, 10), -np.geomspace(0.2, 80, 10)])
+    v = np.tile(speeds, 3)
+    w = np.repeat([0.0, 0.1, 0.2], speeds.size)
+    p, mu = (0.08, 0.12, 3.0, 2e-4), 0.4
+    u = (p[0] + mu * w + (p[1] - p[0]) * np.exp(-((v / p[2]) ** 2))) * np.sign(v) + p[3] * v
+    f = hafc.identify_static_map(v, u, load=w)
+    assert f["load"]["mu"] == pytest.approx(mu, rel=1e-6) and f["load"]["reason"] is None
+    assert f["fc"] == pytest.approx(0.08, rel=1e-6) and f["load"]["levels"] == 3
+    # friction that falls with the load: held at its bound, said so
+    falling = hafc.identify_static_map(v, u - 2 * mu * w * np.sign(v), load=w)
+    assert falling["load"]["mu"] == 0.0 and "bound" in falling["load"]["reason"]
+    with pytest.raises(hafc.HafcError, match="same load torque"):
+        hafc.identify_static_map(v, u, load=np.full(v.size, 0.1))
+    with pytest.raises(hafc.HafcError, match="asymmetric"):
+        hafc.identify_static_map(v, u, asymmetric=True, load=w)
+
+
 def _pendulum_log() -> tuple:
     # joint-side moves at 8 speeds each way, a 4096-count encoder, gravity
     # m g l = 0.5 N m and inertia 2e-3 kg m^2 on the joint

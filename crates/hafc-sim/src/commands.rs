@@ -75,8 +75,8 @@ fn side_of(file: Option<Side>, flag: Option<Side>, origin: &str) -> Result<Optio
 }
 
 /// A fit's table, with columns of reference values (name, `[Fc, Fs, vs,
-/// sigma2]`) and its diagnostics.
-fn print_fit(name: &str, f: &StaticFit, refs: &[(&str, [f64; 4])]) {
+/// sigma2, mu]`, `mu` NaN where unknown) and its diagnostics.
+fn print_fit(name: &str, f: &StaticFit, refs: &[(&str, [f64; 5])]) {
     let model = match f.model {
         Model::Stribeck => "the whole map (31)",
         Model::CoulombViscous => "Coulomb + viscous (Fs = Fc)",
@@ -93,15 +93,37 @@ fn print_fit(name: &str, f: &StaticFit, refs: &[(&str, [f64; 4])]) {
         head.push_str(&format!(" {r:>16}"));
     }
     println!("{head}");
-    let values = [f.fc, f.fs, f.vs, f.sigma2];
-    for (i, k) in ["Fc", "Fs", "vs", "sigma2"].iter().enumerate() {
-        let se = match f.std_err[i] {
+    let values = [
+        f.fc,
+        f.fs,
+        f.vs,
+        f.sigma2,
+        f.load.as_ref().map_or(0.0, |l| l.mu),
+    ];
+    let rows = if f.load.is_some() { 5 } else { 4 };
+    let std_err = |i: usize| {
+        if i < 4 {
+            f.std_err[i]
+        } else {
+            f.load.as_ref().and_then(|l| l.std_err)
+        }
+    };
+    for (i, k) in ["Fc", "Fs", "vs", "sigma2", "mu"]
+        .iter()
+        .take(rows)
+        .enumerate()
+    {
+        let se = match std_err(i) {
             Some(s) => format!("{s:>12.2e}"),
             None => format!("{:>12}", "-"),
         };
         let mut line = format!("{k:<8} {:>12.4e} {se}", values[i]);
         for (_, t) in refs {
-            line.push_str(&format!(" {:>16.4e}", t[i]));
+            if t[i].is_nan() {
+                line.push_str(&format!(" {:>16}", "-"));
+            } else {
+                line.push_str(&format!(" {:>16.4e}", t[i]));
+            }
         }
         println!("{line}");
     }
@@ -122,6 +144,16 @@ fn print_fit(name: &str, f: &StaticFit, refs: &[(&str, [f64; 4])]) {
             f.outliers
         );
     }
+    if let Some(l) = &f.load {
+        let se = l.std_err.map_or("-".to_string(), |s| format!("{s:.2e}"));
+        println!(
+            "  load dependence (31a): mu = {:.4e} (std. error {se}) over {} load levels, |tau_l| {:.3e} to {:.3e} N m",
+            l.mu, l.levels, l.range[0], l.range[1]
+        );
+        if let Some(r) = &l.reason {
+            println!("    (not kept, fitted {:.4e}: {r})", l.fitted);
+        }
+    }
 }
 
 /// Where `identify` takes its points from.
@@ -136,11 +168,13 @@ pub enum Source {
 
 /// The points file of a log's windows.
 fn windows_csv(w: &[Window]) -> String {
-    let mut s = String::from("velocity_rad_s,torque_nm,torque_std_nm,t_start_s,t_end_s,samples\n");
+    let mut s = String::from(
+        "velocity_rad_s,torque_nm,torque_std_nm,t_start_s,t_end_s,samples,carried_nm\n",
+    );
     for x in w {
         s.push_str(&format!(
-            "{},{},{},{},{},{}\n",
-            x.velocity, x.torque, x.torque_std, x.t[0], x.t[1], x.samples
+            "{},{},{},{},{},{},{}\n",
+            x.velocity, x.torque, x.torque_std, x.t[0], x.t[1], x.samples, x.load
         ));
     }
     s
@@ -150,11 +184,18 @@ fn windows_csv(w: &[Window]) -> String {
 /// is known of them.
 struct Loaded {
     velocity: Vec<f64>,
+    /// The friction torques.
     torque: Vec<f64>,
+    /// The magnitude of each point's load, on the torque's side, where the
+    /// source has loads.
+    load: Option<Vec<f64>>,
     side: Option<Side>,
     ratio: Option<f64>,
     /// The testbed's exact lumped map.
     truth: Option<FrictionMap>,
+    /// The testbed's lumped load coefficient, where the load dependence
+    /// was identified (NaN otherwise).
+    lumped_mu: f64,
     /// The fit to the testbed's exact steady-state friction.
     best: Option<StaticFit>,
     origin: String,
@@ -166,6 +207,7 @@ fn load(
     source: &Source,
     side_flag: Option<Side>,
     ratio: Option<f64>,
+    loaded: bool,
     seed: u64,
     report: &mut serde_json::Map<String, serde_json::Value>,
     extra: &mut Vec<(&'static str, String)>,
@@ -177,12 +219,21 @@ fn load(
             let p = read_points(&read(path)?, &name)?;
             let side = side_of(p.side, side_flag, &name)?;
             report.insert("units_read".into(), p.units.clone().into());
+            let (torque, load) = p.friction(side, ratio).map_err(|e| e.in_file(path))?;
+            if loaded && load.is_none() {
+                return Err(SimError::invalid(
+                    "--load-dependence",
+                    format!("{name} has no load column (name one load_torque_nm, at the output, or motor_load_torque_nm)"),
+                ));
+            }
             Loaded {
                 velocity: p.velocity,
-                torque: p.torque,
+                torque,
+                load,
                 side,
                 ratio,
                 truth: None,
+                lumped_mu: f64::NAN,
                 best: None,
                 origin: name,
             }
@@ -207,12 +258,20 @@ fn load(
             );
             extra.push(("points.csv", windows_csv(&w)));
             let (v, u): (Vec<f64>, Vec<f64>) = w.iter().map(|x| (x.velocity, x.torque)).unzip();
+            if loaded && spec.gravity == 0.0 {
+                return Err(SimError::invalid(
+                    "--load-dependence",
+                    "a log's load is its gravity torque: give --gravity (and --angle-down) for a joint that moved through it",
+                ));
+            }
             Loaded {
                 velocity: v,
                 torque: u,
+                load: loaded.then(|| w.iter().map(|x| x.load).collect()),
                 side,
                 ratio,
                 truth: None,
+                lumped_mu: f64::NAN,
                 best: None,
                 origin: name,
             }
@@ -222,10 +281,21 @@ fn load(
                 Some(p) => Testbed::from_file(p)?,
                 None => Testbed::default(),
             };
+            let loads = if loaded {
+                tb.identify.load_torques()
+            } else {
+                vec![0.0]
+            };
             eprintln!(
-                "running the velocity sweep and the pre-sliding ramps and steps on the testbed"
+                "running the velocity sweep{} and the pre-sliding ramps and steps on the testbed",
+                if loaded {
+                    format!(" at load torques {loads:?} N m")
+                } else {
+                    String::new()
+                }
             );
-            let id = identify_testbed(&tb, tb.identify, seed)?;
+            let id = identify_testbed(&tb, tb.identify, &loads, seed)?;
+            let referred: Vec<f64> = id.load.iter().map(|l| l / tb.drive.n).collect();
             report.insert(
                 "presliding".into(),
                 serde_json::to_value(&id.presliding).expect("serialisable"),
@@ -234,9 +304,15 @@ fn load(
             Loaded {
                 velocity: id.velocity,
                 torque: id.torque,
+                load: loaded.then_some(referred),
                 side: Some(Side::Motor),
                 ratio: Some(tb.drive.n),
                 truth: Some(tb.lumped_static_map()),
+                lumped_mu: if loaded {
+                    tb.lumped_load_coefficient()
+                } else {
+                    f64::NAN
+                },
                 best: Some(id.best),
                 origin: "testbed".to_string(),
             }
@@ -272,6 +348,7 @@ fn record(
     fit: Option<&StaticFit>,
     velocity: &[f64],
     torque: &[f64],
+    load: Option<&[f64]>,
     truth: &Option<FrictionMap>,
     best: &Option<StaticFit>,
 ) {
@@ -282,10 +359,11 @@ fn record(
     if let Some(f) = fit {
         report.insert("fit".into(), json(f));
     }
-    report.insert(
-        "points".into(),
-        serde_json::json!({"velocity": velocity, "torque": torque}),
-    );
+    let mut points = serde_json::json!({"velocity": velocity, "torque": torque});
+    if let Some(l) = load {
+        points["load"] = json(&l);
+    }
+    report.insert("points".into(), points);
     if let Some(t) = truth {
         report.insert("true_lumped_map".into(), json(t));
     }
@@ -330,11 +408,13 @@ fn record_directions(
 }
 
 /// `hafc identify`.
+#[allow(clippy::too_many_arguments)]
 pub fn identify(
     source: Source,
     side_flag: Option<Side>,
     ratio: Option<f64>,
     asymmetric: bool,
+    load_dependence: bool,
     out: PathBuf,
     seed: u64,
 ) -> Result<(), SimError> {
@@ -349,17 +429,31 @@ pub fn identify(
     let Loaded {
         velocity,
         torque,
+        load,
         side,
         ratio,
         truth,
+        lumped_mu,
         best,
         origin,
-    } = load(&source, side_flag, ratio, seed, &mut report, &mut extra)?;
+    } = load(
+        &source,
+        side_flag,
+        ratio,
+        load_dependence,
+        seed,
+        &mut report,
+        &mut extra,
+    )?;
     let in_file = |e: SimError| match &source {
         Source::Data(p) | Source::Log(p, _) => e.in_file(p),
         Source::Testbed(_) => e,
     };
-    let fit = fit_static_map(&velocity, &torque).map_err(in_file);
+    let fit = match (&load, load_dependence) {
+        (Some(w), true) => fit_load_dependent(&velocity, &torque, w),
+        _ => fit_static_map(&velocity, &torque),
+    }
+    .map_err(in_file);
     let fit = match (fit, asymmetric) {
         (Ok(f), _) => Some(f),
         (Err(e), false) => return Err(e),
@@ -370,10 +464,16 @@ pub fn identify(
     };
     let mut refs = Vec::new();
     if let Some(b) = &best {
-        refs.push(("best (31)", [b.fc, b.fs, b.vs, b.sigma2]));
+        let mu = b.load.as_ref().map_or(f64::NAN, |l| l.mu);
+        let name = if b.load.is_some() {
+            "best (31a)"
+        } else {
+            "best (31)"
+        };
+        refs.push((name, [b.fc, b.fs, b.vs, b.sigma2, mu]));
     }
     if let Some(t) = &truth {
-        refs.push(("lumped sums", [t.fc, t.fs, t.vs, t.sigma2]));
+        refs.push(("lumped sums", [t.fc, t.fs, t.vs, t.sigma2, lumped_mu]));
     }
     if let Some(f) = &fit {
         print_fit("static map (31)", f, &refs);
@@ -383,6 +483,12 @@ pub fn identify(
             "(best (31): the fit to the plant's exact steady-state friction at the same speeds, \
              what the standard errors refer to; lumped sums: the three frictions' levels added)"
         );
+        if !lumped_mu.is_nan() {
+            println!(
+                "(mu: per N m of the load torque against which the sweep ran; the lumped sum is per N m \
+                 the joint transmits, smaller by 1 - mu of the load bearing, whose own rise the joint also carries)"
+            );
+        }
     }
     let side_text = side.map_or("side unknown".to_string(), |s| format!("{s} side"));
     if side.is_none() {
@@ -396,6 +502,7 @@ pub fn identify(
         fit.as_ref(),
         &velocity,
         &torque,
+        load.as_deref(),
         &truth,
         &best,
     );
@@ -425,6 +532,7 @@ pub fn identify(
             fit: f,
             truth: truth.as_ref(),
             speed_axis: &format!("speed (rad/s, {side_text})"),
+            loads: load.as_deref(),
         },
         &extra,
     )?;

@@ -267,6 +267,9 @@ pub struct IdentificationPlot<'a> {
     pub truth: Option<&'a crate::testbed::FrictionMap>,
     /// The speed axis' label, with the side of the reducer.
     pub speed_axis: &'a str,
+    /// Each point's load magnitude (data's side), where the fit is (31a):
+    /// the map is drawn at each load level.
+    pub loads: Option<&'a [f64]>,
 }
 
 /// Writes `identification.json`, `identification.svg` (the points, the
@@ -294,23 +297,41 @@ pub fn write_identification(
     let xs: Vec<f64> = (0..=400)
         .map(|i| -hi + 2.0 * hi * f64::from(i) / 400.0)
         .collect();
-    let mut series = vec![
-        Series {
-            name: "points".into(),
-            x: velocity.to_vec(),
-            y: torque.to_vec(),
-            markers: true,
-        },
-        Series {
-            name: match fit.model {
-                crate::identify::Model::Stribeck => "fit (31)".into(),
-                crate::identify::Model::CoulombViscous => "fit (31), Coulomb + viscous".into(),
+    let name = match fit.model {
+        crate::identify::Model::Stribeck => "fit (31)",
+        crate::identify::Model::CoulombViscous => "fit (31), Coulomb + viscous",
+    };
+    let mut series = vec![Series {
+        name: "points".into(),
+        x: velocity.to_vec(),
+        y: torque.to_vec(),
+        markers: true,
+    }];
+    // (31a) at each load level the points were measured at (at most 6)
+    let mu = fit.load.as_ref().map_or(0.0, |l| l.mu);
+    let mut levels: Vec<f64> = match plot.loads {
+        Some(w) if mu > 0.0 => w.iter().map(|x| x.abs()).collect(),
+        _ => vec![0.0],
+    };
+    levels.sort_by(f64::total_cmp);
+    let top = levels.last().copied().unwrap_or(0.0);
+    levels.dedup_by(|a, b| (*a - *b).abs() <= 0.02 * top);
+    let step = levels.len().div_ceil(6).max(1);
+    for &w in levels.iter().step_by(step) {
+        series.push(Series {
+            name: if mu > 0.0 {
+                format!("fit (31a) at |tau_l| = {w:.3} N m")
+            } else {
+                name.into()
             },
             x: xs.clone(),
-            y: xs.iter().map(|&v| fit.torque(v)).collect(),
+            y: xs
+                .iter()
+                .map(|&v| fit.torque(v) + mu * w * v.signum())
+                .collect(),
             markers: false,
-        },
-    ];
+        });
+    }
     if let Some(t) = plot.truth {
         series.push(Series {
             name: "true lumped map".into(),

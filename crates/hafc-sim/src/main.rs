@@ -85,6 +85,12 @@ enum Command {
         /// Fit each direction on its own as well.
         #[arg(long)]
         asymmetric: bool,
+        /// Fit the rise of friction with the transmitted torque (31a) as
+        /// well: the testbed's sweep repeated against the load torques of
+        /// `identify.load_torque` and `load_levels`, a points file's load
+        /// column, or a log's gravity torque (--gravity).
+        #[arg(long)]
+        load_dependence: bool,
         /// Output directory for identification.json and identification.svg.
         #[arg(long, default_value = "hafc-out")]
         out: PathBuf,
@@ -247,6 +253,7 @@ fn main() -> ExitCode {
             side,
             ratio,
             asymmetric,
+            load_dependence,
             out,
             seed,
             log_args,
@@ -256,7 +263,7 @@ fn main() -> ExitCode {
                 (None, Some(l)) => commands::Source::Log(l, log_args),
                 (None, None) => commands::Source::Testbed(testbed),
             };
-            commands::identify(source, side, ratio, asymmetric, out, seed)
+            commands::identify(source, side, ratio, asymmetric, load_dependence, out, seed)
         }
         Command::Replay {
             log,

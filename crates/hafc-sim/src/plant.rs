@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! Jm th_m'' + f_m + f_h = u - (1/N + e'(th_m)) tau_j                 (1)
-//! Jl th_l''  + f_l      = tau_j                                       (2)
+//! Jl th_l''  + f_l + tau_e = tau_j                                    (2)
 //! tau_j = k_j (th_m/N + e(th_m) - th_l) + d_j (th_m'/N + e'(th_m) th_m' - th_l')
 //! ```
 //!
@@ -10,6 +10,9 @@
 //! error periodic in the motor angle (`A sin(h th_m + phi)`, mainly at
 //! `h = 2`, twice the wave-generator frequency); `1/N + e'` is the
 //! transmission's virtual-work ratio, so the joint conserves energy.
+//! `tau_e` is a torque the load's surroundings demand of the joint (a load
+//! motor in torque control or a brake on an identification rig, a weight on
+//! a drum): 0 on the testbed except in the identification's loaded sweeps.
 //! `f_m` (motor bearing) and `f_h` (gear meshing) act on the motor side at
 //! `th_m'`, `f_l` (load bearing) on the load side at `th_l'`. Each is a
 //! standard LuGre friction with its own parameters:
@@ -246,8 +249,20 @@ impl FrictionElement {
     /// bristles), at its constant levels.
     #[inline]
     pub fn steady(&self, v: f64, asym: f64) -> f64 {
+        self.steady_carrying(v, asym, 0.0)
+    }
+
+    /// [`Self::steady`] while the element carries the torque `tau_c` (its
+    /// levels risen by `mu |tau_c|`; the ripple averages out over a turn and
+    /// the drive is cold).
+    #[inline]
+    pub fn steady_carrying(&self, v: f64, asym: f64, tau_c: f64) -> f64 {
+        let lv = Level {
+            add: self.load_coefficient * tau_c.abs(),
+            ..NOMINAL
+        };
         let g = if self.has_bristles() {
-            self.g(v, asym)
+            FastLuGre::new(self).g(v, asym, &lv)
         } else {
             0.0
         };
@@ -413,6 +428,8 @@ pub struct PlantParams {
     pub u_max: f64,
     /// The drive's thermal state.
     pub thermal: Thermal,
+    /// External load torque `tau_e` of (2), N m (load side).
+    pub load_torque: f64,
 }
 
 /// Plant state.
@@ -563,7 +580,7 @@ impl Fast<'_> {
         (
             PlantForces {
                 alpha_m: (u - f_m - f_h - ratio * tau_j) * self.inv_jm,
-                alpha_l: (tau_j - f_l) * self.inv_jl,
+                alpha_l: (tau_j - f_l - p.load_torque) * self.inv_jl,
                 tau_j,
                 friction: [f_m, f_h, f_l],
             },

@@ -37,6 +37,7 @@ pub struct Rig {
     u_applied: f64,
     u_prev: f64,
     factor: f64,
+    load_torque: f64,
 }
 
 impl Rig {
@@ -58,6 +59,7 @@ impl Rig {
             u_applied: 0.0,
             u_prev: 0.0,
             factor: 1.0,
+            load_torque: 0.0,
         }
     }
 
@@ -83,6 +85,7 @@ impl Rig {
             self.world = next.clone();
             self.plant = self.world.plant();
             self.plant.u_max = self.factor * self.world.drive.u_max;
+            self.plant.load_torque = self.load_torque;
             self.integration = self.world.timing.integration();
         }
     }
@@ -141,6 +144,17 @@ impl Rig {
         self.x = PlantState::default();
         self.u_applied = 0.0;
         self.u_prev = 0.0;
+    }
+
+    /// Puts the plant at rest holding the external load torque `tau_e` of
+    /// (2) (N m, load side), as an identification rig's load motor or brake
+    /// applies it: the joint starts deflected by `tau_e / k_j`, so that it
+    /// transmits `tau_e` in equilibrium (the motor must hold `tau_e / N`).
+    pub fn rest_loaded(&mut self, tau_e: f64) {
+        self.rest();
+        self.load_torque = tau_e;
+        self.plant.load_torque = tau_e;
+        self.x.theta_l = -tau_e / self.world.drive.k_j;
     }
 
     /// The torque limit's fault factor in effect (1 without a derating).

@@ -56,8 +56,9 @@ fn sweep_on_an_exact_plant() {
         per_direction: 12,
         distance: 400.0,
         settle: 3.0,
+        ..IdentifySpec::default()
     };
-    let id = identify_testbed(&tb, spec, 1).unwrap();
+    let id = identify_testbed(&tb, spec, &[0.0], 1).unwrap();
     let f = id.fit;
     println!("exact plant: {f:?}");
     assert_eq!((f.model, f.stage.as_str()), (Model::Stribeck, "local"));
@@ -83,7 +84,7 @@ fn sweep_on_an_exact_plant() {
 fn default_testbed_identification() {
     let tb = Testbed::default();
     let truth = tb.lumped_static_map();
-    let id = identify_testbed(&tb, IdentifySpec::default(), 1).unwrap();
+    let id = identify_testbed(&tb, IdentifySpec::default(), &[0.0], 1).unwrap();
     let f = id.fit;
     println!(
         "identified {f:?}\ntrue lumped {truth:?}\npresliding {:?}",

@@ -59,6 +59,8 @@ def identify_static_map(
     velocity: npt.ArrayLike,
     torque: npt.ArrayLike,
     asymmetric: bool = False,
+    *,
+    load: Optional[npt.ArrayLike] = None,
 ) -> Dict[str, Any]: ...
 def points_from_log(
     time: npt.ArrayLike,

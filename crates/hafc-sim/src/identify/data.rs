@@ -10,21 +10,31 @@
 //! |---|---|---|
 //! | velocity | `velocity`, `speed`, `omega`, `v` | `rad_s` (default), `rpm`, `deg_s` |
 //! | torque | `torque`, `tau`, `u` | `nm` (default), `mnm` |
+//! | load torque (optional) | `load`, `load_torque` | `nm` (default), `mnm` |
 //!
 //! A `motor_` or `joint_` prefix states the side; without one the side
 //! comes from the command line (`--side`) or stays unknown, and a map of
 //! unknown side is refused where a side matters (`firmware-config`).
+//!
+//! A load column gives, per point, the torque the joint's output delivered
+//! to a load while the point was measured (a rig's load motor or brake, a
+//! weight), at the output unless named `motor_load`; the torque column is
+//! then the drive's whole torque, and the friction is the torque less the
+//! load referred to the torque's side ([`Points::friction`]). With the load
+//! dependence asked for, the load's magnitude is the regressor of (31a).
 
 use crate::error::SimError;
 use serde::{Deserialize, Serialize};
 
-/// The side of the reducer a quantity is measured on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+/// The side of the reducer a quantity is measured on (by default the
+/// output, where a load is measured).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Side {
     /// The motor shaft (what the compensator's map (31) refers to).
     Motor,
     /// The output (load) side of the reducer.
+    #[default]
     Joint,
 }
 
@@ -56,6 +66,12 @@ pub struct Points {
     pub velocity: Vec<f64>,
     /// Torques, N m.
     pub torque: Vec<f64>,
+    /// The load torque of each point, N m, where the file has a load
+    /// column (on the side `load_side` names).
+    pub load: Option<Vec<f64>>,
+    /// The side of the load column: the output (`Joint`) unless it is
+    /// named `motor_load`.
+    pub load_side: Side,
     /// The line of each point (from 1).
     pub line: Vec<usize>,
     /// The side the header names, if it does.
@@ -64,9 +80,63 @@ pub struct Points {
     pub units: String,
 }
 
+/// The quantity of a column.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Quantity {
+    Velocity,
+    Torque,
+    Load,
+}
+
+impl Points {
+    /// The friction torque of each point and the magnitude of its load,
+    /// both on the torque's side `side` (the load referred with the gear
+    /// ratio `ratio` where its side differs): the torque less the load, and
+    /// `|load|`. Without a load column, the torques and no loads. Refused: a
+    /// load on the other side than the torque without a ratio.
+    pub fn friction(
+        &self,
+        side: Option<Side>,
+        ratio: Option<f64>,
+    ) -> Result<(Vec<f64>, Option<Vec<f64>>), SimError> {
+        let Some(load) = &self.load else {
+            return Ok((self.torque.clone(), None));
+        };
+        let factor = match (side, self.load_side) {
+            (Some(a), b) if a == b => 1.0,
+            (None, _) => {
+                return Err(SimError::invalid(
+                    "side",
+                    "a load column needs the torque's side to be referred to it (--side motor|joint, or a motor_/joint_ column)",
+                ))
+            }
+            (Some(a), b) => match ratio {
+                Some(r) => match a {
+                    Side::Motor => 1.0 / r,
+                    Side::Joint => r,
+                },
+                None => {
+                    return Err(SimError::invalid(
+                        "--ratio",
+                        format!("the load column is on the {b} side, the torque on the {a} side: the gear ratio refers one to the other"),
+                    ))
+                }
+            },
+        };
+        let referred: Vec<f64> = load.iter().map(|l| l * factor).collect();
+        let friction = self
+            .torque
+            .iter()
+            .zip(&referred)
+            .map(|(u, l)| u - l)
+            .collect();
+        Ok((friction, Some(referred.iter().map(|l| l.abs()).collect())))
+    }
+}
+
 /// A recognised column: which quantity, its factor to SI, its side.
 struct Column {
-    velocity: bool,
+    quantity: Quantity,
     factor: f64,
     unit: &'static str,
     side: Option<Side>,
@@ -90,14 +160,21 @@ pub(super) fn split_name(name: &str) -> (Option<Side>, String, String) {
     (side, base.to_string(), unit.replace(['/', '_'], ""))
 }
 
-/// Classifies a header name; `None`: not a velocity or torque column.
+/// Classifies a header name; `None`: not a velocity, torque or load
+/// column.
 fn column(name: &str) -> Option<Column> {
     let (side, base, unit) = split_name(name);
-    let velocity = match base.as_str() {
-        "velocity" | "speed" | "omega" | "v" => true,
-        "torque" | "tau" | "u" => false,
+    let (quantity, unit) = match base.as_str() {
+        "velocity" | "speed" | "omega" | "v" => (Quantity::Velocity, unit),
+        "torque" | "tau" | "u" => (Quantity::Torque, unit),
+        // `load_torque_nm` splits as `load` with the unit `torquenm`
+        "load" => (
+            Quantity::Load,
+            unit.strip_prefix("torque").unwrap_or(&unit).to_string(),
+        ),
         _ => return None,
     };
+    let velocity = quantity == Quantity::Velocity;
     let (factor, unit) = match (velocity, unit.as_str()) {
         (true, "" | "rads" | "radps" | "radpers") => (1.0, "rad/s"),
         (true, "rpm") => (std::f64::consts::TAU / 60.0, "rpm"),
@@ -107,7 +184,7 @@ fn column(name: &str) -> Option<Column> {
         _ => return None,
     };
     Some(Column {
-        velocity,
+        quantity,
         factor,
         unit,
         side,
@@ -158,8 +235,10 @@ pub fn read_points(text: &str, origin: &str) -> Result<Points, SimError> {
         )
     };
     let mut p = Points::default();
-    // (velocity column, torque column, their factors), set by the header
+    // (velocity column, torque column, their factors, width), set by the
+    // header; the load column and its factor
     let mut layout: Option<(usize, usize, f64, f64, usize)> = None;
+    let mut load_col: Option<(usize, f64)> = None;
     for (i, raw) in text.lines().enumerate() {
         let line = raw.split('#').next().unwrap_or("").trim();
         if line.is_empty() {
@@ -176,8 +255,13 @@ pub fn read_points(text: &str, origin: &str) -> Result<Points, SimError> {
                 .enumerate()
                 .filter_map(|(k, c)| column(c).map(|c| (k, c)))
                 .collect();
-            let vel = found.iter().find(|(_, c)| c.velocity);
-            let tor = found.iter().find(|(_, c)| !c.velocity);
+            let vel = found.iter().find(|(_, c)| c.quantity == Quantity::Velocity);
+            let tor = found.iter().find(|(_, c)| c.quantity == Quantity::Torque);
+            if let Some((k, c)) = found.iter().find(|(_, c)| c.quantity == Quantity::Load) {
+                load_col = Some((*k, c.factor));
+                p.load_side = c.side.unwrap_or(Side::Joint);
+                p.load = Some(Vec::new());
+            }
             let (Some((kv, cv)), Some((kt, ct))) = (vel, tor) else {
                 return Err(SimError::invalid(
                     at(i + 1),
@@ -231,6 +315,9 @@ pub fn read_points(text: &str, origin: &str) -> Result<Points, SimError> {
         };
         p.velocity.push(num(kv, "velocity")? * fv);
         p.torque.push(num(kt, "torque")? * ft);
+        if let (Some((kl, fl)), Some(load)) = (load_col, p.load.as_mut()) {
+            load.push(num(kl, "load torque")? * fl);
+        }
         p.line.push(i + 1);
     }
     if p.velocity.is_empty() {

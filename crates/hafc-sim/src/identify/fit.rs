@@ -35,6 +35,24 @@
 //! (`g = Fc` at every speed); it is set to the slowest speed covered so that
 //! the map is a valid configuration.
 //!
+//! # The load dependence (31a)
+//! Where each point also carries the torque `tau_l` its joint transmitted
+//! to a load (a load motor's or brake's torque on a rig, a weight's gravity
+//! torque in a log), the map is the steady state of the observers' extended
+//! model (7a) in sliding (`hafc_core::lugre`), where `c z = |tau_l| sgn(v)`:
+//!
+//! ```text
+//! u = (31) + mu |tau_l| sgn(v),   mu >= 0                          (31a)
+//! ```
+//!
+//! with `tau_l` referred to the data's side (`tau_l / N` on the motor side),
+//! so that `mu` is the observers' `mu` ([`fit_load_dependent`]). It is one
+//! more non-negative linear column beside `Fc`, the drop and `sigma2`, fitted
+//! by the global stage (the local one moves four parameters). The term is
+//! kept where it is determined: `mu` off its bound, more than two standard
+//! errors from zero, and preferred by `AICc` (one parameter more);
+//! otherwise the fit without it is reported, with the reason.
+//!
 //! # Diagnostics
 //! Standard errors and correlations from `s^2 (J^T J)^-1` over the free
 //! parameters (`s^2 = RSS / (m - free)`); a parameter held at a bound or
@@ -111,6 +129,32 @@ pub struct StaticFit {
     /// Indices of the points (in the order given) whose residual exceeds
     /// four robust standard deviations of the residuals.
     pub outliers: Vec<usize>,
+    /// The load dependence (31a), where the points carried load torques.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub load: Option<LoadDependence>,
+}
+
+/// The load-torque coefficient of (31a) with its diagnostics.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LoadDependence {
+    /// `mu`: the rise of the Coulomb and static levels per N m of the
+    /// transmitted torque's magnitude on the data's side, `>= 0`
+    /// (dimensionless; the observers' `[observer.load_torque] initial`). 0
+    /// where the term was not kept (`reason`).
+    pub mu: f64,
+    /// Its standard error (`None`: at its bound, not kept or not
+    /// determined).
+    pub std_err: Option<f64>,
+    /// Its correlations with `[fc, fs, vs, sigma2]`.
+    pub correlation: [Option<f64>; 4],
+    /// `mu` as fitted, before the choice whether to keep it.
+    pub fitted: f64,
+    /// Why the term was not kept (`None`: kept).
+    pub reason: Option<String>,
+    /// Distinct load magnitudes among the points.
+    pub levels: usize,
+    /// Smallest and largest load magnitude, N m (data's side).
+    pub range: [f64; 2],
 }
 
 impl StaticFit {
@@ -225,8 +269,112 @@ pub fn fit_static_map(v: &[f64], u: &[f64]) -> Result<StaticFit, SimError> {
         }
         (idx, a, b)
     };
-    let mut fit = fit_nonzero(&vv, &uu, range)?;
+    let mut fit = fit_nonzero(&vv, &uu, None, range)?;
     fit.outliers = fit.outliers.iter().map(|&i| idx[i]).collect();
+    Ok(fit)
+}
+
+/// Fits (31a): (31) with the load term, to `(v, u)` points each with the
+/// magnitude `|tau_l|` of the load torque its joint transmitted, on the
+/// same side as `u` (`load`; its sign is not used). The term is kept where
+/// the points determine it (module docs); otherwise the fit is
+/// [`fit_static_map`]'s, with [`LoadDependence::reason`] saying why.
+/// Refused: loads that are not finite, and fewer than two distinct load
+/// levels (the rise could not be told from a Coulomb level).
+///
+/// ```
+/// # use hafc_sim::identify::fit_load_dependent;
+/// // friction whose Coulomb level rises by 0.4 |tau|, swept at three loads
+/// let (mut v, mut u, mut w) = (vec![], vec![], vec![]);
+/// for load in [0.0, 0.1, 0.2] {
+///     for i in 1..=8 {
+///         for x in [0.5 * i as f64, -0.5 * i as f64] {
+///             v.push(x);
+///             u.push((0.08 + 0.4 * load) * x.signum() + 0.002 * x);
+///             w.push(load);
+///         }
+///     }
+/// }
+/// let f = fit_load_dependent(&v, &u, &w).unwrap();
+/// let l = f.load.unwrap();
+/// assert!((l.mu - 0.4).abs() < 1e-6 && l.reason.is_none() && l.levels == 3);
+/// assert!((f.fc - 0.08).abs() < 1e-6);
+/// ```
+pub fn fit_load_dependent(v: &[f64], u: &[f64], load: &[f64]) -> Result<StaticFit, SimError> {
+    let range = check_points(v, u)?;
+    if load.len() != v.len() {
+        return Err(SimError::invalid(
+            "identification data: load",
+            format!("{} load torques for {} points", load.len(), v.len()),
+        ));
+    }
+    if let Some(i) = (0..load.len()).find(|&i| !load[i].is_finite()) {
+        return Err(SimError::invalid(
+            "identification data: load",
+            format!(
+                "point {i} (from 0): the load torque is not finite ({})",
+                load[i]
+            ),
+        ));
+    }
+    let keep: Vec<usize> = (0..v.len()).filter(|&i| v[i] != 0.0).collect();
+    let vv: Vec<f64> = keep.iter().map(|&i| v[i]).collect();
+    let uu: Vec<f64> = keep.iter().map(|&i| u[i]).collect();
+    let ww: Vec<f64> = keep.iter().map(|&i| load[i].abs()).collect();
+    let levels = distinct_loads(&ww);
+    if levels < 2 {
+        return Err(SimError::invalid(
+            "identification data: load",
+            format!(
+                "every point is at the same load torque ({:.3e} N m): a rise with the load cannot be told from the Coulomb level (sweep at 2 load torques at least)",
+                ww.first().copied().unwrap_or(0.0)
+            ),
+        ));
+    }
+    let with = fit_nonzero(&vv, &uu, Some(&ww), range)?;
+    let l = with.load.clone().expect("fitted with loads");
+    let params = |f: &StaticFit| match f.model {
+        Model::Stribeck => 4,
+        Model::CoulombViscous => 2,
+    };
+    let m = vv.len();
+    let rss = |f: &StaticFit| f.rms * f.rms * m as f64;
+    let reason = if l.mu == 0.0 {
+        Some("mu is at its bound 0: the friction does not rise with the load torque".to_string())
+    } else if l.std_err.is_none_or(|se| l.mu <= 2.0 * se) {
+        Some(format!(
+            "mu = {:.3e} is within two standard errors ({}) of zero",
+            l.mu,
+            l.std_err
+                .map_or("not determined".into(), |se| format!("{se:.2e}"))
+        ))
+    } else {
+        let without = fit_nonzero(&vv, &uu, None, range)?;
+        let (a, b) = (
+            aicc(rss(&with), m, params(&with) + 1),
+            aicc(rss(&without), m, params(&without)),
+        );
+        (a >= b).then(|| {
+            format!(
+                "the load term does not improve the fit enough for its parameter (AICc {a:.2} against {b:.2} without it)"
+            )
+        })
+    };
+    let mut fit = match &reason {
+        None => with,
+        Some(_) => {
+            let mut f = fit_nonzero(&vv, &uu, None, range)?;
+            f.load = Some(LoadDependence {
+                mu: 0.0,
+                std_err: None,
+                correlation: [None; 4],
+                reason: reason.clone(),
+                ..l
+            });
+            f
+        }
+    };
+    fit.outliers = fit.outliers.iter().map(|&i| keep[i]).collect();
     Ok(fit)
 }
 
@@ -305,12 +453,15 @@ fn distinct_speeds(v: &[f64]) -> usize {
 #[derive(Debug, Clone, Copy)]
 struct Candidate {
     p: Vector4<f64>,
+    /// The load-torque coefficient (0 without a load column).
+    mu: f64,
     rss: f64,
-    /// Which of `Fc, d, sigma2` sit at 0.
-    at_bound: [bool; 3],
+    /// Which of `Fc, d, sigma2, mu` sit at 0 (`mu`: also without a load
+    /// column).
+    at_bound: [bool; 4],
 }
 
-/// Non-negative least squares on up to three columns, exactly: the best of
+/// Non-negative least squares on up to four columns, exactly: the best of
 /// the unconstrained solutions on each subset of columns that is feasible.
 fn nnls(cols: &[Vec<f64>], y: &[f64]) -> (Vec<f64>, f64) {
     let k = cols.len();
@@ -348,26 +499,58 @@ fn nnls(cols: &[Vec<f64>], y: &[f64]) -> (Vec<f64>, f64) {
     best
 }
 
-/// The best physical `Fc, d, sigma2` at a fixed `vs`.
-fn at_vs(vv: &[f64], uu: &[f64], vs: f64) -> Candidate {
+/// The load column of (31a), `|tau_l| sgn(v)` at each point (`w` holds the
+/// magnitudes `|tau_l|`, on the data's side).
+fn load_column(vv: &[f64], w: &[f64]) -> Vec<f64> {
+    vv.iter()
+        .zip(w)
+        .map(|(v, w)| w.abs() * v.signum())
+        .collect()
+}
+
+/// The non-negative least squares of `cols` (with the load column, when
+/// there is one, as the last) to `uu`: the coefficients and the load's.
+fn nnls_loaded(
+    mut cols: Vec<Vec<f64>>,
+    vv: &[f64],
+    uu: &[f64],
+    w: Option<&[f64]>,
+) -> (Vec<f64>, f64, f64) {
+    if let Some(w) = w {
+        cols.push(load_column(vv, w));
+    }
+    let k = cols.len();
+    let (mut x, rss) = nnls(&cols, uu);
+    let mu = if w.is_some() {
+        x.pop().unwrap_or(0.0)
+    } else {
+        0.0
+    };
+    debug_assert_eq!(x.len(), k - usize::from(w.is_some()));
+    (x, mu, rss)
+}
+
+/// The best physical `Fc, d, sigma2` (and `mu`) at a fixed `vs`.
+fn at_vs(vv: &[f64], uu: &[f64], w: Option<&[f64]>, vs: f64) -> Candidate {
     let sgn: Vec<f64> = vv.iter().map(|v| v.signum()).collect();
     let drop: Vec<f64> = vv
         .iter()
         .map(|v| (-(v / vs) * (v / vs)).exp() * v.signum())
         .collect();
-    let (x, rss) = nnls(&[sgn, drop, vv.to_vec()], uu);
+    let (x, mu, rss) = nnls_loaded(vec![sgn, drop, vv.to_vec()], vv, uu, w);
     Candidate {
         p: Vector4::new(x[0], x[0] + x[1], vs, x[2]),
+        mu,
         rss,
-        at_bound: [x[0] == 0.0, x[1] == 0.0, x[2] == 0.0],
+        at_bound: [x[0] == 0.0, x[1] == 0.0, x[2] == 0.0, mu == 0.0],
     }
 }
 
 /// The global stage: `vs` on a log grid, then golden-section refinement.
-fn global(vv: &[f64], uu: &[f64], lo: f64, hi: f64) -> Candidate {
+fn global(vv: &[f64], uu: &[f64], w: Option<&[f64]>, lo: f64, hi: f64) -> Candidate {
     const GRID: usize = 120;
     let (a, b) = ((lo / 3.0).ln(), hi.max(lo * 1.01).ln());
-    let at = |x: f64| at_vs(vv, uu, x.exp());
+    let at = |x: f64| at_vs(vv, uu, w, x.exp());
     let grid: Vec<(f64, Candidate)> = (0..GRID)
         .map(|i| {
             let x = a + (b - a) * i as f64 / (GRID - 1) as f64;
@@ -444,16 +627,21 @@ fn local(vv: &[f64], uu: &[f64], lo: f64, hi: f64) -> Option<Candidate> {
     let physical = p.iter().all(|x| x.is_finite()) && p[0] > 0.0 && p[1] > p[0] && p[3] > 0.0;
     (report.termination.was_successful() && physical).then(|| Candidate {
         p,
-        rss: rss(vv, uu, &p),
-        at_bound: [false; 3],
+        mu: 0.0,
+        rss: residuals(vv, uu, None, &p, 0.0).iter().map(|r| r * r).sum(),
+        at_bound: [false, false, false, true],
     })
 }
 
-fn rss(vv: &[f64], uu: &[f64], p: &Vector4<f64>) -> f64 {
-    vv.iter()
-        .zip(uu)
-        .map(|(&v, &u)| (map(p, v) - u).powi(2))
-        .sum()
+/// The residuals of the map `p` (with the load term `mu`, where the points
+/// have loads `w`).
+fn residuals(vv: &[f64], uu: &[f64], w: Option<&[f64]>, p: &Vector4<f64>, mu: f64) -> Vec<f64> {
+    (0..vv.len())
+        .map(|i| {
+            let load = w.map_or(0.0, |w| mu * w[i].abs() * vv[i].signum());
+            map(p, vv[i]) + load - uu[i]
+        })
+        .collect()
 }
 
 /// `AICc` of a least-squares fit with `k` parameters on `m` points.
@@ -463,33 +651,33 @@ fn aicc(rss: f64, m: usize, k: usize) -> f64 {
 }
 
 /// Standard errors, correlations and covariances of `[Fc, Fs, vs,
-/// sigma2]`.
+/// sigma2, mu]`.
 struct Uncertainty {
-    se: [Option<f64>; 4],
-    corr: [[Option<f64>; 4]; 4],
-    cov: [[Option<f64>; 4]; 4],
+    se: [Option<f64>; 5],
+    corr: [[Option<f64>; 5]; 5],
+    cov: [[Option<f64>; 5]; 5],
 }
 
 /// Standard errors and correlations over the free parameters (`free[i]`:
-/// parameter `i` of `[Fc, Fs, vs, sigma2]` is free); `jac(v)` gives the
-/// model's gradient in the parameters.
+/// parameter `i` of `[Fc, Fs, vs, sigma2, mu]` is free); `jac(i)` gives the
+/// model's gradient in the parameters at point `i`.
 fn uncertainty(
-    vv: &[f64],
+    m: usize,
     rss: f64,
-    free: [bool; 4],
-    jac: impl Fn(f64) -> [f64; 4],
+    free: [bool; 5],
+    jac: impl Fn(usize) -> [f64; 5],
 ) -> Uncertainty {
-    let cols: Vec<usize> = (0..4).filter(|&i| free[i]).collect();
+    let cols: Vec<usize> = (0..5).filter(|&i| free[i]).collect();
     let mut u = Uncertainty {
-        se: [None; 4],
-        corr: [[None; 4]; 4],
-        cov: [[None; 4]; 4],
+        se: [None; 5],
+        corr: [[None; 5]; 5],
+        cov: [[None; 5]; 5],
     };
-    let dof = vv.len().saturating_sub(cols.len());
+    let dof = m.saturating_sub(cols.len());
     if cols.is_empty() || dof == 0 {
         return u;
     }
-    let j = DMatrix::from_fn(vv.len(), cols.len(), |i, c| jac(vv[i])[cols[c]]);
+    let j = DMatrix::from_fn(m, cols.len(), |i, c| jac(i)[cols[c]]);
     let Some(inv) = (j.transpose() * &j).try_inverse() else {
         return u;
     };
@@ -512,33 +700,56 @@ fn uncertainty(
     u
 }
 
-/// The fit on points at non-zero speed that passed [`check_points`].
-fn fit_nonzero(vv: &[f64], uu: &[f64], range: SpeedRange) -> Result<StaticFit, SimError> {
+/// The fit on points at non-zero speed that passed [`check_points`], with
+/// the load term where `w` gives the points' loads.
+fn fit_nonzero(
+    vv: &[f64],
+    uu: &[f64],
+    w: Option<&[f64]>,
+    range: SpeedRange,
+) -> Result<StaticFit, SimError> {
     let speeds = |r: Option<[f64; 2]>| r.unwrap_or([f64::INFINITY, 0.0]);
     let (p, n) = (speeds(range.positive), speeds(range.negative));
     let (lo, hi) = (p[0].min(n[0]), p[1].max(n[1]));
     let m = vv.len();
-    let glob = global(vv, uu, lo, hi);
-    let (whole, stage) = match local(vv, uu, lo, hi) {
+    // the load term's parameter count and gradient
+    let extra = usize::from(w.is_some());
+    let load_at = |i: usize| w.map_or(0.0, |w| w[i].abs() * vv[i].signum());
+    let glob = global(vv, uu, w, lo, hi);
+    let local = if w.is_none() {
+        local(vv, uu, lo, hi)
+    } else {
+        None
+    };
+    let (whole, stage) = match local {
         Some(c) if c.rss <= glob.rss * (1.0 + 1e-9) => (c, "local"),
         _ => (glob, "global"),
     };
     // Coulomb + viscous: the drop held at 0
     let sgn: Vec<f64> = vv.iter().map(|v| v.signum()).collect();
-    let (x, rss_cv) = nnls(&[sgn, vv.to_vec()], uu);
+    let (x, mu_cv, rss_cv) = nnls_loaded(vec![sgn, vv.to_vec()], vv, uu, w);
     let cv = Candidate {
         p: Vector4::new(x[0], x[0], lo, x[1]),
+        mu: mu_cv,
         rss: rss_cv,
-        at_bound: [x[0] == 0.0, true, x[1] == 0.0],
+        at_bound: [x[0] == 0.0, true, x[1] == 0.0, mu_cv == 0.0],
     };
-    let scores = [aicc(whole.rss, m, 4), aicc(cv.rss, m, 2)];
+    let scores = [aicc(whole.rss, m, 4 + extra), aicc(cv.rss, m, 2 + extra)];
     let free_whole = [
         !whole.at_bound[0],
         !whole.at_bound[1],
         !whole.at_bound[1],
         !whole.at_bound[2],
+        !whole.at_bound[3],
     ];
-    let uw = uncertainty(vv, whole.rss, free_whole, |v| gradient(&whole.p, v));
+    let jac_of = |c: &Candidate| {
+        let p = c.p;
+        move |i: usize| {
+            let [a, b, d, e] = gradient(&p, vv[i]);
+            [a, b, d, e, load_at(i)]
+        }
+    };
+    let uw = uncertainty(m, whole.rss, free_whole, jac_of(&whole));
     let se_whole = uw.se;
     let drop = whole.p[1] - whole.p[0];
     // the standard error of the drop Fs - Fc, from the covariance of Fc, Fs
@@ -582,33 +793,56 @@ fn fit_nonzero(vv: &[f64], uu: &[f64], range: SpeedRange) -> Result<StaticFit, S
         Some(_) => (
             cv,
             Model::CoulombViscous,
-            [!cv.at_bound[0], false, false, !cv.at_bound[2]],
+            [
+                !cv.at_bound[0],
+                false,
+                false,
+                !cv.at_bound[2],
+                !cv.at_bound[3],
+            ],
         ),
     };
     let cp = chosen.p;
-    let Uncertainty {
-        se: std_err,
-        corr: correlation,
-        ..
-    } = match model {
-        Model::Stribeck => uncertainty(vv, chosen.rss, free, |v| gradient(&cp, v)),
+    let un = match model {
+        Model::Stribeck => uncertainty(m, chosen.rss, free, jac_of(&chosen)),
         // Fs = Fc: the map's gradient in Fc is sgn(v)
-        Model::CoulombViscous => uncertainty(vv, chosen.rss, free, |v| [v.signum(), 0.0, 0.0, v]),
+        Model::CoulombViscous => uncertainty(m, chosen.rss, free, |i| {
+            [vv[i].signum(), 0.0, 0.0, vv[i], load_at(i)]
+        }),
     };
+    let first4 = |x: [Option<f64>; 5]| [x[0], x[1], x[2], x[3]];
     // the bounds the reported parameters lie on; for Coulomb + viscous,
     // `Fs >= Fc` only where the whole map's optimum lay on it (otherwise
     // `Fs = Fc` is the model's choice, given in `reason`)
     let held = [chosen.at_bound[0], whole.at_bound[1], chosen.at_bound[2]];
-    let active_bounds = held
+    let mut active_bounds: Vec<String> = held
         .iter()
         .zip(["Fc >= 0", "Fs >= Fc", "sigma2 >= 0"])
         .filter(|(h, _)| **h)
         .map(|(_, name)| name.to_string())
         .collect();
+    if w.is_some() && chosen.at_bound[3] {
+        active_bounds.push("mu >= 0".into());
+    }
     let mean = uu.iter().sum::<f64>() / m as f64;
     let tss: f64 = uu.iter().map(|y| (y - mean) * (y - mean)).sum();
     let rms = (chosen.rss / m as f64).sqrt();
-    let outliers = outliers(vv, uu, &cp);
+    let outliers = outliers(&residuals(vv, uu, w, &cp, chosen.mu));
+    let load = w.map(|w| {
+        let mags: Vec<f64> = w.iter().map(|x| x.abs()).collect();
+        LoadDependence {
+            mu: chosen.mu,
+            std_err: un.se[4],
+            correlation: first4(un.corr[4]),
+            fitted: chosen.mu,
+            reason: None,
+            levels: distinct_loads(&mags),
+            range: [
+                mags.iter().copied().fold(f64::INFINITY, f64::min),
+                mags.iter().copied().fold(0.0, f64::max),
+            ],
+        }
+    });
     Ok(StaticFit {
         fc: cp[0],
         fs: cp[1],
@@ -616,8 +850,8 @@ fn fit_nonzero(vv: &[f64], uu: &[f64], range: SpeedRange) -> Result<StaticFit, S
         sigma2: cp[3],
         model,
         reason,
-        std_err,
-        correlation,
+        std_err: first4(un.se),
+        correlation: std::array::from_fn(|i| first4(un.corr[i])),
         rms,
         r2: 1.0 - chosen.rss / tss,
         points: m,
@@ -626,21 +860,38 @@ fn fit_nonzero(vv: &[f64], uu: &[f64], range: SpeedRange) -> Result<StaticFit, S
         aicc: scores,
         stage: stage.into(),
         outliers,
+        load,
     })
 }
 
-/// The points more than 4 robust standard deviations from the map `p`: a
+/// The points whose residual is more than 4 robust standard deviations: a
 /// robust scale of the residuals, which the outliers do not inflate, is
 /// 1.4826 times their median absolute value (the standard deviation for
 /// normal residuals).
-fn outliers(vv: &[f64], uu: &[f64], p: &Vector4<f64>) -> Vec<usize> {
-    let residual: Vec<f64> = vv.iter().zip(uu).map(|(&v, &u)| map(p, v) - u).collect();
+fn outliers(residual: &[f64]) -> Vec<usize> {
     let mut abs: Vec<f64> = residual.iter().map(|r| r.abs()).collect();
     abs.sort_by(f64::total_cmp);
     let scale = 1.4826 * abs[abs.len() / 2];
-    (0..vv.len())
+    (0..residual.len())
         .filter(|&i| scale > 0.0 && residual[i].abs() > 4.0 * scale)
         .collect()
+}
+
+/// Number of distinct load magnitudes (all `>= 0`): within 2 % of the
+/// largest load of the previous distinct one count as one.
+fn distinct_loads(mags: &[f64]) -> usize {
+    let top = mags.iter().copied().fold(0.0, f64::max);
+    let mut s = mags.to_vec();
+    s.sort_by(f64::total_cmp);
+    let mut count = 0;
+    let mut last: Option<f64> = None;
+    for x in s {
+        if last.is_none_or(|l| x > l + 0.02 * l.max(top)) {
+            count += 1;
+            last = Some(x);
+        }
+    }
+    count
 }
 
 /// What the asymmetric option gives: each direction fitted on its own, or

@@ -293,6 +293,9 @@ pub struct Motion {
     pub acceleration: Vec<f64>,
     /// Torque less gravity and inertia torque, N m.
     pub friction: Vec<f64>,
+    /// The gravity and inertia torque removed, N m (the log's side): the
+    /// torque the joint transmits besides its friction.
+    pub load: Vec<f64>,
     /// Segment of each sample (a new one after each interruption).
     pub segment: Vec<u32>,
     /// Median time step, s.
@@ -386,19 +389,21 @@ pub fn motion(log: &Log, spec: &LogSpec) -> Result<Motion, SimError> {
             log.position[i],
         );
     }
-    let friction = (0..n)
+    let load: Vec<f64> = (0..n)
         .map(|i| {
             let joint = log.position[i] / to_joint;
             let gravity = spec.gravity * (joint - spec.angle_down).sin() / to_joint;
-            log.torque[i] - gravity - spec.inertia * acceleration[i]
+            gravity + spec.inertia * acceleration[i]
         })
         .collect();
+    let friction = (0..n).map(|i| log.torque[i] - load[i]).collect();
     Ok(Motion {
         time: log.time.clone(),
         position: log.position.clone(),
         velocity,
         acceleration,
         friction,
+        load,
         segment,
         dt,
         quantum: if quantum.is_finite() { quantum } else { 0.0 },
@@ -451,6 +456,10 @@ pub struct Window {
     pub torque: f64,
     /// Standard deviation of the friction torque over the window, N m.
     pub torque_std: f64,
+    /// Mean magnitude of the gravity and inertia torque over the window,
+    /// N m: the load the joint carried, the regressor of (31a).
+    #[serde(default)]
+    pub load: f64,
 }
 
 /// The constant-velocity windows of a differentiated log (module docs,
@@ -515,6 +524,7 @@ fn window(m: &Motion, a: usize, b: usize) -> Option<Window> {
         velocity: stx / stt,
         torque: mean,
         torque_std: var.sqrt(),
+        load: m.load[a..=b].iter().map(|l| l.abs()).sum::<f64>() / k,
     })
 }
 

@@ -31,7 +31,10 @@ mod fit;
 pub mod log;
 
 pub use data::{read_points, Points, Side};
-pub use fit::{fit_asymmetric, fit_static_map, Asymmetric, Model, SpeedRange, StaticFit};
+pub use fit::{
+    fit_asymmetric, fit_load_dependent, fit_static_map, Asymmetric, LoadDependence, Model,
+    SpeedRange, StaticFit,
+};
 
 use crate::error::SimError;
 use crate::rig::Rig;
@@ -60,13 +63,19 @@ pub fn velocity_grid(slowest: f64, fastest: f64, per_direction: usize) -> Vec<f6
 const INTERRUPT_CHECK: usize = 100;
 
 /// One point of the sweep: the testbed's controller (no compensation) holds
-/// the motor at speed `v` (rad/s) over `distance` (rad, motor side); returns
-/// the motor speed measured by the encoder and the torque, both averaged over
-/// the middle of the constant-velocity part.
+/// the motor at speed `v` (rad/s) over `distance` (rad, motor side) while
+/// the joint holds the external load torque `load` (N m, load side; 0: the
+/// unloaded sweep); returns the motor speed measured by the encoder and the
+/// friction torque, the motor torque less the load's `load / N`, both
+/// averaged over the middle of the constant-velocity part. The drive knows
+/// the load it holds, as a rig's load motor reports it: the controller gets
+/// `load / N` as torque feed-forward, and the joint starts deflected under
+/// it.
 pub fn sweep_point(
     tb: &Testbed,
     v: f64,
     spec: &IdentifySpec,
+    load: f64,
     seed: u64,
 ) -> Result<(f64, f64), SimError> {
     let dt = tb.timing.dt;
@@ -75,6 +84,8 @@ pub fn sweep_point(
     let comp = setup::compensator(tb, Scheme::NoComp, &tb.lumped_static_map())?.try_build()?;
     let mut cs = comp.state();
     let mut rig = Rig::new(tb, seed);
+    rig.rest_loaded(load);
+    let held = load / n;
     let vl = v.abs() / n;
     let lim = Limits {
         velocity: vl,
@@ -103,10 +114,11 @@ pub fn sweep_point(
             &Input {
                 theta_m: r.encoder_m,
                 reference: prof.sample(t),
+                torque_feedforward: held,
                 ..Default::default()
             },
         );
-        let u = rig.actuate(out.u);
+        let u = rig.actuate(out.u) - held;
         if t >= a && t <= b {
             sum_u += u;
             count += 1;
@@ -244,17 +256,38 @@ pub fn best_static_map(tb: &Testbed, velocity: &[f64]) -> Result<StaticFit, SimE
     fit_static_map(velocity, &torque)
 }
 
+/// The best (31a) for the testbed at the speeds `velocity` and external load
+/// torques `load` (N m, load side): [`best_static_map`] with the loaded
+/// sweeps, from [`Testbed::steady_friction_loaded`].
+pub fn best_load_dependent(
+    tb: &Testbed,
+    velocity: &[f64],
+    load: &[f64],
+) -> Result<StaticFit, SimError> {
+    let torque: Vec<f64> = velocity
+        .iter()
+        .zip(load)
+        .map(|(&v, &l)| tb.steady_friction_loaded(v, l))
+        .collect();
+    let referred: Vec<f64> = load.iter().map(|l| l / tb.drive.n).collect();
+    fit_load_dependent(velocity, &torque, &referred)
+}
+
 /// The identification of a testbed: sweep points, fitted map, pre-sliding.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Identification {
     /// Motor speeds measured at each sweep point, rad/s.
     pub velocity: Vec<f64>,
-    /// Mean torques, N m.
+    /// Mean friction torques (the load's share removed), N m.
     pub torque: Vec<f64>,
-    /// The fit of (31).
+    /// The external load torque each point was measured against, N m, load
+    /// side, signed as it acts (`T sgn(v)`; all 0 for the unloaded sweep).
+    pub load: Vec<f64>,
+    /// The fit of (31), or of (31a) where the sweep was repeated at several
+    /// load torques.
     pub fit: StaticFit,
-    /// The reference the fit is compared with: [`best_static_map`] at the
-    /// measured speeds.
+    /// The reference the fit is compared with: [`best_static_map`] (or
+    /// [`best_load_dependent`]) at the measured speeds.
     pub best: StaticFit,
     /// The pre-sliding experiment.
     pub presliding: Presliding,
@@ -262,16 +295,46 @@ pub struct Identification {
     pub sweep: IdentifySpec,
 }
 
-/// Runs the sweep (the points in parallel on two threads) and the
-/// pre-sliding ramps on the testbed, and fits.
+/// Runs the sweep (the points in parallel on two threads) against each
+/// external load torque of `loads` (N m, load side; `&[0.0]`: the unloaded
+/// sweep) and the pre-sliding ramps on the testbed, and fits (31), or (31a)
+/// where `loads` has several levels ([`IdentifySpec::load_torques`]).
+///
+/// The load opposes each point's motion, as a dynamometer's load motor in
+/// torque control (or a brake) does: `tau_e = T sgn(v)`. Then the joint
+/// transmits `|tau_j| = T + |f_l|` in both directions and (31a), with
+/// `|tau_l| = T`, is the plant's steady state exactly (the load bearing's
+/// own `mu |f_l|` is a Coulomb level, as at `T = 0`). A load of constant
+/// direction (a weight) would add `f_l` to the carried torque one way and
+/// subtract it the other, which no odd map takes.
 pub fn identify_testbed(
     tb: &Testbed,
     spec: IdentifySpec,
+    loads: &[f64],
     seed: u64,
 ) -> Result<Identification, SimError> {
     tb.validate()?;
     spec.validate()?;
-    let grid = velocity_grid(spec.slowest, spec.fastest, spec.per_direction);
+    if let Some(l) = loads.iter().find(|l| !l.is_finite()) {
+        return Err(SimError::invalid(
+            "load torque",
+            format!("not finite ({l})"),
+        ));
+    }
+    let speeds = velocity_grid(spec.slowest, spec.fastest, spec.per_direction);
+    // each load's sweep in turn; a point's seed is its index in the grid
+    // of the unloaded sweep, so that sweep is the same as without loads
+    let grid: Vec<(f64, f64, u64)> = loads
+        .iter()
+        .enumerate()
+        .flat_map(|(j, &l)| {
+            let base = (j * speeds.len()) as u64;
+            speeds
+                .iter()
+                .enumerate()
+                .map(move |(i, &v)| (v, l * v.signum(), base + i as u64))
+        })
+        .collect();
     // two threads, every other point each (the grid alternates directions,
     // so both get the same mix of slow and fast points)
     let mut results: Vec<Option<Result<(f64, f64), SimError>>> =
@@ -283,7 +346,10 @@ pub fn identify_testbed(
                 s.spawn(move || {
                     (c..grid.len())
                         .step_by(2)
-                        .map(|i| (i, sweep_point(tb, grid[i], &spec, seed + i as u64)))
+                        .map(|i| {
+                            let (v, l, k) = grid[i];
+                            (i, sweep_point(tb, v, &spec, l, seed + k))
+                        })
                         .collect::<Vec<_>>()
                 })
             })
@@ -300,12 +366,25 @@ pub fn identify_testbed(
         velocity.push(v);
         torque.push(u);
     }
-    let fit = fit_static_map(&velocity, &torque)?;
+    let load: Vec<f64> = grid.iter().map(|g| g.1).collect();
+    let loaded = load.iter().any(|&l| l != load[0]);
+    let (fit, best) = if loaded {
+        let referred: Vec<f64> = load.iter().map(|l| l / tb.drive.n).collect();
+        (
+            fit_load_dependent(&velocity, &torque, &referred)?,
+            best_load_dependent(tb, &velocity, &load)?,
+        )
+    } else {
+        (
+            fit_static_map(&velocity, &torque)?,
+            best_static_map(tb, &velocity)?,
+        )
+    };
     let presliding = presliding(tb, fit.fs, seed)?;
-    let best = best_static_map(tb, &velocity)?;
     Ok(Identification {
         velocity,
         torque,
+        load,
         fit,
         best,
         presliding,
@@ -320,7 +399,9 @@ pub fn identify_testbed(
 /// identifies once and passes the map on ([`crate::setup::MapCache`]).
 pub fn identify_map(tb: &Testbed) -> Result<FrictionMap, SimError> {
     let tb = &tb.without_events();
-    Ok(identify_testbed(tb, tb.identify, 0)?.fit.static_map())
+    Ok(identify_testbed(tb, tb.identify, &[0.0], 0)?
+        .fit
+        .static_map())
 }
 
 /// What an `identification.json` of `hafc identify` holds for a

@@ -39,7 +39,9 @@
 //! - **Identification** (`[identify]`): the velocity sweep of 16 speeds per
 //!   direction from 0.2 to 80 rad/s over 100 rad each, no settling time
 //!   beyond the 20 % of each constant-velocity part that is always skipped
-//!   (see [`IdentifySpec`]).
+//!   (see [`IdentifySpec`]); with `--load-dependence` the sweep is repeated
+//!   against external load torques of 0, 10 and 20 N m (about twice the
+//!   task's peak transmitted torque).
 //! - **Compensator**: gains chosen for this plant (velocity loop well below the
 //!   19 Hz resonance) and the observer initialised at half the identified
 //!   values, as in the paper (see [`crate::setup::compensator`]).
@@ -420,6 +422,16 @@ impl Testbed {
         }
         positive("task.distance", self.task.distance)?;
         self.identify.validate()?;
+        let held = self.identify.load_torque / self.drive.n;
+        if held > 0.5 * self.drive.u_max {
+            return Err(SimError::invalid(
+                "identify.load_torque",
+                format!(
+                    "{} N m needs {held:.3} N m of the motor to hold, more than half of drive.u_max ({}): no room for friction and control",
+                    self.identify.load_torque, self.drive.u_max
+                ),
+            ));
+        }
         // the task, the controller and the estimator: the core's
         // validation, named by the testbed keys
         crate::setup::check(self)?;
@@ -514,6 +526,7 @@ impl Testbed {
             te_phase: te.phase,
             u_max: d.u_max,
             thermal: self.friction.thermal,
+            load_torque: 0.0,
         }
     }
 
@@ -546,6 +559,16 @@ impl Testbed {
     /// The task.
     pub fn task(&self) -> Result<Task<f64>, SimError> {
         Ok(self.task_config().try_build()?)
+    }
+
+    /// The load coefficients summed as they act on the motor side: the rise
+    /// of the lumped Coulomb level per N m of `|tau_j| / N`, the observers'
+    /// `mu` of (7a) for this plant. A sweep against an external load torque
+    /// `T` sees this over `1 - mu_l` per N m of `T / N` (the load bearing's
+    /// own rise `mu_l` adds to what the joint transmits).
+    pub fn lumped_load_coefficient(&self) -> f64 {
+        let f = &self.friction;
+        f.motor.load_coefficient + f.gear.load_coefficient + f.load.load_coefficient
     }
 
     /// The plant's exact lumped static map referred to the motor side, the
@@ -581,15 +604,35 @@ impl Testbed {
         m
     }
 
-    /// The torque that holds the motor at the constant speed `v` (rad/s) in
-    /// steady state: the static maps of the motor bearing and the gear at
-    /// `v`, and the load bearing's at `v / N` referred to the motor side
-    /// (transmission error left out). What the velocity sweep measures,
+    /// The friction torque that holds the motor at the constant speed `v`
+    /// (rad/s) in steady state: the static maps of the motor bearing and the
+    /// gear at `v`, and the load bearing's at `v / N` referred to the motor
+    /// side (transmission error left out). What the velocity sweep measures,
     /// without noise or settling.
     pub fn steady_friction(&self, v: f64) -> f64 {
+        self.steady_friction_loaded(v, 0.0)
+    }
+
+    /// [`Self::steady_friction`] while the joint also holds the external
+    /// load torque `tau_e` of (2) (N m, load side; the motor's `tau_e / N`
+    /// not included): each element carries its share of the transmitted
+    /// torque `tau_j = f_l + tau_e`, which the load bearing's own
+    /// load-dependent friction makes implicit (solved by fixed-point
+    /// iteration, a contraction for a load coefficient below 1).
+    pub fn steady_friction_loaded(&self, v: f64, tau_e: f64) -> f64 {
         let n = self.drive.n;
         let (f, a) = (&self.friction, self.friction.asymmetry);
-        f.motor.steady(v, a) + f.gear.steady(v, a) + f.load.steady(v / n, a) / n
+        let mut f_l = f.load.steady_carrying(v / n, a, tau_e);
+        for _ in 0..100 {
+            let next = f.load.steady_carrying(v / n, a, f_l + tau_e);
+            let done = (next - f_l).abs() <= 1e-15 * next.abs();
+            f_l = next;
+            if done {
+                break;
+            }
+        }
+        let carried = (f_l + tau_e) / n;
+        f.motor.steady_carrying(v, a, carried) + f.gear.steady_carrying(v, a, carried) + f_l / n
     }
 }
 

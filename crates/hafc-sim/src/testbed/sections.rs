@@ -296,6 +296,26 @@ pub struct IdentifySpec {
     /// through the window until it has decayed (time constant
     /// `2 Jl / d_j`, 0.29 s on the default testbed).
     pub settle: f64,
+    /// Largest external load torque of the loaded sweeps (`hafc identify
+    /// --load-dependence`), N m, load side: a load motor in torque control
+    /// holds it against the joint while the sweep repeats. 20 N m is about
+    /// twice the default task's peak transmitted torque (`J_l` times its
+    /// acceleration plus the load bearing's Coulomb level, 11.4 N m), so
+    /// that the sweeps cover the torques the task reaches.
+    #[serde(default = "default_load_torque")]
+    pub load_torque: f64,
+    /// Load torques of the loaded sweeps, evenly spaced from 0 to
+    /// `load_torque` (at least 2).
+    #[serde(default = "default_load_levels")]
+    pub load_levels: usize,
+}
+
+fn default_load_torque() -> f64 {
+    20.0
+}
+
+fn default_load_levels() -> usize {
+    3
 }
 
 impl IdentifySpec {
@@ -324,7 +344,25 @@ impl IdentifySpec {
                 "at least 4 points per direction fit four parameters",
             );
         }
+        if !(self.load_torque.is_finite() && self.load_torque > 0.0) {
+            return bad("load_torque", "must be positive and finite");
+        }
+        if self.load_levels < 2 {
+            return bad(
+                "load_levels",
+                "at least 2 load torques tell a load dependence from a Coulomb level",
+            );
+        }
         Ok(())
+    }
+
+    /// The external load torques of the loaded sweeps, N m (load side):
+    /// `load_levels` from 0 to `load_torque`.
+    pub fn load_torques(&self) -> Vec<f64> {
+        let n = self.load_levels.max(2);
+        (0..n)
+            .map(|i| self.load_torque * i as f64 / (n - 1) as f64)
+            .collect()
     }
 }
 
@@ -338,6 +376,8 @@ impl Default for IdentifySpec {
             per_direction: 16,
             distance: 100.0,
             settle: 0.0,
+            load_torque: default_load_torque(),
+            load_levels: default_load_levels(),
         }
     }
 }

@@ -178,8 +178,8 @@ def main(out: Path) -> None:
     ext = [r for r in ("extended-q0", "extended-q1") if (r, "compensator") in blocks]
     if ext:
         print()
-        print("With the extensions (`HybridExtended`: the load-torque term (7a) and the payload "
-              "estimate (9a) on, as the README configures them; steady-state estimator), "
+        print("With the extensions (`HybridExtended`: the load-torque term (7a), the payload "
+              "estimate (9a) and its gravity torque (9b) on, as the README configures them; steady-state estimator), "
               "instructions per call, the Hybrid-only build on the same readings in brackets")
         print()
         print("| run | compensator step | whole axis step (torque out) |")
@@ -199,8 +199,8 @@ def main(out: Path) -> None:
         ext_fp = sections(out / "extended.size")
         ext_stack = int((out / "extended.log").read_text().split()[1])
         print()
-        print("With the extensions (`HybridExtended`: the load-torque term (7a) and the payload "
-              "estimate (9a) on, as the README configures them; steady-state estimator; "
+        print("With the extensions (`HybridExtended`: the load-torque term (7a), the payload "
+              "estimate (9a) and its gravity torque (9b) on, as the README configures them; steady-state estimator; "
               "image `extended_replay`), instructions per call, the Hybrid-only build's on the "
               "same readings in brackets")
         print()

@@ -101,6 +101,8 @@ struct Run {
     mu_final: f64,
     /// `Jlhat` at the end.
     j_l_final: f64,
+    /// `Ghat` at the end.
+    g_final: [f64; 2],
     e_final_rms: f64,
     e_first_rms: f64,
     /// Smallest component of `Khat` along the run.
@@ -117,7 +119,24 @@ struct Estimates {
     mu: f64,
     z2: f64,
     j_l: f64,
+    g: [f64; 2],
 }
+
+/// The estimate a run adds: the payload's inertia (9a) (the compensator
+/// configured with half the plant's) or its gravity torque (9b) (the plant
+/// holding [`GRAVITY`], the compensator starting from none), with the gain.
+#[derive(Clone, Copy, Debug)]
+enum Unknown {
+    Inertia(f64),
+    Gravity(f64),
+}
+
+/// The rigid plant's gravity torque `[G_s, G_c]`, N m (load side): 0.05 and
+/// 0.0125 N m at the motor, against a Coulomb level of 0.08 N m.
+const GRAVITY: [f64; 2] = [1.0, 4.0];
+
+/// The gain of (9b) in its test.
+const GRAVITY_GAMMA: f64 = 2e3;
 
 /// The payload estimate (9a): the compensator configured with half the
 /// plant's load inertia, `gamma_J`.
@@ -125,14 +144,14 @@ const PAYLOAD_GAMMA: f64 = 2e3;
 
 /// Lyapunov function (24), with the load-torque term's
 /// `1/2 mut^2 / gamma_mu + mu/(2 gamma5) zt2^2` and the payload estimate's
-/// `1/2 Jt^2 / gamma_J` where they are on.
+/// `1/2 Jt^2 / gamma_J` or `1/2 |Gt|^2 / gamma_G` where they are on.
 fn lyapunov(
     p: f64,
     x: &Estimates,
     z: f64,
     gamma: &[f64; 5],
     load: Option<LoadTerm>,
-    payload: Option<f64>,
+    payload: Option<Unknown>,
 ) -> f64 {
     let k = TRUE.to_k(BETA);
     let kt = k - x.k;
@@ -140,7 +159,13 @@ fn lyapunov(
     let extra = load.map_or(0.0, |l| {
         0.5 * (l.mu - x.mu).powi(2) / l.gamma + l.mu / (2.0 * l.gamma5) * (z - x.z2).powi(2)
     });
-    let inertia = payload.map_or(0.0, |g| 0.5 * (JL - x.j_l).powi(2) / g);
+    let inertia = match payload {
+        Some(Unknown::Inertia(g)) => 0.5 * (JL - x.j_l).powi(2) / g,
+        Some(Unknown::Gravity(g)) => {
+            0.5 * ((GRAVITY[0] - x.g[0]).powi(2) + (GRAVITY[1] - x.g[1]).powi(2)) / g
+        }
+        None => 0.0,
+    };
     0.5 * JM * p * p
         + 0.5 * (kt[0] * kt[0] / gamma[0] + kt[1] * kt[1] / gamma[1] + kt[2] * kt[2] / gamma[2])
         + k1 / (2.0 * gamma[3]) * (z - x.z0).powi(2)
@@ -161,15 +186,14 @@ fn run<T: Real>(oracle: Option<Signs>, execs: usize, load: Option<LoadTerm>) -> 
     run_from::<T>(oracle, execs, half, load, None)
 }
 
-/// [`run`] with the observers starting at `init` (and `mu(0) = mu/2`);
-/// with `payload = Some(gamma_J)` the compensator is configured with half
-/// the plant's load inertia and estimates it by (9a).
+/// [`run`] with the observers starting at `init` (and `mu(0) = mu/2`),
+/// and the estimate `payload` adds ([`Unknown`]).
 fn run_from<T: Real>(
     oracle: Option<Signs>,
     execs: usize,
     init: Sigma<f64>,
     load: Option<LoadTerm>,
-    payload: Option<f64>,
+    payload: Option<Unknown>,
 ) -> Run {
     let base = config::<T>(
         if oracle.is_some() {
@@ -192,14 +216,28 @@ fn run_from<T: Real>(
             initial: T::of(l.mu / 2.0),
         };
     }
-    if let Some(g) = payload {
-        cfg.joint.j_l = T::of(JL / 2.0);
-        cfg.payload = PayloadConfig {
-            gamma: T::of(g),
-            j_min: T::of(JL / 4.0),
-            j_max: T::of(2.0 * JL),
-            min_acceleration: T::zero(),
-        };
+    match payload {
+        Some(Unknown::Inertia(g)) => {
+            cfg.joint.j_l = T::of(JL / 2.0);
+            cfg.payload = PayloadConfig {
+                gamma: T::of(g),
+                j_min: T::of(JL / 4.0),
+                j_max: T::of(2.0 * JL),
+                min_acceleration: T::zero(),
+                ..PayloadConfig::off()
+            };
+        }
+        Some(Unknown::Gravity(g)) => {
+            // no acceleration guard: Theorem 1's law on p everywhere the
+            // reference moves (k_i = 0 here, so eps = p)
+            cfg.payload = PayloadConfig {
+                gravity_gamma: T::of(g),
+                gravity_max: T::of(100.0),
+                min_acceleration: T::of(1e9),
+                ..PayloadConfig::off()
+            };
+        }
+        None => {}
     }
     let o = &cfg.observer;
     let gamma = [
@@ -223,11 +261,15 @@ fn run_from<T: Real>(
     });
     let mut plant = RigidPlant::new();
     plant.mu = load.map_or(0.0, |l| l.mu);
+    if let Some(Unknown::Gravity(_)) = payload {
+        plant.gravity = GRAVITY;
+    }
     let samples = (1.0 / DT) as usize;
     let mut out = Run {
         v: Vec::new(),
         mu_final: 0.0,
         j_l_final: 0.0,
+        g_final: [0.0; 2],
         e_final_rms: 0.0,
         e_first_rms: 0.0,
         k_min: f64::INFINITY,
@@ -269,6 +311,7 @@ fn run_from<T: Real>(
                         mu: orc.mu,
                         z2: orc.z2,
                         j_l: st.j_l_hat.to_f64(),
+                        g: [st.g_hat[0].to_f64(), st.g_hat[1].to_f64()],
                     };
                     (o.u.to_f64() + f, x)
                 }
@@ -284,6 +327,7 @@ fn run_from<T: Real>(
                         mu: o.mu_hat.to_f64(),
                         z2: st.feedback.z2.to_f64(),
                         j_l: st.j_l_hat.to_f64(),
+                        g: [st.g_hat[0].to_f64(), st.g_hat[1].to_f64()],
                     };
                     (o.u.to_f64(), x)
                 }
@@ -291,6 +335,7 @@ fn run_from<T: Real>(
             out.k_min = out.k_min.min(x.k.min());
             out.mu_final = x.mu;
             out.j_l_final = x.j_l;
+            out.g_final = x.g;
             // V is evaluated after the plant step: post-update estimates
             // against the plant's new state and the next reference.
             plant.advance(u, DT, SUB);
@@ -324,7 +369,7 @@ fn lyapunov_after<T: Real>(
     plant: &RigidPlant,
     x: &Estimates,
     gamma: &[f64; 5],
-    (load, payload): (Option<LoadTerm>, Option<f64>),
+    (load, payload): (Option<LoadTerm>, Option<Unknown>),
     i: usize,
 ) -> f64 {
     // The motor reference at the next instant, from a copy of F1's state.
@@ -432,8 +477,8 @@ fn projection_keeps_theorem1() {
 #[test]
 fn theorem1_with_the_payload_estimate() {
     for r in [
-        run_from::<f64>(None, 5, TRUE, None, Some(PAYLOAD_GAMMA)),
-        run_from::<f32>(None, 5, TRUE, None, Some(PAYLOAD_GAMMA)),
+        run_from::<f64>(None, 5, TRUE, None, Some(Unknown::Inertia(PAYLOAD_GAMMA))),
+        run_from::<f32>(None, 5, TRUE, None, Some(Unknown::Inertia(PAYLOAD_GAMMA))),
     ] {
         let rise = worst_rise(&r.v);
         let (v0, v_end) = (r.v[0], *r.v.last().unwrap());
@@ -449,6 +494,37 @@ fn theorem1_with_the_payload_estimate() {
             "Jlhat {} did not reach {JL}",
             r.j_l_final
         );
+    }
+}
+
+/// Theorem 1 with the payload's gravity torque (9b): the plant holds
+/// [`GRAVITY`], the compensator starts from none (and at the true
+/// friction, so that V(0) is gravity's `1/2 |Gt|^2 / gamma_G` and the
+/// sliding variable's). V falls to 3 % of V(0) over 5 executions
+/// (measured: rising by at most 0.7 % of V(0), where the regressor at the
+/// reference angle differs from the plant's at its own), and the gravity
+/// torque along the task comes within 10 % of the plant's (measured 3.2 %;
+/// the split into `G_s` and `G_c` is barely determined over the task's 0.2
+/// rad).
+#[test]
+fn theorem1_with_the_gravity_torque() {
+    for r in [
+        run_from::<f64>(None, 5, TRUE, None, Some(Unknown::Gravity(GRAVITY_GAMMA))),
+        run_from::<f32>(None, 5, TRUE, None, Some(Unknown::Gravity(GRAVITY_GAMMA))),
+    ] {
+        let rise = worst_rise(&r.v);
+        let (v0, v_end) = (r.v[0], *r.v.last().unwrap());
+        // the torque at the middle of the task's range, 0.1 rad
+        let at = |g: [f64; 2]| g[0] * 0.1f64.sin() + g[1] * 0.1f64.cos();
+        println!(
+            "V(0) = {v0:.4e}, V(end) = {v_end:.4e}, worst rise {rise:.2e} V(0); Ghat {:?} (plant {GRAVITY:?}); torque at 0.1 rad {:.4} (plant {:.4})",
+            r.g_final,
+            at(r.g_final),
+            at(GRAVITY)
+        );
+        assert!(v_end < 0.05 * v0, "V did not decrease: {v0} -> {v_end}");
+        assert!(rise < 0.02, "V rose by {rise:.3e} of V(0)");
+        assert!((at(r.g_final) - at(GRAVITY)).abs() < 0.1 * at(GRAVITY));
     }
 }
 

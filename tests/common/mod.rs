@@ -43,6 +43,9 @@ pub struct RigidPlant {
     pub mu: f64,
     /// `tau = tau_l / N` of (7a), N m.
     pub tau: f64,
+    /// The payload's gravity torque `G_s sin th_l + G_c cos th_l` (N m,
+    /// load side; `th_l = th / N`), (9b)'s model.
+    pub gravity: [f64; 2],
 }
 
 impl RigidPlant {
@@ -54,6 +57,7 @@ impl RigidPlant {
             accel: 0.0,
             mu: 0.0,
             tau: 0.0,
+            gravity: [0.0; 2],
         }
     }
 
@@ -79,6 +83,10 @@ impl RigidPlant {
         let (mut f, zd) = m.friction_and_rate(&TRUE, v, z);
         if self.mu != 0.0 {
             f += self.mu * hafc_core::lugre::load_weight(BETA, m.g(v), self.tau) * z;
+        }
+        if self.gravity != [0.0; 2] {
+            let (sn, cs) = (s[0] / N).sin_cos();
+            f += (self.gravity[0] * sn + self.gravity[1] * cs) / N;
         }
         [v, (u - f) / (JM + JL / (N * N)), zd]
     }

@@ -128,6 +128,11 @@ pub struct ControllerOutput<T> {
 }
 
 impl<T: Real> Controller<T> {
+    /// Velocity-loop gain `k_v`, N m s/rad.
+    pub fn k_v(&self) -> T {
+        self.k_v
+    }
+
     /// Torque limit, N m.
     pub fn u_max(&self) -> T {
         self.u_max

@@ -543,16 +543,30 @@ impl<T: Real> Estimator<T> {
         st: &mut EstimatorState<T>,
         input: &EstimatorInput<T>,
     ) -> EstimatorOutput<T> {
-        self.step_with(st, input, self.joint.jl_over_kj())
+        self.advance(st, input, self.joint.jl_over_kj(), None)
     }
 
     /// [`Self::step`] with `Jl/k_j` given as `jl_over_kj` (s^2) in the
-    /// encoder measurement: an estimated payload's ([`crate::payload`]).
+    /// encoder measurement (an estimated payload's, [`crate::payload`]) and
+    /// the joint's deflection under the payload's gravity torque,
+    /// `tau_g / k_j` (rad), subtracted from it.
     pub fn step_with(
         &self,
         st: &mut EstimatorState<T>,
         input: &EstimatorInput<T>,
         jl_over_kj: T,
+        deflection: T,
+    ) -> EstimatorOutput<T> {
+        self.advance(st, input, jl_over_kj, Some(deflection))
+    }
+
+    #[inline]
+    fn advance(
+        &self,
+        st: &mut EstimatorState<T>,
+        input: &EstimatorInput<T>,
+        jl_over_kj: T,
+        deflection: Option<T>,
     ) -> EstimatorOutput<T> {
         let mut skipped = [false; 4];
         let mut gated = [false; 4];
@@ -573,7 +587,10 @@ impl<T: Real> Estimator<T> {
         let full = self.steady.is_none();
         self.predict(&mut x, if full { Some(&mut p) } else { None }, st.accel, a);
 
-        let y_e = self.joint.load_angle_with(input.theta_m, a, jl_over_kj);
+        let y_e = match deflection {
+            Some(d) => self.joint.load_angle_with(input.theta_m, a, jl_over_kj) - d,
+            None => self.joint.load_angle_with(input.theta_m, a, jl_over_kj),
+        };
         let h_enc = Vector4::new(T::one(), T::zero(), T::zero(), s);
         let h_gyro = Vector4::new(T::zero(), T::one(), T::one(), T::zero());
         let h_grav = Vector4::new(T::one(), T::zero(), T::zero(), T::zero());

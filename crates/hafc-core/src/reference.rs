@@ -165,27 +165,48 @@ impl<T: Real> Reference<T> {
     /// ```
     #[inline]
     pub fn step(&self, st: &mut ReferenceState<T>, r: &LoadReference<T>) -> MotorReference<T> {
-        self.step_with(st, r, self.joint.j_l())
+        self.advance(st, r, self.joint.j_l(), None)
     }
 
     /// [`Self::step`] with the load inertia `j_l` (kg m^2) in place of the
-    /// joint's (an estimated payload, [`crate::payload`]).
+    /// joint's (an estimated payload, [`crate::payload`]) and the payload's
+    /// gravity torque `tau_g` (N m, load side) with its first two time
+    /// derivatives added to the joint torque (9b).
     #[inline]
     pub fn step_with(
         &self,
         st: &mut ReferenceState<T>,
         r: &LoadReference<T>,
         j_l: T,
+        tau_g: [T; 3],
+    ) -> MotorReference<T> {
+        self.advance(st, r, j_l, Some(tau_g))
+    }
+
+    /// [`Self::step_with`]; `None`: no gravity torque (none of its
+    /// arithmetic either).
+    #[inline(always)]
+    fn advance(
+        &self,
+        st: &mut ReferenceState<T>,
+        r: &LoadReference<T>,
+        j_l: T,
+        tau_g: Option<[T; 3]>,
     ) -> MotorReference<T> {
         let mut x = [st.f, st.f_dot];
         let f_ddot = self.filter.second_derivative(x, st.input);
         let g = st.gain;
         let j = &self.joint;
-        // the joint torque Jl th_ld'' + r f and its derivatives, through (10)
+        let plus = |torque: T, i: usize| match tau_g {
+            Some(t) => torque + t[i],
+            None => torque,
+        };
+        // the joint torque Jl th_ld'' + r f (+ tau_g) and its derivatives,
+        // through (10)
         let m = MotorReference {
-            theta: j.motor_angle(r.theta, j_l * r.acceleration + g * st.f),
-            velocity: j.motor_angle(r.velocity, j_l * r.jerk + g * st.f_dot),
-            acceleration: j.motor_angle(r.acceleration, j_l * r.snap + g * f_ddot),
+            theta: j.motor_angle(r.theta, plus(j_l * r.acceleration + g * st.f, 0)),
+            velocity: j.motor_angle(r.velocity, plus(j_l * r.jerk + g * st.f_dot, 1)),
+            acceleration: j.motor_angle(r.acceleration, plus(j_l * r.snap + g * f_ddot, 2)),
         };
         self.filter.advance(&mut x, st.input);
         [st.f, st.f_dot] = x;

@@ -78,6 +78,9 @@ macro_rules! axis {
                     j_min: 0.6347107438016529_f64 as $t,
                     j_max: 5.0776859504132235_f64 as $t,
                     min_acceleration: 1.0_f64 as $t,
+                    gravity_gamma: 0.0_f64 as $t,
+                    gravity_max: 50.0_f64 as $t,
+                    gravity: [0.0_f64 as $t, 0.0_f64 as $t],
                 },
             },
             estimator: EstimatorConfig {

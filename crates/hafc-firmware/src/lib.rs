@@ -47,9 +47,10 @@ pub fn axis_config() -> AxisConfig<f32> {
     AXIS
 }
 
-/// [`AXIS`] with both extensions on, as the README configures them: the
+/// [`AXIS`] with the extensions on, as the README configures them: the
 /// load-torque term (7a) with `gamma_mu = 100`, the payload estimate (9a)
-/// with `gamma_J = 30` within 0.5 and 4 times `Jl` above 1 rad/s^2; in
+/// with `gamma_J = 30` within 0.5 and 4 times `Jl` above 1 rad/s^2, and
+/// the payload's gravity torque (9b) with `gamma_G = 100` within 50 N m; in
 /// read-only data like [`AXIS`]: build it with
 /// `EXTENDED.try_build_for::<HybridExtended>()`.
 pub static EXTENDED: AxisConfig<f32> = {
@@ -66,6 +67,9 @@ pub static EXTENDED: AxisConfig<f32> = {
         j_min: 0.5 * j_l,
         j_max: 4.0 * j_l,
         min_acceleration: 1.0,
+        gravity_gamma: 100.0,
+        gravity_max: 50.0,
+        gravity: [0.0, 0.0],
     };
     config
 };

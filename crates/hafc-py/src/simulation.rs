@@ -148,6 +148,11 @@ pub(crate) fn simulate<'py>(
     ex.set_item("r_hat_l", PyArray1::from_vec(py, col(&|e| e.r_hat_l)))?;
     ex.set_item("mu_hat", PyArray1::from_vec(py, col(&|e| e.mu_hat)))?;
     ex.set_item("j_l_hat", PyArray1::from_vec(py, col(&|e| e.j_l_hat)))?;
+    let g_hat: Vec<[f64; 2]> = run.executions.iter().map(|e| e.g_hat).collect();
+    ex.set_item(
+        "g_hat",
+        numpy::PyArray2::from_vec2(py, &g_hat.iter().map(|g| g.to_vec()).collect::<Vec<_>>())?,
+    )?;
     ex.set_item(
         "estimator_rms",
         PyArray1::from_vec(py, col(&|e| e.estimator_rms)),

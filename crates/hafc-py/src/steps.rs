@@ -571,6 +571,7 @@ impl Compensator {
             d.set_item(k, v)?;
         }
         d.set_item("k_hat", (o.k_hat[0], o.k_hat[1], o.k_hat[2]))?;
+        d.set_item("g_hat", (self.state.g_hat[0], self.state.g_hat[1]))?;
         d.set_item("z_hat", (o.z_hat[0], o.z_hat[1], o.z_hat[2]))?;
         let m = o.motor_reference;
         d.set_item("th_md", (m.theta, m.velocity, m.acceleration))?;

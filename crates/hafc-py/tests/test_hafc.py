@@ -447,7 +447,7 @@ def test_a_compensators_learned_state_survives_as_bytes() -> None:
         c.step(1e-4 * np.sin(k / 20), (0.0, 0.0, 0.0, 0.0, 0.0))
     c.end_execution()
     rec = c.snapshot(identity=7)
-    assert isinstance(rec, bytes) and len(rec) == 424
+    assert isinstance(rec, bytes) and len(rec) == 432
     d = hafc.Compensator(tb, "Hybrid")
     d.restore(rec, identity=7)
     assert d.step(0.0, (0.0,) * 5)["k_hat"] == pytest.approx(c.step(0.0, (0.0,) * 5)["k_hat"], rel=1e-6)
@@ -490,3 +490,17 @@ def test_the_payload_estimate_follows_an_unknown_payload() -> None:
     assert r["signals"]["compensator.j_l_hat"].shape == r["signals"]["t"].shape
     off = hafc.simulate(scheme="FF-A", executions=2, seed=1)["executions"]["j_l_hat"]
     assert_array_equal(off, [j_l, j_l])
+
+
+def test_the_gravity_torque_is_learned() -> None:
+    """An unbalanced payload (10 N m at the joint, its centre of mass on the
+    payload's axis): with ``gravity_gamma`` on, ``Ghat``'s cosine part rises
+    towards it, one row of two per execution; off, it stays at zero."""
+    tb = hafc.Testbed.from_toml(
+        "[drive]\ngravity_torque = 10.0\n[payload]\ngravity_gamma = 100.0\n"
+    )
+    g = hafc.simulate(tb, scheme="FF-A", executions=4, seed=1)["executions"]["g_hat"]
+    assert g.shape == (4, 2)
+    assert 0.0 < g[0, 1] < g[-1, 1] < 12.0
+    off = hafc.simulate(scheme="FF-A", executions=2, seed=1)["executions"]["g_hat"]
+    assert_array_equal(off, np.zeros((2, 2)))

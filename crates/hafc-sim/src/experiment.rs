@@ -81,6 +81,9 @@ pub struct Execution {
     pub mu_hat: f64,
     /// `Jlhat` of the payload estimate (9a) at the end, kg m^2.
     pub j_l_hat: f64,
+    /// `Ghat = [G_s, G_c]` of the payload's gravity torque (9b) at the end,
+    /// N m.
+    pub g_hat: [f64; 2],
     /// RMS of the load-angle estimation error over the execution, rad.
     pub estimator_rms: f64,
     /// The load estimator's deflection offset at the end, rad.
@@ -409,7 +412,8 @@ pub fn run_scheme(
             run.torque_limit_violations += 1;
         }
         rig.actuate(u_cmd);
-        let sample = record_sample(&rig, &reading, &a, k, st.compensator.j_l_hat);
+        let cs = &st.compensator;
+        let sample = record_sample(&rig, &reading, &a, k, (cs.j_l_hat, cs.g_hat));
         m.add(&sample, a.compensator.flags.rejected);
         m.short += u32::from(flags.short);
         if k + 1 == opts.executions {
@@ -430,6 +434,7 @@ struct Decision {
     r_hat_l: f64,
     mu_hat: f64,
     j_l_hat: f64,
+    g_hat: [f64; 2],
     offset: f64,
 }
 
@@ -450,6 +455,7 @@ impl Decision {
             r_hat_l: cs.load.r_hat,
             mu_hat: mu,
             j_l_hat: cs.j_l_hat,
+            g_hat: cs.g_hat,
             offset: st.estimator.x[3],
         }
     }
@@ -493,6 +499,7 @@ impl ExecutionMetrics {
             r_hat_l: d.r_hat_l,
             mu_hat: d.mu_hat,
             j_l_hat: d.j_l_hat,
+            g_hat: d.g_hat,
             estimator_rms: (self.est_sq / f64::from(self.samples.max(1))).sqrt(),
             estimator_offset: d.offset,
             rejected: self.rejected,
@@ -537,7 +544,7 @@ fn record_sample(
     reading: &Reading,
     a: &AxisOutput<f64>,
     execution: u32,
-    j_l_hat: f64,
+    (j_l_hat, g_hat): (f64, [f64; 2]),
 ) -> Sample {
     let (x, forces) = (rig.state(), rig.forces());
     let (r, e, out) = (&a.reference, &a.estimate, &a.compensator);
@@ -575,6 +582,7 @@ fn record_sample(
             r_hat_l: out.r_hat_l,
             mu_hat: out.mu_hat,
             j_l_hat,
+            g_hat,
             thhat_l: a.theta_l_hat,
             mode: (out.mode == Mode::Q1) as u8,
             saturated: out.flags.saturated,

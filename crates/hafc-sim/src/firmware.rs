@@ -204,12 +204,16 @@ fn compensator_text(s: &mut String, k: &CompensatorConfig<f64>) -> std::fmt::Res
     writeln!(
         s,
         "supervisor: {supervisor}, load_acceleration: LoadAcceleration::{:?}, \
-         payload: PayloadConfig {{ gamma: {}, j_min: {}, j_max: {}, min_acceleration: {} }} }},",
+         payload: PayloadConfig {{ gamma: {}, j_min: {}, j_max: {}, min_acceleration: {}, gravity_gamma: {}, gravity_max: {}, gravity: [{}, {}] }} }},",
         k.load_acceleration,
         v(w.gamma),
         v(w.j_min),
         v(w.j_max),
-        v(w.min_acceleration)
+        v(w.min_acceleration),
+        v(w.gravity_gamma),
+        v(w.gravity_max),
+        v(w.gravity[0]),
+        v(w.gravity[1])
     )?;
     Ok(())
 }

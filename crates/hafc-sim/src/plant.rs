@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! Jm th_m'' + f_m + f_h = u - (1/N + e'(th_m)) tau_j                 (1)
-//! Jl th_l''  + f_l + tau_e = tau_j                                    (2)
+//! Jl th_l''  + f_l + tau_e + m g l cos(th_l + alpha) = tau_j         (2)
 //! tau_j = k_j (th_m/N + e(th_m) - th_l) + d_j (th_m'/N + e'(th_m) th_m' - th_l')
 //! ```
 //!
@@ -13,6 +13,10 @@
 //! `tau_e` is a torque the load's surroundings demand of the joint (a load
 //! motor in torque control or a brake on an identification rig, a weight on
 //! a drum): 0 on the testbed except in the identification's loaded sweeps.
+//! `m g l cos(th_l + alpha)` is the payload's gravity torque on a joint
+//! whose plane of motion contains gravity (`drive.gravity_torque`, 0 by
+//! default: a balanced load; `th_l = 0` where the payload's `x` axis is
+//! horizontal, `alpha` the centre of mass's angle from it).
 //! `f_m` (motor bearing) and `f_h` (gear meshing) act on the motor side at
 //! `th_m'`, `f_l` (load bearing) on the load side at `th_l'`. Each is a
 //! standard LuGre friction with its own parameters:
@@ -430,6 +434,10 @@ pub struct PlantParams {
     pub thermal: Thermal,
     /// External load torque `tau_e` of (2), N m (load side).
     pub load_torque: f64,
+    /// The payload's gravity torque amplitude `m g l` of (2), N m.
+    pub gravity_torque: f64,
+    /// `alpha` of (2), rad.
+    pub gravity_offset: f64,
 }
 
 /// Plant state.
@@ -540,6 +548,17 @@ impl Fast<'_> {
         (p.k_j * defl + p.d_j * rate, ratio)
     }
 
+    /// The payload's gravity torque `m g l cos(th_l + alpha)` of (2), N m.
+    #[inline]
+    fn gravity(&self, theta_l: f64) -> f64 {
+        let p = self.p;
+        if p.gravity_torque == 0.0 {
+            0.0
+        } else {
+            p.gravity_torque * (theta_l + p.gravity_offset).cos()
+        }
+    }
+
     /// Each element's modulation at the state `s`.
     #[inline]
     fn levels(&self, s: &PlantState) -> [Level; 3] {
@@ -580,7 +599,7 @@ impl Fast<'_> {
         (
             PlantForces {
                 alpha_m: (u - f_m - f_h - ratio * tau_j) * self.inv_jm,
-                alpha_l: (tau_j - f_l - p.load_torque) * self.inv_jl,
+                alpha_l: (tau_j - f_l - p.load_torque - self.gravity(s.theta_l)) * self.inv_jl,
                 tau_j,
                 friction: [f_m, f_h, f_l],
             },

@@ -164,6 +164,8 @@ signals! {
         /// `Jlhat` of the payload estimate (9a), kg m^2 (the configured
         /// `J_l` with it off).
         pub j_l_hat: f64,
+        /// `Ghat = [G_s, G_c]` of the payload's gravity torque (9b), N m.
+        pub g_hat: [f64; 2],
         /// `thhat_l` used by (29), rad.
         pub thhat_l: f64,
         /// Supervisor state (0 = q0, 1 = q1).

@@ -103,6 +103,9 @@ pub fn compensator(
             j_min: tb.payload.min_factor * d.j_l,
             j_max: tb.payload.max_factor * d.j_l,
             min_acceleration: tb.payload.min_acceleration,
+            gravity_gamma: tb.payload.gravity_gamma,
+            gravity_max: tb.payload.gravity_max,
+            gravity: tb.payload.gravity,
         },
     })
 }

@@ -12,7 +12,7 @@
 //! |---|---|
 //! | `friction_up`, `friction_down` | motor bearing and gear meshing friction (`fc`, `fs`, `sigma2`) x1.5 / x0.5 |
 //! | `load_friction_up` | load bearing friction x1.5 |
-//! | `payload_x2` | load inertia `J_l` x2, unknown to the controller |
+//! | `payload_x2` | load inertia `J_l` x2 (and the gravity torque `drive.gravity_torque` with it), unknown to the controller |
 //! | `encoder_spike` | the motor encoder jumps by 100 counts for one sample |
 //! | `encoder_stuck` | the motor encoder holds its reading for 20 ms |
 //! | `non_finite_burst` | every sensor reads NaN / +-inf for 20 ms |
@@ -270,7 +270,10 @@ pub fn case_events(tb: &Testbed, name: &str, k: u32) -> Result<Vec<Event>, SimEr
         "friction_up" => change(motor(1.5)),
         "friction_down" => change(motor(0.5)),
         "load_friction_up" => change(scaled("load", &f.load, 1.5).to_vec()),
-        "payload_x2" => change(vec![("drive.j_l".into(), 2.0 * tb.drive.j_l)]),
+        "payload_x2" => change(vec![
+            ("drive.j_l".into(), 2.0 * tb.drive.j_l),
+            ("drive.gravity_torque".into(), 2.0 * tb.drive.gravity_torque),
+        ]),
         "load_dependent" => {
             let peak = tb.drive.j_l * tb.task.acceleration + f.load.fc;
             change(vec![

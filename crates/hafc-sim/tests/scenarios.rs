@@ -295,6 +295,7 @@ mod stress_units {
                     r_hat_l: 0.0,
                     mu_hat: 0.0,
                     j_l_hat: 1.0,
+                    g_hat: [0.0; 2],
                     estimator_rms: 0.0,
                     estimator_offset: 0.0,
                     rejected: 0,

@@ -223,6 +223,7 @@ impl<T: Real> CompensatorConfig<T> {
         put(&[t.gamma, t.gamma5, t.initial]);
         let w = &self.payload;
         put(&[w.gamma, w.j_min, w.j_max, w.min_acceleration]);
+        put(&[w.gravity_gamma, w.gravity_max, w.gravity[0], w.gravity[1]]);
         put(&[self.coulomb_fc, self.static_sigma2]);
         put(&[self.dob.bandwidth_hz, self.dob.inertia]);
         put(&[self.load.gamma_rl, self.load.r_l_initial]);
@@ -251,9 +252,10 @@ impl<T: Real> CompensatorConfig<T> {
     /// # Errors
     /// As [`Self::try_build`], and `"scheme: not the scheme this build
     /// contains"` when `S` does not contain [`Self::scheme`],
-    /// `"observer.load_torque: not in this build"` or `"payload: not in
-    /// this build"` when the configuration turns an extension on and `S`
-    /// does not contain the extensions.
+    /// `"observer.load_torque: not in this build"`, `"payload: not in this
+    /// build"` or `"payload.gravity: not in this build"` when the
+    /// configuration turns an extension on and `S` does not contain the
+    /// extensions.
     pub fn try_build_for<S: Schemes>(&self) -> Result<Compensator<T, S>, Error> {
         if S::ONLY.is_some_and(|s| s != self.scheme) {
             return Err(Error::OutOfRange(
@@ -265,6 +267,9 @@ impl<T: Real> CompensatorConfig<T> {
         }
         if !S::EXTENSIONS && self.payload.is_on() {
             return Err(Error::OutOfRange("payload: not in this build"));
+        }
+        if !S::EXTENSIONS && self.payload.has_gravity() {
+            return Err(Error::OutOfRange("payload.gravity: not in this build"));
         }
         let dt = check::positive(self.dt, "dt")?;
         let lugre = self.lugre.try_build()?;

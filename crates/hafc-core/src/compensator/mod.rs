@@ -22,7 +22,9 @@
 //!    sample (in the anticipating form, along the motion ahead).
 //! 5. `u_ff` by F2 (9), `u = clamp(u_ff + u_fb)` by (11).
 //! 6. With the payload estimate on ([`crate::payload`]), F1 and F2 take
-//!    `Jlhat` for `Jl`, and (9a) adapts it where `Khat` adapts.
+//!    `Jlhat` for `Jl`, and (9a) adapts it where `Khat` adapts; with the
+//!    gravity torque (9b), F1 and F2 add `tau_g`, and (9b) adapts `Ghat`
+//!    there too.
 //!
 //! Adaptation of `Khat` runs in FB-A, FF-A and Hybrid's `q0`; it is undone
 //! for a sample whose torque saturated (see [`crate::controller`]).
@@ -48,7 +50,7 @@ use crate::feedforward::{Coulomb, FeedforwardState, StaticMap};
 use crate::joint::Joint;
 use crate::load_compensation::{LoadCompensation, LoadCompensationState, LoadForm, LoadInput};
 use crate::observer::{FeedbackState, Observer};
-use crate::payload::Payload;
+use crate::payload::{GravityRegressor, Payload};
 use crate::reference::{LoadReference, MotorReference, Reference, ReferenceState};
 use crate::supervisor::{Mode, Supervisor, SupervisorState, TaskId, TaskTable, Transition};
 use crate::Real;
@@ -81,8 +83,11 @@ pub struct Compensator<T, S: Schemes = AnyScheme> {
     schemes: core::marker::PhantomData<S>,
 }
 
-/// Everything the compensator remembers between samples.
+/// Everything the compensator remembers between samples. (`repr(C)`, the
+/// task table last: the fields a sample reads sit within the immediate
+/// offsets of the target's floating-point loads.)
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C)]
 pub struct CompensatorState<T> {
     /// F1's load-friction filter.
     pub reference: ReferenceState<T>,
@@ -98,8 +103,6 @@ pub struct CompensatorState<T> {
     pub supervisor: SupervisorState<T>,
     /// The running task ([`Compensator::begin_task`]); task 0 at start-up.
     pub task: Option<TaskId>,
-    /// The supervisor states of the other tasks.
-    pub tasks: TaskTable<T>,
     /// Disturbance observer (DOB).
     pub dob: DobState<T>,
     /// `e` and `th_m` of the last accepted sample; `None` before the first.
@@ -112,6 +115,11 @@ pub struct CompensatorState<T> {
     /// Load inertia estimate `Jlhat` of (9a), kg m^2 (the configured `Jl`
     /// with the estimate off).
     pub j_l_hat: T,
+    /// The payload's gravity coefficients `Ghat = [G_s, G_c]` of (9b), N m
+    /// (load side; the configured ones where they do not adapt).
+    pub g_hat: [T; 2],
+    /// The supervisor states of the other tasks.
+    pub tasks: TaskTable<T>,
 }
 
 /// Measurements and reference for one sample.
@@ -400,13 +408,29 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
     }
 
     /// The motor-referred transmitted torque the reference asks for,
-    /// `(Jl a_l + fhat_l) / N` N m, at load acceleration `a_l` (rad/s^2) with
-    /// F1's smoothed load friction in `rs` and `Jl/N` = `j_l_over_n` (the
-    /// joint's, or the payload estimate's): the load-torque term's signal
-    /// (see the [module documentation](self)).
+    /// `(Jl a_l + fhat_l + tau_g) / N` N m, at load acceleration `a_l`
+    /// (rad/s^2) with F1's smoothed load friction in `rs`, `Jl/N` =
+    /// `j_l_over_n` (the joint's, or the payload estimate's) and the
+    /// payload's gravity torque `tau_g` (N m, load side; 0 without (9b)): the
+    /// load-torque term's signal (see the [module documentation](self)).
     #[inline]
-    pub fn transmitted_torque(&self, a_l: T, rs: &ReferenceState<T>, j_l_over_n: T) -> T {
-        j_l_over_n * a_l + rs.gain * rs.f / self.reference.joint().n()
+    pub fn transmitted_torque(&self, a_l: T, rs: &ReferenceState<T>, j_l_over_n: T, tau_g: T) -> T {
+        j_l_over_n * a_l + (rs.gain * rs.f + tau_g) * self.joint().inv_n()
+    }
+
+    /// The payload's gravity torque (9b) at the load angle `theta` (rad)
+    /// with the state's `Ghat`, N m (load side): 0 where the build or the
+    /// configuration has none. The load estimator's encoder measurement
+    /// subtracts its deflection ([`crate::axis`]).
+    #[inline]
+    pub fn gravity_torque(&self, st: &CompensatorState<T>, theta: T) -> T {
+        let g = self.payload.gravity();
+        if S::EXTENSIONS && g.is_on() {
+            let phi = GravityRegressor::at(theta);
+            g.torque(st.g_hat, &phi, T::zero(), T::zero())[0]
+        } else {
+            T::zero()
+        }
     }
 
     /// The payload estimate (9a) in use.
@@ -476,6 +500,7 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             skipped: 0,
             u_limit: self.controller.u_max(),
             j_l_hat: self.joint().j_l(),
+            g_hat: self.payload.gravity().initial(),
         }
     }
 
@@ -539,13 +564,23 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         // build without it compiles none of it
         let load_torque = S::EXTENSIONS && self.observer.has_load_torque();
         let payload = S::EXTENSIONS && self.payload.is_on();
+        let gravity = S::EXTENSIONS && self.payload.gravity().is_on();
         let (j_l, j_l_n) = self.load_inertia(st);
-        let tau =
-            load_torque.then(|| self.transmitted_torque(r.acceleration, &st.reference, j_l_n));
+        // the payload's gravity torque (9b) along the reference
+        let phi = gravity.then(|| GravityRegressor::at(r.theta));
+        let tau_g = match &phi {
+            Some(phi) => self
+                .payload
+                .gravity()
+                .torque(st.g_hat, phi, r.velocity, r.acceleration),
+            None => [T::zero(); 3],
+        };
+        let tau = load_torque
+            .then(|| self.transmitted_torque(r.acceleration, &st.reference, j_l_n, tau_g[0]));
         let mut reference = st.reference;
         // (the build without the extensions runs the configured joint's)
-        let m = if payload {
-            self.reference.step_with(&mut reference, r, j_l)
+        let m = if payload || gravity {
+            self.reference.step_with(&mut reference, r, j_l, tau_g)
         } else {
             self.reference.step(&mut reference, r)
         };
@@ -597,7 +632,7 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
                 (Some(_), Some(w), Some(_)) => {
                     let a = (w - load.v_ahead) / span;
                     load.v_ahead = w;
-                    Some(self.transmitted_torque(a, &st.reference, j_l_n))
+                    Some(self.transmitted_torque(a, &st.reference, j_l_n, tau_g[0]))
                 }
                 (Some(t), w, _) => {
                     load.v_ahead = w.unwrap_or(r.velocity);
@@ -631,9 +666,10 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             LoadAcceleration::Desired => r.acceleration,
             LoadAcceleration::Measured => load_accel.unwrap_or(r.acceleration),
         };
-        let u_ff = if payload {
+        let u_ff = if payload || gravity {
             self.reference
                 .torque_feedforward_with(m.acceleration, a_l, f_hat, j_l_n)
+                + tau_g[0] * self.joint().inv_n()
         } else {
             self.reference
                 .torque_feedforward(m.acceleration, a_l, f_hat)
@@ -646,10 +682,24 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             advanced.keep_k_hat(st, S::EXTENSIONS);
         }
         let mut j_l_hat = st.j_l_hat;
+        let mut g_hat = st.g_hat;
         let adaptive = matches!(self.scheme(), Scheme::FbA | Scheme::FfA | Scheme::Hybrid);
         if payload && adaptive && adapt && !c.saturated {
             self.payload
                 .adapt(&mut j_l_hat, a_l, self.joint().inv_n(), p);
+        }
+        let g = self.payload.gravity();
+        // (9b) on the feedback torque, under its guards
+        if let Some(phi) = &phi {
+            if g.adapts()
+                && g.learns_at(r.velocity, r.acceleration)
+                && adaptive
+                && adapt
+                && !c.saturated
+            {
+                let eps = -c.u_fb / self.controller.k_v();
+                g.adapt(&mut g_hat, phi, self.joint().inv_n(), eps);
+            }
         }
         let mut supervisor = st.supervisor;
         self.supervisor.trace(&mut supervisor, r.theta);
@@ -669,7 +719,8 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             u_ff,
             p,
         ]);
-        let loaded = !S::EXTENSIONS || crate::all_finite([load.v_ahead, j_l_hat]);
+        let loaded =
+            !S::EXTENSIONS || crate::all_finite([load.v_ahead, j_l_hat, g_hat[0], g_hat[1]]);
         if !(computed && loaded && advanced.is_finite(S::EXTENSIONS)) {
             st.skipped = st.skipped.saturating_add(1);
             return Output::rejected(st, self.k_hat(st), flags);
@@ -680,6 +731,9 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         st.supervisor = supervisor;
         if payload {
             st.j_l_hat = j_l_hat;
+        }
+        if gravity {
+            st.g_hat = g_hat;
         }
         advanced.commit(st);
         if Self::contains(Scheme::Dob) {

@@ -4,7 +4,7 @@
 //!
 //! # What is kept
 //! The learned friction (`Khat` and `muhat` of FF-A and of FB-A, `rhat_l`),
-//! the payload estimate `Jlhat` and the
+//! the payload estimates `Jlhat` and `Ghat` and the
 //! supervisor's states (the running task's and the table's: mode, `Theta_m`
 //! history, level, motion signature). Not kept: what describes the motion
 //! at the instant of the snapshot (the observers' internal states `zhat`, the
@@ -24,9 +24,10 @@
 //! | 16 | FF-A's `Khat`, FB-A's `Khat` (`6 x f32`), `rhat_l` (`f32`) |
 //! | 44 | FF-A's `muhat`, FB-A's `muhat` (`2 x f32`, the load-torque term (7a)) |
 //! | 52 | `Jlhat` (`f32`, the payload estimate (9a)) |
-//! | 56 | the table's clock (`u32`) |
-//! | 60 | 9 supervisor entries of 40 bytes: the running task's, then the table's 8 |
-//! | 420 | CRC-32 (ISO-HDLC) of bytes 0 to 419 |
+//! | 56 | `Ghat` (`2 x f32`, the payload's gravity torque (9b)) |
+//! | 64 | the table's clock (`u32`) |
+//! | 68 | 9 supervisor entries of 40 bytes: the running task's, then the table's 8 |
+//! | 428 | CRC-32 (ISO-HDLC) of bytes 0 to 427 |
 //!
 //! An entry: flags (`u8`: bit 0 present/tracked, 1 degraded, 2 last
 //! `Theta_m`, 3 the one before, 4 level, 5 signature), mode (`u8`), task
@@ -44,12 +45,13 @@
 //! [`CompensatorConfig`] different: a record from another joint, or from
 //! before a re-identification, must never be loaded); or when a value is
 //! outside what the configuration allows (`Khat < 0`, `muhat < 0` or non-finite,
-//! `Jlhat` outside the payload bounds, `rhat_l`
+//! `Jlhat` outside the payload bounds, `|Ghat|` above `G_max` where it
+//! adapts (where it does not, the configured `Ghat` is kept), `rhat_l`
 //! outside `[0, N]`, a `Theta_m` negative or non-finite, a mode that does not
 //! exist). The drive then starts from [`Compensator::state`], as without a
 //! record. The CRC-32 detects every error of up to 3 bits and every burst
-//! of up to 32 in the 420 bytes it covers. Version 1 (without `muhat` and
-//! `Jlhat`) is refused as another version.
+//! of up to 32 in the 428 bytes it covers. Versions 1 (without `muhat` and
+//! `Jlhat`) and 2 (without `Ghat`) are refused as another version.
 
 #[cfg(doc)]
 use super::CompensatorConfig;
@@ -63,12 +65,12 @@ pub(crate) const CRC: crc::Crc<u32, crc::NoTable> =
     crc::Crc::<u32, crc::NoTable>::new(&crc::CRC_32_ISO_HDLC);
 
 /// The record's format version.
-pub const SNAPSHOT_VERSION: u16 = 2;
+pub const SNAPSHOT_VERSION: u16 = 3;
 
 const MAGIC: [u8; 4] = *b"HAFC";
 const ENTRY: usize = 40;
 const ENTRIES: usize = 1 + TASKS;
-const BODY: usize = 60 + ENTRIES * ENTRY;
+const BODY: usize = 68 + ENTRIES * ENTRY;
 
 /// Bytes of a learned-state record.
 pub const SNAPSHOT_BYTES: usize = BODY + 4;
@@ -218,6 +220,8 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         w.real(st.feedforward.mu_hat);
         w.real(st.feedback.mu_hat);
         w.real(st.j_l_hat);
+        w.real(st.g_hat[0]);
+        w.real(st.g_hat[1]);
         w.u32(st.tasks.clock);
         put_entry(
             &mut w,
@@ -305,6 +309,18 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             return refuse("snapshot.j_l_hat: outside the payload bounds");
         }
         st.j_l_hat = j_l_hat.within(lo, hi);
+        let g_hat: [T; 2] = [r.real(), r.real()];
+        let g = self.payload.gravity();
+        if g.adapts() {
+            let norm = (g_hat[0] * g_hat[0] + g_hat[1] * g_hat[1]).sqrt();
+            if !(g_hat[0].finite()
+                && g_hat[1].finite()
+                && norm <= g.max() * (T::one() + T::of(1e-6)))
+            {
+                return refuse("snapshot.g_hat: above payload.gravity_max");
+            }
+            st.g_hat = g_hat;
+        }
         st.tasks.clock = r.u32();
         let (tracked, id, running, _) = get_entry::<T>(&mut r)?;
         st.supervisor = running;

@@ -431,6 +431,7 @@ fn the_payload_estimate_is_in_the_builds_that_contain_it() {
         j_min: 0.5 * j_l,
         j_max: 4.0 * j_l,
         min_acceleration: 0.5,
+        ..crate::payload::PayloadConfig::off()
     };
     let e = on.try_build_for::<HybridOnly>().err().unwrap();
     assert_eq!((e.field(), e.reason()), ("payload", "not in this build"));
@@ -449,4 +450,55 @@ fn the_payload_estimate_is_in_the_builds_that_contain_it() {
     out.j_l_hat = 5.0 * j_l;
     let e = any.restore(&any.snapshot(&out, &key), &key).err().unwrap();
     assert_eq!(e.reason(), "outside the payload bounds");
+}
+
+/// The payload's gravity torque (9b): refused by a build without the
+/// extensions; the Hybrid build with them steps as the run-time build,
+/// `Ghat` moves within `G_max`, and a record keeps it; a record above
+/// `G_max` is refused, and a fixed (non-adapting) `Ghat` is the
+/// configuration's whatever a record holds.
+#[test]
+fn the_gravity_torque_is_in_the_builds_that_contain_it() {
+    let mut on = config::<f32>(Scheme::Hybrid);
+    on.payload = crate::payload::PayloadConfig {
+        gravity_gamma: 100.0,
+        gravity_max: 20.0,
+        gravity: [0.0, 2.0],
+        min_acceleration: 1e6,
+        ..crate::payload::PayloadConfig::off()
+    };
+    let e = on.try_build_for::<HybridOnly>().err().unwrap();
+    assert_eq!(
+        (e.field(), e.reason()),
+        ("payload.gravity", "not in this build")
+    );
+    let any = on.try_build().unwrap();
+    same_steps(&any, &on.try_build_for::<HybridExtended>().unwrap());
+    let mut st = any.state();
+    assert_eq!(st.g_hat, [0.0, 2.0]);
+    for k in 0..1000 {
+        any.step(&mut st, &moving_input(k));
+    }
+    let norm = |g: [f32; 2]| (g[0] * g[0] + g[1] * g[1]).sqrt();
+    assert!(st.g_hat != [0.0, 2.0] && norm(st.g_hat) <= 20.0);
+    let key = on.snapshot_key(7);
+    let back = any.restore(&any.snapshot(&st, &key), &key).unwrap();
+    assert_eq!(back.g_hat, st.g_hat);
+    let mut out = st;
+    out.g_hat = [30.0, 0.0];
+    let e = any.restore(&any.snapshot(&out, &key), &key).err().unwrap();
+    assert_eq!(e.reason(), "above payload.gravity_max");
+    // a fixed gravity compensation: the configured Ghat, never moved
+    on.payload.gravity_gamma = 0.0;
+    let fixed = on.try_build().unwrap();
+    let mut st = fixed.state();
+    for k in 0..200 {
+        fixed.step(&mut st, &moving_input(k));
+    }
+    assert_eq!(st.g_hat, [0.0, 2.0]);
+    // Ghat must start within G_max
+    on.payload.gravity_gamma = 1.0;
+    on.payload.gravity = [30.0, 0.0];
+    let e = on.try_build().err().unwrap();
+    assert_eq!(e.reason(), "outside payload.gravity_max");
 }

@@ -1,6 +1,6 @@
 //! The build with the extensions ([`HybridExtended`], as in `extended`) on
 //! the recorded readings, steady-state estimator gains, supervisor held in
-//! `q0` (both extensions adapting) and in `q1`: SysTick ticks of the whole
+//! `q0` (the extensions adapting) and in `q1`: SysTick ticks of the whole
 //! step (torque out) and of the compensator step alone, as `replay` times
 //! the Hybrid-only build (a separate image, so that the Hybrid-only
 //! measurement is not changed by a second instantiation of the shared

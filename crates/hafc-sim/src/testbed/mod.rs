@@ -62,7 +62,13 @@
 //!   `max_factor`, `min_acceleration`; [`hafc_core::payload`]): off, so
 //!   that the paper's reproduction runs with the configured `J_l`. The
 //!   bounds are factors of `drive.j_l` (0.5 and 4 by default) and
-//!   `min_acceleration` (1 rad/s^2) is an eighth of the task's peak.
+//!   `min_acceleration` (1 rad/s^2) is an eighth of the task's peak. Its
+//!   gravity torque (9b) (`gravity_gamma`, `gravity_max`, `gravity`) is off
+//!   too; `gravity_gamma = 100` is the README's configuration (FF-A
+//!   diverges at 1000 on 8 of the family's 9 plants with an unbalanced
+//!   payload), `gravity_max = 50` N m a third of the joint's peak torque.
+//! - **Gravity on the load** (`drive.gravity_torque`, `gravity_offset`): 0,
+//!   a balanced load, as the paper's joint.
 //! - **Baselines**: FF-S evaluates the identified map (31); DOB's Q-filter at
 //!   12 Hz is the best of 8-40 Hz on the default testbed's load 2-norm (the
 //!   README gives the sweep).
@@ -143,6 +149,8 @@ impl Default for Testbed {
                 d_j: 2.0 * 0.05 * (k_j * j_l).sqrt(),
                 u_max: 2.0,
                 delay: false,
+                gravity_torque: 0.0,
+                gravity_offset: 0.0,
             },
             friction: Friction {
                 motor: FrictionElement::constant(0.010, 0.015, 10.0, 1000.0, 0.05, 2e-5),
@@ -463,6 +471,27 @@ impl Testbed {
         positive("drive.k_j", d.k_j)?;
         non_negative("drive.d_j", d.d_j)?;
         positive("drive.u_max", d.u_max)?;
+        non_negative("drive.gravity_torque", d.gravity_torque)?;
+        if !d.gravity_offset.is_finite() {
+            return Err(SimError::invalid("drive.gravity_offset", "must be finite"));
+        }
+        if d.gravity_torque > 0.0 && !self.sensors.gravity_in_plane {
+            return Err(SimError::invalid(
+                "drive.gravity_torque",
+                "gravity exerts no torque on a vertical joint axis (sensors.gravity_in_plane = false)",
+            ));
+        }
+        if d.gravity_torque / d.n > 0.5 * d.u_max {
+            return Err(SimError::invalid(
+                "drive.gravity_torque",
+                format!(
+                    "{} N m needs {:.3} N m of the motor to hold, more than half of drive.u_max ({})",
+                    d.gravity_torque,
+                    d.gravity_torque / d.n,
+                    d.u_max
+                ),
+            ));
+        }
         lugre("friction.motor", &self.friction.motor, true)?;
         lugre("friction.gear", &self.friction.gear, true)?;
         lugre("friction.load", &self.friction.load, true)?;
@@ -527,6 +556,8 @@ impl Testbed {
             u_max: d.u_max,
             thermal: self.friction.thermal,
             load_torque: 0.0,
+            gravity_torque: d.gravity_torque,
+            gravity_offset: d.gravity_offset,
         }
     }
 

@@ -66,6 +66,15 @@ pub struct DriveSpec {
     pub u_max: f64,
     /// One-sample computation delay between measurement and torque.
     pub delay: bool,
+    /// The payload's gravity torque amplitude `m g l`, N m (0: a balanced
+    /// load): the joint holds `m g l cos(th_l + alpha)`, which needs
+    /// gravity in the plane of motion (`sensors.gravity_in_plane`).
+    #[serde(default)]
+    pub gravity_torque: f64,
+    /// `alpha`, rad: the centre of mass's angle from the payload's `x` axis
+    /// (`th_l = 0` where that axis is horizontal).
+    #[serde(default)]
+    pub gravity_offset: f64,
 }
 
 /// The three frictions of the plant.
@@ -186,6 +195,15 @@ pub struct PayloadGains {
     pub max_factor: f64,
     /// `a_min` of (9a), rad/s^2.
     pub min_acceleration: f64,
+    /// `gamma_G` of the gravity torque (9b) (0: `Ghat` stays at `gravity`).
+    pub gravity_gamma: f64,
+    /// `G_max` of (9b), N m: the largest gravity torque amplitude the
+    /// estimate may reach.
+    pub gravity_max: f64,
+    /// The initial (with `gravity_gamma = 0`, fixed) `Ghat = [G_s, G_c]`,
+    /// N m: the gravity torque known of the joint (`m g l [-sin alpha, cos
+    /// alpha]`), `[0, 0]` where none is.
+    pub gravity: [f64; 2],
 }
 
 impl Default for PayloadGains {
@@ -195,6 +213,9 @@ impl Default for PayloadGains {
             min_factor: 0.5,
             max_factor: 4.0,
             min_acceleration: 1.0,
+            gravity_gamma: 0.0,
+            gravity_max: 50.0,
+            gravity: [0.0, 0.0],
         }
     }
 }

@@ -295,6 +295,11 @@ fn load(
                 }
             );
             let id = identify_testbed(&tb, tb.identify, &loads, seed)?;
+            println!(
+                "the sweep simulated {:.0} s of motion over {} points",
+                id.sweep_seconds,
+                id.velocity.len()
+            );
             let referred: Vec<f64> = id.load.iter().map(|l| l / tb.drive.n).collect();
             report.insert(
                 "presliding".into(),

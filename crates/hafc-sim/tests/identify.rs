@@ -55,6 +55,9 @@ fn sweep_on_an_exact_plant() {
         fastest: 80.0,
         per_direction: 12,
         distance: 400.0,
+        // every point the whole distance: ten decay times of settling and
+        // a long window, for the 1e-6 this test asserts
+        duration: f64::INFINITY,
         settle: 3.0,
         ..IdentifySpec::default()
     };
@@ -118,6 +121,41 @@ fn default_testbed_identification() {
     assert!(id.presliding.sigma0.is_none());
     assert!(id.presliding.sigma0_lower_bound > 10.0);
     assert!(id.presliding.sigma0_lower_bound < tb.friction.motor.sigma0 + tb.friction.gear.sigma0);
+}
+
+/// The short protocol moves each point for `identify.duration = 4` s at
+/// its speed instead of the whole 100 rad: on the default testbed it
+/// simulates at least 10 times less motion (measured: 125 s against 3041 s)
+/// and every parameter lies within half a standard error of the
+/// whole-distance protocol's (measured: within 0.08).
+#[test]
+fn the_short_protocol_agrees_with_the_whole_distance() {
+    let tb = Testbed::default();
+    let short_spec = IdentifySpec {
+        duration: hafc_sim::testbed::SHORT_DURATION,
+        ..IdentifySpec::default()
+    };
+    let short = identify_testbed(&tb, short_spec, &[0.0], 1).unwrap();
+    let long = identify_testbed(&tb, IdentifySpec::default(), &[0.0], 1).unwrap();
+    println!(
+        "motion simulated: {:.0} s against {:.0} s",
+        short.sweep_seconds, long.sweep_seconds
+    );
+    assert!(short.sweep_seconds * 10.0 < long.sweep_seconds);
+    let (a, b) = (&short.fit, &long.fit);
+    for (i, (x, y)) in [
+        (a.fc, b.fc),
+        (a.fs, b.fs),
+        (a.vs, b.vs),
+        (a.sigma2, b.sigma2),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let z = (x - y) / b.std_err[i].expect("determined");
+        println!("parameter {i}: {z:+.3} standard errors");
+        assert!(z.abs() < 0.5, "parameter {i}: {z:.3} standard errors");
+    }
 }
 
 #[test]

@@ -62,6 +62,17 @@ pub fn velocity_grid(slowest: f64, fastest: f64, per_direction: usize) -> Vec<f6
 /// well under a millisecond to compute).
 const INTERRUPT_CHECK: usize = 100;
 
+/// What one point of the sweep measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SweepPoint {
+    /// The motor speed the encoder measured, rad/s.
+    pub velocity: f64,
+    /// The mean friction torque, N m.
+    pub torque: f64,
+    /// The motion simulated, s.
+    pub seconds: f64,
+}
+
 /// One point of the sweep: the testbed's controller (no compensation) holds
 /// the motor at speed `v` (rad/s) over `distance` (rad, motor side) while
 /// the joint holds the external load torque `load` (N m, load side; 0: the
@@ -77,7 +88,7 @@ pub fn sweep_point(
     spec: &IdentifySpec,
     load: f64,
     seed: u64,
-) -> Result<(f64, f64), SimError> {
+) -> Result<SweepPoint, SimError> {
     let dt = tb.timing.dt;
     let n = tb.drive.n;
     // No-Comp uses no friction model: the lumped map only completes the config
@@ -93,7 +104,7 @@ pub fn sweep_point(
         jerk: tb.task.jerk,
         snap: tb.task.snap,
     };
-    let target = spec.distance / n * v.signum();
+    let target = spec.distance.min(v.abs() * spec.duration) / n * v.signum();
     let prof = Profile::try_new(0.0, target, &lim)?;
     let [t1, t2, t3, t4] = prof.durations();
     let ramp = 4.0 * t1 + 2.0 * t2 + t3;
@@ -132,7 +143,11 @@ pub fn sweep_point(
         rig.advance();
     }
     match (th_a, count) {
-        (Some(th0), c) if c > 10 && tbb > ta => Ok(((th_b - th0) / (tbb - ta), sum_u / c as f64)),
+        (Some(th0), c) if c > 10 && tbb > ta => Ok(SweepPoint {
+            velocity: (th_b - th0) / (tbb - ta),
+            torque: sum_u / c as f64,
+            seconds: steps as f64 * dt,
+        }),
         _ => Err(SimError::invalid(
             "identify.distance",
             "too short for a constant-velocity part (after identify.settle) at this speed",
@@ -291,6 +306,8 @@ pub struct Identification {
     pub best: StaticFit,
     /// The pre-sliding experiment.
     pub presliding: Presliding,
+    /// The motion the sweep simulated, s (the sum over its points).
+    pub sweep_seconds: f64,
     /// The experiment's settings.
     pub sweep: IdentifySpec,
 }
@@ -337,7 +354,7 @@ pub fn identify_testbed(
         .collect();
     // two threads, every other point each (the grid alternates directions,
     // so both get the same mix of slow and fast points)
-    let mut results: Vec<Option<Result<(f64, f64), SimError>>> =
+    let mut results: Vec<Option<Result<SweepPoint, SimError>>> =
         (0..grid.len()).map(|_| None).collect();
     std::thread::scope(|s| {
         let handles: Vec<_> = (0..2)
@@ -360,11 +377,12 @@ pub fn identify_testbed(
             }
         }
     });
-    let (mut velocity, mut torque) = (Vec::new(), Vec::new());
+    let (mut velocity, mut torque, mut seconds) = (Vec::new(), Vec::new(), 0.0);
     for r in results {
-        let (v, u) = r.expect("every point ran")?;
-        velocity.push(v);
-        torque.push(u);
+        let p = r.expect("every point ran")?;
+        velocity.push(p.velocity);
+        torque.push(p.torque);
+        seconds += p.seconds;
     }
     let load: Vec<f64> = grid.iter().map(|g| g.1).collect();
     let loaded = load.iter().any(|&l| l != load[0]);
@@ -388,6 +406,7 @@ pub fn identify_testbed(
         fit,
         best,
         presliding,
+        sweep_seconds: seconds,
         sweep: spec,
     })
 }

@@ -309,8 +309,17 @@ pub struct IdentifySpec {
     pub fastest: f64,
     /// Grid points per direction.
     pub per_direction: usize,
-    /// Distance of each point, rad (motor side).
+    /// Largest distance of each point, rad (motor side).
     pub distance: f64,
+    /// Motion time of each point, s: a point moves `|v|` times this, up to
+    /// `distance`, so that a slow point takes as long as a fast one instead
+    /// of crossing the whole distance. `inf` (the default): every point the
+    /// whole distance, the protocol the README's figures were measured
+    /// with. `4` is the short protocol ([`SHORT_DURATION`]): 24 times less
+    /// motion on the default testbed, every parameter within 0.08 standard
+    /// errors of the whole distance's.
+    #[serde(default = "default_duration")]
+    pub duration: f64,
     /// Time after the end of the acceleration, s, before the torque is
     /// averaged (at least 20 % of the constant-velocity part is skipped in
     /// any case): the joint's resonance, excited by the acceleration, rings
@@ -330,6 +339,16 @@ pub struct IdentifySpec {
     #[serde(default = "default_load_levels")]
     pub load_levels: usize,
 }
+
+fn default_duration() -> f64 {
+    DURATION
+}
+
+/// The default [`IdentifySpec::duration`], s: the whole distance.
+pub const DURATION: f64 = f64::INFINITY;
+
+/// The short protocol's [`IdentifySpec::duration`], s.
+pub const SHORT_DURATION: f64 = 4.0;
 
 fn default_load_torque() -> f64 {
     20.0
@@ -352,6 +371,9 @@ impl IdentifySpec {
             if !(x.is_finite() && x > 0.0) {
                 return bad(key, "must be positive and finite");
             }
+        }
+        if self.duration.is_nan() || self.duration <= 0.0 {
+            return bad("duration", "must be positive (inf: the whole distance)");
         }
         if !(self.settle.is_finite() && self.settle >= 0.0) {
             return bad("settle", "must be finite and not negative");
@@ -396,6 +418,7 @@ impl Default for IdentifySpec {
             fastest: 80.0,
             per_direction: 16,
             distance: 100.0,
+            duration: DURATION,
             settle: 0.0,
             load_torque: default_load_torque(),
             load_levels: default_load_levels(),

@@ -57,7 +57,9 @@
 //!   `initial`; [`hafc_core::observer`]): off (all zero), so that the
 //!   paper's reproduction runs the paper's model. On a joint whose friction
 //!   grows with the torque it carries, `gamma = 100` is the best of 10, 30,
-//!   100 and 300 on the default joint (README, "The stress suite").
+//!   100 and 300 on the default joint, and within 4.2 points of the best of
+//!   30, 100 and 300 on six plants of the family (README, "The stress
+//!   suite").
 //! - **The payload estimate** (`[payload]`: `gamma`, `min_factor`,
 //!   `max_factor`, `min_acceleration`; [`hafc_core::payload`]): off, so
 //!   that the paper's reproduction runs with the configured `J_l`. The

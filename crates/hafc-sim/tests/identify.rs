@@ -57,7 +57,7 @@ fn sweep_on_an_exact_plant() {
         distance: 400.0,
         // every point the whole distance: ten decay times of settling and
         // a long window, for the 1e-6 this test asserts
-        duration: f64::INFINITY,
+        duration: 0.0,
         settle: 3.0,
         ..IdentifySpec::default()
     };

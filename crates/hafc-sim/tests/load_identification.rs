@@ -44,7 +44,7 @@ fn the_load_dependence_of_an_exact_plant_is_recovered() {
         fastest: 80.0,
         per_direction: 8,
         distance: 400.0,
-        duration: f64::INFINITY,
+        duration: 0.0,
         settle: 3.0,
         ..IdentifySpec::default()
     };

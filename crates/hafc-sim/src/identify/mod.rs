@@ -104,7 +104,12 @@ pub fn sweep_point(
         jerk: tb.task.jerk,
         snap: tb.task.snap,
     };
-    let target = spec.distance.min(v.abs() * spec.duration) / n * v.signum();
+    let distance = if spec.duration > 0.0 {
+        spec.distance.min(v.abs() * spec.duration)
+    } else {
+        spec.distance
+    };
+    let target = distance / n * v.signum();
     let prof = Profile::try_new(0.0, target, &lim)?;
     let [t1, t2, t3, t4] = prof.durations();
     let ramp = 4.0 * t1 + 2.0 * t2 + t3;

@@ -313,7 +313,7 @@ pub struct IdentifySpec {
     pub distance: f64,
     /// Motion time of each point, s: a point moves `|v|` times this, up to
     /// `distance`, so that a slow point takes as long as a fast one instead
-    /// of crossing the whole distance. `inf` (the default): every point the
+    /// of crossing the whole distance. `0` (the default): every point the
     /// whole distance, the protocol the README's figures were measured
     /// with. `4` is the short protocol ([`SHORT_DURATION`]): 24 times less
     /// motion on the default testbed, every parameter within 0.08 standard
@@ -344,8 +344,8 @@ fn default_duration() -> f64 {
     DURATION
 }
 
-/// The default [`IdentifySpec::duration`], s: the whole distance.
-pub const DURATION: f64 = f64::INFINITY;
+/// The default [`IdentifySpec::duration`]: 0, the whole distance.
+pub const DURATION: f64 = 0.0;
 
 /// The short protocol's [`IdentifySpec::duration`], s.
 pub const SHORT_DURATION: f64 = 4.0;
@@ -372,8 +372,11 @@ impl IdentifySpec {
                 return bad(key, "must be positive and finite");
             }
         }
-        if self.duration.is_nan() || self.duration <= 0.0 {
-            return bad("duration", "must be positive (inf: the whole distance)");
+        if !(self.duration.is_finite() && self.duration >= 0.0) {
+            return bad(
+                "duration",
+                "must be finite and not negative (0: every point the whole distance)",
+            );
         }
         if !(self.settle.is_finite() && self.settle >= 0.0) {
             return bad("settle", "must be finite and not negative");

@@ -332,6 +332,7 @@ pub fn fit_load_dependent(v: &[f64], u: &[f64], load: &[f64]) -> Result<StaticFi
         ));
     }
     let with = fit_nonzero(&vv, &uu, Some(&ww), range)?;
+    let without = fit_nonzero(&vv, &uu, None, range)?;
     let l = with.load.clone().expect("fitted with loads");
     let params = |f: &StaticFit| match f.model {
         Model::Stribeck => 4,
@@ -349,7 +350,6 @@ pub fn fit_load_dependent(v: &[f64], u: &[f64], load: &[f64]) -> Result<StaticFi
                 .map_or("not determined".into(), |se| format!("{se:.2e}"))
         ))
     } else {
-        let without = fit_nonzero(&vv, &uu, None, range)?;
         let (a, b) = (
             aicc(rss(&with), m, params(&with) + 1),
             aicc(rss(&without), m, params(&without)),
@@ -363,7 +363,7 @@ pub fn fit_load_dependent(v: &[f64], u: &[f64], load: &[f64]) -> Result<StaticFi
     let mut fit = match &reason {
         None => with,
         Some(_) => {
-            let mut f = fit_nonzero(&vv, &uu, None, range)?;
+            let mut f = without;
             f.load = Some(LoadDependence {
                 mu: 0.0,
                 std_err: None,

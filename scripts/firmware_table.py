@@ -48,16 +48,18 @@ def symbols(path: Path) -> dict[str, int]:
     return out
 
 
-# (figure, target, enforced limit); the figures are computed in main(). The
-# axis step's limits include the gating of finite but wrong readings (about
-# 50 instructions in the estimator's two innovation gates and 80 in the
-# accelerometer pair's plausibility test), added after the limits were set
-# at the measured level.
+# (figure, target, enforced limit); the figures are computed in main(). Each
+# limit is the measured figure of the current build plus about 1 % (a tick,
+# 40 instructions, for the worst case, which SysTick resolves to a tick): a change
+# that costs instructions has to say so here. (The axis step's limits carry
+# the gating of finite but wrong readings, about 50 instructions in the
+# estimator's two innovation gates and 80 in the accelerometer pair's
+# plausibility test.)
 BUDGETS = [
-    ("compensator step, mean, instructions", 450, 660),
-    ("whole axis step (torque out), steady-state estimator, mean", 900, 1540),
-    ("whole axis step (torque out), steady-state estimator, worst", 1200, 1680),
-    ("whole axis step (torque out), full estimator, mean", 1400, 1940),
+    ("compensator step, mean, instructions", 450, 645),
+    ("whole axis step (torque out), steady-state estimator, mean", 900, 1375),
+    ("whole axis step (torque out), steady-state estimator, worst", 1200, 1560),
+    ("whole axis step (torque out), full estimator, mean", 1400, 1770),
     ("flash: hafc (Hybrid-only build), bytes", 14336, 14336),
 ]
 

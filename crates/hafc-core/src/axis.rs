@@ -446,7 +446,7 @@ impl<T: Real, S: Schemes> Axis<T, S> {
         st: &mut AxisState<T>,
         sensors: &Sensors<T>,
         motion: &Motion<T>,
-        mut end: Option<Transition<T>>,
+        end: Option<Transition<T>>,
     ) -> AxisOutput<T> {
         let c = &self.compensator;
         let reference = motion.reference;
@@ -475,30 +475,31 @@ impl<T: Real, S: Schemes> Axis<T, S> {
         st.omega_l_hat = estimate.omega_l;
         let theta_l_hat = sensors.theta_l.unwrap_or(estimate.theta_l);
         let load_velocity_ahead = motion.velocity_ahead;
-        let compensator = c.step(
-            &mut st.compensator,
-            &Input {
-                theta_m: sensors.theta_m,
-                omega_m: None,
-                reference,
-                load_acceleration: Some(accel.angular_acceleration),
-                theta_l_hat: Some(theta_l_hat),
-                load_velocity_ahead,
-                torque_feedforward: motion.torque_feedforward,
-            },
-        );
-        if motion.ends {
-            end = Some(c.end_execution(&mut st.compensator));
-        }
-        AxisOutput {
+        // the compensator's output written in place (no copy of it)
+        let mut out = AxisOutput {
             reference,
             accel,
             estimate,
             theta_l_hat,
             load_velocity_ahead,
-            compensator,
+            compensator: c.step(
+                &mut st.compensator,
+                &Input {
+                    theta_m: sensors.theta_m,
+                    omega_m: None,
+                    reference,
+                    load_acceleration: Some(accel.angular_acceleration),
+                    theta_l_hat: Some(theta_l_hat),
+                    load_velocity_ahead,
+                    torque_feedforward: motion.torque_feedforward,
+                },
+            ),
             end,
+        };
+        if motion.ends {
+            out.end = Some(c.end_execution(&mut st.compensator));
         }
+        out
     }
 }
 

@@ -175,7 +175,7 @@ impl<T: Real> AccelerometerPair<T> {
         PairReading {
             angular_acceleration: (plus[1] - minus[1]) * self.inv_2r,
             rate_squared: -(plus[0] - minus[0]) * self.inv_2r,
-            gravity_angle: sx.atan2(sy),
+            gravity_angle: sx.atan2_fast(sy),
             gravity: [sx, sy],
         }
     }

@@ -120,7 +120,7 @@ impl<T: Real> Observer<T> {
 
     /// `Phihat_d = [v_d, z_d, -|v_d| z_d / g(v_d)]` of (27), with the exact
     /// step that advances `z_d` over the sample.
-    #[inline]
+    #[inline(always)]
     fn regressor_d(&self, z_d: T, v_d: T) -> (Vector3<T>, InternalStep<T>) {
         let step = self.lugre().internal_step(v_d, self.dt());
         let phi = step.regressor(v_d, z_d, z_d);

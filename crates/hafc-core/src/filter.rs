@@ -54,7 +54,7 @@ impl<T: Real> LowPass<T> {
         }
         let w = T::two_pi() * hz;
         let wt = w * dt;
-        let ex = (-wt).exp();
+        let ex = (-wt).exp_fast();
         Ok(LowPass {
             w,
             a11: ex * (T::one() + wt),

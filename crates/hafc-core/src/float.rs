@@ -77,6 +77,19 @@ pub trait Real: RealField + Copy + core::fmt::Debug + Default + 'static {
     /// itself returns `-1` from this point on: `27 ln 2` in `f32`, `56 ln 2`
     /// in `f64`), so that the call can be skipped without changing a bit.
     const EXPM1_SATURATED: Self;
+    /// `e^self` on a sample's path (the Stribeck curve (5)): `libm`'s in
+    /// `f64`; in `f32` [`exp_f32`], inline and within 1 ulp, where `libm`'s
+    /// `expf` is a call of some 66 instructions and the register spills
+    /// around it.
+    fn exp_fast(self) -> Self;
+    /// `e^self - 1`, accurate near 0 (the exact step of (4)): `libm`'s in
+    /// `f64`; in `f32` [`exp_m1_f32`], within 2 ulp.
+    fn exp_m1_fast(self) -> Self;
+    /// `atan2(self, x)`, rad, in `(-pi, pi]` (the accelerometer pair's
+    /// gravity angle): `libm`'s in `f64`; in `f32` [`atan2_f32`], within
+    /// 3e-7 rad (about one ulp of pi), where `libm`'s `atan2f` and `atanf` take some 90
+    /// instructions a sample.
+    fn atan2_fast(self, x: Self) -> Self;
     /// Sign with `sgn(0) = 0` (the convention of (4) and FF-C).
     #[inline]
     fn sgn(self) -> Self {
@@ -96,7 +109,19 @@ impl Real for f32 {
     // controller's test
     #[inline(never)]
     fn power(self, y: Self) -> Self {
-        ComplexField::exp(y * self.log_e())
+        exp_f32(y * self.log_e())
+    }
+    #[inline]
+    fn exp_fast(self) -> Self {
+        exp_f32(self)
+    }
+    #[inline]
+    fn exp_m1_fast(self) -> Self {
+        exp_m1_f32(self)
+    }
+    #[inline]
+    fn atan2_fast(self, x: Self) -> Self {
+        atan2_f32(self, x)
     }
     #[inline(never)]
     fn log_e(self) -> Self {
@@ -149,6 +174,18 @@ impl Real for f64 {
         ComplexField::powf(self, y)
     }
     #[inline]
+    fn exp_fast(self) -> Self {
+        ComplexField::exp(self)
+    }
+    #[inline]
+    fn exp_m1_fast(self) -> Self {
+        ComplexField::exp_m1(self)
+    }
+    #[inline]
+    fn atan2_fast(self, x: Self) -> Self {
+        RealField::atan2(self, x)
+    }
+    #[inline]
     fn log_e(self) -> Self {
         ComplexField::ln(self)
     }
@@ -188,6 +225,119 @@ impl Real for f64 {
     }
 }
 
+/// `x = k ln 2 + r` with `|r| <= ln 2 / 2` (plus rounding), and `e^r - 1`:
+/// Cephes' single-precision reduction (`ln 2` in two parts, the first exact
+/// in products with `k`) and its minimax polynomial (`expf.c`), written so
+/// that `e^r - 1 = r + r^2 P(r)` keeps its relative accuracy near 0. `k` is
+/// rounded by the `1.5 * 2^23` shift (exact for `|k| < 2^22`; the callers
+/// clamp `x` first). A NaN `x` gives `k = 0` and a NaN `e^r - 1`.
+#[inline]
+fn exp_reduced(x: f32) -> (i32, f32) {
+    const SHIFT: f32 = 12_582_912.0;
+    let kf = (x * core::f32::consts::LOG2_E + SHIFT) - SHIFT;
+    let r = (x - kf * 0.693_359_4) - kf * -2.121_944_4e-4;
+    let p = ((((1.987_569_1e-4 * r + 1.398_199_9e-3) * r + 8.333_452e-3) * r + 4.166_579_6e-2) * r
+        + 1.666_666_5e-1)
+        * r
+        + 0.5;
+    // (`as` saturates; NaN gives 0)
+    (kf as i32, r + r * r * p)
+}
+
+/// `2^k` for `k` in `[-150, 128]`, as the product of two normal powers
+/// (so that subnormal results round once and `2^128` overflows to inf).
+#[inline]
+fn pow2(k: i32) -> f32 {
+    let half = k >> 1;
+    let f = |n: i32| f32::from_bits(((n + 127) as u32) << 23);
+    f(half) * f(k - half)
+}
+
+/// The argument range where `e^x` is neither 0 nor inf in `f32`, widened a
+/// little: clamped into it, the reduction's `k` stays in [`pow2`]'s range
+/// and the results underflow to 0 and overflow to inf by themselves.
+#[inline]
+fn exp_argument(x: f32) -> f32 {
+    x.within(-104.0, 89.0)
+}
+
+/// `e^x` in `f32` within 1 ulp: [`exp_reduced`] and a scaling by `2^k`,
+/// without a call and with no branch but the clamp. NaN stays NaN.
+///
+/// ```
+/// use hafc_core::float::exp_f32;
+/// assert_eq!(exp_f32(0.0), 1.0);
+/// assert!((exp_f32(1.0) - core::f32::consts::E).abs() <= f32::EPSILON * 3.0);
+/// assert_eq!(exp_f32(-200.0), 0.0);
+/// assert_eq!(exp_f32(100.0), f32::INFINITY);
+/// assert!(exp_f32(f32::NAN).is_nan());
+/// ```
+#[inline]
+pub fn exp_f32(x: f32) -> f32 {
+    let (k, em) = exp_reduced(exp_argument(x));
+    (1.0 + em) * pow2(k)
+}
+
+/// `e^x - 1` in `f32` within 2 ulp (1 ulp for `x <= 0`, where hafc takes
+/// it): `2^k (e^r - 1) + (2^k - 1)` from [`exp_reduced`], which is `e^r - 1`
+/// itself for `|x| < ln 2 / 2`. It rounds to exactly `-1` from
+/// [`Real::EXPM1_SATURATED`] down, as a faithful `expm1f` does.
+///
+/// ```
+/// use hafc_core::float::exp_m1_f32;
+/// assert_eq!(exp_m1_f32(0.0), 0.0);
+/// assert!((exp_m1_f32(1e-6) - 1e-6).abs() < 1e-12);
+/// assert_eq!(exp_m1_f32(-30.0), -1.0);
+/// assert!(exp_m1_f32(f32::NAN).is_nan());
+/// ```
+#[inline]
+pub fn exp_m1_f32(x: f32) -> f32 {
+    let (k, em) = exp_reduced(exp_argument(x));
+    let s = pow2(k);
+    s * em + (s - 1.0)
+}
+
+/// `atan2(y, x)` in `f32`, rad, within 3e-7 (about one ulp of pi): the ratio of the smaller
+/// to the larger magnitude, in `[0, 1]`, reduced by `atan t = pi/4 +
+/// atan((t - 1)/(t + 1))` above `tan(pi/8)`, Cephes' single-precision
+/// minimax polynomial (`atanf.c`), and the octant restored. `atan2(0, 0)`
+/// is 0, as `libm`'s (with its signs); NaN in either gives NaN.
+///
+/// ```
+/// use hafc_core::float::atan2_f32;
+/// for (y, x) in [(0.3f32, 0.9f32), (-2.0, 0.5), (1.0, -1.0), (-0.1, -3.0)] {
+///     assert!((atan2_f32(y, x) - y.atan2(x)).abs() < 3e-7);
+/// }
+/// assert_eq!(atan2_f32(0.0, 0.0), 0.0);
+/// assert!(atan2_f32(f32::NAN, 1.0).is_nan());
+/// ```
+#[inline]
+pub fn atan2_f32(y: f32, x: f32) -> f32 {
+    use core::f32::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+    let (ax, ay) = (x.abs(), y.abs());
+    let steep = ay > ax;
+    let (num, den) = if steep { (ax, ay) } else { (ay, ax) };
+    // (where `den` is 0, `num` is 0 or NaN)
+    let t = if den == 0.0 { num } else { num / den };
+    let reduced = t > 0.414_213_57;
+    let (t, base) = if reduced {
+        ((t - 1.0) / (t + 1.0), FRAC_PI_4)
+    } else {
+        (t, 0.0)
+    };
+    let z = t * t;
+    let a = base
+        + (((8.053_744_5e-2 * z - 1.387_768_6e-1) * z + 1.997_771_1e-1) * z - 3.333_295e-1) * z * t
+        + t;
+    let a = if steep { FRAC_PI_2 - a } else { a };
+    let a = if x.is_sign_negative() { PI - a } else { a };
+    if y.is_sign_negative() {
+        -a
+    } else {
+        a
+    }
+}
+
 /// `true` if every value is finite, with one comparison: `x * 0` is `0`
 /// for a finite `x` and NaN otherwise, and a NaN survives the sum. Exact (no
 /// overflow for large finite values) and branch-free, where one test per
@@ -200,7 +350,7 @@ pub(crate) fn all_finite<T: Real>(xs: impl IntoIterator<Item = T>) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::{all_finite, Real};
+    use super::{all_finite, atan2_f32, exp_f32, exp_m1_f32, Real};
 
     #[test]
     fn comparisons_bound_and_keep_nan() {
@@ -219,6 +369,89 @@ mod tests {
             assert_eq!(bad.count(), None);
             assert_eq!((bad as f32).count(), None);
         }
+    }
+
+    /// Distance in units in the last place of `want` (rounded to `f32`).
+    fn ulps(got: f32, want: f64) -> f64 {
+        let w = want as f32;
+        if got == w {
+            return 0.0;
+        }
+        let ulp = f64::from(f32::from_bits(w.abs().to_bits() + 1) - w.abs());
+        (f64::from(got) - want).abs() / ulp
+    }
+
+    #[test]
+    fn the_exponentials_are_within_their_ulps() {
+        let (mut exp, mut m1_neg, mut m1) = (0.0f64, 0.0f64, 0.0f64);
+        for i in 0..=400_000 {
+            let x = -87.0 + 175.0 * f64::from(i) / 400_000.0;
+            let x32 = x as f32;
+            let xd = f64::from(x32);
+            if xd < 88.7 {
+                exp = exp.max(ulps(exp_f32(x32), xd.exp()));
+            }
+            let u = ulps(exp_m1_f32(x32), xd.exp_m1());
+            if xd <= 0.0 {
+                m1_neg = m1_neg.max(u);
+            }
+            if xd < 88.7 {
+                m1 = m1.max(u);
+            }
+        }
+        // near 0, where the relative accuracy of `e^x - 1` matters
+        for i in 1..=100_000 {
+            for x in [1e-9 * f64::from(i), -1e-6 * f64::from(i)] {
+                let x32 = x as f32;
+                let u = ulps(exp_m1_f32(x32), f64::from(x32).exp_m1());
+                m1 = m1.max(u);
+                if x < 0.0 {
+                    m1_neg = m1_neg.max(u);
+                }
+            }
+        }
+        std::println!("exp {exp:.2} ulp, expm1 {m1:.2} ulp ({m1_neg:.2} for x <= 0)");
+        assert!(
+            exp <= 1.0 && m1_neg <= 1.0 && m1 <= 2.0,
+            "{exp} {m1_neg} {m1}"
+        );
+        assert_eq!(exp_f32(-104.0), 0.0);
+        assert_eq!(exp_f32(88.8), f32::INFINITY);
+        assert_eq!(exp_m1_f32(-104.0), -1.0);
+        assert!(exp_f32(f32::NAN).is_nan() && exp_m1_f32(f32::NAN).is_nan());
+        assert_eq!(exp_f32(-1e30), 0.0);
+        assert_eq!(exp_m1_f32(f32::INFINITY), f32::INFINITY);
+    }
+
+    #[test]
+    fn atan2_is_within_its_bound_in_every_octant() {
+        let mut worst = 0.0f64;
+        for i in 0..200_000 {
+            // every angle of (-pi, pi), just inside its ends
+            let a = core::f64::consts::PI * (2.0 * f64::from(i) / 200_000.0 - 1.0) * 0.999_999;
+            for r in [1e-3, 0.7, 9.81, 300.0] {
+                let (y, x) = ((r * a.sin()) as f32, (r * a.cos()) as f32);
+                let want = f64::from(y).atan2(f64::from(x));
+                worst = worst.max((f64::from(atan2_f32(y, x)) - want).abs());
+            }
+        }
+        std::println!("atan2: {worst:.3e} rad");
+        assert!(worst <= 3e-7, "{worst}");
+        for (y, x) in [
+            (0.0f32, 0.0f32),
+            (0.0, -0.0),
+            (-0.0, 0.0),
+            (-0.0, -0.0),
+            (0.0, 5.0),
+        ] {
+            assert_eq!(
+                atan2_f32(y, x).to_bits(),
+                y.atan2(x).to_bits(),
+                "({y}, {x})"
+            );
+        }
+        assert!(atan2_f32(1.0, f32::NAN).is_nan() && atan2_f32(f32::NAN, 0.0).is_nan());
+        assert_eq!(atan2_f32(f32::INFINITY, 1.0), core::f32::consts::FRAC_PI_2);
     }
 
     #[test]

@@ -13,7 +13,7 @@ mod error;
 pub mod estimator;
 pub mod feedforward;
 pub mod filter;
-mod float;
+pub mod float;
 pub(crate) use float::all_finite;
 pub mod joint;
 pub mod load_compensation;

@@ -199,7 +199,7 @@ impl<T: Real> InternalStep<T> {
 /// fit); [`LuGre::g`] evaluates (5) through it.
 #[inline]
 pub fn stribeck<T: Real>(fc: T, dfs: T, inv_vs2: T, v: T) -> T {
-    fc + dfs * (-(v * v) * inv_vs2).exp()
+    fc + dfs * (-(v * v) * inv_vs2).exp_fast()
 }
 
 /// The static map (31), `g sgn(v) + sigma2 v`, N m, from `g = g(v)`.
@@ -252,7 +252,7 @@ pub fn exact_step<T: Real>(beta: T, inv_beta: T, g: T, v: T, dt: T) -> InternalS
     let gain = if x > T::EXPM1_SATURATED {
         T::one()
     } else {
-        -(-x).exp_m1()
+        -(-x).exp_m1_fast()
     };
     let hold = if a > T::zero() { gain / a } else { dt };
     InternalStep {
@@ -489,7 +489,7 @@ mod tests {
                 );
                 let s = m.internal_step(v, dt);
                 let a = decay_rate(m.beta, m.g(v), v);
-                let gain = -(-(a * dt)).exp_m1();
+                let gain = -(-(a * dt)).exp_m1_fast();
                 assert_eq!(
                     s.gain.to_f64().to_bits(),
                     gain.to_f64().to_bits(),
@@ -501,7 +501,7 @@ mod tests {
         for k in -2000..2000 {
             let x = T::EXPM1_SATURATED * (T::one() + T::of(f64::from(k) * 1e-5));
             let s = exact_step(T::one(), T::one(), T::one(), x, T::one());
-            assert_eq!(s.gain.to_f64(), (-(-x).exp_m1()).to_f64(), "x = {x:?}");
+            assert_eq!(s.gain.to_f64(), (-(-x).exp_m1_fast()).to_f64(), "x = {x:?}");
         }
     }
 

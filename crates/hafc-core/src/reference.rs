@@ -70,11 +70,13 @@ impl<T: Real> LoadReference<T> {
 
     /// `true` if every entry is finite.
     pub fn is_finite(&self) -> bool {
-        self.theta.finite()
-            && self.velocity.finite()
-            && self.acceleration.finite()
-            && self.jerk.finite()
-            && self.snap.finite()
+        crate::all_finite([
+            self.theta,
+            self.velocity,
+            self.acceleration,
+            self.jerk,
+            self.snap,
+        ])
     }
 }
 

@@ -543,10 +543,16 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
     pub fn step(&self, st: &mut CompensatorState<T>, input: &Input<T>) -> Output<T> {
         let mut flags = Flags::default();
         let omega_m = valid(input.omega_m, &mut flags.ignored_input);
-        if input.omega_m.is_some() && omega_m.is_none()
-            || !input.theta_m.finite()
-            || !input.reference.is_finite()
-        {
+        let r = &input.reference;
+        let essential = crate::all_finite([
+            input.theta_m,
+            r.theta,
+            r.velocity,
+            r.acceleration,
+            r.jerk,
+            r.snap,
+        ]);
+        if input.omega_m.is_some() && omega_m.is_none() || !essential {
             flags.ignored_input = false;
             st.skipped = st.skipped.saturating_add(1);
             return Output::rejected(st, self.k_hat(st), flags);
@@ -559,7 +565,6 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         // values it computed, and commits them only if all are finite: a
         // rejected sample leaves `st` as it was without copying the whole
         // state twice or scanning what it did not touch.
-        let r = &input.reference;
         // `None` unless the build and the configuration have the term: a
         // build without it compiles none of it
         let load_torque = S::EXTENSIONS && self.observer.has_load_torque();

@@ -56,10 +56,10 @@ def symbols(path: Path) -> dict[str, int]:
 # estimator's two innovation gates and 80 in the accelerometer pair's
 # plausibility test.)
 BUDGETS = [
-    ("compensator step, mean, instructions", 450, 645),
-    ("whole axis step (torque out), steady-state estimator, mean", 900, 1375),
-    ("whole axis step (torque out), steady-state estimator, worst", 1200, 1560),
-    ("whole axis step (torque out), full estimator, mean", 1400, 1770),
+    ("compensator step, mean, instructions", 450, 532),
+    ("whole axis step (torque out), steady-state estimator, mean", 900, 1250),
+    ("whole axis step (torque out), steady-state estimator, worst", 1200, 1440),
+    ("whole axis step (torque out), full estimator, mean", 1400, 1680),
     ("flash: hafc (Hybrid-only build), bytes", 14336, 14336),
 ]
 

@@ -440,7 +440,7 @@ impl<T: Real, S: Schemes> Axis<T, S> {
 
     /// Steps 1 to 5 of a sample whose execution and task are settled;
     /// `end`: the decision taken before it.
-    #[inline]
+    #[inline(always)]
     fn execute(
         &self,
         st: &mut AxisState<T>,
@@ -482,7 +482,7 @@ impl<T: Real, S: Schemes> Axis<T, S> {
             estimate,
             theta_l_hat,
             load_velocity_ahead,
-            compensator: c.step(
+            compensator: c.step_inline(
                 &mut st.compensator,
                 &Input {
                     theta_m: sensors.theta_m,

@@ -560,7 +560,7 @@ impl<T: Real> Estimator<T> {
         self.advance(st, input, jl_over_kj, Some(deflection))
     }
 
-    #[inline]
+    #[inline(always)]
     fn advance(
         &self,
         st: &mut EstimatorState<T>,

@@ -61,7 +61,7 @@ impl<T: Real> Observer<T> {
     /// let f = obs.step_feedforward(&mut st, -2.0, None, 0.0, true).f_hat;
     /// assert!((f + m.g(2.0)).abs() < 1e-12);
     /// ```
-    #[inline]
+    #[inline(always)]
     pub fn step_feedforward(
         &self,
         st: &mut FeedforwardState<T>,
@@ -100,7 +100,7 @@ impl<T: Real> Observer<T> {
     /// let f = obs.nominal_friction(&obs.k_initial(), 0.0, &mut z, 2.0, None);
     /// assert!((f - m.g(2.0)).abs() < 1e-12);
     /// ```
-    #[inline]
+    #[inline(always)]
     pub fn nominal_friction(
         &self,
         k_hat: &Vector3<T>,

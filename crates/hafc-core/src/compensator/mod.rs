@@ -541,6 +541,14 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
 
     /// One sample: the torque command and every term behind it.
     pub fn step(&self, st: &mut CompensatorState<T>, input: &Input<T>) -> Output<T> {
+        self.step_inline(st, input)
+    }
+
+    /// [`Self::step`], inlined into its caller: the axis step
+    /// ([`crate::axis`]), where the outputs nobody reads (a drive's interrupt
+    /// reads the torque) are then not computed.
+    #[inline(always)]
+    pub(crate) fn step_inline(&self, st: &mut CompensatorState<T>, input: &Input<T>) -> Output<T> {
         let mut flags = Flags::default();
         let omega_m = valid(input.omega_m, &mut flags.ignored_input);
         let r = &input.reference;

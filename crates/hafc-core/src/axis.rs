@@ -31,7 +31,10 @@
 //!    of the previous sample's load-rate estimate while that exceeds
 //!    [`AxisConfig::sliding_speed`] in magnitude, and `0` below it, where
 //!    stiction holds an unknown deflection.
-//! 4. The compensator runs on `th_m`, the reference, the decoded `th_l''`,
+//! 4. The compensator runs on `th_m`, the reference, the decoded `th_l''`
+//!    (the reference's where the pair is gated, so that an implausible pair
+//!    reaches F2 no more than the estimator under
+//!    [`crate::LoadAcceleration::Measured`]),
 //!    `thhat_l` (or a load angle supplied in [`Sensors::theta_l`]) and, for
 //!    the anticipating load compensation, the motion's load velocity
 //!    [`Compensator::lead_time`] ahead (the own task's wraps into its next
@@ -488,7 +491,9 @@ impl<T: Real, S: Schemes> Axis<T, S> {
                     theta_m: sensors.theta_m,
                     omega_m: None,
                     reference,
-                    load_acceleration: Some(accel.angular_acceleration),
+                    // the gated acceleration: the reference's where the pair
+                    // is implausible
+                    load_acceleration: Some(input.angular_acceleration),
                     theta_l_hat: Some(theta_l_hat),
                     load_velocity_ahead,
                     torque_feedforward: motion.torque_feedforward,
@@ -654,6 +659,40 @@ pub(crate) mod tests {
             }
         }
         (err, gated)
+    }
+
+    /// With the measured load acceleration in F2, what a gated pair reads
+    /// does not reach the torque: the compensator takes the reference's
+    /// acceleration in its place, as the estimator does.
+    #[test]
+    fn a_gated_pair_does_not_reach_the_torque() {
+        let mut cfg = config::<f64>();
+        cfg.compensator.load_acceleration = crate::LoadAcceleration::Measured;
+        let axis = cfg.try_build().unwrap();
+        let t = |i: usize| i as f64 * 1e-3;
+        let (mut a, mut b) = (axis.state(0.0), axis.state(0.0));
+        let mut gated = 0;
+        for i in 0..1500 {
+            let (mut sa, mut sb) = (swinging(t(i)), swinging(t(i)));
+            if i >= 1000 {
+                // both pairs implausible (no gravity in the half-sum), one
+                // of them decoding to 25 rad/s^2
+                sa.accel_plus = [0.0; 2];
+                sa.accel_minus = [0.0; 2];
+                sb.accel_plus = [0.0, 5.0];
+                sb.accel_minus = [0.0, -5.0];
+            }
+            let motion = Motion {
+                reference: swing(t(i)),
+                task: Some(0),
+                ..Motion::default()
+            };
+            let oa = axis.step_motion(&mut a, &sa, &motion);
+            let ob = axis.step_motion(&mut b, &sb, &motion);
+            gated += u32::from(oa.estimate.gated[2] && ob.estimate.gated[2]);
+            assert_eq!(oa.compensator.u, ob.compensator.u, "sample {i}");
+        }
+        assert_eq!(gated, 500);
     }
 
     #[test]

@@ -49,17 +49,19 @@ def symbols(path: Path) -> dict[str, int]:
 
 
 # (figure, target, enforced limit); the figures are computed in main(). Each
-# limit is the measured figure of the current build plus about 1 % (a tick,
-# 40 instructions, for the worst case, which SysTick resolves to a tick): a change
-# that costs instructions has to say so here. (The axis step's limits carry
+# limit is the measured figure of the current build plus about 1.5 % (a tick,
+# 40 instructions, for the worst case, which SysTick resolves to a tick; 3 %
+# for the compensator step timed on its own, whose count moves by up to 20
+# with the harness's register allocation when unrelated code changes): a
+# change that costs instructions has to say so here. (The axis step's limits carry
 # the gating of finite but wrong readings, about 50 instructions in the
 # estimator's two innovation gates and 80 in the accelerometer pair's
 # plausibility test.)
 BUDGETS = [
-    ("compensator step, mean, instructions", 450, 532),
-    ("whole axis step (torque out), steady-state estimator, mean", 900, 1250),
-    ("whole axis step (torque out), steady-state estimator, worst", 1200, 1440),
-    ("whole axis step (torque out), full estimator, mean", 1400, 1680),
+    ("compensator step, mean, instructions", 450, 550),
+    ("whole axis step (torque out), steady-state estimator, mean", 900, 1115),
+    ("whole axis step (torque out), steady-state estimator, worst", 1200, 1320),
+    ("whole axis step (torque out), full estimator, mean", 1400, 1530),
     ("flash: hafc (Hybrid-only build), bytes", 14336, 14336),
 ]
 

@@ -415,7 +415,10 @@ impl<T: Real, S: Schemes> Axis<T, S> {
     /// One sample of the own task; see the [module documentation](self).
     /// The own task runs as whichever task the compensator is running (task
     /// 0 from [`Self::state`]): it never switches, and it ends each
-    /// execution at its last sample.
+    /// execution at its last sample. Inlined into its caller: a drive's
+    /// interrupt reads the torque, and the outputs nobody reads are then not
+    /// computed.
+    #[inline(always)]
     pub fn step(&self, st: &mut AxisState<T>, sensors: &Sensors<T>) -> AxisOutput<T> {
         let motion = self.motion(st.sample);
         st.sample = if motion.ends { 0 } else { st.sample + 1 };

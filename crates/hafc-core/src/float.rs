@@ -90,6 +90,11 @@ pub trait Real: RealField + Copy + core::fmt::Debug + Default + 'static {
     /// 3e-7 rad (about one ulp of pi), where `libm`'s `atan2f` and `atanf` take some 90
     /// instructions a sample.
     fn atan2_fast(self, x: Self) -> Self;
+    /// `sqrt(self)`: `std`'s (correctly rounded) in `f64`; in `f32`
+    /// [`sqrt_f32`], within 1 ulp, where `libm`'s `sqrtf` computes the root
+    /// bit by bit in integer arithmetic (this FPU's `VSQRT` is not reachable
+    /// from `no_std` Rust without `unsafe`).
+    fn sqrt_fast(self) -> Self;
     /// Sign with `sgn(0) = 0` (the convention of (4) and FF-C).
     #[inline]
     fn sgn(self) -> Self {
@@ -122,6 +127,10 @@ impl Real for f32 {
     #[inline]
     fn atan2_fast(self, x: Self) -> Self {
         atan2_f32(self, x)
+    }
+    #[inline]
+    fn sqrt_fast(self) -> Self {
+        sqrt_f32(self)
     }
     #[inline(never)]
     fn log_e(self) -> Self {
@@ -184,6 +193,10 @@ impl Real for f64 {
     #[inline]
     fn atan2_fast(self, x: Self) -> Self {
         RealField::atan2(self, x)
+    }
+    #[inline]
+    fn sqrt_fast(self) -> Self {
+        ComplexField::sqrt(self)
     }
     #[inline]
     fn log_e(self) -> Self {
@@ -338,6 +351,43 @@ pub fn atan2_f32(y: f32, x: f32) -> f32 {
     }
 }
 
+/// `sqrt(x)` in `f32` within 1 ulp: Heron's iteration `s <- (s + x/s) / 2`
+/// three times from the halved exponent (`bits / 2 + 0x1fbd1df5`, within 4 %
+/// of the root; the three steps take that to the rounding), subnormal `x`
+/// scaled by `2^24` first. As the IEEE root: `sqrt(+-0) = +-0`,
+/// `sqrt(inf) = inf`, NaN below 0 and for NaN.
+///
+/// ```
+/// use hafc_core::float::sqrt_f32;
+/// assert_eq!(sqrt_f32(4.0), 2.0);
+/// assert_eq!(sqrt_f32(0.0), 0.0);
+/// assert_eq!(sqrt_f32(f32::INFINITY), f32::INFINITY);
+/// assert!(sqrt_f32(-1.0).is_nan() && sqrt_f32(f32::NAN).is_nan());
+/// ```
+///
+/// Out of line: hafc takes roots at start-up and once per execution (the
+/// supervisor's `Theta_m,k`), never per sample, and one copy serves them.
+#[inline(never)]
+pub fn sqrt_f32(x: f32) -> f32 {
+    let (x, scale) = if x < f32::MIN_POSITIVE {
+        (x * 16_777_216.0, 1.0 / 4096.0)
+    } else {
+        (x, 1.0)
+    };
+    if !(x > 0.0 && x < f32::INFINITY) {
+        return if x == 0.0 || x == f32::INFINITY {
+            x
+        } else {
+            f32::NAN
+        };
+    }
+    let mut s = f32::from_bits((x.to_bits() >> 1) + 0x1fbd_1df5);
+    for _ in 0..3 {
+        s = 0.5 * (s + x / s);
+    }
+    s * scale
+}
+
 /// `true` if every value is finite, with one comparison: `x * 0` is `0`
 /// for a finite `x` and NaN otherwise, and a NaN survives the sum. Exact (no
 /// overflow for large finite values) and branch-free, where one test per
@@ -350,7 +400,7 @@ pub(crate) fn all_finite<T: Real>(xs: impl IntoIterator<Item = T>) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::{all_finite, atan2_f32, exp_f32, exp_m1_f32, Real};
+    use super::{all_finite, atan2_f32, exp_f32, exp_m1_f32, sqrt_f32, Real};
 
     #[test]
     fn comparisons_bound_and_keep_nan() {
@@ -452,6 +502,25 @@ mod tests {
         }
         assert!(atan2_f32(1.0, f32::NAN).is_nan() && atan2_f32(f32::NAN, 0.0).is_nan());
         assert_eq!(atan2_f32(f32::INFINITY, 1.0), core::f32::consts::FRAC_PI_2);
+    }
+
+    #[test]
+    fn sqrt_is_within_an_ulp() {
+        let mut worst = 0.0f64;
+        // every exponent, 2^12 mantissas each, subnormals included
+        for e in 0u32..255 {
+            for m in 0u32..4096 {
+                let x = f32::from_bits((e << 23) | (m << 11) | (m & 0x7ff));
+                if x > 0.0 {
+                    worst = worst.max(ulps(sqrt_f32(x), f64::from(x).sqrt()));
+                }
+            }
+        }
+        std::println!("sqrt: {worst:.2} ulp");
+        assert!(worst <= 1.0, "{worst}");
+        assert_eq!(sqrt_f32(-0.0).to_bits(), (-0.0f32).to_bits());
+        assert!(ulps(sqrt_f32(f32::MAX), f64::from(f32::MAX).sqrt()) <= 1.0);
+        assert!(sqrt_f32(-f32::MIN_POSITIVE).is_nan());
     }
 
     #[test]

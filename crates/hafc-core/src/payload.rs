@@ -190,7 +190,7 @@ impl<T: Real> PayloadConfig<T> {
         let (max, a_max) = if gamma > T::zero() {
             let m = check::positive(self.gravity_max, "payload.gravity_max")?;
             let a = check::positive(self.min_acceleration, "payload.min_acceleration")?;
-            if (g0[0] * g0[0] + g0[1] * g0[1]).sqrt() > m {
+            if (g0[0] * g0[0] + g0[1] * g0[1]).sqrt_fast() > m {
                 return Err(Error::OutOfRange(
                     "payload.gravity: outside payload.gravity_max",
                 ));
@@ -344,7 +344,7 @@ impl<T: Real> Gravity<T> {
         *g = if norm2 <= self.max * self.max {
             next
         } else {
-            let scale = self.max / norm2.sqrt();
+            let scale = self.max / norm2.sqrt_fast();
             [next[0] * scale, next[1] * scale]
         };
     }

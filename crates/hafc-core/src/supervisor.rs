@@ -316,7 +316,7 @@ impl<T: Real> Supervisor<T> {
         Signature {
             samples: st.samples,
             mean: st.trace[1] / n,
-            rms: (st.trace[2] / n).sqrt(),
+            rms: (st.trace[2] / n).sqrt_fast(),
         }
     }
 
@@ -325,7 +325,7 @@ impl<T: Real> Supervisor<T> {
     /// accumulation starts.
     pub fn end_untracked(&self, st: &mut SupervisorState<T>) -> Transition<T> {
         let t = Transition {
-            theta: st.sum_sq.sqrt(),
+            theta: st.sum_sq.sqrt_fast(),
             samples: st.samples,
             from: st.mode,
             to: st.mode,
@@ -357,7 +357,7 @@ impl<T: Real> Supervisor<T> {
     /// assert_eq!(end(0.40), Mode::Q0); // ... the plant changed: re-adapt
     /// ```
     pub fn end_execution(&self, st: &mut SupervisorState<T>) -> Transition<T> {
-        let theta = st.sum_sq.sqrt();
+        let theta = st.sum_sq.sqrt_fast();
         let from = st.mode;
         let signature = Self::signature(st);
         let changed = st.signature.is_some_and(|s| !s.matches(&signature));

@@ -257,17 +257,19 @@ fn exp_reduced(x: f32) -> (i32, f32) {
     (kf as i32, r + r * r * p)
 }
 
-/// `2^k` for `k` in `[-150, 128]`, as the product of two normal powers
-/// (so that subnormal results round once and `2^128` overflows to inf).
+/// `m 2^k` for `k` in `[-150, 128]` and `m` in `[0.5, 2]`: `m` times two
+/// normal powers of two in turn, so that the first product is exact, a
+/// subnormal result rounds once, and `m 2^128` is finite below
+/// `f32::MAX` (the last half ulp of `ln f32::MAX`'s neighbourhood).
 #[inline]
-fn pow2(k: i32) -> f32 {
+fn scaled(m: f32, k: i32) -> f32 {
     let half = k >> 1;
     let f = |n: i32| f32::from_bits(((n + 127) as u32) << 23);
-    f(half) * f(k - half)
+    (m * f(half)) * f(k - half)
 }
 
 /// The argument range where `e^x` is neither 0 nor inf in `f32`, widened a
-/// little: clamped into it, the reduction's `k` stays in [`pow2`]'s range
+/// little: clamped into it, the reduction's `k` stays in [`scaled`]'s range
 /// and the results underflow to 0 and overflow to inf by themselves.
 #[inline]
 fn exp_argument(x: f32) -> f32 {
@@ -288,7 +290,7 @@ fn exp_argument(x: f32) -> f32 {
 #[inline]
 pub fn exp_f32(x: f32) -> f32 {
     let (k, em) = exp_reduced(exp_argument(x));
-    (1.0 + em) * pow2(k)
+    scaled(1.0 + em, k)
 }
 
 /// `e^x - 1` in `f32` within 2 ulp (1 ulp for `x <= 0`, where hafc takes
@@ -306,7 +308,11 @@ pub fn exp_f32(x: f32) -> f32 {
 #[inline]
 pub fn exp_m1_f32(x: f32) -> f32 {
     let (k, em) = exp_reduced(exp_argument(x));
-    let s = pow2(k);
+    if k > 64 {
+        // `2^k` itself may overflow, and the 1 is below the rounding
+        return scaled(1.0 + em, k) - 1.0;
+    }
+    let s = scaled(1.0, k);
     s * em + (s - 1.0)
 }
 
@@ -434,20 +440,33 @@ mod tests {
     #[test]
     fn the_exponentials_are_within_their_ulps() {
         let (mut exp, mut m1_neg, mut m1) = (0.0f64, 0.0f64, 0.0f64);
+        // up to ln(f32::MAX) = 88.7228, where the results stay finite
         for i in 0..=400_000 {
-            let x = -87.0 + 175.0 * f64::from(i) / 400_000.0;
+            let x = -87.0 + 175.72 * f64::from(i) / 400_000.0;
             let x32 = x as f32;
             let xd = f64::from(x32);
-            if xd < 88.7 {
+            if xd.exp() < f64::from(f32::MAX) {
                 exp = exp.max(ulps(exp_f32(x32), xd.exp()));
+                assert!(exp_f32(x32).is_finite() && exp_m1_f32(x32).is_finite(), "{x32}");
             }
             let u = ulps(exp_m1_f32(x32), xd.exp_m1());
             if xd <= 0.0 {
                 m1_neg = m1_neg.max(u);
             }
-            if xd < 88.7 {
+            if xd.exp() < f64::from(f32::MAX) {
                 m1 = m1.max(u);
             }
+        }
+        // subnormal results: within half of the smallest subnormal, and
+        // monotone
+        let mut last = 0.0f32;
+        for i in 0..=20_000 {
+            let x = -104.0 + 17.0 * f64::from(i) / 20_000.0;
+            let (x32, want) = (x as f32, (x as f32 as f64).exp());
+            let got = exp_f32(x32);
+            assert!((f64::from(got) - want).abs() <= 0.5001 * 2f64.powi(-149) + 1e-7 * want, "{x32}");
+            assert!(got >= last, "{x32}");
+            last = got;
         }
         // near 0, where the relative accuracy of `e^x - 1` matters
         for i in 1..=100_000 {
@@ -467,6 +486,7 @@ mod tests {
         );
         assert_eq!(exp_f32(-104.0), 0.0);
         assert_eq!(exp_f32(88.8), f32::INFINITY);
+        assert_eq!(exp_m1_f32(88.8), f32::INFINITY);
         assert_eq!(exp_m1_f32(-104.0), -1.0);
         assert!(exp_f32(f32::NAN).is_nan() && exp_m1_f32(f32::NAN).is_nan());
         assert_eq!(exp_f32(-1e30), 0.0);

@@ -434,8 +434,9 @@ impl<T: Real> Estimator<T> {
     /// with its `c` entry scaled by `s` (the covariance for `s = -1` is the
     /// one for `s = 1` with `c` mirrored; for `s = 0` `c` is not observed).
     #[allow(clippy::too_many_arguments)]
+    #[inline]
     fn correct(
-        &self,
+        gains: Option<&Gains<T>>,
         x: &mut Vector4<T>,
         p: &mut Matrix4<T>,
         h: &Vector4<T>,
@@ -444,12 +445,12 @@ impl<T: Real> Estimator<T> {
         s: T,
         pick: fn(&Gains<T>) -> Vector4<T>,
     ) {
-        match &self.steady {
+        match gains {
             None => {
                 Self::update(x, p, h, nu, r);
             }
             Some(g) => {
-                let mut k = pick(if s == T::zero() { &g.rest } else { &g.moving });
+                let mut k = pick(g);
                 k[3] *= s;
                 *x += k * nu;
             }
@@ -463,9 +464,18 @@ impl<T: Real> Estimator<T> {
     /// covariance, `P11 + 2 P12 + P22 + r` for the gyro (`h = e1 + e2`) and
     /// `P00 + r` for the gravity angle (`h = e0`).
     #[inline]
-    fn gate(&self, p: &Matrix4<T>, run: &mut u16, which: usize, nu: T, r: T, s: T) -> bool {
-        let bound = match &self.steady {
-            Some(g) => (if s == T::zero() { &g.rest } else { &g.moving }).gate[which],
+    #[allow(clippy::too_many_arguments)]
+    fn gate(
+        &self,
+        gains: Option<&Gains<T>>,
+        p: &Matrix4<T>,
+        run: &mut u16,
+        which: usize,
+        nu: T,
+        r: T,
+    ) -> bool {
+        let bound = match gains {
+            Some(g) => g.gate[which],
             None => {
                 let var = match which {
                     0 => p[(1, 1)] + p[(1, 2)] + p[(1, 2)] + p[(2, 2)] + r,
@@ -563,6 +573,9 @@ impl<T: Real> Estimator<T> {
         self.advance(st, input, jl_over_kj, Some(deflection))
     }
 
+    /// One sample, the body taken twice: the compiler then specialises each
+    /// copy to its gains (the steady-state one drops the covariance's
+    /// copies and branches).
     #[inline(always)]
     fn advance(
         &self,
@@ -570,6 +583,21 @@ impl<T: Real> Estimator<T> {
         input: &EstimatorInput<T>,
         jl_over_kj: T,
         deflection: Option<T>,
+    ) -> EstimatorOutput<T> {
+        match &self.steady {
+            Some(g) => self.advance_body(st, input, jl_over_kj, deflection, Some(g)),
+            None => self.advance_body(st, input, jl_over_kj, deflection, None),
+        }
+    }
+
+    #[inline(always)]
+    fn advance_body(
+        &self,
+        st: &mut EstimatorState<T>,
+        input: &EstimatorInput<T>,
+        jl_over_kj: T,
+        deflection: Option<T>,
+        steady: Option<&Steady<T>>,
     ) -> EstimatorOutput<T> {
         let mut skipped = [false; 4];
         let mut gated = [false; 4];
@@ -587,8 +615,14 @@ impl<T: Real> Estimator<T> {
         };
         let mut x = st.x;
         let mut p = st.p;
-        let full = self.steady.is_none();
-        self.predict(&mut x, if full { Some(&mut p) } else { None }, st.accel, a);
+        // the steady-state gains of this sample's friction direction
+        let gains = steady.map(|g| if s == T::zero() { &g.rest } else { &g.moving });
+        self.predict(
+            &mut x,
+            if gains.is_none() { Some(&mut p) } else { None },
+            st.accel,
+            a,
+        );
 
         let y_e = match deflection {
             Some(d) => self.joint.load_angle_with(input.theta_m, a, jl_over_kj) - d,
@@ -602,12 +636,14 @@ impl<T: Real> Estimator<T> {
         } else if s != T::zero() {
             // h_enc . x, without the multiplications by the zeros of h_enc
             let nu = y_e - (x[0] + s * x[3]);
-            self.correct(&mut x, &mut p, &h_enc, nu, self.r_enc, s, |g| g.enc);
+            Self::correct(gains, &mut x, &mut p, &h_enc, nu, self.r_enc, s, |g| g.enc);
         }
         if input.gyro.finite() {
             let nu = input.gyro - (x[1] + x[2]);
-            if self.gate(&p, &mut run[0], 0, nu, self.r_gyro, s) {
-                self.correct(&mut x, &mut p, &h_gyro, nu, self.r_gyro, s, |g| g.gyro);
+            if self.gate(gains, &p, &mut run[0], 0, nu, self.r_gyro) {
+                Self::correct(gains, &mut x, &mut p, &h_gyro, nu, self.r_gyro, s, |g| {
+                    g.gyro
+                });
             } else {
                 gated[1] = true;
             }
@@ -617,8 +653,8 @@ impl<T: Real> Estimator<T> {
         if let (Some(r), Some(y)) = (self.r_grav, input.gravity_angle) {
             if y.finite() {
                 let nu = wrap(y - x[0]);
-                if self.gate(&p, &mut run[1], 1, nu, r, s) {
-                    self.correct(&mut x, &mut p, &h_grav, nu, r, s, |g| g.grav);
+                if self.gate(gains, &p, &mut run[1], 1, nu, r) {
+                    Self::correct(gains, &mut x, &mut p, &h_grav, nu, r, s, |g| g.grav);
                 } else {
                     gated[3] = true;
                 }
@@ -627,12 +663,12 @@ impl<T: Real> Estimator<T> {
             }
         }
         // steady-state covariances are finite by construction
-        let finite = match &self.steady {
+        let finite = match gains {
             Some(_) => crate::all_finite(x.iter().copied()),
             None => crate::all_finite(x.iter().chain(p.iter()).copied()),
         };
-        if let Some(g) = &self.steady {
-            p = if s == T::zero() { g.rest.p } else { g.moving.p };
+        if let Some(g) = gains {
+            p = g.p;
         }
         if finite {
             st.x = x;

@@ -447,7 +447,10 @@ mod tests {
             let xd = f64::from(x32);
             if xd.exp() < f64::from(f32::MAX) {
                 exp = exp.max(ulps(exp_f32(x32), xd.exp()));
-                assert!(exp_f32(x32).is_finite() && exp_m1_f32(x32).is_finite(), "{x32}");
+                assert!(
+                    exp_f32(x32).is_finite() && exp_m1_f32(x32).is_finite(),
+                    "{x32}"
+                );
             }
             let u = ulps(exp_m1_f32(x32), xd.exp_m1());
             if xd <= 0.0 {
@@ -464,7 +467,10 @@ mod tests {
             let x = -104.0 + 17.0 * f64::from(i) / 20_000.0;
             let (x32, want) = (x as f32, (x as f32 as f64).exp());
             let got = exp_f32(x32);
-            assert!((f64::from(got) - want).abs() <= 0.5001 * 2f64.powi(-149) + 1e-7 * want, "{x32}");
+            assert!(
+                (f64::from(got) - want).abs() <= 0.5001 * 2f64.powi(-149) + 1e-7 * want,
+                "{x32}"
+            );
             assert!(got >= last, "{x32}");
             last = got;
         }

@@ -59,9 +59,9 @@ def symbols(path: Path) -> dict[str, int]:
 # plausibility test.)
 BUDGETS = [
     ("compensator step, mean, instructions", 450, 550),
-    ("whole axis step (torque out), steady-state estimator, mean", 900, 1115),
+    ("whole axis step (torque out), steady-state estimator, mean", 900, 1030),
     ("whole axis step (torque out), steady-state estimator, worst", 1200, 1280),
-    ("whole axis step (torque out), full estimator, mean", 1400, 1530),
+    ("whole axis step (torque out), full estimator, mean", 1400, 1545),
     ("flash: hafc (Hybrid-only build), bytes", 14336, 14336),
 ]
 

@@ -462,21 +462,22 @@ impl<T: Real, S: Schemes> Axis<T, S> {
             input.angular_acceleration = reference.acceleration;
             input.gravity_angle = None;
         }
-        let mut estimate =
+        // the payload estimate's Jl, and the gravity torque's deflection, in
+        // the encoder measurement (the joint's Jl and none without them): one
+        // call, so that the filter's body is compiled once
+        let (jl_over_kj, deflection) =
             if S::EXTENSIONS && (c.payload().is_on() || c.payload().gravity().is_on()) {
-                // the payload estimate's Jl, and the gravity torque's
-                // deflection, in the encoder measurement
                 let inv_kj = T::one() / c.joint().k_j();
-                let deflection = c.gravity_torque(&st.compensator, reference.theta) * inv_kj;
-                self.estimator.step_with(
-                    &mut st.estimator,
-                    &input,
+                (
                     st.compensator.j_l_hat * inv_kj,
-                    deflection,
+                    c.gravity_torque(&st.compensator, reference.theta) * inv_kj,
                 )
             } else {
-                self.estimator.step(&mut st.estimator, &input)
+                (c.joint().jl_over_kj(), T::zero())
             };
+        let mut estimate =
+            self.estimator
+                .step_with(&mut st.estimator, &input, jl_over_kj, deflection);
         estimate.gated[2] = implausible;
         st.omega_l_hat = estimate.omega_l;
         let theta_l_hat = sensors.theta_l.unwrap_or(estimate.theta_l);

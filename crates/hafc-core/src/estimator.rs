@@ -556,13 +556,14 @@ impl<T: Real> Estimator<T> {
         st: &mut EstimatorState<T>,
         input: &EstimatorInput<T>,
     ) -> EstimatorOutput<T> {
-        self.advance(st, input, self.joint.jl_over_kj(), None)
+        self.advance(st, input, self.joint.jl_over_kj(), T::zero())
     }
 
     /// [`Self::step`] with `Jl/k_j` given as `jl_over_kj` (s^2) in the
     /// encoder measurement (an estimated payload's, [`crate::payload`]) and
     /// the joint's deflection under the payload's gravity torque,
     /// `tau_g / k_j` (rad), subtracted from it.
+    #[inline(always)]
     pub fn step_with(
         &self,
         st: &mut EstimatorState<T>,
@@ -570,7 +571,7 @@ impl<T: Real> Estimator<T> {
         jl_over_kj: T,
         deflection: T,
     ) -> EstimatorOutput<T> {
-        self.advance(st, input, jl_over_kj, Some(deflection))
+        self.advance(st, input, jl_over_kj, deflection)
     }
 
     /// One sample, the body taken twice: the compiler then specialises each
@@ -582,7 +583,7 @@ impl<T: Real> Estimator<T> {
         st: &mut EstimatorState<T>,
         input: &EstimatorInput<T>,
         jl_over_kj: T,
-        deflection: Option<T>,
+        deflection: T,
     ) -> EstimatorOutput<T> {
         match &self.steady {
             Some(g) => self.advance_body(st, input, jl_over_kj, deflection, Some(g)),
@@ -596,7 +597,7 @@ impl<T: Real> Estimator<T> {
         st: &mut EstimatorState<T>,
         input: &EstimatorInput<T>,
         jl_over_kj: T,
-        deflection: Option<T>,
+        deflection: T,
         steady: Option<&Steady<T>>,
     ) -> EstimatorOutput<T> {
         let mut skipped = [false; 4];
@@ -624,10 +625,8 @@ impl<T: Real> Estimator<T> {
             a,
         );
 
-        let y_e = match deflection {
-            Some(d) => self.joint.load_angle_with(input.theta_m, a, jl_over_kj) - d,
-            None => self.joint.load_angle_with(input.theta_m, a, jl_over_kj),
-        };
+        // (`x - 0` is `x` to the bit, the plain step's deflection)
+        let y_e = self.joint.load_angle_with(input.theta_m, a, jl_over_kj) - deflection;
         let h_enc = Vector4::new(T::one(), T::zero(), T::zero(), s);
         let h_gyro = Vector4::new(T::zero(), T::one(), T::one(), T::zero());
         let h_grav = Vector4::new(T::one(), T::zero(), T::zero(), T::zero());

@@ -2,7 +2,13 @@
 //!
 //! Every block is written once for `T: Real` and instantiated as `f32` on the
 //! target and `f64` on the host. Transcendental functions come from
-//! nalgebra's `RealField`, which `no_std` builds route through `libm`.
+//! nalgebra's `RealField`, which `no_std` builds route through `libm`, except
+//! those a firmware takes every sample or every execution: `exp`, `expm1`,
+//! `atan2` and `sqrt` ([`Real::exp_fast`] and its kin) are `libm`'s (and
+//! `std`'s) in `f64`, the host's results, and hafc's own in `f32`
+//! ([`exp_f32`], [`exp_m1_f32`], [`atan2_f32`], [`sqrt_f32`]): within an ulp
+//! or two, and without the calls and register spills of `libm`'s on a
+//! Cortex-M4F.
 
 use nalgebra::{ComplexField, RealField};
 
@@ -276,7 +282,7 @@ fn exp_argument(x: f32) -> f32 {
     x.within(-104.0, 89.0)
 }
 
-/// `e^x` in `f32` within 1 ulp: [`exp_reduced`] and a scaling by `2^k`,
+/// `e^x` in `f32` within 1 ulp: the reduction `x = k ln 2 + r` and a scaling by `2^k`,
 /// without a call and with no branch but the clamp. NaN stays NaN.
 ///
 /// ```
@@ -294,7 +300,7 @@ pub fn exp_f32(x: f32) -> f32 {
 }
 
 /// `e^x - 1` in `f32` within 2 ulp (1 ulp for `x <= 0`, where hafc takes
-/// it): `2^k (e^r - 1) + (2^k - 1)` from [`exp_reduced`], which is `e^r - 1`
+/// it): `2^k (e^r - 1) + (2^k - 1)` from the reduction of [`exp_f32`], which is `e^r - 1`
 /// itself for `|x| < ln 2 / 2`. It rounds to exactly `-1` from
 /// [`Real::EXPM1_SATURATED`] down, as a faithful `expm1f` does.
 ///

@@ -128,7 +128,7 @@ pub enum LoadAcceleration {
     /// The desired `th_ld''` (the paper's experiments).
     #[default]
     Desired,
-    /// The measured `th_l''` from [`Input::load_acceleration`] (Theorem 1);
+    /// The measured `th_l''` from [`crate::Input::load_acceleration`] (Theorem 1);
     /// falls back to `th_ld''` for a sample without a valid measurement.
     Measured,
 }

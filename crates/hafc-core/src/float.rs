@@ -282,7 +282,8 @@ fn exp_argument(x: f32) -> f32 {
     x.within(-104.0, 89.0)
 }
 
-/// `e^x` in `f32` within 1 ulp: the reduction `x = k ln 2 + r` and a scaling by `2^k`,
+/// `e^x` in `f32` within 1 ulp: the reduction `x = k ln 2 + r` (Cephes'
+/// polynomial for `e^r - 1`) and a scaling by `2^k` in two exact steps,
 /// without a call and with no branch but the clamp. NaN stays NaN.
 ///
 /// ```

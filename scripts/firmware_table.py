@@ -60,7 +60,7 @@ def symbols(path: Path) -> dict[str, int]:
 BUDGETS = [
     ("compensator step, mean, instructions", 450, 550),
     ("whole axis step (torque out), steady-state estimator, mean", 900, 1030),
-    ("whole axis step (torque out), steady-state estimator, worst", 1200, 1280),
+    ("whole axis step (torque out), steady-state estimator, worst", 1200, 1240),
     ("whole axis step (torque out), full estimator, mean", 1400, 1545),
     ("flash: hafc (Hybrid-only build), bytes", 14336, 14336),
 ]

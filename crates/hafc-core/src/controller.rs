@@ -232,7 +232,7 @@ fn sampled_loop_stable<T: Real>(c: &Controller<T>, jm: T) -> bool {
 pub(crate) fn spectral_radius_below_one<T: Real, const N: usize>(mut a: SMatrix<T, N, N>) -> bool {
     let mut log_norm = T::zero();
     for _ in 0..20 {
-        let n = a.norm_squared().sqrt_fast();
+        let n = crate::float::sqrt_once(a.norm_squared());
         if !(n > T::zero() && n.finite()) {
             // nilpotent: stable; non-finite: not
             return n == T::zero();
@@ -241,7 +241,7 @@ pub(crate) fn spectral_radius_below_one<T: Real, const N: usize>(mut a: SMatrix<
         log_norm = (log_norm + n.log_e()) * T::of(2.0);
         a = a * a;
     }
-    let n = a.norm_squared().sqrt_fast();
+    let n = crate::float::sqrt_once(a.norm_squared());
     if n == T::zero() {
         return true;
     }

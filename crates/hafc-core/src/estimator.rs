@@ -141,7 +141,7 @@ impl<T: Real> PairReading<T> {
     /// gravity); a square root, computed only when asked for.
     pub fn gravity_magnitude(&self) -> T {
         let [sx, sy] = self.gravity;
-        (sx * sx + sy * sy).sqrt_fast()
+        crate::float::sqrt_once(sx * sx + sy * sy)
     }
 }
 
@@ -526,11 +526,11 @@ impl<T: Real> Estimator<T> {
             };
             let k = [ke, kg, ka];
             let change: T = (0..3)
-                .map(|j| (k[j] - last[j]).norm_squared().sqrt_fast())
+                .map(|j| crate::float::sqrt_once((k[j] - last[j]).norm_squared()))
                 .fold(T::zero(), |a, b| a + b);
             let scale: T = k
                 .iter()
-                .map(|v| v.norm_squared().sqrt_fast())
+                .map(|v| crate::float::sqrt_once(v.norm_squared()))
                 .fold(T::zero(), |a, b| a + b);
             last = k;
             if i > 10 && change <= T::of(1e-9) * scale {

@@ -378,9 +378,9 @@ pub fn atan2_f32(y: f32, x: f32) -> f32 {
 /// assert!(sqrt_f32(-1.0).is_nan() && sqrt_f32(f32::NAN).is_nan());
 /// ```
 ///
-/// Out of line: hafc takes roots at start-up and once per execution (the
-/// supervisor's `Theta_m,k`), never per sample, and one copy serves them.
-#[inline(never)]
+/// Inline, for the supervisor's two roots at the end of each execution (the
+/// step's worst case); code run once takes [`sqrt_once`].
+#[inline]
 pub fn sqrt_f32(x: f32) -> f32 {
     let (x, scale) = if x < f32::MIN_POSITIVE {
         (x * 16_777_216.0, 1.0 / 4096.0)
@@ -399,6 +399,13 @@ pub fn sqrt_f32(x: f32) -> f32 {
         s = 0.5 * (s + x / s);
     }
     s * scale
+}
+
+/// [`Real::sqrt_fast`] out of line, for code run once (start-up, a restored
+/// record): one copy of the root serves it all.
+#[inline(never)]
+pub(crate) fn sqrt_once<T: Real>(x: T) -> T {
+    x.sqrt_fast()
 }
 
 /// `true` if every value is finite, with one comparison: `x * 0` is `0`

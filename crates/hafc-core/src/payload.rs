@@ -190,7 +190,7 @@ impl<T: Real> PayloadConfig<T> {
         let (max, a_max) = if gamma > T::zero() {
             let m = check::positive(self.gravity_max, "payload.gravity_max")?;
             let a = check::positive(self.min_acceleration, "payload.min_acceleration")?;
-            if (g0[0] * g0[0] + g0[1] * g0[1]).sqrt_fast() > m {
+            if crate::float::sqrt_once(g0[0] * g0[0] + g0[1] * g0[1]) > m {
                 return Err(Error::OutOfRange(
                     "payload.gravity: outside payload.gravity_max",
                 ));

@@ -113,7 +113,7 @@ impl<T: Real> Limits<T> {
 /// (a quadratic with one non-negative root), without cancellation.
 fn quad_root<T: Real>(c1: T, c0: T) -> T {
     // x^2 + c1 x + c0 = 0, c0 <= 0: x = -2 c0 / (c1 + sqrt(c1^2 - 4 c0))
-    let disc = (c1 * c1 - T::of(4.0) * c0).sqrt_fast();
+    let disc = crate::float::sqrt_once(c1 * c1 - T::of(4.0) * c0);
     if c1 >= T::zero() {
         let den = c1 + disc;
         if den > T::zero() {
@@ -166,7 +166,7 @@ impl<T: Real> Profile<T> {
         if d > T::zero() {
             // t1: jerk, acceleration, velocity, distance with t2 = t3 = t4 = 0
             let t1 = (j / s)
-                .at_most((a / s).sqrt_fast())
+                .at_most(crate::float::sqrt_once(a / s))
                 .at_most((v / (two * s)).power(third))
                 .at_most((d / (eight * s)).power(quarter));
             // t2: acceleration S t1 (t1 + t2) <= A

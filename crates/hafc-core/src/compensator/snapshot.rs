@@ -312,7 +312,7 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         let g_hat: [T; 2] = [r.real(), r.real()];
         let g = self.payload.gravity();
         if g.adapts() {
-            let norm = (g_hat[0] * g_hat[0] + g_hat[1] * g_hat[1]).sqrt_fast();
+            let norm = crate::float::sqrt_once(g_hat[0] * g_hat[0] + g_hat[1] * g_hat[1]);
             if !(g_hat[0].finite()
                 && g_hat[1].finite()
                 && norm <= g.max() * (T::one() + T::of(1e-6)))

@@ -556,13 +556,15 @@ impl<T: Real> Estimator<T> {
         st: &mut EstimatorState<T>,
         input: &EstimatorInput<T>,
     ) -> EstimatorOutput<T> {
-        self.advance(st, input, self.joint.jl_over_kj(), T::zero())
+        self.step_with(st, input, self.joint.jl_over_kj(), T::zero())
     }
 
     /// [`Self::step`] with `Jl/k_j` given as `jl_over_kj` (s^2) in the
     /// encoder measurement (an estimated payload's, [`crate::payload`]) and
     /// the joint's deflection under the payload's gravity torque,
-    /// `tau_g / k_j` (rad), subtracted from it.
+    /// `tau_g / k_j` (rad), subtracted from it. The body is taken once per
+    /// kind of gain: the compiler then specialises each copy (the
+    /// steady-state one drops the covariance's copies and branches).
     #[inline(always)]
     pub fn step_with(
         &self,
@@ -571,28 +573,14 @@ impl<T: Real> Estimator<T> {
         jl_over_kj: T,
         deflection: T,
     ) -> EstimatorOutput<T> {
-        self.advance(st, input, jl_over_kj, deflection)
-    }
-
-    /// One sample, the body taken twice: the compiler then specialises each
-    /// copy to its gains (the steady-state one drops the covariance's
-    /// copies and branches).
-    #[inline(always)]
-    fn advance(
-        &self,
-        st: &mut EstimatorState<T>,
-        input: &EstimatorInput<T>,
-        jl_over_kj: T,
-        deflection: T,
-    ) -> EstimatorOutput<T> {
         match &self.steady {
-            Some(g) => self.advance_body(st, input, jl_over_kj, deflection, Some(g)),
-            None => self.advance_body(st, input, jl_over_kj, deflection, None),
+            Some(g) => self.advance(st, input, jl_over_kj, deflection, Some(g)),
+            None => self.advance(st, input, jl_over_kj, deflection, None),
         }
     }
 
     #[inline(always)]
-    fn advance_body(
+    fn advance(
         &self,
         st: &mut EstimatorState<T>,
         input: &EstimatorInput<T>,

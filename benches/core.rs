@@ -153,7 +153,7 @@ fn bench_steps<T: Real>(g: &mut BenchmarkGroup<'_, WallTime>, axis_cfg: &AxisCon
                     gyro: T::of(0.1),
                     angular_acceleration: black_box(speed::<T>(k) * T::of(0.01)),
                     friction_direction: T::one(),
-                    gravity_angle: Some(T::of(0.1) * t),
+                    gravity: Some([T::of(0.981) * t, T::of(9.81)]),
                 };
                 black_box(est.step(&mut st, &input))
             })

@@ -56,12 +56,15 @@ def symbols(path: Path) -> dict[str, int]:
 # change that costs instructions has to say so here. (The axis step's limits carry
 # the gating of finite but wrong readings, about 50 instructions in the
 # estimator's two innovation gates and 80 in the accelerometer pair's
-# plausibility test.)
+# plausibility test; and the estimator taking the accelerometer pair's
+# half-sum and computing the gravity angle itself, so that the offsets' stage
+# can correct the half-sum first: about 20 instructions in the Hybrid-only
+# build, which compiles the stage out.)
 BUDGETS = [
     ("compensator step, mean, instructions", 450, 550),
-    ("whole axis step (torque out), steady-state estimator, mean", 900, 1030),
+    ("whole axis step (torque out), steady-state estimator, mean", 900, 1050),
     ("whole axis step (torque out), steady-state estimator, worst", 1200, 1240),
-    ("whole axis step (torque out), full estimator, mean", 1400, 1545),
+    ("whole axis step (torque out), full estimator, mean", 1400, 1570),
     ("flash: hafc (Hybrid-only build), bytes", 14336, 14336),
 ]
 

@@ -241,9 +241,15 @@ impl<T: Real> AxisConfig<T> {
         let Some(samples) = (task.period() / dt).round().count() else {
             return Err(Error::OutOfRange("task.period / dt > u32::MAX"));
         };
+        let estimator = self.estimator.try_build(dt, compensator.joint())?;
+        if !S::EXTENSIONS && estimator.estimates_offsets() {
+            return Err(Error::OutOfRange(
+                "estimator.accel_offset_std: not in this build",
+            ));
+        }
         Ok(Axis {
             compensator,
-            estimator: self.estimator.try_build(dt, compensator.joint())?,
+            estimator,
             pair: AccelerometerPair::try_new(self.accel_radius)?,
             task,
             sliding_speed: check::non_negative(self.sliding_speed, "axis.sliding_speed")?,
@@ -352,7 +358,7 @@ impl<T: Real, S: Schemes> Axis<T, S> {
             gyro: sensors.gyro,
             angular_acceleration: accel.angular_acceleration,
             friction_direction,
-            gravity_angle: self.gravity_in_plane.then_some(accel.gravity_angle),
+            gravity: self.gravity_in_plane.then_some(accel.gravity),
         };
         (accel, input)
     }
@@ -460,7 +466,7 @@ impl<T: Real, S: Schemes> Axis<T, S> {
         let implausible = self.implausible(st, sensors, &accel);
         if implausible {
             input.angular_acceleration = reference.acceleration;
-            input.gravity_angle = None;
+            input.gravity = None;
         }
         // the payload estimate's Jl, and the gravity torque's deflection, in
         // the encoder measurement (the joint's Jl and none without them): one
@@ -475,9 +481,13 @@ impl<T: Real, S: Schemes> Axis<T, S> {
             } else {
                 (c.joint().jl_over_kj(), T::zero())
             };
-        let mut estimate =
-            self.estimator
-                .step_with(&mut st.estimator, &input, jl_over_kj, deflection);
+        let mut estimate = self.estimator.step_for(
+            &mut st.estimator,
+            &input,
+            jl_over_kj,
+            deflection,
+            S::EXTENSIONS,
+        );
         estimate.gated[2] = implausible;
         st.omega_l_hat = estimate.omega_l;
         let theta_l_hat = sensors.theta_l.unwrap_or(estimate.theta_l);
@@ -530,6 +540,8 @@ pub(crate) mod tests {
                 offset_walk: T::of(1e-6),
                 gravity_angle_noise: T::of(4e-4),
                 initial_std: [T::of(1e-3), T::of(1e-2), T::of(1e-2), T::of(1e-3)],
+                accel_offset_std: [T::zero(); 3],
+                accel_offset_walk: [T::zero(); 3],
                 gain: Gain::Full,
             },
             task: TaskConfig {
@@ -784,5 +796,20 @@ pub(crate) mod tests {
         let mut c = config::<f64>();
         c.task.dwell = f64::NAN;
         assert_eq!(c.try_build(), Err(Error::NonFinite("trajectory.dwell")));
+        // the offsets' stage is an extension: a Hybrid-only build refuses it
+        let mut c = config::<f64>();
+        c.estimator.accel_offset_std = [0.3, 0.05, 0.05];
+        assert!(c.try_build().is_ok());
+        assert_eq!(
+            c.try_build_for::<crate::compensator::HybridOnly>().err(),
+            Some(Error::OutOfRange(
+                "estimator.accel_offset_std: not in this build"
+            ))
+        );
+        c.estimator.accel_offset_std[2] = -1.0;
+        assert_eq!(
+            c.try_build().err(),
+            Some(Error::Negative("estimator.accel_offset_std[2]"))
+        );
     }
 }

@@ -34,7 +34,7 @@
 //! ```text
 //! y_e = th_m/N - (Jl/k_j) a = th_l + s c + v_e          (a: measured th_l'')
 //! y_g = th_l' + b_g + v_g                                 (gyroscope)
-//! y_a = th_l + v_a                                        (gravity angle, optional)
+//! y_a = atan2(sx, sy) = th_l + v_a                       (gravity angle, optional)
 //! th_l'' = a + w_a,  b_g' = w_b,  c' = w_c                (random walks)
 //! ```
 //!
@@ -90,6 +90,51 @@
 //! stuck reading) is tested where the raw readings are, in
 //! [`crate::axis`].
 //!
+//! # Accelerometer offsets: a second stage
+//! The filter above takes the decoded acceleration as exact to its noise
+//! (8.7e-4 rad/s^2/sqrt(Hz) for a low-noise pair), so an offset of one
+//! accelerometer axis biases it badly: 0.2 m/s^2 on the tangential axis at
+//! `+r` is `b_a = 0.5` rad/s^2 in `th_l''` (and 0.1 m/s^2 in the half-sum),
+//! which the prediction integrates and the joint correction `(Jl/k_j) a`
+//! carries into `y_e`; the angle estimate then errs by mrad, and the gate
+//! rejects the gravity angle, the one sensor still right. With
+//! [`EstimatorConfig::accel_offset_std`] non-zero the estimator also
+//! estimates the pair's offsets `o = [b_a, h_x, h_y]`: the decoded
+//! acceleration's and the half-sum's (`a = th_l'' + b_a`, half-sum
+//! `g(sin th_l, cos th_l) + h`), as random walks.
+//!
+//! It does so as a second stage (B. Friedland, "Treatment of bias in
+//! recursive filtering", IEEE TAC 14(4), 1969), so that the filter above is
+//! the first stage unchanged, run on the raw readings, and the offsets are a
+//! three-state filter on its innovations:
+//!
+//! ```text
+//! U = F V - B e_0^T,  B = [dt^2/2, dt, 0, 0]^T      (prediction of the sensitivity)
+//! S_o = h U + d                                     (the innovation's sensitivity to o)
+//! o^ += K_o (nu - S_o o^),  K_o = P_o S_o^T / (s + S_o P_o S_o^T)
+//! P_o -= K_o S_o P_o,  V = U - k S_o                (k, s: the first stage's gain, variance)
+//! x^ = x~ + V o^,  P = P~ + V P_o V^T
+//! ```
+//!
+//! with `d = [-Jl/k_j, 0, 0]` for the encoder (the joint correction), `0`
+//! for the gyro and `J = [0, y, -x] / |g|^2` for the gravity angle, taken
+//! from the half-sum less `h^` (the angle linearised in `h` about the
+//! estimate, as an extended filter does). For a constant offset and linear
+//! measurements the two stages are the augmented seven-state filter exactly
+//! (Friedland; `tests/estimator.rs` checks it); the walk is added to `P_o`
+//! alone, the usual approximation. Gating uses the corrected innovation and
+//! its variance `s + S_o P_o S_o^T`, so a reading the offsets explain is
+//! not gated.
+//!
+//! The offsets are observable through the motion: `b_a` through the gyro
+//! and the encoder's rate, `h` through the gravity angle's error, which
+//! turns with the load angle (`h_x cos th - h_y sin th`), against the
+//! encoder. The price on a pair that has no offset is a weaker gravity
+//! reference: on the testbed's calibrated accelerometers the stage costs
+//! Hybrid about 1.5 % of load 2-norm (figures in the repository's README).
+//! With all of `accel_offset_std` zero the stage is not run, and the
+//! estimates are the four-state filter's to the bit.
+//!
 //! # Steady-state variant
 //! [`EstimatorConfig::try_build`] with [`Gain::SteadyState`] precomputes the
 //! converged gains of the sequential updates (encoder, gyro, and the gravity
@@ -99,12 +144,13 @@
 //! change sign. Reported variances are the steady-state ones. Right after a
 //! change of `s` the true covariance is not yet the steady one, so the
 //! variant is a little less accurate than the full filter (figures in the
-//! tests).
+//! tests). The second stage runs the same with the steady-state gains (and
+//! its own `P_o`).
 
 use crate::error::{check, Error};
 use crate::joint::Joint;
 use crate::Real;
-use nalgebra::{Matrix4, Vector4};
+use nalgebra::{Matrix3, Matrix4, Matrix4x3, RowVector3, Vector3, Vector4};
 
 /// Normalised innovation squared above which a gyro or gravity-angle
 /// reading is gated (five standard deviations).
@@ -128,15 +174,20 @@ pub struct PairReading<T> {
     pub angular_acceleration: T,
     /// `th_l'^2` from the radial difference, rad^2/s^2.
     pub rate_squared: T,
-    /// Angle of the gravity vector in the payload frame, `atan2(sx, sy)`,
-    /// rad: the absolute load angle when the motion plane contains gravity.
-    pub gravity_angle: T,
     /// The half-sum `[x, y]`, m/s^2: gravity in the payload frame when the
     /// motion plane contains it.
     pub gravity: [T; 2],
 }
 
 impl<T: Real> PairReading<T> {
+    /// Angle of the gravity vector in the payload frame, `atan2(sx, sy)`,
+    /// rad: the absolute load angle when the motion plane contains gravity
+    /// (the estimator computes it from [`Self::gravity`] itself).
+    pub fn gravity_angle(&self) -> T {
+        let [sx, sy] = self.gravity;
+        sx.atan2_fast(sy)
+    }
+
     /// Magnitude of the half-sum, m/s^2 (`g` when the plane contains
     /// gravity); a square root, computed only when asked for.
     pub fn gravity_magnitude(&self) -> T {
@@ -165,7 +216,7 @@ impl<T: Real> AccelerometerPair<T> {
     /// let f = |ri: f64| [-ri * w * w + g * th.sin(), ri * a + g * th.cos()];
     /// let m = pair.decode(f(r), f(-r));
     /// assert!((m.angular_acceleration - 5.0).abs() < 1e-12);
-    /// assert!((m.gravity_angle - 0.3).abs() < 1e-12 && (m.rate_squared - 4.0).abs() < 1e-12);
+    /// assert!((m.gravity_angle() - 0.3).abs() < 1e-12 && (m.rate_squared - 4.0).abs() < 1e-12);
     /// assert!((m.gravity_magnitude() - 9.81).abs() < 1e-12);
     /// ```
     pub fn decode(&self, plus: [T; 2], minus: [T; 2]) -> PairReading<T> {
@@ -175,7 +226,6 @@ impl<T: Real> AccelerometerPair<T> {
         PairReading {
             angular_acceleration: (plus[1] - minus[1]) * self.inv_2r,
             rate_squared: -(plus[0] - minus[0]) * self.inv_2r,
-            gravity_angle: sx.atan2_fast(sy),
             gravity: [sx, sy],
         }
     }
@@ -211,6 +261,15 @@ pub struct EstimatorConfig<T> {
     pub gravity_angle_noise: T,
     /// Initial standard deviations of `[th_l, th_l', b_g, c]`, positive.
     pub initial_std: [T; 4],
+    /// Initial standard deviations of the accelerometer pair's offsets
+    /// `o = [b_a, h_x, h_y]`: the decoded angular acceleration's (rad/s^2)
+    /// and the half-sum's two axes (m/s^2), each `>= 0`. All zero estimates
+    /// none (the four-state filter alone, to the bit); see
+    /// [the accelerometer offsets](self#accelerometer-offsets-a-second-stage).
+    pub accel_offset_std: [T; 3],
+    /// Random walks of `o`, per sqrt(s) in the units of
+    /// [`Self::accel_offset_std`], each `>= 0`.
+    pub accel_offset_walk: [T; 3],
     /// Full or steady-state covariance.
     pub gain: Gain,
 }
@@ -227,6 +286,26 @@ pub struct Estimator<T> {
     p0: Matrix4<T>,
     steady: Option<Steady<T>>,
     release: u16,
+    offsets: Option<OffsetModel<T>>,
+}
+
+/// The accelerometer offsets' model: prior covariance and walk per sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct OffsetModel<T> {
+    p0: Matrix3<T>,
+    q: Matrix3<T>,
+}
+
+/// The second stage: the accelerometer pair's offsets `o = [b_a, h_x, h_y]`
+/// and the sensitivity of the first stage's state to them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OffsetState<T> {
+    /// Estimate of `o`: rad/s^2, m/s^2, m/s^2.
+    pub estimate: Vector3<T>,
+    /// Its covariance.
+    pub p: Matrix3<T>,
+    /// `V`: the first stage's error per unit of `o`, `x = x~ + V o`.
+    pub sensitivity: Matrix4x3<T>,
 }
 
 /// Converged gains of the sequential updates (encoder, gyro, gravity) and
@@ -239,6 +318,9 @@ struct Gains<T> {
     /// The innovation variances of the gyro and the gravity angle, times
     /// [`GATE`].
     gate: [T; 2],
+    /// The innovation variances of the encoder, the gyro and the gravity
+    /// angle.
+    var: [T; 3],
     p: Matrix4<T>,
 }
 
@@ -261,6 +343,9 @@ pub struct EstimatorState<T> {
     pub accel: T,
     /// Samples the gyro and the gravity angle have been gated in a row.
     pub gated_run: [u16; 2],
+    /// The accelerometer offsets' stage (zero and unused when none is
+    /// estimated).
+    pub offsets: OffsetState<T>,
 }
 
 /// Measurements of one sample.
@@ -276,8 +361,11 @@ pub struct EstimatorInput<T> {
     /// unknown (at rest): the encoder update is then skipped. Values in
     /// between scale the offset; values outside are clamped.
     pub friction_direction: T,
-    /// Absolute load angle from gravity, rad, where available.
-    pub gravity_angle: Option<T>,
+    /// The accelerometer pair's half-sum `[x, y]`, m/s^2 (gravity in the
+    /// payload frame, [`PairReading::gravity`]), where the motion plane
+    /// contains gravity: the filter takes the absolute load angle
+    /// `atan2(x, y)` from it.
+    pub gravity: Option<[T; 2]>,
 }
 
 /// Estimates after one sample.
@@ -291,6 +379,9 @@ pub struct EstimatorOutput<T> {
     pub gyro_bias: T,
     /// Deflection offset `c = f_l / k_j` estimate, rad.
     pub offset: T,
+    /// The accelerometer pair's offsets `[b_a, h_x, h_y]` (rad/s^2, m/s^2,
+    /// m/s^2; zero when none is estimated).
+    pub accel_offset: [T; 3],
     /// Variance of `thhat_l`, rad^2.
     pub var_theta_l: T,
     /// Variance of the rate estimate, rad^2/s^2.
@@ -316,6 +407,25 @@ impl<T: Real> EstimatorConfig<T> {
         let res = check::positive(self.encoder_resolution, "estimator.encoder_resolution")?;
         let cw = check::non_negative(self.offset_walk, "estimator.offset_walk")?;
         let ga = check::non_negative(self.gravity_angle_noise, "estimator.gravity_angle_noise")?;
+        const OFFSET_NAMES: [[&str; 3]; 2] = [
+            [
+                "estimator.accel_offset_std[0]",
+                "estimator.accel_offset_std[1]",
+                "estimator.accel_offset_std[2]",
+            ],
+            [
+                "estimator.accel_offset_walk[0]",
+                "estimator.accel_offset_walk[1]",
+                "estimator.accel_offset_walk[2]",
+            ],
+        ];
+        let (mut o0, mut oq) = (Matrix3::zeros(), Matrix3::zeros());
+        for i in 0..3 {
+            let sd = check::non_negative(self.accel_offset_std[i], OFFSET_NAMES[0][i])?;
+            let w = check::non_negative(self.accel_offset_walk[i], OFFSET_NAMES[1][i])?;
+            o0[(i, i)] = sd * sd;
+            oq[(i, i)] = w * w * dt;
+        }
         const NAMES: [&str; 4] = [
             "estimator.initial_std[0]",
             "estimator.initial_std[1]",
@@ -363,6 +473,11 @@ impl<T: Real> EstimatorConfig<T> {
                 .count()
                 .unwrap_or(u32::MAX)
                 .min(u32::from(u16::MAX)) as u16,
+            offsets: if o0.iter().any(|&v| v > T::zero()) {
+                Some(OffsetModel { p0: o0, q: oq })
+            } else {
+                None
+            },
         };
         if self.gain == Gain::SteadyState {
             est.steady = Some(est.steady_gains()?);
@@ -388,6 +503,11 @@ impl<T: Real> Estimator<T> {
             p: self.steady.map_or(self.p0, |s| s.moving.p),
             accel: T::zero(),
             gated_run: [0; 2],
+            offsets: OffsetState {
+                estimate: Vector3::zeros(),
+                p: self.offsets.map_or(Matrix3::zeros(), |o| o.p0),
+                sensitivity: Matrix4x3::zeros(),
+            },
         }
     }
 
@@ -418,8 +538,14 @@ impl<T: Real> Estimator<T> {
     }
 
     /// Scalar update with measurement row `h`, innovation `nu`, variance `r`;
-    /// returns the gain.
-    fn update(x: &mut Vector4<T>, p: &mut Matrix4<T>, h: &Vector4<T>, nu: T, r: T) -> Vector4<T> {
+    /// returns the gain and the innovation variance.
+    fn update(
+        x: &mut Vector4<T>,
+        p: &mut Matrix4<T>,
+        h: &Vector4<T>,
+        nu: T,
+        r: T,
+    ) -> (Vector4<T>, T) {
         let ph = *p * h;
         let s = h.dot(&ph) + r;
         let k = ph / s;
@@ -427,7 +553,7 @@ impl<T: Real> Estimator<T> {
         // (I - k h^T) P, symmetrised
         *p -= k * ph.transpose();
         *p = (*p + p.transpose()) * T::of(0.5);
-        k
+        (k, s)
     }
 
     /// One scalar correction: the full update, or the steady-state gain
@@ -443,16 +569,15 @@ impl<T: Real> Estimator<T> {
         nu: T,
         r: T,
         s: T,
-        pick: fn(&Gains<T>) -> Vector4<T>,
-    ) {
+        pick: fn(&Gains<T>) -> (Vector4<T>, T),
+    ) -> (Vector4<T>, T) {
         match gains {
-            None => {
-                Self::update(x, p, h, nu, r);
-            }
+            None => Self::update(x, p, h, nu, r),
             Some(g) => {
-                let mut k = pick(g);
+                let (mut k, var) = pick(g);
                 k[3] *= s;
                 *x += k * nu;
+                (k, var)
             }
         }
     }
@@ -460,6 +585,7 @@ impl<T: Real> Estimator<T> {
     /// The gate of (`which`) 0 the gyro or 1 the gravity angle: `true`
     /// (use the reading) when `nu^2 <= GATE S` or the sensor has been gated
     /// for the release time in a row; counts the run of gated readings.
+    /// `extra`: the variance the accelerometer offsets add to `S`.
     /// `S` is the innovation variance: the steady-state one, or from the
     /// covariance, `P11 + 2 P12 + P22 + r` for the gyro (`h = e1 + e2`) and
     /// `P00 + r` for the gravity angle (`h = e0`).
@@ -473,8 +599,9 @@ impl<T: Real> Estimator<T> {
         which: usize,
         nu: T,
         r: T,
+        extra: Option<T>,
     ) -> bool {
-        let bound = match gains {
+        let mut bound = match gains {
             Some(g) => g.gate[which],
             None => {
                 let var = match which {
@@ -484,6 +611,9 @@ impl<T: Real> Estimator<T> {
                 T::of(GATE) * var
             }
         };
+        if let Some(v) = extra {
+            bound += T::of(GATE) * v;
+        }
         if nu * nu <= bound || *run >= self.release {
             *run = 0;
             true
@@ -512,16 +642,16 @@ impl<T: Real> Estimator<T> {
         let var = |p: &Matrix4<T>, h: &Vector4<T>, r: T| h.dot(&(*p * h)) + r;
         for i in 0..200_000u32 {
             self.predict(&mut x, Some(&mut p), T::zero(), T::zero());
-            let ke = if s == T::zero() {
-                Vector4::zeros()
+            let (ke, var_enc) = if s == T::zero() {
+                (Vector4::zeros(), T::zero())
             } else {
                 Self::update(&mut x, &mut p, &h_enc, T::zero(), self.r_enc)
             };
             let var_gyro = var(&p, &h_gyro, self.r_gyro);
-            let kg = Self::update(&mut x, &mut p, &h_gyro, T::zero(), self.r_gyro);
+            let (kg, _) = Self::update(&mut x, &mut p, &h_gyro, T::zero(), self.r_gyro);
             let var_grav = self.r_grav.map_or(T::zero(), |r| var(&p, &h_grav, r));
             let ka = match self.r_grav {
-                Some(r) => Self::update(&mut x, &mut p, &h_grav, T::zero(), r),
+                Some(r) => Self::update(&mut x, &mut p, &h_grav, T::zero(), r).0,
                 None => Vector4::zeros(),
             };
             let k = [ke, kg, ka];
@@ -539,6 +669,7 @@ impl<T: Real> Estimator<T> {
                     gyro: kg,
                     grav: ka,
                     gate: [T::of(GATE) * var_gyro, T::of(GATE) * var_grav],
+                    var: [var_enc, var_gyro, var_grav],
                     p,
                 });
             }
@@ -573,10 +704,38 @@ impl<T: Real> Estimator<T> {
         jl_over_kj: T,
         deflection: T,
     ) -> EstimatorOutput<T> {
-        match &self.steady {
-            Some(g) => self.advance(st, input, jl_over_kj, deflection, Some(g)),
-            None => self.advance(st, input, jl_over_kj, deflection, None),
+        self.step_for(st, input, jl_over_kj, deflection, true)
+    }
+
+    /// [`Self::step_with`] in a build that contains the accelerometer
+    /// offsets' stage if `offsets` (a constant of the build: without it the
+    /// stage is not compiled; [`crate::AxisConfig::try_build_for`] refuses a
+    /// configuration that estimates offsets then).
+    #[inline(always)]
+    pub(crate) fn step_for(
+        &self,
+        st: &mut EstimatorState<T>,
+        input: &EstimatorInput<T>,
+        jl_over_kj: T,
+        deflection: T,
+        offsets: bool,
+    ) -> EstimatorOutput<T> {
+        // one copy of the body per kind of gain and with or without the
+        // offsets' stage, each specialised by the compiler (the copies
+        // without the stage are the four-state filter's code alone)
+        let model = if offsets { self.offsets.as_ref() } else { None };
+        let (j, d) = (jl_over_kj, deflection);
+        match (&self.steady, model) {
+            (Some(g), None) => self.advance(st, input, j, d, Some(g), None),
+            (None, None) => self.advance(st, input, j, d, None, None),
+            (Some(g), Some(m)) => self.advance(st, input, j, d, Some(g), Some(m)),
+            (None, Some(m)) => self.advance(st, input, j, d, None, Some(m)),
         }
+    }
+
+    /// Whether the accelerometer offsets' stage is configured.
+    pub fn estimates_offsets(&self) -> bool {
+        self.offsets.is_some()
     }
 
     #[inline(always)]
@@ -587,6 +746,7 @@ impl<T: Real> Estimator<T> {
         jl_over_kj: T,
         deflection: T,
         steady: Option<&Steady<T>>,
+        offsets: Option<&OffsetModel<T>>,
     ) -> EstimatorOutput<T> {
         let mut skipped = [false; 4];
         let mut gated = [false; 4];
@@ -613,6 +773,20 @@ impl<T: Real> Estimator<T> {
             a,
         );
 
+        // the second stage's prediction: `U = F V - B e_0^T`, `B = [dt^2/2,
+        // dt]` (`b_a` enters both ends of the linear acceleration)
+        let mut off = st.offsets;
+        if let Some(m) = offsets {
+            let (dt, v) = (self.dt, &mut off.sensitivity);
+            for j in 0..3 {
+                let w = v[(1, j)];
+                v[(0, j)] += dt * w;
+            }
+            v[(0, 0)] -= dt * dt * T::of(0.5);
+            v[(1, 0)] -= dt;
+            off.p += m.q;
+        }
+
         // (`x - 0` is `x` to the bit, the plain step's deflection)
         let y_e = self.joint.load_angle_with(input.theta_m, a, jl_over_kj) - deflection;
         let h_enc = Vector4::new(T::one(), T::zero(), T::zero(), s);
@@ -623,25 +797,62 @@ impl<T: Real> Estimator<T> {
         } else if s != T::zero() {
             // h_enc . x, without the multiplications by the zeros of h_enc
             let nu = y_e - (x[0] + s * x[3]);
-            Self::correct(gains, &mut x, &mut p, &h_enc, nu, self.r_enc, s, |g| g.enc);
+            // the joint correction carries `-(Jl/k_j) b_a` into y_e
+            let sb = offsets.map(|_| {
+                let v = &off.sensitivity;
+                let mut r = v.row(0) + v.row(3) * s;
+                r[0] -= jl_over_kj;
+                r
+            });
+            let kv = Self::correct(gains, &mut x, &mut p, &h_enc, nu, self.r_enc, s, |g| {
+                (g.enc, g.var[0])
+            });
+            Self::second_stage(&mut off, sb, nu, kv);
         }
         if input.gyro.finite() {
             let nu = input.gyro - (x[1] + x[2]);
-            if self.gate(gains, &p, &mut run[0], 0, nu, self.r_gyro) {
-                Self::correct(gains, &mut x, &mut p, &h_gyro, nu, self.r_gyro, s, |g| {
-                    g.gyro
+            let sb = offsets.map(|_| off.sensitivity.row(1) + off.sensitivity.row(2));
+            let (nu_b, extra) = Self::corrected(&off, sb, nu);
+            if self.gate(gains, &p, &mut run[0], 0, nu_b, self.r_gyro, extra) {
+                let kv = Self::correct(gains, &mut x, &mut p, &h_gyro, nu, self.r_gyro, s, |g| {
+                    (g.gyro, g.var[1])
                 });
+                Self::second_stage(&mut off, sb, nu, kv);
             } else {
                 gated[1] = true;
             }
         } else {
             skipped[1] = true;
         }
-        if let (Some(r), Some(y)) = (self.r_grav, input.gravity_angle) {
-            if y.finite() {
+        if let (Some(r), Some([gx, gy])) = (self.r_grav, input.gravity) {
+            // the angle of the half-sum less the estimated offsets `h`
+            let (gx, gy, sb) = match offsets {
+                None => (gx, gy, None),
+                Some(_) => {
+                    let (hx, hy) = (off.estimate[1], off.estimate[2]);
+                    (gx - hx, gy - hy, Some(()))
+                }
+            };
+            if (gx + gy).finite() {
+                let angle = gx.atan2_fast(gy);
+                // with the offsets: the angle linear in `h` about `h^`, `y
+                // + J h^ = th_l + J h`, `J = [0, y, -x] / |g|^2`
+                let (y, sb) = match sb {
+                    None => (angle, None),
+                    Some(()) => {
+                        let inv = T::one() / (gx * gx + gy * gy);
+                        let d = RowVector3::new(T::zero(), gy * inv, -gx * inv);
+                        let y = angle + d[1] * off.estimate[1] + d[2] * off.estimate[2];
+                        (y, Some(off.sensitivity.row(0) + d))
+                    }
+                };
                 let nu = wrap(y - x[0]);
-                if self.gate(gains, &p, &mut run[1], 1, nu, r) {
-                    Self::correct(gains, &mut x, &mut p, &h_grav, nu, r, s, |g| g.grav);
+                let (nu_b, extra) = Self::corrected(&off, sb, nu);
+                if self.gate(gains, &p, &mut run[1], 1, nu_b, r, extra) {
+                    let kv = Self::correct(gains, &mut x, &mut p, &h_grav, nu, r, s, |g| {
+                        (g.grav, g.var[2])
+                    });
+                    Self::second_stage(&mut off, sb, nu, kv);
                 } else {
                     gated[3] = true;
                 }
@@ -653,7 +864,14 @@ impl<T: Real> Estimator<T> {
         let finite = match gains {
             Some(_) => crate::all_finite(x.iter().copied()),
             None => crate::all_finite(x.iter().chain(p.iter()).copied()),
-        };
+        } && (offsets.is_none()
+            || crate::all_finite(
+                off.sensitivity
+                    .iter()
+                    .chain(off.estimate.iter())
+                    .chain(off.p.iter())
+                    .copied(),
+            ));
         if let Some(g) = gains {
             p = g.p;
         }
@@ -662,20 +880,91 @@ impl<T: Real> Estimator<T> {
             st.p = p;
             st.accel = a;
             st.gated_run = run;
+            if offsets.is_some() {
+                st.offsets = off;
+            }
         } else {
             skipped = [true; 4];
         }
-        EstimatorOutput {
+        let mut out = EstimatorOutput {
             theta_l: st.x[0],
             omega_l: st.x[1],
             gyro_bias: st.x[2],
             offset: st.x[3],
+            accel_offset: [T::zero(); 3],
             var_theta_l: st.p[(0, 0)],
             var_omega_l: st.p[(1, 1)],
             var_offset: st.p[(3, 3)],
             skipped,
             gated,
+        };
+        if offsets.is_some() {
+            Self::combine(&mut out, &st.offsets);
         }
+        out
+    }
+
+    /// The two stages combined: `x = x~ + V o`, `P = P~ + V P_o V^T`, into
+    /// the first stage's output `out`.
+    #[inline(never)]
+    fn combine(out: &mut EstimatorOutput<T>, o: &OffsetState<T>) {
+        let dx = o.sensitivity * o.estimate;
+        let vp = o.sensitivity * o.p;
+        let var = |i: usize| vp.row(i).dot(&o.sensitivity.row(i));
+        out.theta_l += dx[0];
+        out.omega_l += dx[1];
+        out.gyro_bias += dx[2];
+        out.offset += dx[3];
+        out.accel_offset = [o.estimate[0], o.estimate[1], o.estimate[2]];
+        out.var_theta_l += var(0);
+        out.var_omega_l += var(1);
+        out.var_offset += var(3);
+    }
+
+    /// A first-stage innovation `nu` corrected by the second stage (`nu -
+    /// S_o o^`, with `S_o = h V + d` its sensitivity to the offsets), and
+    /// the variance the offsets add to it, `S_o P_o S_o^T`; `nu` itself
+    /// without them.
+    #[inline(always)]
+    fn corrected(off: &OffsetState<T>, sb: Option<RowVector3<T>>, nu: T) -> (T, Option<T>) {
+        match sb {
+            Some(sb) => (
+                nu - sb.dot(&off.estimate.transpose()),
+                Some((sb * off.p).dot(&sb)),
+            ),
+            None => (nu, None),
+        }
+    }
+
+    /// The second stage's update by a measurement that the first stage took
+    /// with gain `k` and innovation variance `s` (`kv`), innovation `nu` and
+    /// sensitivity `sb` to the offsets (`None`: no stage).
+    #[inline(always)]
+    fn second_stage(
+        off: &mut OffsetState<T>,
+        sb: Option<RowVector3<T>>,
+        nu: T,
+        kv: (Vector4<T>, T),
+    ) {
+        if let Some(sb) = sb {
+            Self::offsets_update(off, sb, nu, kv);
+        }
+    }
+
+    /// The Kalman update of `o` on the corrected innovation, with variance
+    /// `s + S_o P_o S_o^T`, and `V <- V - k S_o` (the first stage's update
+    /// applied to its sensitivity). Out of line: the stage's arithmetic is
+    /// not worth its code in each of the step's specialised copies.
+    #[inline(never)]
+    fn offsets_update(off: &mut OffsetState<T>, sb: RowVector3<T>, nu: T, kv: (Vector4<T>, T)) {
+        let (k, s) = kv;
+        let ps = off.p * sb.transpose();
+        let var = sb.dot(&ps.transpose()) + s;
+        let gain = ps / var;
+        off.estimate += gain * (nu - sb.dot(&off.estimate.transpose()));
+        off.p -= gain * ps.transpose();
+        off.p = (off.p + off.p.transpose()) * T::of(0.5);
+        off.sensitivity -= k * sb;
     }
 }
 
@@ -705,6 +994,8 @@ mod tests {
             offset_walk: 3e-5,
             gravity_angle_noise: 4e-4,
             initial_std: [1e-3, 1e-2, 1e-2, 1e-3],
+            accel_offset_std: [0.0; 3],
+            accel_offset_walk: [0.0; 3],
             gain: Gain::Full,
         }
         .try_build(1e-3, &joint)

@@ -39,6 +39,8 @@ const BIAS_WALK: f64 = 1e-4;
 const ACCEL: f64 = 8.7e-4;
 const GRAV: f64 = 4.0e-4;
 const RES: f64 = 2.0 * std::f64::consts::PI / 20_000.0;
+/// Gravity, m/s^2.
+const G: f64 = 9.81;
 
 /// The joint the estimator models (the compensator's in an axis).
 fn joint<T: Real>() -> Joint<T> {
@@ -62,6 +64,8 @@ fn config<T: Real>(gravity: bool, gain: Gain) -> EstimatorConfig<T> {
         offset_walk: T::of(1e-6),
         gravity_angle_noise: T::of(if gravity { GRAV } else { 0.0 }),
         initial_std: [T::of(1e-3), T::of(1e-2), T::of(1e-2), T::of(1e-3)],
+        accel_offset_std: [T::zero(); 3],
+        accel_offset_walk: [T::zero(); 3],
         gain,
     }
 }
@@ -163,7 +167,10 @@ fn run_switching<T: Real>(
             gyro: T::of(r.velocity + bias + n_gyro.sample(&mut rng)),
             angular_acceleration: T::of(r.acceleration + n_acc.sample(&mut rng)),
             friction_direction: T::of(s),
-            gravity_angle: gravity.then(|| T::of(r.theta + n_grav.sample(&mut rng))),
+            gravity: gravity.then(|| {
+                let th = r.theta + n_grav.sample(&mut rng);
+                [T::of(G * th.sin()), T::of(G * th.cos())]
+            }),
         };
         corrupt(k, &mut input);
         let out = if k < then.1 {
@@ -374,7 +381,7 @@ fn nonfinite_skipped<T: Real>() {
             0 => i.gyro = T::of(f64::NAN),
             1 => i.theta_m = T::of(f64::INFINITY),
             2 => i.angular_acceleration = T::of(f64::NAN),
-            3 => i.gravity_angle = Some(T::of(f64::NEG_INFINITY)),
+            3 => i.gravity = Some([T::of(f64::NEG_INFINITY), T::one()]),
             _ => {}
         },
         |k, _, o, st| {
@@ -466,5 +473,208 @@ fn rejects_bad_config() {
     assert_eq!(
         c.try_build(DT, &joint()).err(),
         Some(Error::Negative("estimator.offset_walk"))
+    );
+}
+
+/// The accelerometer pair's offsets `[b_a, h_x, h_y]` added to a run's
+/// readings from sample `onset` on (`b_a` to the decoded acceleration, `h`
+/// to the half-sum).
+fn offset_by(o: [f64; 3], onset: usize) -> impl FnMut(usize, &mut EstimatorInput<f64>) {
+    move |k, i| {
+        if k >= onset {
+            i.angular_acceleration += o[0];
+            if let Some([x, y]) = i.gravity.as_mut() {
+                *x += o[1];
+                *y += o[2];
+            }
+        }
+    }
+}
+
+fn with_offsets(gravity: bool, gain: Gain, std: [f64; 3], walk: f64) -> Estimator<f64> {
+    EstimatorConfig {
+        accel_offset_std: std,
+        accel_offset_walk: [walk; 3],
+        ..config::<f64>(gravity, gain)
+    }
+    .try_build(DT, &joint())
+    .unwrap()
+}
+
+/// One accelerometer's tangential axis off by 0.2 m/s^2 at `+r = 0.2 m`
+/// (`b_a = 0.5` rad/s^2, `h_y = 0.1` m/s^2), or a radial one (`h_x`), from
+/// 6 s into a run of 40 executions (about 90 s): without the second stage
+/// the angle error grows (a hundredfold for the tangential offset, which
+/// the prediction integrates, with gravity; threefold or more otherwise);
+/// with it, the error 50 s after
+/// the step is within 1.5 times the fault-free one and the offsets are
+/// found, with both kinds of gain. Without gravity only `b_a` matters.
+/// `h_x` is the slow one: near `th_l = 0` it is an angle offset, told from
+/// one only as the load angle turns it.
+#[test]
+fn the_second_stage_removes_accelerometer_offsets() {
+    const ONSET: usize = 6000;
+    let rms_after = |est: &Estimator<f64>, gravity: bool, o: [f64; 3]| {
+        let (mut sq, mut n, mut last, mut gated) = (0.0, 0usize, EstimatorOutput::default(), 0);
+        run(
+            est,
+            5,
+            40,
+            gravity,
+            Friction::Coulomb,
+            offset_by(o, ONSET),
+            |k, t, out, _| {
+                if k > ONSET + 50_000 {
+                    sq += (out.theta_l - t.theta).powi(2);
+                    n += 1;
+                    gated += usize::from(out.gated[3]);
+                }
+                last = *out;
+            },
+        );
+        ((sq / n as f64).sqrt(), last.accel_offset, gated)
+    };
+    let std = [0.5, 0.1, 0.1];
+    for (gravity, o) in [
+        (true, [0.5, 0.0, 0.1]),
+        (true, [0.0, 0.1, 0.0]),
+        (false, [0.5, 0.0, 0.1]),
+    ] {
+        for gain in [Gain::Full, Gain::SteadyState] {
+            let plain = with_offsets(gravity, gain, [0.0; 3], 0.0);
+            let two = with_offsets(gravity, gain, std, 1e-4);
+            let (clean, _, _) = rms_after(&plain, gravity, [0.0; 3]);
+            let (hurt, _, _) = rms_after(&plain, gravity, o);
+            let (clean2, o0, _) = rms_after(&two, gravity, [0.0; 3]);
+            let (fixed, oh, gated) = rms_after(&two, gravity, o);
+            println!(
+                "gravity {gravity}, {gain:?}, offsets {o:?}: angle RMS {clean:.2e} fault-free, \
+                 {hurt:.2e} with them; second stage {clean2:.2e} fault-free, {fixed:.2e} with them \
+                 (found {:.4}, {:.4}, {:.4}; {gated} gravity samples gated; fault-free {:.1e} {:.1e} {:.1e})",
+                oh[0], oh[1], oh[2], o0[0], o0[1], o0[2]
+            );
+            let baseline = clean.max(clean2);
+            assert!(hurt > 3.0 * baseline, "the offsets should matter: {hurt}");
+            assert!(
+                fixed < 1.5 * baseline,
+                "angle RMS {fixed} against {baseline}"
+            );
+            assert!(
+                (oh[0] - o[0]).abs() < 0.02,
+                "b_a {} against {}",
+                oh[0],
+                o[0]
+            );
+            if gravity {
+                assert!((oh[1] - o[1]).abs() < 0.01 && (oh[2] - o[2]).abs() < 0.01);
+                assert_eq!(gated, 0, "the offsets explain the gravity angle");
+            }
+        }
+    }
+}
+
+/// For constant offsets (no walk) the two stages are the augmented
+/// seven-state filter `[th_l, th_l', b_g, c, b_a, h_x, h_y]` exactly
+/// (Friedland), here an extended one: the gravity angle linearised in `h`
+/// about the estimate, as the second stage does. The reference below is
+/// that augmented filter written out densely.
+#[test]
+fn the_two_stages_are_the_augmented_filter() {
+    use hafc_core::nalgebra::{SMatrix, SVector};
+    type M7 = SMatrix<f64, 7, 7>;
+    type V7 = SVector<f64, 7>;
+    let std = [0.5, 0.1, 0.1];
+    let est = with_offsets(true, Gain::Full, std, 0.0);
+    // the first stage's model, as EstimatorConfig::try_build makes it
+    let var_a = ACCEL * ACCEL * 0.5 / DT;
+    let gq = [DT * DT * 0.5, DT];
+    let mut q = M7::zeros();
+    for i in 0..2 {
+        for j in 0..2 {
+            q[(i, j)] = var_a * gq[i] * gq[j];
+        }
+    }
+    q[(2, 2)] = BIAS_WALK * BIAS_WALK * DT;
+    q[(3, 3)] = 1e-6 * 1e-6 * DT;
+    let jk = JL / KJ;
+    let q_enc = RES / N;
+    let r_enc = q_enc * q_enc / 12.0 + jk * jk * var_a;
+    let r_gyro = GYRO * GYRO * 0.5 / DT;
+    let r_grav = GRAV * GRAV;
+    let mut f = M7::identity();
+    f[(0, 1)] = DT;
+    f[(0, 4)] = -DT * DT * 0.5;
+    f[(1, 4)] = -DT;
+    let mut x = V7::zeros();
+    let mut p = M7::zeros();
+    let p0 = [1e-3, 1e-2, 1e-2, 1e-3, std[0], std[1], std[2]];
+    for i in 0..7 {
+        p[(i, i)] = p0[i] * p0[i];
+    }
+    let update = |x: &mut V7, p: &mut M7, h: V7, nu: f64, r: f64| {
+        let ph = *p * h;
+        let k = ph / (h.dot(&ph) + r);
+        *x += k * nu;
+        *p -= k * ph.transpose();
+    };
+    let (mut a0, mut worst, mut worst_o) = (0.0, 0.0f64, 0.0f64);
+    // the readings of a run with constant offsets
+    let mut inputs = Vec::new();
+    let mut offsets = offset_by([0.3, 0.05, -0.08], 0);
+    run(
+        &est,
+        11,
+        3,
+        true,
+        Friction::Coulomb,
+        |k, i| {
+            offsets(k, i);
+            inputs.push(*i);
+        },
+        |_, _, _, _| {},
+    );
+    let mut st = est.state(0.0);
+    for i in &inputs {
+        let o = est.step(&mut st, i);
+        assert!(!o.gated.iter().any(|&g| g), "no reading may be gated here");
+        let a1 = i.angular_acceleration;
+        x[0] += DT * x[1] + DT * DT * (a0 + a0 + a1) / 6.0;
+        x[1] += DT * (a0 + a1) * 0.5;
+        // the offset's part of the prediction (f's column 4)
+        x[0] += f[(0, 4)] * x[4];
+        x[1] += f[(1, 4)] * x[4];
+        p = f * p * f.transpose() + q;
+        a0 = a1;
+        let s = i.friction_direction;
+        if s != 0.0 {
+            let y_e = i.theta_m / N - jk * a1;
+            let h = V7::from_column_slice(&[1.0, 0.0, 0.0, s, -jk, 0.0, 0.0]);
+            let nu = y_e - h.dot(&x);
+            update(&mut x, &mut p, h, nu, r_enc);
+        }
+        let h = V7::from_column_slice(&[0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0]);
+        let nu = i.gyro - h.dot(&x);
+        update(&mut x, &mut p, h, nu, r_gyro);
+        // linearised about the latest estimate of `h`
+        let [gx, gy] = i.gravity.unwrap();
+        let h0 = [x[5], x[6]];
+        let (vx, vy) = (gx - h0[0], gy - h0[1]);
+        let m2 = vx * vx + vy * vy;
+        let h = V7::from_column_slice(&[1.0, 0.0, 0.0, 0.0, 0.0, vy / m2, -vx / m2]);
+        let y = vx.atan2(vy) + h[5] * h0[0] + h[6] * h0[1];
+        let nu = y - h.dot(&x);
+        update(&mut x, &mut p, h, nu, r_grav);
+        worst = worst.max((o.theta_l - x[0]).abs());
+        for j in 0..3 {
+            worst_o = worst_o.max((o.accel_offset[j] - x[4 + j]).abs());
+        }
+    }
+    println!(
+        "two stages against the augmented filter over {} samples: angle within {worst:.1e} rad, offsets within {worst_o:.1e}",
+        inputs.len()
+    );
+    assert!(
+        worst < 1e-9 && worst_o < 1e-7,
+        "angle {worst}, offsets {worst_o}"
     );
 }

@@ -96,6 +96,12 @@ macro_rules! axis {
                     0.0174_f64 as $t,
                     0.001_f64 as $t,
                 ],
+                accel_offset_std: [0.0_f64 as $t, 0.0_f64 as $t, 0.0_f64 as $t],
+                accel_offset_walk: [
+                    0.00035355339059327376_f64 as $t,
+                    7.071067811865475e-5_f64 as $t,
+                    7.071067811865475e-5_f64 as $t,
+                ],
                 gain: Gain::Full,
             },
             task: TaskConfig {

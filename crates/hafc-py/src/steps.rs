@@ -435,7 +435,9 @@ impl LoadEstimator {
         })
     }
     /// One sample; returns a dict of the estimates and their variances.
-    #[pyo3(signature = (theta_m, gyro, angular_acceleration, friction_direction, gravity_angle=None))]
+    /// `gravity`: the accelerometer pair's half-sum `(x, y)` in m/s^2 (the
+    /// `gravity` of `Testbed.read`), where the motion plane contains gravity.
+    #[pyo3(signature = (theta_m, gyro, angular_acceleration, friction_direction, gravity=None))]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -443,7 +445,7 @@ impl LoadEstimator {
         gyro: f64,
         angular_acceleration: f64,
         friction_direction: f64,
-        gravity_angle: Option<f64>,
+        gravity: Option<[f64; 2]>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let o = self.inner.step(
             &mut self.state,
@@ -452,7 +454,7 @@ impl LoadEstimator {
                 gyro,
                 angular_acceleration,
                 friction_direction,
-                gravity_angle,
+                gravity,
             },
         );
         let d = PyDict::new(py);
@@ -460,6 +462,7 @@ impl LoadEstimator {
         d.set_item("omega_l", o.omega_l)?;
         d.set_item("gyro_bias", o.gyro_bias)?;
         d.set_item("offset", o.offset)?;
+        d.set_item("accel_offset", o.accel_offset)?;
         d.set_item("var_theta_l", o.var_theta_l)?;
         d.set_item("var_omega_l", o.var_omega_l)?;
         d.set_item("var_offset", o.var_offset)?;
@@ -804,7 +807,7 @@ impl Plant {
     }
     /// Reads the sensors at the current state: a dict with the encoders,
     /// the gyro, and the accelerometer pair decoded (`angular_acceleration`,
-    /// `gravity_angle`).
+    /// the half-sum `gravity` and its angle `gravity_angle`).
     fn read<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let r = self.rig.read();
         let m = self.pair.decode(r.accel_plus, r.accel_minus);
@@ -813,7 +816,8 @@ impl Plant {
         d.set_item("encoder_l", r.encoder_l)?;
         d.set_item("gyro", r.gyro)?;
         d.set_item("angular_acceleration", m.angular_acceleration)?;
-        d.set_item("gravity_angle", m.gravity_angle)?;
+        d.set_item("gravity", m.gravity)?;
+        d.set_item("gravity_angle", m.gravity_angle())?;
         Ok(d)
     }
     /// Advances one control period with torque `u` commanded (applied at

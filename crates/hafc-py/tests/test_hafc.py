@@ -226,7 +226,7 @@ def test_step_level_classes_reproduce_simulate() -> None:
         ref = task.sample(i * dt)
         m = plant.read()
         s = np.sign(omega_hat) if abs(omega_hat) > sliding else 0.0
-        o = est.step(m["encoder_m"], m["gyro"], m["angular_acceleration"], s, m["gravity_angle"])
+        o = est.step(m["encoder_m"], m["gyro"], m["angular_acceleration"], s, m["gravity"])
         omega_hat = o["omega_l"]
         out = comp.step(
             m["encoder_m"],

@@ -593,6 +593,7 @@ fn record_sample(
             gyro_bias: e.gyro_bias,
             offset: e.offset,
             std_theta_l: e.var_theta_l.sqrt(),
+            accel_offset: e.accel_offset,
         },
     }
 }

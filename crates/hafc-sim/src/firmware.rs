@@ -57,7 +57,7 @@ fn written(c: &AxisConfig<f64>, origin: &str) -> Result<String, std::fmt::Error>
         s,
         "estimator: EstimatorConfig {{ gyro_noise: {}, gyro_bias_walk: {}, \
          accel_noise: {}, encoder_resolution: {}, offset_walk: {}, gravity_angle_noise: {}, \
-         initial_std: [{}, {}, {}, {}], gain: Gain::{:?} }},",
+         initial_std: [{}, {}, {}, {}], accel_offset_std: [{}, {}, {}], accel_offset_walk: [{}, {}, {}], gain: Gain::{:?} }},",
         v(e.gyro_noise),
         v(e.gyro_bias_walk),
         v(e.accel_noise),
@@ -68,6 +68,12 @@ fn written(c: &AxisConfig<f64>, origin: &str) -> Result<String, std::fmt::Error>
         v(e.initial_std[1]),
         v(e.initial_std[2]),
         v(e.initial_std[3]),
+        v(e.accel_offset_std[0]),
+        v(e.accel_offset_std[1]),
+        v(e.accel_offset_std[2]),
+        v(e.accel_offset_walk[0]),
+        v(e.accel_offset_walk[1]),
+        v(e.accel_offset_walk[2]),
         e.gain
     )?;
     let lim = &t.limits;

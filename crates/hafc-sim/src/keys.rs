@@ -151,6 +151,8 @@ const CORE_FIELDS: &[(&str, &str)] = &[
     ("estimator.accel_noise", "sensors.accel_noise"),
     ("estimator.encoder_resolution", "sensors.encoder_counts"),
     ("estimator.offset_walk", "estimator.offset_walk"),
+    ("estimator.accel_offset_std", "estimator.accel_offset"),
+    ("estimator.accel_offset_walk", "estimator.accel_offset_walk"),
     ("stream.depth", "program.depth"),
     ("stream.derivative_step", "program.derivative_step"),
 ];

@@ -188,6 +188,9 @@ signals! {
         pub offset: f64,
         /// Standard deviation of the angle estimate, rad.
         pub std_theta_l: f64,
+        /// Estimated accelerometer offsets `[b_a, h_x, h_y]` (rad/s^2, m/s^2,
+        /// m/s^2; zero without `[estimator] accel_offset`).
+        pub accel_offset: [f64; 3],
     }
 }
 

@@ -179,6 +179,15 @@ pub fn estimator(tb: &Testbed) -> EstimatorConfig<f64> {
     let accel = s.accel_noise * std::f64::consts::SQRT_2 / (2.0 * s.accel_radius);
     // gravity angle: half-sum of two axes / g, per sample
     let grav = s.accel_noise / std::f64::consts::SQRT_2 * (0.5 / tb.timing.dt).sqrt() / g;
+    // one axis's offset in the decoded difference and in the half-sum
+    let offsets = |axis: f64| {
+        let half = axis / std::f64::consts::SQRT_2;
+        [
+            axis * std::f64::consts::SQRT_2 / (2.0 * s.accel_radius),
+            half,
+            half,
+        ]
+    };
     EstimatorConfig {
         gyro_noise: s.gyro_noise,
         gyro_bias_walk: s.gyro_bias_walk,
@@ -187,6 +196,8 @@ pub fn estimator(tb: &Testbed) -> EstimatorConfig<f64> {
         offset_walk: tb.estimator.offset_walk,
         gravity_angle_noise: if s.gravity_in_plane { grav } else { 0.0 },
         initial_std: [1e-3, 1e-2, (s.gyro_bias.abs() * 2.0).max(1e-3), 1e-3],
+        accel_offset_std: offsets(tb.estimator.accel_offset),
+        accel_offset_walk: offsets(tb.estimator.accel_offset_walk),
         gain: Gain::Full,
     }
 }

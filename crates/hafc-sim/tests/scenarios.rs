@@ -364,3 +364,59 @@ fn hybrid_readapts_to_friction_that_depends_on_the_state() {
         );
     }
 }
+
+/// The accelerometer offsets' stage (`[estimator] accel_offset`,
+/// `hafc_core::estimator`) on the family's gear-ratio-120 plant, where the
+/// gating alone leaves a 0.2 m/s^2 bias step on one accelerometer at 1.5
+/// times the fault-free peak and the load error of every later execution
+/// nearly doubled: with the stage, the peak stays within 1.5 times, Hybrid
+/// stays in `q1`, and the last execution is back at the fault-free level;
+/// without a fault the stage costs at most 5 % of the load 2-norm.
+#[test]
+fn the_offsets_stage_rides_out_an_accelerometer_bias_step() {
+    let base = Testbed::from_toml("[drive]\nn = 120.0\n").unwrap();
+    let map = common::map(&base);
+    // the stress suite's case: 0.2 m/s^2, a quarter into execution 20
+    let step = hafc_sim::stress::case_events(&base, "accel_bias_step", 20).unwrap();
+    let cases = [(0.0, false), (0.0, true), (0.1, false), (0.1, true)];
+    let runs = par_map(&cases, 2, |&(offset, fault)| {
+        let mut tb = base.clone();
+        tb.estimator.accel_offset = offset;
+        if fault {
+            tb.events = step.clone();
+        }
+        let opts = RunOptions {
+            executions: 60,
+            seed: 1,
+        };
+        run_scheme(&tb, &map, Scheme::Hybrid, opts, &mut |_| Ok(()), &|| {}).unwrap()
+    });
+    let peak = |r: &SchemeRun| {
+        r.executions[20..]
+            .iter()
+            .map(|e| e.norms.load_infnorm)
+            .fold(0.0, f64::max)
+    };
+    let last = |r: &SchemeRun| r.executions.last().unwrap().norms.load_2norm;
+    for (&(offset, fault), r) in cases.iter().zip(&runs) {
+        println!(
+            "accel_offset {offset}, bias step {fault}: peak {:.3e} rad, last execution {:.3e} rad, {}",
+            peak(r),
+            last(r),
+            modes(r)
+        );
+    }
+    let [plain, plain_step, staged, staged_step] = &runs[..] else {
+        unreachable!()
+    };
+    assert!(
+        last(plain_step) > 1.5 * last(plain),
+        "the step should matter"
+    );
+    assert!(peak(staged_step) <= 1.5 * peak(staged));
+    assert!(last(staged_step) <= 1.1 * last(staged));
+    let m = modes(staged_step);
+    let first = m.find('1').unwrap();
+    assert!(m[first..].chars().all(|c| c == '1'), "left q1: {m}");
+    assert!(last(staged) <= 1.05 * last(plain), "the stage's price");
+}

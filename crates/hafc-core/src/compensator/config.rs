@@ -87,8 +87,8 @@ pub trait Schemes: Copy + core::fmt::Debug + PartialEq {
     /// time.
     const ONLY: Option<Scheme>;
     /// The build contains the extensions (the load-torque term (7a), the
-    /// payload estimate (9a)); without them, a configuration that turns one
-    /// on is refused.
+    /// payload estimate (9a), the estimator's accelerometer offsets);
+    /// without them, a configuration that turns one on is refused.
     const EXTENSIONS: bool;
 }
 
@@ -111,9 +111,10 @@ impl Schemes for HybridOnly {
     const EXTENSIONS: bool = false;
 }
 
-/// The Hybrid scheme with the extensions, the load-torque term (7a) and the
-/// payload estimate (9a): a drive whose friction grows with the torque its
-/// gear carries, or that picks up loads it is not told of.
+/// The Hybrid scheme with the extensions, the load-torque term (7a), the
+/// payload estimate (9a) and the estimator's accelerometer offsets: a drive
+/// whose friction grows with the torque its gear carries, that picks up
+/// loads it is not told of, or whose accelerometers may be offset.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct HybridExtended;
 

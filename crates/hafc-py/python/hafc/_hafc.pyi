@@ -1,7 +1,7 @@
 """Type stubs of the compiled module ``hafc._hafc``."""
 
 from os import PathLike
-from typing import Any, Dict, List, Optional, Tuple, Union, final
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union, final
 
 import numpy as np
 import numpy.typing as npt
@@ -186,7 +186,7 @@ class LoadEstimator:
         gyro: float,
         angular_acceleration: float,
         friction_direction: float,
-        gravity_angle: Optional[float] = None,
+        gravity: Optional[Sequence[float]] = None,
     ) -> Dict[str, Any]: ...
 
 @final
@@ -247,7 +247,7 @@ class SetpointStream:
 @final
 class Plant:
     def __new__(cls, testbed: Testbed, seed: int = 1) -> Plant: ...
-    def read(self) -> Dict[str, float]: ...
+    def read(self) -> Dict[str, Any]: ...
     def advance(self, u: float) -> None: ...
     @property
     def state(self) -> Tuple[float, float, float, float]: ...

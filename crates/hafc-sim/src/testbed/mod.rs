@@ -211,6 +211,8 @@ impl Default for Testbed {
             dob: DobTuning { bandwidth_hz: 12.0 },
             estimator: EstimatorTuning {
                 offset_walk: 3e-5,
+                accel_offset: 0.0,
+                accel_offset_walk: sections::default_accel_offset_walk(),
                 sliding_speed: 0.05,
                 oracle: false,
             },

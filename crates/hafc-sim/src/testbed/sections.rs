@@ -283,12 +283,24 @@ pub struct DobTuning {
     pub bandwidth_hz: f64,
 }
 
+pub(super) fn default_accel_offset_walk() -> f64 {
+    1e-4
+}
+
 /// Load-position estimator tuning.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EstimatorTuning {
     /// Random walk of the deflection offset, rad/sqrt(s).
     pub offset_walk: f64,
+    /// Offset the estimator allows each accelerometer axis, m/s^2 (the
+    /// prior standard deviation of its offsets, `hafc_core::estimator`,
+    /// accelerometer offsets): `0` estimates none.
+    #[serde(default)]
+    pub accel_offset: f64,
+    /// Random walk of each axis's offset, (m/s^2)/sqrt(s).
+    #[serde(default = "default_accel_offset_walk")]
+    pub accel_offset_walk: f64,
     /// Load speed above which the load counts as sliding, so that its
     /// friction has the direction of its motion, rad/s (the load bearing's
     /// Stribeck velocity); below it the deflection counts as unknown.

@@ -131,9 +131,13 @@
 //! turns with the load angle (`h_x cos th - h_y sin th`), against the
 //! encoder. The price on a pair that has no offset is a weaker gravity
 //! reference: on the testbed's calibrated accelerometers the stage costs
-//! Hybrid about 1.5 % of load 2-norm (figures in the repository's README).
-//! With all of `accel_offset_std` zero the stage is not run, and the
-//! estimates are the four-state filter's to the bit.
+//! Hybrid up to 1.7 % of its load 2-norm over a family of plants, and in
+//! return a bias step on one accelerometer leaves no trace (figures in the
+//! repository's README). With all of `accel_offset_std` zero the stage is
+//! not run, and the estimates are the four-state filter's to the bit.
+//! `h_x` is the slowest to find: near `th_l = 0` it is an offset of the
+//! angle, told from one only as the load angle turns it (tens of seconds
+//! of the repeated task).
 //!
 //! # Steady-state variant
 //! [`EstimatorConfig::try_build`] with [`Gain::SteadyState`] precomputes the

@@ -678,3 +678,60 @@ fn the_two_stages_are_the_augmented_filter() {
         "angle {worst}, offsets {worst_o}"
     );
 }
+
+/// Consistency of the two stages combined: Monte-Carlo NEES of `x~ + V o^`
+/// against `P~ + V P_o V^T` over 20 runs, each with constant offsets drawn
+/// from the stage's prior, against the 95 % chi-square interval of the
+/// plain filter's test above (4 states, 20 runs).
+#[test]
+fn nees_with_the_offsets_stage() {
+    let std = [0.5, 0.1, 0.1];
+    for gravity in [true, false] {
+        let mut cfg = config::<f64>(gravity, Gain::Full);
+        cfg.offset_walk = 0.0;
+        cfg.accel_offset_std = std;
+        let est = cfg.try_build(DT, &joint()).unwrap();
+        let runs = 20;
+        let mut nees: Vec<f64> = Vec::new();
+        for seed in 0..runs {
+            let mut draw = StdRng::seed_from_u64(1000 + seed);
+            let o: [f64; 3] = std.map(|s| Normal::new(0.0, s).unwrap().sample(&mut draw));
+            let mut k_idx = 0;
+            run(
+                &est,
+                100 + seed,
+                4,
+                gravity,
+                Friction::Coulomb,
+                offset_by(o, 0),
+                |k, t, _, st| {
+                    if k % 50 == 0 && k > 1000 && !t.offset.is_nan() {
+                        let s = &st.offsets;
+                        let x = st.x + s.sensitivity * s.estimate;
+                        let p: Matrix4<f64> =
+                            st.p + s.sensitivity * s.p * s.sensitivity.transpose();
+                        let e =
+                            Vector4::new(x[0] - t.theta, x[1] - t.omega, x[2] - t.bias, x[3] - C);
+                        let v = e.dot(&(p.try_inverse().unwrap() * e));
+                        if seed == 0 {
+                            nees.push(v);
+                        } else {
+                            nees[k_idx] += v;
+                        }
+                        k_idx += 1;
+                    }
+                },
+            );
+        }
+        let (lo, hi) = (57.15 / runs as f64, 106.63 / runs as f64);
+        let avg: Vec<f64> = nees.iter().map(|v| v / runs as f64).collect();
+        let inside = avg.iter().filter(|&&v| v >= lo && v <= hi).count() as f64 / avg.len() as f64;
+        let mean = avg.iter().sum::<f64>() / avg.len() as f64;
+        println!(
+            "NEES with the offsets' stage (gravity {gravity}): mean {mean:.2} (4 expected), {:.0} % of {} epochs in [{lo:.2}, {hi:.2}]",
+            100.0 * inside,
+            avg.len()
+        );
+        assert!(inside >= 0.85, "only {inside} inside");
+    }
+}

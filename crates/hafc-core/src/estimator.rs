@@ -830,20 +830,17 @@ impl<T: Real> Estimator<T> {
         }
         if let (Some(r), Some([gx, gy])) = (self.r_grav, input.gravity) {
             // the angle of the half-sum less the estimated offsets `h`
-            let (gx, gy, sb) = match offsets {
-                None => (gx, gy, None),
-                Some(_) => {
-                    let (hx, hy) = (off.estimate[1], off.estimate[2]);
-                    (gx - hx, gy - hy, Some(()))
-                }
+            let (gx, gy) = match offsets {
+                None => (gx, gy),
+                Some(_) => (gx - off.estimate[1], gy - off.estimate[2]),
             };
             if (gx + gy).finite() {
                 let angle = gx.atan2_fast(gy);
                 // with the offsets: the angle linear in `h` about `h^`, `y
                 // + J h^ = th_l + J h`, `J = [0, y, -x] / |g|^2`
-                let (y, sb) = match sb {
+                let (y, sb) = match offsets {
                     None => (angle, None),
-                    Some(()) => {
+                    Some(_) => {
                         let inv = T::one() / (gx * gx + gy * gy);
                         let d = RowVector3::new(T::zero(), gy * inv, -gx * inv);
                         let y = angle + d[1] * off.estimate[1] + d[2] * off.estimate[2];

@@ -188,15 +188,6 @@ fn run_switching<T: Real>(
     }
 }
 
-fn state_error<T: Real>(t: &Truth, st: &EstimatorState<T>) -> Vector4<f64> {
-    Vector4::new(
-        st.x[0].to_f64() - t.theta,
-        st.x[1].to_f64() - t.omega,
-        st.x[2].to_f64() - t.bias,
-        st.x[3].to_f64() - C,
-    )
-}
-
 /// Accuracy with the gravity reference: the offset and angle are recovered.
 fn gravity_reference<T: Real>(tol_c: f64) {
     let est = config::<T>(true, Gain::Full)
@@ -303,47 +294,59 @@ fn observability_without_gravity() {
 /// overconfident there: that case is checked for accuracy, not for NEES.)
 #[test]
 fn nees_within_chi_square_bounds() {
-    for (gravity, friction) in [(true, Friction::Coulomb), (false, Friction::Coulomb)] {
+    for gravity in [true, false] {
         let mut cfg = config::<f64>(gravity, Gain::Full);
         cfg.offset_walk = 0.0;
         let est = cfg.try_build(DT, &joint()).unwrap();
-        let runs = 20;
-        let mut nees: Vec<f64> = Vec::new();
-        for seed in 0..runs {
-            let mut k_idx = 0;
-            run(
-                &est,
-                100 + seed,
-                4,
-                gravity,
-                friction,
-                |_, _| {},
-                |k, t, _, st| {
-                    if k % 50 == 0 && k > 1000 && !t.offset.is_nan() {
-                        let e = state_error(t, st);
-                        let p: Matrix4<f64> = st.p;
-                        let v = e.dot(&(p.try_inverse().unwrap() * e));
-                        if seed == 0 {
-                            nees.push(v);
-                        } else {
-                            nees[k_idx] += v;
-                        }
-                        k_idx += 1;
-                    }
-                },
-            );
-        }
-        let (lo, hi) = (57.15 / runs as f64, 106.63 / runs as f64);
-        let avg: Vec<f64> = nees.iter().map(|v| v / runs as f64).collect();
-        let inside = avg.iter().filter(|&&v| v >= lo && v <= hi).count() as f64 / avg.len() as f64;
-        let mean = avg.iter().sum::<f64>() / avg.len() as f64;
-        println!(
-            "NEES (gravity {gravity}, {friction:?}): mean {mean:.2} (4 expected), {:.0} % of {} epochs in [{lo:.2}, {hi:.2}]",
-            100.0 * inside,
-            avg.len()
-        );
-        assert!(inside >= 0.85, "only {inside} inside");
+        let label = format!("gravity {gravity}, {:?}", Friction::Coulomb);
+        nees_check(&est, gravity, |_| [0.0; 3], &label);
     }
+}
+
+/// Monte-Carlo NEES over 20 runs of the estimate `x~ + V o^` against `P~ +
+/// V P_o V^T` (the first stage's own where no offsets are estimated: `V` is
+/// zero), with the offsets `offsets(seed)` in the readings; asserts that 85
+/// % of the epochs are inside the 95 % chi-square interval of 4 * 20
+/// degrees of freedom.
+fn nees_check(est: &Estimator<f64>, gravity: bool, offsets: impl Fn(u64) -> [f64; 3], label: &str) {
+    let runs = 20;
+    let mut nees: Vec<f64> = Vec::new();
+    for seed in 0..runs {
+        let mut k_idx = 0;
+        run(
+            est,
+            100 + seed,
+            4,
+            gravity,
+            Friction::Coulomb,
+            offset_by(offsets(seed), 0),
+            |k, t, _, st| {
+                if k % 50 == 0 && k > 1000 && !t.offset.is_nan() {
+                    let o = &st.offsets;
+                    let x = st.x + o.sensitivity * o.estimate;
+                    let p: Matrix4<f64> = st.p + o.sensitivity * o.p * o.sensitivity.transpose();
+                    let e = Vector4::new(x[0] - t.theta, x[1] - t.omega, x[2] - t.bias, x[3] - C);
+                    let v = e.dot(&(p.try_inverse().unwrap() * e));
+                    if seed == 0 {
+                        nees.push(v);
+                    } else {
+                        nees[k_idx] += v;
+                    }
+                    k_idx += 1;
+                }
+            },
+        );
+    }
+    let (lo, hi) = (57.15 / runs as f64, 106.63 / runs as f64);
+    let avg: Vec<f64> = nees.iter().map(|v| v / runs as f64).collect();
+    let inside = avg.iter().filter(|&&v| v >= lo && v <= hi).count() as f64 / avg.len() as f64;
+    let mean = avg.iter().sum::<f64>() / avg.len() as f64;
+    println!(
+        "NEES ({label}): mean {mean:.2} (4 expected), {:.0} % of {} epochs in [{lo:.2}, {hi:.2}]",
+        100.0 * inside,
+        avg.len()
+    );
+    assert!(inside >= 0.85, "{label}: only {inside} inside");
 }
 
 /// Non-finite samples are skipped without corrupting the state.
@@ -691,47 +694,11 @@ fn nees_with_the_offsets_stage() {
         cfg.offset_walk = 0.0;
         cfg.accel_offset_std = std;
         let est = cfg.try_build(DT, &joint()).unwrap();
-        let runs = 20;
-        let mut nees: Vec<f64> = Vec::new();
-        for seed in 0..runs {
-            let mut draw = StdRng::seed_from_u64(1000 + seed);
-            let o: [f64; 3] = std.map(|s| Normal::new(0.0, s).unwrap().sample(&mut draw));
-            let mut k_idx = 0;
-            run(
-                &est,
-                100 + seed,
-                4,
-                gravity,
-                Friction::Coulomb,
-                offset_by(o, 0),
-                |k, t, _, st| {
-                    if k % 50 == 0 && k > 1000 && !t.offset.is_nan() {
-                        let s = &st.offsets;
-                        let x = st.x + s.sensitivity * s.estimate;
-                        let p: Matrix4<f64> =
-                            st.p + s.sensitivity * s.p * s.sensitivity.transpose();
-                        let e =
-                            Vector4::new(x[0] - t.theta, x[1] - t.omega, x[2] - t.bias, x[3] - C);
-                        let v = e.dot(&(p.try_inverse().unwrap() * e));
-                        if seed == 0 {
-                            nees.push(v);
-                        } else {
-                            nees[k_idx] += v;
-                        }
-                        k_idx += 1;
-                    }
-                },
-            );
-        }
-        let (lo, hi) = (57.15 / runs as f64, 106.63 / runs as f64);
-        let avg: Vec<f64> = nees.iter().map(|v| v / runs as f64).collect();
-        let inside = avg.iter().filter(|&&v| v >= lo && v <= hi).count() as f64 / avg.len() as f64;
-        let mean = avg.iter().sum::<f64>() / avg.len() as f64;
-        println!(
-            "NEES with the offsets' stage (gravity {gravity}): mean {mean:.2} (4 expected), {:.0} % of {} epochs in [{lo:.2}, {hi:.2}]",
-            100.0 * inside,
-            avg.len()
-        );
-        assert!(inside >= 0.85, "only {inside} inside");
+        let draw = |seed: u64| {
+            let mut rng = StdRng::seed_from_u64(1000 + seed);
+            std.map(|s| Normal::new(0.0, s).unwrap().sample(&mut rng))
+        };
+        let label = format!("the offsets' stage, gravity {gravity}");
+        nees_check(&est, gravity, draw, &label);
     }
 }

@@ -1,9 +1,12 @@
 //! Cost of the virtual testbed: one RK4 substep of the plant, one control
 //! period (its substeps), one execution of the task in closed loop (plant,
-//! sensors, estimator, Hybrid compensator) with the default integration and
-//! with the integration before slaving (8 substeps, stiff bristle states
-//! split, never slaved) in the same run, and the default seven-scheme
-//! reproduction (`hafc reproduce` without writing files).
+//! sensors, estimator, Hybrid compensator) with the default integration
+//! (slaved states without their lag: 8 substeps wherever a bristle state is
+//! not slaved), with the slaved states' lag (`lagged`: 4 substeps where no
+//! state is fast) and with the integration before slaving (8 substeps, stiff
+//! bristle states split, never slaved) in the same run,
+//! and the default seven-scheme reproduction (`hafc reproduce` without
+//! writing files).
 //!
 //! `cargo bench --bench sim`.
 
@@ -25,9 +28,10 @@ fn benches(c: &mut Criterion) {
     let dt = tb.timing.dt;
     let integ = tb.timing.integration();
     let split = Integration::split(integ.substeps);
+    let lagged = Integration::lagged();
 
     let mut g = c.benchmark_group("plant");
-    for (name, i) in [("default", integ), ("split", split)] {
+    for (name, i) in [("default", integ), ("lagged", lagged), ("split", split)] {
         g.bench_function(format!("advance_one_period_{name}"), |b| {
             // sliding and reversals: every integration branch
             let mut x = PlantState::default();
@@ -57,14 +61,24 @@ fn benches(c: &mut Criterion) {
     g.sample_size(20);
     g.measurement_time(Duration::from_secs(10));
     let per = (tb.task().unwrap().period() / dt).round();
-    let mut old = tb.clone();
-    old.timing.sliding_substeps = split.sliding_substeps;
-    old.timing.slaved_rate = split.slaved_rate;
-    for (name, t) in [("default", &tb), ("split", &old)] {
+    let with = |i: Integration| {
+        let mut t = tb.clone();
+        t.timing.substeps = i.substeps;
+        t.timing.slow_substeps = i.slow_substeps;
+        t.timing.sliding_substeps = i.sliding_substeps;
+        t.timing.slaved_rate = i.slaved_rate;
+        t.timing.slaved_lag = i.lag;
+        t
+    };
+    for (name, t) in [
+        ("default", tb.clone()),
+        ("lagged", with(lagged)),
+        ("split", with(split)),
+    ] {
         g.bench_function(format!("one_execution_hybrid_{per}_samples_{name}"), |b| {
             b.iter(|| {
                 run_scheme(
-                    t,
+                    &t,
                     &map,
                     Scheme::Hybrid,
                     RunOptions {

@@ -45,6 +45,7 @@ def refined(tb: hafc.Testbed, substeps: int) -> hafc.Testbed:
     slaving: hafc's convergence reference."""
     t = hafc.Testbed.from_toml(tb.to_toml())
     t.set("timing.substeps", substeps)
+    t.set("timing.slow_substeps", substeps)
     t.set("timing.sliding_substeps", substeps)
     t.set("timing.slaved_rate", 1e300)
     return t

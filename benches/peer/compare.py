@@ -45,6 +45,7 @@ def scenario() -> hafc.Testbed:
     tb = hafc.Testbed()
     tb.set("sensors.ideal", True)
     tb.set("timing.slaved_rate", 1e300)
+    tb.set("timing.slow_substeps", tb.get("timing.substeps"))
     tb.set("timing.sliding_substeps", tb.get("timing.substeps"))
     return tb
 
@@ -117,7 +118,8 @@ def equal_accuracy(tb: hafc.Testbed, args: argparse.Namespace) -> int:
     print(f"equal accuracy: 2-norms within {args.tolerance:.0e} of the 64-substep reference")
     reference = hafc_loop(refined(tb, 64), "FF-A", e)
     default = hafc.Testbed.from_toml(tb.to_toml())
-    for k in ["timing.substeps", "timing.sliding_substeps", "timing.slaved_rate"]:
+    for k in ["timing.substeps", "timing.slow_substeps", "timing.sliding_substeps",
+              "timing.slaved_rate", "timing.slaved_lag"]:
         default.set(k, hafc.Testbed().get(k))
     ours = min((hafc_loop(default, "FF-A", e) for _ in range(args.repeat)), key=lambda l: l.seconds)
     print(f"  hafc default integration: deviation {deviation(ours, reference):.2e}, "

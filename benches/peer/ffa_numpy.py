@@ -10,7 +10,8 @@ agree to rounding:
   split into RK4 substeps; a bristle state whose rate exceeds 1/h is frozen
   in the RK4 step and advanced by two exact half steps around it (hafc's
   integration without slaving: ``timing.slaved_rate`` at 1e300 and
-  ``timing.sliding_substeps`` equal to ``timing.substeps``);
+  ``timing.slow_substeps`` and ``timing.sliding_substeps`` equal to
+  ``timing.substeps``);
 - compensator: F1 (10) and F2 (9), the FF-A observer (27) with the exact
   one-sample solution of its internal state, the adaptation of Khat, and
   the feedback law (11) with clamping and conditional integration;
@@ -70,10 +71,10 @@ class Params:
         if d["transmission_error"]["amplitude"] != 0.0:
             raise ValueError("transmission_error.amplitude: the peer models none")
         t = d["timing"]
-        if t["slaved_rate"] < 1e300 or t["sliding_substeps"] < t["substeps"]:
+        if t["slaved_rate"] < 1e300 or min(t["slow_substeps"], t["sliding_substeps"]) < t["substeps"]:
             raise ValueError(
-                "timing.slaved_rate: the peer integrates without slaving; set it to 1e300 "
-                "and timing.sliding_substeps to timing.substeps"
+                "timing.slaved_rate: the peer integrates without slaving; set it to 1e300, "
+                "and timing.slow_substeps and timing.sliding_substeps to timing.substeps"
             )
         drive, fr, obs, ctl = d["drive"], d["friction"], d["observer"], d["controller"]
         el = [fr["motor"], fr["gear"], fr["load"]]

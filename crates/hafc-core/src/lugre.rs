@@ -202,6 +202,15 @@ pub fn stribeck<T: Real>(fc: T, dfs: T, inv_vs2: T, v: T) -> T {
     fc + dfs * (-(v * v) * inv_vs2).exp_fast()
 }
 
+/// [`stribeck`] and its slope `g'(v) = -2 v / vs^2 (Fs - Fc) exp(-(v/vs)^2)`,
+/// N m s/rad, with one exponential (the testbed's plant slaves a fast
+/// bristle state with its first-order lag, which needs `z_ss'(v)`).
+#[inline]
+pub fn stribeck_and_slope<T: Real>(fc: T, dfs: T, inv_vs2: T, v: T) -> (T, T) {
+    let e = dfs * (-(v * v) * inv_vs2).exp_fast();
+    (fc + e, -(v + v) * inv_vs2 * e)
+}
+
 /// The static map (31), `g sgn(v) + sigma2 v`, N m, from `g = g(v)`.
 /// `sgn(0) = 0`: no torque at rest.
 #[inline]

@@ -65,33 +65,75 @@
 //! RK4's stability limit, and each is treated by its rate over the substep
 //! `h` ([`Integration`]):
 //!
-//! - `a h <= 1` (stick, pre-sliding, reversals): inside the RK4 step, which
-//!   keeps the bristle-inertia coupling (the ~870 Hz bristle resonance on
-//!   the motor side) accurate;
-//! - `1 < a h <= slaved_rate`: frozen in the RK4 step and advanced by two
-//!   exact half steps of its linear ODE at the current speed around it
-//!   (Strang splitting), unconditionally stable, `|z| <= Fs/sigma0`;
-//! - `a h > slaved_rate` (sliding): *slaved*. Such a state reaches its steady
-//!   state `z_ss = sign(v) g(v) / sigma0` within a fraction of the substep,
-//!   so inside the RK4 stages it sits on `z_ss` at the stage's speed and its
-//!   force is the static map `sign(v) g(v) + sigma2 v` (a smooth function
-//!   of the speed, which RK4 integrates to its full order); its initial
-//!   distance `d` from `z_ss` decays exactly (`d e^{-a h}`), and the force
-//!   `(sigma0 - sigma1 a) d` of that transient is applied as one impulse.
+//! - `a h <= 1` (stick, pre-sliding, reversals): *slow*, inside the RK4
+//!   step, which keeps the bristle-inertia coupling (the ~870 Hz bristle
+//!   resonance on the motor side) accurate;
+//! - `a > slaved_rate / h_f` (`h_f = dt / substeps`, the fine substep):
+//!   *slaved*. Such a state reaches its quasi-steady state within a
+//!   fraction of the substep, and inside the RK4 stages it sits there, at
+//!   the stage's speed;
+//! - otherwise *fast*: frozen in the RK4 step and advanced by two exact half
+//!   steps of its linear ODE at the current speed around it (Strang
+//!   splitting), unconditionally stable, `|z| <= Fs/sigma0`.
+//!
+//! **The slaved state and its lag.** With `z = z_ss(v) + w`,
+//! `z_ss = sgn(v) g(v) / sigma0 = v / a`, (4) is `w' = -a w - z_ss'(v) v'`,
+//! so a fast-decaying `w` settles at the first-order lag
+//!
+//! ```text
+//! z = z_ss(v) - z_ss'(v) v' / a,   z_ss'(v) = sgn(v) g'(v) / sigma0
+//! f = sgn(v) g(v) + sigma2 v + m v',   m = (sigma1 - sigma0 / a) z_ss'(v)
+//! ```
+//!
+//! (`z' = z_ss' v'` there, so `sigma0 z + sigma1 z'` gives `f`): the lag acts
+//! as an inertia `m` added to the element's side, solved with the rigid
+//! inertia in each RK4 stage (`J + m`, held at `J / 2` or more). The
+//! levels' dependence on the load torque, the position and the temperature
+//! is slow and left out of `z_ss'`. The state's initial distance `d` from
+//! its quasi-steady state (after a torque step, or on becoming slaved)
+//! decays exactly (`d e^{-a h}`), and the force `(sigma0 - sigma1 a) d` of
+//! that transient is applied as one impulse. Without the lag
+//! (`lag = false`) a slaved state sits on `z_ss` itself; that is accurate
+//! only where the lag is negligible, which took `a h_f > 5` at 8 substeps.
+//!
+//! **The period.** A period in which every bristle state stays slaved needs
+//! only the mechanics resolved, and takes `sliding_substeps` (default 1)
+//! substeps. Otherwise it is taken in `slow_substeps`, and each of those in
+//! which some state is fast is redone as its share of the `substeps`
+//! (default 8).
+//!
+//! **The default and the lag.** The testbed's default is the slaving
+//! without the lag: slaved from `a h_f > 5` (`a > 40,000 1/s`), 8 substeps
+//! wherever a state is not slaved (`slow_substeps` = `substeps`). The lag
+//! is what lets the slaving start low enough for four substeps to serve the
+//! periods between stick and sliding: [`Integration::lagged`] (`[timing]
+//! slow_substeps = 4`, `slaved_rate = 1.0`, `slaved_lag = true`; slaved
+//! from `a > 8000 1/s`, fast where `4000 < a <= 8000 1/s` at `h = dt / 4`)
+//! takes 0.57 of the default's substeps (2.16 against 3.80 per period on
+//! the default testbed) with a five times smaller one-period error on the
+//! load side, and one execution in 0.75 of the instructions. It is not the
+//! default yet because every figure of the README would move (by up to
+//! 1.6 points of Table 2 on Hybrid, within what perturbations far smaller
+//! than the integration's error move them by) and each is to be measured
+//! again with it.
 //!
 //! Slaving is what makes sliding cheap and accurate: the splitting of a
 //! frozen state is formally second order, but its error constant grows with
-//! `a`, so in sliding it converged only like `h` (BENCHMARKS.md gives the
-//! figures). A period in which every bristle state stays slaved needs only
-//! the mechanics resolved, so it is taken in `sliding_substeps` (default 1)
-//! substeps, and redone with `substeps` (default 8) as soon as a state is not
-//! slaved. Accuracy is checked by a test: the experiment's metrics at the
-//! default settings are within 0.1 % of 64 substeps without the sliding
-//! shortcut, with ideal sensors so that the comparison measures the
-//! integration rather than the closed loop's sensitivity to quantisation.
+//! `a`, so in sliding it converged only like `h`. Accuracy is checked by
+//! two tests (BENCHMARKS.md gives the figures): the experiment's metrics
+//! with the default and with the lagged integration are within 0.1 % of 64
+//! substeps without the shortcuts on the default and four other plants,
+//! with ideal sensors so that the comparison measures the integration
+//! rather than the closed loop's sensitivity to quantisation; and along a
+//! closed-loop run, each period integrated from the run's state, the lagged
+//! integration takes at most 0.65 of the default's substeps with a smaller
+//! load-side error.
 
 use hafc_core::lugre::{self, Sigma};
 use serde::{Deserialize, Serialize};
+
+#[allow(missing_docs)]
+pub static SUBSTEPS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 
 /// Standard gravity, m/s^2.
 pub const GRAVITY: f64 = 9.806_65;
@@ -245,7 +287,8 @@ impl FrictionElement {
     /// element's constant levels).
     #[inline]
     pub fn force(&self, v: f64, z: f64, asym: f64) -> f64 {
-        FastLuGre::new(self).eval(v, z, asym, &NOMINAL).0
+        let e = FastLuGre::new(self);
+        e.eval(v, z, e.g(v, asym, &NOMINAL), &NOMINAL).0
     }
 
     /// Steady-state friction at the constant speed `v`, the element's static
@@ -276,14 +319,15 @@ impl FrictionElement {
     /// Exact solution of `z' = v - sigma0 |v| / g z` over `h` with `v` held.
     #[inline]
     pub fn advance_z(&self, z: f64, v: f64, h: f64, asym: f64) -> f64 {
-        FastLuGre::new(self).advance_z(z, v, h, asym, &NOMINAL)
+        let e = FastLuGre::new(self);
+        e.advance_z(z, v, h, e.g(v, asym, &NOMINAL))
     }
 }
 
 /// A LuGre element with its divisions precomputed (the integrator's hot
-/// path evaluates each element 32 times per control period). Its equations
-/// are hafc-core's (`hafc_core::lugre`): `g` (5), the rate (4) and the
-/// friction (6), the steady state and the exact step of (4), with
+/// path evaluates each element some 14 times per substep). Its equations
+/// are hafc-core's (`hafc_core::lugre`): `g` (5) and its slope, the rate (4)
+/// and the friction (6), the steady state and the exact step of (4), with
 /// `beta = sigma0`.
 #[derive(Debug, Clone, Copy)]
 struct FastLuGre {
@@ -295,11 +339,21 @@ struct FastLuGre {
     bristles: bool,
 }
 
+/// The three elements' `g` and `sgn(v) g'` at one state, with their
+/// modulation: what every evaluation at that state shares.
+#[derive(Debug, Clone, Copy)]
+struct Curves {
+    lv: [Level; 3],
+    g: [f64; 3],
+    slope: [f64; 3],
+}
+
 impl FastLuGre {
     fn new(e: &FrictionElement) -> Self {
+        let dfs = e.fs - e.fc;
         FastLuGre {
             fc: e.fc,
-            dfs: e.fs - e.fc,
+            dfs,
             inv_vs2: 1.0 / (e.vs * e.vs),
             sigma: Sigma {
                 sigma0: e.sigma0,
@@ -311,14 +365,30 @@ impl FastLuGre {
         }
     }
 
-    /// `g(v)`, the levels scaled by `asym` for `v < 0` and modulated by
-    /// `lv`.
+    /// `g(v)` and `sgn(v) g'(v)` (the slope towards larger `|v|`, `<= 0`
+    /// where the levels fall with the speed), the levels scaled by `asym`
+    /// for `v < 0` and modulated by `lv`.
     #[inline]
-    fn g(&self, v: f64, asym: f64, lv: &Level) -> f64 {
+    fn curve(&self, v: f64, asym: f64, lv: &Level) -> (f64, f64) {
         let s = if v < 0.0 { asym } else { 1.0 };
         // Beyond (v/vs)^2 = 50 the Stribeck term is below 2e-22 of Fs: no
         // longer representable next to Fc, so skip the exp (the result is
         // the same).
+        let (g0, slope) = if v * v * self.inv_vs2 > 50.0 {
+            (self.fc, 0.0)
+        } else {
+            lugre::stribeck_and_slope(self.fc, self.dfs, self.inv_vs2, v)
+        };
+        (
+            s * (lv.scale * (g0 + lv.add)),
+            s * (lv.scale * slope) * v.signum(),
+        )
+    }
+
+    /// `g(v)` alone.
+    #[inline]
+    fn g(&self, v: f64, asym: f64, lv: &Level) -> f64 {
+        let s = if v < 0.0 { asym } else { 1.0 };
         let g0 = if v * v * self.inv_vs2 > 50.0 {
             self.fc
         } else {
@@ -327,14 +397,32 @@ impl FastLuGre {
         s * (lv.scale * (g0 + lv.add))
     }
 
+    /// A slaved state at the speed `v` (`a > 0`), from `g(v)` and
+    /// `sgn(v) g'(v)`: its steady state `z_ss`, the lag `-z_ss'(v) / a` it
+    /// keeps per unit of acceleration, and the inertia
+    /// `(sigma1 - sigma0 / a) z_ss'(v)` that the lag adds to its side (see
+    /// the module documentation, "Integration").
+    #[inline]
+    fn slaved(&self, v: f64, g: f64, slope: f64) -> Slaved {
+        // z_ss' = sgn(v) g' / sigma0, sigma0 / a = g / |v|
+        let dz = slope * self.inv_sigma0;
+        let per_rate = g / v.abs();
+        Slaved {
+            z_ss: lugre::steady_state(self.inv_sigma0, g, v),
+            lag: -dz * per_rate * self.inv_sigma0,
+            inertia: (self.sigma.sigma1 - per_rate) * dz,
+        }
+    }
+
     /// `sigma2` modulated by `lv`.
     #[inline]
     fn sigma2(&self, lv: &Level) -> f64 {
         lv.visc * self.sigma.sigma2
     }
 
+    /// The friction (6) and `z'` (4) at `g = g(v)`.
     #[inline]
-    fn eval(&self, v: f64, z: f64, asym: f64, lv: &Level) -> (f64, f64) {
+    fn eval(&self, v: f64, z: f64, g: f64, lv: &Level) -> (f64, f64) {
         if !self.bristles {
             return (self.sigma2(lv) * v, 0.0);
         }
@@ -342,22 +430,16 @@ impl FastLuGre {
             sigma2: self.sigma2(lv),
             ..self.sigma
         };
-        lugre::friction_and_rate(&sigma, sigma.sigma0, self.g(v, asym, lv), v, z)
+        lugre::friction_and_rate(&sigma, sigma.sigma0, g, v, z)
     }
 
+    /// The exact step of (4) over `h` at `g = g(v)`.
     #[inline]
-    fn advance_z(&self, z: f64, v: f64, h: f64, asym: f64, lv: &Level) -> f64 {
+    fn advance_z(&self, z: f64, v: f64, h: f64, g: f64) -> f64 {
         if v == 0.0 || !self.bristles {
             return z;
         }
-        let g = self.g(v, asym, lv);
         lugre::exact_step(self.sigma.sigma0, self.inv_sigma0, g, v, h).apply(z, 0.0)
-    }
-
-    /// The steady state `sgn(v) g(v) / sigma0` at the speed `v`.
-    #[inline]
-    fn z_ss(&self, v: f64, asym: f64, lv: &Level) -> f64 {
-        lugre::steady_state(self.inv_sigma0, self.g(v, asym, lv), v)
     }
 }
 
@@ -372,21 +454,49 @@ struct Fast<'a> {
     el: [FastLuGre; 3],
     /// Some element's friction depends on the state.
     modulated: bool,
+    /// The curves carry their slopes (for the slaved states' lag).
+    slopes: bool,
+}
+
+/// A slaved bristle state's quasi-steady state (see [`FastLuGre::slaved`]).
+#[derive(Debug, Clone, Copy)]
+struct Slaved {
+    z_ss: f64,
+    lag: f64,
+    inertia: f64,
+}
+
+/// What a substep may meet (see [`Fast::substep`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Allow {
+    /// Every bristle state slaved.
+    Slaved,
+    /// No fast state.
+    SlavedOrSlow,
+    /// Anything.
+    Any,
 }
 
 /// How [`PlantParams::advance`] integrates a control period.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Integration {
-    /// Substeps per period where a bristle state is not slaved (stick,
-    /// pre-sliding, reversals).
+    /// Substeps per period where a bristle state is fast: neither slaved
+    /// nor slow enough for RK4 (`1 < a h`).
     pub substeps: u32,
+    /// Substeps per period where every bristle state is slaved or slow
+    /// (stick, pre-sliding, reversals); a divisor of `substeps`, which
+    /// disables the shortcut.
+    pub slow_substeps: u32,
     /// Substeps per period when every bristle state is slaved throughout
-    /// (sliding); `substeps` or more disables the shortcut.
+    /// (sliding); `slow_substeps` or more disables the shortcut.
     pub sliding_substeps: u32,
     /// A bristle state is slaved when its rate `sigma0 |v| / g` times the
-    /// fine substep exceeds this; infinite: never (the states are then
-    /// integrated, or frozen and advanced exactly, as before slaving).
+    /// fine substep (`dt / substeps`) exceeds this; infinite: never (the
+    /// states are then integrated, or frozen and advanced exactly).
     pub slaved_rate: f64,
+    /// A slaved state keeps its first-order lag behind the steady state
+    /// (and the inertia the lag adds); `false`: it sits on the steady state.
+    pub lag: bool,
 }
 
 impl Integration {
@@ -395,8 +505,24 @@ impl Integration {
     pub const fn split(substeps: u32) -> Self {
         Integration {
             substeps,
+            slow_substeps: substeps,
             sliding_substeps: substeps,
             slaved_rate: f64::INFINITY,
+            lag: false,
+        }
+    }
+
+    /// The slaved states with their lag: periods where no bristle state is
+    /// fast in 4 substeps, 8 where one is, sliding periods in 1; slaved from
+    /// `a h_f > 1` (`h_f = dt / 8`). Not yet the testbed's default (see the
+    /// module documentation).
+    pub const fn lagged() -> Self {
+        Integration {
+            substeps: 8,
+            slow_substeps: 4,
+            sliding_substeps: 1,
+            slaved_rate: 1.0,
+            lag: true,
         }
     }
 }
@@ -496,6 +622,7 @@ impl PlantParams {
                 FastLuGre::new(&self.load),
             ],
             modulated: self.motor.modulated() || self.gear.modulated() || self.load.modulated(),
+            slopes: false,
         }
     }
 
@@ -503,29 +630,55 @@ impl PlantParams {
     #[inline]
     pub fn forces(&self, s: &PlantState, u: f64) -> PlantForces {
         let k = self.fast();
-        k.forces_and_rates(s, u, [false; 3], &k.levels(s)).0
+        k.forces_and_rates(s, u, [false; 3], [0.0; 3], &k.curves(s))
+            .0
     }
 
     /// Advances by `dt` with the torque `u` held (clamped to the limit), as
-    /// `integration` says (see the module documentation).
-    pub fn advance(&self, s: &mut PlantState, u: f64, dt: f64, integration: Integration) {
+    /// `integration` says (see the module documentation); returns the RK4
+    /// substeps it took (those of a sliding attempt given up included).
+    pub fn advance(&self, s: &mut PlantState, u: f64, dt: f64, integration: Integration) -> u32 {
         let u = u.clamp(-self.u_max, self.u_max);
-        let k = self.fast();
+        let k = Fast {
+            slopes: integration.lag,
+            ..self.fast()
+        };
         let fine = dt / f64::from(integration.substeps);
         let slaved_above = integration.slaved_rate / fine;
+        let lag = integration.lag;
+        let slow = integration.slow_substeps;
         let coarse = integration.sliding_substeps;
-        let start = *s;
+        let mut taken = 0;
+        let mut c = k.curves(s);
+        let start = (*s, c);
+        let mut substep = |s: &mut PlantState, c: &mut Curves, h: f64, allow: Allow| {
+            let done = k.substep(s, c, u, h, slaved_above, lag, allow);
+            taken += u32::from(done);
+            done
+        };
         // sliding: every bristle state slaved over the whole period
-        let sliding = coarse < integration.substeps
-            && k.substeps(s, u, dt / f64::from(coarse), coarse, slaved_above, true);
+        let sliding = coarse < slow && {
+            let h = dt / f64::from(coarse);
+            (0..coarse).all(|_| substep(s, &mut c, h, Allow::Slaved))
+        };
         if !sliding {
-            *s = start;
-            k.substeps(s, u, fine, integration.substeps, slaved_above, false);
+            (*s, c) = start;
+            // each slow substep where no state is fast, else its share of
+            // the fine ones
+            let h = dt / f64::from(slow);
+            let per = integration.substeps / slow;
+            for _ in 0..slow {
+                if per == 1 || !substep(s, &mut c, h, Allow::SlavedOrSlow) {
+                    for _ in 0..per {
+                        substep(s, &mut c, fine, Allow::Any);
+                    }
+                }
+            }
         }
         let th = &self.thermal;
         if th.resistance > 0.0 {
             let f = k
-                .forces_and_rates(s, u, [false; 3], &k.levels(s))
+                .forces_and_rates(s, u, [false; 3], [0.0; 3], &k.curves(s))
                 .0
                 .friction;
             let power =
@@ -533,6 +686,7 @@ impl PlantParams {
             let target = th.resistance * power;
             s.temperature = target + (s.temperature - target) * (-dt / th.time_constant).exp();
         }
+        taken
     }
 }
 
@@ -572,15 +726,51 @@ impl Fast<'_> {
         std::array::from_fn(|i| el[i].level(carried[i], s.theta_m, s.temperature))
     }
 
-    /// Accelerations and the bristle rates `z'`, with the elements
-    /// modulated by `lv` (the state's [`Self::levels`]).
+    /// `1 / (J + m)` of a side of inertia `J` (`1 / J` given) with the slaved
+    /// states' added inertia `m`, at least `J / 2`.
+    #[inline]
+    fn inverse_inertia(&self, inv_j: f64, j: f64, m: f64) -> f64 {
+        if m == 0.0 {
+            inv_j
+        } else {
+            1.0 / (j + m).max(0.5 * j)
+        }
+    }
+
+    /// The elements' curves at the state `s`.
+    #[inline]
+    fn curves(&self, s: &PlantState) -> Curves {
+        let lv = self.levels(s);
+        let speeds = [s.omega_m, s.omega_m, s.omega_l];
+        let mut c = Curves {
+            lv,
+            g: [0.0; 3],
+            slope: [0.0; 3],
+        };
+        for i in 0..3 {
+            if self.el[i].bristles {
+                let (e, v) = (&self.el[i], speeds[i]);
+                if self.slopes {
+                    (c.g[i], c.slope[i]) = e.curve(v, self.p.asymmetry, &lv[i]);
+                } else {
+                    c.g[i] = e.g(v, self.p.asymmetry, &lv[i]);
+                }
+            }
+        }
+        c
+    }
+
+    /// Accelerations and the bristle rates `z'` at the curves `c` of the
+    /// state `s`; the states marked `slaved` sit on their steady state, with
+    /// the added inertia `inertia`.
     #[inline]
     fn forces_and_rates(
         &self,
         s: &PlantState,
         u: f64,
         slaved: [bool; 3],
-        lv: &[Level; 3],
+        inertia: [f64; 3],
+        c: &Curves,
     ) -> (PlantForces, [f64; 3]) {
         let p = self.p;
         let (tau_j, ratio) = self.joint_torque(s);
@@ -588,9 +778,9 @@ impl Fast<'_> {
             let e = &self.el[i];
             if slaved[i] {
                 // on the steady state: sigma0 z_ss = sign(v) g(v), z' = 0
-                (e.sigma.sigma0 * s.z[i] + e.sigma2(&lv[i]) * v, 0.0)
+                (e.sigma.sigma0 * s.z[i] + e.sigma2(&c.lv[i]) * v, 0.0)
             } else {
-                e.eval(v, s.z[i], p.asymmetry, &lv[i])
+                e.eval(v, s.z[i], c.g[i], &c.lv[i])
             }
         };
         let (f_m, zd_m) = eval(0, s.omega_m);
@@ -598,8 +788,10 @@ impl Fast<'_> {
         let (f_l, zd_l) = eval(2, s.omega_l);
         (
             PlantForces {
-                alpha_m: (u - f_m - f_h - ratio * tau_j) * self.inv_jm,
-                alpha_l: (tau_j - f_l - p.load_torque - self.gravity(s.theta_l)) * self.inv_jl,
+                alpha_m: (u - f_m - f_h - ratio * tau_j)
+                    * self.inverse_inertia(self.inv_jm, p.j_m, inertia[0] + inertia[1]),
+                alpha_l: (tau_j - f_l - p.load_torque - self.gravity(s.theta_l))
+                    * self.inverse_inertia(self.inv_jl, p.j_l, inertia[2]),
                 tau_j,
                 friction: [f_m, f_h, f_l],
             },
@@ -607,83 +799,116 @@ impl Fast<'_> {
         )
     }
 
-    /// `n` substeps of `h`; bristle states whose rate `sigma0 |v| / g`
-    /// exceeds `slaved_above` are slaved, those above `1/h` frozen and
-    /// advanced exactly, the others integrated by RK4. With `all_slaved`,
-    /// returns `false` (the state then partly advanced) as soon as a bristle
-    /// state is not slaved.
-    fn substeps(
+    /// One RK4 substep of `h` from `s`, whose curves are `c` (updated to
+    /// the end's). A bristle state whose rate `a = sigma0 |v| / g` exceeds
+    /// `slaved_above` is slaved, one with `a h > 1` otherwise is *fast*:
+    /// frozen in the RK4 stages and advanced exactly around them. Returns
+    /// `false`, the state untouched, when `allow` refuses what it found.
+    #[allow(clippy::too_many_arguments)]
+    fn substep(
         &self,
         s: &mut PlantState,
+        c: &mut Curves,
         u: f64,
         h: f64,
-        n: u32,
         slaved_above: f64,
-        all_slaved: bool,
+        lag: bool,
+        allow: Allow,
     ) -> bool {
-        let asym = self.p.asymmetry;
-        for _ in 0..n {
-            let speeds = [s.omega_m, s.omega_m, s.omega_l];
-            let lv = self.levels(s);
-            let g: [f64; 3] = std::array::from_fn(|i| self.el[i].g(speeds[i], asym, &lv[i]));
-            let rates: [f64; 3] = std::array::from_fn(|i| {
-                if self.el[i].bristles {
-                    lugre::decay_rate(self.el[i].sigma.sigma0, g[i], speeds[i])
-                } else {
-                    0.0
-                }
-            });
-            let slaved: [bool; 3] =
-                std::array::from_fn(|i| self.el[i].bristles && rates[i] > slaved_above);
-            if all_slaved && (0..3).any(|i| self.el[i].bristles && !slaved[i]) {
-                return false;
+        let speeds = [s.omega_m, s.omega_m, s.omega_l];
+        let rates: [f64; 3] = std::array::from_fn(|i| {
+            if self.el[i].bristles {
+                lugre::decay_rate(self.el[i].sigma.sigma0, c.g[i], speeds[i])
+            } else {
+                0.0
             }
-            let frozen: [bool; 3] =
-                std::array::from_fn(|i| slaved[i] || (self.el[i].bristles && rates[i] * h > 1.0));
-            // a slaved state's distance d from its steady state decays within
-            // the substep as the exact step of (4) says (by its E); its force
-            // (sigma0 - sigma1 a) d acts as one impulse, of the integral
-            // (1 - E) / a of the decay
+        });
+        let slaved: [bool; 3] =
+            std::array::from_fn(|i| self.el[i].bristles && rates[i] > slaved_above);
+        let frozen: [bool; 3] =
+            std::array::from_fn(|i| slaved[i] || (self.el[i].bristles && rates[i] * h > 1.0));
+        let refused = match allow {
+            Allow::Slaved => (0..3).any(|i| self.el[i].bristles && !slaved[i]),
+            Allow::SlavedOrSlow => (0..3).any(|i| frozen[i] && !slaved[i]),
+            Allow::Any => false,
+        };
+        if refused {
+            return false;
+        }
+        // a slaved state's distance d from its (quasi-)steady state decays
+        // within the substep as the exact step of (4) says (by its E); its
+        // force (sigma0 - sigma1 a) d acts as one impulse, of the integral
+        // (1 - E) / a of the decay, at the substep's start. With the lag the
+        // quasi-steady state needs the acceleration, which the first RK4
+        // stage gives before the impulse (its speeds then take the impulse);
+        // without it the impulse comes first, as it always did, so that the
+        // integration without the lag is what it was to the bit.
+        let impulses = |s: &mut PlantState, accel: [f64; 3]| {
             let mut dev = [0.0; 3];
+            let mut dv = [0.0; 2];
             for i in 0..3 {
                 if slaved[i] {
                     let e = &self.el[i];
                     let (sg, v) = (&e.sigma, speeds[i]);
-                    let step = lugre::exact_step(sg.sigma0, e.inv_sigma0, g[i], v, h);
-                    let d = s.z[i] - step.z_ss;
+                    let step = lugre::exact_step(sg.sigma0, e.inv_sigma0, c.g[i], v, h);
+                    let mut z_q = step.z_ss;
+                    if lag {
+                        z_q += e.slaved(v, c.g[i], c.slope[i]).lag * accel[i];
+                    }
+                    let d = s.z[i] - z_q;
                     let impulse = (sg.sigma0 - sg.sigma1 * rates[i]) * d * step.hold;
                     if i < 2 {
                         s.omega_m -= impulse * self.inv_jm;
+                        dv[0] -= impulse * self.inv_jm;
                     } else {
                         s.omega_l -= impulse * self.inv_jl;
+                        dv[1] -= impulse * self.inv_jl;
                     }
                     dev[i] = d * step.decay;
                 }
             }
-            self.exact_half_steps(s, 0.5 * h, frozen, slaved);
-            let y = [
-                s.theta_m, s.omega_m, s.theta_l, s.omega_l, s.z[0], s.z[1], s.z[2],
-            ];
-            let at =
-                |d: &[f64; 7], c: f64| -> [f64; 7] { std::array::from_fn(|i| y[i] + c * d[i]) };
-            let k1 = self.deriv(&y, u, frozen, slaved, s.temperature);
-            let k2 = self.deriv(&at(&k1, 0.5 * h), u, frozen, slaved, s.temperature);
-            let k3 = self.deriv(&at(&k2, 0.5 * h), u, frozen, slaved, s.temperature);
-            let k4 = self.deriv(&at(&k3, h), u, frozen, slaved, s.temperature);
-            let y1: [f64; 7] = std::array::from_fn(|i| {
-                y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-            });
-            s.theta_m = y1[0];
-            s.omega_m = y1[1];
-            s.theta_l = y1[2];
-            s.omega_l = y1[3];
-            s.z = [y1[4], y1[5], y1[6]];
-            self.exact_half_steps(s, 0.5 * h, frozen, slaved);
-            let speeds = [s.omega_m, s.omega_m, s.omega_l];
-            let lv = self.levels(s);
-            for i in 0..3 {
-                if slaved[i] {
-                    s.z[i] = self.el[i].z_ss(speeds[i], asym, &lv[i]) + dev[i];
+            (dev, dv)
+        };
+        let (dev, y, k1) = if lag {
+            // the half step moves only the fast states: the curves stay
+            self.exact_half_steps(s, c, 0.5 * h, frozen, slaved);
+            let y0 = vector(s);
+            let mut k1 = self.deriv_at(&y0, c, u, frozen, slaved, lag, s.temperature);
+            let (dev, dv) = impulses(s, [k1[1], k1[1], k1[3]]);
+            k1[0] += dv[0];
+            k1[2] += dv[1];
+            (dev, vector(s), k1)
+        } else {
+            let (dev, _) = impulses(s, [0.0; 3]);
+            if slaved.iter().any(|&x| x) {
+                *c = self.curves(s);
+            }
+            self.exact_half_steps(s, c, 0.5 * h, frozen, slaved);
+            let y = vector(s);
+            let k1 = self.deriv_at(&y, c, u, frozen, slaved, lag, s.temperature);
+            (dev, y, k1)
+        };
+        let at = |d: &[f64; 7], c: f64| -> [f64; 7] { std::array::from_fn(|i| y[i] + c * d[i]) };
+        let k2 = self.deriv(&at(&k1, 0.5 * h), u, frozen, slaved, lag, s.temperature);
+        let k3 = self.deriv(&at(&k2, 0.5 * h), u, frozen, slaved, lag, s.temperature);
+        let k4 = self.deriv(&at(&k3, h), u, frozen, slaved, lag, s.temperature);
+        let y1: [f64; 7] =
+            std::array::from_fn(|i| y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+        s.theta_m = y1[0];
+        s.omega_m = y1[1];
+        s.theta_l = y1[2];
+        s.omega_l = y1[3];
+        s.z = [y1[4], y1[5], y1[6]];
+        *c = self.curves(s);
+        self.exact_half_steps(s, c, 0.5 * h, frozen, slaved);
+        let speeds = [s.omega_m, s.omega_m, s.omega_l];
+        let accel = [k4[1], k4[1], k4[3]];
+        for i in 0..3 {
+            if slaved[i] {
+                let q = self.el[i].slaved(speeds[i], c.g[i], c.slope[i]);
+                s.z[i] = q.z_ss + dev[i];
+                if lag {
+                    s.z[i] += q.lag * accel[i];
                 }
             }
         }
@@ -691,9 +916,9 @@ impl Fast<'_> {
     }
 
     /// Derivative of `[th_m, th_m', th_l, th_l', z0, z1, z2]` at the
-    /// temperature rise `temperature`; the bristle
-    /// states marked `frozen` get a zero derivative, and those marked
-    /// `slaved` sit on their steady state at the current speed.
+    /// temperature rise `temperature`; the bristle states marked `frozen` get
+    /// a zero derivative, and those marked `slaved` sit on their steady state
+    /// at the current speed, with their lag's inertia if `lag`.
     #[inline]
     fn deriv(
         &self,
@@ -701,24 +926,39 @@ impl Fast<'_> {
         u: f64,
         frozen: [bool; 3],
         slaved: [bool; 3],
+        lag: bool,
         temperature: f64,
     ) -> [f64; 7] {
-        let mut x = PlantState {
-            theta_m: y[0],
-            omega_m: y[1],
-            theta_l: y[2],
-            omega_l: y[3],
-            z: [y[4], y[5], y[6]],
-            temperature,
-        };
-        let lv = self.levels(&x);
+        let x = state(y, temperature);
+        self.deriv_at(y, &self.curves(&x), u, frozen, slaved, lag, temperature)
+    }
+
+    /// [`Self::deriv`] at the curves `c` of `y`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn deriv_at(
+        &self,
+        y: &[f64; 7],
+        c: &Curves,
+        u: f64,
+        frozen: [bool; 3],
+        slaved: [bool; 3],
+        lag: bool,
+        temperature: f64,
+    ) -> [f64; 7] {
+        let mut x = state(y, temperature);
         let speeds = [x.omega_m, x.omega_m, x.omega_l];
+        let mut inertia = [0.0; 3];
         for i in 0..3 {
             if slaved[i] {
-                x.z[i] = self.el[i].z_ss(speeds[i], self.p.asymmetry, &lv[i]);
+                let q = self.el[i].slaved(speeds[i], c.g[i], c.slope[i]);
+                x.z[i] = q.z_ss;
+                if lag {
+                    inertia[i] = q.inertia;
+                }
             }
         }
-        let (f, zd) = self.forces_and_rates(&x, u, slaved, &lv);
+        let (f, zd) = self.forces_and_rates(&x, u, slaved, inertia, c);
         let mut d = [y[1], f.alpha_m, y[3], f.alpha_l, 0.0, 0.0, 0.0];
         for i in 0..3 {
             if !frozen[i] {
@@ -728,13 +968,43 @@ impl Fast<'_> {
         d
     }
 
-    fn exact_half_steps(&self, s: &mut PlantState, h: f64, frozen: [bool; 3], slaved: [bool; 3]) {
+    /// The fast states (frozen, not slaved) advanced exactly over `h` at
+    /// the curves `c` of `s`.
+    fn exact_half_steps(
+        &self,
+        s: &mut PlantState,
+        c: &Curves,
+        h: f64,
+        frozen: [bool; 3],
+        slaved: [bool; 3],
+    ) {
         let speeds = [s.omega_m, s.omega_m, s.omega_l];
-        let lv = self.levels(s);
         for i in 0..3 {
             if frozen[i] && !slaved[i] {
-                s.z[i] = self.el[i].advance_z(s.z[i], speeds[i], h, self.p.asymmetry, &lv[i]);
+                s.z[i] = self.el[i].advance_z(s.z[i], speeds[i], h, c.g[i]);
             }
         }
+    }
+}
+
+/// `[th_m, th_m', th_l, th_l', z0, z1, z2]` of `s`.
+#[inline]
+fn vector(s: &PlantState) -> [f64; 7] {
+    [
+        s.theta_m, s.omega_m, s.theta_l, s.omega_l, s.z[0], s.z[1], s.z[2],
+    ]
+}
+
+/// The state of `[th_m, th_m', th_l, th_l', z0, z1, z2]` at the temperature
+/// rise `temperature`.
+#[inline]
+fn state(y: &[f64; 7], temperature: f64) -> PlantState {
+    PlantState {
+        theta_m: y[0],
+        omega_m: y[1],
+        theta_l: y[2],
+        omega_l: y[3],
+        z: [y[4], y[5], y[6]],
+        temperature,
     }
 }

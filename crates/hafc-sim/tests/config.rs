@@ -72,6 +72,18 @@ fn controller_errors_name_the_testbed_key() {
             "[estimator]\nsliding_speed = -1\n",
             "estimator.sliding_speed: must not be negative",
         ),
+        (
+            "[timing]\nslow_substeps = 3\n",
+            "timing.slow_substeps: must be a divisor of timing.substeps",
+        ),
+        (
+            "[timing]\nsubsteps = 12\nslow_substeps = 8\n",
+            "timing.slow_substeps: must be a divisor of timing.substeps",
+        ),
+        (
+            "[timing]\nslaved_rate = 0\n",
+            "timing.slaved_rate: must be positive",
+        ),
         ("[task]\nvelocity = 0\n", "task.velocity: must be positive"),
         ("[task]\nsnap = -5\n", "task.snap: must be positive"),
         ("[task]\ndwell = -1\n", "task.dwell: must not be negative"),
@@ -408,4 +420,15 @@ mod sweep_spec_units {
             .to_string()
             .contains("not an integer"));
     }
+}
+
+/// `timing.slow_substeps` follows a `timing.substeps` set without it, so
+/// that a testbed file written for `substeps` alone integrates as it did.
+#[test]
+fn slow_substeps_follow_substeps() {
+    let tb = Testbed::from_toml("[timing]\nsubsteps = 12\n").unwrap();
+    assert_eq!(tb.timing.integration().slow_substeps, 12);
+    let tb = Testbed::from_toml("[timing]\nsubsteps = 16\nslow_substeps = 4\n").unwrap();
+    assert_eq!(tb.timing.integration().slow_substeps, 4);
+    assert_eq!(Testbed::default().timing.slow_substeps, 8);
 }

@@ -176,28 +176,61 @@ fn output_files_are_complete_and_reproducible() {
     assert!(leftovers.is_empty());
 }
 
-/// The default integration (8 substeps, sliding periods in one, bristle
-/// states slaved above rate 5/h) gives the experiment's four norms within
-/// 0.1 % of 64 substeps everywhere, and so does the integration without
-/// slaving at 256 substeps: two references that agree, the old default (8
-/// substeps without slaving) not (ideal sensors: the comparison measures
-/// the integration, not the closed loop's sensitivity to quantisation).
-#[test]
-fn integration_converges() {
-    use hafc_sim::plant::Integration;
-    let run = |i: Integration, s: Scheme| {
-        let mut tb = Testbed::default();
+/// The plants the integration is checked on: the default and the family's
+/// that strain it most (payload x2, gear ratio 120, motor friction x2) and an
+/// asymmetric friction, with ideal sensors (the comparisons measure the
+/// integration, not the closed loop's sensitivity to quantisation) and a
+/// shorter identification.
+fn integration_plants() -> Vec<(String, Testbed)> {
+    let mut plants: Vec<(String, Testbed)> = common::family()
+        .into_iter()
+        .filter(|(n, _)| {
+            [
+                "default",
+                "payload x2",
+                "gear ratio 120",
+                "motor friction x2",
+            ]
+            .contains(&n.as_str())
+        })
+        .collect();
+    let mut asym = Testbed::default();
+    asym.friction.asymmetry = 1.3;
+    plants.push(("asymmetry 1.3".into(), asym));
+    for (_, tb) in &mut plants {
         tb.sensors.ideal = true;
-        // a shorter identification: each integration identifies its own plant
         tb.identify.per_direction = 8;
         tb.identify.distance = 20.0;
         tb.identify.slowest = 0.5;
-        tb.timing.substeps = i.substeps;
-        tb.timing.sliding_substeps = i.sliding_substeps;
-        tb.timing.slaved_rate = i.slaved_rate;
+    }
+    plants
+}
+
+/// `tb` integrated as `i` says.
+fn integrated(tb: &Testbed, i: hafc_sim::plant::Integration) -> Testbed {
+    let mut t = tb.clone();
+    t.timing.substeps = i.substeps;
+    t.timing.slow_substeps = i.slow_substeps;
+    t.timing.sliding_substeps = i.sliding_substeps;
+    t.timing.slaved_rate = i.slaved_rate;
+    t.timing.slaved_lag = i.lag;
+    t
+}
+
+/// The default integration (8 substeps, sliding periods in one, bristle
+/// states slaved above rate 5/h) and the slaved states with their lag
+/// ([`hafc_sim::plant::Integration::lagged`]: 4 substeps where no state is
+/// fast) give the experiment's four norms within 0.1 % of 64 substeps
+/// without the shortcuts, on every plant of [`integration_plants`]; that
+/// reference agrees with the integration without slaving at 256 substeps,
+/// and the integration before slaving (8 substeps) does not.
+#[test]
+fn integration_converges() {
+    use hafc_sim::plant::Integration;
+    let run = |tb: &Testbed, i: Integration, s: Scheme| {
         let r = run_scheme(
-            &tb,
-            &common::map(&tb),
+            &integrated(tb, i),
+            &common::map(tb),
             s,
             RunOptions {
                 executions: 6,
@@ -210,41 +243,129 @@ fn integration_converges() {
         .final_norms();
         [r.load_2norm, r.load_infnorm, r.motor_2norm, r.motor_infnorm]
     };
-    let default = Testbed::default().timing.integration();
-    let fine = Integration {
-        substeps: 64,
-        sliding_substeps: 64,
-        ..default
-    };
     let worst = |a: &[f64; 4], b: &[f64; 4]| {
         (0..4)
             .map(|k| (a[k] - b[k]).abs() / b[k])
             .fold(0.0f64, f64::max)
     };
-    for s in [Scheme::NoComp, Scheme::FfC, Scheme::FfA] {
-        let (d, r) = (run(default, s), run(fine, s));
-        let rel = worst(&d, &r);
-        println!(
-            "{}: default vs 64 substeps: worst {:.4} %",
-            s.name(),
-            100.0 * rel
-        );
-        assert!(rel < 1e-3, "{}: {rel}", s.name());
-        if s == Scheme::FfA {
-            let split = run(Integration::split(256), s);
-            let agree = worst(&r, &split);
-            let old = worst(&run(Integration::split(8), s), &split);
+    let default = Testbed::default().timing.integration();
+    let fine = Integration {
+        substeps: 64,
+        slow_substeps: 64,
+        sliding_substeps: 64,
+        ..default
+    };
+    for (name, tb) in integration_plants() {
+        for s in [Scheme::NoComp, Scheme::FfC, Scheme::FfA] {
+            let r = run(&tb, fine, s);
+            let rel = worst(&run(&tb, default, s), &r);
+            let lagged = worst(&run(&tb, Integration::lagged(), s), &r);
             println!(
-                "FF-A: 64 substeps vs 256 without slaving {:.4} %; the old default {:.4} %",
-                100.0 * agree,
-                100.0 * old
+                "{name}, {}: vs 64 substeps: default worst {:.4} %, with the lag {:.4} %",
+                s.name(),
+                100.0 * rel,
+                100.0 * lagged
             );
-            assert!(agree < 1e-3, "{agree}");
-            assert!(
-                old > 3.0 * rel.max(agree),
-                "slaving made no difference: {old}"
-            );
+            assert!(rel < 1e-3, "{name}, {}: {rel}", s.name());
+            assert!(lagged < 1e-3, "{name}, {}: {lagged}", s.name());
+            if name == "default" && s == Scheme::FfA {
+                let split = run(&tb, Integration::split(256), s);
+                let agree = worst(&r, &split);
+                let old = worst(&run(&tb, Integration::split(8), s), &split);
+                println!(
+                    "FF-A: 64 substeps vs 256 without slaving {:.4} %; 8 without slaving {:.4} %",
+                    100.0 * agree,
+                    100.0 * old
+                );
+                assert!(agree < 1e-3, "{agree}");
+                assert!(
+                    old > 3.0 * rel.max(agree),
+                    "slaving made no difference: {old}"
+                );
+            }
         }
+    }
+}
+
+/// The slaved states' lag is what lets the periods where no bristle state
+/// is fast take four substeps instead of eight: along a closed-loop run,
+/// each period integrated from the run's state with its torque, the
+/// lagged integration takes at most 0.65 of the substeps of the default
+/// (slaving without the lag, 8 substeps wherever a state is not slaved),
+/// and its one-period
+/// error against 256 substeps without slaving is smaller on the load side,
+/// on every plant of [`integration_plants`]. The motor's speed, whose
+/// bristles ring at 870 Hz in stick, is taken at a quarter period and
+/// stays within 0.2 % of its one-period change.
+#[test]
+fn the_lag_halves_the_substeps() {
+    use hafc_sim::plant::Integration;
+    for (name, tb) in integration_plants() {
+        let mut log = Vec::new();
+        common::run_logged(&tb, Scheme::Hybrid, 1, Some(&mut log));
+        let plant = tb.plant();
+        let dt = tb.timing.dt;
+        let ways = [Integration::lagged(), tb.timing.integration()];
+        let mut substeps = [0u64; 2];
+        // squared one-period errors of [motor speed, load speed, load
+        // angle], and of the reference's changes
+        let mut err = [[0.0f64; 3]; 2];
+        let mut change = [0.0f64; 3];
+        for smp in &log {
+            let p = &smp.plant;
+            let x0 = PlantState {
+                theta_m: p.theta_m,
+                omega_m: p.omega_m,
+                theta_l: p.theta_l,
+                omega_l: p.omega_l,
+                z: p.z,
+                temperature: p.temperature,
+            };
+            let mut r = x0;
+            plant.advance(&mut r, p.u_applied, dt, Integration::split(256));
+            let d = [
+                r.omega_m - x0.omega_m,
+                r.omega_l - x0.omega_l,
+                r.theta_l - x0.theta_l,
+            ];
+            for k in 0..3 {
+                change[k] += d[k] * d[k];
+            }
+            for (w, i) in ways.iter().enumerate() {
+                let mut x = x0;
+                substeps[w] += u64::from(plant.advance(&mut x, p.u_applied, dt, *i));
+                let e = [
+                    x.omega_m - r.omega_m,
+                    x.omega_l - r.omega_l,
+                    x.theta_l - r.theta_l,
+                ];
+                for k in 0..3 {
+                    err[w][k] += e[k] * e[k];
+                }
+            }
+        }
+        let rel =
+            |w: usize| -> [f64; 3] { std::array::from_fn(|k| (err[w][k] / change[k]).sqrt()) };
+        let (new, plain) = (rel(0), rel(1));
+        let per = |w: usize| substeps[w] as f64 / log.len() as f64;
+        println!(
+            "{name}: {:.2} substeps per period with the lag ({:.2} without); one-period error, \
+             relative: motor speed {:.1e} ({:.1e}), load speed {:.1e} ({:.1e}), load angle {:.1e} ({:.1e})",
+            per(0),
+            per(1),
+            new[0],
+            plain[0],
+            new[1],
+            plain[1],
+            new[2],
+            plain[2]
+        );
+        assert!(per(0) <= 0.65 * per(1), "{name}: {} {}", per(0), per(1));
+        assert!(
+            new[1] < plain[1] && new[2] < plain[2],
+            "{name}: {new:?} {plain:?}"
+        );
+        assert!(new[0] < 2e-3, "{name}: {new:?}");
     }
 }
 

@@ -84,8 +84,8 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 mod sections;
-use sections::default_sliding_substeps;
 pub use sections::*;
+use sections::{default_slaved_lag, default_sliding_substeps};
 
 /// The complete testbed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -140,8 +140,10 @@ impl Default for Testbed {
             timing: Timing {
                 dt: 1e-3,
                 substeps: 8,
+                slow_substeps: 8,
                 sliding_substeps: default_sliding_substeps(),
                 slaved_rate: SLAVED_RATE,
+                slaved_lag: default_slaved_lag(),
             },
             drive: DriveSpec {
                 n,
@@ -333,7 +335,14 @@ impl Testbed {
     }
 
     /// This testbed with `user`'s keys replaced, events kept, not validated.
-    fn merged(&self, user: toml::Value) -> Result<Self, SimError> {
+    fn merged(&self, mut user: toml::Value) -> Result<Self, SimError> {
+        // `timing.slow_substeps` follows a `timing.substeps` set without it
+        if let Some(t) = user.get_mut("timing").and_then(|t| t.as_table_mut()) {
+            if let (Some(n), false) = (t.get("substeps").cloned(), t.contains_key("slow_substeps"))
+            {
+                t.insert("slow_substeps".into(), n);
+            }
+        }
         let world = Testbed {
             program: None,
             ..self.without_events()
@@ -423,14 +432,21 @@ impl Testbed {
                 "must be at least 1",
             ));
         }
-        if self.timing.slaved_rate.is_nan() || self.timing.slaved_rate < 1.0 {
+        if self.timing.slaved_rate.is_nan() || self.timing.slaved_rate <= 0.0 {
             return Err(SimError::invalid(
                 "timing.slaved_rate",
-                "must be at least 1 (a slaved state converges within a substep; inf: never slave)",
+                "must be positive (inf: never slave)",
             ));
         }
         if self.timing.substeps == 0 {
             return Err(SimError::invalid("timing.substeps", "must be at least 1"));
+        }
+        let slow = self.timing.slow_substeps;
+        if slow == 0 || !self.timing.substeps.is_multiple_of(slow) {
+            return Err(SimError::invalid(
+                "timing.slow_substeps",
+                "must be a divisor of timing.substeps",
+            ));
         }
         positive("task.distance", self.task.distance)?;
         self.identify.validate()?;

@@ -12,26 +12,46 @@ use serde::{Deserialize, Serialize};
 pub struct Timing {
     /// Control period, s.
     pub dt: f64,
-    /// Plant integration substeps per control period (RK4), where a bristle
-    /// state is not slaved: stick, pre-sliding, reversals.
+    /// Plant integration substeps per control period (RK4) where a bristle
+    /// state is fast: neither slaved nor slow enough for RK4.
     pub substeps: u32,
+    /// Substeps of a period where every bristle state is slaved or slow
+    /// (stick, pre-sliding, reversals); a divisor of `substeps`. Equal to
+    /// `substeps` by default, and it follows a `substeps` set without it (4
+    /// with `slaved_lag` takes 0.75 of the instructions, see
+    /// `hafc_sim::plant`).
+    #[serde(default = "default_slow_substeps")]
+    pub slow_substeps: u32,
     /// Substeps of a period in which every bristle state stays slaved
     /// (sliding); `substeps` disables the shortcut.
     #[serde(default = "default_sliding_substeps")]
     pub sliding_substeps: u32,
     /// A bristle state is slaved to its steady state (its force the static
-    /// map) when its rate `sigma0 |v| / g` times the substep exceeds this;
-    /// `inf` never slaves (the integration before slaving).
+    /// map) when its rate `sigma0 |v| / g` times the fine substep
+    /// (`dt / substeps`) exceeds this; `inf` never slaves (the integration
+    /// before slaving).
     #[serde(default = "default_slaved_rate")]
     pub slaved_rate: f64,
+    /// A slaved state keeps its first-order lag behind the steady state
+    /// (`false`, the default: it sits on it).
+    #[serde(default = "default_slaved_lag")]
+    pub slaved_lag: bool,
+}
+
+fn default_slow_substeps() -> u32 {
+    8
 }
 
 pub(super) fn default_sliding_substeps() -> u32 {
     1
 }
 
-fn default_slaved_rate() -> f64 {
+pub(super) fn default_slaved_rate() -> f64 {
     SLAVED_RATE
+}
+
+pub(super) fn default_slaved_lag() -> bool {
+    false
 }
 
 /// The default [`Timing::slaved_rate`].
@@ -42,8 +62,10 @@ impl Timing {
     pub fn integration(&self) -> crate::plant::Integration {
         crate::plant::Integration {
             substeps: self.substeps,
+            slow_substeps: self.slow_substeps,
             sliding_substeps: self.sliding_substeps,
             slaved_rate: self.slaved_rate,
+            lag: self.slaved_lag,
         }
     }
 }

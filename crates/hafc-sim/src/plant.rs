@@ -112,10 +112,10 @@
 //! takes 0.57 of the default's substeps (2.16 against 3.80 per period on
 //! the default testbed) with a five times smaller one-period error on the
 //! load side, and one execution in 0.75 of the instructions. It is not the
-//! default yet because every figure of the README would move (by up to
-//! 1.6 points of Table 2 on Hybrid, within what perturbations far smaller
-//! than the integration's error move them by) and each is to be measured
-//! again with it.
+//! default yet because every figure of the README would move (Table 2 by
+//! up to 1.3 points, within what perturbations far smaller than the
+//! integration's error move it by: BENCHMARKS.md) and each is to be
+//! measured again with it.
 //!
 //! Slaving is what makes sliding cheap and accurate: the splitting of a
 //! frozen state is formally second order, but its error constant grows with

@@ -61,14 +61,9 @@ fn benches(c: &mut Criterion) {
     g.sample_size(20);
     g.measurement_time(Duration::from_secs(10));
     let per = (tb.task().unwrap().period() / dt).round();
-    let with = |i: Integration| {
-        let mut t = tb.clone();
-        t.timing.substeps = i.substeps;
-        t.timing.slow_substeps = i.slow_substeps;
-        t.timing.sliding_substeps = i.sliding_substeps;
-        t.timing.slaved_rate = i.slaved_rate;
-        t.timing.slaved_lag = i.lag;
-        t
+    let with = |i: Integration| Testbed {
+        timing: tb.timing.integrating(i),
+        ..tb.clone()
     };
     for (name, t) in [
         ("default", tb.clone()),

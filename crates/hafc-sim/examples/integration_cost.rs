@@ -38,11 +38,7 @@ fn main() {
             std::process::exit(2);
         }
     };
-    tb.timing.substeps = integration.substeps;
-    tb.timing.slow_substeps = integration.slow_substeps;
-    tb.timing.sliding_substeps = integration.sliding_substeps;
-    tb.timing.slaved_rate = integration.slaved_rate;
-    tb.timing.slaved_lag = integration.lag;
+    tb.timing = tb.timing.integrating(integration);
     let map = tb.lumped_static_map();
     let t0 = std::time::Instant::now();
     run_scheme(

@@ -431,4 +431,11 @@ fn slow_substeps_follow_substeps() {
     let tb = Testbed::from_toml("[timing]\nsubsteps = 16\nslow_substeps = 4\n").unwrap();
     assert_eq!(tb.timing.integration().slow_substeps, 4);
     assert_eq!(Testbed::default().timing.slow_substeps, 8);
+    // the settings of an integration give it back
+    let lagged = hafc_sim::plant::Integration::lagged();
+    let t = Testbed::default().timing.integrating(lagged);
+    assert_eq!(
+        (t.integration(), t.dt),
+        (lagged, Testbed::default().timing.dt)
+    );
 }

@@ -206,17 +206,6 @@ fn integration_plants() -> Vec<(String, Testbed)> {
     plants
 }
 
-/// `tb` integrated as `i` says.
-fn integrated(tb: &Testbed, i: hafc_sim::plant::Integration) -> Testbed {
-    let mut t = tb.clone();
-    t.timing.substeps = i.substeps;
-    t.timing.slow_substeps = i.slow_substeps;
-    t.timing.sliding_substeps = i.sliding_substeps;
-    t.timing.slaved_rate = i.slaved_rate;
-    t.timing.slaved_lag = i.lag;
-    t
-}
-
 /// The default integration (8 substeps, sliding periods in one, bristle
 /// states slaved above rate 5/h) and the slaved states with their lag
 /// ([`hafc_sim::plant::Integration::lagged`]: 4 substeps where no state is
@@ -229,7 +218,10 @@ fn integration_converges() {
     use hafc_sim::plant::Integration;
     let run = |tb: &Testbed, i: Integration, s: Scheme| {
         let r = run_scheme(
-            &integrated(tb, i),
+            &Testbed {
+                timing: tb.timing.integrating(i),
+                ..tb.clone()
+            },
             &common::map(tb),
             s,
             RunOptions {

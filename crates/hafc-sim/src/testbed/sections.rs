@@ -58,6 +58,18 @@ pub(super) fn default_slaved_lag() -> bool {
 pub const SLAVED_RATE: f64 = 5.0;
 
 impl Timing {
+    /// These settings integrating as `i` says (the sample time kept).
+    pub fn integrating(self, i: crate::plant::Integration) -> Timing {
+        Timing {
+            substeps: i.substeps,
+            slow_substeps: i.slow_substeps,
+            sliding_substeps: i.sliding_substeps,
+            slaved_rate: i.slaved_rate,
+            slaved_lag: i.lag,
+            ..self
+        }
+    }
+
     /// The plant integration these settings describe.
     pub fn integration(&self) -> crate::plant::Integration {
         crate::plant::Integration {

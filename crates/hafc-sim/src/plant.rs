@@ -111,7 +111,7 @@
 //! from `a > 8000 1/s`, fast where `4000 < a <= 8000 1/s` at `h = dt / 4`)
 //! takes 0.57 of the default's substeps (2.16 against 3.80 per period on
 //! the default testbed) with a five times smaller one-period error on the
-//! load side, and one execution in 0.75 of the instructions. It is not the
+//! load side, and one execution in 0.74 of the instructions. It is not the
 //! default yet because every figure of the README would move (Table 2 by
 //! up to 1.3 points, within what perturbations far smaller than the
 //! integration's error move it by: BENCHMARKS.md) and each is to be
@@ -464,6 +464,18 @@ struct Slaved {
     z_ss: f64,
     lag: f64,
     inertia: f64,
+}
+
+/// How a substep treats each bristle state (see [`Fast::substep`]).
+#[derive(Debug, Clone, Copy)]
+struct Treatment {
+    /// Frozen in the RK4 stages (fast, advanced exactly around them, or
+    /// slaved).
+    frozen: [bool; 3],
+    /// On its (quasi-)steady state.
+    slaved: [bool; 3],
+    /// The slaved states keep their lag.
+    lag: bool,
 }
 
 /// What a substep may meet (see [`Fast::substep`]).
@@ -827,6 +839,11 @@ impl Fast<'_> {
             std::array::from_fn(|i| self.el[i].bristles && rates[i] > slaved_above);
         let frozen: [bool; 3] =
             std::array::from_fn(|i| slaved[i] || (self.el[i].bristles && rates[i] * h > 1.0));
+        let t = Treatment {
+            frozen,
+            slaved,
+            lag,
+        };
         let refused = match allow {
             Allow::Slaved => (0..3).any(|i| self.el[i].bristles && !slaved[i]),
             Allow::SlavedOrSlow => (0..3).any(|i| frozen[i] && !slaved[i]),
@@ -871,9 +888,9 @@ impl Fast<'_> {
         };
         let (dev, y, k1) = if lag {
             // the half step moves only the fast states: the curves stay
-            self.exact_half_steps(s, c, 0.5 * h, frozen, slaved);
+            self.exact_half_steps(s, c, 0.5 * h, &t);
             let y0 = vector(s);
-            let mut k1 = self.deriv_at(&y0, c, u, frozen, slaved, lag, s.temperature);
+            let mut k1 = self.deriv_at(&y0, c, u, &t, s.temperature);
             let (dev, dv) = impulses(s, [k1[1], k1[1], k1[3]]);
             k1[0] += dv[0];
             k1[2] += dv[1];
@@ -883,15 +900,15 @@ impl Fast<'_> {
             if slaved.iter().any(|&x| x) {
                 *c = self.curves(s);
             }
-            self.exact_half_steps(s, c, 0.5 * h, frozen, slaved);
+            self.exact_half_steps(s, c, 0.5 * h, &t);
             let y = vector(s);
-            let k1 = self.deriv_at(&y, c, u, frozen, slaved, lag, s.temperature);
+            let k1 = self.deriv_at(&y, c, u, &t, s.temperature);
             (dev, y, k1)
         };
         let at = |d: &[f64; 7], c: f64| -> [f64; 7] { std::array::from_fn(|i| y[i] + c * d[i]) };
-        let k2 = self.deriv(&at(&k1, 0.5 * h), u, frozen, slaved, lag, s.temperature);
-        let k3 = self.deriv(&at(&k2, 0.5 * h), u, frozen, slaved, lag, s.temperature);
-        let k4 = self.deriv(&at(&k3, h), u, frozen, slaved, lag, s.temperature);
+        let k2 = self.deriv(&at(&k1, 0.5 * h), u, &t, s.temperature);
+        let k3 = self.deriv(&at(&k2, 0.5 * h), u, &t, s.temperature);
+        let k4 = self.deriv(&at(&k3, h), u, &t, s.temperature);
         let y1: [f64; 7] =
             std::array::from_fn(|i| y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
         s.theta_m = y1[0];
@@ -900,7 +917,7 @@ impl Fast<'_> {
         s.omega_l = y1[3];
         s.z = [y1[4], y1[5], y1[6]];
         *c = self.curves(s);
-        self.exact_half_steps(s, c, 0.5 * h, frozen, slaved);
+        self.exact_half_steps(s, c, 0.5 * h, &t);
         let speeds = [s.omega_m, s.omega_m, s.omega_l];
         let accel = [k4[1], k4[1], k4[3]];
         for i in 0..3 {
@@ -916,36 +933,30 @@ impl Fast<'_> {
     }
 
     /// Derivative of `[th_m, th_m', th_l, th_l', z0, z1, z2]` at the
-    /// temperature rise `temperature`; the bristle states marked `frozen` get
-    /// a zero derivative, and those marked `slaved` sit on their steady state
-    /// at the current speed, with their lag's inertia if `lag`.
+    /// temperature rise `temperature`; the bristle states `t` marks frozen
+    /// get a zero derivative, and those it marks slaved sit on their steady
+    /// state at the current speed, with their lag's inertia if it says so.
     #[inline]
-    fn deriv(
-        &self,
-        y: &[f64; 7],
-        u: f64,
-        frozen: [bool; 3],
-        slaved: [bool; 3],
-        lag: bool,
-        temperature: f64,
-    ) -> [f64; 7] {
+    fn deriv(&self, y: &[f64; 7], u: f64, t: &Treatment, temperature: f64) -> [f64; 7] {
         let x = state(y, temperature);
-        self.deriv_at(y, &self.curves(&x), u, frozen, slaved, lag, temperature)
+        self.deriv_at(y, &self.curves(&x), u, t, temperature)
     }
 
     /// [`Self::deriv`] at the curves `c` of `y`.
-    #[allow(clippy::too_many_arguments)]
     #[inline]
     fn deriv_at(
         &self,
         y: &[f64; 7],
         c: &Curves,
         u: f64,
-        frozen: [bool; 3],
-        slaved: [bool; 3],
-        lag: bool,
+        t: &Treatment,
         temperature: f64,
     ) -> [f64; 7] {
+        let Treatment {
+            frozen,
+            slaved,
+            lag,
+        } = *t;
         let mut x = state(y, temperature);
         let speeds = [x.omega_m, x.omega_m, x.omega_l];
         let mut inertia = [0.0; 3];
@@ -970,18 +981,11 @@ impl Fast<'_> {
 
     /// The fast states (frozen, not slaved) advanced exactly over `h` at
     /// the curves `c` of `s`.
-    fn exact_half_steps(
-        &self,
-        s: &mut PlantState,
-        c: &Curves,
-        h: f64,
-        frozen: [bool; 3],
-        slaved: [bool; 3],
-    ) {
+    fn exact_half_steps(&self, s: &mut PlantState, c: &Curves, h: f64, t: &Treatment) {
         let speeds = [s.omega_m, s.omega_m, s.omega_l];
-        for i in 0..3 {
-            if frozen[i] && !slaved[i] {
-                s.z[i] = self.el[i].advance_z(s.z[i], speeds[i], h, c.g[i]);
+        for (i, &v) in speeds.iter().enumerate() {
+            if t.frozen[i] && !t.slaved[i] {
+                s.z[i] = self.el[i].advance_z(s.z[i], v, h, c.g[i]);
             }
         }
     }

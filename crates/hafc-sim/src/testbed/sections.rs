@@ -18,7 +18,7 @@ pub struct Timing {
     /// Substeps of a period where every bristle state is slaved or slow
     /// (stick, pre-sliding, reversals); a divisor of `substeps`. Equal to
     /// `substeps` by default, and it follows a `substeps` set without it (4
-    /// with `slaved_lag` takes 0.75 of the instructions, see
+    /// with `slaved_lag` takes 0.74 of the instructions, see
     /// `hafc_sim::plant`).
     #[serde(default = "default_slow_substeps")]
     pub slow_substeps: u32,

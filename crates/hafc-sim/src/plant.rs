@@ -132,9 +132,6 @@
 use hafc_core::lugre::{self, Sigma};
 use serde::{Deserialize, Serialize};
 
-#[allow(missing_docs)]
-pub static SUBSTEPS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-
 /// Standard gravity, m/s^2.
 pub const GRAVITY: f64 = 9.806_65;
 
@@ -658,7 +655,12 @@ impl PlantParams {
         let fine = dt / f64::from(integration.substeps);
         let slaved_above = integration.slaved_rate / fine;
         let lag = integration.lag;
-        let slow = integration.slow_substeps;
+        // (the testbed refuses a `slow_substeps` that does not divide
+        // `substeps`; here it falls back to no shortcut)
+        let slow = match integration.slow_substeps {
+            n if n > 0 && integration.substeps.is_multiple_of(n) => n,
+            _ => integration.substeps,
+        };
         let coarse = integration.sliding_substeps;
         let mut taken = 0;
         let mut c = k.curves(s);

@@ -382,16 +382,10 @@ impl FastLuGre {
         )
     }
 
-    /// `g(v)` alone.
+    /// `g(v)` alone (the slope's arithmetic folds away).
     #[inline]
     fn g(&self, v: f64, asym: f64, lv: &Level) -> f64 {
-        let s = if v < 0.0 { asym } else { 1.0 };
-        let g0 = if v * v * self.inv_vs2 > 50.0 {
-            self.fc
-        } else {
-            lugre::stribeck(self.fc, self.dfs, self.inv_vs2, v)
-        };
-        s * (lv.scale * (g0 + lv.add))
+        self.curve(v, asym, lv).0
     }
 
     /// A slaved state at the speed `v` (`a > 0`), from `g(v)` and

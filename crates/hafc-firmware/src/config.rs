@@ -37,9 +37,9 @@ macro_rules! axis {
                 },
                 lugre: LuGreConfig {
                     beta: 2000.0_f64 as $t,
-                    fc: 0.08118641805992587_f64 as $t,
-                    fs: 0.12236505482281207_f64 as $t,
-                    vs: 4.282635167574385_f64 as $t,
+                    fc: 0.08118776801306575_f64 as $t,
+                    fs: 0.12236500412929491_f64 as $t,
+                    vs: 4.2839503512041075_f64 as $t,
                 },
                 observer: ObserverConfig {
                     gamma: [0.001_f64 as $t, 20000000.0_f64 as $t, 0.0_f64 as $t],
@@ -49,7 +49,7 @@ macro_rules! axis {
                     initial: Sigma {
                         sigma0: 1000.0_f64 as $t,
                         sigma1: 0.0_f64 as $t,
-                        sigma2: 9.809742717961904e-5_f64 as $t,
+                        sigma2: 9.804543620000697e-5_f64 as $t,
                     },
                     load_torque: LoadTorqueConfig {
                         gamma: 0.0_f64 as $t,
@@ -57,8 +57,8 @@ macro_rules! axis {
                         initial: 0.0_f64 as $t,
                     },
                 },
-                coulomb_fc: 0.08118641805992587_f64 as $t,
-                static_sigma2: 0.00019619485435923807_f64 as $t,
+                coulomb_fc: 0.08118776801306575_f64 as $t,
+                static_sigma2: 0.00019609087240001394_f64 as $t,
                 dob: DobConfig {
                     bandwidth_hz: 12.0_f64 as $t,
                     inertia: 0.00029834710743801657_f64 as $t,

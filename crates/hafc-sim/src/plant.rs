@@ -102,20 +102,18 @@
 //! which some state is fast is redone as its share of the `substeps`
 //! (default 8).
 //!
-//! **The default and the lag.** The testbed's default is the slaving
-//! without the lag: slaved from `a h_f > 5` (`a > 40,000 1/s`), 8 substeps
-//! wherever a state is not slaved (`slow_substeps` = `substeps`). The lag
-//! is what lets the slaving start low enough for four substeps to serve the
-//! periods between stick and sliding: [`Integration::lagged`] (`[timing]
-//! slow_substeps = 4`, `slaved_rate = 1.0`, `slaved_lag = true`; slaved
-//! from `a > 8000 1/s`, fast where `4000 < a <= 8000 1/s` at `h = dt / 4`)
-//! takes 0.57 of the default's substeps (2.16 against 3.80 per period on
-//! the default testbed) with a five times smaller one-period error on the
-//! load side, and one execution in 0.74 of the instructions. It is not the
-//! default yet because every figure of the README would move (Table 2 by
-//! up to 1.3 points, within what perturbations far smaller than the
-//! integration's error move it by: BENCHMARKS.md) and each is to be
-//! measured again with it.
+//! **The default and the lag.** The testbed's default is the slaving with
+//! the lag ([`Integration::lagged`]): slaved from `a h_f > 1` (`a > 8000
+//! 1/s`), fast where `4000 < a <= 8000 1/s`, periods between stick and
+//! sliding in `slow_substeps = 4` substeps and 8 where a state is fast. The
+//! lag is what lets the slaving start low enough for four substeps to serve
+//! those periods. Without it ([`Integration::steady`], `[timing]
+//! slow_substeps = 8`, `slaved_rate = 5.0`, `slaved_lag = false`) the
+//! slaving is accurate only from `a h_f > 5`, and every period that is not
+//! sliding takes 8 substeps: the lagged integration takes 0.57 of its
+//! substeps (2.16 against 3.80 per period on the default testbed) with a
+//! five times smaller one-period error on the load side, and one execution
+//! in 0.74 of its instructions (BENCHMARKS.md).
 //!
 //! Slaving is what makes sliding cheap and accurate: the splitting of a
 //! frozen state is formally second order, but its error constant grows with
@@ -515,10 +513,9 @@ impl Integration {
         }
     }
 
-    /// The slaved states with their lag: periods where no bristle state is
-    /// fast in 4 substeps, 8 where one is, sliding periods in 1; slaved from
-    /// `a h_f > 1` (`h_f = dt / 8`). Not yet the testbed's default (see the
-    /// module documentation).
+    /// The slaved states with their lag, the testbed's default: periods
+    /// where no bristle state is fast in 4 substeps, 8 where one is, sliding
+    /// periods in 1; slaved from `a h_f > 1` (`h_f = dt / 8`).
     pub const fn lagged() -> Self {
         Integration {
             substeps: 8,
@@ -527,6 +524,26 @@ impl Integration {
             slaved_rate: 1.0,
             lag: true,
         }
+    }
+
+    /// The slaved states on their steady state, without the lag: 8
+    /// substeps wherever a state is not slaved, sliding periods in 1,
+    /// slaved from `a h_f > 5` (the baseline the lagged integration is
+    /// measured against).
+    pub const fn steady() -> Self {
+        Integration {
+            substeps: 8,
+            slow_substeps: 8,
+            sliding_substeps: 1,
+            slaved_rate: 5.0,
+            lag: false,
+        }
+    }
+}
+
+impl Default for Integration {
+    fn default() -> Self {
+        Integration::lagged()
     }
 }
 

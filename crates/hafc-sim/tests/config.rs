@@ -430,12 +430,16 @@ fn slow_substeps_follow_substeps() {
     assert_eq!(tb.timing.integration().slow_substeps, 12);
     let tb = Testbed::from_toml("[timing]\nsubsteps = 16\nslow_substeps = 4\n").unwrap();
     assert_eq!(tb.timing.integration().slow_substeps, 4);
-    assert_eq!(Testbed::default().timing.slow_substeps, 8);
-    // the settings of an integration give it back
+    // the default is the lagged integration, in the file as in the code
     let lagged = hafc_sim::plant::Integration::lagged();
-    let t = Testbed::default().timing.integrating(lagged);
+    assert_eq!(Testbed::default().timing.integration(), lagged);
+    assert_eq!(Testbed::from_toml("").unwrap().timing.integration(), lagged);
+    assert_eq!(Testbed::default().timing.slow_substeps, 4);
+    // the settings of an integration give it back
+    let steady = hafc_sim::plant::Integration::steady();
+    let t = Testbed::default().timing.integrating(steady);
     assert_eq!(
         (t.integration(), t.dt),
-        (lagged, Testbed::default().timing.dt)
+        (steady, Testbed::default().timing.dt)
     );
 }

@@ -57,7 +57,7 @@ fn sweep_on_an_exact_plant() {
         distance: 400.0,
         // every point the whole distance: ten decay times of settling and
         // a long window, for the 1e-6 this test asserts
-        duration: 0.0,
+        duration: hafc_sim::testbed::WHOLE_DISTANCE,
         settle: 3.0,
         ..IdentifySpec::default()
     };
@@ -123,20 +123,24 @@ fn default_testbed_identification() {
     assert!(id.presliding.sigma0_lower_bound < tb.friction.motor.sigma0 + tb.friction.gear.sigma0);
 }
 
-/// The short protocol moves each point for `identify.duration = 4` s at
-/// its speed instead of the whole 100 rad: on the default testbed it
-/// simulates at least 10 times less motion (measured: 125 s against 3041 s)
-/// and every parameter lies within half a standard error of the
+/// The default (short) protocol moves each point for `identify.duration =
+/// 4` s at its speed instead of the whole 100 rad: on the default testbed
+/// it simulates at least 10 times less motion (measured: 125 s against
+/// 3041 s) and every parameter lies within half a standard error of the
 /// whole-distance protocol's (measured: within 0.08).
 #[test]
 fn the_short_protocol_agrees_with_the_whole_distance() {
     let tb = Testbed::default();
-    let short_spec = IdentifySpec {
-        duration: hafc_sim::testbed::SHORT_DURATION,
+    assert_eq!(
+        IdentifySpec::default().duration,
+        hafc_sim::testbed::SHORT_DURATION
+    );
+    let whole = IdentifySpec {
+        duration: hafc_sim::testbed::WHOLE_DISTANCE,
         ..IdentifySpec::default()
     };
-    let short = identify_testbed(&tb, short_spec, &[0.0], 1).unwrap();
-    let long = identify_testbed(&tb, IdentifySpec::default(), &[0.0], 1).unwrap();
+    let short = identify_testbed(&tb, IdentifySpec::default(), &[0.0], 1).unwrap();
+    let long = identify_testbed(&tb, whole, &[0.0], 1).unwrap();
     println!(
         "motion simulated: {:.0} s against {:.0} s",
         short.sweep_seconds, long.sweep_seconds

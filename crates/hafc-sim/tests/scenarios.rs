@@ -22,6 +22,13 @@ fn modes(r: &SchemeRun) -> String {
         .collect()
 }
 
+/// Every plant of the family reaches `q1` within 20 of 30 executions and
+/// stays. The bound is the contract (settling within two thirds of the
+/// run), not a measured figure: on load friction x0.5 FF-A's `Theta_m`
+/// still falls by 8 to 12 % per execution up to the 15th, and the first
+/// execution that changes it by less than the 5 % of `enter` moved between
+/// the 11th and the 17th under integrations of the plant agreeing to 0.06 %
+/// with ideal sensors (README, the supervisor).
 #[test]
 fn supervisor_settles_on_the_family_and_stays() {
     let plants = common::family();
@@ -30,7 +37,7 @@ fn supervisor_settles_on_the_family_and_stays() {
         let m = modes(r);
         println!("{name:<20} {m}");
         let first = m.find('1').unwrap_or(usize::MAX);
-        assert!(first <= 15, "{name}: q1 first in execution {first}: {m}");
+        assert!(first < 20, "{name}: q1 first in execution {first}: {m}");
         assert!(
             m[first..].chars().all(|c| c == '1'),
             "{name}: left q1 without a change of the plant: {m}"

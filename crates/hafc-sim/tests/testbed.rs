@@ -206,11 +206,12 @@ fn integration_plants() -> Vec<(String, Testbed)> {
     plants
 }
 
-/// The default integration (8 substeps, sliding periods in one, bristle
-/// states slaved above rate 5/h) and the slaved states with their lag
+/// The default integration, the slaved states with their lag
 /// ([`hafc_sim::plant::Integration::lagged`]: 4 substeps where no state is
-/// fast) give the experiment's four norms within 0.1 % of 64 substeps
-/// without the shortcuts, on every plant of [`integration_plants`]; that
+/// fast), and the slaving without the lag (`Integration::steady`: 8
+/// substeps, sliding periods in one, bristle states slaved above rate 5/h)
+/// give the experiment's four norms within 0.1 % of 64 substeps without
+/// the shortcuts, on every plant of [`integration_plants`]; that
 /// reference agrees with the integration without slaving at 256 substeps,
 /// and the integration before slaving (8 substeps) does not.
 #[test]
@@ -240,20 +241,23 @@ fn integration_converges() {
             .map(|k| (a[k] - b[k]).abs() / b[k])
             .fold(0.0f64, f64::max)
     };
-    let default = Testbed::default().timing.integration();
+    assert_eq!(
+        Testbed::default().timing.integration(),
+        Integration::lagged()
+    );
     let fine = Integration {
         substeps: 64,
         slow_substeps: 64,
         sliding_substeps: 64,
-        ..default
+        ..Integration::steady()
     };
     for (name, tb) in integration_plants() {
         for s in [Scheme::NoComp, Scheme::FfC, Scheme::FfA] {
             let r = run(&tb, fine, s);
-            let rel = worst(&run(&tb, default, s), &r);
+            let rel = worst(&run(&tb, Integration::steady(), s), &r);
             let lagged = worst(&run(&tb, Integration::lagged(), s), &r);
             println!(
-                "{name}, {}: vs 64 substeps: default worst {:.4} %, with the lag {:.4} %",
+                "{name}, {}: vs 64 substeps: without the lag worst {:.4} %, with the lag (default) {:.4} %",
                 s.name(),
                 100.0 * rel,
                 100.0 * lagged
@@ -282,8 +286,8 @@ fn integration_converges() {
 /// The slaved states' lag is what lets the periods where no bristle state
 /// is fast take four substeps instead of eight: along a closed-loop run,
 /// each period integrated from the run's state with its torque, the
-/// lagged integration takes at most 0.65 of the substeps of the default
-/// (slaving without the lag, 8 substeps wherever a state is not slaved),
+/// lagged integration (the default) takes at most 0.65 of the substeps of
+/// the slaving without the lag (8 substeps wherever a state is not slaved),
 /// and its one-period
 /// error against 256 substeps without slaving is smaller on the load side,
 /// on every plant of [`integration_plants`]. The motor's speed, whose
@@ -297,7 +301,8 @@ fn the_lag_halves_the_substeps() {
         common::run_logged(&tb, Scheme::Hybrid, 1, Some(&mut log));
         let plant = tb.plant();
         let dt = tb.timing.dt;
-        let ways = [Integration::lagged(), tb.timing.integration()];
+        assert_eq!(tb.timing.integration(), Integration::lagged());
+        let ways = [Integration::lagged(), Integration::steady()];
         let mut substeps = [0u64; 2];
         // squared one-period errors of [motor speed, load speed, load
         // angle], and of the reference's changes
@@ -479,21 +484,26 @@ fn testbed_toml_round_trip_and_errors() {
     assert!(err("[identify]\nwindow = 1.0\n").contains("unknown key `identify.window`"));
 }
 
-/// Ctrl-C during the friction identification (the long first part of
-/// `hafc reproduce` and all of `hafc identify`) stops the command promptly,
-/// with exit code 130 and no output directory left behind. The bound is
-/// loose for a loaded machine; before the identification checked for an
-/// interruption the command ran on for 10 to 35 s.
+/// Ctrl-C during the friction identification (the first part of `hafc
+/// reproduce` and all of `hafc identify`) stops the command promptly, with
+/// exit code 130 and no output directory left behind. The identification
+/// moves every point the whole distance here (`identify.duration = 0`, 24
+/// times the default's motion), so that the signal arrives while it runs.
+/// The bound is loose for a loaded machine; before the identification
+/// checked for an interruption the command ran on for 10 to 35 s.
 #[cfg(unix)]
 #[test]
 fn ctrl_c_stops_a_command_promptly_and_leaves_no_output() {
     use std::time::{Duration, Instant};
     let exe = env!("CARGO_BIN_EXE_hafc");
     let dir = tempfile::tempdir().unwrap();
+    let tb = dir.path().join("whole.toml");
+    std::fs::write(&tb, "[identify]\nduration = 0.0\n").unwrap();
     for command in ["reproduce", "identify"] {
         let out = dir.path().join(command);
         let mut child = std::process::Command::new(exe)
-            .args([command, "--out", out.to_str().unwrap()])
+            .args([command, "--testbed", tb.to_str().unwrap()])
+            .args(["--out", out.to_str().unwrap()])
             .stdout(std::process::Stdio::null())
             .stderr(std::process::Stdio::piped())
             .spawn()

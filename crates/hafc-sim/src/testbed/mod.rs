@@ -76,7 +76,7 @@
 //!   README gives the sweep).
 
 use crate::error::SimError;
-use crate::plant::{FrictionElement, PlantParams, Thermal};
+use crate::plant::{FrictionElement, Integration, PlantParams, Thermal};
 use crate::program::Program;
 use crate::scenario::Event;
 use hafc_core::trajectory::{Limits, Task, TaskConfig};
@@ -85,7 +85,6 @@ use std::path::Path;
 
 mod sections;
 pub use sections::*;
-use sections::{default_slaved_lag, default_sliding_substeps};
 
 /// The complete testbed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -137,13 +136,16 @@ impl Default for Testbed {
         let w_a = 2.0 * std::f64::consts::PI * 11.0;
         let k_j = j_l * w_a * w_a;
         Testbed {
-            timing: Timing {
-                dt: 1e-3,
-                substeps: 8,
-                slow_substeps: 8,
-                sliding_substeps: default_sliding_substeps(),
-                slaved_rate: SLAVED_RATE,
-                slaved_lag: default_slaved_lag(),
+            timing: {
+                let i = Integration::default();
+                Timing {
+                    dt: 1e-3,
+                    substeps: i.substeps,
+                    slow_substeps: i.slow_substeps,
+                    sliding_substeps: i.sliding_substeps,
+                    slaved_rate: i.slaved_rate,
+                    slaved_lag: i.lag,
+                }
             },
             drive: DriveSpec {
                 n,

@@ -16,9 +16,9 @@ pub struct Timing {
     /// state is fast: neither slaved nor slow enough for RK4.
     pub substeps: u32,
     /// Substeps of a period where every bristle state is slaved or slow
-    /// (stick, pre-sliding, reversals); a divisor of `substeps`. Equal to
-    /// `substeps` by default, and it follows a `substeps` set without it (4
-    /// with `slaved_lag` takes 0.74 of the instructions, see
+    /// (stick, pre-sliding, reversals); a divisor of `substeps`. 4 by
+    /// default; it follows a `substeps` set without it, so that a file
+    /// asking for more substeps gets them everywhere (see
     /// `hafc_sim::plant`).
     #[serde(default = "default_slow_substeps")]
     pub slow_substeps: u32,
@@ -33,17 +33,18 @@ pub struct Timing {
     #[serde(default = "default_slaved_rate")]
     pub slaved_rate: f64,
     /// A slaved state keeps its first-order lag behind the steady state
-    /// (`false`, the default: it sits on it).
+    /// (`true`, the default; `false`: it sits on it, accurate only from
+    /// `slaved_rate = 5`).
     #[serde(default = "default_slaved_lag")]
     pub slaved_lag: bool,
 }
 
 fn default_slow_substeps() -> u32 {
-    8
+    crate::plant::Integration::lagged().slow_substeps
 }
 
 pub(super) fn default_sliding_substeps() -> u32 {
-    1
+    crate::plant::Integration::lagged().sliding_substeps
 }
 
 pub(super) fn default_slaved_rate() -> f64 {
@@ -51,11 +52,11 @@ pub(super) fn default_slaved_rate() -> f64 {
 }
 
 pub(super) fn default_slaved_lag() -> bool {
-    false
+    crate::plant::Integration::lagged().lag
 }
 
 /// The default [`Timing::slaved_rate`].
-pub const SLAVED_RATE: f64 = 5.0;
+pub const SLAVED_RATE: f64 = crate::plant::Integration::lagged().slaved_rate;
 
 impl Timing {
     /// These settings integrating as `i` says (the sample time kept).
@@ -359,11 +360,11 @@ pub struct IdentifySpec {
     pub distance: f64,
     /// Motion time of each point, s: a point moves `|v|` times this, up to
     /// `distance`, so that a slow point takes as long as a fast one instead
-    /// of crossing the whole distance. `0` (the default): every point the
-    /// whole distance, the protocol the README's figures were measured
-    /// with. `4` is the short protocol ([`SHORT_DURATION`]): 24 times less
-    /// motion on the default testbed, every parameter within 0.08 standard
-    /// errors of the whole distance's.
+    /// of crossing the whole distance. `4` (the default,
+    /// [`SHORT_DURATION`]): 24 times less motion than the whole distance on
+    /// the default testbed, every parameter within 0.08 standard errors of
+    /// the whole distance's. `0` ([`WHOLE_DISTANCE`]): every point the
+    /// whole distance.
     #[serde(default = "default_duration")]
     pub duration: f64,
     /// Time after the end of the acceleration, s, before the torque is
@@ -390,11 +391,15 @@ fn default_duration() -> f64 {
     DURATION
 }
 
-/// The default [`IdentifySpec::duration`]: 0, the whole distance.
-pub const DURATION: f64 = 0.0;
+/// The default [`IdentifySpec::duration`]: the short protocol.
+pub const DURATION: f64 = SHORT_DURATION;
 
 /// The short protocol's [`IdentifySpec::duration`], s.
 pub const SHORT_DURATION: f64 = 4.0;
+
+/// The [`IdentifySpec::duration`] that moves every point the whole
+/// `distance`.
+pub const WHOLE_DISTANCE: f64 = 0.0;
 
 fn default_load_torque() -> f64 {
     20.0

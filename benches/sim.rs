@@ -1,10 +1,10 @@
 //! Cost of the virtual testbed: one RK4 substep of the plant, one control
 //! period (its substeps), one execution of the task in closed loop (plant,
 //! sensors, estimator, Hybrid compensator) with the default integration
-//! (slaved states without their lag: 8 substeps wherever a bristle state is
-//! not slaved), with the slaved states' lag (`lagged`: 4 substeps where no
-//! state is fast) and with the integration before slaving (8 substeps, stiff
-//! bristle states split, never slaved) in the same run,
+//! (the slaved states with their lag: 4 substeps where no state is fast),
+//! with the slaving without the lag (`steady`: 8 substeps wherever a
+//! bristle state is not slaved) and with the integration before slaving (8
+//! substeps, stiff bristle states split, never slaved) in the same run,
 //! and the default seven-scheme reproduction (`hafc reproduce` without
 //! writing files).
 //!
@@ -28,10 +28,10 @@ fn benches(c: &mut Criterion) {
     let dt = tb.timing.dt;
     let integ = tb.timing.integration();
     let split = Integration::split(integ.substeps);
-    let lagged = Integration::lagged();
+    let steady = Integration::steady();
 
     let mut g = c.benchmark_group("plant");
-    for (name, i) in [("default", integ), ("lagged", lagged), ("split", split)] {
+    for (name, i) in [("default", integ), ("steady", steady), ("split", split)] {
         g.bench_function(format!("advance_one_period_{name}"), |b| {
             // sliding and reversals: every integration branch
             let mut x = PlantState::default();
@@ -67,7 +67,7 @@ fn benches(c: &mut Criterion) {
     };
     for (name, t) in [
         ("default", tb.clone()),
-        ("lagged", with(lagged)),
+        ("steady", with(steady)),
         ("split", with(split)),
     ] {
         g.bench_function(format!("one_execution_hybrid_{per}_samples_{name}"), |b| {

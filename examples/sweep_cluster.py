@@ -4,7 +4,7 @@ on Ray, with identical numbers.
     pip install ./crates/hafc-py "dask[distributed]"     # Dask
     pip install ./crates/hafc-py ray                      # Ray
     python examples/sweep_cluster.py [--executor threads|dask|ray] [--plants N]
-        [--executions N] [--schemes A,B,...] [--short-identification]
+        [--executions N] [--schemes A,B,...] [--whole-distance]
 
 ``hafc.sweep`` takes any ``concurrent.futures.Executor``. Dask provides one
 (``Client.get_executor()``); for Ray, the few lines of ``RayExecutor`` below
@@ -49,16 +49,15 @@ def main() -> None:
     ap.add_argument("--executions", type=int, default=10)
     ap.add_argument("--schemes", default="No-Comp,FF-C,FF-A,Hybrid", help="comma-separated, No-Comp first")
     ap.add_argument(
-        "--short-identification",
+        "--whole-distance",
         action="store_true",
-        help="identify each plant's friction on a shorter sweep (8 speeds per direction from 0.5 rad/s, 20 rad)",
+        help="identify each plant's friction with every point over the whole distance "
+        "(identify.duration = 0, 24 times the default protocol's motion)",
     )
     args = ap.parse_args()
     tb = hafc.Testbed()
-    if args.short_identification:
-        tb.set("identify.per_direction", 8)
-        tb.set("identify.distance", 20.0)
-        tb.set("identify.slowest", 0.5)
+    if args.whole_distance:
+        tb.set("identify.duration", 0.0)
     kw = dict(
         testbed=tb,
         vary={

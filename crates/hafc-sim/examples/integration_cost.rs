@@ -10,8 +10,9 @@
 //! ```
 //!
 //! Half the difference of the two counts is one execution's. The argument
-//! is `default`, `lagged` (the slaved states with their lag,
-//! `Integration::lagged`) or `split` (8 substeps, never slaved).
+//! is `default` (the slaved states with their lag, `Integration::lagged`),
+//! `steady` (the slaving without the lag, `Integration::steady`) or `split`
+//! (8 substeps, never slaved).
 
 use hafc_core::Scheme;
 use hafc_sim::experiment::{run_scheme, RunOptions};
@@ -23,10 +24,10 @@ fn main() {
     let mut tb = Testbed::default();
     let integration = match args.get(1).map(String::as_str) {
         None | Some("default") => tb.timing.integration(),
-        Some("lagged") => Integration::lagged(),
+        Some("steady") => Integration::steady(),
         Some("split") => Integration::split(8),
         Some(other) => {
-            eprintln!("integration: {other:?} is not default, lagged or split");
+            eprintln!("integration: {other:?} is not default, steady or split");
             std::process::exit(2);
         }
     };

@@ -4,7 +4,7 @@ on Ray, with identical numbers.
     pip install ./crates/hafc-py "dask[distributed]"     # Dask
     pip install ./crates/hafc-py ray                      # Ray
     python examples/sweep_cluster.py [--executor threads|dask|ray] [--plants N]
-        [--executions N] [--schemes A,B,...] [--whole-distance]
+        [--executions N] [--schemes A,B,...] [--set KEY=VALUE ...]
 
 ``hafc.sweep`` takes any ``concurrent.futures.Executor``. Dask provides one
 (``Client.get_executor()``); for Ray, the few lines of ``RayExecutor`` below
@@ -17,6 +17,7 @@ every worker needs ``hafc`` installed.
 from __future__ import annotations
 
 import argparse
+import json
 import time
 from concurrent.futures import Executor, Future
 from typing import Any, Callable
@@ -49,15 +50,24 @@ def main() -> None:
     ap.add_argument("--executions", type=int, default=10)
     ap.add_argument("--schemes", default="No-Comp,FF-C,FF-A,Hybrid", help="comma-separated, No-Comp first")
     ap.add_argument(
-        "--whole-distance",
-        action="store_true",
-        help="identify each plant's friction with every point over the whole distance "
-        "(identify.duration = 0, 24 times the default protocol's motion)",
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a testbed key for every plant, e.g. identify.duration=0 (every identification "
+        "point over the whole distance); repeatable",
     )
     args = ap.parse_args()
     tb = hafc.Testbed()
-    if args.whole_distance:
-        tb.set("identify.duration", 0.0)
+    for kv in args.set:
+        key, sep, value = kv.partition("=")
+        if not sep:
+            ap.error(f"--set {kv!r}: expected KEY=VALUE")
+        try:
+            v = json.loads(value)  # a number, true / false
+        except json.JSONDecodeError:
+            v = value  # a string, such as a load form
+        tb.set(key, v)
     kw = dict(
         testbed=tb,
         vary={

@@ -37,7 +37,9 @@
 //! - **Task**: a 0.5 rad forward move and back with 0.3 s dwells, at
 //!   0.8 rad/s, 8 rad/s^2, 150 rad/s^3, 5000 rad/s^4 (load side).
 //! - **Identification** (`[identify]`): the velocity sweep of 16 speeds per
-//!   direction from 0.2 to 80 rad/s over 100 rad each, no settling time
+//!   direction from 0.2 to 80 rad/s, each for 4 s at its speed up to 100
+//!   rad (125 s of motion in all; `duration = 0`: 100 rad each, 3041 s,
+//!   every parameter within 0.05 standard errors of it), no settling time
 //!   beyond the 20 % of each constant-velocity part that is always skipped
 //!   (see [`IdentifySpec`]); with `--load-dependence` the sweep is repeated
 //!   against external load torques of 0, 10 and 20 N m (about twice the

@@ -3,7 +3,7 @@
 accelerometer offsets (`[estimator] accel_offset = 0.1`): the accelerometer
 bias step's peak and last-execution load error against a fault-free run,
 the supervisor's switches, and the worst of the other sensor cases. About
-13 minutes on two cores. Usage: python3 scripts/sensor_family.py HAFC [DIR]
+6 minutes on two cores. Usage: python3 scripts/sensor_family.py HAFC [DIR]
 (HAFC: a release build of the `hafc` binary)."""
 
 import json

@@ -52,8 +52,9 @@ def symbols(path: Path) -> dict[str, int]:
 # limit is the measured figure of the current build plus about 1.5 % (a tick,
 # 40 instructions, for the worst case, which SysTick resolves to a tick; 3 %
 # for the compensator step timed on its own, whose count moves by up to 20
-# with the harness's register allocation when unrelated code changes): a
-# change that costs instructions has to say so here. (The axis step's limits carry
+# with the harness's register allocation when unrelated code changes: the
+# same compensator code has measured 536 and 553): a change that costs
+# instructions has to say so here; a target that is met is its own limit. (The axis step's limits carry
 # the gating of finite but wrong readings, about 50 instructions in the
 # estimator's two innovation gates and 80 in the accelerometer pair's
 # plausibility test; and the estimator taking the accelerometer pair's
@@ -61,10 +62,10 @@ def symbols(path: Path) -> dict[str, int]:
 # can correct the half-sum first: about 20 instructions in the Hybrid-only
 # build, which compiles the stage out.)
 BUDGETS = [
-    ("compensator step, mean, instructions", 450, 550),
+    ("compensator step, mean, instructions", 450, 570),
     ("whole axis step (torque out), steady-state estimator, mean", 900, 1050),
     ("whole axis step (torque out), steady-state estimator, worst", 1200, 1240),
-    ("whole axis step (torque out), full estimator, mean", 1400, 1570),
+    ("whole axis step (torque out), full estimator, mean", 1400, 1400),
     ("flash: hafc (Hybrid-only build), bytes", 14336, 14336),
 ]
 

@@ -245,6 +245,43 @@ pub enum Gain {
     SteadyState,
 }
 
+/// A measurement row `h` of the filter, by its shape. The dense `P h` and
+/// `h . v` multiply by `h`'s zeros, which gives exact zeros, and adding
+/// them changes no value but the sign of a zero: these products are the
+/// dense ones' without that work (the full update's cost on a small core),
+/// tested bit for bit against them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Row<T> {
+    /// The encoder: `e0 + s e3`, `s` the friction direction.
+    Encoder(T),
+    /// The gyro: `e1 + e2`.
+    Gyro,
+    /// The gravity angle: `e0`.
+    Gravity,
+}
+
+impl<T: Real> Row<T> {
+    /// `P h`.
+    #[inline]
+    fn times(self, p: &Matrix4<T>) -> Vector4<T> {
+        match self {
+            Row::Encoder(s) => Vector4::from_fn(|i, _| p[(i, 0)] + p[(i, 3)] * s),
+            Row::Gyro => Vector4::from_fn(|i, _| p[(i, 1)] + p[(i, 2)]),
+            Row::Gravity => Vector4::from_fn(|i, _| p[(i, 0)]),
+        }
+    }
+
+    /// `h . v`.
+    #[inline]
+    fn dot(self, v: &Vector4<T>) -> T {
+        match self {
+            Row::Encoder(s) => v[0] + s * v[3],
+            Row::Gyro => v[1] + v[2],
+            Row::Gravity => v[0],
+        }
+    }
+}
+
 /// Sensor noise levels and model parameters, in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EstimatorConfig<T> {
@@ -542,21 +579,30 @@ impl<T: Real> Estimator<T> {
     }
 
     /// Scalar update with measurement row `h`, innovation `nu`, variance `r`;
-    /// returns the gain and the innovation variance.
-    fn update(
-        x: &mut Vector4<T>,
-        p: &mut Matrix4<T>,
-        h: &Vector4<T>,
-        nu: T,
-        r: T,
-    ) -> (Vector4<T>, T) {
-        let ph = *p * h;
+    /// returns the gain and the innovation variance. Inline: `P` stays in
+    /// registers through the step's three updates (on the Cortex-M4F the
+    /// full step takes 1225 instructions inline and 1469 with one copy
+    /// called, at 1.3 KB more flash in an image with the offsets' stage,
+    /// whose four builds of the step each carry it).
+    #[inline]
+    fn update(x: &mut Vector4<T>, p: &mut Matrix4<T>, h: Row<T>, nu: T, r: T) -> (Vector4<T>, T) {
+        let ph = h.times(p);
         let s = h.dot(&ph) + r;
         let k = ph / s;
         *x += k * nu;
-        // (I - k h^T) P, symmetrised
-        *p -= k * ph.transpose();
-        *p = (*p + p.transpose()) * T::of(0.5);
+        // (I - k h^T) P, symmetrised: each pair (i, j), (j, i) once, as
+        // `(a_ij + a_ji) / 2` of the dense form (`a_ii` on the diagonal)
+        let half = T::of(0.5);
+        for i in 0..4 {
+            p[(i, i)] -= k[i] * ph[i];
+            for j in i + 1..4 {
+                let a = p[(i, j)] - k[i] * ph[j];
+                let b = p[(j, i)] - k[j] * ph[i];
+                let v = (a + b) * half;
+                p[(i, j)] = v;
+                p[(j, i)] = v;
+            }
+        }
         (k, s)
     }
 
@@ -569,7 +615,7 @@ impl<T: Real> Estimator<T> {
         gains: Option<&Gains<T>>,
         x: &mut Vector4<T>,
         p: &mut Matrix4<T>,
-        h: &Vector4<T>,
+        h: Row<T>,
         nu: T,
         r: T,
         s: T,
@@ -639,23 +685,21 @@ impl<T: Real> Estimator<T> {
     fn converge(&self, s: T) -> Result<Gains<T>, Error> {
         let mut p = self.p0;
         let mut x = Vector4::zeros();
-        let h_enc = Vector4::new(T::one(), T::zero(), T::zero(), s);
-        let h_gyro = Vector4::new(T::zero(), T::one(), T::one(), T::zero());
-        let h_grav = Vector4::new(T::one(), T::zero(), T::zero(), T::zero());
+        let (h_enc, h_gyro, h_grav) = (Row::Encoder(s), Row::Gyro, Row::Gravity);
         let mut last = [Vector4::zeros(); 3];
-        let var = |p: &Matrix4<T>, h: &Vector4<T>, r: T| h.dot(&(*p * h)) + r;
+        let var = |p: &Matrix4<T>, h: Row<T>, r: T| h.dot(&h.times(p)) + r;
         for i in 0..200_000u32 {
             self.predict(&mut x, Some(&mut p), T::zero(), T::zero());
             let (ke, var_enc) = if s == T::zero() {
                 (Vector4::zeros(), T::zero())
             } else {
-                Self::update(&mut x, &mut p, &h_enc, T::zero(), self.r_enc)
+                Self::update(&mut x, &mut p, h_enc, T::zero(), self.r_enc)
             };
-            let var_gyro = var(&p, &h_gyro, self.r_gyro);
-            let (kg, _) = Self::update(&mut x, &mut p, &h_gyro, T::zero(), self.r_gyro);
-            let var_grav = self.r_grav.map_or(T::zero(), |r| var(&p, &h_grav, r));
+            let var_gyro = var(&p, h_gyro, self.r_gyro);
+            let (kg, _) = Self::update(&mut x, &mut p, h_gyro, T::zero(), self.r_gyro);
+            let var_grav = self.r_grav.map_or(T::zero(), |r| var(&p, h_grav, r));
             let ka = match self.r_grav {
-                Some(r) => Self::update(&mut x, &mut p, &h_grav, T::zero(), r).0,
+                Some(r) => Self::update(&mut x, &mut p, h_grav, T::zero(), r).0,
                 None => Vector4::zeros(),
             };
             let k = [ke, kg, ka];
@@ -793,9 +837,6 @@ impl<T: Real> Estimator<T> {
 
         // (`x - 0` is `x` to the bit, the plain step's deflection)
         let y_e = self.joint.load_angle_with(input.theta_m, a, jl_over_kj) - deflection;
-        let h_enc = Vector4::new(T::one(), T::zero(), T::zero(), s);
-        let h_gyro = Vector4::new(T::zero(), T::one(), T::one(), T::zero());
-        let h_grav = Vector4::new(T::one(), T::zero(), T::zero(), T::zero());
         if !y_e.finite() {
             skipped[0] = true;
         } else if s != T::zero() {
@@ -808,9 +849,16 @@ impl<T: Real> Estimator<T> {
                 r[0] -= jl_over_kj;
                 r
             });
-            let kv = Self::correct(gains, &mut x, &mut p, &h_enc, nu, self.r_enc, s, |g| {
-                (g.enc, g.var[0])
-            });
+            let kv = Self::correct(
+                gains,
+                &mut x,
+                &mut p,
+                Row::Encoder(s),
+                nu,
+                self.r_enc,
+                s,
+                |g| (g.enc, g.var[0]),
+            );
             Self::second_stage(&mut off, sb, nu, kv);
         }
         if input.gyro.finite() {
@@ -818,7 +866,7 @@ impl<T: Real> Estimator<T> {
             let sb = offsets.map(|_| off.sensitivity.row(1) + off.sensitivity.row(2));
             let (nu_b, extra) = Self::corrected(&off, sb, nu);
             if self.gate(gains, &p, &mut run[0], 0, nu_b, self.r_gyro, extra) {
-                let kv = Self::correct(gains, &mut x, &mut p, &h_gyro, nu, self.r_gyro, s, |g| {
+                let kv = Self::correct(gains, &mut x, &mut p, Row::Gyro, nu, self.r_gyro, s, |g| {
                     (g.gyro, g.var[1])
                 });
                 Self::second_stage(&mut off, sb, nu, kv);
@@ -850,7 +898,7 @@ impl<T: Real> Estimator<T> {
                 let nu = wrap(y - x[0]);
                 let (nu_b, extra) = Self::corrected(&off, sb, nu);
                 if self.gate(gains, &p, &mut run[1], 1, nu_b, r, extra) {
-                    let kv = Self::correct(gains, &mut x, &mut p, &h_grav, nu, r, s, |g| {
+                    let kv = Self::correct(gains, &mut x, &mut p, Row::Gravity, nu, r, s, |g| {
                         (g.grav, g.var[2])
                     });
                     Self::second_stage(&mut off, sb, nu, kv);
@@ -1008,5 +1056,64 @@ mod tests {
         let dense = f * p * f.transpose() + est.q;
         est.predict(&mut Vector4::zeros(), Some(&mut p), 0.0, 0.0);
         assert_eq!(p, dense);
+    }
+
+    /// The scalar update is the dense `P h`, `h . P h`, `k = P h / S`,
+    /// `x + k nu` and the symmetrised `(I - k h^T) P` to the bit, for the
+    /// three measurement rows, on symmetric `P` with zeros among its
+    /// entries (as the prior's off-diagonal starts), in `f32` and `f64`.
+    fn sparse_update_is_dense<T: Real>() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+        for trial in 0..2000 {
+            let mut p = Matrix4::<T>::zeros();
+            for i in 0..4 {
+                p[(i, i)] = T::of(rng.random_range(1e-8..1e-2));
+                for j in i + 1..4 {
+                    let v = if trial % 3 == 0 && rng.random_bool(0.5) {
+                        T::zero()
+                    } else {
+                        T::of(rng.random_range(-1e-4..1e-4))
+                    };
+                    p[(i, j)] = v;
+                    p[(j, i)] = v;
+                }
+            }
+            let x0 = Vector4::from_fn(|_, _| T::of(rng.random_range(-1.0..1.0)));
+            let s = [T::one(), -T::one(), T::of(0.3)][trial % 3];
+            for h in [Row::Encoder(s), Row::Gyro, Row::Gravity] {
+                let hv = match h {
+                    Row::Encoder(s) => Vector4::new(T::one(), T::zero(), T::zero(), s),
+                    Row::Gyro => Vector4::new(T::zero(), T::one(), T::one(), T::zero()),
+                    Row::Gravity => Vector4::new(T::one(), T::zero(), T::zero(), T::zero()),
+                };
+                let (nu, r) = (T::of(rng.random_range(-1e-3..1e-3)), T::of(1e-7));
+                // the dense form
+                let ph = p * hv;
+                let var = hv.dot(&ph) + r;
+                let k = ph / var;
+                let xd = x0 + k * nu;
+                let mut pd = p - k * ph.transpose();
+                pd = (pd + pd.transpose()) * T::of(0.5);
+                let (mut x, mut ps) = (x0, p);
+                let (ks, vs) = Estimator::update(&mut x, &mut ps, h, nu, r);
+                assert_eq!((ks, vs, x), (k, var, xd), "{h:?}, trial {trial}");
+                // equal as numbers (a zero's sign aside), to the bit otherwise
+                for (a, b) in ps.iter().zip(pd.iter()) {
+                    assert!(
+                        a == b && (*a == T::zero() || a.to_f64().to_bits() == b.to_f64().to_bits()),
+                        "{h:?}, trial {trial}: {ps:?} {pd:?}"
+                    );
+                }
+            }
+        }
+    }
+    #[test]
+    fn the_sparse_update_is_the_dense_one_f32() {
+        sparse_update_is_dense::<f32>();
+    }
+    #[test]
+    fn the_sparse_update_is_the_dense_one_f64() {
+        sparse_update_is_dense::<f64>();
     }
 }

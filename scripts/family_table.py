@@ -12,7 +12,18 @@ FAMILY = Path(__file__).resolve().parent.parent / "crates" / "hafc-sim" / "famil
 
 
 def toml_value(v) -> str:
-    return ("true" if v else "false") if isinstance(v, bool) else repr(v)
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    return f'"{v}"' if isinstance(v, str) else repr(v)
+
+
+def to_toml(keys: dict) -> str:
+    """Dotted keys (`friction.load.fc`) and values as a testbed TOML file."""
+    sections: dict = {}
+    for k, v in keys.items():
+        section, _, name = k.rpartition(".")
+        sections.setdefault(section, []).append(f"{name} = {toml_value(v)}")
+    return "".join(f"[{s}]\n" + "\n".join(lines) + "\n" for s, lines in sections.items())
 
 
 def plants(hafc: str) -> dict:
@@ -31,12 +42,7 @@ def plants(hafc: str) -> dict:
     for p in tomllib.loads(FAMILY.read_text())["plant"]:
         keys = {k: get(k) * f for k, f in p.get("scale", {}).items()}
         keys.update(p.get("set", {}))
-        sections: dict = {}
-        for k, v in keys.items():
-            section, _, name = k.rpartition(".")
-            sections.setdefault(section, []).append(f"{name} = {toml_value(v)}")
-        out[p["name"]] = "".join(f"[{s}]\n" + "\n".join(lines) + "\n"
-                                 for s, lines in sections.items())
+        out[p["name"]] = to_toml(keys)
     return out
 
 

@@ -14,7 +14,6 @@ thermal keys from the start, with a gear ripple of 0.2 at twice the motor
 angle."""
 
 import argparse
-import copy
 import json
 import subprocess
 import sys
@@ -22,7 +21,7 @@ import tomllib
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from family_table import plants  # noqa: E402
+from family_table import plants, to_toml  # noqa: E402
 
 GAIN = 100.0
 GAINS = [30.0, 100.0, 300.0]
@@ -47,16 +46,6 @@ def flat(d: dict, prefix: str = "") -> dict:
         else:
             out[f"{prefix}{k}"] = v
     return out
-
-
-def to_toml(keys: dict) -> str:
-    sections: dict = {}
-    for k, v in keys.items():
-        section, _, name = k.rpartition(".")
-        value = ("true" if v else "false") if isinstance(v, bool) else (
-            f'"{v}"' if isinstance(v, str) else repr(v))
-        sections.setdefault(section, []).append(f"{name} = {value}")
-    return "".join(f"[{s}]\n" + "\n".join(lines) + "\n" for s, lines in sections.items())
 
 
 def load_dependent(default: dict, keys: dict) -> dict:

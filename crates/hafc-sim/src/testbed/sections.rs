@@ -43,15 +43,15 @@ fn default_slow_substeps() -> u32 {
     crate::plant::Integration::lagged().slow_substeps
 }
 
-pub(super) fn default_sliding_substeps() -> u32 {
+fn default_sliding_substeps() -> u32 {
     crate::plant::Integration::lagged().sliding_substeps
 }
 
-pub(super) fn default_slaved_rate() -> f64 {
+fn default_slaved_rate() -> f64 {
     SLAVED_RATE
 }
 
-pub(super) fn default_slaved_lag() -> bool {
+fn default_slaved_lag() -> bool {
     crate::plant::Integration::lagged().lag
 }
 

@@ -1,10 +1,13 @@
 """Hybrid through the stress suite's sensor faults on the family of plants
-(crates/hafc-sim/family.toml), without and with the estimator's
-accelerometer offsets (`[estimator] accel_offset = 0.1`): the accelerometer
-bias step's peak and last-execution load error against a fault-free run,
-the supervisor's switches, and the worst of the other sensor cases. About
-6 minutes on two cores. Usage: python3 scripts/sensor_family.py HAFC [DIR]
-(HAFC: a release build of the `hafc` binary)."""
+(crates/hafc-sim/family.toml), with the estimator's accelerometer offsets
+as the default starts them (on the first bias its bias test confirms,
+`accel_offset_start = "on_bias"`), never estimated (`accel_offset = 0`: a
+biased gravity angle is held out, as in a build without the stage) and
+estimated from the start (`"always"`): the accelerometer bias step's peak
+and last-execution load error against a fault-free run, the supervisor's
+switches, and the worst of the other sensor cases. About 9 minutes on two
+cores. Usage: python3 scripts/sensor_family.py HAFC [DIR] (HAFC: a release
+build of the `hafc` binary)."""
 
 import json
 import subprocess
@@ -14,7 +17,11 @@ from pathlib import Path
 from family_table import plants
 
 SENSOR_CASES = ["accel_fault", "accel_stuck", "gyro_bias_step", "encoder_count_loss"]
-OFFSET = 0.1
+MODES = {
+    "default": "",
+    "none": "[estimator]\naccel_offset = 0.0\n",
+    "always": "[estimator]\naccel_offset_start = \"always\"\n",
+}
 
 
 def measure(hafc: str, toml: str, out: Path) -> dict:
@@ -44,19 +51,23 @@ def measure(hafc: str, toml: str, out: Path) -> dict:
 def main() -> None:
     hafc = sys.argv[1]
     root = Path(sys.argv[2] if len(sys.argv) > 2 else "target/sensor-family")
-    print(f"{'plant':<20} {'fault-free last (rad)':<24} {'bias step: peak / fault-free':<31} "
-          f"{'last / fault-free':<20} {'switches':<16} worst other sensor case")
-    print(f"{'':<20} {'without     with':<24} {'without   with':<31} {'without   with':<20} "
-          f"{'without  with':<16} without / with")
+    names = " / ".join(MODES)
+    print(f"{'plant':<20} {'fault-free last (rad)':<24} {'bias step: peak / fault-free':<30} "
+          f"{'last / fault-free':<22} {'switches':<12} worst other sensor case")
+    print(f"{'':<20} {names:<24} {names:<30} {names:<22} {names}")
     for name, toml in plants(hafc).items():
         key = name.replace(" ", "_")
-        a = measure(hafc, toml, root / key / "without")
-        b = measure(hafc, toml + f"[estimator]\naccel_offset = {OFFSET}\n", root / key / "with")
-        wa = max(a["others"], key=a["others"].get)
-        wb = max(b["others"], key=b["others"].get)
-        print(f"{name:<20} {a['last']:.3e}    {b['last']:.3e}     {a['bias'][0]:<9.2f} {b['bias'][0]:<21.2f} "
-              f"{a['bias'][1]:<9.2f} {b['bias'][1]:<10.2f} {a['bias'][2]:<8} {b['bias'][2]:<7} "
-              f"{a['others'][wa]:.2f} ({wa}) / {b['others'][wb]:.2f} ({wb})", flush=True)
+        runs = [measure(hafc, toml + extra, root / key / mode) for mode, extra in MODES.items()]
+        last = " / ".join(f"{r['last']:.3e}" for r in runs)
+        peak = " / ".join(f"{r['bias'][0]:.2f}" for r in runs)
+        after = " / ".join(f"{r['bias'][1]:.2f}" for r in runs)
+        switches = " / ".join(str(r["bias"][2]) for r in runs)
+        others = []
+        for r in runs:
+            case = max(r["others"], key=r["others"].get)
+            others.append(f"{r['others'][case]:.2f} ({case})")
+        print(f"{name:<20} {last:<24} {peak:<30} {after:<22} {switches:<12} {' / '.join(others)}",
+              flush=True)
 
 
 if __name__ == "__main__":

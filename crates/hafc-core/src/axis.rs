@@ -24,7 +24,8 @@
 //!    [`GRAVITY_TOLERANCE`] of standard gravity (a dropout reads 0, a
 //!    saturated axis clips gravity); and while the load moves, readings
 //!    that repeat bit for bit for [`STUCK_SAMPLES`] samples are a sensor
-//!    that stopped updating. An implausible pair is gated: the estimator
+//!    that stopped updating (stuck from then on while they repeat, at rest
+//!    too: readings frozen mid-motion are not taken at the next dwell). An implausible pair is gated: the estimator
 //!    predicts with the reference's acceleration instead and takes no
 //!    gravity angle from it ([`EstimatorOutput::gated`]).
 //! 3. The estimator updates `thhat_l`. Its friction direction `s` is the sign
@@ -242,9 +243,9 @@ impl<T: Real> AxisConfig<T> {
             return Err(Error::OutOfRange("task.period / dt > u32::MAX"));
         };
         let estimator = self.estimator.try_build(dt, compensator.joint())?;
-        if !S::EXTENSIONS && estimator.estimates_offsets() {
+        if !S::EXTENSIONS && estimator.offsets_from_start() {
             return Err(Error::OutOfRange(
-                "estimator.accel_offset_std: not in this build",
+                "estimator.accel_offset_std: not in this build (from the start)",
             ));
         }
         Ok(Axis {
@@ -401,11 +402,14 @@ impl<T: Real, S: Schemes> Axis<T, S> {
         ];
         let (last, same) = &mut st.accel_last;
         let moving = st.omega_l_hat.abs() > self.sliding_speed;
-        *same = if moving && raw == *last {
-            same.saturating_add(1)
-        } else {
-            0
-        };
+        // repeats count while the load moves; at rest a run already stuck
+        // goes on (readings frozen mid-motion are not taken at the dwell)
+        // and a shorter one waits for the motion
+        if raw != *last {
+            *same = 0;
+        } else if moving || *same + 1 >= STUCK_SAMPLES {
+            *same = same.saturating_add(1);
+        }
         *last = raw;
         let stuck = *same + 1 >= STUCK_SAMPLES;
         let off_gravity = self.gravity_in_plane && {
@@ -542,6 +546,7 @@ pub(crate) mod tests {
                 initial_std: [T::of(1e-3), T::of(1e-2), T::of(1e-2), T::of(1e-3)],
                 accel_offset_std: [T::zero(); 3],
                 accel_offset_walk: [T::zero(); 3],
+                offsets_start: crate::estimator::OffsetStart::Always,
                 gain: Gain::Full,
             },
             task: TaskConfig {
@@ -751,8 +756,11 @@ pub(crate) mod tests {
         };
         let (_, stuck) = gated_run(2000, 1000..2000, bad_pair);
         let (_, zero) = gated_run(3500, 3000..3500, bad_pair);
-        // (stuck is seen while the load moves faster than the sliding speed)
-        assert!(stuck[2] > 500 && zero[2] == 500, "{stuck:?} {zero:?}");
+        // stuck from the third identical reading on, through the dwells too
+        assert!(
+            stuck[2] == 1000 - u32::from(STUCK_SAMPLES - 1) && zero[2] == 500,
+            "{stuck:?} {zero:?}"
+        );
         let (err, after) = gated_run(6000, 3600..6000, bad_pair);
         assert_eq!(after[2], 0, "{after:?}");
         assert!(err < 2e-4, "{err:e}");
@@ -797,15 +805,20 @@ pub(crate) mod tests {
         c.task.dwell = f64::NAN;
         assert_eq!(c.try_build(), Err(Error::NonFinite("trajectory.dwell")));
         // the offsets' stage is an extension: a Hybrid-only build refuses it
+        // from the start, and takes it to start on a bias (holding a biased
+        // angle out instead)
         let mut c = config::<f64>();
         c.estimator.accel_offset_std = [0.3, 0.05, 0.05];
         assert!(c.try_build().is_ok());
         assert_eq!(
             c.try_build_for::<crate::compensator::HybridOnly>().err(),
             Some(Error::OutOfRange(
-                "estimator.accel_offset_std: not in this build"
+                "estimator.accel_offset_std: not in this build (from the start)"
             ))
         );
+        c.estimator.offsets_start = crate::estimator::OffsetStart::OnBias;
+        assert!(c.try_build_for::<crate::compensator::HybridOnly>().is_ok());
+        c.estimator.offsets_start = crate::estimator::OffsetStart::Always;
         c.estimator.accel_offset_std[2] = -1.0;
         assert_eq!(
             c.try_build().err(),

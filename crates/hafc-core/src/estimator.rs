@@ -84,7 +84,39 @@
 //! a sensor whose readings changed for good (a bias step beyond the gate)
 //! is not locked out, a sensor gated for [`GATE_RELEASE`] s in a row is taken
 //! again: its next reading is used, and the filter follows it as it would a
-//! new bias. The encoder is the filter's reference and is not gated (a
+//! new bias.
+//!
+//! A bias of the gravity angle smaller than the gate (an accelerometer's
+//! offset that shifted: 0.1 m/s^2 in the half-sum errs the angle by up to
+//! 0.01 rad, as it turns with the load angle) passes it reading by reading
+//! and drags the load angle with it. Its innovations are then no longer
+//! white with zero mean, which the bias test watches: the mean
+//!
+//! ```text
+//! m <- m + lambda (nu - m),  lambda = dt / BIAS_TIME
+//! m^2 > BIAS_LIMIT^2 lambda / (2 - lambda) S    (biased)
+//! ```
+//!
+//! of every finite reading's innovation, held out or not, against its
+//! standard deviation under white innovations of variance `S` (`lambda /
+//! (2 - lambda) S`). A mean beyond the bound holds the angle out (flagged
+//! in `gated`) for [`BIAS_HOLD`], and again at the end of each hold while
+//! it stays beyond; once the angle reads true again the mean falls back
+//! within the bound (in about `BIAS_TIME ln(m / bound)`) and the angle is
+//! used from the end of that hold on. The filter meanwhile runs on the
+//! encoder and the gyro, as on a joint whose motion plane does not contain
+//! gravity (the steady-state gains, computed with the reference, do worse
+//! without it than the full covariance). Without a fault the test's
+//! statistic stays below a third of [`BIAS_LIMIT`] on the family of
+//! plants, so that it changes nothing there; the 0.2 m/s^2 step takes it
+//! beyond ten times the limit within tens of readings, a bias of a tenth
+//! of that within a few hundred. A mean still beyond the bound after the
+//! first hold confirms the bias: where the offsets' stage (below) is
+//! configured to start on a bias ([`OffsetStart::OnBias`]) it starts then,
+//! from its prior, and explains the bias from then on (the test is not run
+//! while the stage runs).
+//!
+//! The encoder is the filter's reference and is not gated (a
 //! stuck or jumping encoder is the compensator's concern: it drives the
 //! motor loop). The accelerometer pair's plausibility (gravity magnitude, a
 //! stuck reading) is tested where the raw readings are, in
@@ -135,6 +167,12 @@
 //! return a bias step on one accelerometer leaves no trace (figures in the
 //! repository's README). With all of `accel_offset_std` zero the stage is
 //! not run, and the estimates are the four-state filter's to the bit.
+//! [`OffsetStart::OnBias`] keeps both: the stage is dormant (the estimates
+//! the four-state filter's to the bit) until the bias test confirms a bias,
+//! and a false finding costs no more than the stage's price. A build
+//! without the stage ([`crate::HybridOnly`]) takes such a configuration
+//! and holds the biased angle out instead; it refuses one that runs the
+//! stage from the start.
 //! `h_x` is the slowest to find: near `th_l = 0` it is an offset of the
 //! angle, told from one only as the load angle turns it (tens of seconds
 //! of the repeated task).
@@ -163,6 +201,19 @@ pub const GATE: f64 = 25.0;
 /// Seconds a sensor may be gated in a row before its readings are taken
 /// again.
 pub const GATE_RELEASE: f64 = 0.1;
+
+/// Time constant of the gravity angle's innovation mean, s (the bias test
+/// in the [module documentation](self)).
+pub const BIAS_TIME: f64 = 0.5;
+
+/// The gravity angle's innovation mean, in standard deviations of the mean
+/// of white innovations, beyond which the angle is biased (25: three times
+/// the largest seen without a fault on the family of plants).
+pub const BIAS_LIMIT: f64 = 25.0;
+
+/// Seconds a biased gravity angle is held out at a time (and the time
+/// after a hold within which a bias still found confirms it).
+pub const BIAS_HOLD: f64 = 1.0;
 
 /// Decodes a pair of two-axis accelerometers at `+r` and `-r` on the payload
 /// (geometry in the [module documentation](self)).
@@ -311,8 +362,24 @@ pub struct EstimatorConfig<T> {
     /// Random walks of `o`, per sqrt(s) in the units of
     /// [`Self::accel_offset_std`], each `>= 0`.
     pub accel_offset_walk: [T; 3],
+    /// When the offsets' stage starts, where `accel_offset_std` configures
+    /// one.
+    pub offsets_start: OffsetStart,
     /// Full or steady-state covariance.
     pub gain: Gain,
+}
+
+/// When the accelerometer offsets' stage starts (see
+/// [the accelerometer offsets](self#accelerometer-offsets-a-second-stage)).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum OffsetStart {
+    /// At the first sample: the offsets are estimated throughout.
+    #[default]
+    Always,
+    /// At the first gravity-angle reading the bias test finds biased; until
+    /// then the four-state filter runs alone (its estimates to the bit)
+    /// and the bias test watches.
+    OnBias,
 }
 
 /// Validated estimator with its discrete model.
@@ -327,7 +394,13 @@ pub struct Estimator<T> {
     p0: Matrix4<T>,
     steady: Option<Steady<T>>,
     release: u16,
+    /// The bias test's weight `lambda = dt / BIAS_TIME`, its bound on
+    /// `m^2 / S` (`BIAS_LIMIT^2 lambda / (2 - lambda)`) and its hold in
+    /// samples.
+    bias: (T, T, u16),
     offsets: Option<OffsetModel<T>>,
+    /// The stage starts on the first bias ([`OffsetStart::OnBias`]).
+    on_bias: bool,
 }
 
 /// The accelerometer offsets' model: prior covariance and walk per sample.
@@ -347,6 +420,8 @@ pub struct OffsetState<T> {
     pub p: Matrix3<T>,
     /// `V`: the first stage's error per unit of `o`, `x = x~ + V o`.
     pub sensitivity: Matrix4x3<T>,
+    /// The stage runs (from the start, or since the first bias).
+    pub active: bool,
 }
 
 /// Converged gains of the sequential updates (encoder, gyro, gravity) and
@@ -384,9 +459,24 @@ pub struct EstimatorState<T> {
     pub accel: T,
     /// Samples the gyro and the gravity angle have been gated in a row.
     pub gated_run: [u16; 2],
+    /// The gravity angle's bias test.
+    pub bias_test: BiasTest<T>,
     /// The accelerometer offsets' stage (zero and unused when none is
     /// estimated).
     pub offsets: OffsetState<T>,
+}
+
+/// The state of the gravity angle's bias test (see the [module
+/// documentation](self)).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct BiasTest<T> {
+    /// The innovation mean `m`, rad.
+    pub mean: T,
+    /// Samples the angle stays left out as biased (0: it is used).
+    pub held: u16,
+    /// Samples left in which a finding confirms the bias (a hold's length
+    /// from the end of the last hold).
+    pub window: u16,
 }
 
 /// Measurements of one sample.
@@ -498,6 +588,14 @@ impl<T: Real> EstimatorConfig<T> {
         q[(3, 3)] = cw * cw * dt;
         let q_enc = res / joint.n();
         let jl_over_kj = joint.jl_over_kj();
+        let samples = |t: f64| {
+            (T::of(t) / dt)
+                .round()
+                .count()
+                .unwrap_or(u32::MAX)
+                .min(u32::from(u16::MAX)) as u16
+        };
+        let lambda = (dt / T::of(BIAS_TIME)).at_most(T::one());
         let mut est = Estimator {
             dt,
             joint: *joint,
@@ -509,16 +607,18 @@ impl<T: Real> EstimatorConfig<T> {
             r_grav: if ga > T::zero() { Some(ga * ga) } else { None },
             p0,
             steady: None,
-            release: (T::of(GATE_RELEASE) / dt)
-                .round()
-                .count()
-                .unwrap_or(u32::MAX)
-                .min(u32::from(u16::MAX)) as u16,
+            release: samples(GATE_RELEASE),
+            bias: (
+                lambda,
+                T::of(BIAS_LIMIT * BIAS_LIMIT) * lambda / (T::of(2.0) - lambda),
+                samples(BIAS_HOLD),
+            ),
             offsets: if o0.iter().any(|&v| v > T::zero()) {
                 Some(OffsetModel { p0: o0, q: oq })
             } else {
                 None
             },
+            on_bias: self.offsets_start == OffsetStart::OnBias,
         };
         if self.gain == Gain::SteadyState {
             est.steady = Some(est.steady_gains()?);
@@ -544,10 +644,12 @@ impl<T: Real> Estimator<T> {
             p: self.steady.map_or(self.p0, |s| s.moving.p),
             accel: T::zero(),
             gated_run: [0; 2],
+            bias_test: BiasTest::default(),
             offsets: OffsetState {
                 estimate: Vector3::zeros(),
                 p: self.offsets.map_or(Matrix3::zeros(), |o| o.p0),
                 sensitivity: Matrix4x3::zeros(),
+                active: self.offsets.is_some() && !self.on_bias,
             },
         }
     }
@@ -673,6 +775,49 @@ impl<T: Real> Estimator<T> {
         }
     }
 
+    /// The bias test of the gravity angle's innovation `nu` (variance as
+    /// in [`Self::gate`]). Returns whether to leave the reading out, and
+    /// whether to start the offsets' stage (`dormant`: configured to start
+    /// on a bias, in a build that has it). Every reading updates the mean
+    /// `m += lambda (nu - m)`, held out or not. A mean beyond the bound
+    /// holds the angle out for [`BIAS_HOLD`], and again at the end of the
+    /// hold while it stays beyond; one still beyond a hold after the first
+    /// finding confirms the bias, and a dormant stage then starts instead.
+    #[inline]
+    fn biased(
+        &self,
+        gains: Option<&Gains<T>>,
+        p: &Matrix4<T>,
+        t: &mut BiasTest<T>,
+        nu: T,
+        r: T,
+        dormant: bool,
+    ) -> (bool, bool) {
+        let (lambda, bound, hold) = self.bias;
+        t.mean += lambda * (nu - t.mean);
+        if t.held > 0 {
+            t.held -= 1;
+            if t.held == 0 {
+                t.window = hold;
+            }
+            return (true, false);
+        }
+        t.window = t.window.saturating_sub(1);
+        let var = match gains {
+            Some(g) => g.var[2],
+            None => p[(0, 0)] + r,
+        };
+        if t.mean * t.mean <= bound * var {
+            (false, false)
+        } else if t.window > 0 && dormant {
+            t.window = 0;
+            (true, true)
+        } else {
+            t.held = hold;
+            (true, false)
+        }
+    }
+
     fn steady_gains(&self) -> Result<Steady<T>, Error> {
         Ok(Steady {
             moving: self.converge(T::one())?,
@@ -758,7 +903,8 @@ impl<T: Real> Estimator<T> {
     /// [`Self::step_with`] in a build that contains the accelerometer
     /// offsets' stage if `offsets` (a constant of the build: without it the
     /// stage is not compiled; [`crate::AxisConfig::try_build_for`] refuses a
-    /// configuration that estimates offsets then).
+    /// configuration that estimates offsets from the start then, and one
+    /// that starts them on a bias holds the biased angle out instead).
     #[inline(always)]
     pub(crate) fn step_for(
         &self,
@@ -771,13 +917,16 @@ impl<T: Real> Estimator<T> {
         // one copy of the body per kind of gain and with or without the
         // offsets' stage, each specialised by the compiler (the copies
         // without the stage are the four-state filter's code alone)
-        let model = if offsets { self.offsets.as_ref() } else { None };
+        // the stage this build can run, and whether it runs
+        let stage = if offsets { self.offsets.as_ref() } else { None };
+        let model = stage.filter(|_| st.offsets.active);
+        let dormant = stage.is_some() && !st.offsets.active;
         let (j, d) = (jl_over_kj, deflection);
         match (&self.steady, model) {
-            (Some(g), None) => self.advance(st, input, j, d, Some(g), None),
-            (None, None) => self.advance(st, input, j, d, None, None),
-            (Some(g), Some(m)) => self.advance(st, input, j, d, Some(g), Some(m)),
-            (None, Some(m)) => self.advance(st, input, j, d, None, Some(m)),
+            (Some(g), None) => self.advance(st, input, j, d, Some(g), None, dormant),
+            (None, None) => self.advance(st, input, j, d, None, None, dormant),
+            (Some(g), Some(m)) => self.advance(st, input, j, d, Some(g), Some(m), false),
+            (None, Some(m)) => self.advance(st, input, j, d, None, Some(m), false),
         }
     }
 
@@ -786,7 +935,16 @@ impl<T: Real> Estimator<T> {
         self.offsets.is_some()
     }
 
+    /// Whether the stage is configured to run from the first sample
+    /// ([`OffsetStart::Always`]): a build without the stage cannot run such
+    /// a configuration. One that starts on a bias runs there with the
+    /// biased angle held out instead.
+    pub fn offsets_from_start(&self) -> bool {
+        self.offsets.is_some() && !self.on_bias
+    }
+
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn advance(
         &self,
         st: &mut EstimatorState<T>,
@@ -795,10 +953,13 @@ impl<T: Real> Estimator<T> {
         deflection: T,
         steady: Option<&Steady<T>>,
         offsets: Option<&OffsetModel<T>>,
+        dormant: bool,
     ) -> EstimatorOutput<T> {
         let mut skipped = [false; 4];
         let mut gated = [false; 4];
         let mut run = st.gated_run;
+        let mut bias_test = st.bias_test;
+        let mut start = false;
         let a = if input.angular_acceleration.finite() {
             input.angular_acceleration
         } else {
@@ -897,7 +1058,13 @@ impl<T: Real> Estimator<T> {
                 };
                 let nu = wrap(y - x[0]);
                 let (nu_b, extra) = Self::corrected(&off, sb, nu);
-                if self.gate(gains, &p, &mut run[1], 1, nu_b, r, extra) {
+                // the bias test, where the offsets' stage does not explain
+                // a bias
+                let mut biased = false;
+                if offsets.is_none() {
+                    (biased, start) = self.biased(gains, &p, &mut bias_test, nu, r, dormant);
+                }
+                if !biased && self.gate(gains, &p, &mut run[1], 1, nu_b, r, extra) {
                     let kv = Self::correct(gains, &mut x, &mut p, Row::Gravity, nu, r, s, |g| {
                         (g.grav, g.var[2])
                     });
@@ -929,6 +1096,12 @@ impl<T: Real> Estimator<T> {
             st.p = p;
             st.accel = a;
             st.gated_run = run;
+            st.bias_test = bias_test;
+            if start {
+                // the dormant stage starts from its prior
+                st.offsets = self.state(T::zero()).offsets;
+                st.offsets.active = true;
+            }
             if offsets.is_some() {
                 st.offsets = off;
             }
@@ -1045,6 +1218,7 @@ mod tests {
             initial_std: [1e-3, 1e-2, 1e-2, 1e-3],
             accel_offset_std: [0.0; 3],
             accel_offset_walk: [0.0; 3],
+            offsets_start: OffsetStart::Always,
             gain: Gain::Full,
         }
         .try_build(1e-3, &joint)

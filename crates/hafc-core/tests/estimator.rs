@@ -18,7 +18,8 @@
 //! estimator's documentation).
 
 use hafc_core::estimator::{
-    Estimator, EstimatorConfig, EstimatorInput, EstimatorOutput, EstimatorState, Gain,
+    Estimator, EstimatorConfig, EstimatorInput, EstimatorOutput, EstimatorState, Gain, OffsetStart,
+    BIAS_HOLD,
 };
 use hafc_core::joint::{Joint, JointConfig};
 use hafc_core::nalgebra::{Matrix4, Vector4};
@@ -66,6 +67,7 @@ fn config<T: Real>(gravity: bool, gain: Gain) -> EstimatorConfig<T> {
         initial_std: [T::of(1e-3), T::of(1e-2), T::of(1e-2), T::of(1e-3)],
         accel_offset_std: [T::zero(); 3],
         accel_offset_walk: [T::zero(); 3],
+        offsets_start: OffsetStart::Always,
         gain,
     }
 }
@@ -507,9 +509,14 @@ fn with_offsets(gravity: bool, gain: Gain, std: [f64; 3], walk: f64) -> Estimato
 /// One accelerometer's tangential axis off by 0.2 m/s^2 at `+r = 0.2 m`
 /// (`b_a = 0.5` rad/s^2, `h_y = 0.1` m/s^2), or a radial one (`h_x`), from
 /// 6 s into a run of 40 executions (about 90 s): without the second stage
-/// the angle error grows (a hundredfold for the tangential offset, which
-/// the prediction integrates, with gravity; threefold or more otherwise);
-/// with it, the error 50 s after
+/// the tangential offset's error grows (a hundredfold with gravity: the
+/// prediction integrates `b_a` through the dwells, where the encoder says
+/// nothing; threefold or more without), while the radial one, an error of
+/// the gravity angle alone, is held out by the bias test, which leaves the
+/// filter as good as one without the reference (with the full covariance,
+/// as good as fault-free; the steady-state gains, computed with the
+/// reference, are eight times worse without it);
+/// with the stage, the error 50 s after
 /// the step is within 1.5 times the fault-free one and the offsets are
 /// found, with both kinds of gain. Without gravity only `b_a` matters.
 /// `h_x` is the slow one: near `th_l = 0` it is an angle offset, told from
@@ -557,7 +564,17 @@ fn the_second_stage_removes_accelerometer_offsets() {
                 oh[0], oh[1], oh[2], o0[0], o0[1], o0[2]
             );
             let baseline = clean.max(clean2);
-            assert!(hurt > 3.0 * baseline, "the offsets should matter: {hurt}");
+            if o[0] != 0.0 {
+                assert!(hurt > 3.0 * baseline, "the offsets should matter: {hurt}");
+            } else {
+                // held out: no worse than the filter without the reference
+                let blind = with_offsets(false, gain, [0.0; 3], 0.0);
+                let (alone, _, _) = rms_after(&blind, false, [0.0; 3]);
+                assert!(
+                    hurt < 1.2 * alone,
+                    "the bias test holds it out: {hurt} ({alone})"
+                );
+            }
             assert!(
                 fixed < 1.5 * baseline,
                 "angle RMS {fixed} against {baseline}"
@@ -700,5 +717,192 @@ fn nees_with_the_offsets_stage() {
         };
         let label = format!("the offsets' stage, gravity {gravity}");
         nees_check(&est, gravity, draw, &label);
+    }
+}
+
+/// The bias test on the gravity angle (no stage): a radial offset of 0.01
+/// m/s^2 on the half-sum from 6 s on, an angle error of 1e-3 rad (2.5
+/// standard deviations of a reading: inside the gate, so that the angle
+/// would otherwise be taken and drag the estimate), is found from the
+/// readings' mean within a few hundred of them and held out from then on
+/// (retried every [`BIAS_HOLD`], found again), and the angle error stays
+/// that of a filter without a gravity reference; when the offset goes away
+/// (at 30 s) the angle is used again within two holds and stays in use,
+/// and the error returns to the fault-free level (measured from 60 s after:
+/// the steady-state gains take tens of seconds to pull the deflection
+/// offset back, their gain on it being the gravity reference's, while the
+/// blind filter let it wander three times as far). Without a fault the test
+/// never fires (`the_dormant_stage_changes_nothing_and_starts_on_a_bias`).
+#[test]
+fn a_biased_gravity_angle_is_held_out_and_taken_back() {
+    const ONSET: usize = 6000;
+    const END: usize = 30_000;
+    let hold = (BIAS_HOLD / DT) as usize;
+    for gain in [Gain::Full, Gain::SteadyState] {
+        let plain = with_offsets(true, gain, [0.0; 3], 0.0);
+        let blind = with_offsets(false, gain, [0.0; 3], 0.0);
+        let o = [0.0, 0.01, 0.0];
+        let window = |from: usize, to: usize| move |k: usize| k >= from && k < to;
+        let (mut first, mut last_gated) = (None, 0);
+        let (mut sq, mut n, mut sq_end, mut n_end, mut sq_clean, mut n_clean) =
+            (0.0, 0, 0.0, 0, 0.0, 0);
+        let biased = window(ONSET, END);
+        run(
+            &plain,
+            5,
+            50,
+            true,
+            Friction::Coulomb,
+            |k, i| {
+                if biased(k) {
+                    offset_by(o, 0)(k, i)
+                }
+            },
+            |k, t, out, _| {
+                let e2 = (out.theta_l - t.theta).powi(2);
+                if out.gated[3] {
+                    first.get_or_insert(k);
+                    last_gated = k;
+                }
+                if k > ONSET + 5000 && k < END {
+                    (sq, n) = (sq + e2, n + 1);
+                }
+                if k > END + 60_000 {
+                    (sq_end, n_end) = (sq_end + e2, n_end + 1);
+                }
+            },
+        );
+        let rms = |sq: f64, n: usize| (sq / n as f64).sqrt();
+        run(
+            &plain,
+            5,
+            50,
+            true,
+            Friction::Coulomb,
+            |_, _| {},
+            |k, t, out, _| {
+                if k > END + 60_000 {
+                    (sq_clean, n_clean) = (sq_clean + (out.theta_l - t.theta).powi(2), n_clean + 1);
+                }
+            },
+        );
+        let (mut sq_blind, mut n_blind) = (0.0, 0);
+        run(
+            &blind,
+            5,
+            50,
+            false,
+            Friction::Coulomb,
+            |_, _| {},
+            |k, t, out, _| {
+                if k > ONSET + 5000 && k < END {
+                    (sq_blind, n_blind) = (sq_blind + (out.theta_l - t.theta).powi(2), n_blind + 1);
+                }
+            },
+        );
+        let first = first.expect("the biased angle is held out") - ONSET;
+        let (during, blind_rms) = (rms(sq, n), rms(sq_blind, n_blind));
+        let (after, clean) = (rms(sq_end, n_end), rms(sq_clean, n_clean));
+        println!(
+            "{gain:?}: held out {first} samples after the onset, last held out {} samples after \
+             its end; angle RMS {during:.2e} while biased (no gravity reference: {blind_rms:.2e}), \
+             {after:.2e} after it (fault-free {clean:.2e})",
+            last_gated as i64 - END as i64
+        );
+        assert!(first < 500, "found {first} samples after the onset");
+        assert!(during < 1.5 * blind_rms, "{during} against {blind_rms}");
+        assert!(last_gated < END + 2 * hold, "held out until {last_gated}");
+        assert!(after < 1.2 * clean, "{after} against {clean}");
+    }
+}
+
+/// A stage configured to start on a bias ([`OffsetStart::OnBias`]) leaves
+/// a fault-free run's estimates those of the four-state filter to the bit,
+/// and starts on the tangential offset once the bias test has found it
+/// twice a hold apart; then it removes the offset as the stage run from
+/// the start does (`the_second_stage_removes_accelerometer_offsets`).
+#[test]
+fn the_dormant_stage_changes_nothing_and_starts_on_a_bias() {
+    const ONSET: usize = 6000;
+    let hold = (BIAS_HOLD / DT) as usize;
+    for gain in [Gain::Full, Gain::SteadyState] {
+        let plain = with_offsets(true, gain, [0.0; 3], 0.0);
+        let dormant = EstimatorConfig {
+            accel_offset_std: [0.5, 0.1, 0.1],
+            accel_offset_walk: [1e-4; 3],
+            offsets_start: OffsetStart::OnBias,
+            ..config::<f64>(true, gain)
+        }
+        .try_build(DT, &joint())
+        .unwrap();
+        let mut a = Vec::new();
+        run(
+            &plain,
+            5,
+            10,
+            true,
+            Friction::Coulomb,
+            |_, _| {},
+            |_, _, out, _| a.push(*out),
+        );
+        let mut b = Vec::new();
+        run(
+            &dormant,
+            5,
+            10,
+            true,
+            Friction::Coulomb,
+            |_, _| {},
+            |_, _, out, st| {
+                assert!(!st.offsets.active);
+                b.push(*out)
+            },
+        );
+        assert!(a == b, "a dormant stage changed the estimates");
+        let o = [0.5, 0.0, 0.1];
+        let (mut started, mut sq, mut n, mut found) = (None, 0.0, 0, [0.0; 3]);
+        run(
+            &dormant,
+            5,
+            40,
+            true,
+            Friction::Coulomb,
+            offset_by(o, ONSET),
+            |k, t, out, st| {
+                if st.offsets.active {
+                    started.get_or_insert(k);
+                }
+                if k > ONSET + 50_000 {
+                    (sq, n) = (sq + (out.theta_l - t.theta).powi(2), n + 1);
+                }
+                found = out.accel_offset;
+            },
+        );
+        let mut clean = (0.0, 0);
+        run(
+            &plain,
+            5,
+            40,
+            true,
+            Friction::Coulomb,
+            |_, _| {},
+            |k, t, out, _| {
+                if k > ONSET + 50_000 {
+                    clean = (clean.0 + (out.theta_l - t.theta).powi(2), clean.1 + 1);
+                }
+            },
+        );
+        let started = started.expect("the stage starts") - ONSET;
+        let (rms, clean) = ((sq / n as f64).sqrt(), (clean.0 / clean.1 as f64).sqrt());
+        println!(
+            "{gain:?}: stage started {started} samples after the onset; angle RMS {rms:.2e} \
+             (fault-free {clean:.2e}); found {found:.4?}"
+        );
+        assert!(
+            started > hold && started < 2 * hold + 500,
+            "started at {started}"
+        );
+        assert!(rms < 1.5 * clean, "{rms} against {clean}");
+        assert!((found[0] - o[0]).abs() < 0.02 && (found[2] - o[2]).abs() < 0.01);
     }
 }

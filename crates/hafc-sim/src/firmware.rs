@@ -14,7 +14,7 @@ use std::fmt::Write as _;
 const IMPORTS: [&str; 13] = [
     "use hafc_core::controller::ControllerConfig;",
     "use hafc_core::dob::DobConfig;",
-    "use hafc_core::estimator::{EstimatorConfig, Gain};",
+    "use hafc_core::estimator::{EstimatorConfig, Gain, OffsetStart};",
     "use hafc_core::joint::JointConfig;",
     "use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};",
     "use hafc_core::lugre::{LuGreConfig, Sigma};",
@@ -57,7 +57,7 @@ fn written(c: &AxisConfig<f64>, origin: &str) -> Result<String, std::fmt::Error>
         s,
         "estimator: EstimatorConfig {{ gyro_noise: {}, gyro_bias_walk: {}, \
          accel_noise: {}, encoder_resolution: {}, offset_walk: {}, gravity_angle_noise: {}, \
-         initial_std: [{}, {}, {}, {}], accel_offset_std: [{}, {}, {}], accel_offset_walk: [{}, {}, {}], gain: Gain::{:?} }},",
+         initial_std: [{}, {}, {}, {}], accel_offset_std: [{}, {}, {}], accel_offset_walk: [{}, {}, {}], offsets_start: OffsetStart::{:?}, gain: Gain::{:?} }},",
         v(e.gyro_noise),
         v(e.gyro_bias_walk),
         v(e.accel_noise),
@@ -74,6 +74,7 @@ fn written(c: &AxisConfig<f64>, origin: &str) -> Result<String, std::fmt::Error>
         v(e.accel_offset_walk[0]),
         v(e.accel_offset_walk[1]),
         v(e.accel_offset_walk[2]),
+        e.offsets_start,
         e.gain
     )?;
     let lim = &t.limits;

@@ -153,6 +153,7 @@ const CORE_FIELDS: &[(&str, &str)] = &[
     ("estimator.offset_walk", "estimator.offset_walk"),
     ("estimator.accel_offset_std", "estimator.accel_offset"),
     ("estimator.accel_offset_walk", "estimator.accel_offset_walk"),
+    ("estimator.offsets_start", "estimator.accel_offset_start"),
     ("stream.depth", "program.depth"),
     ("stream.derivative_step", "program.derivative_step"),
 ];

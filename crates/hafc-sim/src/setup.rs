@@ -12,10 +12,10 @@
 //! [`keys`]: crate::keys
 
 use crate::error::SimError;
-use crate::testbed::{FrictionMap, LoadFormSpec, SupervisorRule, Testbed};
+use crate::testbed::{FrictionMap, LoadFormSpec, OffsetStartSpec, SupervisorRule, Testbed};
 use hafc_core::controller::ControllerConfig;
 use hafc_core::dob::DobConfig;
-use hafc_core::estimator::{EstimatorConfig, Gain};
+use hafc_core::estimator::{EstimatorConfig, Gain, OffsetStart};
 use hafc_core::joint::JointConfig;
 use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};
 use hafc_core::lugre::{LuGreConfig, Sigma};
@@ -198,6 +198,10 @@ pub fn estimator(tb: &Testbed) -> EstimatorConfig<f64> {
         initial_std: [1e-3, 1e-2, (s.gyro_bias.abs() * 2.0).max(1e-3), 1e-3],
         accel_offset_std: offsets(tb.estimator.accel_offset),
         accel_offset_walk: offsets(tb.estimator.accel_offset_walk),
+        offsets_start: match tb.estimator.accel_offset_start {
+            OffsetStartSpec::Always => OffsetStart::Always,
+            OffsetStartSpec::OnBias => OffsetStart::OnBias,
+        },
         gain: Gain::Full,
     }
 }

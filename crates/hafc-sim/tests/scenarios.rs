@@ -373,19 +373,23 @@ fn hybrid_readapts_to_friction_that_depends_on_the_state() {
 }
 
 /// The accelerometer offsets' stage (`[estimator] accel_offset`,
-/// `hafc_core::estimator`) on the family's gear-ratio-120 plant, where the
-/// gating alone leaves a 0.2 m/s^2 bias step on one accelerometer at 1.5
-/// times the fault-free peak and the load error of every later execution
-/// nearly doubled: with the stage, the peak stays within 1.5 times, Hybrid
-/// stays in `q1`, and the last execution is back at the fault-free level;
-/// without a fault the stage costs at most 5 % of the load 2-norm.
+/// `hafc_core::estimator`) on the family's gear-ratio-120 plant, where
+/// without it (`accel_offset = 0`: the bias test holds the biased gravity
+/// angle out) a 0.2 m/s^2 bias step on one accelerometer leaves the load
+/// error of every later execution nearly doubled. As the testbed starts it
+/// by default, on the first bias the bias test confirms: without a fault
+/// every execution's norms are those without the stage, to the bit; with
+/// the step, the peak stays within 1.5 times the fault-free one, Hybrid
+/// stays in `q1`, and the last execution is back at the fault-free level.
 #[test]
 fn the_offsets_stage_rides_out_an_accelerometer_bias_step() {
     let base = Testbed::from_toml("[drive]\nn = 120.0\n").unwrap();
     let map = common::map(&base);
     // the stress suite's case: 0.2 m/s^2, a quarter into execution 20
     let step = hafc_sim::stress::case_events(&base, "accel_bias_step", 20).unwrap();
-    let cases = [(0.0, false), (0.0, true), (0.1, false), (0.1, true)];
+    let default = base.estimator.accel_offset;
+    assert!(default > 0.0);
+    let cases = [(0.0, false), (0.0, true), (default, false), (default, true)];
     let runs = par_map(&cases, 2, |&(offset, fault)| {
         let mut tb = base.clone();
         tb.estimator.accel_offset = offset;
@@ -420,10 +424,14 @@ fn the_offsets_stage_rides_out_an_accelerometer_bias_step() {
         last(plain_step) > 1.5 * last(plain),
         "the step should matter"
     );
+    let norms = |r: &SchemeRun| r.executions.iter().map(|e| e.norms).collect::<Vec<_>>();
+    assert!(
+        norms(staged) == norms(plain),
+        "a dormant stage changed the run"
+    );
     assert!(peak(staged_step) <= 1.5 * peak(staged));
     assert!(last(staged_step) <= 1.1 * last(staged));
     let m = modes(staged_step);
     let first = m.find('1').unwrap();
     assert!(m[first..].chars().all(|c| c == '1'), "left q1: {m}");
-    assert!(last(staged) <= 1.05 * last(plain), "the stage's price");
 }

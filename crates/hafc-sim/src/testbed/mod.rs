@@ -217,8 +217,9 @@ impl Default for Testbed {
             dob: DobTuning { bandwidth_hz: 12.0 },
             estimator: EstimatorTuning {
                 offset_walk: 3e-5,
-                accel_offset: 0.0,
+                accel_offset: sections::default_accel_offset(),
                 accel_offset_walk: sections::default_accel_offset_walk(),
+                accel_offset_start: OffsetStartSpec::OnBias,
                 sliding_speed: 0.05,
                 oracle: false,
             },

@@ -288,6 +288,18 @@ pub enum LoadFormSpec {
     Paper,
 }
 
+/// When the estimator's accelerometer offsets start
+/// ([`hafc_core::estimator::OffsetStart`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OffsetStartSpec {
+    /// From the first biased gravity angle (default).
+    #[default]
+    OnBias,
+    /// From the first sample.
+    Always,
+}
+
 /// Load-side compensation and supervisor.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -322,6 +334,10 @@ pub(super) fn default_accel_offset_walk() -> f64 {
     1e-4
 }
 
+pub(super) fn default_accel_offset() -> f64 {
+    0.1
+}
+
 /// Load-position estimator tuning.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -331,11 +347,17 @@ pub struct EstimatorTuning {
     /// Offset the estimator allows each accelerometer axis, m/s^2 (the
     /// prior standard deviation of its offsets, `hafc_core::estimator`,
     /// accelerometer offsets): `0` estimates none.
-    #[serde(default)]
+    #[serde(default = "default_accel_offset")]
     pub accel_offset: f64,
     /// Random walk of each axis's offset, (m/s^2)/sqrt(s).
     #[serde(default = "default_accel_offset_walk")]
     pub accel_offset_walk: f64,
+    /// When the offsets are estimated, with `accel_offset` above 0:
+    /// `"on_bias"` (the default: from the first gravity angle the
+    /// estimator's bias test finds biased, so that without a fault the
+    /// estimates are those of `accel_offset = 0`), or `"always"`.
+    #[serde(default)]
+    pub accel_offset_start: OffsetStartSpec,
     /// Load speed above which the load counts as sliding, so that its
     /// friction has the direction of its motion, rad/s (the load bearing's
     /// Stribeck velocity); below it the deflection counts as unknown.

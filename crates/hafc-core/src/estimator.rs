@@ -437,6 +437,8 @@ struct Gains<T> {
     /// The innovation variances of the encoder, the gyro and the gravity
     /// angle.
     var: [T; 3],
+    /// The bias test's bound on `m^2`.
+    bias: T,
     p: Matrix4<T>,
 }
 
@@ -472,11 +474,17 @@ pub struct EstimatorState<T> {
 pub struct BiasTest<T> {
     /// The innovation mean `m`, rad.
     pub mean: T,
-    /// Samples the angle stays left out as biased (0: it is used).
-    pub held: u16,
-    /// Samples left in which a finding confirms the bias (a hold's length
-    /// from the end of the last hold).
-    pub window: u16,
+    /// Readings since the last finding of bias, counted down from twice a
+    /// hold: above one hold the angle is held out, below it (and above 0) a
+    /// finding confirms the bias.
+    pub timer: u16,
+}
+
+impl<T> BiasTest<T> {
+    /// Whether the angle is held out as biased.
+    pub fn holds(&self, estimator: &Estimator<T>) -> bool {
+        self.timer >= estimator.bias.2
+    }
 }
 
 /// Measurements of one sample.
@@ -795,25 +803,21 @@ impl<T: Real> Estimator<T> {
     ) -> (bool, bool) {
         let (lambda, bound, hold) = self.bias;
         t.mean += lambda * (nu - t.mean);
-        if t.held > 0 {
-            t.held -= 1;
-            if t.held == 0 {
-                t.window = hold;
-            }
+        t.timer = t.timer.saturating_sub(1);
+        if t.timer >= hold {
             return (true, false);
         }
-        t.window = t.window.saturating_sub(1);
-        let var = match gains {
-            Some(g) => g.var[2],
-            None => p[(0, 0)] + r,
+        let bound = match gains {
+            Some(g) => g.bias,
+            None => bound * (p[(0, 0)] + r),
         };
-        if t.mean * t.mean <= bound * var {
+        if t.mean * t.mean <= bound {
             (false, false)
-        } else if t.window > 0 && dormant {
-            t.window = 0;
+        } else if t.timer > 0 && dormant {
+            t.timer = 0;
             (true, true)
         } else {
-            t.held = hold;
+            t.timer = hold.saturating_mul(2);
             (true, false)
         }
     }
@@ -863,6 +867,7 @@ impl<T: Real> Estimator<T> {
                     grav: ka,
                     gate: [T::of(GATE) * var_gyro, T::of(GATE) * var_grav],
                     var: [var_enc, var_gyro, var_grav],
+                    bias: self.bias.1 * var_grav,
                     p,
                 });
             }

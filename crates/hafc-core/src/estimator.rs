@@ -106,11 +106,14 @@
 //! used from the end of that hold on. The filter meanwhile runs on the
 //! encoder and the gyro, as on a joint whose motion plane does not contain
 //! gravity (the steady-state gains, computed with the reference, do worse
-//! without it than the full covariance). Without a fault the test's
-//! statistic stays below a third of [`BIAS_LIMIT`] on the family of
-//! plants, so that it changes nothing there; the 0.2 m/s^2 step takes it
-//! beyond ten times the limit within tens of readings, a bias of a tenth
-//! of that within a few hundred. A mean still beyond the bound after the
+//! without it than the full covariance). The limit (see [`BIAS_LIMIT`])
+//! lies above what noise and the model errors the compensator adapts away
+//! give, so that without a fault the test changes nothing; the 0.2 m/s^2
+//! step crosses it within a second, a bias of a sixth of it within a
+//! few. What the test cannot tell is which side is wrong: an encoder
+//! measurement whose model is off (a payload the configuration does not
+//! know) also gives the angle's innovations a mean, and a large enough one
+//! is read as a biased angle. A mean still beyond the bound after the
 //! first hold confirms the bias: where the offsets' stage (below) is
 //! configured to start on a bias ([`OffsetStart::OnBias`]) it starts then,
 //! from its prior, and explains the bias from then on (the test is not run
@@ -207,9 +210,16 @@ pub const GATE_RELEASE: f64 = 0.1;
 pub const BIAS_TIME: f64 = 0.5;
 
 /// The gravity angle's innovation mean, in standard deviations of the mean
-/// of white innovations, beyond which the angle is biased (25: three times
-/// the largest seen without a fault on the family of plants).
-pub const BIAS_LIMIT: f64 = 25.0;
+/// of white innovations, beyond which the angle is biased. 100: twice the
+/// largest seen where the sensors and the model are right (51, the first
+/// executions of an unbalanced payload whose gravity torque (9b) is still
+/// being learned; 8.5 on the family of plants without one), so that the
+/// test reads as a biased angle neither noise nor the model errors the
+/// compensator is still adapting away. A doubled payload the configuration
+/// does not know reaches 70 to 130 (its encoder measurement is then wrong,
+/// not the angle); the 0.2 m/s^2 bias step of the stress suite 300 to 460
+/// within a second of its onset.
+pub const BIAS_LIMIT: f64 = 100.0;
 
 /// Seconds a biased gravity angle is held out at a time (and the time
 /// after a hold within which a bias still found confirms it).

@@ -720,12 +720,12 @@ fn nees_with_the_offsets_stage() {
     }
 }
 
-/// The bias test on the gravity angle (no stage): a radial offset of 0.01
-/// m/s^2 on the half-sum from 6 s on, an angle error of 1e-3 rad (2.5
-/// standard deviations of a reading: inside the gate, so that the angle
-/// would otherwise be taken and drag the estimate), is found from the
-/// readings' mean within a few hundred of them and held out from then on
-/// (retried every [`BIAS_HOLD`], found again), and the angle error stays
+/// The bias test on the gravity angle (no stage): a radial offset of 0.03
+/// m/s^2 on the half-sum from 6 s on, an angle error of 3e-3 rad (7.5
+/// standard deviations of a reading: beyond the gate, which takes the angle
+/// again every 0.1 s, so that the filter would follow it), is found from
+/// the readings' mean and held out from then on
+/// ([`BIAS_HOLD`] at a time, while it stays biased), and the angle error stays
 /// that of a filter without a gravity reference; when the offset goes away
 /// (at 30 s) the angle is used again within two holds and stays in use,
 /// and the error returns to the fault-free level (measured from 60 s after:
@@ -741,7 +741,7 @@ fn a_biased_gravity_angle_is_held_out_and_taken_back() {
     for gain in [Gain::Full, Gain::SteadyState] {
         let plain = with_offsets(true, gain, [0.0; 3], 0.0);
         let blind = with_offsets(false, gain, [0.0; 3], 0.0);
-        let o = [0.0, 0.01, 0.0];
+        let o = [0.0, 0.03, 0.0];
         let window = |from: usize, to: usize| move |k: usize| k >= from && k < to;
         let (mut first, mut last_gated) = (None, 0);
         let (mut sq, mut n, mut sq_end, mut n_end, mut sq_clean, mut n_clean) =

@@ -1106,6 +1106,9 @@ impl<T: Real> Estimator<T> {
         if let Some(g) = gains {
             p = g.p;
         }
+        // with the stage, what the two stages combine to must be finite too
+        // (finite factors can overflow in their products)
+        let finite = finite && (offsets.is_none() || Self::combines_finitely(&x, &p, &off));
         if finite {
             st.x = x;
             st.p = p;
@@ -1139,6 +1142,32 @@ impl<T: Real> Estimator<T> {
             Self::combine(&mut out, &st.offsets);
         }
         out
+    }
+
+    /// Whether the first stage's `x`, `p` combined with the second's `o`
+    /// give finite estimates and variances.
+    #[inline(never)]
+    fn combines_finitely(x: &Vector4<T>, p: &Matrix4<T>, o: &OffsetState<T>) -> bool {
+        let mut out = EstimatorOutput {
+            theta_l: x[0],
+            omega_l: x[1],
+            gyro_bias: x[2],
+            offset: x[3],
+            var_theta_l: p[(0, 0)],
+            var_omega_l: p[(1, 1)],
+            var_offset: p[(3, 3)],
+            ..EstimatorOutput::default()
+        };
+        Self::combine(&mut out, o);
+        crate::all_finite([
+            out.theta_l,
+            out.omega_l,
+            out.gyro_bias,
+            out.offset,
+            out.var_theta_l,
+            out.var_omega_l,
+            out.var_offset,
+        ])
     }
 
     /// The two stages combined: `x = x~ + V o`, `P = P~ + V P_o V^T`, into

@@ -60,11 +60,12 @@ def symbols(path: Path) -> dict[str, int]:
 # plausibility test; and the estimator taking the accelerometer pair's
 # half-sum and computing the gravity angle itself, so that the offsets' stage
 # can correct the half-sum first: about 20 instructions in the Hybrid-only
-# build, which compiles the stage out.)
+# build, which compiles the stage out; and the gravity angle's bias test,
+# about 25 instructions, 1049 to 1052 measured.)
 BUDGETS = [
     ("compensator step, mean, instructions", 450, 570),
-    ("whole axis step (torque out), steady-state estimator, mean", 900, 1050),
-    ("whole axis step (torque out), steady-state estimator, worst", 1200, 1240),
+    ("whole axis step (torque out), steady-state estimator, mean", 900, 1070),
+    ("whole axis step (torque out), steady-state estimator, worst", 1200, 1280),
     ("whole axis step (torque out), full estimator, mean", 1400, 1400),
     ("flash: hafc (Hybrid-only build), bytes", 14336, 14336),
 ]

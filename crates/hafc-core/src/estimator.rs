@@ -108,9 +108,9 @@
 //! gravity (the steady-state gains, computed with the reference, do worse
 //! without it than the full covariance). The limit (see [`BIAS_LIMIT`])
 //! lies above what noise and the model errors the compensator adapts away
-//! give, so that without a fault the test changes nothing; the 0.2 m/s^2
-//! step crosses it within a second, a bias of a sixth of it within a
-//! few. What the test cannot tell is which side is wrong: an encoder
+//! give, so that without a fault the test changes nothing; the stress
+//! suite's 0.2 m/s^2 step crosses it within two seconds of its onset.
+//! What the test cannot tell is which side is wrong: an encoder
 //! measurement whose model is off (a payload the configuration does not
 //! know) also gives the angle's innovations a mean, and a large enough one
 //! is read as a biased angle. A mean still beyond the bound after the
@@ -217,8 +217,8 @@ pub const BIAS_TIME: f64 = 0.5;
 /// test reads as a biased angle neither noise nor the model errors the
 /// compensator is still adapting away. A doubled payload the configuration
 /// does not know reaches 70 to 130 (its encoder measurement is then wrong,
-/// not the angle); the 0.2 m/s^2 bias step of the stress suite 300 to 460
-/// within a second of its onset.
+/// not the angle); the 0.2 m/s^2 bias step of the stress suite 64 in the
+/// second of its onset and 300 to 460 from the next on.
 pub const BIAS_LIMIT: f64 = 100.0;
 
 /// Seconds a biased gravity angle is held out at a time (and the time

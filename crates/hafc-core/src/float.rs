@@ -379,7 +379,7 @@ pub fn atan2_f32(y: f32, x: f32) -> f32 {
 /// ```
 ///
 /// Inline, for the supervisor's two roots at the end of each execution (the
-/// step's worst case); code run once takes [`sqrt_once`].
+/// step's worst case); code run once takes the out-of-line `sqrt_once`.
 #[inline]
 pub fn sqrt_f32(x: f32) -> f32 {
     let (x, scale) = if x < f32::MIN_POSITIVE {

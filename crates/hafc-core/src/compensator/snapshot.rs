@@ -203,8 +203,9 @@ fn get_entry<T: Real>(r: &mut Reader<'_>) -> Result<(bool, u16, SupervisorState<
 impl<T: Real, S: Schemes> Compensator<T, S> {
     /// The learned part of `st` as a record for non-volatile memory, tied
     /// to `key` (the drive's identity and the configuration this
-    /// compensator was built from, [`CompensatorConfig::snapshot_key`]). See
-    /// the [module documentation](self).
+    /// compensator was built from, [`CompensatorConfig::snapshot_key`]). The
+    /// record's layout and checks are in this module's source documentation
+    /// (`src/compensator/snapshot.rs`).
     pub fn snapshot(&self, st: &CompensatorState<T>, key: &SnapshotKey) -> [u8; SNAPSHOT_BYTES] {
         let mut b = [0u8; SNAPSHOT_BYTES];
         let mut w = Writer { b: &mut b, at: 0 };
@@ -245,7 +246,7 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
     /// at rest, if it was written with `key`.
     ///
     /// # Errors
-    /// Why the record is refused (see the [module documentation](self)):
+    /// Why the record is refused (see `src/compensator/snapshot.rs`):
     /// `"snapshot: length"`, `"snapshot: checksum"`, `"snapshot: not a
     /// record"`, `"snapshot: version"`, `"snapshot: another scheme"`,
     /// `"snapshot: another identity"`, `"snapshot: another configuration"`,

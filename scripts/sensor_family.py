@@ -5,7 +5,7 @@ as the default starts them (on the first bias its bias test confirms,
 biased gravity angle is held out, as in a build without the stage) and
 estimated from the start (`"always"`): the accelerometer bias step's peak
 and last-execution load error against a fault-free run, the supervisor's
-switches, and the worst of the other sensor cases. About 9 minutes on two
+switches, and the worst of the other sensor cases. About 7 minutes on two
 cores. Usage: python3 scripts/sensor_family.py HAFC [DIR] (HAFC: a release
 build of the `hafc` binary)."""
 

@@ -25,9 +25,10 @@
 //!    saturated axis clips gravity); and while the load moves, readings
 //!    that repeat bit for bit for [`STUCK_SAMPLES`] samples are a sensor
 //!    that stopped updating (stuck from then on while they repeat, at rest
-//!    too: readings frozen mid-motion are not taken at the next dwell). An implausible pair is gated: the estimator
-//!    predicts with the reference's acceleration instead and takes no
-//!    gravity angle from it ([`EstimatorOutput::gated`]).
+//!    too: readings frozen mid-motion are not taken at the next dwell). An
+//!    implausible pair is gated: the estimator predicts with the
+//!    reference's acceleration instead and takes no gravity angle from it
+//!    ([`EstimatorOutput::gated`]).
 //! 3. The estimator updates `thhat_l`. Its friction direction `s` is the sign
 //!    of the previous sample's load-rate estimate while that exceeds
 //!    [`AxisConfig::sliding_speed`] in magnitude, and `0` below it, where

@@ -663,12 +663,18 @@ impl<T: Real> Estimator<T> {
             accel: T::zero(),
             gated_run: [0; 2],
             bias_test: BiasTest::default(),
-            offsets: OffsetState {
-                estimate: Vector3::zeros(),
-                p: self.offsets.map_or(Matrix3::zeros(), |o| o.p0),
-                sensitivity: Matrix4x3::zeros(),
-                active: self.offsets.is_some() && !self.on_bias,
-            },
+            offsets: self.offsets_prior(self.offsets.is_some() && !self.on_bias),
+        }
+    }
+
+    /// The offsets' stage at its prior (zero estimate and sensitivity), to
+    /// run from now on if `active`.
+    fn offsets_prior(&self, active: bool) -> OffsetState<T> {
+        OffsetState {
+            estimate: Vector3::zeros(),
+            p: self.offsets.map_or(Matrix3::zeros(), |o| o.p0),
+            sensitivity: Matrix4x3::zeros(),
+            active,
         }
     }
 
@@ -1117,8 +1123,7 @@ impl<T: Real> Estimator<T> {
             st.bias_test = bias_test;
             if start {
                 // the dormant stage starts from its prior
-                st.offsets = self.state(T::zero()).offsets;
-                st.offsets.active = true;
+                st.offsets = self.offsets_prior(true);
             }
             if offsets.is_some() {
                 st.offsets = off;

@@ -720,6 +720,31 @@ fn nees_with_the_offsets_stage() {
     }
 }
 
+/// The RMS angle error of a fault-free run (seed 5, Coulomb friction, the
+/// gravity reference as `gravity` says) over its samples `window`.
+fn clean_rms(
+    est: &Estimator<f64>,
+    gravity: bool,
+    periods: usize,
+    window: core::ops::Range<usize>,
+) -> f64 {
+    let (mut sq, mut n) = (0.0, 0);
+    run(
+        est,
+        5,
+        periods,
+        gravity,
+        Friction::Coulomb,
+        |_, _| {},
+        |k, t, out, _| {
+            if window.contains(&k) {
+                (sq, n) = (sq + (out.theta_l - t.theta).powi(2), n + 1);
+            }
+        },
+    );
+    (sq / n as f64).sqrt()
+}
+
 /// The bias test on the gravity angle (no stage): a radial offset of 0.03
 /// m/s^2 on the half-sum from 6 s on, an angle error of 3e-3 rad (7.5
 /// standard deviations of a reading: beyond the gate, which takes the angle
@@ -742,11 +767,9 @@ fn a_biased_gravity_angle_is_held_out_and_taken_back() {
         let plain = with_offsets(true, gain, [0.0; 3], 0.0);
         let blind = with_offsets(false, gain, [0.0; 3], 0.0);
         let o = [0.0, 0.03, 0.0];
-        let window = |from: usize, to: usize| move |k: usize| k >= from && k < to;
         let (mut first, mut last_gated) = (None, 0);
-        let (mut sq, mut n, mut sq_end, mut n_end, mut sq_clean, mut n_clean) =
-            (0.0, 0, 0.0, 0, 0.0, 0);
-        let biased = window(ONSET, END);
+        let (mut sq, mut n, mut sq_end, mut n_end) = (0.0, 0, 0.0, 0);
+        let mut bias = offset_by(o, ONSET);
         run(
             &plain,
             5,
@@ -754,8 +777,8 @@ fn a_biased_gravity_angle_is_held_out_and_taken_back() {
             true,
             Friction::Coulomb,
             |k, i| {
-                if biased(k) {
-                    offset_by(o, 0)(k, i)
+                if k < END {
+                    bias(k, i)
                 }
             },
             |k, t, out, _| {
@@ -773,36 +796,10 @@ fn a_biased_gravity_angle_is_held_out_and_taken_back() {
             },
         );
         let rms = |sq: f64, n: usize| (sq / n as f64).sqrt();
-        run(
-            &plain,
-            5,
-            50,
-            true,
-            Friction::Coulomb,
-            |_, _| {},
-            |k, t, out, _| {
-                if k > END + 60_000 {
-                    (sq_clean, n_clean) = (sq_clean + (out.theta_l - t.theta).powi(2), n_clean + 1);
-                }
-            },
-        );
-        let (mut sq_blind, mut n_blind) = (0.0, 0);
-        run(
-            &blind,
-            5,
-            50,
-            false,
-            Friction::Coulomb,
-            |_, _| {},
-            |k, t, out, _| {
-                if k > ONSET + 5000 && k < END {
-                    (sq_blind, n_blind) = (sq_blind + (out.theta_l - t.theta).powi(2), n_blind + 1);
-                }
-            },
-        );
+        let clean = clean_rms(&plain, true, 50, END + 60_001..usize::MAX);
+        let blind_rms = clean_rms(&blind, false, 50, ONSET + 5001..END);
         let first = first.expect("the biased angle is held out") - ONSET;
-        let (during, blind_rms) = (rms(sq, n), rms(sq_blind, n_blind));
-        let (after, clean) = (rms(sq_end, n_end), rms(sq_clean, n_clean));
+        let (during, after) = (rms(sq, n), rms(sq_end, n_end));
         println!(
             "{gain:?}: held out {first} samples after the onset, last held out {} samples after \
              its end; angle RMS {during:.2e} while biased (no gravity reference: {blind_rms:.2e}), \
@@ -878,22 +875,9 @@ fn the_dormant_stage_changes_nothing_and_starts_on_a_bias() {
                 found = out.accel_offset;
             },
         );
-        let mut clean = (0.0, 0);
-        run(
-            &plain,
-            5,
-            40,
-            true,
-            Friction::Coulomb,
-            |_, _| {},
-            |k, t, out, _| {
-                if k > ONSET + 50_000 {
-                    clean = (clean.0 + (out.theta_l - t.theta).powi(2), clean.1 + 1);
-                }
-            },
-        );
+        let clean = clean_rms(&plain, true, 40, ONSET + 50_001..usize::MAX);
         let started = started.expect("the stage starts") - ONSET;
-        let (rms, clean) = ((sq / n as f64).sqrt(), (clean.0 / clean.1 as f64).sqrt());
+        let rms = (sq / n as f64).sqrt();
         println!(
             "{gain:?}: stage started {started} samples after the onset; angle RMS {rms:.2e} \
              (fault-free {clean:.2e}); found {found:.4?}"

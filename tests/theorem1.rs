@@ -5,7 +5,8 @@
 //! makes it increase: an independent transcription of FB-A with each sign
 //! flipped in turn shows it. The same holds with the load-torque term (7a)
 //! in the plant and in the observer, (16a) and (18a), and the terms they add
-//! to (24).
+//! to (24), and with the payload laws (9a) and (9b), whose flipped signs
+//! (the crate's laws with each increment reversed) make V grow too.
 
 mod common;
 use common::*;
@@ -125,10 +126,38 @@ struct Estimates {
 /// The estimate a run adds: the payload's inertia (9a) (the compensator
 /// configured with half the plant's) or its gravity torque (9b) (the plant
 /// holding [`GRAVITY`], the compensator starting from none), with the gain.
+/// A negative gain is the law with its sign flipped: the crate adapts with
+/// the gain's magnitude and each sample's increment of `Jlhat` (or
+/// `Ghat`) is reversed before the next sample, projected as the crate
+/// projects it.
 #[derive(Clone, Copy, Debug)]
 enum Unknown {
     Inertia(f64),
     Gravity(f64),
+}
+
+impl Unknown {
+    /// The estimate after the crate's step with its increment reversed
+    /// where the sign is flipped (the projections onto `[JL/4, 2 JL]` and
+    /// `|Ghat| <= 100` of [`run_from`]).
+    fn flip<T: Real>(self, st: &mut hafc_core::CompensatorState<T>, before: (T, [T; 2])) {
+        match self {
+            Unknown::Inertia(g) if g < 0.0 => {
+                let (j0, j1) = (before.0.to_f64(), st.j_l_hat.to_f64());
+                st.j_l_hat = T::of((2.0 * j0 - j1).clamp(JL / 4.0, 2.0 * JL));
+            }
+            Unknown::Gravity(g) if g < 0.0 => {
+                let x = [
+                    2.0 * before.1[0].to_f64() - st.g_hat[0].to_f64(),
+                    2.0 * before.1[1].to_f64() - st.g_hat[1].to_f64(),
+                ];
+                let r = x[0].hypot(x[1]);
+                let scale = if r > 100.0 { 100.0 / r } else { 1.0 };
+                st.g_hat = [T::of(x[0] * scale), T::of(x[1] * scale)];
+            }
+            _ => {}
+        }
+    }
 }
 
 /// The rigid plant's gravity torque `[G_s, G_c]`, N m (load side): 0.05 and
@@ -160,9 +189,9 @@ fn lyapunov(
         0.5 * (l.mu - x.mu).powi(2) / l.gamma + l.mu / (2.0 * l.gamma5) * (z - x.z2).powi(2)
     });
     let inertia = match payload {
-        Some(Unknown::Inertia(g)) => 0.5 * (JL - x.j_l).powi(2) / g,
+        Some(Unknown::Inertia(g)) => 0.5 * (JL - x.j_l).powi(2) / g.abs(),
         Some(Unknown::Gravity(g)) => {
-            0.5 * ((GRAVITY[0] - x.g[0]).powi(2) + (GRAVITY[1] - x.g[1]).powi(2)) / g
+            0.5 * ((GRAVITY[0] - x.g[0]).powi(2) + (GRAVITY[1] - x.g[1]).powi(2)) / g.abs()
         }
         None => 0.0,
     };
@@ -220,7 +249,7 @@ fn run_from<T: Real>(
         Some(Unknown::Inertia(g)) => {
             cfg.joint.j_l = T::of(JL / 2.0);
             cfg.payload = PayloadConfig {
-                gamma: T::of(g),
+                gamma: T::of(g.abs()),
                 j_min: T::of(JL / 4.0),
                 j_max: T::of(2.0 * JL),
                 min_acceleration: T::zero(),
@@ -231,7 +260,7 @@ fn run_from<T: Real>(
             // no acceleration guard: Theorem 1's law on p everywhere the
             // reference moves (k_i = 0 here, so eps = p)
             cfg.payload = PayloadConfig {
-                gravity_gamma: T::of(g),
+                gravity_gamma: T::of(g.abs()),
                 gravity_max: T::of(100.0),
                 min_acceleration: T::of(1e9),
                 ..PayloadConfig::off()
@@ -281,6 +310,7 @@ fn run_from<T: Real>(
             // the transmitted torque the compensator takes, (Jl th_ld'')/N
             // (no load compensation), held by the plant over the sample
             plant.tau = JL * r.acceleration.to_f64() / N;
+            let before = (st.j_l_hat, st.g_hat);
             let o = comp.step(
                 &mut st,
                 &Input {
@@ -294,11 +324,18 @@ fn run_from<T: Real>(
                 },
             );
             if o.flags.rejected || o.flags.saturated {
-                // Only a wrong-signed oracle may drive the loop into the
-                // torque limit: that is unbounded growth of V.
-                assert!(orc.is_some(), "sample {i}: {o:?}");
+                // Only a wrong-signed oracle or payload law may drive the
+                // loop into the torque limit: that is unbounded growth of V.
+                let flipped = matches!(
+                    payload,
+                    Some(Unknown::Inertia(g) | Unknown::Gravity(g)) if g < 0.0
+                );
+                assert!(orc.is_some() || flipped, "sample {i}: {o:?}");
                 out.v.push(f64::INFINITY);
                 return out;
+            }
+            if let Some(w) = payload {
+                w.flip(&mut st, before);
             }
             let p = o.p.to_f64();
             let (u, x) = match orc.as_mut() {
@@ -560,5 +597,48 @@ fn sign_errors_make_v_grow() {
                 "{signs:?} did not make V grow: {rise}"
             );
         }
+    }
+}
+
+/// (9a) and (9b) with their signs flipped (the crate's own laws, each
+/// sample's increment reversed): where the correct signs take V below 5 %
+/// of V(0) over five executions, the flipped ones leave it above V(0) (or
+/// drive the loop into the torque limit), and the estimate moves away from
+/// the plant's.
+#[test]
+fn sign_errors_in_the_payload_laws_make_v_grow() {
+    for (right, wrong) in [
+        (
+            Unknown::Inertia(PAYLOAD_GAMMA),
+            Unknown::Inertia(-PAYLOAD_GAMMA),
+        ),
+        (
+            Unknown::Gravity(GRAVITY_GAMMA),
+            Unknown::Gravity(-GRAVITY_GAMMA),
+        ),
+    ] {
+        let ok = run_from::<f64>(None, 5, TRUE, None, Some(right));
+        let bad = run_from::<f64>(None, 5, TRUE, None, Some(wrong));
+        let end = |r: &Run| *r.v.last().unwrap() / r.v[0];
+        // the estimate's distance from the plant's, relative to its start:
+        // the inertia, or gravity's torque at the middle of the task's range
+        // (0.1 rad; the split into G_s and G_c is barely determined)
+        let at = |g: [f64; 2]| g[0] * 0.1f64.sin() + g[1] * 0.1f64.cos();
+        let off = |r: &Run| match right {
+            Unknown::Inertia(_) => (r.j_l_final - JL).abs() / (JL / 2.0),
+            Unknown::Gravity(_) => (at(r.g_final) - at(GRAVITY)).abs() / at(GRAVITY),
+        };
+        println!(
+            "{right:?}: V(end) {:.3e} V(0), estimate off by {:.3}; flipped: V(end) {:.3e} V(0), off by {:.3}",
+            end(&ok),
+            off(&ok),
+            end(&bad),
+            off(&bad)
+        );
+        assert!(end(&ok) < 0.05, "{right:?}: {}", end(&ok));
+        assert!(end(&bad) > 1.0, "{wrong:?} did not make V grow: {}", end(&bad));
+        // (a run that reached the torque limit ends there, V infinite)
+        assert!(off(&ok) < 0.1, "{right:?}");
+        assert!(off(&bad) > 1.0 || end(&bad).is_infinite(), "{wrong:?}");
     }
 }

@@ -130,7 +130,10 @@ pub struct SchemeRun {
     pub last: Traces,
     /// Samples whose torque command was not finite.
     pub non_finite_torque: u64,
-    /// Samples whose torque command exceeded the limit in effect.
+    /// Samples whose finite torque command exceeded the limit in effect,
+    /// counted where the plant takes it ([`crate::rig::Rig::over_limit`]:
+    /// the derating events' factor times `drive.u_max`, not the
+    /// controller's own limit).
     pub torque_limit_violations: u64,
     /// A streamed program ran without enough look-ahead: the load
     /// compensation in the paper's form.
@@ -372,7 +375,6 @@ pub fn run_scheme(
         if let Some(factor) = rig.derating() {
             axis.set_torque_limit(&mut st, factor * u_max);
         }
-        let limit = st.compensator.u_limit;
         let reading = rig.read();
         encoder = reading.encoder_m;
         let truth = *rig.state();
@@ -408,10 +410,9 @@ pub fn run_scheme(
         let u_cmd = a.compensator.u;
         if !u_cmd.is_finite() {
             run.non_finite_torque += 1;
-        } else if u_cmd.abs() > limit {
-            run.torque_limit_violations += 1;
         }
         rig.actuate(u_cmd);
+        run.torque_limit_violations = rig.over_limit();
         let cs = &st.compensator;
         let sample = record_sample(&rig, &reading, &a, k, (cs.j_l_hat, cs.g_hat));
         m.add(&sample, a.compensator.flags.rejected);

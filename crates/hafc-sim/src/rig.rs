@@ -38,6 +38,7 @@ pub struct Rig {
     u_prev: f64,
     factor: f64,
     load_torque: f64,
+    over_limit: u64,
 }
 
 impl Rig {
@@ -60,6 +61,7 @@ impl Rig {
             u_prev: 0.0,
             factor: 1.0,
             load_torque: 0.0,
+            over_limit: 0,
         }
     }
 
@@ -113,8 +115,16 @@ impl Rig {
     }
 
     /// Takes the controller's command; returns the torque applied over this
-    /// period: the command, or with `drive.delay` the previous one.
+    /// period: the command, or with `drive.delay` the previous one. A finite
+    /// command above the limit in effect, the derating faults' factor at
+    /// this sample times `drive.u_max` (computed here from the events, not
+    /// taken from the controller), is counted ([`Rig::over_limit`]); the
+    /// plant clamps it.
     pub fn actuate(&mut self, u: f64) -> f64 {
+        let limit = self.faults.torque_factor(self.sample) * self.world.drive.u_max;
+        if u.is_finite() && u.abs() > limit {
+            self.over_limit += 1;
+        }
         self.u_applied = if self.world.drive.delay {
             self.u_prev
         } else {
@@ -155,6 +165,12 @@ impl Rig {
         self.load_torque = tau_e;
         self.plant.load_torque = tau_e;
         self.x.theta_l = -tau_e / self.world.drive.k_j;
+    }
+
+    /// Finite commands so far above the torque limit in effect when they
+    /// were given ([`Rig::actuate`]).
+    pub fn over_limit(&self) -> u64 {
+        self.over_limit
     }
 
     /// The torque limit's fault factor in effect (1 without a derating).

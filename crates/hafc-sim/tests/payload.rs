@@ -44,7 +44,12 @@ fn the_estimate_recovers_an_unknown_payload_across_the_family() {
             2.0 * plant.drive.j_l
         );
         assert_eq!(with.non_finite_torque + with.torque_limit_violations, 0);
-        assert!(with.readapted_executions.is_some(), "{name}: {with:?}");
+        // it left q1 on the change and came back (not "never left")
+        assert_eq!(with.transitions, 3, "{name}: {with:?}");
+        assert!(
+            with.readapted_executions.is_some_and(|b| b >= 1),
+            "{name}: {with:?}"
+        );
         assert!(
             with.load_2norm_after < 0.25 * without.load_2norm_after,
             "{name}: {with:?} {without:?}"

@@ -83,28 +83,53 @@ fn every_stress_case_keeps_the_torque_finite_and_within_its_limit() {
     }
 }
 
+/// After each plant change Hybrid leaves `q1`, re-adapts and returns
+/// (enter, leave, enter: three switches, back in `q1` some executions
+/// after the event, not "never left"), and ends where Hybrid ends on the
+/// changed plant from the start, with the same identified map: within
+/// 10 % of that run's last execution (a drive that did not re-adapt keeps
+/// the old plant's estimates and misses it). The motor-side friction
+/// changes also end within 10 % of their level before the change. The
+/// doubled payload is not re-adapted by `Khat`: without the payload
+/// estimate its level is that of a drive started on it (tests/payload.rs
+/// runs the estimate).
 #[test]
 fn hybrid_readapts_after_a_real_change_and_rides_out_faults() {
     let rep = stress_report();
-    for case in PLANT_CHANGES {
+    let base = Testbed::default();
+    let map = common::map(&base);
+    let from_start = par_map(&PLANT_CHANGES, 2, |case| {
+        let tb = hafc_sim::stress::case_testbed(&base, case, 0).unwrap();
+        let opts = RunOptions {
+            executions: rep.executions,
+            seed: 1,
+        };
+        run_scheme(&tb, &map, Scheme::Hybrid, opts, &mut |_| Ok(()), &|| {}).unwrap()
+    });
+    for (case, start) in PLANT_CHANGES.iter().zip(&from_start) {
         let c = rep.cell(case, Scheme::Hybrid).unwrap();
-        let rec = c.recovered_executions;
-        assert!(
-            rec.is_some_and(|r| r <= 25),
-            "{case}: Hybrid recovered after {rec:?} executions"
+        let there = start.executions.last().unwrap().norms.load_2norm;
+        println!(
+            "{case}: Hybrid ends at {:.3e} rad after the change ({:.3e} before it), {there:.3e} on the changed plant from the start; back in q1 after {:?}",
+            c.load_2norm_after, c.load_2norm_before, c.readapted_executions
         );
-    }
-    // A change of the motor-side friction by 50 % either way: Hybrid
-    // detects it, re-adapts in q0 and returns to q1 (enter, leave, enter).
-    for case in ["friction_up", "friction_down"] {
-        let c = rep.cell(case, Scheme::Hybrid).unwrap();
-        assert_eq!(c.transitions, 3, "{case}");
+        assert_eq!(c.transitions, 3, "{case}: {c:?}");
         let back = c.readapted_executions;
         assert!(
-            back.is_some_and(|b| (3..=25).contains(&b)),
+            back.is_some_and(|b| (1..=25).contains(&b)),
             "{case}: {back:?}"
         );
-        // and ends as good on the load side as before the change, within 10 %
+        assert!(
+            c.recovered_executions.is_some_and(|r| r <= 25),
+            "{case}: {c:?}"
+        );
+        assert!(
+            (c.load_2norm_after / there - 1.0).abs() < 0.1,
+            "{case}: {c:?}, from the start {there:.3e}"
+        );
+    }
+    for case in ["friction_up", "friction_down"] {
+        let c = rep.cell(case, Scheme::Hybrid).unwrap();
         assert!(
             c.load_2norm_after < 1.1 * c.load_2norm_before,
             "{case}: {c:?}"
@@ -364,7 +389,12 @@ fn hybrid_readapts_to_friction_that_depends_on_the_state() {
             ffa.load_2norm_before,
             ffa.load_2norm_after
         );
-        assert!(h.readapted_executions.is_some(), "{case}: {h:?}");
+        // it left q1 (three switches) and came back some executions later
+        assert_eq!(h.transitions, 3, "{case}: {h:?}");
+        assert!(
+            h.readapted_executions.is_some_and(|b| b >= 1),
+            "{case}: {h:?}"
+        );
         assert!(
             h.load_2norm_after < 0.7 * ffa.load_2norm_after,
             "{case}: {h:?} {ffa:?}"
@@ -434,4 +464,41 @@ fn the_offsets_stage_rides_out_an_accelerometer_bias_step() {
     let m = modes(staged_step);
     let first = m.find('1').unwrap();
     assert!(m[first..].chars().all(|c| c == '1'), "left q1: {m}");
+}
+
+/// The torque-limit count is the rig's, from the events and `drive.u_max`,
+/// not the controller's own limit: with the stress suite's derating to
+/// 60 % from a quarter into execution 1, a command of 0.7 `u_max` is
+/// counted from the derating on and not before, one at the derated limit
+/// is not, and a command above `u_max` counts before any derating (the
+/// plant clamps every one of them).
+#[test]
+fn the_rig_counts_commands_above_the_limit_in_effect() {
+    let base = Testbed::default();
+    let mut tb = base.clone();
+    tb.events = hafc_sim::stress::case_events(&base, "torque_derating", 1).unwrap();
+    let period = base.task().unwrap().period();
+    let per = (period / base.timing.dt).round() as u64;
+    let u_max = base.drive.u_max;
+    let drive = |u: f64, samples: u64| {
+        let mut rig = hafc_sim::rig::Rig::with_events(&tb, 1, &|ex| u64::from(ex) * per).unwrap();
+        for _ in 0..samples {
+            rig.derating();
+            rig.read();
+            rig.actuate(u);
+            rig.advance();
+        }
+        rig.over_limit()
+    };
+    let start = per + per / 4;
+    assert_eq!(drive(0.7 * u_max, start - 1), 0);
+    let counted = drive(0.7 * u_max, 2 * per);
+    assert!(
+        counted > 0 && counted.abs_diff(2 * per - start) <= 1,
+        "{counted} of {} after the derating",
+        2 * per - start
+    );
+    assert_eq!(drive(0.6 * u_max, 2 * per), 0);
+    assert_eq!(drive(1.01 * u_max, 10), 10);
+    assert_eq!(drive(-1.01 * u_max, 10), 10);
 }

@@ -7,7 +7,7 @@ use hafc_core::controller::ControllerConfig;
 use hafc_core::dob::DobConfig;
 use hafc_core::joint::JointConfig;
 use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};
-use hafc_core::lugre::{LuGre, LuGreConfig, Sigma};
+use hafc_core::lugre::{LuGreConfig, Sigma};
 use hafc_core::observer::ObserverConfig;
 use hafc_core::reference::{LoadReference, ReferenceConfig};
 use hafc_core::supervisor::SupervisorConfig;
@@ -61,28 +61,31 @@ impl RigidPlant {
         }
     }
 
-    /// The true friction model (hafc-core's (4)-(6), `beta = sigma0`).
-    fn model() -> LuGre<f64> {
-        LuGreConfig {
-            beta: BETA,
-            fc: FC,
-            fs: FS,
-            vs: VS,
-        }
-        .try_build()
-        .expect("valid constants")
+    /// The true friction (6) and the rate (4) at speed `v` and bristle
+    /// state `z`, transcribed here from the method (not hafc-core's
+    /// `lugre`, whose agreement with this plant the closed-loop tests
+    /// claim): `g(v) = Fc + (Fs - Fc) exp(-(v/vs)^2)` (5),
+    /// `z' = v - sigma0 |v| z / g` (4), `F = sigma0 z + sigma1 z' + sigma2 v`.
+    pub fn friction_and_rate(v: f64, z: f64) -> (f64, f64) {
+        let zd = v - TRUE.sigma0 * v.abs() * z / Self::g(v);
+        (TRUE.sigma0 * z + TRUE.sigma1 * zd + TRUE.sigma2 * v, zd)
+    }
+
+    /// `g(v)` of (5).
+    pub fn g(v: f64) -> f64 {
+        FC + (FS - FC) * (-(v / VS) * (v / VS)).exp()
     }
 
     pub fn friction(v: f64, z: f64) -> f64 {
-        Self::model().friction(&TRUE, v, z)
+        Self::friction_and_rate(v, z).0
     }
 
     fn deriv(&self, s: [f64; 3], u: f64) -> [f64; 3] {
         let (v, z) = (s[1], s[2]);
-        let m = Self::model();
-        let (mut f, zd) = m.friction_and_rate(&TRUE, v, z);
+        let (mut f, zd) = Self::friction_and_rate(v, z);
         if self.mu != 0.0 {
-            f += self.mu * hafc_core::lugre::load_weight(BETA, m.g(v), self.tau) * z;
+            // (7a): mu c z, c = beta |tau| / g(v)
+            f += self.mu * BETA * self.tau.abs() / Self::g(v) * z;
         }
         if self.gravity != [0.0; 2] {
             let (sn, cs) = (s[0] / N).sin_cos();

@@ -563,27 +563,82 @@ mod tests {
         }
     }
 
-    fn property1<T: Real>(v: f64, dt: f64, frac: f64, steps: usize) -> Result<(), TestCaseError> {
+    /// `g(v)` of (5) and the solution of (4) over `dt` with `v` held,
+    /// transcribed here from the method: `z_ss + (z - z_ss) exp(-a dt)`,
+    /// `z_ss = sgn(v) g / beta`, `a = beta |v| / g` (for the model of
+    /// [`model`]).
+    fn g_formula(v: f64) -> f64 {
+        0.1 + (0.3 - 0.1) * (-(v / 2.0) * (v / 2.0)).exp()
+    }
+
+    fn solution(v: f64, dt: f64, z: f64) -> f64 {
+        let g = g_formula(v);
+        let z_ss = v.signum() * g / 1e4;
+        z_ss + (z - z_ss) * (-1e4 * v.abs() / g * dt).exp()
+    }
+
+    /// Speeds log-uniform over `1e-6..1e4` rad/s, either sign.
+    fn speed() -> impl Strategy<Value = f64> {
+        (-6.0f64..4.0, any::<bool>()).prop_map(|(l, neg)| if neg { -10f64.powf(l) } else { 10f64.powf(l) })
+    }
+
+    /// Property 1 along `steps` samples of `dt` from `frac` of the bound,
+    /// the speed reversed every `reverse_every` samples; each step equals
+    /// the ODE's solution from the same state.
+    fn property1<T: Real>(
+        v: f64,
+        dt: f64,
+        frac: f64,
+        steps: usize,
+        reverse_every: usize,
+    ) -> Result<(), TestCaseError> {
         let m = model::<T>();
         let bound = m.z_bound();
+        let tol = if core::mem::size_of::<T>() == 8 { 1e-12 } else { 2e-6 };
         let mut z = T::of(frac) * bound;
         for i in 0..steps {
-            // alternate speeds so the state is pushed both ways
-            let vi = if i % 3 == 2 { -v } else { v };
-            z = m.internal_step(T::of(vi), T::of(dt)).apply(z, T::zero());
-            prop_assert!(z.finite());
-            prop_assert!(z.abs() <= bound, "z = {:?} > {:?}", z, bound);
+            let vi = if (i / reverse_every) % 2 == 1 { -v } else { v };
+            let next = m.internal_step(T::of(vi), T::of(dt)).apply(z, T::zero());
+            prop_assert!(next.finite());
+            prop_assert!(next.abs() <= bound, "z = {:?} > {:?}", next, bound);
+            let exact = solution(T::of(vi).to_f64(), T::of(dt).to_f64(), z.to_f64());
+            prop_assert!(
+                (next.to_f64() - exact).abs() <= tol * bound.to_f64(),
+                "step {}: {:?} against the solution {}", i, next, exact
+            );
+            z = next;
         }
         Ok(())
     }
 
     proptest! {
+        #![proptest_config(ProptestConfig::with_cases(512))]
+
         /// Property 1 survives the discrete update for any speed, sample time
-        /// and initial state within the bound, in f32 and f64.
+        /// and initial state within the bound, in f32 and f64, with each
+        /// step the exact solution of (4). The sample time is drawn through
+        /// `a dt`, log-uniform over `1e-4..1e2`, so that most cases leave
+        /// the bristle state between its start and its steady state (a draw
+        /// of `dt` alone almost always saturates it, where the bound holds
+        /// trivially); the speed reverses every 1 to 5 samples.
         #[test]
-        fn property1_discrete(v in -1e4f64..1e4, dt in 1e-7f64..1.0, frac in -1.0f64..=1.0, steps in 1usize..50) {
-            property1::<f64>(v, dt, frac, steps)?;
-            property1::<f32>(v, dt, frac, steps)?;
+        fn property1_discrete(v in speed(), ldt in -4.0f64..2.0, frac in -1.0f64..=1.0,
+                              steps in 1usize..50, reverse_every in 1usize..6) {
+            let dt = 10f64.powf(ldt) * g_formula(v) / (1e4 * v.abs());
+            property1::<f64>(v, dt, frac, steps, reverse_every)?;
+            property1::<f32>(v, dt, frac, steps, reverse_every)?;
+        }
+
+        /// The same at speeds around the Stribeck speed, where g(v) falls
+        /// fastest (`|v|` within a factor 3 of `vs`).
+        #[test]
+        fn property1_near_the_stribeck_speed(r in 0.33f64..3.0, neg in any::<bool>(),
+                                             ldt in -4.0f64..2.0, frac in -1.0f64..=1.0,
+                                             steps in 1usize..50, reverse_every in 1usize..6) {
+            let v = if neg { -2.0 * r } else { 2.0 * r };
+            let dt = 10f64.powf(ldt) * g_formula(v) / (1e4 * v.abs());
+            property1::<f64>(v, dt, frac, steps, reverse_every)?;
+            property1::<f32>(v, dt, frac, steps, reverse_every)?;
         }
 
         /// F = K^T Phi equals (6) for every state.
@@ -607,13 +662,20 @@ mod tests {
             prop_assert!((a - b).abs() <= 1e-3 * (1.0 + a.abs()));
         }
 
-        /// Fc <= g(v) <= Fs everywhere.
+        /// Fc <= g(v) <= Fs everywhere, and g is (5): speeds log-uniform
+        /// over `1e-6..1e6` (half the cases below `10 vs`, where the
+        /// Stribeck term is felt) and within a factor 3 of `vs`.
         #[test]
-        fn g_bounds(v in -1e6f64..1e6) {
-            let m = model::<f64>();
-            prop_assert!(m.g(v) >= 0.1 && m.g(v) <= 0.3);
-            let m = model::<f32>();
-            prop_assert!(m.g(v as f32) >= 0.1 && m.g(v as f32) <= 0.3);
+        fn g_bounds(v in speed().prop_map(|v| v * 100.0), r in 0.33f64..3.0) {
+            for v in [v, 2.0 * r, -2.0 * r] {
+                let m = model::<f64>();
+                prop_assert!(m.g(v) >= 0.1 && m.g(v) <= 0.3);
+                prop_assert!((m.g(v) - g_formula(v)).abs() <= 1e-15, "g({}) = {}", v, m.g(v));
+                let m = model::<f32>();
+                let g = m.g(v as f32);
+                prop_assert!((0.1..=0.3).contains(&g));
+                prop_assert!((f64::from(g) - g_formula(v)).abs() <= 1e-7, "g({}) = {}", v, g);
+            }
         }
 
         /// Invalid configurations are always rejected.

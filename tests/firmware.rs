@@ -230,6 +230,12 @@ fn f32_on_the_target_follows_the_f64_host() {
              host_f32_u {d32:.3e} host_f32_identical {identical}\n"
         ));
         assert!(du <= U_BOUND, "{run}: max |du| = {du:.3e} N m");
+        // the host's f32 build runs hafc's own exponentials and atan2, as
+        // the target does: the same torque, load angle and friction bits
+        assert!(
+            identical,
+            "{run}: the f32 host build differs from the target (max |du| {d32:.3e} N m)"
+        );
         assert!(
             dth <= THETA_L_BOUND,
             "{run}: max |dthhat_l| = {dth:.3e} rad"

@@ -507,10 +507,10 @@ fn projection_keeps_theorem1() {
 /// acceleration peaks, moves `Jlhat` as much as the inertia does (V still
 /// decreases, as the proof allows). V falls below 2 % of V(0), and `Jlhat`
 /// reaches the plant's (with (9a)'s sign flipped it runs to `J_min` and V
-/// ends at 8 V(0)). The stick-slip transient at the reversal that starts
-/// each execution raises V by about 0.4 V(0) = 1e-6 for some 30 samples,
-/// the discretisation error the base test sees against a V(0) 15,000 times
-/// larger.
+/// grows: [`sign_errors_in_the_payload_laws_make_v_grow`]). The stick-slip
+/// transient at the reversal that starts each execution raises V for some
+/// samples by the discretisation error the base test sees against a far
+/// larger V(0): a rise of up to half of this small V(0) is allowed.
 #[test]
 fn theorem1_with_the_payload_estimate() {
     for r in [
@@ -537,12 +537,12 @@ fn theorem1_with_the_payload_estimate() {
 /// Theorem 1 with the payload's gravity torque (9b): the plant holds
 /// [`GRAVITY`], the compensator starts from none (and at the true
 /// friction, so that V(0) is gravity's `1/2 |Gt|^2 / gamma_G` and the
-/// sliding variable's). V falls to 3 % of V(0) over 5 executions
-/// (measured: rising by at most 0.7 % of V(0), where the regressor at the
-/// reference angle differs from the plant's at its own), and the gravity
-/// torque along the task comes within 10 % of the plant's (measured 3.2 %;
-/// the split into `G_s` and `G_c` is barely determined over the task's 0.2
-/// rad).
+/// sliding variable's). V falls below 5 % of V(0) over 5 executions,
+/// rising by less than 2 % of V(0) (where the regressor at the reference
+/// angle differs from the plant's at its own), and the gravity torque along
+/// the task comes within 10 % of the plant's (the split into `G_s` and
+/// `G_c` is barely determined over the task's 0.2 rad; the test prints
+/// each).
 #[test]
 fn theorem1_with_the_gravity_torque() {
     for r in [
@@ -636,7 +636,11 @@ fn sign_errors_in_the_payload_laws_make_v_grow() {
             off(&bad)
         );
         assert!(end(&ok) < 0.05, "{right:?}: {}", end(&ok));
-        assert!(end(&bad) > 1.0, "{wrong:?} did not make V grow: {}", end(&bad));
+        assert!(
+            end(&bad) > 1.0,
+            "{wrong:?} did not make V grow: {}",
+            end(&bad)
+        );
         // (a run that reached the torque limit ends there, V infinite)
         assert!(off(&ok) < 0.1, "{right:?}");
         assert!(off(&bad) > 1.0 || end(&bad).is_infinite(), "{wrong:?}");

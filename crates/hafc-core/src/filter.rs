@@ -108,3 +108,41 @@ impl<T: Real> LowPass<T> {
         T::of(1.678_346_990_016_661) / self.w
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The stepped filter's unit step response crosses one half within the
+    /// sample interval that contains `half_delay` (the zero-order-hold
+    /// discretisation is exact at the sample instants for a held step), from
+    /// a slow filter (its half delay some 500 samples) to the fastest
+    /// allowed, in f64 and f32.
+    fn crosses_at_the_half_delay<T: Real>() {
+        let dt = 1e-3;
+        for hz in [0.5, 1.0, 3.0, 5.0, 12.0, 40.0, 100.0, 250.0] {
+            let q = LowPass::try_new(T::of(hz), T::of(dt), "hz", "too fast").unwrap();
+            let at = q.half_delay().to_f64() / dt;
+            let mut x = [T::zero(); 2];
+            let mut first_above = None;
+            for k in 1..=2000usize {
+                q.advance(&mut x, T::one());
+                if x[0] >= T::of(0.5) {
+                    first_above = Some(k);
+                    break;
+                }
+            }
+            let k = first_above.expect("the step response reaches one half");
+            assert!(
+                (k as f64 - 1.0) < at && at <= k as f64,
+                "{hz} Hz: half way at sample {k}, half_delay at {at:.3} samples"
+            );
+        }
+    }
+
+    #[test]
+    fn half_delay_is_where_the_stepped_filter_is_half_way() {
+        crosses_at_the_half_delay::<f64>();
+        crosses_at_the_half_delay::<f32>();
+    }
+}

@@ -579,7 +579,8 @@ mod tests {
 
     /// Speeds log-uniform over `1e-6..1e4` rad/s, either sign.
     fn speed() -> impl Strategy<Value = f64> {
-        (-6.0f64..4.0, any::<bool>()).prop_map(|(l, neg)| if neg { -10f64.powf(l) } else { 10f64.powf(l) })
+        (-6.0f64..4.0, any::<bool>())
+            .prop_map(|(l, neg)| if neg { -10f64.powf(l) } else { 10f64.powf(l) })
     }
 
     /// Property 1 along `steps` samples of `dt` from `frac` of the bound,
@@ -594,7 +595,11 @@ mod tests {
     ) -> Result<(), TestCaseError> {
         let m = model::<T>();
         let bound = m.z_bound();
-        let tol = if core::mem::size_of::<T>() == 8 { 1e-12 } else { 2e-6 };
+        let tol = if core::mem::size_of::<T>() == 8 {
+            1e-12
+        } else {
+            2e-6
+        };
         let mut z = T::of(frac) * bound;
         for i in 0..steps {
             let vi = if (i / reverse_every) % 2 == 1 { -v } else { v };
@@ -604,7 +609,10 @@ mod tests {
             let exact = solution(T::of(vi).to_f64(), T::of(dt).to_f64(), z.to_f64());
             prop_assert!(
                 (next.to_f64() - exact).abs() <= tol * bound.to_f64(),
-                "step {}: {:?} against the solution {}", i, next, exact
+                "step {}: {:?} against the solution {}",
+                i,
+                next,
+                exact
             );
             z = next;
         }

@@ -137,7 +137,10 @@ fn the_plant_is_the_two_mass_model() {
             let got = p.forces(&s, u);
             // (1)-(2)
             let arg = p.te_harmonic * s.theta_m + p.te_phase;
-            let (te, dte) = (p.te_amplitude * arg.sin(), p.te_amplitude * p.te_harmonic * arg.cos());
+            let (te, dte) = (
+                p.te_amplitude * arg.sin(),
+                p.te_amplitude * p.te_harmonic * arg.cos(),
+            );
             let ratio = 1.0 / p.n + dte;
             let tau_j = p.k_j * (s.theta_m / p.n + te - s.theta_l)
                 + p.d_j * (ratio * s.omega_m - s.omega_l);
@@ -148,7 +151,16 @@ fn the_plant_is_the_two_mass_model() {
                 .enumerate()
                 .map(|(i, e)| {
                     let th = s.theta_m;
-                    friction(e, speeds[i], s.z[i], p.asymmetry, carried[i], th, s.temperature).0
+                    friction(
+                        e,
+                        speeds[i],
+                        s.z[i],
+                        p.asymmetry,
+                        carried[i],
+                        th,
+                        s.temperature,
+                    )
+                    .0
                 })
                 .collect();
             let gravity = p.gravity_torque * (s.theta_l + p.gravity_offset).cos();

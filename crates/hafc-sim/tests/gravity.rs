@@ -24,9 +24,8 @@ const ESTIMATING: &str = "[payload]\ngravity_gamma = 100.0\n";
 /// after 40 executions on the default plant, the gear ratio 50 (the gain
 /// acts 2.6 times as strongly on the motor) and the doubled payload, and
 /// the gravity torque at the middle of the task's range is within 15 % of
-/// the plant's (measured: +1.7 to +83 %, +3.2 to +71 %, +1.9 to +82 %; the
-/// torque within 3 %, 13 % and 3 %: Hybrid freezes `Ghat` in `q1`, where
-/// the supervisor settles).
+/// the plant's (Hybrid freezes `Ghat` in `q1`, where the supervisor
+/// settles; the test prints each plant's figures).
 #[test]
 fn the_gravity_estimate_learns_an_unbalanced_payload_across_the_family() {
     let (g, alpha) = (10.0f64, 0.3f64);
@@ -66,8 +65,7 @@ fn the_gravity_estimate_learns_an_unbalanced_payload_across_the_family() {
 
 /// On a balanced load (the default plant, no gravity torque) the estimate
 /// costs Hybrid at most 1.5 points of Table 2's improvement over 40
-/// executions (measured: +76.1 % without, +77.3 % with it), and `Ghat`
-/// stays small.
+/// executions (the test prints both), and `Ghat` stays small.
 #[test]
 fn the_gravity_estimate_costs_little_on_a_balanced_load() {
     let tb = Testbed::default();

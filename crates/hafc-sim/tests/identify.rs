@@ -39,9 +39,9 @@ fn noise_free_map_recovered_to_1e_6() {
 /// A plant whose friction is exactly (31) (one LuGre element, the others
 /// absent) with ideal sensors: the closed-loop sweep recovers the map to
 /// 1e-6 relative once the joint's resonance has settled before the torque is
-/// averaged (`settle` = 3 s, ten decay times of the 11 Hz mode; measured:
-/// 4e-13 to 7e-12). Without settling (the default sweep) the mode rings
-/// through the window of the fastest points and limits sigma2 to 2e-3.
+/// averaged (`settle` = 3 s, ten decay times of the 11 Hz mode; the test
+/// prints the fit). Without settling (the default sweep) the mode rings
+/// through the window of the fastest points and limits sigma2's accuracy.
 #[test]
 fn sweep_on_an_exact_plant() {
     let mut tb = Testbed::default();
@@ -99,10 +99,10 @@ fn default_testbed_identification() {
     assert!(((f.vs - truth.vs) / truth.vs).abs() < 0.40);
     assert!(f.r2 > 0.99);
     // The standard errors cover the best (31) for this plant (the fit to its
-    // exact steady-state friction at the same speeds): measured within 0.2
-    // standard errors, because the errors are computed from residuals that
-    // the three-curve friction's misfit to (31) dominates (4e-4 N m, against
-    // 5e-6 N m of measurement noise), so they are conservative.
+    // exact steady-state friction at the same speeds), well within two
+    // standard errors (printed), because the errors are computed from
+    // residuals that the three-curve friction's misfit to (31) dominates,
+    // not the measurement noise, so they are conservative.
     let b = id.best;
     for (i, (g, w)) in [
         (f.fc, b.fc),
@@ -125,9 +125,9 @@ fn default_testbed_identification() {
 
 /// The default (short) protocol moves each point for `identify.duration =
 /// 4` s at its speed instead of the whole 100 rad: on the default testbed
-/// it simulates at least 10 times less motion (measured: 125 s against
-/// 3041 s) and every parameter lies within half a standard error of the
-/// whole-distance protocol's (measured: within 0.08).
+/// it simulates at least 10 times less motion and every parameter lies
+/// within half a standard error of the whole-distance protocol's (the test
+/// prints both).
 #[test]
 fn the_short_protocol_agrees_with_the_whole_distance() {
     let tb = Testbed::default();

@@ -56,16 +56,35 @@ fn geom(lo: f64, hi: f64, k: usize) -> Vec<f64> {
 /// The sparse sets of a small geared actuator: 9 speeds from 0.11 to 3.8
 /// rad/s, about a quarter of the points dropped, noise 7e-3 N m on friction
 /// levels of 1e-2 N m, seeds 0-29. Each fit is physical, or a refusal.
+/// A fitted map is closer to the true map at the set's speeds than the
+/// noise (RMS over both directions' nine speeds), and most sets are fitted:
+/// a fitter that refuses what it can fit, or fits what it cannot, fails.
 #[test]
 fn sparse_noisy_sets_give_physical_maps_or_refusals() {
     let p = [0.010, 0.016, 0.4, 0.003];
+    let noise = 7e-3;
+    let speeds = geom(0.11, 3.8, 9);
     let (mut fitted, mut simple, mut refused) = (0, 0, 0);
+    let mut worst = 0.0f64;
     for seed in 0..30 {
         let mut rng = StdRng::seed_from_u64(seed);
-        let (v, u) = points(&geom(0.11, 3.8, 9), 0.75, p, 7e-3, &mut rng);
+        let (v, u) = points(&speeds, 0.75, p, noise, &mut rng);
         match fit_static_map(&v, &u) {
             Ok(f) => {
                 assert!(physical(&f), "seed {seed}: {f:?}");
+                let q = [f.fc, f.fs, f.vs, f.sigma2];
+                let all: Vec<f64> = speeds.iter().flat_map(|&x| [x, -x]).collect();
+                let err = (all
+                    .iter()
+                    .map(|&x| (map(q, x) - map(p, x)).powi(2))
+                    .sum::<f64>()
+                    / all.len() as f64)
+                    .sqrt();
+                worst = worst.max(err);
+                assert!(
+                    err < noise,
+                    "seed {seed}: RMS {err:.2e} from the true map: {f:?}"
+                );
                 fitted += 1;
                 if f.model == Model::CoulombViscous {
                     simple += 1;
@@ -78,8 +97,11 @@ fn sparse_noisy_sets_give_physical_maps_or_refusals() {
             }
         }
     }
-    println!("30 sparse sets: {fitted} fitted ({simple} Coulomb + viscous), {refused} refused");
-    assert_eq!(fitted + refused, 30);
+    println!(
+        "30 sparse sets: {fitted} fitted ({simple} Coulomb + viscous), {refused} refused; \
+         worst fitted map {worst:.2e} N m RMS from the true one (noise {noise:.0e})"
+    );
+    assert!(fitted >= 20, "{fitted} of 30 fitted");
 }
 
 /// The cases of the issue, one by one.
@@ -348,6 +370,9 @@ fn replay_on_a_testbed_log() {
         / truth.len() as f64)
         .sqrt();
     println!("log friction vs plant friction: RMS {rms_truth:.3e} N m (no model {none:.3e})");
+    // the log's friction is the plant's, up to what differencing quantised
+    // positions into the acceleration costs: well below the friction itself
+    assert!(rms_truth < 0.2 * none, "{rms_truth} against {none}");
     for x in &o[1..] {
         assert!(x.rms < 0.5 * none, "{}: {} vs {none}", x.scheme, x.rms);
     }
@@ -399,13 +424,41 @@ fn commands_identify_log_replay_and_firmware_config() {
             .count()
             > 16
     );
-    // firmware-config converts the joint-side map through the ratio
+    // firmware-config converts the joint-side map through the ratio: the
+    // motor side's Fc = Fc_j / N, Fs = Fs_j / N, vs = N vs_j and
+    // sigma2 = sigma2_j / N^2, in the written configuration's LuGre model,
+    // the FF-C level and FF-S's viscous term
     let r = run(&[
         "firmware-config",
         "--identified",
         out.join("identification.json").to_str().unwrap(),
     ]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let text = String::from_utf8(r.stdout).unwrap();
+    let written = |after: &str, key: &str| -> f64 {
+        let at = text
+            .find(after)
+            .unwrap_or_else(|| panic!("no {after} in {text}"));
+        let rest = &text[at..];
+        let start = rest.find(&format!("{key}: ")).unwrap() + key.len() + 2;
+        let end = start + rest[start..].find("_f64").unwrap();
+        rest[start..end].parse().unwrap()
+    };
+    let fit = |key: &str| report["fit"][key].as_f64().unwrap();
+    let n = 80.0;
+    for (after, key, want) in [
+        ("lugre: LuGreConfig", "fc", fit("fc") / n),
+        ("lugre: LuGreConfig", "fs", fit("fs") / n),
+        ("lugre: LuGreConfig", "vs", fit("vs") * n),
+        ("compensator:", "coulomb_fc", fit("fc") / n),
+        ("compensator:", "static_sigma2", fit("sigma2") / (n * n)),
+    ] {
+        let got = written(after, key);
+        assert!(
+            (got - want).abs() <= 1e-12 * want.abs(),
+            "{key}: written {got}, the joint-side map gives {want}"
+        );
+    }
     // a map of unknown side, and one outside the physical region, refused
     let mut unknown = report.clone();
     unknown["side"] = serde_json::Value::Null;

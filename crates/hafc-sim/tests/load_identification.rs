@@ -74,8 +74,8 @@ fn the_load_dependence_of_an_exact_plant_is_recovered() {
 /// bearing's levels rise with the torque they carry; default sensors): the
 /// identified `mu` covers the best (31a) for the plant within two standard
 /// errors, and is the lumped coefficient over `1 - mu_l` (the load
-/// bearing's own rise adds to the torque the joint transmits; measured
-/// 0.5515 against 0.5515). On the default plant the term is not kept.
+/// bearing's own rise adds to the torque the joint transmits; the test
+/// prints both). On the default plant the term is not kept.
 #[test]
 fn the_load_dependent_plant_is_identified_within_its_standard_errors() {
     let base = Testbed::default();
@@ -276,9 +276,9 @@ fn identify_command_fits_a_load_column() {
 /// constant speeds, whose friction rises by `mu = 0.05` per N m of the
 /// gravity torque it carries: each constant-speed window's load is the mean
 /// magnitude of the gravity torque it removed, and the fit of the windows
-/// recovers `mu` within two standard errors and 3 % (measured: 0.0507 +-
-/// 0.0012; the windows' speeds, 0.1 to 1.2 rad/s, leave the 0.05 rad/s
-/// Stribeck drop unmeasured, and the Coulomb + viscous model takes its tail).
+/// recovers `mu` within two standard errors and 3 % (the test prints it;
+/// the windows' speeds, 0.1 to 1.2 rad/s, leave the 0.05 rad/s Stribeck
+/// drop unmeasured, and the Coulomb + viscous model takes its tail).
 #[test]
 fn a_gravity_log_carries_its_load() {
     use hafc_sim::identify::log::{points_from_arrays, LogSpec};

@@ -25,10 +25,11 @@ fn modes(r: &SchemeRun) -> String {
 /// Every plant of the family reaches `q1` within 20 of 30 executions and
 /// stays. The bound is the contract (settling within two thirds of the
 /// run), not a measured figure: on load friction x0.5 FF-A's `Theta_m`
-/// still falls by 8 to 12 % per execution up to the 15th, and the first
-/// execution that changes it by less than the 5 % of `enter` moved between
-/// the 11th and the 17th under integrations of the plant agreeing to 0.06 %
-/// with ideal sensors (README, the supervisor).
+/// still falls by several percent per execution well into the run, and
+/// the first execution that changes it by less than `enter` moves by
+/// several executions between integrations of the plant that agree closely
+/// (the README's supervisor section gives the figures; the test prints each
+/// plant's modes).
 #[test]
 fn supervisor_settles_on_the_family_and_stays() {
     let plants = common::family();

@@ -1,12 +1,13 @@
 """The MuJoCo model is the testbed's joint: same resonances, same closed
-loop. Skipped where the benchmark extra (mujoco) is not installed."""
+loop. Skipped where the benchmark extra (mujoco) is not installed (the
+test command installs it and fails on any skip)."""
 
 import sys
 from pathlib import Path
 
 import pytest
 
-pytest.importorskip("mujoco")
+pytest.importorskip("mujoco", reason="needs mujoco: pip install 'hafc[bench]'")
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import mujoco_joint as mj  # noqa: E402
 

@@ -8,7 +8,9 @@ import os
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
+from typing import Any, Dict, Tuple
 
 import numpy as np
 import pytest
@@ -43,12 +45,14 @@ def test_results_print_as_the_command_lines_tables() -> None:
     assert s._repr_html_().count("<tr>") == 1 + 7 * len(s["cases"])
     with pytest.raises(hafc.HafcError, match="--executions"):
         hafc.stress(executions=3)
-    try:
-        import pandas  # noqa: F401
-    except ImportError:
-        return
+
+
+def test_results_convert_to_pandas() -> None:
+    pytest.importorskip("pandas", reason="needs pandas: pip install 'hafc[sweep]'")
+    t = hafc.reproduce(executions=2, seed=3)["table"]
     df = t.to_pandas()
     assert df.loc["Hybrid", "load_2norm"] == t["Hybrid"]["load_2norm"]
+    s = hafc.stress(executions=6, seed=2)
     sd = s.to_pandas()
     assert sd.loc[("payload_x2", "Hybrid"), "non_finite_torque"] == 0
 
@@ -284,21 +288,48 @@ def test_blocks_compute_the_equations() -> None:
     assert obs.k_hat[0] == 0.0  # projected onto K >= 0, not below
 
 
-def test_simulate_releases_the_gil() -> None:
-    """While ``simulate`` runs in a thread, Python code keeps running."""
-    ticks = 0
-    done = threading.Event()
+def _main_thread_during(call: Any) -> Tuple[int, float, float]:
+    """Runs ``call`` in a thread while this thread loops: the loop's
+    iterations while the call was running (between the worker's own time
+    stamps around it), the longest pause of the loop in that time, and the
+    call's duration, s. A call that holds the GIL leaves one pause nearly
+    as long as itself (the loop runs only for the interpreter's switch
+    interval before the call takes the GIL)."""
+    stamps: Dict[str, float] = {}
 
     def work() -> None:
-        hafc.simulate(executions=4)
-        done.set()
+        stamps["start"] = time.perf_counter()
+        call()
+        stamps["end"] = time.perf_counter()
 
     th = threading.Thread(target=work)
+    inside, gap = 0, 0.0
+    last = time.perf_counter()
     th.start()
-    while not done.is_set():
-        ticks += 1
+    while th.is_alive():
+        now = time.perf_counter()
+        if "start" in stamps and "end" not in stamps:
+            inside += 1
+            gap = max(gap, now - max(last, stamps["start"]))
+        last = now
     th.join()
-    assert ticks > 1000
+    return inside, gap, stamps["end"] - stamps["start"]
+
+
+def test_simulate_releases_the_gil() -> None:
+    """While ``simulate`` runs in a thread, Python code keeps running: the
+    main thread loops all through the call, never pausing for a quarter of
+    it. The same measurement of a call known to hold the GIL (a regular
+    expression backtracking exponentially) sees the opposite."""
+    inside, gap, d = _main_thread_during(lambda: hafc.simulate(executions=40))
+    print(f"simulate: {inside} iterations, longest pause {gap:.3f} s of {d:.3f} s")
+    assert inside > 1000 and gap < 0.25 * d, (inside, gap, d)
+    import re
+
+    held = lambda: re.match(r"(a+)+$", "a" * 24 + "b")  # noqa: E731
+    inside, gap, d = _main_thread_during(held)
+    print(f"GIL held: {inside} iterations, longest pause {gap:.3f} s of {d:.3f} s")
+    assert gap > 0.5 * d, (inside, gap, d)
 
 
 def test_stub_matches_the_module() -> None:
@@ -311,16 +342,30 @@ def test_stub_matches_the_module() -> None:
 
 
 def test_plot_helpers_draw() -> None:
+    """Each helper draws the result's own numbers: the last execution's
+    errors and friction, the per-execution norm, the table's improvements."""
     import matplotlib
 
     matplotlib.use("Agg")
     import hafc.plot
 
     r = hafc.simulate(scheme="Hybrid", executions=2)
-    hafc.plot.errors(r)
-    hafc.plot.friction(r)
-    hafc.plot.convergence(r)
-    hafc.plot.improvements(hafc.reproduce(executions=1))
+    s = r["signals"]
+    last = s["execution"] == s["execution"].max()
+    ax = hafc.plot.errors(r)
+    assert_array_equal(ax[0].lines[0].get_ydata(),
+                       s["sensors.encoder_l"][last] - s["reference.th_ld"][last, 0])
+    assert_array_equal(ax[1].lines[0].get_ydata(), s["compensator.e"][last])
+    ax = hafc.plot.friction(r)
+    assert_array_equal(ax.lines[0].get_ydata(), s["plant.friction_total"][last])
+    assert_array_equal(ax.lines[1].get_ydata(), s["compensator.f_hat"][last])
+    ax = hafc.plot.convergence(r)
+    assert_array_equal(ax[0].lines[0].get_ydata(), r["executions"]["theta_m"])
+    summary = hafc.reproduce(executions=1)
+    ax = hafc.plot.improvements(summary)
+    heights = [b.get_height() for b in ax.containers[0]]
+    schemes = [k for k in summary["table"] if k != "No-Comp"]
+    assert heights == [summary["table"][k]["load_2norm_improvement_percent"] for k in schemes]
 
 
 def test_identify_static_map_from_arrays() -> None:
@@ -441,16 +486,31 @@ def test_recorded_setpoints_stream_through_the_look_ahead() -> None:
 
 
 def test_a_compensators_learned_state_survives_as_bytes() -> None:
+    """Two seconds of a moving task with the motor lagging its reference
+    move Hybrid's ``Khat`` (FF-A's law in q0) away from a fresh
+    compensator's; the record restores that (to its f32 rounding) into a
+    fresh one."""
     tb = hafc.Testbed()
     c = hafc.Compensator(tb, "Hybrid")
-    for k in range(200):
-        c.step(1e-4 * np.sin(k / 20), (0.0, 0.0, 0.0, 0.0, 0.0))
+    rest = (0.0,) * 5
+    fresh = np.array(hafc.Compensator(tb, "Hybrid").step(0.0, rest)["k_hat"])
+    w, a = 2 * np.pi, 0.25
+    for k in range(2000):
+        ph = w * k * 1e-3
+        ref = (a * (1 - np.cos(ph)), a * w * np.sin(ph), a * w**2 * np.cos(ph),
+               -a * w**3 * np.sin(ph), -a * w**4 * np.cos(ph))
+        c.step(tb.get("drive.n") * 0.98 * ref[0], ref)
     c.end_execution()
     rec = c.snapshot(identity=7)
     assert isinstance(rec, bytes) and len(rec) == 432
     d = hafc.Compensator(tb, "Hybrid")
     d.restore(rec, identity=7)
-    assert d.step(0.0, (0.0,) * 5)["k_hat"] == pytest.approx(c.step(0.0, (0.0,) * 5)["k_hat"], rel=1e-6)
+    learned = np.array(c.step(0.0, rest)["k_hat"])
+    restored = np.array(d.step(0.0, rest)["k_hat"])
+    moved = np.abs(learned - fresh) / np.maximum(np.abs(fresh), 1e-12)
+    assert moved.max() > 1e-2, (learned, fresh)
+    # the record keeps the state in f32
+    assert_allclose(restored, learned, rtol=1e-6)
     with pytest.raises(hafc.HafcError, match="another identity"):
         d.restore(rec, identity=8)
     bad = bytearray(rec)

@@ -45,7 +45,7 @@ def test_identify_static_map_takes_any_array_like_of_real_numbers() -> None:
 
 
 def test_identify_static_map_takes_pandas_series() -> None:
-    pd = pytest.importorskip("pandas")
+    pd = pytest.importorskip("pandas", reason="needs pandas: pip install 'hafc[sweep]'")
     v, u = static_map_points()
     got = hafc.identify_static_map(pd.Series(v), pd.Series(u))
     assert fitted(got) == fitted(hafc.identify_static_map(v, u))

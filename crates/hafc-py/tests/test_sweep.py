@@ -92,7 +92,8 @@ def test_sweep_draws_are_seeded_and_errors_name_the_key() -> None:
 
 
 def test_sweep_on_a_dask_cluster_equals_the_local_run() -> None:
-    distributed = pytest.importorskip("dask.distributed")
+    distributed = pytest.importorskip(
+        "dask.distributed", reason="needs dask[distributed]: pip install 'hafc[sweep]'")
     local = hafc.sweep(**SMALL)
     with distributed.LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
@@ -106,8 +107,8 @@ def test_sweep_on_a_dask_cluster_equals_the_local_run() -> None:
 
 
 def test_sweep_result_to_pandas_and_parquet(tmp_path: Path) -> None:
-    pd = pytest.importorskip("pandas")
-    pytest.importorskip("pyarrow")
+    pd = pytest.importorskip("pandas", reason="needs pandas: pip install 'hafc[sweep]'")
+    pytest.importorskip("pyarrow", reason="needs pyarrow: pip install 'hafc[sweep]'")
     r = hafc.sweep(testbed=TB, vary={"drive.j_l": [1.2]}, schemes=["No-Comp", "FF-C"], executions=1)
     df = r.to_pandas()
     assert list(df.columns) == r.columns and len(df) == 2

@@ -503,3 +503,44 @@ fn the_rig_counts_commands_above_the_limit_in_effect() {
     assert_eq!(drive(1.01 * u_max, 10), 10);
     assert_eq!(drive(-1.01 * u_max, 10), 10);
 }
+
+/// A derating that binds: the torque limit cut to 10 % of `u_max` (below
+/// the task's peak torque) from a quarter into execution 1. Every scheme
+/// keeps its commands within the derated limit, as the rig counts them
+/// against the events' limit, and does saturate there (the case tests the
+/// limit, not a torque that never reaches it).
+#[test]
+fn a_binding_derating_is_respected_by_every_scheme() {
+    use hafc_sim::scenario::{Event, Fault};
+    let base = Testbed::default();
+    let mut tb = base.clone();
+    tb.events = vec![Event {
+        execution: 1,
+        at: 0.25 * base.task().unwrap().period(),
+        changes: Vec::new(),
+        fault: Some(Fault::TorqueDerating {
+            factor: 0.1,
+            duration: None,
+        }),
+        power_cycle: None,
+        sequence: None,
+    }];
+    let map = common::map(&base);
+    let runs = par_map(&Scheme::ALL, 2, |&scheme| {
+        let opts = RunOptions {
+            executions: 3,
+            seed: 1,
+        };
+        run_scheme(&tb, &map, scheme, opts, &mut |_| Ok(()), &|| {}).unwrap()
+    });
+    for (scheme, r) in Scheme::ALL.iter().zip(&runs) {
+        let saturated: u32 = r.executions.iter().map(|e| e.saturated).sum();
+        println!(
+            "{}: {saturated} samples at the derated limit, {} above it",
+            scheme.name(),
+            r.torque_limit_violations
+        );
+        assert_eq!(r.torque_limit_violations, 0, "{}", scheme.name());
+        assert!(saturated > 0, "{}: the derating did not bind", scheme.name());
+    }
+}

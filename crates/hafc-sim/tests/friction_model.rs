@@ -171,12 +171,10 @@ fn the_plant_is_the_two_mass_model() {
                 + p.k_j * (s.theta_m.abs() / p.n + s.theta_l.abs())
                 + p.d_j * (s.omega_m.abs() / p.n + s.omega_l.abs());
             assert!(close(got.tau_j, tau_j, scale), "{name}: tau_j at {s:?}");
-            for i in 0..3 {
+            for (i, (&g, &want)) in got.friction.iter().zip(&f).enumerate() {
                 assert!(
-                    close(got.friction[i], f[i], scale),
-                    "{name}: friction {i} at {s:?}: {} against {}",
-                    got.friction[i],
-                    f[i]
+                    close(g, want, scale),
+                    "{name}: friction {i} at {s:?}: {g} against {want}"
                 );
             }
             assert!(

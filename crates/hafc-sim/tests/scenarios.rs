@@ -541,6 +541,10 @@ fn a_binding_derating_is_respected_by_every_scheme() {
             r.torque_limit_violations
         );
         assert_eq!(r.torque_limit_violations, 0, "{}", scheme.name());
-        assert!(saturated > 0, "{}: the derating did not bind", scheme.name());
+        assert!(
+            saturated > 0,
+            "{}: the derating did not bind",
+            scheme.name()
+        );
     }
 }

@@ -383,12 +383,21 @@ def test_identify_static_map_from_arrays() -> None:
 
 
 def test_identify_static_map_stays_physical() -> None:
-    # a negative Coulomb level, as badly compensated gravity leaves it
+    # a slightly negative Coulomb level: Fc on its bound, the viscous term
+    # explains the rest
     v = np.concatenate([np.linspace(0.11, 3.8, 20), -np.linspace(0.11, 3.8, 20)])
-    f = hafc.identify_static_map(v, -0.08 * np.sign(v) + 0.035 * v)
+    f = hafc.identify_static_map(v, -0.004 * np.sign(v) + 0.035 * v)
     assert f["fc"] >= 0 and f["fs"] >= f["fc"] and f["sigma2"] >= 0 and f["vs"] > 0
     assert f["model"] == "coulomb_viscous" and "Fc >= 0" in f["active_bounds"]
     assert f["std_err"][1] is None and f["reason"]
+    # a large one, as badly compensated gravity leaves it: the best physical
+    # map explains nothing, refused with what the torque looks like
+    with pytest.raises(hafc.HafcError, match="aids the motion in both directions"):
+        hafc.identify_static_map(v, -0.08 * np.sign(v) + 0.035 * v)
+    # a torque sensor's offset is found: the directions' levels 0.09 and 0.05
+    f = hafc.identify_static_map(v, 0.07 * np.sign(v) + 0.02 + 0.01 * v)
+    assert f["offset"]["b"] == pytest.approx(0.02, rel=1e-6) and f["offset"]["reason"] is None
+    assert f["fc"] == pytest.approx(0.07, rel=1e-6)
     # one direction with too few points: the other is kept, the reason given
     keep = (v > 0) | (v < -3.5)
     u = 0.05 * np.sign(v) + 0.01 * v

@@ -17,9 +17,11 @@ pub struct LogArgs {
     /// Encoder counts per revolution, for a position column in counts.
     #[arg(long)]
     counts_per_rev: Option<f64>,
-    /// Gravity torque amplitude m g l of the load, N m (at the joint).
-    #[arg(long, default_value_t = 0.0)]
-    gravity: f64,
+    /// Gravity torque amplitude m g l of the load, N m (at the joint), or
+    /// `fit`: a gravity torque `G_s sin + G_c cos` of the joint angle, and
+    /// a constant torque, fitted with the friction.
+    #[arg(long, default_value = "0")]
+    gravity: GravityArg,
     /// Joint angle at which the load hangs straight down, rad.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     angle_down: f64,
@@ -36,6 +38,50 @@ pub struct LogArgs {
     /// Largest relative deviation of the speed within a window.
     #[arg(long, default_value_t = 0.05)]
     tolerance: f64,
+    /// The sign the torque (or current) column is taken with: -1 for a
+    /// sensor whose positive torque opposes the positive position (a
+    /// leading `-` on the column's name says the same).
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+    torque_sign: f64,
+    /// The joint whose columns are read, in a log of several joints'
+    /// (columns numbered `position_3`, `q3`, `tau_3`, ...).
+    #[arg(long)]
+    joint: Option<u32>,
+    /// The longest span of the joint angle one window averages over, rad
+    /// (longer constant-speed runs give several windows).
+    #[arg(long, default_value_t = hafc_sim::identify::log::MAX_ANGLE)]
+    max_angle: f64,
+}
+
+/// `--gravity`: a known amplitude, or `fit`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GravityArg {
+    /// `m g l`, N m (0: none).
+    Known(f64),
+    /// Fitted with the friction.
+    Fit,
+}
+
+impl std::str::FromStr for GravityArg {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        if s == "fit" {
+            return Ok(GravityArg::Fit);
+        }
+        s.parse::<f64>()
+            .map(GravityArg::Known)
+            .map_err(|_| format!("{s:?}: a torque in N m, or `fit`"))
+    }
+}
+
+impl GravityArg {
+    /// The known amplitude (0 when fitted).
+    fn known(self) -> f64 {
+        match self {
+            GravityArg::Known(g) => g,
+            GravityArg::Fit => 0.0,
+        }
+    }
 }
 
 impl LogArgs {
@@ -43,7 +89,7 @@ impl LogArgs {
         LogSpec {
             torque_constant: self.torque_constant,
             counts_per_rev: self.counts_per_rev,
-            gravity: self.gravity,
+            gravity: self.gravity.known(),
             angle_down: self.angle_down,
             inertia: self.inertia.unwrap_or(inertia),
             ratio,
@@ -51,6 +97,9 @@ impl LogArgs {
             window: self.window,
             min_duration: self.min_duration,
             tolerance: self.tolerance,
+            torque_sign: self.torque_sign,
+            joint: self.joint,
+            max_angle: self.max_angle,
         }
     }
 }
@@ -144,6 +193,33 @@ fn print_fit(name: &str, f: &StaticFit, refs: &[(&str, [f64; 5])]) {
             f.outliers
         );
     }
+    if let Some(o) = &f.offset {
+        match &o.reason {
+            None => println!(
+                "  direction offset b = {:.4e} N m (std. error {}): Coulomb levels {:.4e} (positive) and {:.4e} (negative)",
+                o.b,
+                o.std_err.map_or("-".to_string(), |s| format!("{s:.2e}")),
+                f.fc + o.b,
+                f.fc - o.b
+            ),
+            Some(r) => println!("  direction offset: not kept (fitted {:.3e} N m: {r})", o.fitted),
+        }
+    }
+    if let Some(g) = &f.gravity {
+        let se = |x: Option<f64>| x.map_or("-".to_string(), |s| format!("{s:.2e}"));
+        println!(
+            "  gravity torque G_s sin + G_c cos of the joint angle: G_s = {:.4e} N m (std. error {}), G_c = {:.4e} N m (std. error {}), over {:.3} rad",
+            g.g[0],
+            se(g.std_err[0]),
+            g.g[1],
+            se(g.std_err[1]),
+            g.span
+        );
+        println!(
+            "    that is --gravity {:.6} --angle-down {:.6} (m g l sin(theta - angle_down)), or [payload] gravity = [{:.6}, {:.6}] in this joint angle",
+            g.amplitude, g.angle_down, g.g[0], g.g[1]
+        );
+    }
     if let Some(l) = &f.load {
         let se = l.std_err.map_or("-".to_string(), |s| format!("{s:.2e}"));
         println!(
@@ -199,6 +275,10 @@ struct Loaded {
     /// The fit to the testbed's exact steady-state friction.
     best: Option<StaticFit>,
     origin: String,
+    /// The means of `[sin, cos]` of each point's joint angle (a log of
+    /// known side), and whether the gravity torque is fitted.
+    angles: Option<Vec<[f64; 2]>>,
+    fit_gravity: bool,
 }
 
 /// Reads or measures the points; what the report records of their source
@@ -236,6 +316,8 @@ fn load(
                 lumped_mu: f64::NAN,
                 best: None,
                 origin: name,
+                angles: None,
+                fit_gravity: false,
             }
         }
         Source::Log(path, args) => {
@@ -246,11 +328,26 @@ fn load(
             let spec = LogSpec { side, ..spec0 };
             let (w, m) = points_from_log(&log, &spec).map_err(|e| e.in_file(path))?;
             eprintln!(
-                "{name}: {} samples (median step {:.3e} s, {} segment(s)), {} constant-speed windows",
+                "{name}: {} samples (median step {:.3e} s, {} segment(s): {} restart(s) of the time, {} gap(s); {} repeated time stamp(s) dropped), {} constant-speed windows",
                 m.time.len(),
                 m.dt,
                 m.segment.last().map_or(0, |s| s + 1),
+                m.restarts,
+                m.gaps,
+                m.duplicates,
                 w.len()
+            );
+            let fit_gravity = args.gravity == GravityArg::Fit;
+            let angles: Option<Vec<[f64; 2]>> = w.iter().map(|x| x.gravity).collect();
+            if fit_gravity && angles.is_none() {
+                return Err(SimError::invalid(
+                    "--gravity fit",
+                    "needs the joint angle: the log's side (--side motor|joint, or a motor_/joint_ position column) and, on the motor side, the gear ratio (--ratio)",
+                ));
+            }
+            report.insert(
+                "segments".into(),
+                serde_json::json!({"restarts": m.restarts, "gaps": m.gaps, "duplicates_dropped": m.duplicates}),
             );
             report.insert(
                 "log".into(),
@@ -274,6 +371,8 @@ fn load(
                 lumped_mu: f64::NAN,
                 best: None,
                 origin: name,
+                angles,
+                fit_gravity,
             }
         }
         Source::Testbed(file) => {
@@ -320,6 +419,8 @@ fn load(
                 },
                 best: Some(id.best),
                 origin: "testbed".to_string(),
+                angles: None,
+                fit_gravity: false,
             }
         }
     })
@@ -441,6 +542,8 @@ pub fn identify(
         lumped_mu,
         best,
         origin,
+        angles,
+        fit_gravity,
     } = load(
         &source,
         side_flag,
@@ -454,10 +557,18 @@ pub fn identify(
         Source::Data(p) | Source::Log(p, _) => e.in_file(p),
         Source::Testbed(_) => e,
     };
-    let fit = match (&load, load_dependence) {
-        (Some(w), true) => fit_load_dependent(&velocity, &torque, w),
-        _ => fit_static_map(&velocity, &torque),
-    }
+    let gravity = match (&angles, fit_gravity) {
+        (Some(g), true) => Gravity::Fit(g),
+        (Some(g), false) => Gravity::Hint(g),
+        (None, _) => Gravity::None,
+    };
+    let fit = fit_points(
+        &velocity,
+        &torque,
+        load.as_deref().filter(|_| load_dependence),
+        gravity,
+        true,
+    )
     .map_err(in_file);
     let fit = match (fit, asymmetric) {
         (Ok(f), _) => Some(f),

@@ -69,6 +69,38 @@ impl SimError {
     }
 }
 
+/// A number as a message prints it: engineering notation (`1.2346e300`,
+/// `-3.0000e-9`) outside `1e-3..1e4`, else at most six significant digits
+/// (`0.125`, `621.9`), so that a huge or tiny value reads at a glance.
+///
+/// ```
+/// use hafc_sim::error::eng;
+/// assert_eq!(eng(1e300), "1.0000e300");
+/// assert_eq!(eng(-2.5e-7), "-2.5000e-7");
+/// assert_eq!(eng(621.9), "621.9");
+/// assert_eq!(eng(0.1 + 0.2), "0.3");
+/// assert_eq!(eng(0.0), "0");
+/// assert_eq!(eng(f64::NAN), "NaN");
+/// ```
+pub fn eng(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let a = x.abs();
+    if (1e-3..1e4).contains(&a) {
+        let digits = (5 - a.log10().floor() as i32).max(0) as usize;
+        let s = format!("{x:.digits$}");
+        let s = if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        };
+        s
+    } else {
+        format!("{x:.4e}")
+    }
+}
+
 /// A core configuration error, which already names its field.
 impl From<hafc_core::Error> for SimError {
     fn from(e: hafc_core::Error) -> Self {

@@ -110,12 +110,20 @@ fn degenerate_cases() {
     let p = [0.08, 0.12, 3.0, 2e-4];
     let mut rng = StdRng::seed_from_u64(7);
     // friction a few percent of the load torque: pendulum data with the
-    // gravity badly removed leaves a large, unmodelled negative level
+    // gravity badly removed leaves a large, unmodelled negative level; the
+    // best physical map is every parameter on its bound, which is refused
     let v: Vec<f64> = geom(0.11, 3.8, 20)
         .into_iter()
         .flat_map(|x| [x, -x])
         .collect();
     let u: Vec<f64> = v.iter().map(|&x| -0.08 * x.signum() + 0.035 * x).collect();
+    let e = fit_static_map(&v, &u).unwrap_err().to_string();
+    assert!(
+        e.contains("every parameter of the map is on its bound"),
+        "{e}"
+    );
+    // a smaller negative level: Fc on its bound, the viscous term explains
+    let u: Vec<f64> = v.iter().map(|&x| -0.004 * x.signum() + 0.035 * x).collect();
     let f = fit_static_map(&v, &u).unwrap();
     assert!(
         physical(&f) && f.fc == 0.0 && f.active_bounds.contains(&"Fc >= 0".into()),
@@ -256,14 +264,25 @@ fn pendulum_log(p: [f64; 4], gap: bool) -> (Log, LogSpec) {
 fn log_windows_recover_the_map_through_gravity_inertia_and_a_gap() {
     let p = [0.05, 0.08, 0.5, 0.01];
     let (log, spec) = pendulum_log(p, true);
+    // the default cuts each hold into windows of at most 0.2 rad
+    let (w, _) = points_from_log(&log, &spec).unwrap();
+    assert!(w.len() > 17, "{} windows", w.len());
+    for x in &w {
+        let span = x.velocity.abs() * (x.t[1] - x.t[0]);
+        assert!(span <= hafc_sim::identify::log::MAX_ANGLE + 1e-2, "{x:?}");
+    }
+    let spec = LogSpec {
+        max_angle: f64::INFINITY,
+        ..spec
+    };
     let (w, m) = points_from_log(&log, &spec).unwrap();
     assert_eq!(
         m.segment.last().copied(),
         Some(1),
         "the gap cuts the log in two"
     );
-    // one window per hold; the one cut by the gap gives two, or one where a
-    // part is shorter than min_duration
+    // without a limit on the angle, one window per hold; the one cut by the
+    // gap gives two, or one where a part is shorter than min_duration
     assert!(w.len() >= 16 && w.len() <= 17, "{} windows", w.len());
     for x in &w {
         let want = map(p, x.velocity);
@@ -627,8 +646,10 @@ mod log_units {
         assert!(e("t,position,current\n0,0,1\n", &plain).contains("torque constant"));
         assert!(e("t,position_counts,torque\n0,0,1\n", &plain).contains("counts_per_rev"));
         assert!(e("t,torque\n0,1\n", &plain).contains("no position column"));
-        assert!(e("t,position,torque\n0,0,1\n0,1,1\n", &plain)
-            .contains("f.csv line 3: the time 0 s does not increase"));
+        // a repeated or restarting time is read as it is: motion() drops
+        // the repeat and starts a segment at the restart
+        let l = read_log("t,position,torque\n0,0,1\n0,1,1\n", "f.csv", &plain).unwrap();
+        assert_eq!(l.time, vec![0.0, 0.0]);
         assert!(e("t,position,torque\n0,0,1\n1,nan,1\n", &plain)
             .contains("line 3: the position is not finite"));
         assert!(e("{\"entries\": []}", &plain).contains("JSON"));

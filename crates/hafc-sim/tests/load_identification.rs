@@ -193,7 +193,9 @@ fn undetermined_rises_and_degenerate_loads() {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
     /// Whatever the points (levels, rise of either sign, noise), the fit is
-    /// physical: `Fc >= 0`, `Fs >= Fc`, `vs > 0`, `sigma2 >= 0`, `mu >= 0`.
+    /// physical: `Fc >= 0`, `Fs >= Fc`, `vs > 0`, `sigma2 >= 0`, `mu >= 0`,
+    /// or refused as a map that explains nothing; a Coulomb level well above
+    /// the noise that does not fall with the load is always fitted.
     #[test]
     fn the_fit_is_always_physical(
         fc in 0.0f64..0.2,
@@ -214,10 +216,21 @@ proptest! {
             .iter()
             .map(|&(x, l)| map(p, mu, x, l) + noise * (rng.random::<f64>() - 0.5))
             .collect();
-        let f = fit_load_dependent(&v, &u, &w).unwrap();
-        let l = f.load.as_ref().unwrap();
-        prop_assert!(f.fc >= 0.0 && f.fs >= f.fc && f.vs > 0.0 && f.sigma2 >= 0.0);
-        prop_assert!(l.mu >= 0.0 && l.fitted >= 0.0 && l.mu.is_finite());
+        match fit_load_dependent(&v, &u, &w) {
+            Ok(f) => {
+                let l = f.load.as_ref().unwrap();
+                prop_assert!(f.fc >= 0.0 && f.fs >= f.fc && f.vs > 0.0 && f.sigma2 >= 0.0);
+                prop_assert!(l.mu >= 0.0 && l.fitted >= 0.0 && l.mu.is_finite());
+            }
+            Err(e) => {
+                let e = e.to_string();
+                prop_assert!(
+                    e.contains("explains no more than a constant") || e.contains("on its bound"),
+                    "{}", e
+                );
+                prop_assert!(fc < 0.05 || noise > 0.01 || mu < 0.0, "fc {} noise {}: {}", fc, noise, e);
+            }
+        }
     }
 }
 

@@ -62,7 +62,7 @@
 //! exceeds four robust standard deviations (1.4826 times the median absolute
 //! residual): outliers, kept in the fit and named here.
 
-use crate::error::SimError;
+use crate::error::{eng, SimError};
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::{DMatrix, DVector, Dyn, Owned, Vector4, U4};
 use serde::{Deserialize, Serialize};
@@ -132,6 +132,52 @@ pub struct StaticFit {
     /// The load dependence (31a), where the points carried load torques.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub load: Option<LoadDependence>,
+    /// The direction offset `b` of `u = (31) + b`, where it was tried.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub offset: Option<Offset>,
+    /// The gravity torque fitted with the friction, where it was asked for.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gravity: Option<GravityFit>,
+}
+
+/// The direction offset `b` of `u = (31) + b` (module docs): a torque that
+/// is the same in both directions, so that the directions' Coulomb levels
+/// are `Fc + b` and `Fc - b` (a torque sensor's offset, cable drag).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Offset {
+    /// `b`, N m (0 where it was not kept: `reason`).
+    pub b: f64,
+    /// Its standard error (`None`: not kept, or not determined).
+    pub std_err: Option<f64>,
+    /// Its correlations with `[fc, fs, vs, sigma2]`.
+    pub correlation: [Option<f64>; 4],
+    /// `b` as fitted, before the choice whether to keep it.
+    pub fitted: f64,
+    /// Why it was not kept (`None`: kept).
+    pub reason: Option<String>,
+}
+
+/// A gravity torque fitted with the friction (module docs):
+/// `G_s sin(theta) + G_c cos(theta)` of the joint angle, with the offset as
+/// its constant.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GravityFit {
+    /// `[G_s, G_c]`, N m at the joint (the compensator's `[payload]
+    /// gravity` in the joint angle the data were recorded in).
+    pub g: [f64; 2],
+    /// Their standard errors.
+    pub std_err: [Option<f64>; 2],
+    /// Their correlations with `[fc, fs, vs, sigma2]`.
+    pub correlation: [[Option<f64>; 4]; 2],
+    /// The correlation of `G_s` with `G_c`, and of each with the offset.
+    pub correlation_gs_gc: Option<f64>,
+    /// `m g l = |G|`, N m: `--gravity` for the same joint later.
+    pub amplitude: f64,
+    /// The angle at which the load hangs straight down, rad
+    /// (`m g l sin(theta - angle_down)` is the torque): `--angle-down`.
+    pub angle_down: f64,
+    /// The span of the joint angle the points cover, rad.
+    pub span: f64,
 }
 
 /// The load-torque coefficient of (31a) with its diagnostics.
@@ -247,31 +293,22 @@ fn bad(reason: impl Into<String>) -> SimError {
 ///
 /// ```
 /// # use hafc_sim::identify::{fit_static_map, Model};
-/// // a Coulomb level that reads negative: the data say Fc is 0 at best
+/// // a Coulomb level that reads slightly negative: the data say Fc is 0
+/// // at best, and the viscous friction explains the rest
 /// let v: Vec<f64> = (1..=10).flat_map(|i| [0.4 * i as f64, -0.4 * i as f64]).collect();
-/// let u: Vec<f64> = v.iter().map(|&x| -0.08 * x.signum() + 0.035 * x).collect();
+/// let u: Vec<f64> = v.iter().map(|&x| -0.005 * x.signum() + 0.035 * x).collect();
 /// let f = fit_static_map(&v, &u).unwrap();
 /// assert!(f.fc >= 0.0 && f.fs >= f.fc && f.sigma2 >= 0.0 && f.vs > 0.0);
 /// assert_eq!(f.model, Model::CoulombViscous);
-/// assert!(f.active_bounds.contains(&"Fc >= 0".to_string()));
+/// assert!(f.active_bounds.contains(&"Fc >= 0".to_string()) && f.sigma2 > 0.03);
+/// // a torque that aids the motion at low speed: the best physical map
+/// // explains next to nothing, and is refused with what the data look like
+/// let u: Vec<f64> = v.iter().map(|&x| -0.08 * x.signum() + 0.035 * x).collect();
+/// let e = fit_static_map(&v, &u).unwrap_err().to_string();
+/// assert!(e.contains("--torque-sign -1"), "{e}");
 /// ```
 pub fn fit_static_map(v: &[f64], u: &[f64]) -> Result<StaticFit, SimError> {
-    let range = check_points(v, u)?;
-    let (idx, vv, uu): (Vec<usize>, Vec<f64>, Vec<f64>) = {
-        let mut idx = Vec::new();
-        let (mut a, mut b) = (Vec::new(), Vec::new());
-        for (i, (&x, &y)) in v.iter().zip(u).enumerate() {
-            if x != 0.0 {
-                idx.push(i);
-                a.push(x);
-                b.push(y);
-            }
-        }
-        (idx, a, b)
-    };
-    let mut fit = fit_nonzero(&vv, &uu, None, range)?;
-    fit.outliers = fit.outliers.iter().map(|&i| idx[i]).collect();
-    Ok(fit)
+    fit_points(v, u, None, Gravity::None, true)
 }
 
 /// Fits (31a): (31) with the load term, to `(v, u)` points each with the
@@ -301,42 +338,141 @@ pub fn fit_static_map(v: &[f64], u: &[f64]) -> Result<StaticFit, SimError> {
 /// assert!((f.fc - 0.08).abs() < 1e-6);
 /// ```
 pub fn fit_load_dependent(v: &[f64], u: &[f64], load: &[f64]) -> Result<StaticFit, SimError> {
+    fit_points(v, u, Some(load), Gravity::None, true)
+}
+
+/// What a fit knows of the gravity torque at its points: the means of
+/// `[sin, cos]` of the joint angle over each point (referred to the data's
+/// side), to fit `G_s sin + G_c cos` with the friction, or only to say, when
+/// the map explains nothing, that the torque follows the angle.
+#[derive(Debug, Clone, Copy)]
+pub enum Gravity<'a> {
+    /// Not known.
+    None,
+    /// Known, not fitted: used to diagnose a map that explains nothing.
+    Hint(&'a [[f64; 2]]),
+    /// Fitted with the friction.
+    Fit(&'a [[f64; 2]]),
+}
+
+/// The fit of (31), with the load term (31a) where `load` gives the
+/// points' loads and the gravity torque where `gravity` says so, and (with
+/// `offset`) the direction offset where the data determine it (module
+/// docs). Refused:
+/// the refusals of [`fit_static_map`] and [`fit_load_dependent`], a
+/// gravity torque the points do not separate from the friction, and a map
+/// that explains nothing (module docs, "Maps that explain nothing").
+pub fn fit_points(
+    v: &[f64],
+    u: &[f64],
+    load: Option<&[f64]>,
+    gravity: Gravity,
+    offset: bool,
+) -> Result<StaticFit, SimError> {
     let range = check_points(v, u)?;
-    if load.len() != v.len() {
-        return Err(SimError::invalid(
-            "identification data: load",
-            format!("{} load torques for {} points", load.len(), v.len()),
-        ));
-    }
-    if let Some(i) = (0..load.len()).find(|&i| !load[i].is_finite()) {
-        return Err(SimError::invalid(
-            "identification data: load",
-            format!(
-                "point {i} (from 0): the load torque is not finite ({})",
-                load[i]
-            ),
-        ));
+    let angles = match gravity {
+        Gravity::None => None,
+        Gravity::Hint(g) | Gravity::Fit(g) => Some(g),
+    };
+    if let Some(g) = angles {
+        if g.len() != v.len() {
+            return Err(SimError::invalid(
+                "identification data: gravity",
+                format!("{} angles for {} points", g.len(), v.len()),
+            ));
+        }
+        if let Some(i) = (0..g.len()).find(|&i| !(g[i][0].is_finite() && g[i][1].is_finite())) {
+            return Err(SimError::invalid(
+                "identification data: gravity",
+                format!("point {i} (from 0): the joint angle is not known (a motor-side log needs its gear ratio, --ratio, and every log its side, --side)"),
+            ));
+        }
     }
     let keep: Vec<usize> = (0..v.len()).filter(|&i| v[i] != 0.0).collect();
     let vv: Vec<f64> = keep.iter().map(|&i| v[i]).collect();
     let uu: Vec<f64> = keep.iter().map(|&i| u[i]).collect();
-    let ww: Vec<f64> = keep.iter().map(|&i| load[i].abs()).collect();
-    let levels = distinct_loads(&ww);
+    let gcols: Vec<Vec<f64>> = match gravity {
+        Gravity::Fit(g) => (0..2)
+            .map(|c| keep.iter().map(|&i| g[i][c]).collect())
+            .collect(),
+        _ => Vec::new(),
+    };
+    let mut fit = match load {
+        None => fit_with_offset(&vv, &uu, None, &gcols, range, offset)?,
+        Some(load) => {
+            if load.len() != v.len() {
+                return Err(SimError::invalid(
+                    "identification data: load",
+                    format!("{} load torques for {} points", load.len(), v.len()),
+                ));
+            }
+            if let Some(i) = (0..load.len()).find(|&i| !load[i].is_finite()) {
+                return Err(SimError::invalid(
+                    "identification data: load",
+                    format!(
+                        "point {i} (from 0): the load torque is not finite ({})",
+                        eng(load[i])
+                    ),
+                ));
+            }
+            let ww: Vec<f64> = keep.iter().map(|&i| load[i].abs()).collect();
+            load_dependent(&vv, &uu, &ww, &gcols, range, offset)?
+        }
+    };
+    if let Some(g) = &fit.gravity {
+        separable(g, &fit)?;
+    }
+    // the fit's residuals, for the test against a constant
+    let residual: Vec<f64> = (0..vv.len())
+        .map(|i| {
+            let mut model = fit.torque(vv[i]);
+            if let (Some(l), Some(load)) = (&fit.load, load) {
+                model += l.mu * load[keep[i]].abs() * vv[i].signum();
+            }
+            if let Some(o) = &fit.offset {
+                model += o.b;
+            }
+            if let Some(g) = &fit.gravity {
+                model += g.g[0] * gcols[0][i] + g.g[1] * gcols[1][i];
+            }
+            uu[i] - model
+        })
+        .collect();
+    let angles_kept = angles.map(|g| keep.iter().map(|&i| g[i]).collect::<Vec<_>>());
+    explains_something(&fit, &vv, &uu, &residual, angles_kept)?;
+    fit.outliers = fit.outliers.iter().map(|&i| keep[i]).collect();
+    Ok(fit)
+}
+
+/// (31a) on the points at non-zero speed: the fits with and without the
+/// load term, the term kept where it is determined (module docs).
+fn load_dependent(
+    vv: &[f64],
+    uu: &[f64],
+    ww: &[f64],
+    gcols: &[Vec<f64>],
+    range: SpeedRange,
+    offset: bool,
+) -> Result<StaticFit, SimError> {
+    let levels = distinct_loads(ww);
     if levels < 2 {
         return Err(SimError::invalid(
             "identification data: load",
             format!(
-                "every point is at the same load torque ({:.3e} N m): a rise with the load cannot be told from the Coulomb level (sweep at 2 load torques at least)",
-                ww.first().copied().unwrap_or(0.0)
+                "every point is at the same load torque ({} N m): a rise with the load cannot be told from the Coulomb level (sweep at 2 load torques at least)",
+                eng(ww.first().copied().unwrap_or(0.0))
             ),
         ));
     }
-    let with = fit_nonzero(&vv, &uu, Some(&ww), range)?;
-    let without = fit_nonzero(&vv, &uu, None, range)?;
+    let with = fit_with_offset(vv, uu, Some(ww), gcols, range, offset)?;
+    let without = fit_with_offset(vv, uu, None, gcols, range, offset)?;
     let l = with.load.clone().expect("fitted with loads");
-    let params = |f: &StaticFit| match f.model {
-        Model::Stribeck => 4,
-        Model::CoulombViscous => 2,
+    let params = |f: &StaticFit| {
+        let map = match f.model {
+            Model::Stribeck => 4,
+            Model::CoulombViscous => 2,
+        };
+        map + gcols.len() + usize::from(f.offset.as_ref().is_some_and(|o| o.reason.is_none()))
     };
     let m = vv.len();
     let rss = |f: &StaticFit| f.rms * f.rms * m as f64;
@@ -360,7 +496,7 @@ pub fn fit_load_dependent(v: &[f64], u: &[f64], load: &[f64]) -> Result<StaticFi
             )
         })
     };
-    let mut fit = match &reason {
+    Ok(match &reason {
         None => with,
         Some(_) => {
             let mut f = without;
@@ -373,9 +509,241 @@ pub fn fit_load_dependent(v: &[f64], u: &[f64], load: &[f64]) -> Result<StaticFi
             });
             f
         }
+    })
+}
+
+/// The fit with the gravity columns `gcols` (if any) and, with `offset`,
+/// the offset where the data determine it: off zero by more than two
+/// standard errors and preferred by `AICc` for its parameter, as the load
+/// term is.
+fn fit_with_offset(
+    vv: &[f64],
+    uu: &[f64],
+    w: Option<&[f64]>,
+    gcols: &[Vec<f64>],
+    range: SpeedRange,
+    offset: bool,
+) -> Result<StaticFit, SimError> {
+    if !offset {
+        let (mut fit, terms) = fit_nonzero(vv, uu, w, gcols, range)?;
+        if !gcols.is_empty() {
+            fit.gravity = Some(gravity_of(&terms, gcols));
+        }
+        return Ok(fit);
+    }
+    let mut cols = gcols.to_vec();
+    cols.push(vec![1.0; vv.len()]);
+    let jb = gcols.len();
+    let (with, tw) = fit_nonzero(vv, uu, w, &cols, range)?;
+    let (without, tn) = fit_nonzero(vv, uu, w, gcols, range)?;
+    let m = vv.len();
+    let k = |f: &StaticFit| {
+        (match f.model {
+            Model::Stribeck => 4,
+            Model::CoulombViscous => 2,
+        }) + usize::from(w.is_some())
+            + gcols.len()
     };
-    fit.outliers = fit.outliers.iter().map(|&i| keep[i]).collect();
+    let rss = |f: &StaticFit| f.rms * f.rms * m as f64;
+    let (b, se) = (tw.z[jb], tw.se[jb]);
+    let reason = if se.is_none_or(|se| b.abs() <= 2.0 * se) {
+        Some(format!(
+            "b = {} N m is within two standard errors ({}) of zero",
+            eng(b),
+            se.map_or("not determined".into(), eng)
+        ))
+    } else {
+        let (a, c) = (
+            aicc(rss(&with), m, k(&with) + 1),
+            aicc(rss(&without), m, k(&without)),
+        );
+        (a >= c).then(|| {
+            format!(
+                "the offset does not improve the fit enough for its parameter (AICc {a:.2} against {c:.2} without it)"
+            )
+        })
+    };
+    let kept = reason.is_none();
+    let (mut fit, terms) = if kept { (with, tw) } else { (without, tn) };
+    fit.offset = Some(Offset {
+        b: if kept { b } else { 0.0 },
+        std_err: if kept { se } else { None },
+        correlation: if kept { tw.corr[jb] } else { [None; 4] },
+        fitted: b,
+        reason,
+    });
+    if !gcols.is_empty() {
+        fit.gravity = Some(gravity_of(&terms, gcols));
+    }
     Ok(fit)
+}
+
+/// The gravity torque of a fit whose first two free terms were `gcols`.
+fn gravity_of(terms: &FreeTerms, gcols: &[Vec<f64>]) -> GravityFit {
+    let g = [terms.z[0], terms.z[1]];
+    let angle = |i: usize| gcols[0][i].atan2(gcols[1][i]);
+    let (lo, hi) = (0..gcols[0].len()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), i| {
+        (a.min(angle(i)), b.max(angle(i)))
+    });
+    GravityFit {
+        g,
+        std_err: [terms.se[0], terms.se[1]],
+        correlation: [terms.corr[0], terms.corr[1]],
+        correlation_gs_gc: terms.corr_free[0][1],
+        amplitude: g[0].hypot(g[1]),
+        angle_down: (-g[1]).atan2(g[0]),
+        span: hi - lo,
+    }
+}
+
+/// The least span of the joint angle over which a gravity torque is fitted,
+/// rad: below it, `sin` and `cos` are nearly a constant and a line.
+pub const GRAVITY_SPAN: f64 = 0.2;
+
+/// The largest correlation of a gravity term with a friction parameter, or
+/// of the two gravity terms, that still separates them.
+pub const GRAVITY_CORRELATION: f64 = 0.995;
+
+/// Refuses a gravity torque that the points do not separate from the
+/// friction and the offset, with the reason.
+fn separable(g: &GravityFit, fit: &StaticFit) -> Result<(), SimError> {
+    let refuse = |why: String| {
+        Err(SimError::invalid(
+            "--gravity fit",
+            format!("{why}: the gravity torque cannot be told from the friction and a constant; give m g l and the angle (--gravity, --angle-down) if they are known"),
+        ))
+    };
+    if g.span < GRAVITY_SPAN {
+        return refuse(format!(
+            "the points cover {} rad of the joint angle, less than {GRAVITY_SPAN}",
+            eng(g.span)
+        ));
+    }
+    if g.std_err.iter().any(Option::is_none) {
+        return refuse("G_s and G_c are not determined (a singular fit)".into());
+    }
+    let names = ["Fc", "Fs", "vs", "sigma2"];
+    for (j, row) in g.correlation.iter().enumerate() {
+        for (k, c) in row.iter().enumerate() {
+            if let Some(c) = c {
+                if c.abs() > GRAVITY_CORRELATION {
+                    return refuse(format!(
+                        "{} is correlated with {} by {c:.4}",
+                        ["G_s", "G_c"][j],
+                        names[k]
+                    ));
+                }
+            }
+        }
+    }
+    if g.correlation_gs_gc
+        .is_some_and(|c| c.abs() > GRAVITY_CORRELATION)
+    {
+        return refuse(format!(
+            "G_s and G_c are correlated by {:.4} over the {} rad covered",
+            g.correlation_gs_gc.unwrap_or(0.0),
+            eng(g.span)
+        ));
+    }
+    let _ = fit;
+    Ok(())
+}
+
+/// The significance level at which a map must explain more than a
+/// constant (the F test of its parameters against the mean alone).
+pub const EXPLAINS_LEVEL: f64 = 0.01;
+
+/// Refuses a map that explains nothing (module docs): every parameter of
+/// the map on its bound, or a fit that the F test at [`EXPLAINS_LEVEL`]
+/// does not tell from a constant's (the fit with the best constant added
+/// to its `residual`, against the mean alone: a constant torque the map
+/// does not carry, an offset that was not kept or the mean of a gravity
+/// torque, is not held against the friction). The message says what the
+/// data look like: a torque that follows the joint angle (`angles`), one
+/// that aids the motion in both directions (a reversed sign), or no
+/// friction above the noise.
+fn explains_something(
+    fit: &StaticFit,
+    vv: &[f64],
+    uu: &[f64],
+    residual: &[f64],
+    angles: Option<Vec<[f64; 2]>>,
+) -> Result<(), SimError> {
+    use statrs::distribution::{ContinuousCDF, FisherSnedecor};
+    let m = vv.len();
+    let map_zero = fit.fc == 0.0 && fit.fs == 0.0 && fit.sigma2 == 0.0;
+    let k = (match fit.model {
+        Model::Stribeck => 4,
+        Model::CoulombViscous => 2,
+    }) + usize::from(fit.load.as_ref().is_some_and(|l| l.reason.is_none()))
+        + fit.gravity.as_ref().map_or(0, |_| 2);
+    let mean_u = uu.iter().sum::<f64>() / m as f64;
+    let tss: f64 = uu.iter().map(|y| (y - mean_u) * (y - mean_u)).sum();
+    let mean_r = residual.iter().sum::<f64>() / m as f64;
+    let rss: f64 = residual.iter().map(|r| (r - mean_r) * (r - mean_r)).sum();
+    let r2 = 1.0 - rss / tss;
+    let dof = m.saturating_sub(k + 1);
+    let p = if dof == 0 || r2.is_nan() || r2 <= 0.0 {
+        1.0
+    } else if r2 >= 1.0 {
+        0.0
+    } else {
+        let f = (r2 / k as f64) / ((1.0 - r2) / dof as f64);
+        FisherSnedecor::new(k as f64, dof as f64).map_or(1.0, |d| 1.0 - d.cdf(f))
+    };
+    // least squares of `y` on `cols`: the coefficients and R^2
+    let ls = |cols: &[Vec<f64>], y: &[f64]| -> Option<(Vec<f64>, f64)> {
+        let a = DMatrix::from_fn(m, cols.len(), |i, j| cols[j][i]);
+        let x = a
+            .clone()
+            .svd(true, true)
+            .solve(&DVector::from_column_slice(y), 1e-12)
+            .ok()?;
+        let mean = y.iter().sum::<f64>() / m as f64;
+        let tss: f64 = y.iter().map(|v| (v - mean) * (v - mean)).sum();
+        let r = DVector::from_column_slice(y) - a * &x;
+        Some((x.iter().copied().collect(), 1.0 - r.norm_squared() / tss))
+    };
+    let ones = vec![1.0; m];
+    // what of the residual a gravity torque (and a constant) explains,
+    // where the joint angle is known and gravity was not fitted
+    let follows_angle = angles
+        .as_ref()
+        .filter(|_| fit.gravity.is_none())
+        .and_then(|g| {
+            let cols = [
+                ones.clone(),
+                g.iter().map(|x| x[0]).collect(),
+                g.iter().map(|x| x[1]).collect(),
+            ];
+            ls(&cols, residual).map(|(_, r2)| r2)
+        })
+        .filter(|r2| *r2 > 0.5);
+    let dominated = r2 < 0.5 && follows_angle.is_some();
+    if !map_zero && p <= EXPLAINS_LEVEL && !dominated {
+        return Ok(());
+    }
+    let what = if map_zero {
+        "every parameter of the map is on its bound (Fc = Fs = sigma2 = 0)".to_string()
+    } else if dominated {
+        format!("the map explains little of the torque (R^2 {r2:.3} with the best constant)")
+    } else {
+        format!("the map explains no more than a constant (R^2 {r2:.3} with the best constant, F test p = {p:.2})")
+    };
+    let sgn: Vec<f64> = vv.iter().map(|v| v.signum()).collect();
+    let hint = follows_angle.map(|r2| {
+        format!("the torque the map leaves follows the joint angle (a gravity torque a + b sin + c cos of it explains R^2 {r2:.3} of it): is there a gravity torque? identify it with --gravity fit, or give --gravity and --angle-down")
+    });
+    let hint = hint.or_else(|| {
+        let (x, r2) = ls(&[sgn.clone(), vv.to_vec(), ones.clone()], uu)?;
+        (x[0] < 0.0 && r2 > 0.3).then(|| {
+            format!("the torque aids the motion in both directions (its level against sgn(v) is {} N m, R^2 {r2:.3}): is its sign reversed? --torque-sign -1 (or a leading '-' on the column's name)", eng(x[0]))
+        })
+    });
+    let hint = hint.unwrap_or_else(|| {
+        "no friction is visible above the noise in these points (more points, slower and faster speeds, or a torque signal with less noise)".into()
+    });
+    Err(bad(format!("{what}: {hint}")))
 }
 
 /// The refusals of data that determine nothing; returns the speeds covered.
@@ -455,6 +823,8 @@ struct Candidate {
     p: Vector4<f64>,
     /// The load-torque coefficient (0 without a load column).
     mu: f64,
+    /// The free terms' coefficients (0 beyond those given).
+    z: [f64; 3],
     rss: f64,
     /// Which of `Fc, d, sigma2, mu` sit at 0 (`mu`: also without a load
     /// column).
@@ -462,38 +832,60 @@ struct Candidate {
 }
 
 /// Non-negative least squares on up to four columns, exactly: the best of
-/// the unconstrained solutions on each subset of columns that is feasible.
-fn nnls(cols: &[Vec<f64>], y: &[f64]) -> (Vec<f64>, f64) {
-    let k = cols.len();
+/// the unconstrained solutions on each subset of columns that is feasible,
+/// with the `free` columns (unbounded: an offset, a gravity torque) in
+/// every subset. Returns the bounded and the free coefficients and the
+/// residual sum of squares.
+fn nnls(cols: &[Vec<f64>], y: &[f64], free: &[Vec<f64>]) -> (Vec<f64>, Vec<f64>, f64) {
+    let (k, q) = (cols.len(), free.len());
     let m = y.len();
-    let rss_of = |x: &[f64]| -> f64 {
+    let rss_of = |x: &[f64], z: &[f64]| -> f64 {
         (0..m)
             .map(|i| {
-                let r = y[i] - (0..k).map(|c| cols[c][i] * x[c]).sum::<f64>();
+                let r = y[i]
+                    - (0..k).map(|c| cols[c][i] * x[c]).sum::<f64>()
+                    - (0..q).map(|c| free[c][i] * z[c]).sum::<f64>();
                 r * r
             })
             .sum()
     };
-    let mut best = (vec![0.0; k], rss_of(&vec![0.0; k]));
-    for mask in 1u32..(1 << k) {
-        let free: Vec<usize> = (0..k).filter(|c| mask & (1 << c) != 0).collect();
-        let a = DMatrix::from_fn(m, free.len(), |i, j| cols[free[j]][i]);
+    let mut best = (
+        vec![0.0; k],
+        vec![0.0; q],
+        rss_of(&vec![0.0; k], &vec![0.0; q]),
+    );
+    for mask in 0u32..(1 << k) {
+        if mask == 0 && q == 0 {
+            continue;
+        }
+        let bounded: Vec<usize> = (0..k).filter(|c| mask & (1 << c) != 0).collect();
+        let nb = bounded.len();
+        let a = DMatrix::from_fn(m, nb + q, |i, j| {
+            if j < nb {
+                cols[bounded[j]][i]
+            } else {
+                free[j - nb][i]
+            }
+        });
         let Ok(sol) = a
             .svd(true, true)
             .solve(&DVector::from_column_slice(y), 1e-13)
         else {
             continue;
         };
-        if sol.iter().any(|x| !(x.is_finite() && *x >= 0.0)) {
+        if sol.iter().take(nb).any(|x| !(x.is_finite() && *x >= 0.0))
+            || sol.iter().skip(nb).any(|x| !x.is_finite())
+        {
             continue;
         }
         let mut x = vec![0.0; k];
-        for (j, &c) in free.iter().enumerate() {
+        for (j, &c) in bounded.iter().enumerate() {
             x[c] = sol[j];
         }
-        let rss = rss_of(&x);
-        if rss < best.1 {
-            best = (x, rss);
+        let z: Vec<f64> = (0..q).map(|j| sol[nb + j]).collect();
+        let rss = rss_of(&x, &z);
+        if rss < best.2 {
+            best = (x, z, rss);
         }
     }
     best
@@ -509,48 +901,61 @@ fn load_column(vv: &[f64], w: &[f64]) -> Vec<f64> {
 }
 
 /// The non-negative least squares of `cols` (with the load column, when
-/// there is one, as the last) to `uu`: the coefficients and the load's.
+/// there is one, as the last) and the free columns `nz` to `uu`: the
+/// coefficients, the load's, the free columns' and the residual.
 fn nnls_loaded(
     mut cols: Vec<Vec<f64>>,
     vv: &[f64],
     uu: &[f64],
     w: Option<&[f64]>,
-) -> (Vec<f64>, f64, f64) {
+    nz: &[Vec<f64>],
+) -> (Vec<f64>, f64, [f64; 3], f64) {
     if let Some(w) = w {
         cols.push(load_column(vv, w));
     }
     let k = cols.len();
-    let (mut x, rss) = nnls(&cols, uu);
+    let (mut x, z, rss) = nnls(&cols, uu, nz);
     let mu = if w.is_some() {
         x.pop().unwrap_or(0.0)
     } else {
         0.0
     };
     debug_assert_eq!(x.len(), k - usize::from(w.is_some()));
-    (x, mu, rss)
+    let mut zz = [0.0; 3];
+    zz[..z.len()].copy_from_slice(&z);
+    (x, mu, zz, rss)
 }
 
-/// The best physical `Fc, d, sigma2` (and `mu`) at a fixed `vs`.
-fn at_vs(vv: &[f64], uu: &[f64], w: Option<&[f64]>, vs: f64) -> Candidate {
+/// The best physical `Fc, d, sigma2` (and `mu`, and the free terms `nz`)
+/// at a fixed `vs`.
+fn at_vs(vv: &[f64], uu: &[f64], w: Option<&[f64]>, nz: &[Vec<f64>], vs: f64) -> Candidate {
     let sgn: Vec<f64> = vv.iter().map(|v| v.signum()).collect();
     let drop: Vec<f64> = vv
         .iter()
         .map(|v| (-(v / vs) * (v / vs)).exp() * v.signum())
         .collect();
-    let (x, mu, rss) = nnls_loaded(vec![sgn, drop, vv.to_vec()], vv, uu, w);
+    let (x, mu, z, rss) = nnls_loaded(vec![sgn, drop, vv.to_vec()], vv, uu, w, nz);
     Candidate {
         p: Vector4::new(x[0], x[0] + x[1], vs, x[2]),
         mu,
+        z,
         rss,
         at_bound: [x[0] == 0.0, x[1] == 0.0, x[2] == 0.0, mu == 0.0],
     }
 }
 
 /// The global stage: `vs` on a log grid, then golden-section refinement.
-fn global(vv: &[f64], uu: &[f64], w: Option<&[f64]>, lo: f64, hi: f64) -> Candidate {
+fn global(
+    vv: &[f64],
+    uu: &[f64],
+    w: Option<&[f64]>,
+    nz: &[Vec<f64>],
+    lo: f64,
+    hi: f64,
+) -> Candidate {
     const GRID: usize = 120;
     let (a, b) = ((lo / 3.0).ln(), hi.max(lo * 1.01).ln());
-    let at = |x: f64| at_vs(vv, uu, w, x.exp());
+    let at = |x: f64| at_vs(vv, uu, w, nz, x.exp());
     let grid: Vec<(f64, Candidate)> = (0..GRID)
         .map(|i| {
             let x = a + (b - a) * i as f64 / (GRID - 1) as f64;
@@ -628,18 +1033,31 @@ fn local(vv: &[f64], uu: &[f64], lo: f64, hi: f64) -> Option<Candidate> {
     (report.termination.was_successful() && physical).then(|| Candidate {
         p,
         mu: 0.0,
-        rss: residuals(vv, uu, None, &p, 0.0).iter().map(|r| r * r).sum(),
+        z: [0.0; 3],
+        rss: residuals(vv, uu, None, &[], &p, 0.0, [0.0; 3])
+            .iter()
+            .map(|r| r * r)
+            .sum(),
         at_bound: [false, false, false, true],
     })
 }
 
 /// The residuals of the map `p` (with the load term `mu`, where the points
-/// have loads `w`).
-fn residuals(vv: &[f64], uu: &[f64], w: Option<&[f64]>, p: &Vector4<f64>, mu: f64) -> Vec<f64> {
+/// have loads `w`, and the free terms `nz` with their coefficients `z`).
+fn residuals(
+    vv: &[f64],
+    uu: &[f64],
+    w: Option<&[f64]>,
+    nz: &[Vec<f64>],
+    p: &Vector4<f64>,
+    mu: f64,
+    z: [f64; 3],
+) -> Vec<f64> {
     (0..vv.len())
         .map(|i| {
             let load = w.map_or(0.0, |w| mu * w[i].abs() * vv[i].signum());
-            map(p, vv[i]) + load - uu[i]
+            let free: f64 = nz.iter().zip(z).map(|(c, z)| c[i] * z).sum();
+            map(p, vv[i]) + load + free - uu[i]
         })
         .collect()
 }
@@ -650,28 +1068,32 @@ fn aicc(rss: f64, m: usize, k: usize) -> f64 {
     m * (rss.max(f64::MIN_POSITIVE) / m).ln() + 2.0 * k + 2.0 * k * (k + 1.0) / (m - k - 1.0)
 }
 
+/// The parameters the uncertainty covers: `[Fc, Fs, vs, sigma2, mu]` and
+/// up to three free terms.
+const PARAMS: usize = 8;
+
 /// Standard errors, correlations and covariances of `[Fc, Fs, vs,
-/// sigma2, mu]`.
+/// sigma2, mu, z0, z1, z2]`.
 struct Uncertainty {
-    se: [Option<f64>; 5],
-    corr: [[Option<f64>; 5]; 5],
-    cov: [[Option<f64>; 5]; 5],
+    se: [Option<f64>; PARAMS],
+    corr: [[Option<f64>; PARAMS]; PARAMS],
+    cov: [[Option<f64>; PARAMS]; PARAMS],
 }
 
 /// Standard errors and correlations over the free parameters (`free[i]`:
-/// parameter `i` of `[Fc, Fs, vs, sigma2, mu]` is free); `jac(i)` gives the
-/// model's gradient in the parameters at point `i`.
+/// parameter `i` of `[Fc, Fs, vs, sigma2, mu, z0, z1, z2]` is free);
+/// `jac(i)` gives the model's gradient in the parameters at point `i`.
 fn uncertainty(
     m: usize,
     rss: f64,
-    free: [bool; 5],
-    jac: impl Fn(usize) -> [f64; 5],
+    free: [bool; PARAMS],
+    jac: impl Fn(usize) -> [f64; PARAMS],
 ) -> Uncertainty {
-    let cols: Vec<usize> = (0..5).filter(|&i| free[i]).collect();
+    let cols: Vec<usize> = (0..PARAMS).filter(|&i| free[i]).collect();
     let mut u = Uncertainty {
-        se: [None; 5],
-        corr: [[None; 5]; 5],
-        cov: [[None; 5]; 5],
+        se: [None; PARAMS],
+        corr: [[None; PARAMS]; PARAMS],
+        cov: [[None; PARAMS]; PARAMS],
     };
     let dof = m.saturating_sub(cols.len());
     if cols.is_empty() || dof == 0 {
@@ -700,23 +1122,38 @@ fn uncertainty(
     u
 }
 
+/// The free terms' coefficients of a fit, with their standard errors and
+/// their correlations with `[Fc, Fs, vs, sigma2]` and with each other.
+#[derive(Debug, Clone, Copy, Default)]
+struct FreeTerms {
+    z: [f64; 3],
+    se: [Option<f64>; 3],
+    corr: [[Option<f64>; 4]; 3],
+    corr_free: [[Option<f64>; 3]; 3],
+}
+
 /// The fit on points at non-zero speed that passed [`check_points`], with
-/// the load term where `w` gives the points' loads.
+/// the load term where `w` gives the points' loads and the free (unbounded)
+/// terms `nz` (columns of regressors, at most three).
 fn fit_nonzero(
     vv: &[f64],
     uu: &[f64],
     w: Option<&[f64]>,
+    nz: &[Vec<f64>],
     range: SpeedRange,
-) -> Result<StaticFit, SimError> {
+) -> Result<(StaticFit, FreeTerms), SimError> {
+    debug_assert!(nz.len() <= 3);
+    let col = |j: usize, i: usize| nz.get(j).map_or(0.0, |c| c[i]);
+    let has = |j: usize| j < nz.len();
     let speeds = |r: Option<[f64; 2]>| r.unwrap_or([f64::INFINITY, 0.0]);
     let (p, n) = (speeds(range.positive), speeds(range.negative));
     let (lo, hi) = (p[0].min(n[0]), p[1].max(n[1]));
     let m = vv.len();
     // the load term's parameter count and gradient
-    let extra = usize::from(w.is_some());
+    let extra = usize::from(w.is_some()) + nz.len();
     let load_at = |i: usize| w.map_or(0.0, |w| w[i].abs() * vv[i].signum());
-    let glob = global(vv, uu, w, lo, hi);
-    let local = if w.is_none() {
+    let glob = global(vv, uu, w, nz, lo, hi);
+    let local = if w.is_none() && nz.is_empty() {
         local(vv, uu, lo, hi)
     } else {
         None
@@ -727,10 +1164,11 @@ fn fit_nonzero(
     };
     // Coulomb + viscous: the drop held at 0
     let sgn: Vec<f64> = vv.iter().map(|v| v.signum()).collect();
-    let (x, mu_cv, rss_cv) = nnls_loaded(vec![sgn, vv.to_vec()], vv, uu, w);
+    let (x, mu_cv, z_cv, rss_cv) = nnls_loaded(vec![sgn, vv.to_vec()], vv, uu, w, nz);
     let cv = Candidate {
         p: Vector4::new(x[0], x[0], lo, x[1]),
         mu: mu_cv,
+        z: z_cv,
         rss: rss_cv,
         at_bound: [x[0] == 0.0, true, x[1] == 0.0, mu_cv == 0.0],
     };
@@ -741,12 +1179,15 @@ fn fit_nonzero(
         !whole.at_bound[1],
         !whole.at_bound[2],
         !whole.at_bound[3],
+        has(0),
+        has(1),
+        has(2),
     ];
     let jac_of = |c: &Candidate| {
         let p = c.p;
         move |i: usize| {
             let [a, b, d, e] = gradient(&p, vv[i]);
-            [a, b, d, e, load_at(i)]
+            [a, b, d, e, load_at(i), col(0, i), col(1, i), col(2, i)]
         }
     };
     let uw = uncertainty(m, whole.rss, free_whole, jac_of(&whole));
@@ -799,6 +1240,9 @@ fn fit_nonzero(
                 false,
                 !cv.at_bound[2],
                 !cv.at_bound[3],
+                has(0),
+                has(1),
+                has(2),
             ],
         ),
     };
@@ -807,10 +1251,19 @@ fn fit_nonzero(
         Model::Stribeck => uncertainty(m, chosen.rss, free, jac_of(&chosen)),
         // Fs = Fc: the map's gradient in Fc is sgn(v)
         Model::CoulombViscous => uncertainty(m, chosen.rss, free, |i| {
-            [vv[i].signum(), 0.0, 0.0, vv[i], load_at(i)]
+            [
+                vv[i].signum(),
+                0.0,
+                0.0,
+                vv[i],
+                load_at(i),
+                col(0, i),
+                col(1, i),
+                col(2, i),
+            ]
         }),
     };
-    let first4 = |x: [Option<f64>; 5]| [x[0], x[1], x[2], x[3]];
+    let first4 = |x: [Option<f64>; PARAMS]| [x[0], x[1], x[2], x[3]];
     // the bounds the reported parameters lie on; for Coulomb + viscous,
     // `Fs >= Fc` only where the whole map's optimum lay on it (otherwise
     // `Fs = Fc` is the model's choice, given in `reason`)
@@ -827,7 +1280,7 @@ fn fit_nonzero(
     let mean = uu.iter().sum::<f64>() / m as f64;
     let tss: f64 = uu.iter().map(|y| (y - mean) * (y - mean)).sum();
     let rms = (chosen.rss / m as f64).sqrt();
-    let outliers = outliers(&residuals(vv, uu, w, &cp, chosen.mu));
+    let outliers = outliers(&residuals(vv, uu, w, nz, &cp, chosen.mu, chosen.z));
     let load = w.map(|w| {
         let mags: Vec<f64> = w.iter().map(|x| x.abs()).collect();
         LoadDependence {
@@ -843,7 +1296,13 @@ fn fit_nonzero(
             ],
         }
     });
-    Ok(StaticFit {
+    let terms = FreeTerms {
+        z: chosen.z,
+        se: [un.se[5], un.se[6], un.se[7]],
+        corr: std::array::from_fn(|j| first4(un.corr[5 + j])),
+        corr_free: std::array::from_fn(|j| std::array::from_fn(|k| un.corr[5 + j][5 + k])),
+    };
+    let fit = StaticFit {
         fc: cp[0],
         fs: cp[1],
         vs: cp[2],
@@ -861,7 +1320,10 @@ fn fit_nonzero(
         stage: stage.into(),
         outliers,
         load,
-    })
+        offset: None,
+        gravity: None,
+    };
+    Ok((fit, terms))
 }
 
 /// The points whose residual is more than 4 robust standard deviations: a

@@ -12,13 +12,26 @@
 //! | torque | `torque`, `tau`, `u` | `nm` (default), `mnm` |
 //! | or current | `current`, `i` | `a` (default), `ma`; with `torque_constant` (N m/A) |
 //!
-//! A `motor_` or `joint_` prefix on the position states the side. Parquet
-//! or Arrow logs are read in Python (pandas or pyarrow) and passed as arrays
-//! ([`points_from_arrays`]).
+//! (`q` is also a position.) A `motor_` or `joint_` prefix on the position
+//! states the side. A leading `-` on the torque (or current) column's name,
+//! `-torque`, says the column holds the torque with the opposite sign (as
+//! `--torque-sign -1` does): sensor conventions differ between vendors.
+//! Parquet or Arrow logs are read in Python (pandas or pyarrow) and passed
+//! as arrays ([`points_from_arrays`]).
+//!
+//! **Several joints in one log.** Columns whose quantity carries a joint
+//! number, `position_3`, `position3`, `q3`, `tau_3_nm`, belong to that
+//! joint; `--joint K` ([`LogSpec::joint`]) takes joint `K`'s (a column
+//! without a number serves every joint, as a shared time column does). A
+//! log with several joints' columns and no `--joint` is refused, naming
+//! them.
 //!
 //! # What is done with it
 //! 1. The log is cut into segments where the time step exceeds three times
-//!    its median (an interruption): nothing below spans a gap.
+//!    its median (an interruption) and where the time starts again (a
+//!    time stamp below the previous one: several recordings in one file):
+//!    nothing below spans a gap or a restart. A sample whose time stamp
+//!    repeats the previous one is dropped (the counts are reported).
 //! 2. Velocity and acceleration at each sample: a local quadratic fit of
 //!    position over time, over `window` seconds centred on the sample (a
 //!    Savitzky-Golay differentiator on the actual time stamps). Differencing
@@ -33,12 +46,18 @@
 //!    three times the differentiator's noise on the position quantum
 //!    (`q / (window sqrt(window/dt))`), above five times that noise, at
 //!    least `min_duration` long; a tenth is trimmed at each end.
+//!    A run longer than `max_angle` of the joint angle (0.2 rad; where the
+//!    joint angle is known) is cut into windows of equal length that each
+//!    cover at most that much (and at least 10 samples), so that a torque
+//!    that changes with the angle, a gravity torque, is seen rather than
+//!    averaged away.
 //! 5. One point per window: the velocity is the least-squares slope of
 //!    position over the window, the torque the mean friction torque, with
-//!    its spread.
+//!    its spread, and the means of `sin` and `cos` of the joint angle (the
+//!    regressors of a gravity torque fitted with the friction).
 
 use super::Side;
-use crate::error::SimError;
+use crate::error::{eng, SimError};
 use serde::{Deserialize, Serialize};
 
 /// How to read a log and find its constant-speed windows.
@@ -66,6 +85,31 @@ pub struct LogSpec {
     pub min_duration: f64,
     /// Largest relative deviation of the velocity from the window's mean.
     pub tolerance: f64,
+    /// The sign the log's torque is taken with: `1`, or `-1` for a sensor
+    /// whose positive torque opposes the positive position (also a leading
+    /// `-` on the column's name).
+    #[serde(default = "plus_one")]
+    pub torque_sign: f64,
+    /// The joint whose columns are read in a log of several joints'.
+    #[serde(default)]
+    pub joint: Option<u32>,
+    /// The longest span of the joint angle one window averages over, rad
+    /// (where the joint angle is known): a longer constant-speed run gives
+    /// several windows, so that a torque that changes with the angle (a
+    /// gravity torque) is seen rather than averaged away.
+    #[serde(default = "default_max_angle")]
+    pub max_angle: f64,
+}
+
+/// The default [`LogSpec::max_angle`], rad.
+pub const MAX_ANGLE: f64 = 0.2;
+
+fn default_max_angle() -> f64 {
+    MAX_ANGLE
+}
+
+fn plus_one() -> f64 {
+    1.0
 }
 
 impl Default for LogSpec {
@@ -81,6 +125,9 @@ impl Default for LogSpec {
             window: 0.05,
             min_duration: 0.3,
             tolerance: 0.05,
+            torque_sign: 1.0,
+            joint: None,
+            max_angle: MAX_ANGLE,
         }
     }
 }
@@ -98,6 +145,9 @@ impl LogSpec {
                 return bad(k, "must be positive and finite");
             }
         }
+        if self.max_angle.is_nan() || self.max_angle <= 0.0 {
+            return bad("max_angle", "must be positive (inf: no limit)");
+        }
         for (k, x) in [
             ("gravity", self.gravity),
             ("angle_down", self.angle_down),
@@ -109,6 +159,9 @@ impl LogSpec {
         }
         if self.inertia < 0.0 {
             return bad("inertia", "must not be negative");
+        }
+        if self.torque_sign != 1.0 && self.torque_sign != -1.0 {
+            return bad("torque_sign", "must be 1 or -1");
         }
         for (k, x) in [
             ("torque_constant", self.torque_constant),
@@ -147,17 +200,52 @@ enum Quantity {
     Current,
 }
 
-fn log_column(name: &str, spec: &LogSpec) -> Option<(Quantity, Option<f64>, Option<Side>)> {
+/// A log column: its quantity, factor to SI (`None`: counts without
+/// `counts_per_rev`), the side its name states, the joint its name numbers
+/// and whether its name negates it.
+struct LogColumn {
+    quantity: Quantity,
+    factor: Option<f64>,
+    side: Option<Side>,
+    joint: Option<u32>,
+    negated: bool,
+}
+
+/// The quantity name `base` with a trailing joint number split off
+/// (`position3` -> `position`, 3); the unit with a leading one split off
+/// (`position_3_deg` splits as `position` and `3deg`).
+fn numbered<'a>(base: &'a str, unit: &'a str) -> (&'a str, Option<u32>, &'a str) {
+    let digits = |s: &str| s.len() - s.trim_end_matches(|c: char| c.is_ascii_digit()).len();
+    let d = digits(base);
+    if d > 0 && d < base.len() {
+        let (b, n) = base.split_at(base.len() - d);
+        return (b, n.parse().ok(), unit);
+    }
+    let lead = unit.len() - unit.trim_start_matches(|c: char| c.is_ascii_digit()).len();
+    if lead > 0 {
+        let (n, rest) = unit.split_at(lead);
+        return (base, n.parse().ok(), rest);
+    }
+    (base, None, unit)
+}
+
+fn log_column(name: &str, spec: &LogSpec) -> Option<LogColumn> {
+    let trimmed = name.trim();
+    let (negated, name) = match trimmed.strip_prefix('-') {
+        Some(rest) => (true, rest),
+        None => (false, trimmed),
+    };
     let (side, base, unit) = super::data::split_name(name);
-    let q = match base.as_str() {
+    let (base, joint, unit) = numbered(&base, &unit);
+    let q = match base {
         "t" | "time" | "timestamp" => Quantity::Time,
-        "position" | "pos" | "theta" | "angle" => Quantity::Position,
+        "position" | "pos" | "theta" | "angle" | "q" => Quantity::Position,
         "torque" | "tau" | "u" => Quantity::Torque,
         "current" | "i" => Quantity::Current,
         _ => return None,
     };
     // `None` as the factor: counts without counts_per_rev
-    let factor = match (q, unit.as_str()) {
+    let factor = match (q, unit) {
         (Quantity::Time, "" | "s") => Some(1.0),
         (Quantity::Time, "ms") => Some(1e-3),
         (Quantity::Time, "us") => Some(1e-6),
@@ -172,7 +260,17 @@ fn log_column(name: &str, spec: &LogSpec) -> Option<(Quantity, Option<f64>, Opti
         (Quantity::Current, "ma") => Some(1e-3),
         _ => return None,
     };
-    Some((q, factor, side))
+    // a negated time or position is not a convention
+    if negated && !matches!(q, Quantity::Torque | Quantity::Current) {
+        return None;
+    }
+    Some(LogColumn {
+        quantity: q,
+        factor,
+        side,
+        joint,
+        negated,
+    })
 }
 
 /// Reads a CSV log (module docs); `origin` names the file in errors, each of
@@ -196,11 +294,38 @@ pub fn read_log(text: &str, origin: &str, spec: &LogSpec) -> Result<Log, SimErro
     let mut cols: [Option<(usize, f64)>; 4] = [None; 4];
     let mut side = None;
     let names: Vec<&str> = header.split(',').map(str::trim).collect();
-    for (k, name) in names.iter().enumerate() {
-        let Some((q, factor, s)) = log_column(name, spec) else {
+    let parsed: Vec<Option<LogColumn>> = names.iter().map(|n| log_column(n, spec)).collect();
+    let mut joints: Vec<u32> = parsed.iter().flatten().filter_map(|c| c.joint).collect();
+    joints.sort_unstable();
+    joints.dedup();
+    match (spec.joint, joints.as_slice()) {
+        (None, [_, _, ..]) => {
+            return Err(SimError::invalid(
+                at(hline),
+                format!(
+                    "the log has the columns of joints {joints:?}: choose one with --joint K"
+                ),
+            ))
+        }
+        (Some(k), _) if !joints.contains(&k) => {
+            return Err(SimError::invalid(
+                "--joint",
+                format!(
+                    "joint {k}: the log {origin} numbers the columns of joints {joints:?} in its header {header:?}"
+                ),
+            ))
+        }
+        _ => {}
+    }
+    let mut sign = 1.0;
+    for (k, (name, c)) in names.iter().zip(&parsed).enumerate() {
+        let Some(c) = c else {
             continue;
         };
-        let Some(factor) = factor else {
+        if c.joint.is_some() && c.joint != spec.joint.or(c.joint) {
+            continue;
+        }
+        let Some(factor) = c.factor else {
             return Err(SimError::invalid(
                 at(hline),
                 format!(
@@ -208,11 +333,14 @@ pub fn read_log(text: &str, origin: &str, spec: &LogSpec) -> Result<Log, SimErro
                 ),
             ));
         };
-        let slot = &mut cols[q as usize];
+        let slot = &mut cols[c.quantity as usize];
         if slot.is_none() {
             *slot = Some((k, factor));
-            if q == Quantity::Position {
-                side = s;
+            if c.quantity == Quantity::Position {
+                side = c.side;
+            }
+            if c.negated {
+                sign = -sign;
             }
         }
     }
@@ -256,7 +384,7 @@ pub fn read_log(text: &str, origin: &str, spec: &LogSpec) -> Result<Log, SimErro
                 Ok(x) if x.is_finite() => Ok(x * factor),
                 Ok(x) => Err(SimError::invalid(
                     at(line),
-                    format!("the {what} is not finite ({x})"),
+                    format!("the {what} is not finite ({})", eng(x)),
                 )),
                 Err(_) => Err(SimError::invalid(
                     at(line),
@@ -264,18 +392,9 @@ pub fn read_log(text: &str, origin: &str, spec: &LogSpec) -> Result<Log, SimErro
                 )),
             }
         };
-        let t = num(time, "time")?;
-        if let Some(&prev) = log.time.last() {
-            if t <= prev {
-                return Err(SimError::invalid(
-                    at(line),
-                    format!("the time {t} s does not increase (previous sample {prev} s)"),
-                ));
-            }
-        }
-        log.time.push(t);
+        log.time.push(num(time, "time")?);
         log.position.push(num(pos, "position")?);
-        log.torque.push(num(tor, "torque")? * kt);
+        log.torque.push(num(tor, "torque")? * kt * sign);
     }
     Ok(log)
 }
@@ -296,13 +415,26 @@ pub struct Motion {
     /// The gravity and inertia torque removed, N m (the log's side): the
     /// torque the joint transmits besides its friction.
     pub load: Vec<f64>,
-    /// Segment of each sample (a new one after each interruption).
+    /// Segment of each sample (a new one after each interruption and each
+    /// restart of the time).
     pub segment: Vec<u32>,
     /// Median time step, s.
     pub dt: f64,
     /// Smallest position step seen (the encoder's quantum, for a quantised
     /// log), rad.
     pub quantum: f64,
+    /// Where the log's time started again (several recordings in one
+    /// file): each begins a segment.
+    pub restarts: u32,
+    /// Interruptions (a time step above three times the median): each
+    /// begins a segment.
+    pub gaps: u32,
+    /// Samples dropped because their time stamp repeated the previous one.
+    pub duplicates: u32,
+    /// The factor from the log's angle to the joint's (`N` on the motor
+    /// side, 1 on the joint side; `None`: a motor-side log without its
+    /// gear ratio, or a log of unknown side).
+    pub to_joint: Option<f64>,
 }
 
 /// Differentiates a log and removes the modelled gravity and inertia
@@ -332,25 +464,36 @@ pub fn motion(log: &Log, spec: &LogSpec) -> Result<Motion, SimError> {
             ));
         }
     }
-    if let Some(i) = (1..n).find(|&i| log.time[i] <= log.time[i - 1]) {
-        return Err(SimError::invalid(
-            "log",
-            format!("sample {i}: the time does not increase"),
-        ));
-    }
+    // a repeated time stamp: the sample is dropped; a time below the
+    // previous one: a new recording, a new segment
+    let keep: Vec<usize> = (0..n)
+        .filter(|&i| i == 0 || log.time[i] != log.time[i - 1])
+        .collect();
+    let duplicates = (n - keep.len()) as u32;
+    let log = Log {
+        time: keep.iter().map(|&i| log.time[i]).collect(),
+        position: keep.iter().map(|&i| log.position[i]).collect(),
+        torque: keep
+            .iter()
+            .map(|&i| spec.torque_sign * log.torque[i])
+            .collect(),
+        side: log.side,
+    };
+    let n = log.time.len();
     let side = spec.side.or(log.side);
-    let to_joint = match side {
-        Some(Side::Joint) => 1.0,
+    let to_joint = match (side, spec.ratio) {
+        (Some(Side::Joint), _) => Some(1.0),
+        (Some(Side::Motor), r) => r,
+        (None, _) => None,
+    };
+    let gravity_to_joint = match side {
         _ if spec.gravity == 0.0 => 1.0,
-        Some(Side::Motor) => match spec.ratio {
-            Some(r) => r,
-            None => {
-                return Err(SimError::invalid(
-                    "ratio",
-                    "a gravity torque on a motor-side log needs the gear ratio (--ratio)",
-                ))
-            }
-        },
+        Some(_) => to_joint.ok_or_else(|| {
+            SimError::invalid(
+                "ratio",
+                "a gravity torque on a motor-side log needs the gear ratio (--ratio)",
+            )
+        })?,
         None => {
             return Err(SimError::invalid(
                 "side",
@@ -358,12 +501,28 @@ pub fn motion(log: &Log, spec: &LogSpec) -> Result<Motion, SimError> {
             ))
         }
     };
-    let mut steps: Vec<f64> = log.time.windows(2).map(|w| w[1] - w[0]).collect();
+    let mut steps: Vec<f64> = log
+        .time
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|d| *d > 0.0)
+        .collect();
+    if steps.is_empty() {
+        return Err(SimError::invalid(
+            "log",
+            "the time never increases from one sample to the next",
+        ));
+    }
     steps.sort_by(f64::total_cmp);
     let dt = steps[steps.len() / 2];
     let mut segment = vec![0u32; n];
+    let (mut restarts, mut gaps) = (0u32, 0u32);
     for i in 1..n {
-        segment[i] = segment[i - 1] + u32::from(log.time[i] - log.time[i - 1] > 3.0 * dt);
+        let step = log.time[i] - log.time[i - 1];
+        let (restart, gap) = (step < 0.0, step > 3.0 * dt);
+        restarts += u32::from(restart);
+        gaps += u32::from(gap);
+        segment[i] = segment[i - 1] + u32::from(restart || gap);
     }
     let quantum = log
         .position
@@ -391,8 +550,8 @@ pub fn motion(log: &Log, spec: &LogSpec) -> Result<Motion, SimError> {
     }
     let load: Vec<f64> = (0..n)
         .map(|i| {
-            let joint = log.position[i] / to_joint;
-            let gravity = spec.gravity * (joint - spec.angle_down).sin() / to_joint;
+            let joint = log.position[i] / gravity_to_joint;
+            let gravity = spec.gravity * (joint - spec.angle_down).sin() / gravity_to_joint;
             gravity + spec.inertia * acceleration[i]
         })
         .collect();
@@ -407,6 +566,10 @@ pub fn motion(log: &Log, spec: &LogSpec) -> Result<Motion, SimError> {
         segment,
         dt,
         quantum: if quantum.is_finite() { quantum } else { 0.0 },
+        restarts,
+        gaps,
+        duplicates,
+        to_joint,
     })
 }
 
@@ -460,6 +623,13 @@ pub struct Window {
     /// N m: the load the joint carried, the regressor of (31a).
     #[serde(default)]
     pub load: f64,
+    /// The means of `sin` and `cos` of the joint angle over the window,
+    /// referred to the log's side (divided by `N` on the motor side): the
+    /// regressors of a gravity torque `G_s sin + G_c cos` in the fit
+    /// (`None` where the joint angle is not known: a log of unknown side,
+    /// or a motor-side log without its ratio).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gravity: Option<[f64; 2]>,
 }
 
 /// The constant-velocity windows of a differentiated log (module docs,
@@ -495,8 +665,19 @@ pub fn windows(m: &Motion, spec: &LogSpec) -> Vec<Window> {
         }
         if m.time[j] - m.time[i] >= spec.min_duration {
             let trim = (j - i) / 10;
-            if let Some(w) = window(m, i + trim, j - trim) {
-                out.push(w);
+            let (a, b) = (i + trim, j - trim);
+            // at most max_angle of the joint angle per window, in pieces of
+            // equal length
+            let span = m
+                .to_joint
+                .map_or(0.0, |n| (m.position[b] - m.position[a]).abs() / n);
+            let pieces = ((span / spec.max_angle).ceil() as usize).clamp(1, (b + 1 - a) / 10 + 1);
+            for p in 0..pieces {
+                let lo = a + (b + 1 - a) * p / pieces;
+                let hi = a + (b + 1 - a) * (p + 1) / pieces - 1;
+                if let Some(w) = window(m, lo, hi) {
+                    out.push(w);
+                }
             }
         }
         i = j + 1;
@@ -525,6 +706,13 @@ fn window(m: &Motion, a: usize, b: usize) -> Option<Window> {
         torque: mean,
         torque_std: var.sqrt(),
         load: m.load[a..=b].iter().map(|l| l.abs()).sum::<f64>() / k,
+        gravity: m.to_joint.map(|n| {
+            let (sn, cs) = x.iter().fold((0.0, 0.0), |(a, b), xi| {
+                let (s, c) = (xi / n).sin_cos();
+                (a + s, b + c)
+            });
+            [sn / (k * n), cs / (k * n)]
+        }),
     })
 }
 

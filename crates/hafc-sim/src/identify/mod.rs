@@ -32,8 +32,9 @@ pub mod log;
 
 pub use data::{read_points, Points, Side};
 pub use fit::{
-    fit_asymmetric, fit_load_dependent, fit_static_map, Asymmetric, LoadDependence, Model,
-    SpeedRange, StaticFit,
+    fit_asymmetric, fit_load_dependent, fit_points, fit_static_map, Asymmetric, Gravity,
+    GravityFit, LoadDependence, Model, Offset, SpeedRange, StaticFit, EXPLAINS_LEVEL,
+    GRAVITY_CORRELATION, GRAVITY_SPAN,
 };
 
 use crate::error::SimError;
@@ -273,7 +274,7 @@ pub fn presliding(tb: &Testbed, fs: f64, seed: u64) -> Result<Presliding, SimErr
 /// lumped sums of [`Testbed::lumped_static_map`].
 pub fn best_static_map(tb: &Testbed, velocity: &[f64]) -> Result<StaticFit, SimError> {
     let torque: Vec<f64> = velocity.iter().map(|&v| tb.steady_friction(v)).collect();
-    fit_static_map(velocity, &torque)
+    fit_points(velocity, &torque, None, Gravity::None, tb.identify.offset)
 }
 
 /// The best (31a) for the testbed at the speeds `velocity` and external load
@@ -290,7 +291,13 @@ pub fn best_load_dependent(
         .map(|(&v, &l)| tb.steady_friction_loaded(v, l))
         .collect();
     let referred: Vec<f64> = load.iter().map(|l| l / tb.drive.n).collect();
-    fit_load_dependent(velocity, &torque, &referred)
+    fit_points(
+        velocity,
+        &torque,
+        Some(&referred),
+        Gravity::None,
+        tb.identify.offset,
+    )
 }
 
 /// The identification of a testbed: sweep points, fitted map, pre-sliding.
@@ -394,12 +401,18 @@ pub fn identify_testbed(
     let (fit, best) = if loaded {
         let referred: Vec<f64> = load.iter().map(|l| l / tb.drive.n).collect();
         (
-            fit_load_dependent(&velocity, &torque, &referred)?,
+            fit_points(
+                &velocity,
+                &torque,
+                Some(&referred),
+                Gravity::None,
+                spec.offset,
+            )?,
             best_load_dependent(tb, &velocity, &load)?,
         )
     } else {
         (
-            fit_static_map(&velocity, &torque)?,
+            fit_points(&velocity, &torque, None, Gravity::None, spec.offset)?,
             best_static_map(tb, &velocity)?,
         )
     };

@@ -407,6 +407,14 @@ pub struct IdentifySpec {
     /// `load_torque` (at least 2).
     #[serde(default = "default_load_levels")]
     pub load_levels: usize,
+    /// Fit the direction offset `b` of `u = (31) + b` with the map (kept
+    /// where the sweep determines it, as a log's or a points file's fit
+    /// always tries it). Off by default: the testbed's friction is
+    /// symmetric unless configured otherwise, and on a plant with an
+    /// unmodelled gravity torque the sweep's points carry a mean gravity
+    /// torque that an offset would take for friction.
+    #[serde(default)]
+    pub offset: bool,
 }
 
 fn default_duration() -> f64 {
@@ -498,6 +506,7 @@ impl Default for IdentifySpec {
             settle: 0.0,
             load_torque: default_load_torque(),
             load_levels: default_load_levels(),
+            offset: false,
         }
     }
 }

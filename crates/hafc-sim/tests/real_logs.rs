@@ -1,0 +1,370 @@
+//! Logs as real joints give them: a gravity torque nobody measured, a
+//! torque sensor with the other sign convention or an offset, several
+//! recordings in one file, repeated time stamps, several joints' columns.
+//! Generated here from known values (a joint swept at constant speeds
+//! through +-0.8 rad at 200 Hz, as the public KUKA LBR iiwa friction
+//! experiments were), so that each identification is checked against the
+//! truth, and each refusal against the reason it must give.
+
+use hafc_sim::identify::log::{points_from_log, read_log, Log, LogSpec};
+use hafc_sim::identify::*;
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
+
+/// What a generated joint's torque is made of.
+#[derive(Clone, Copy, Debug)]
+struct Joint {
+    /// (31) at `[Fc, Fs, vs, sigma2]`.
+    map: [f64; 4],
+    /// The direction offset `b`, N m.
+    offset: f64,
+    /// `[G_s, G_c]`, N m.
+    gravity: [f64; 2],
+    /// The torque's noise, N m.
+    noise: f64,
+}
+
+/// A harmonic-drive joint's friction whose Stribeck drop lies below the
+/// slowest speed swept (`vs` = 0.02 rad/s against 0.1), so that Coulomb +
+/// viscous is exact at the speeds the windows see.
+const JOINT: Joint = Joint {
+    map: [1.1, 1.5, 0.02, 2.0],
+    offset: 0.0,
+    gravity: [0.0, 0.0],
+    noise: 0.02,
+};
+
+fn map31(p: [f64; 4], v: f64) -> f64 {
+    (p[0] + (p[1] - p[0]) * (-(v / p[2]) * (v / p[2])).exp()) * v.signum() + p[3] * v
+}
+
+/// The joint swept at each speed from -0.8 to 0.8 rad and back, at 200 Hz
+/// (time from `t0`), its torque `(31) + b + G_s sin + G_c cos + noise`.
+fn sweep(j: Joint, speeds: &[f64], t0: f64, seed: u64) -> Log {
+    let mut rng = StdRng::seed_from_u64(seed);
+    let noise = Normal::new(0.0, j.noise.max(1e-300)).unwrap();
+    let dt = 0.005;
+    let mut log = Log::default();
+    let (mut t, mut theta) = (t0, -0.8f64);
+    for &s in speeds {
+        for dir in [1.0, -1.0] {
+            let v = s * dir;
+            while (dir > 0.0 && theta < 0.8) || (dir < 0.0 && theta > -0.8) {
+                let torque = map31(j.map, v)
+                    + j.offset
+                    + j.gravity[0] * theta.sin()
+                    + j.gravity[1] * theta.cos()
+                    + noise.sample(&mut rng);
+                log.time.push(t);
+                log.position.push(theta);
+                log.torque.push(torque);
+                theta += v * dt;
+                t += dt;
+            }
+        }
+    }
+    log
+}
+
+const SPEEDS: [f64; 8] = [0.1, 0.15, 0.2, 0.3, 0.4, 0.6, 0.8, 1.0];
+
+fn joint_spec() -> LogSpec {
+    LogSpec {
+        side: Some(Side::Joint),
+        ..LogSpec::default()
+    }
+}
+
+/// The windows of a log and the fit with `gravity` as given.
+fn identify(log: &Log, spec: &LogSpec, fit_gravity: bool) -> Result<StaticFit, SimError> {
+    let (w, _) = points_from_log(log, spec)?;
+    let v: Vec<f64> = w.iter().map(|x| x.velocity).collect();
+    let u: Vec<f64> = w.iter().map(|x| x.torque).collect();
+    let g: Vec<[f64; 2]> = w.iter().map(|x| x.gravity.unwrap()).collect();
+    let gravity = if fit_gravity {
+        Gravity::Fit(&g)
+    } else {
+        Gravity::Hint(&g)
+    };
+    fit_points(&v, &u, None, gravity, true)
+}
+
+use hafc_sim::SimError;
+
+/// A joint carrying an unmeasured gravity torque (`m g l` = 20 N m, about
+/// ten times its friction, hanging down 0.3 rad off the log's zero),
+/// identified without `--gravity`: refused, and the message says the torque
+/// follows the joint angle. With `--gravity fit` the gravity torque, the
+/// friction and the offset are recovered within three standard errors
+/// (each printed), and the reported amplitude and angle are the plant's.
+#[test]
+fn an_unknown_gravity_torque_is_found_or_fitted() {
+    let (mgl, down) = (20.0f64, 0.3f64);
+    // m g l sin(theta - down) = G_s sin + G_c cos
+    let g = [mgl * down.cos(), -mgl * down.sin()];
+    let j = Joint {
+        gravity: g,
+        offset: 0.4,
+        ..JOINT
+    };
+    let log = sweep(j, &SPEEDS, 0.0, 1);
+    let e = identify(&log, &joint_spec(), false)
+        .unwrap_err()
+        .to_string();
+    println!("without --gravity: {e}");
+    assert!(
+        e.contains("follows the joint angle") && e.contains("--gravity fit"),
+        "{e}"
+    );
+    let f = identify(&log, &joint_spec(), true).unwrap();
+    let gf = f.gravity.as_ref().unwrap();
+    let o = f.offset.as_ref().unwrap();
+    println!(
+        "--gravity fit: G {:?} +- {:?} (plant {g:?}), b {} +- {:?} (plant {}), Fc {} +- {:?} (plant {}), m g l {} angle_down {} over {} rad",
+        gf.g, gf.std_err, o.b, o.std_err, j.offset, f.fc, f.std_err[0], j.map[0], gf.amplitude, gf.angle_down, gf.span
+    );
+    for (k, truth) in g.iter().enumerate() {
+        let se = gf.std_err[k].unwrap();
+        assert!(
+            (gf.g[k] - truth).abs() < 3.0 * se,
+            "G[{k}] {} +- {se}",
+            gf.g[k]
+        );
+    }
+    assert!(o.reason.is_none(), "{o:?}");
+    assert!((o.b - j.offset).abs() < 3.0 * o.std_err.unwrap(), "{o:?}");
+    assert!(
+        (f.fc - j.map[0]).abs() < 3.0 * f.std_err[0].unwrap(),
+        "{f:?}"
+    );
+    assert!((gf.amplitude - mgl).abs() < 0.02 * mgl && (gf.angle_down - down).abs() < 0.02);
+    // a known gravity (the fitted one, as --gravity --angle-down) gives the
+    // friction without the gravity terms
+    let known = LogSpec {
+        gravity: gf.amplitude,
+        angle_down: gf.angle_down,
+        ..joint_spec()
+    };
+    let f2 = identify(&log, &known, false).unwrap();
+    assert!((f2.fc - f.fc).abs() < 3.0 * f.std_err[0].unwrap(), "{f2:?}");
+}
+
+/// A gravity torque over too little of the joint's angle to separate it
+/// from the friction and a constant: refused, naming the span.
+#[test]
+fn a_gravity_torque_over_a_small_angle_is_refused() {
+    let j = Joint {
+        gravity: [5.0, 3.0],
+        ..JOINT
+    };
+    let mut log = sweep(j, &SPEEDS, 0.0, 2);
+    // the same sweep squeezed into +-0.05 rad: positions scaled, the
+    // torque's gravity recomputed
+    for i in 0..log.time.len() {
+        let th = log.position[i];
+        let small = th / 16.0;
+        log.torque[i] +=
+            j.gravity[0] * (small.sin() - th.sin()) + j.gravity[1] * (small.cos() - th.cos());
+        log.position[i] = small;
+    }
+    // the speeds are 16 times slower now; windows need 0.3 s
+    let e = identify(&log, &joint_spec(), true).unwrap_err().to_string();
+    println!("{e}");
+    assert!(
+        e.contains("--gravity fit") && e.contains("rad of the joint angle"),
+        "{e}"
+    );
+}
+
+/// A torque sensor with the other convention (the friction aids the
+/// motion in both directions): refused with the reversed sign named;
+/// `--torque-sign -1` (or `-torque` as the column's name) gives the map.
+#[test]
+fn a_reversed_torque_sign_is_named_and_taken() {
+    let mut log = sweep(JOINT, &SPEEDS, 0.0, 3);
+    for u in &mut log.torque {
+        *u = -*u;
+    }
+    let e = identify(&log, &joint_spec(), false)
+        .unwrap_err()
+        .to_string();
+    println!("{e}");
+    assert!(e.contains("--torque-sign -1"), "{e}");
+    let flipped = LogSpec {
+        torque_sign: -1.0,
+        ..joint_spec()
+    };
+    let f = identify(&log, &flipped, false).unwrap();
+    assert!(
+        (f.fc - JOINT.map[0]).abs() < 3.0 * f.std_err[0].unwrap(),
+        "{f:?}"
+    );
+    // the column-name convention does the same
+    let mut csv = String::from("time,joint_position,-torque\n");
+    for i in 0..log.time.len() {
+        csv.push_str(&format!(
+            "{},{},{}\n",
+            log.time[i], log.position[i], log.torque[i]
+        ));
+    }
+    let read = read_log(&csv, "reversed.csv", &LogSpec::default()).unwrap();
+    let g = identify(&read, &joint_spec(), false).unwrap();
+    assert!((g.fc - f.fc).abs() < 1e-9 * f.fc);
+    assert!(LogSpec {
+        torque_sign: 2.0,
+        ..LogSpec::default()
+    }
+    .validate()
+    .unwrap_err()
+    .to_string()
+    .contains("torque_sign: must be 1 or -1"));
+}
+
+/// Noise alone (no friction, no gravity): refused at the F test's level,
+/// over 100 noise seeds at least 95 of them (a map passes the 1 % test by
+/// chance about once in a hundred).
+#[test]
+fn noise_alone_is_refused() {
+    let mut refused = 0;
+    let mut message = String::new();
+    for seed in 0..100 {
+        let j = Joint {
+            map: [0.0, 0.0, 0.02, 0.0],
+            noise: 0.05,
+            ..JOINT
+        };
+        let log = sweep(j, &SPEEDS[..4], 0.0, 100 + seed);
+        match identify(&log, &joint_spec(), false) {
+            Err(e) => {
+                refused += 1;
+                message = e.to_string();
+            }
+            Ok(f) => println!("seed {seed}: {f:?}"),
+        }
+    }
+    println!("noise alone: {refused} of 100 refused, e.g. {message}");
+    assert!(refused >= 95, "{refused} of 100");
+    assert!(
+        message.contains("no friction is visible above the noise")
+            || message.contains("on its bound"),
+        "{message}"
+    );
+}
+
+/// A direction offset (the two directions' Coulomb levels +1.5 and -0.7
+/// N m: `Fc = 1.1`, `b = 0.4`): found with its standard error, the map's
+/// `Fc` the mean of the two levels; on a joint without one it is not kept.
+#[test]
+fn a_direction_offset_is_identified_where_there_is_one() {
+    let j = Joint {
+        offset: 0.4,
+        ..JOINT
+    };
+    let f = identify(&sweep(j, &SPEEDS, 0.0, 4), &joint_spec(), false).unwrap();
+    let o = f.offset.as_ref().unwrap();
+    println!(
+        "offset {} +- {:?} (plant {}), Fc {}",
+        o.b, o.std_err, j.offset, f.fc
+    );
+    assert!(o.reason.is_none() && (o.b - j.offset).abs() < 3.0 * o.std_err.unwrap());
+    assert!((f.fc - j.map[0]).abs() < 3.0 * f.std_err[0].unwrap());
+    let f = identify(&sweep(JOINT, &SPEEDS, 0.0, 5), &joint_spec(), false).unwrap();
+    let o = f.offset.as_ref().unwrap();
+    println!("no offset: {o:?}");
+    assert!(o.reason.is_some() && o.b == 0.0, "{o:?}");
+}
+
+/// Several recordings in one file (each one's time from 0 again, as the
+/// iiwa data set's coupled-motion files are) and repeated time stamps: each
+/// recording is a segment of its own, the repeats are dropped with their
+/// count, and the windows are those of the recordings read one by one.
+#[test]
+fn concatenated_recordings_are_segments() {
+    let parts: Vec<Log> = (0..3)
+        .map(|k| sweep(JOINT, &SPEEDS[2 * k..2 * k + 3], 0.0, 10 + k as u64))
+        .collect();
+    let mut all = Log::default();
+    for p in &parts {
+        all.time.extend(&p.time);
+        all.position.extend(&p.position);
+        all.torque.extend(&p.torque);
+    }
+    // ten repeated stamps in the middle of the first recording
+    for i in (500..510).rev() {
+        all.time.insert(i + 1, all.time[i]);
+        all.position.insert(i + 1, all.position[i]);
+        all.torque.insert(i + 1, all.torque[i] + 1.0);
+    }
+    let (w, m) = points_from_log(&all, &joint_spec()).unwrap();
+    println!(
+        "{} windows, {} segments, {} restarts, {} gaps, {} repeats dropped",
+        w.len(),
+        m.segment.last().unwrap() + 1,
+        m.restarts,
+        m.gaps,
+        m.duplicates
+    );
+    assert_eq!((m.restarts, m.gaps, m.duplicates), (2, 0, 10));
+    assert_eq!(m.time.len(), all.time.len() - 10);
+    let one_by_one: usize = parts
+        .iter()
+        .map(|p| points_from_log(p, &joint_spec()).unwrap().0.len())
+        .sum();
+    assert_eq!(w.len(), one_by_one);
+}
+
+/// A log with several joints' columns: `--joint K` reads joint K's, and
+/// without it the log is refused naming the joints; a joint it does not
+/// have is refused naming those it has.
+#[test]
+fn several_joints_columns_take_a_joint() {
+    let a = sweep(JOINT, &SPEEDS, 0.0, 20);
+    let b = sweep(
+        Joint {
+            map: [0.3, 0.4, 0.02, 0.5],
+            ..JOINT
+        },
+        &SPEEDS,
+        0.0,
+        21,
+    );
+    let n = a.time.len().min(b.time.len());
+    let mut csv = String::from("time_s,q1,q2,tau_1_nm,tau_2_nm\n");
+    for i in 0..n {
+        csv.push_str(&format!(
+            "{},{},{},{},{}\n",
+            a.time[i], a.position[i], b.position[i], a.torque[i], b.torque[i]
+        ));
+    }
+    let e = read_log(&csv, "arm.csv", &LogSpec::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("joints [1, 2]") && e.contains("--joint K"),
+        "{e}"
+    );
+    let two = LogSpec {
+        joint: Some(2),
+        ..LogSpec::default()
+    };
+    let log = read_log(&csv, "arm.csv", &two).unwrap();
+    assert_eq!(&log.position[..], &b.position[..n]);
+    assert_eq!(&log.torque[..], &b.torque[..n]);
+    let f = identify(&log, &joint_spec(), false).unwrap();
+    assert!((f.fc - 0.3).abs() < 3.0 * f.std_err[0].unwrap(), "{f:?}");
+    let e = read_log(
+        &csv,
+        "arm.csv",
+        &LogSpec {
+            joint: Some(7),
+            ..LogSpec::default()
+        },
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("--joint: joint 7") && e.contains("[1, 2]"),
+        "{e}"
+    );
+}

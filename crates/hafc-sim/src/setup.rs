@@ -11,7 +11,7 @@
 //!
 //! [`keys`]: crate::keys
 
-use crate::error::SimError;
+use crate::error::{eng, SimError};
 use crate::testbed::{FrictionMap, LoadFormSpec, OffsetStartSpec, SupervisorRule, Testbed};
 use hafc_core::controller::ControllerConfig;
 use hafc_core::dob::DobConfig;
@@ -119,7 +119,7 @@ fn check_map(m: &FrictionMap) -> Result<(), SimError> {
     if !(m.fc.is_finite() && m.fc > 0.0) {
         return bad(
             "fc",
-            format!("the Coulomb level must be positive (is {})", m.fc),
+            format!("the Coulomb level must be positive (is {})", eng(m.fc)),
         );
     }
     if !(m.fs.is_finite() && m.fs >= m.fc) {
@@ -127,7 +127,8 @@ fn check_map(m: &FrictionMap) -> Result<(), SimError> {
             "fs",
             format!(
                 "the static level must be at least fc = {} (is {})",
-                m.fc, m.fs
+                eng(m.fc),
+                eng(m.fs)
             ),
         );
     }
@@ -136,7 +137,7 @@ fn check_map(m: &FrictionMap) -> Result<(), SimError> {
             "sigma2",
             format!(
                 "the viscous coefficient must not be negative (is {})",
-                m.sigma2
+                eng(m.sigma2)
             ),
         );
     }

@@ -368,3 +368,92 @@ fn several_joints_columns_take_a_joint() {
         "{e}"
     );
 }
+
+/// `hafc identify --log` on the generated logs as CSV files: a map that
+/// explains nothing never exits 0 (the gravity log without `--gravity`, the
+/// reversed sign, noise alone), and the options the messages name give a
+/// map, exit 0, with the gravity and the offset in identification.json.
+#[test]
+fn identify_never_exits_zero_with_a_map_that_explains_nothing() {
+    let exe = env!("CARGO_BIN_EXE_hafc");
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, log: &Log, header: &str| {
+        let mut csv = format!("{header}\n");
+        for i in 0..log.time.len() {
+            csv.push_str(&format!(
+                "{},{},{}\n",
+                log.time[i], log.position[i], log.torque[i]
+            ));
+        }
+        let p = dir.path().join(name);
+        std::fs::write(&p, csv).unwrap();
+        p
+    };
+    let run = |file: &std::path::Path, extra: &[&str]| {
+        let out = dir.path().join("out");
+        let mut args = vec![
+            "identify",
+            "--log",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let r = std::process::Command::new(exe)
+            .args(&args)
+            .output()
+            .unwrap();
+        (
+            r.status.success(),
+            String::from_utf8_lossy(&r.stderr).to_string(),
+            out,
+        )
+    };
+    let header = "time,joint_position,torque";
+    let (mgl, down) = (20.0f64, 0.3f64);
+    let gravity = sweep(
+        Joint {
+            gravity: [mgl * down.cos(), -mgl * down.sin()],
+            offset: 0.4,
+            ..JOINT
+        },
+        &SPEEDS,
+        0.0,
+        30,
+    );
+    let g = write("gravity.csv", &gravity, header);
+    let (ok, msg, _) = run(&g, &[]);
+    assert!(!ok && msg.contains("--gravity fit"), "{msg}");
+    let (ok, msg, out) = run(&g, &["--gravity", "fit"]);
+    assert!(ok, "{msg}");
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("identification.json")).unwrap()).unwrap();
+    let amplitude = report["fit"]["gravity"]["amplitude"].as_f64().unwrap();
+    assert!((amplitude - mgl).abs() < 0.02 * mgl, "{amplitude}");
+    assert!((report["fit"]["offset"]["b"].as_f64().unwrap() - 0.4).abs() < 0.02);
+    let mut reversed = sweep(JOINT, &SPEEDS, 0.0, 31);
+    for u in &mut reversed.torque {
+        *u = -*u;
+    }
+    let r = write("reversed.csv", &reversed, header);
+    let (ok, msg, _) = run(&r, &[]);
+    assert!(!ok && msg.contains("--torque-sign -1"), "{msg}");
+    let (ok, msg, _) = run(&r, &["--torque-sign", "-1"]);
+    assert!(ok, "{msg}");
+    let noise = sweep(
+        Joint {
+            map: [0.0, 0.0, 0.02, 0.0],
+            noise: 0.05,
+            ..JOINT
+        },
+        &SPEEDS,
+        0.0,
+        32,
+    );
+    let n = write("noise.csv", &noise, header);
+    let (ok, msg, _) = run(&n, &[]);
+    assert!(
+        !ok && msg.contains("no friction is visible above the noise"),
+        "{msg}"
+    );
+}

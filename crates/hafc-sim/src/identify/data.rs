@@ -309,7 +309,7 @@ pub fn read_points(text: &str, origin: &str) -> Result<Points, SimError> {
             } else {
                 Err(SimError::invalid(
                     at(i + 1),
-                    format!("the {what} is not finite ({x})"),
+                    format!("the {what} is not finite ({})", crate::error::eng(x)),
                 ))
             }
         };

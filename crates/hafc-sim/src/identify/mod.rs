@@ -347,7 +347,7 @@ pub fn identify_testbed(
     if let Some(l) = loads.iter().find(|l| !l.is_finite()) {
         return Err(SimError::invalid(
             "load torque",
-            format!("not finite ({l})"),
+            format!("not finite ({})", crate::error::eng(*l)),
         ));
     }
     let speeds = velocity_grid(spec.slowest, spec.fastest, spec.per_direction);
@@ -483,7 +483,9 @@ impl Identified {
                 return Err(err(
                     "ratio",
                     format!(
-                        "the map was identified with gear ratio {r}, the testbed has drive.n = {n}"
+                        "the map was identified with gear ratio {}, the testbed has drive.n = {}",
+                        crate::error::eng(r),
+                        crate::error::eng(n)
                     ),
                 ));
             }

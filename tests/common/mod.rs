@@ -175,6 +175,7 @@ pub fn config<T: Real>(scheme: Scheme, dt: f64) -> CompensatorConfig<T> {
         },
         coulomb_fc: T::of(FC / 2.0),
         static_sigma2: T::zero(),
+        offset: Default::default(),
         dob: DobConfig {
             bandwidth_hz: T::of(20.0),
             inertia: T::of(JM),

@@ -19,6 +19,7 @@ pub mod joint;
 pub mod load_compensation;
 pub mod lugre;
 pub mod observer;
+pub mod offset;
 pub mod payload;
 pub mod reference;
 pub mod stream;

@@ -11,7 +11,7 @@ use hafc_core::{AxisConfig, CompensatorConfig};
 use std::fmt::Write as _;
 
 /// The `use` lines the generated function needs.
-const IMPORTS: [&str; 13] = [
+const IMPORTS: [&str; 14] = [
     "use hafc_core::controller::ControllerConfig;",
     "use hafc_core::dob::DobConfig;",
     "use hafc_core::estimator::{EstimatorConfig, Gain, OffsetStart};",
@@ -19,6 +19,7 @@ const IMPORTS: [&str; 13] = [
     "use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};",
     "use hafc_core::lugre::{LuGreConfig, Sigma};",
     "use hafc_core::observer::{LoadTorqueConfig, ObserverConfig};",
+    "use hafc_core::offset::OffsetConfig;",
     "use hafc_core::payload::PayloadConfig;",
     "use hafc_core::reference::ReferenceConfig;",
     "use hafc_core::supervisor::SupervisorConfig;",
@@ -187,10 +188,14 @@ fn compensator_text(s: &mut String, k: &CompensatorConfig<f64>) -> std::fmt::Res
     )?;
     writeln!(
         s,
-        "coulomb_fc: {}, static_sigma2: {}, dob: DobConfig {{ bandwidth_hz: {}, inertia: {} }}, \
+        "coulomb_fc: {}, static_sigma2: {}, offset: OffsetConfig {{ b: {}, gamma: {}, max: {} }}, \
+         dob: DobConfig {{ bandwidth_hz: {}, inertia: {} }}, \
          load: LoadCompensationConfig {{ gamma_rl: {}, r_l_initial: {}, form: LoadForm::{:?} }},",
         v(k.coulomb_fc),
         v(k.static_sigma2),
+        v(k.offset.b),
+        v(k.offset.gamma),
+        v(k.offset.max),
         v(k.dob.bandwidth_hz),
         v(k.dob.inertia),
         v(k.load.gamma_rl),

@@ -584,6 +584,9 @@ pub struct PlantParams {
     pub gravity_torque: f64,
     /// `alpha` of (2), rad.
     pub gravity_offset: f64,
+    /// A constant torque on the motor, N m (motor side), the same in both
+    /// directions: the direction offset `b` of (31b) in the plant.
+    pub offset_torque: f64,
 }
 
 /// Plant state.
@@ -813,7 +816,7 @@ impl Fast<'_> {
         let (f_l, zd_l) = eval(2, s.omega_l);
         (
             PlantForces {
-                alpha_m: (u - f_m - f_h - ratio * tau_j)
+                alpha_m: (u - f_m - f_h - p.offset_torque - ratio * tau_j)
                     * self.inverse_inertia(self.inv_jm, p.j_m, inertia[0] + inertia[1]),
                 alpha_l: (tau_j - f_l - p.load_torque - self.gravity(s.theta_l))
                     * self.inverse_inertia(self.inv_jl, p.j_l, inertia[2]),

@@ -20,6 +20,7 @@ use hafc_core::joint::JointConfig;
 use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};
 use hafc_core::lugre::{LuGreConfig, Sigma};
 use hafc_core::observer::{LoadTorqueConfig, ObserverConfig};
+use hafc_core::offset::OffsetConfig;
 use hafc_core::payload::PayloadConfig;
 use hafc_core::reference::ReferenceConfig;
 use hafc_core::supervisor::SupervisorConfig;
@@ -78,6 +79,7 @@ pub fn compensator(
         },
         coulomb_fc: map.fc,
         static_sigma2: map.sigma2,
+        offset: offset(map, o.offset_gamma),
         dob: DobConfig {
             bandwidth_hz: tb.dob.bandwidth_hz,
             inertia: d.j_m + d.j_l / (d.n * d.n),
@@ -108,6 +110,23 @@ pub fn compensator(
             gravity: tb.payload.gravity,
         },
     })
+}
+
+/// The direction offset (31b) of the map, adapted by (16b) with `gamma`
+/// (`hafc_core::offset`): projected onto `|bhat| <= |b| + Fs`, the map's
+/// offset and static level (a torque beyond both is not the joint's
+/// friction). Off where the map has no offset and it does not adapt.
+fn offset(map: &FrictionMap, gamma: f64) -> OffsetConfig<f64> {
+    let c = OffsetConfig {
+        b: map.offset,
+        gamma,
+        max: map.offset.abs() + map.fs,
+    };
+    if c.is_on() {
+        c
+    } else {
+        OffsetConfig::off()
+    }
 }
 
 /// The map's physical region, which the core's `try_build` does not check

@@ -10,6 +10,7 @@ use crate::joint::JointConfig;
 use crate::load_compensation::LoadCompensationConfig;
 use crate::lugre::LuGreConfig;
 use crate::observer::ObserverConfig;
+use crate::offset::OffsetConfig;
 use crate::payload::PayloadConfig;
 use crate::reference::ReferenceConfig;
 use crate::supervisor::SupervisorConfig;
@@ -157,6 +158,9 @@ pub struct CompensatorConfig<T> {
     /// FF-S's viscous coefficient `sigma2` of (31), N m s/rad (its `Fc`,
     /// `Fs`, `vs` are the friction model's).
     pub static_sigma2: T,
+    /// The direction offset `b` of (31b) and its adaptation (16b)
+    /// ([`crate::offset`]; [`OffsetConfig::off`]: none).
+    pub offset: OffsetConfig<T>,
     /// The disturbance observer (DOB; validated only for that scheme).
     pub dob: DobConfig<T>,
     /// Load-side compensation (Hybrid).
@@ -226,6 +230,11 @@ impl<T: Real> CompensatorConfig<T> {
         put(&[w.gamma, w.j_min, w.j_max, w.min_acceleration]);
         put(&[w.gravity_gamma, w.gravity_max, w.gravity[0], w.gravity[1]]);
         put(&[self.coulomb_fc, self.static_sigma2]);
+        if self.offset.is_on() {
+            // (absent from configurations without an offset, whose records
+            // keep their fingerprint)
+            put(&[self.offset.b, self.offset.gamma, self.offset.max]);
+        }
         put(&[self.dob.bandwidth_hz, self.dob.inertia]);
         put(&[self.load.gamma_rl, self.load.r_l_initial]);
         let (rule, a, b) = match self.supervisor {
@@ -289,6 +298,7 @@ impl<T: Real> CompensatorConfig<T> {
             observer: self.observer.try_build(lugre, dt)?,
             coulomb: Coulomb::try_new(self.coulomb_fc)?,
             static_map: StaticMap::try_new(self.static_sigma2)?,
+            offset: self.offset.try_build(dt)?,
             dob,
             load: self.load.try_build(dt, joint.n())?,
             payload: self.payload.try_build(dt, joint.j_l())?,

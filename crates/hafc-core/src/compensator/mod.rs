@@ -50,6 +50,7 @@ use crate::feedforward::{Coulomb, FeedforwardState, StaticMap};
 use crate::joint::Joint;
 use crate::load_compensation::{LoadCompensation, LoadCompensationState, LoadForm, LoadInput};
 use crate::observer::{FeedbackState, Observer};
+use crate::offset::Offset;
 use crate::payload::{GravityRegressor, Payload};
 use crate::reference::{LoadReference, MotorReference, Reference, ReferenceState};
 use crate::supervisor::{Mode, Supervisor, SupervisorState, TaskId, TaskTable, Transition};
@@ -75,6 +76,7 @@ pub struct Compensator<T, S: Schemes = AnyScheme> {
     observer: Observer<T>,
     coulomb: Coulomb<T>,
     static_map: StaticMap<T>,
+    offset: Offset<T>,
     dob: Option<Dob<T>>,
     load: LoadCompensation<T>,
     payload: Payload<T>,
@@ -118,6 +120,9 @@ pub struct CompensatorState<T> {
     /// The payload's gravity coefficients `Ghat = [G_s, G_c]` of (9b), N m
     /// (load side; the configured ones where they do not adapt).
     pub g_hat: [T; 2],
+    /// The direction offset `bhat` of (16b), N m (the identified `b` where
+    /// it does not adapt; [`crate::offset`]).
+    pub b_hat: T,
     /// The supervisor states of the other tasks.
     pub tasks: TaskTable<T>,
 }
@@ -169,6 +174,10 @@ pub struct Output<T> {
     pub u_fb: T,
     /// Friction estimate `Fhat`, N m (motor side).
     pub f_hat: T,
+    /// The direction offset in the feedforward beside `Fhat`, N m: FF-C's
+    /// and FF-S's `b`, the observers' `bhat` after the sample (0 where
+    /// there is none; [`crate::offset`]).
+    pub b_hat: T,
     /// Load friction estimate `fhat_l` of (28), N m (load side).
     pub f_hat_l: T,
     /// `rhat_l` after the sample.
@@ -206,6 +215,7 @@ impl<T: Real> Output<T> {
             u_ff: T::zero(),
             u_fb: T::zero(),
             f_hat: T::zero(),
+            b_hat: st.b_hat,
             f_hat_l: T::zero(),
             r_hat_l: st.load.r_hat,
             e_l_hat: T::zero(),
@@ -501,6 +511,7 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             u_limit: self.controller.u_max(),
             j_l_hat: self.joint().j_l(),
             g_hat: self.payload.gravity().initial(),
+            b_hat: self.offset.b(),
         }
     }
 
@@ -687,6 +698,14 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             self.reference
                 .torque_feedforward(m.acceleration, a_l, f_hat)
         } + input.torque_feedforward;
+        // (31b): the offset beside Fhat, on the motor only
+        let adaptive = matches!(self.scheme(), Scheme::FbA | Scheme::FfA | Scheme::Hybrid);
+        let offset = self.offset.is_on() && !matches!(self.scheme(), Scheme::NoComp | Scheme::Dob);
+        let u_ff = if offset {
+            u_ff + if adaptive { st.b_hat } else { self.offset.b() }
+        } else {
+            u_ff
+        };
         let mut controller = st.controller;
         let c = self
             .controller
@@ -696,7 +715,11 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         }
         let mut j_l_hat = st.j_l_hat;
         let mut g_hat = st.g_hat;
-        let adaptive = matches!(self.scheme(), Scheme::FbA | Scheme::FfA | Scheme::Hybrid);
+        let mut b_hat = st.b_hat;
+        // (16b), where Khat adapts
+        if offset && adaptive && adapt && !c.saturated {
+            self.offset.adapt(&mut b_hat, p);
+        }
         if payload && adaptive && adapt && !c.saturated {
             self.payload
                 .adapt(&mut j_l_hat, a_l, self.joint().inv_n(), p);
@@ -731,6 +754,7 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             c.u,
             u_ff,
             p,
+            b_hat,
         ]);
         let loaded =
             !S::EXTENSIONS || crate::all_finite([load.v_ahead, j_l_hat, g_hat[0], g_hat[1]]);
@@ -748,6 +772,9 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         if gravity {
             st.g_hat = g_hat;
         }
+        if offset {
+            st.b_hat = b_hat;
+        }
         advanced.commit(st);
         if Self::contains(Scheme::Dob) {
             st.dob.u_last = c.u;
@@ -760,6 +787,7 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             u_ff,
             u_fb: c.u_fb,
             f_hat,
+            b_hat: if offset { st.b_hat } else { T::zero() },
             f_hat_l: lc.f_hat_l,
             r_hat_l: st.load.r_hat,
             e_l_hat: lc.e_l_hat,

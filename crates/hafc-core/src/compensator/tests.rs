@@ -54,6 +54,7 @@ pub(crate) fn config<T: Real>(scheme: Scheme) -> CompensatorConfig<T> {
         },
         coulomb_fc: T::of(0.04),
         static_sigma2: T::of(2e-4),
+        offset: Default::default(),
         dob: DobConfig {
             bandwidth_hz: T::of(20.0),
             inertia: T::of(3e-4),

@@ -212,6 +212,7 @@ impl StaticFit {
             fs: self.fs,
             vs: self.vs,
             sigma2: self.sigma2,
+            offset: self.offset.as_ref().map_or(0.0, |o| o.b),
         }
     }
 
@@ -229,6 +230,7 @@ fn map(p: &Vector4<f64>, v: f64) -> f64 {
         fs: p[1],
         vs: p[2],
         sigma2: p[3],
+        offset: 0.0,
     }
     .torque(v)
 }
@@ -425,12 +427,10 @@ pub fn fit_points(
     // the fit's residuals, for the test against a constant
     let residual: Vec<f64> = (0..vv.len())
         .map(|i| {
+            // (31b): the map with its offset
             let mut model = fit.torque(vv[i]);
             if let (Some(l), Some(load)) = (&fit.load, load) {
                 model += l.mu * load[keep[i]].abs() * vv[i].signum();
-            }
-            if let Some(o) = &fit.offset {
-                model += o.b;
             }
             if let Some(g) = &fit.gravity {
                 model += g.g[0] * gcols[0][i] + g.g[1] * gcols[1][i];

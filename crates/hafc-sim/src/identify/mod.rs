@@ -497,6 +497,7 @@ impl Identified {
                 fs: m.fs / n,
                 vs: m.vs * n,
                 sigma2: m.sigma2 / (n * n),
+                offset: m.offset / n,
             }),
             None => Err(err(
                 "side",

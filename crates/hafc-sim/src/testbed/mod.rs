@@ -165,6 +165,7 @@ impl Default for Testbed {
                 gear: FrictionElement::constant(0.055, 0.085, 4.0, 2000.0, 0.1, 1.5e-4),
                 load: FrictionElement::constant(1.2, 1.8, 0.05, 2e5, 100.0, 0.3),
                 asymmetry: 1.0,
+                offset: 0.0,
                 thermal: Thermal::default(),
             },
             transmission_error: TransmissionError {
@@ -203,6 +204,7 @@ impl Default for Testbed {
                 gamma4: 0.01,
                 k_s: 30.0,
                 load_torque: LoadTorqueGains::default(),
+                offset_gamma: 0.0,
             },
             hybrid: Hybrid {
                 gamma_rl: 1e5,
@@ -521,6 +523,18 @@ impl Testbed {
         lugre("friction.gear", &self.friction.gear, true)?;
         lugre("friction.load", &self.friction.load, true)?;
         positive("friction.asymmetry", self.friction.asymmetry)?;
+        let o = self.friction.offset;
+        if !(o.is_finite() && o.abs() < 0.5 * self.drive.u_max) {
+            return Err(SimError::invalid(
+                "friction.offset",
+                format!(
+                    "{} N m: must be finite and below half of drive.u_max ({})",
+                    crate::error::eng(o),
+                    crate::error::eng(self.drive.u_max)
+                ),
+            ));
+        }
+        non_negative("observer.offset_gamma", self.observer.offset_gamma)?;
         positive(
             "friction.thermal.time_constant",
             self.friction.thermal.time_constant,
@@ -583,6 +597,7 @@ impl Testbed {
             load_torque: 0.0,
             gravity_torque: d.gravity_torque,
             gravity_offset: d.gravity_offset,
+            offset_torque: self.friction.offset,
         }
     }
 
@@ -646,6 +661,7 @@ impl Testbed {
             fs: 0.0,
             vs: 0.0,
             sigma2: 0.0,
+            offset: f.offset,
         };
         let mut drop = 0.0;
         for (p, scale, vscale) in parts {
@@ -688,7 +704,10 @@ impl Testbed {
             }
         }
         let carried = (f_l + tau_e) / n;
-        f.motor.steady_carrying(v, a, carried) + f.gear.steady_carrying(v, a, carried) + f_l / n
+        f.motor.steady_carrying(v, a, carried)
+            + f.gear.steady_carrying(v, a, carried)
+            + f_l / n
+            + f.offset
     }
 }
 

@@ -124,6 +124,11 @@ pub struct Friction {
     pub load: FrictionElement,
     /// Ratio of the friction levels for negative over positive velocities.
     pub asymmetry: f64,
+    /// A constant torque on the motor, the same in both directions, N m
+    /// (motor side): the direction offset `b` of (31b) in the plant (cable
+    /// drag, a spring's preload near its middle). 0 by default.
+    #[serde(default)]
+    pub offset: f64,
     /// The drive's thermal state, which the elements'
     /// `thermal_sensitivity` follows.
     #[serde(default)]
@@ -215,6 +220,10 @@ pub struct ObserverGains {
     /// (`[observer.load_torque]`; off unless a gain or `initial` is set).
     #[serde(default)]
     pub load_torque: LoadTorqueGains,
+    /// `gamma_b` of the direction offset's law (16b) (`hafc_core::offset`;
+    /// 0, the default: the map's offset is fixed).
+    #[serde(default)]
+    pub offset_gamma: f64,
 }
 
 /// The payload estimate (9a) ([`hafc_core::payload`]): `gamma = 0` (the
@@ -522,14 +531,21 @@ pub struct FrictionMap {
     pub vs: f64,
     /// Viscous coefficient, N m s/rad.
     pub sigma2: f64,
+    /// The direction offset `b` of (31b), N m (0: a symmetric map).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub offset: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 impl FrictionMap {
-    /// The map (31) at speed `v` (rad/s), N m, with hafc-core's (5) and
-    /// (31).
+    /// The map (31) with its offset, (31b), at speed `v` (rad/s), N m, with
+    /// hafc-core's (5) and (31).
     pub fn torque(&self, v: f64) -> f64 {
         let g =
             hafc_core::lugre::stribeck(self.fc, self.fs - self.fc, 1.0 / (self.vs * self.vs), v);
-        hafc_core::lugre::static_map(g, self.sigma2, v)
+        hafc_core::lugre::static_map(g, self.sigma2, v) + self.offset
     }
 }

@@ -5,8 +5,9 @@
 //! makes it increase: an independent transcription of FB-A with each sign
 //! flipped in turn shows it. The same holds with the load-torque term (7a)
 //! in the plant and in the observer, (16a) and (18a), and the terms they add
-//! to (24), and with the payload laws (9a) and (9b), whose flipped signs
-//! (the crate's laws with each increment reversed) make V grow too.
+//! to (24), and with the payload laws (9a) and (9b) and the direction
+//! offset's (16b), whose flipped signs (the crate's laws with each
+//! increment reversed) make V grow too.
 
 mod common;
 use common::*;
@@ -104,6 +105,8 @@ struct Run {
     j_l_final: f64,
     /// `Ghat` at the end.
     g_final: [f64; 2],
+    /// `bhat` at the end.
+    b_final: f64,
     e_final_rms: f64,
     e_first_rms: f64,
     /// Smallest component of `Khat` along the run.
@@ -121,6 +124,7 @@ struct Estimates {
     z2: f64,
     j_l: f64,
     g: [f64; 2],
+    b: f64,
 }
 
 /// The estimate a run adds: the payload's inertia (9a) (the compensator
@@ -134,17 +138,31 @@ struct Estimates {
 enum Unknown {
     Inertia(f64),
     Gravity(f64),
+    /// The direction offset (16b): the plant holding [`OFFSET`], the
+    /// compensator starting from none.
+    Offset(f64),
 }
+
+/// The rigid plant's direction offset, N m (a constant torque on the motor,
+/// half the Coulomb level).
+const OFFSET: f64 = 0.04;
+
+/// The gain of (16b) in its test.
+const OFFSET_GAMMA: f64 = 2.0;
 
 impl Unknown {
     /// The estimate after the crate's step with its increment reversed
     /// where the sign is flipped (the projections onto `[JL/4, 2 JL]` and
     /// `|Ghat| <= 100` of [`run_from`]).
-    fn flip<T: Real>(self, st: &mut hafc_core::CompensatorState<T>, before: (T, [T; 2])) {
+    fn flip<T: Real>(self, st: &mut hafc_core::CompensatorState<T>, before: (T, [T; 2], T)) {
         match self {
             Unknown::Inertia(g) if g < 0.0 => {
                 let (j0, j1) = (before.0.to_f64(), st.j_l_hat.to_f64());
                 st.j_l_hat = T::of((2.0 * j0 - j1).clamp(JL / 4.0, 2.0 * JL));
+            }
+            Unknown::Offset(g) if g < 0.0 => {
+                let x = 2.0 * before.2.to_f64() - st.b_hat.to_f64();
+                st.b_hat = T::of(x.clamp(-2.0 * OFFSET, 2.0 * OFFSET));
             }
             Unknown::Gravity(g) if g < 0.0 => {
                 let x = [
@@ -193,6 +211,7 @@ fn lyapunov(
         Some(Unknown::Gravity(g)) => {
             0.5 * ((GRAVITY[0] - x.g[0]).powi(2) + (GRAVITY[1] - x.g[1]).powi(2)) / g.abs()
         }
+        Some(Unknown::Offset(g)) => 0.5 * (OFFSET - x.b).powi(2) / g.abs(),
         None => 0.0,
     };
     0.5 * JM * p * p
@@ -256,6 +275,13 @@ fn run_from<T: Real>(
                 ..PayloadConfig::off()
             };
         }
+        Some(Unknown::Offset(g)) => {
+            cfg.offset = hafc_core::offset::OffsetConfig {
+                b: T::zero(),
+                gamma: T::of(g.abs()),
+                max: T::of(2.0 * OFFSET),
+            };
+        }
         Some(Unknown::Gravity(g)) => {
             // no acceleration guard: Theorem 1's law on p everywhere the
             // reference moves (k_i = 0 here, so eps = p)
@@ -293,12 +319,16 @@ fn run_from<T: Real>(
     if let Some(Unknown::Gravity(_)) = payload {
         plant.gravity = GRAVITY;
     }
+    if let Some(Unknown::Offset(_)) = payload {
+        plant.offset = OFFSET;
+    }
     let samples = (1.0 / DT) as usize;
     let mut out = Run {
         v: Vec::new(),
         mu_final: 0.0,
         j_l_final: 0.0,
         g_final: [0.0; 2],
+        b_final: 0.0,
         e_final_rms: 0.0,
         e_first_rms: 0.0,
         k_min: f64::INFINITY,
@@ -310,7 +340,7 @@ fn run_from<T: Real>(
             // the transmitted torque the compensator takes, (Jl th_ld'')/N
             // (no load compensation), held by the plant over the sample
             plant.tau = JL * r.acceleration.to_f64() / N;
-            let before = (st.j_l_hat, st.g_hat);
+            let before = (st.j_l_hat, st.g_hat, st.b_hat);
             let o = comp.step(
                 &mut st,
                 &Input {
@@ -328,7 +358,7 @@ fn run_from<T: Real>(
                 // loop into the torque limit: that is unbounded growth of V.
                 let flipped = matches!(
                     payload,
-                    Some(Unknown::Inertia(g) | Unknown::Gravity(g)) if g < 0.0
+                    Some(Unknown::Inertia(g) | Unknown::Gravity(g) | Unknown::Offset(g)) if g < 0.0
                 );
                 assert!(orc.is_some() || flipped, "sample {i}: {o:?}");
                 out.v.push(f64::INFINITY);
@@ -349,6 +379,7 @@ fn run_from<T: Real>(
                         z2: orc.z2,
                         j_l: st.j_l_hat.to_f64(),
                         g: [st.g_hat[0].to_f64(), st.g_hat[1].to_f64()],
+                        b: st.b_hat.to_f64(),
                     };
                     (o.u.to_f64() + f, x)
                 }
@@ -365,6 +396,7 @@ fn run_from<T: Real>(
                         z2: st.feedback.z2.to_f64(),
                         j_l: st.j_l_hat.to_f64(),
                         g: [st.g_hat[0].to_f64(), st.g_hat[1].to_f64()],
+                        b: st.b_hat.to_f64(),
                     };
                     (o.u.to_f64(), x)
                 }
@@ -373,6 +405,7 @@ fn run_from<T: Real>(
             out.mu_final = x.mu;
             out.j_l_final = x.j_l;
             out.g_final = x.g;
+            out.b_final = x.b;
             // V is evaluated after the plant step: post-update estimates
             // against the plant's new state and the next reference.
             plant.advance(u, DT, SUB);
@@ -616,6 +649,10 @@ fn sign_errors_in_the_payload_laws_make_v_grow() {
             Unknown::Gravity(GRAVITY_GAMMA),
             Unknown::Gravity(-GRAVITY_GAMMA),
         ),
+        (
+            Unknown::Offset(OFFSET_GAMMA),
+            Unknown::Offset(-OFFSET_GAMMA),
+        ),
     ] {
         let ok = run_from::<f64>(None, 5, TRUE, None, Some(right));
         let bad = run_from::<f64>(None, 5, TRUE, None, Some(wrong));
@@ -627,6 +664,7 @@ fn sign_errors_in_the_payload_laws_make_v_grow() {
         let off = |r: &Run| match right {
             Unknown::Inertia(_) => (r.j_l_final - JL).abs() / (JL / 2.0),
             Unknown::Gravity(_) => (at(r.g_final) - at(GRAVITY)).abs() / at(GRAVITY),
+            Unknown::Offset(_) => (r.b_final - OFFSET).abs() / OFFSET,
         };
         println!(
             "{right:?}: V(end) {:.3e} V(0), estimate off by {:.3}; flipped: V(end) {:.3e} V(0), off by {:.3}",
@@ -644,5 +682,33 @@ fn sign_errors_in_the_payload_laws_make_v_grow() {
         // (a run that reached the torque limit ends there, V infinite)
         assert!(off(&ok) < 0.1, "{right:?}");
         assert!(off(&bad) > 1.0 || end(&bad).is_infinite(), "{wrong:?}");
+    }
+}
+
+/// Theorem 1 with the direction offset (16b): the plant holds a constant
+/// torque [`OFFSET`] on the motor, the compensator starts from none (and at
+/// the true friction, so that V(0) is the offset's `1/2 bt^2 / gamma_b`
+/// and the sliding variable's). V falls below 5 % of V(0) over five
+/// executions without rising beyond discretisation error, and `bhat`
+/// reaches the plant's offset (each printed).
+#[test]
+fn theorem1_with_the_direction_offset() {
+    for r in [
+        run_from::<f64>(None, 5, TRUE, None, Some(Unknown::Offset(OFFSET_GAMMA))),
+        run_from::<f32>(None, 5, TRUE, None, Some(Unknown::Offset(OFFSET_GAMMA))),
+    ] {
+        let rise = worst_rise(&r.v);
+        let (v0, v_end) = (r.v[0], *r.v.last().unwrap());
+        println!(
+            "V(0) = {v0:.4e}, V(end) = {v_end:.4e}, worst rise {rise:.2e} V(0); bhat {:.5} (plant {OFFSET})",
+            r.b_final
+        );
+        assert!(v_end < 0.05 * v0, "V did not decrease: {v0} -> {v_end}");
+        assert!(rise < 0.02, "V rose by {rise:.3e} of V(0)");
+        assert!(
+            (r.b_final - OFFSET).abs() < 0.05 * OFFSET,
+            "bhat {}",
+            r.b_final
+        );
     }
 }

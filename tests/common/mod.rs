@@ -46,6 +46,8 @@ pub struct RigidPlant {
     /// The payload's gravity torque `G_s sin th_l + G_c cos th_l` (N m,
     /// load side; `th_l = th / N`), (9b)'s model.
     pub gravity: [f64; 2],
+    /// A constant torque on the motor, N m: the direction offset of (31b).
+    pub offset: f64,
 }
 
 impl RigidPlant {
@@ -58,6 +60,7 @@ impl RigidPlant {
             mu: 0.0,
             tau: 0.0,
             gravity: [0.0; 2],
+            offset: 0.0,
         }
     }
 
@@ -91,6 +94,7 @@ impl RigidPlant {
             let (sn, cs) = (s[0] / N).sin_cos();
             f += (self.gravity[0] * sn + self.gravity[1] * cs) / N;
         }
+        f += self.offset;
         [v, (u - f) / (JM + JL / (N * N)), zd]
     }
 

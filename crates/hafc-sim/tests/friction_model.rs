@@ -56,10 +56,11 @@ fn close(a: f64, b: f64, scale: f64) -> bool {
 
 /// The plants the checks run: the default, and one with every option of
 /// the friction model on (asymmetric levels, a load coefficient, ripple, a
-/// thermal sensitivity, a transmission error and a gravity torque).
+/// thermal sensitivity, a direction offset, a transmission error and a
+/// gravity torque).
 fn plants() -> Vec<(String, PlantParams)> {
     let modulated = Testbed::from_toml(
-        "[friction]\nasymmetry = 0.7\n\
+        "[friction]\nasymmetry = 0.7\noffset = 0.03\n\
          [friction.gear]\nload_coefficient = 0.05\nripple = 0.2\nripple_phase = 0.3\nthermal_sensitivity = 0.01\n\
          [friction.load]\nload_coefficient = 0.02\nthermal_sensitivity = 0.02\n\
          [friction.motor]\nripple = 0.1\nripple_harmonic = 1.0\n\
@@ -164,7 +165,7 @@ fn the_plant_is_the_two_mass_model() {
                 })
                 .collect();
             let gravity = p.gravity_torque * (s.theta_l + p.gravity_offset).cos();
-            let alpha_m = (u - f[0] - f[1] - ratio * tau_j) / p.j_m;
+            let alpha_m = (u - f[0] - f[1] - p.offset_torque - ratio * tau_j) / p.j_m;
             let alpha_l = (tau_j - f[2] - p.load_torque - gravity) / p.j_l;
             // the rounding of the deflection's terms, carried by k_j and d_j
             let scale = p.u_max

@@ -23,20 +23,57 @@ use pyo3::types::PyDict;
 /// the load torque each point's joint transmitted, on the torque's side:
 /// `|tau_l| / N` for motor-side points), the load dependence (31a) as well:
 /// the dict's `load` gives `mu`, its `std_err`, `correlation`, `fitted`,
-/// `reason` (why it was not kept), `levels` and `range`. Data that cannot
-/// identify the model raise `HafcError` naming what is missing.
+/// `reason` (why it was not kept), `levels` and `range`. The direction
+/// offset `b` of (31b) is tried on every symmetric fit (`offset`: `b`,
+/// `std_err`, `fitted`, `reason` where it was not kept). With `gravity`,
+/// the pair `(sin, cos)` of the points' joint-angle regressors
+/// (`points_from_log`'s `gravity_sin` and `gravity_cos`), a gravity torque
+/// `G_s sin + G_c cos` is fitted with the friction (`gravity`: `g`,
+/// `std_err`, `amplitude`, `angle_down`, `span`). With `asymmetric`, also
+/// `directions_as_offset`: the directions as one symmetric map with an
+/// offset where only their levels differ (else `{"error": reason}`). Data
+/// that cannot identify the model, or a map that explains nothing, raise
+/// `HafcError` naming what is missing or what the data look like.
 #[pyfunction]
-#[pyo3(signature = (velocity, torque, asymmetric=false, *, load=None))]
+#[pyo3(signature = (velocity, torque, asymmetric=false, *, load=None, gravity=None))]
 pub(crate) fn identify_static_map<'py>(
     py: Python<'py>,
     velocity: &Bound<'py, PyAny>,
     torque: &Bound<'py, PyAny>,
     asymmetric: bool,
     load: Option<&Bound<'py, PyAny>>,
+    gravity: Option<(Bound<'py, PyAny>, Bound<'py, PyAny>)>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let v = real_vector(py, "velocity", velocity)?;
     let u = real_vector(py, "torque", torque)?;
     let (v, u) = (v.as_slice(), u.as_slice());
+    if let Some((sn, cs)) = gravity {
+        if asymmetric {
+            return Err(crate::errors::HafcError::new_err(
+                "gravity: the gravity torque is fitted on both directions together (not with asymmetric)",
+            ));
+        }
+        let (sn, cs) = (
+            real_vector(py, "gravity[0]", &sn)?,
+            real_vector(py, "gravity[1]", &cs)?,
+        );
+        if sn.len() != cs.len() {
+            return Err(crate::errors::HafcError::new_err(
+                "gravity: sin and cos of different lengths",
+            ));
+        }
+        let g: Vec<[f64; 2]> = sn.iter().zip(cs.iter()).map(|(a, b)| [*a, *b]).collect();
+        let w = load.map(|l| real_vector(py, "load", l)).transpose()?;
+        let f = hafc_sim::identify::fit_points(
+            v,
+            u,
+            w.as_deref(),
+            hafc_sim::identify::Gravity::Fit(&g),
+            true,
+        )
+        .map_err(sim_err)?;
+        return json(py, &serde_json::to_value(f).expect("serialisable"));
+    }
     if let Some(load) = load {
         if asymmetric {
             return Err(crate::errors::HafcError::new_err(
@@ -63,7 +100,11 @@ pub(crate) fn identify_static_map<'py>(
             }
         };
         let (p, n) = (side("positive", &a.positive), side("negative", &a.negative));
-        serde_json::json!({"positive": p, "negative": n, "errors": errors})
+        let joined = match hafc_sim::identify::as_offset(&a) {
+            Ok(f) => serde_json::to_value(f).expect("serialisable"),
+            Err(e) => serde_json::json!({ "error": e }),
+        };
+        serde_json::json!({"positive": p, "negative": n, "errors": errors, "directions_as_offset": joined})
     } else {
         serde_json::to_value(hafc_sim::identify::fit_static_map(v, u).map_err(sim_err)?)
             .expect("serialisable")
@@ -79,11 +120,19 @@ pub(crate) fn identify_static_map<'py>(
 /// for the command line. Returns a dict of arrays: the windows' `velocity`,
 /// `torque`, `torque_std`, `t_start`, `t_end`, `samples`, `load` (the mean
 /// magnitude of the gravity and inertia torque removed, the `load` of
-/// `identify_static_map`), and per sample the smoothed `sample_velocity`,
-/// `sample_acceleration` and `sample_friction`.
+/// `identify_static_map`), `gravity_sin` and `gravity_cos` (the means of
+/// `sin` and `cos` of the joint angle, referred to the log's side: the
+/// gravity regressors of `identify_static_map`; NaN where the joint angle
+/// is not known), and per sample the smoothed `sample_velocity`,
+/// `sample_acceleration` and `sample_friction`, and the counts `restarts`,
+/// `gaps` and `duplicates` (a time that starts again or jumps begins a
+/// segment; a repeated time stamp is dropped). `torque_sign = -1` takes the
+/// torque with the other sign; `max_angle` (rad) is the longest span of the
+/// joint angle one window covers.
 #[pyfunction]
 #[pyo3(signature = (time, position, torque, *, gravity=0.0, angle_down=0.0, inertia=0.0,
-    side=None, ratio=None, window=0.05, min_duration=0.3, tolerance=0.05))]
+    side=None, ratio=None, window=0.05, min_duration=0.3, tolerance=0.05, torque_sign=1.0,
+    max_angle=0.2))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn points_from_log<'py>(
     py: Python<'py>,
@@ -98,6 +147,8 @@ pub(crate) fn points_from_log<'py>(
     window: f64,
     min_duration: f64,
     tolerance: f64,
+    torque_sign: f64,
+    max_angle: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let t = real_vector(py, "time", time)?;
     let x = real_vector(py, "position", position)?;
@@ -115,6 +166,8 @@ pub(crate) fn points_from_log<'py>(
         window,
         min_duration,
         tolerance,
+        torque_sign,
+        max_angle,
         ..LogSpec::default()
     };
     let (w, m) = py
@@ -127,6 +180,16 @@ pub(crate) fn points_from_log<'py>(
     d.set_item("torque", PyArray1::from_vec(py, col(|x| x.torque)))?;
     d.set_item("torque_std", PyArray1::from_vec(py, col(|x| x.torque_std)))?;
     d.set_item("load", PyArray1::from_vec(py, col(|x| x.load)))?;
+    let g = |k: usize| {
+        w.iter()
+            .map(|x| x.gravity.map_or(f64::NAN, |g| g[k]))
+            .collect::<Vec<f64>>()
+    };
+    d.set_item("gravity_sin", PyArray1::from_vec(py, g(0)))?;
+    d.set_item("gravity_cos", PyArray1::from_vec(py, g(1)))?;
+    d.set_item("restarts", m.restarts)?;
+    d.set_item("gaps", m.gaps)?;
+    d.set_item("duplicates", m.duplicates)?;
     d.set_item("t_start", PyArray1::from_vec(py, col(|x| x.t[0])))?;
     d.set_item("t_end", PyArray1::from_vec(py, col(|x| x.t[1])))?;
     d.set_item(

@@ -573,3 +573,33 @@ def test_the_gravity_torque_is_learned() -> None:
     assert 0.0 < g[0, 1] < g[-1, 1] < 12.0
     off = hafc.simulate(scheme="FF-A", executions=2, seed=1)["executions"]["g_hat"]
     assert_array_equal(off, np.zeros((2, 2)))
+
+
+def test_a_gravity_log_from_arrays_is_fitted_with_its_gravity() -> None:
+    """A joint swept through +-0.8 rad at constant speeds with an unmeasured
+    gravity torque (m g l = 20 N m, hanging 0.3 rad off zero) and a torque
+    sensor of the other sign: refused as it is, fitted with
+    ``torque_sign=-1`` and the windows' gravity regressors."""
+    dt, t, theta = 0.005, [], []
+    th, now = -0.8, 0.0
+    for s in [0.1, 0.2, 0.3, 0.5, 0.8, 1.0]:
+        for d in (1.0, -1.0):
+            while (d > 0 and th < 0.8) or (d < 0 and th > -0.8):
+                t.append(now)
+                theta.append(th)
+                th += s * d * dt
+                now += dt
+    t_a, th_a = np.array(t), np.array(theta)
+    v = np.gradient(th_a, t_a)
+    rng = np.random.default_rng(1)
+    torque = (1.1 * np.sign(v) + 2.0 * v + 20.0 * np.sin(th_a - 0.3)
+              + 0.02 * rng.standard_normal(th_a.size))
+    pts = hafc.points_from_log(t_a, th_a, -torque, side="joint", torque_sign=-1.0)
+    assert pts["restarts"] == 0 and pts["duplicates"] == 0
+    with pytest.raises(hafc.HafcError, match="explains no more than a constant"):
+        hafc.identify_static_map(pts["velocity"], pts["torque"])
+    f = hafc.identify_static_map(pts["velocity"], pts["torque"],
+                                 gravity=(pts["gravity_sin"], pts["gravity_cos"]))
+    assert f["gravity"]["amplitude"] == pytest.approx(20.0, rel=0.02)
+    assert f["gravity"]["angle_down"] == pytest.approx(0.3, abs=0.02)
+    assert f["fc"] == pytest.approx(1.1, rel=0.02)

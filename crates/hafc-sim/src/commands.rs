@@ -626,6 +626,19 @@ pub fn identify(
     let directions = if asymmetric {
         let a = fit_asymmetric(&velocity, &torque).map_err(in_file)?;
         record_directions(&mut report, &a, fit.is_some(), &mut failed, &origin)?;
+        match as_offset(&a) {
+            Ok(f) => {
+                print_fit("the directions as a symmetric map with an offset", &f, &[]);
+                report.insert("directions_as_offset".into(), json(&f));
+            }
+            Err(why) => {
+                println!("the directions as a symmetric map with an offset: refused: {why}");
+                report.insert(
+                    "directions_as_offset".into(),
+                    serde_json::json!({"error": why}),
+                );
+            }
+        }
         Some(a)
     } else {
         None

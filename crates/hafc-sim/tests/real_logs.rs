@@ -457,3 +457,37 @@ fn identify_never_exits_zero_with_a_map_that_explains_nothing() {
         "{msg}"
     );
 }
+
+/// `--asymmetric`'s directions as a symmetric map with the offset where
+/// only the levels differ (the directions' Coulomb levels 1.5 and 0.7: `Fc`
+/// 1.1, `b` 0.4, within their standard errors), refused where the
+/// directions' viscous terms differ too.
+#[test]
+fn the_directions_become_a_symmetric_map_with_an_offset_where_exact() {
+    let j = Joint {
+        offset: 0.4,
+        ..JOINT
+    };
+    let (w, _) = points_from_log(&sweep(j, &SPEEDS, 0.0, 40), &joint_spec()).unwrap();
+    let v: Vec<f64> = w.iter().map(|x| x.velocity).collect();
+    let u: Vec<f64> = w.iter().map(|x| x.torque).collect();
+    let f = as_offset(&fit_asymmetric(&v, &u).unwrap()).unwrap();
+    let o = f.offset.as_ref().unwrap();
+    println!(
+        "directions as offset: Fc {} +- {:?}, b {} +- {:?}",
+        f.fc, f.std_err[0], o.b, o.std_err
+    );
+    assert!((f.fc - 1.1).abs() < 3.0 * f.std_err[0].unwrap());
+    assert!((o.b - 0.4).abs() < 3.0 * o.std_err.unwrap());
+    // a viscous term twice as large in the negative direction
+    let u2: Vec<f64> = v
+        .iter()
+        .zip(&u)
+        .map(|(&x, &y)| if x < 0.0 { y + 2.0 * x } else { y })
+        .collect();
+    let e = as_offset(&fit_asymmetric(&v, &u2).unwrap()).unwrap_err();
+    assert!(
+        e.contains("sigma2") && e.contains("not a symmetric map"),
+        "{e}"
+    );
+}

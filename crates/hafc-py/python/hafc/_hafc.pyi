@@ -61,6 +61,7 @@ def identify_static_map(
     asymmetric: bool = False,
     *,
     load: Optional[npt.ArrayLike] = None,
+    gravity: Optional[Tuple[npt.ArrayLike, npt.ArrayLike]] = None,
 ) -> Dict[str, Any]: ...
 def points_from_log(
     time: npt.ArrayLike,
@@ -75,7 +76,9 @@ def points_from_log(
     window: float = 0.05,
     min_duration: float = 0.3,
     tolerance: float = 0.05,
-) -> Dict[str, npt.NDArray[Any]]: ...
+    torque_sign: float = 1.0,
+    max_angle: float = 0.2,
+) -> Dict[str, Any]: ...
 def replay_log(
     time: npt.ArrayLike,
     position: npt.ArrayLike,

@@ -32,7 +32,7 @@ pub mod log;
 
 pub use data::{read_points, Points, Side};
 pub use fit::{
-    fit_asymmetric, fit_load_dependent, fit_points, fit_static_map, Asymmetric, Gravity,
+    as_offset, fit_asymmetric, fit_load_dependent, fit_points, fit_static_map, Asymmetric, Gravity,
     GravityFit, LoadDependence, Model, Offset, SpeedRange, StaticFit, EXPLAINS_LEVEL,
     GRAVITY_CORRELATION, GRAVITY_SPAN,
 };
@@ -516,7 +516,22 @@ pub fn read_identification(path: &std::path::Path) -> Result<Identified, SimErro
     let name = path.display().to_string();
     let report: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| SimError::invalid(&name, e.to_string()))?;
-    let fit = serde_json::from_value(report["fit"].clone()).map_err(|e| {
+    // a symmetric fit, else the directions' as a symmetric map with an
+    // offset (`identify --asymmetric`), where they are one
+    let entry = match (&report["fit"], &report["directions_as_offset"]) {
+        (serde_json::Value::Null, serde_json::Value::Null) => &report["fit"],
+        (serde_json::Value::Null, d) => {
+            if let Some(why) = d["error"].as_str() {
+                return Err(SimError::invalid(
+                    format!("{name}: directions_as_offset"),
+                    format!("the identification holds the directions' fits only: {why}"),
+                ));
+            }
+            d
+        }
+        (f, _) => f,
+    };
+    let fit = serde_json::from_value(entry.clone()).map_err(|e| {
         SimError::invalid(
             format!("{name}: fit"),
             format!("not the fit of an identification ({e})"),

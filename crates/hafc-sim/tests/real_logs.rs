@@ -491,3 +491,39 @@ fn the_directions_become_a_symmetric_map_with_an_offset_where_exact() {
         "{e}"
     );
 }
+
+/// `replay` takes the map's offset: on a joint with one (0.4 N m), the map
+/// fitted to the log carries it (referred to the motor), and FF-S predicts
+/// the log's friction far better with it than with the same map without
+/// it; the observers' figures are printed.
+#[test]
+fn replay_carries_the_offset() {
+    use hafc_sim::replay::{replay_log, LogReplay};
+    let j = Joint {
+        offset: 0.4,
+        ..JOINT
+    };
+    let log = sweep(j, &SPEEDS, 0.0, 50);
+    let tb = hafc_sim::Testbed::default();
+    let with = replay_log(&tb, log.clone(), joint_spec(), Some(0.0), None).unwrap();
+    let map = with.fit.as_ref().unwrap().static_map();
+    assert!((map.offset * tb.drive.n - 0.4).abs() < 0.02, "{map:?}");
+    let zero = hafc_sim::testbed::FrictionMap { offset: 0.0, ..map };
+    let without = replay_log(&tb, log, joint_spec(), Some(0.0), Some(zero)).unwrap();
+    let rms = |r: &LogReplay, name: &str| {
+        r.replay
+            .observers
+            .iter()
+            .find(|o| o.scheme == name)
+            .unwrap()
+            .rms
+    };
+    for name in ["FF-S", "FF-A", "FB-A"] {
+        println!(
+            "{name}: RMS {:.3e} N m with the offset, {:.3e} without",
+            rms(&with, name),
+            rms(&without, name)
+        );
+    }
+    assert!(rms(&with, "FF-S") < 0.5 * rms(&without, "FF-S"));
+}

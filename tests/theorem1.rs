@@ -5,9 +5,10 @@
 //! makes it increase: an independent transcription of FB-A with each sign
 //! flipped in turn shows it. The same holds with the load-torque term (7a)
 //! in the plant and in the observer, (16a) and (18a), and the terms they add
-//! to (24), and with the payload laws (9a) and (9b) and the direction
-//! offset's (16b), whose flipped signs (the crate's laws with each
-//! increment reversed) make V grow too.
+//! to (24), and with the payload laws (9a) and (9b), whose flipped signs
+//! (the crate's laws with each increment reversed) make V grow too; with
+//! the direction offset (31b) known to the compensator, Theorem 1 holds on
+//! a plant with one.
 
 mod common;
 use common::*;
@@ -105,8 +106,6 @@ struct Run {
     j_l_final: f64,
     /// `Ghat` at the end.
     g_final: [f64; 2],
-    /// `bhat` at the end.
-    b_final: f64,
     e_final_rms: f64,
     e_first_rms: f64,
     /// Smallest component of `Khat` along the run.
@@ -124,7 +123,6 @@ struct Estimates {
     z2: f64,
     j_l: f64,
     g: [f64; 2],
-    b: f64,
 }
 
 /// The estimate a run adds: the payload's inertia (9a) (the compensator
@@ -138,8 +136,8 @@ struct Estimates {
 enum Unknown {
     Inertia(f64),
     Gravity(f64),
-    /// The direction offset (16b): the plant holding [`OFFSET`], the
-    /// compensator starting from none.
+    /// The direction offset (31b): the plant holding [`OFFSET`], the
+    /// compensator given the offset `b` (its map's).
     Offset(f64),
 }
 
@@ -147,22 +145,15 @@ enum Unknown {
 /// half the Coulomb level).
 const OFFSET: f64 = 0.04;
 
-/// The gain of (16b) in its test.
-const OFFSET_GAMMA: f64 = 2.0;
-
 impl Unknown {
     /// The estimate after the crate's step with its increment reversed
     /// where the sign is flipped (the projections onto `[JL/4, 2 JL]` and
     /// `|Ghat| <= 100` of [`run_from`]).
-    fn flip<T: Real>(self, st: &mut hafc_core::CompensatorState<T>, before: (T, [T; 2], T)) {
+    fn flip<T: Real>(self, st: &mut hafc_core::CompensatorState<T>, before: (T, [T; 2])) {
         match self {
             Unknown::Inertia(g) if g < 0.0 => {
                 let (j0, j1) = (before.0.to_f64(), st.j_l_hat.to_f64());
                 st.j_l_hat = T::of((2.0 * j0 - j1).clamp(JL / 4.0, 2.0 * JL));
-            }
-            Unknown::Offset(g) if g < 0.0 => {
-                let x = 2.0 * before.2.to_f64() - st.b_hat.to_f64();
-                st.b_hat = T::of(x.clamp(-2.0 * OFFSET, 2.0 * OFFSET));
             }
             Unknown::Gravity(g) if g < 0.0 => {
                 let x = [
@@ -211,7 +202,7 @@ fn lyapunov(
         Some(Unknown::Gravity(g)) => {
             0.5 * ((GRAVITY[0] - x.g[0]).powi(2) + (GRAVITY[1] - x.g[1]).powi(2)) / g.abs()
         }
-        Some(Unknown::Offset(g)) => 0.5 * (OFFSET - x.b).powi(2) / g.abs(),
+        Some(Unknown::Offset(_)) => 0.0,
         None => 0.0,
     };
     0.5 * JM * p * p
@@ -275,12 +266,8 @@ fn run_from<T: Real>(
                 ..PayloadConfig::off()
             };
         }
-        Some(Unknown::Offset(g)) => {
-            cfg.offset = hafc_core::offset::OffsetConfig {
-                b: T::zero(),
-                gamma: T::of(g.abs()),
-                max: T::of(2.0 * OFFSET),
-            };
+        Some(Unknown::Offset(b)) => {
+            cfg.offset = hafc_core::offset::OffsetConfig { b: T::of(b) };
         }
         Some(Unknown::Gravity(g)) => {
             // no acceleration guard: Theorem 1's law on p everywhere the
@@ -328,7 +315,6 @@ fn run_from<T: Real>(
         mu_final: 0.0,
         j_l_final: 0.0,
         g_final: [0.0; 2],
-        b_final: 0.0,
         e_final_rms: 0.0,
         e_first_rms: 0.0,
         k_min: f64::INFINITY,
@@ -340,7 +326,7 @@ fn run_from<T: Real>(
             // the transmitted torque the compensator takes, (Jl th_ld'')/N
             // (no load compensation), held by the plant over the sample
             plant.tau = JL * r.acceleration.to_f64() / N;
-            let before = (st.j_l_hat, st.g_hat, st.b_hat);
+            let before = (st.j_l_hat, st.g_hat);
             let o = comp.step(
                 &mut st,
                 &Input {
@@ -358,7 +344,7 @@ fn run_from<T: Real>(
                 // loop into the torque limit: that is unbounded growth of V.
                 let flipped = matches!(
                     payload,
-                    Some(Unknown::Inertia(g) | Unknown::Gravity(g) | Unknown::Offset(g)) if g < 0.0
+                    Some(Unknown::Inertia(g) | Unknown::Gravity(g)) if g < 0.0
                 );
                 assert!(orc.is_some() || flipped, "sample {i}: {o:?}");
                 out.v.push(f64::INFINITY);
@@ -379,7 +365,6 @@ fn run_from<T: Real>(
                         z2: orc.z2,
                         j_l: st.j_l_hat.to_f64(),
                         g: [st.g_hat[0].to_f64(), st.g_hat[1].to_f64()],
-                        b: st.b_hat.to_f64(),
                     };
                     (o.u.to_f64() + f, x)
                 }
@@ -396,7 +381,6 @@ fn run_from<T: Real>(
                         z2: st.feedback.z2.to_f64(),
                         j_l: st.j_l_hat.to_f64(),
                         g: [st.g_hat[0].to_f64(), st.g_hat[1].to_f64()],
-                        b: st.b_hat.to_f64(),
                     };
                     (o.u.to_f64(), x)
                 }
@@ -405,7 +389,6 @@ fn run_from<T: Real>(
             out.mu_final = x.mu;
             out.j_l_final = x.j_l;
             out.g_final = x.g;
-            out.b_final = x.b;
             // V is evaluated after the plant step: post-update estimates
             // against the plant's new state and the next reference.
             plant.advance(u, DT, SUB);
@@ -649,10 +632,6 @@ fn sign_errors_in_the_payload_laws_make_v_grow() {
             Unknown::Gravity(GRAVITY_GAMMA),
             Unknown::Gravity(-GRAVITY_GAMMA),
         ),
-        (
-            Unknown::Offset(OFFSET_GAMMA),
-            Unknown::Offset(-OFFSET_GAMMA),
-        ),
     ] {
         let ok = run_from::<f64>(None, 5, TRUE, None, Some(right));
         let bad = run_from::<f64>(None, 5, TRUE, None, Some(wrong));
@@ -664,7 +643,7 @@ fn sign_errors_in_the_payload_laws_make_v_grow() {
         let off = |r: &Run| match right {
             Unknown::Inertia(_) => (r.j_l_final - JL).abs() / (JL / 2.0),
             Unknown::Gravity(_) => (at(r.g_final) - at(GRAVITY)).abs() / at(GRAVITY),
-            Unknown::Offset(_) => (r.b_final - OFFSET).abs() / OFFSET,
+            Unknown::Offset(_) => unreachable!(),
         };
         println!(
             "{right:?}: V(end) {:.3e} V(0), estimate off by {:.3}; flipped: V(end) {:.3e} V(0), off by {:.3}",
@@ -685,30 +664,38 @@ fn sign_errors_in_the_payload_laws_make_v_grow() {
     }
 }
 
-/// Theorem 1 with the direction offset (16b): the plant holds a constant
-/// torque [`OFFSET`] on the motor, the compensator starts from none (and at
-/// the true friction, so that V(0) is the offset's `1/2 bt^2 / gamma_b`
-/// and the sliding variable's). V falls below 5 % of V(0) over five
-/// executions without rising beyond discretisation error, and `bhat`
-/// reaches the plant's offset (each printed).
+/// Theorem 1 with the direction offset (31b): the plant holds a constant
+/// torque [`OFFSET`] on the motor and the compensator is given it (the
+/// map's `b`): V does not rise beyond discretisation error and decreases,
+/// and `e` shrinks, as without an offset. Given none, the offset is an
+/// unmodelled constant torque: the last execution's error stays at least
+/// twice the one with it (both printed).
 #[test]
 fn theorem1_with_the_direction_offset() {
+    let half = Sigma {
+        sigma0: TRUE.sigma0 / 2.0,
+        sigma1: TRUE.sigma1 / 2.0,
+        sigma2: TRUE.sigma2 / 2.0,
+    };
     for r in [
-        run_from::<f64>(None, 5, TRUE, None, Some(Unknown::Offset(OFFSET_GAMMA))),
-        run_from::<f32>(None, 5, TRUE, None, Some(Unknown::Offset(OFFSET_GAMMA))),
+        run_from::<f64>(None, 5, half, None, Some(Unknown::Offset(OFFSET))),
+        run_from::<f32>(None, 5, half, None, Some(Unknown::Offset(OFFSET))),
     ] {
         let rise = worst_rise(&r.v);
         let (v0, v_end) = (r.v[0], *r.v.last().unwrap());
         println!(
-            "V(0) = {v0:.4e}, V(end) = {v_end:.4e}, worst rise {rise:.2e} V(0); bhat {:.5} (plant {OFFSET})",
-            r.b_final
+            "V(0) = {v0:.4e}, V(end) = {v_end:.4e}, worst rise {rise:.2e} V(0), e_rms first {:.3e} last {:.3e}",
+            r.e_first_rms, r.e_final_rms
         );
-        assert!(v_end < 0.05 * v0, "V did not decrease: {v0} -> {v_end}");
-        assert!(rise < 0.02, "V rose by {rise:.3e} of V(0)");
-        assert!(
-            (r.b_final - OFFSET).abs() < 0.05 * OFFSET,
-            "bhat {}",
-            r.b_final
-        );
+        assert!(rise < 1e-3, "V rose by {rise:.3e} of V(0)");
+        assert!(v_end < 0.9 * v0, "V did not decrease: {v0} -> {v_end}");
+        assert!(r.e_final_rms < 0.5 * r.e_first_rms, "e did not shrink");
     }
+    let with = run_from::<f64>(None, 5, half, None, Some(Unknown::Offset(OFFSET)));
+    let without = run_from::<f64>(None, 5, half, None, Some(Unknown::Offset(0.0)));
+    println!(
+        "last execution's e_rms: {:.3e} with the offset, {:.3e} without",
+        with.e_final_rms, without.e_final_rms
+    );
+    assert!(without.e_final_rms > 2.0 * with.e_final_rms);
 }

@@ -60,11 +60,7 @@ macro_rules! axis {
                 },
                 coulomb_fc: 0.08118776801306575_f64 as $t,
                 static_sigma2: 0.00019609087240001394_f64 as $t,
-                offset: OffsetConfig {
-                    b: 0.0_f64 as $t,
-                    gamma: 0.0_f64 as $t,
-                    max: 0.0_f64 as $t,
-                },
+                offset: OffsetConfig { b: 0.0_f64 as $t },
                 dob: DobConfig {
                     bandwidth_hz: 12.0_f64 as $t,
                     inertia: 0.00029834710743801657_f64 as $t,

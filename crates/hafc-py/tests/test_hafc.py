@@ -511,7 +511,7 @@ def test_a_compensators_learned_state_survives_as_bytes() -> None:
         c.step(tb.get("drive.n") * 0.98 * ref[0], ref)
     c.end_execution()
     rec = c.snapshot(identity=7)
-    assert isinstance(rec, bytes) and len(rec) == 436
+    assert isinstance(rec, bytes) and len(rec) == 432
     d = hafc.Compensator(tb, "Hybrid")
     d.restore(rec, identity=7)
     learned = np.array(c.step(0.0, rest)["k_hat"])

@@ -188,14 +188,12 @@ fn compensator_text(s: &mut String, k: &CompensatorConfig<f64>) -> std::fmt::Res
     )?;
     writeln!(
         s,
-        "coulomb_fc: {}, static_sigma2: {}, offset: OffsetConfig {{ b: {}, gamma: {}, max: {} }}, \
+        "coulomb_fc: {}, static_sigma2: {}, offset: OffsetConfig {{ b: {} }}, \
          dob: DobConfig {{ bandwidth_hz: {}, inertia: {} }}, \
          load: LoadCompensationConfig {{ gamma_rl: {}, r_l_initial: {}, form: LoadForm::{:?} }},",
         v(k.coulomb_fc),
         v(k.static_sigma2),
         v(k.offset.b),
-        v(k.offset.gamma),
-        v(k.offset.max),
         v(k.dob.bandwidth_hz),
         v(k.dob.inertia),
         v(k.load.gamma_rl),

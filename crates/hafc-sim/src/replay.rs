@@ -106,10 +106,8 @@ pub fn replay(tb: &Testbed, map: &FrictionMap, m: &Motion) -> Result<Replay, Sim
     let lugre = cfg.lugre.try_build()?;
     let obs = cfg.observer.try_build(lugre, dt)?;
     let table = StaticMap::try_new(cfg.static_sigma2)?;
-    // the map's direction offset (31b): FF-S adds it, the observers carry
-    // it as bhat, adapted by (16b) where `[observer] offset_gamma` says so
-    let offset = cfg.offset.try_build(dt)?;
-    let (mut b_ff, mut b_fb) = (offset.b(), offset.b());
+    // the map's direction offset (31b), beside each scheme's Fhat
+    let b = cfg.offset.try_build(Scheme::FfA)?.torque();
     let j_m = tb.drive.j_m;
     let h = tb.controller.k_v - j_m * tb.observer.k_s;
     if h.is_nan() || h <= 0.0 {
@@ -144,12 +142,10 @@ pub fn replay(tb: &Testbed, map: &FrictionMap, m: &Motion) -> Result<Replay, Sim
         let mut e_ff = obs.step_feedforward(&mut ff, v, None, p_ff, true).f_hat;
         let mut e_fb = obs.step_feedback(&mut fb, v_fb, None, p_fb, true).f_hat;
         let mut e_table = table.f_hat(&lugre, v);
-        if offset.is_on() {
-            e_ff += b_ff;
-            e_fb += b_fb;
-            e_table += offset.b();
-            offset.adapt(&mut b_ff, p_ff);
-            offset.adapt(&mut b_fb, p_fb);
+        if let Some(b) = b {
+            e_ff += b;
+            e_fb += b;
+            e_table += b;
         }
         p_ff = decay * p_ff + gain * (e_ff - f);
         p_fb = decay * p_fb + gain * (e_fb - f);

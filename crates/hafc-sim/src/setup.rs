@@ -79,7 +79,7 @@ pub fn compensator(
         },
         coulomb_fc: map.fc,
         static_sigma2: map.sigma2,
-        offset: offset(map, o.offset_gamma),
+        offset: OffsetConfig { b: map.offset },
         dob: DobConfig {
             bandwidth_hz: tb.dob.bandwidth_hz,
             inertia: d.j_m + d.j_l / (d.n * d.n),
@@ -110,23 +110,6 @@ pub fn compensator(
             gravity: tb.payload.gravity,
         },
     })
-}
-
-/// The direction offset (31b) of the map, adapted by (16b) with `gamma`
-/// (`hafc_core::offset`): projected onto `|bhat| <= |b| + Fs`, the map's
-/// offset and static level (a torque beyond both is not the joint's
-/// friction). Off where the map has no offset and it does not adapt.
-fn offset(map: &FrictionMap, gamma: f64) -> OffsetConfig<f64> {
-    let c = OffsetConfig {
-        b: map.offset,
-        gamma,
-        max: map.offset.abs() + map.fs,
-    };
-    if c.is_on() {
-        c
-    } else {
-        OffsetConfig::off()
-    }
 }
 
 /// The map's physical region, which the core's `try_build` does not check

@@ -158,8 +158,8 @@ pub struct CompensatorConfig<T> {
     /// FF-S's viscous coefficient `sigma2` of (31), N m s/rad (its `Fc`,
     /// `Fs`, `vs` are the friction model's).
     pub static_sigma2: T,
-    /// The direction offset `b` of (31b) and its adaptation (16b)
-    /// ([`crate::offset`]; [`OffsetConfig::off`]: none).
+    /// The direction offset `b` of (31b) ([`crate::offset`];
+    /// [`OffsetConfig::off`]: none).
     pub offset: OffsetConfig<T>,
     /// The disturbance observer (DOB; validated only for that scheme).
     pub dob: DobConfig<T>,
@@ -229,12 +229,7 @@ impl<T: Real> CompensatorConfig<T> {
         let w = &self.payload;
         put(&[w.gamma, w.j_min, w.j_max, w.min_acceleration]);
         put(&[w.gravity_gamma, w.gravity_max, w.gravity[0], w.gravity[1]]);
-        put(&[self.coulomb_fc, self.static_sigma2]);
-        if self.offset.is_on() {
-            // (absent from configurations without an offset, whose records
-            // keep their fingerprint)
-            put(&[self.offset.b, self.offset.gamma, self.offset.max]);
-        }
+        put(&[self.coulomb_fc, self.static_sigma2, self.offset.b]);
         put(&[self.dob.bandwidth_hz, self.dob.inertia]);
         put(&[self.load.gamma_rl, self.load.r_l_initial]);
         let (rule, a, b) = match self.supervisor {
@@ -263,9 +258,9 @@ impl<T: Real> CompensatorConfig<T> {
     /// As [`Self::try_build`], and `"scheme: not the scheme this build
     /// contains"` when `S` does not contain [`Self::scheme`],
     /// `"observer.load_torque: not in this build"`, `"payload: not in this
-    /// build"` or `"payload.gravity: not in this build"` when the
-    /// configuration turns an extension on and `S` does not contain the
-    /// extensions.
+    /// build"`, `"payload.gravity: not in this build"` or `"offset: not in
+    /// this build"` when the configuration turns an extension on and `S`
+    /// does not contain the extensions.
     pub fn try_build_for<S: Schemes>(&self) -> Result<Compensator<T, S>, Error> {
         if S::ONLY.is_some_and(|s| s != self.scheme) {
             return Err(Error::OutOfRange(
@@ -280,6 +275,9 @@ impl<T: Real> CompensatorConfig<T> {
         }
         if !S::EXTENSIONS && self.payload.has_gravity() {
             return Err(Error::OutOfRange("payload.gravity: not in this build"));
+        }
+        if !S::EXTENSIONS && self.offset.is_on() {
+            return Err(Error::OutOfRange("offset: not in this build"));
         }
         let dt = check::positive(self.dt, "dt")?;
         let lugre = self.lugre.try_build()?;
@@ -298,12 +296,16 @@ impl<T: Real> CompensatorConfig<T> {
             observer: self.observer.try_build(lugre, dt)?,
             coulomb: Coulomb::try_new(self.coulomb_fc)?,
             static_map: StaticMap::try_new(self.static_sigma2)?,
-            offset: self.offset.try_build(dt)?,
             dob,
             load: self.load.try_build(dt, joint.n())?,
             payload: self.payload.try_build(dt, joint.j_l())?,
             supervisor: self.supervisor.try_build()?,
             load_acceleration: self.load_acceleration,
+            offset: if S::EXTENSIONS {
+                self.offset.try_build(self.scheme)?
+            } else {
+                crate::offset::Offset::none()
+            },
             schemes: PhantomData,
         })
     }

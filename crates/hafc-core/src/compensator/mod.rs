@@ -76,12 +76,12 @@ pub struct Compensator<T, S: Schemes = AnyScheme> {
     observer: Observer<T>,
     coulomb: Coulomb<T>,
     static_map: StaticMap<T>,
-    offset: Offset<T>,
     dob: Option<Dob<T>>,
     load: LoadCompensation<T>,
     payload: Payload<T>,
     supervisor: Supervisor<T>,
     load_acceleration: LoadAcceleration,
+    offset: Offset<T>,
     schemes: core::marker::PhantomData<S>,
 }
 
@@ -120,9 +120,6 @@ pub struct CompensatorState<T> {
     /// The payload's gravity coefficients `Ghat = [G_s, G_c]` of (9b), N m
     /// (load side; the configured ones where they do not adapt).
     pub g_hat: [T; 2],
-    /// The direction offset `bhat` of (16b), N m (the identified `b` where
-    /// it does not adapt; [`crate::offset`]).
-    pub b_hat: T,
     /// The supervisor states of the other tasks.
     pub tasks: TaskTable<T>,
 }
@@ -174,10 +171,6 @@ pub struct Output<T> {
     pub u_fb: T,
     /// Friction estimate `Fhat`, N m (motor side).
     pub f_hat: T,
-    /// The direction offset in the feedforward beside `Fhat`, N m: FF-C's
-    /// and FF-S's `b`, the observers' `bhat` after the sample (0 where
-    /// there is none; [`crate::offset`]).
-    pub b_hat: T,
     /// Load friction estimate `fhat_l` of (28), N m (load side).
     pub f_hat_l: T,
     /// `rhat_l` after the sample.
@@ -215,7 +208,6 @@ impl<T: Real> Output<T> {
             u_ff: T::zero(),
             u_fb: T::zero(),
             f_hat: T::zero(),
-            b_hat: st.b_hat,
             f_hat_l: T::zero(),
             r_hat_l: st.load.r_hat,
             e_l_hat: T::zero(),
@@ -511,7 +503,6 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             u_limit: self.controller.u_max(),
             j_l_hat: self.joint().j_l(),
             g_hat: self.payload.gravity().initial(),
-            b_hat: self.offset.b(),
         }
     }
 
@@ -698,13 +689,10 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             self.reference
                 .torque_feedforward(m.acceleration, a_l, f_hat)
         } + input.torque_feedforward;
-        // (31b): the offset beside Fhat, on the motor only
-        let adaptive = matches!(self.scheme(), Scheme::FbA | Scheme::FfA | Scheme::Hybrid);
-        let offset = self.offset.is_on() && !matches!(self.scheme(), Scheme::NoComp | Scheme::Dob);
-        let u_ff = if offset {
-            u_ff + if adaptive { st.b_hat } else { self.offset.b() }
-        } else {
-            u_ff
+        // (31b): the map's offset beside Fhat, on the motor only
+        let u_ff = match self.offset.torque() {
+            Some(b) if S::EXTENSIONS => u_ff + b,
+            _ => u_ff,
         };
         let mut controller = st.controller;
         let c = self
@@ -715,11 +703,7 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         }
         let mut j_l_hat = st.j_l_hat;
         let mut g_hat = st.g_hat;
-        let mut b_hat = st.b_hat;
-        // (16b), where Khat adapts
-        if offset && adaptive && adapt && !c.saturated {
-            self.offset.adapt(&mut b_hat, p);
-        }
+        let adaptive = matches!(self.scheme(), Scheme::FbA | Scheme::FfA | Scheme::Hybrid);
         if payload && adaptive && adapt && !c.saturated {
             self.payload
                 .adapt(&mut j_l_hat, a_l, self.joint().inv_n(), p);
@@ -754,7 +738,6 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             c.u,
             u_ff,
             p,
-            b_hat,
         ]);
         let loaded =
             !S::EXTENSIONS || crate::all_finite([load.v_ahead, j_l_hat, g_hat[0], g_hat[1]]);
@@ -772,9 +755,6 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         if gravity {
             st.g_hat = g_hat;
         }
-        if offset {
-            st.b_hat = b_hat;
-        }
         advanced.commit(st);
         if Self::contains(Scheme::Dob) {
             st.dob.u_last = c.u;
@@ -787,7 +767,6 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             u_ff,
             u_fb: c.u_fb,
             f_hat,
-            b_hat: if offset { st.b_hat } else { T::zero() },
             f_hat_l: lc.f_hat_l,
             r_hat_l: st.load.r_hat,
             e_l_hat: lc.e_l_hat,

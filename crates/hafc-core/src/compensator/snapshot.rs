@@ -3,9 +3,8 @@
 //! [`Compensator::restore`].
 //!
 //! # What is kept
-//! The learned friction (`Khat` and `muhat` of FF-A and of FB-A, `rhat_l`,
-//! the direction offset `bhat`), the payload estimates `Jlhat` and `Ghat`
-//! and the
+//! The learned friction (`Khat` and `muhat` of FF-A and of FB-A, `rhat_l`),
+//! the payload estimates `Jlhat` and `Ghat` and the
 //! supervisor's states (the running task's and the table's: mode, `Theta_m`
 //! history, level, motion signature). Not kept: what describes the motion
 //! at the instant of the snapshot (the observers' internal states `zhat`, the
@@ -26,10 +25,9 @@
 //! | 44 | FF-A's `muhat`, FB-A's `muhat` (`2 x f32`, the load-torque term (7a)) |
 //! | 52 | `Jlhat` (`f32`, the payload estimate (9a)) |
 //! | 56 | `Ghat` (`2 x f32`, the payload's gravity torque (9b)) |
-//! | 64 | `bhat` (`f32`, the direction offset (16b)) |
-//! | 68 | the table's clock (`u32`) |
-//! | 72 | 9 supervisor entries of 40 bytes: the running task's, then the table's 8 |
-//! | 432 | CRC-32 (ISO-HDLC) of bytes 0 to 431 |
+//! | 64 | the table's clock (`u32`) |
+//! | 68 | 9 supervisor entries of 40 bytes: the running task's, then the table's 8 |
+//! | 428 | CRC-32 (ISO-HDLC) of bytes 0 to 427 |
 //!
 //! An entry: flags (`u8`: bit 0 present/tracked, 1 degraded, 2 last
 //! `Theta_m`, 3 the one before, 4 level, 5 signature), mode (`u8`), task
@@ -48,15 +46,12 @@
 //! before a re-identification, must never be loaded); or when a value is
 //! outside what the configuration allows (`Khat < 0`, `muhat < 0` or non-finite,
 //! `Jlhat` outside the payload bounds, `|Ghat|` above `G_max` where it
-//! adapts (where it does not, the configured `Ghat` is kept), `|bhat|`
-//! above `b_max` where the offset adapts (else the configured `b` is
-//! kept), `rhat_l`
+//! adapts (where it does not, the configured `Ghat` is kept), `rhat_l`
 //! outside `[0, N]`, a `Theta_m` negative or non-finite, a mode that does not
 //! exist). The drive then starts from [`Compensator::state`], as without a
 //! record. The CRC-32 detects every error of up to 3 bits and every burst
-//! of up to 32 in the 432 bytes it covers. Versions 1 (without `muhat` and
-//! `Jlhat`), 2 (without `Ghat`) and 3 (without `bhat`) are refused as
-//! another version.
+//! of up to 32 in the 428 bytes it covers. Versions 1 (without `muhat` and
+//! `Jlhat`) and 2 (without `Ghat`) are refused as another version.
 
 #[cfg(doc)]
 use super::CompensatorConfig;
@@ -70,12 +65,12 @@ pub(crate) const CRC: crc::Crc<u32, crc::NoTable> =
     crc::Crc::<u32, crc::NoTable>::new(&crc::CRC_32_ISO_HDLC);
 
 /// The record's format version.
-pub const SNAPSHOT_VERSION: u16 = 4;
+pub const SNAPSHOT_VERSION: u16 = 3;
 
 const MAGIC: [u8; 4] = *b"HAFC";
 const ENTRY: usize = 40;
 const ENTRIES: usize = 1 + TASKS;
-const BODY: usize = 72 + ENTRIES * ENTRY;
+const BODY: usize = 68 + ENTRIES * ENTRY;
 
 /// Bytes of a learned-state record.
 pub const SNAPSHOT_BYTES: usize = BODY + 4;
@@ -228,7 +223,6 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         w.real(st.j_l_hat);
         w.real(st.g_hat[0]);
         w.real(st.g_hat[1]);
-        w.real(st.b_hat);
         w.u32(st.tasks.clock);
         put_entry(
             &mut w,
@@ -327,14 +321,6 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
                 return refuse("snapshot.g_hat: above payload.gravity_max");
             }
             st.g_hat = g_hat;
-        }
-        let b_hat: T = r.real();
-        if self.offset.is_on() {
-            let max = self.offset.max() * (T::one() + T::of(1e-6));
-            if !(b_hat.finite() && b_hat.abs() <= max) {
-                return refuse("snapshot.b_hat: above offset.max");
-            }
-            st.b_hat = b_hat.within(-self.offset.max(), self.offset.max());
         }
         st.tasks.clock = r.u32();
         let (tracked, id, running, _) = get_entry::<T>(&mut r)?;

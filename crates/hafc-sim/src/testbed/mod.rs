@@ -204,7 +204,6 @@ impl Default for Testbed {
                 gamma4: 0.01,
                 k_s: 30.0,
                 load_torque: LoadTorqueGains::default(),
-                offset_gamma: 0.0,
             },
             hybrid: Hybrid {
                 gamma_rl: 1e5,
@@ -534,7 +533,6 @@ impl Testbed {
                 ),
             ));
         }
-        non_negative("observer.offset_gamma", self.observer.offset_gamma)?;
         positive(
             "friction.thermal.time_constant",
             self.friction.thermal.time_constant,

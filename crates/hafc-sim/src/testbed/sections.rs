@@ -220,10 +220,6 @@ pub struct ObserverGains {
     /// (`[observer.load_torque]`; off unless a gain or `initial` is set).
     #[serde(default)]
     pub load_torque: LoadTorqueGains,
-    /// `gamma_b` of the direction offset's law (16b) (`hafc_core::offset`;
-    /// 0, the default: the map's offset is fixed).
-    #[serde(default)]
-    pub offset_gamma: f64,
 }
 
 /// The payload estimate (9a) ([`hafc_core::payload`]): `gamma = 0` (the

@@ -113,5 +113,5 @@ fn an_identified_offset_improves_the_schemes_that_use_it() {
 fn offset_keys_are_validated() {
     let e = |t: &str| Testbed::from_toml(t).unwrap_err().to_string();
     assert!(e("[friction]\noffset = 5.0\n").contains("friction.offset"));
-    assert!(e("[observer]\noffset_gamma = -1.0\n").contains("observer.offset_gamma"));
+    assert!(e("[friction]\noffset = nan\n").contains("friction.offset"));
 }

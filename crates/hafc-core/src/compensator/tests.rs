@@ -503,3 +503,41 @@ fn the_gravity_torque_is_in_the_builds_that_contain_it() {
     let e = on.try_build().err().unwrap();
     assert_eq!(e.reason(), "outside payload.gravity_max");
 }
+
+/// The direction offset (31b) adds the map's `b` to the feedforward of
+/// every scheme that uses the map (beside the same compensator without it,
+/// on the same first sample), and to none of the others; a build without
+/// the extensions refuses it.
+#[test]
+fn the_offset_is_in_the_feedforward_of_the_schemes_that_use_the_map() {
+    let b = 0.03;
+    for scheme in Scheme::ALL {
+        let plain = config::<f64>(scheme);
+        let mut with = plain;
+        with.offset = crate::offset::OffsetConfig { b };
+        let (c0, c1) = (plain.try_build().unwrap(), with.try_build().unwrap());
+        let (mut s0, mut s1) = (c0.state(), c1.state());
+        let (o0, o1) = (
+            c0.step(&mut s0, &input(0.0, 0.0)),
+            c1.step(&mut s1, &input(0.0, 0.0)),
+        );
+        let want = match scheme {
+            Scheme::NoComp | Scheme::Dob => 0.0,
+            _ => b,
+        };
+        assert!(
+            (o1.u_ff - o0.u_ff - want).abs() < 1e-15,
+            "{}",
+            scheme.name()
+        );
+        // the configuration is tied to its records
+        assert_ne!(with.fingerprint(), plain.fingerprint());
+    }
+    let mut hybrid = config::<f32>(Scheme::Hybrid);
+    hybrid.offset = crate::offset::OffsetConfig { b: 0.03 };
+    assert_eq!(
+        hybrid.try_build_for::<HybridOnly>().err(),
+        Some(Error::OutOfRange("offset: not in this build"))
+    );
+    assert!(hybrid.try_build_for::<HybridExtended>().is_ok());
+}

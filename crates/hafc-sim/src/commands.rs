@@ -51,6 +51,23 @@ pub struct LogArgs {
     /// (longer constant-speed runs give several windows).
     #[arg(long, default_value_t = hafc_sim::identify::log::MAX_ANGLE)]
     max_angle: f64,
+    /// The points fitted: the constant-speed `windows`, the moving
+    /// `samples` themselves (binned by speed; for excitation trajectories
+    /// and production cycles), or `auto`: the windows, and the samples
+    /// where the windows are too few or in one direction.
+    #[arg(long, value_enum, default_value_t = FitFrom::Auto)]
+    fit: FitFrom,
+}
+
+/// `--fit`: what a log's map is fitted to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FitFrom {
+    /// The windows, else the samples.
+    Auto,
+    /// The constant-speed windows.
+    Windows,
+    /// The moving samples, binned by speed.
+    Samples,
 }
 
 /// `--gravity`: a known amplitude, or `fit`.
@@ -337,6 +354,28 @@ fn load(
                 m.duplicates,
                 w.len()
             );
+            let both = w.iter().any(|x| x.velocity > 0.0) && w.iter().any(|x| x.velocity < 0.0);
+            let from_samples = match args.fit {
+                FitFrom::Samples => true,
+                FitFrom::Windows => false,
+                FitFrom::Auto => w.len() < 8 || !both,
+            };
+            let (w, selection) = if from_samples {
+                let (p, s) = hafc_sim::identify::log::sample_points(&m, &spec);
+                (p, Some(s))
+            } else {
+                (w, None)
+            };
+            if let Some(s) = &selection {
+                eprintln!(
+                    "fitting the moving samples: {} of {} used ({} slower than {:.3e} rad/s, {} within --window of a reversal), in {} speed bins",
+                    s.used, s.samples, s.slow, s.slowest, s.after_reversal, w.len()
+                );
+                report.insert(
+                    "samples".into(),
+                    serde_json::to_value(s).expect("serialisable"),
+                );
+            }
             let fit_gravity = args.gravity == GravityArg::Fit;
             let angles: Option<Vec<[f64; 2]>> = w.iter().map(|x| x.gravity).collect();
             if fit_gravity && angles.is_none() {

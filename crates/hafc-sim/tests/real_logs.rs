@@ -527,3 +527,108 @@ fn replay_carries_the_offset() {
     }
     assert!(rms(&with, "FF-S") < 0.5 * rms(&without, "FF-S"));
 }
+
+/// An excitation trajectory (a sum of three sines, both directions, at
+/// irregular time stamps of 2 to 13 ms, as the NNFM data's are) whose
+/// torque is the static map, an offset and noise: no constant-speed window
+/// in it, so `auto` fits the moving samples, binned by speed, and recovers
+/// the map and the offset within three standard errors; the samples left
+/// out are counted. Noise alone on the same motion is still refused.
+#[test]
+fn an_excitation_trajectory_is_identified_from_its_samples() {
+    use hafc_sim::identify::log::{motion, sample_points};
+    use rand::RngExt;
+    let mut rng = StdRng::seed_from_u64(60);
+    let noise = Normal::new(0.0, 0.02).unwrap();
+    let j = Joint {
+        offset: 0.2,
+        ..JOINT
+    };
+    let (mut log, mut quiet) = (Log::default(), Log::default());
+    let mut t = 0.0f64;
+    while t < 120.0 {
+        let (a, w) = ([0.4, 0.25, 0.1], [0.9, 2.3, 5.1]);
+        let th: f64 = (0..3).map(|k| a[k] * (w[k] * t + k as f64).sin()).sum();
+        let v: f64 = (0..3)
+            .map(|k| a[k] * w[k] * (w[k] * t + k as f64).cos())
+            .sum();
+        for (l, u) in [
+            (
+                &mut log,
+                map31(j.map, v) + j.offset + noise.sample(&mut rng),
+            ),
+            (&mut quiet, 0.05 * noise.sample(&mut rng) / 0.02),
+        ] {
+            l.time.push(t);
+            l.position.push(th);
+            l.torque.push(u);
+        }
+        t += rng.random_range(0.002..0.013);
+    }
+    let spec = joint_spec();
+    let (windows, _) = points_from_log(&log, &spec).unwrap();
+    let m = motion(&log, &spec).unwrap();
+    let (bins, sel) = sample_points(&m, &spec);
+    println!(
+        "{} samples, {} windows; samples used {} (slow {}, after a reversal {}), {} bins",
+        sel.samples,
+        windows.len(),
+        sel.used,
+        sel.slow,
+        sel.after_reversal,
+        bins.len()
+    );
+    assert_eq!(sel.used + sel.slow + sel.after_reversal, sel.samples);
+    assert!(sel.after_reversal > 0 && bins.len() == 2 * hafc_sim::identify::log::SAMPLE_BINS);
+    let v: Vec<f64> = bins.iter().map(|x| x.velocity).collect();
+    let u: Vec<f64> = bins.iter().map(|x| x.torque).collect();
+    let f = fit_points(&v, &u, None, Gravity::None, true).unwrap();
+    let o = f.offset.as_ref().unwrap();
+    println!(
+        "Fc {} +- {:?}, sigma2 {} +- {:?}, b {} +- {:?}",
+        f.fc, f.std_err[0], f.sigma2, f.std_err[3], o.b, o.std_err
+    );
+    assert!(
+        (f.fc - j.map[0]).abs() < 3.0 * f.std_err[0].unwrap(),
+        "{f:?}"
+    );
+    assert!(
+        (f.sigma2 - j.map[3]).abs() < 3.0 * f.std_err[3].unwrap(),
+        "{f:?}"
+    );
+    assert!((o.b - j.offset).abs() < 3.0 * o.std_err.unwrap(), "{o:?}");
+    // the command line: auto falls back to the samples, and says so
+    let exe = env!("CARGO_BIN_EXE_hafc");
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, l: &Log| {
+        let mut csv = String::from("time,joint_position,torque\n");
+        for i in 0..l.time.len() {
+            csv.push_str(&format!(
+                "{},{},{}\n",
+                l.time[i], l.position[i], l.torque[i]
+            ));
+        }
+        let p = dir.path().join(name);
+        std::fs::write(&p, csv).unwrap();
+        p
+    };
+    let run = |p: &std::path::Path| {
+        std::process::Command::new(exe)
+            .args(["identify", "--log", p.to_str().unwrap(), "--out"])
+            .arg(dir.path().join("out"))
+            .output()
+            .unwrap()
+    };
+    let r = run(&write("excitation.csv", &log));
+    let msg = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        r.status.success() && msg.contains("fitting the moving samples"),
+        "{msg}"
+    );
+    let r = run(&write("quiet.csv", &quiet));
+    let msg = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        !r.status.success() && msg.contains("no friction is visible"),
+        "{msg}"
+    );
+}

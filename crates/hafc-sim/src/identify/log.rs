@@ -716,6 +716,108 @@ fn window(m: &Motion, a: usize, b: usize) -> Option<Window> {
     })
 }
 
+/// Which samples a fit to the moving samples used, and why the others were
+/// left out ([`sample_points`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SampleSelection {
+    /// Samples in the log (after repeated time stamps were dropped).
+    pub samples: usize,
+    /// Left out: slower than the differentiator's noise floor (`5 q /
+    /// (window sqrt(window / dt))`, as the windows' rule), rad/s.
+    pub slow: usize,
+    /// Left out: within `window` seconds after a reversal of the velocity
+    /// (pre-sliding and the Stribeck transient, which the static map does
+    /// not describe).
+    pub after_reversal: usize,
+    /// Used.
+    pub used: usize,
+    /// The speed below which samples were left out, rad/s.
+    pub slowest: f64,
+}
+
+/// Speed bins per direction of [`sample_points`].
+pub const SAMPLE_BINS: usize = 24;
+
+/// Points from the moving samples themselves, for logs of excitation
+/// trajectories, teleoperation or production cycles, which have few or no
+/// constant-speed windows: the samples that move (faster than the
+/// differentiator's noise floor, and not within `window` seconds after a
+/// reversal: [`SampleSelection`]), in [`SAMPLE_BINS`] bins of equal count
+/// per direction by speed; each bin is one point, its mean velocity and
+/// friction torque (the torque less the modelled gravity and inertia
+/// torques, as for the windows), the spread, the mean load and the gravity
+/// regressors, as a [`Window`] (its `t` the bin's first and last sample
+/// times, in the log's order). Nothing is invented: a direction with fewer
+/// samples than bins gives one point per sample.
+pub fn sample_points(m: &Motion, spec: &LogSpec) -> (Vec<Window>, SampleSelection) {
+    let n = m.time.len();
+    let w = (spec.window / m.dt).max(1.0);
+    let noise = m.quantum / (spec.window * w.sqrt());
+    let v_min = (5.0 * noise).max(1e-9);
+    let mut sel = SampleSelection {
+        samples: n,
+        slow: 0,
+        after_reversal: 0,
+        used: 0,
+        slowest: v_min,
+    };
+    let mut last_reversal: Option<f64> = None;
+    let mut keep: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
+    for i in 0..n {
+        if i == 0 || m.segment[i] != m.segment[i - 1] {
+            last_reversal = Some(m.time[i]);
+        } else if m.velocity[i] * m.velocity[i - 1] < 0.0 {
+            last_reversal = Some(m.time[i]);
+        }
+        let v = m.velocity[i];
+        if v.abs() < v_min {
+            sel.slow += 1;
+        } else if last_reversal.is_some_and(|t| m.time[i] - t < spec.window) {
+            sel.after_reversal += 1;
+        } else {
+            keep[usize::from(v < 0.0)].push(i);
+        }
+    }
+    sel.used = keep[0].len() + keep[1].len();
+    let mut out = Vec::new();
+    for mut idx in keep {
+        idx.sort_by(|&a, &b| m.velocity[a].abs().total_cmp(&m.velocity[b].abs()));
+        let bins = SAMPLE_BINS.min(idx.len());
+        for b in 0..bins {
+            let part = &idx[idx.len() * b / bins..idx.len() * (b + 1) / bins];
+            let k = part.len() as f64;
+            let mean = |f: &dyn Fn(usize) -> f64| part.iter().map(|&i| f(i)).sum::<f64>() / k;
+            let torque = mean(&|i| m.friction[i]);
+            let var = if part.len() > 1 {
+                part.iter()
+                    .map(|&i| (m.friction[i] - torque).powi(2))
+                    .sum::<f64>()
+                    / (k - 1.0)
+            } else {
+                0.0
+            };
+            let (first, last) = part
+                .iter()
+                .fold((usize::MAX, 0), |(a, b), &i| (a.min(i), b.max(i)));
+            out.push(Window {
+                t: [m.time[first], m.time[last]],
+                samples: part.len(),
+                velocity: mean(&|i| m.velocity[i]),
+                torque,
+                torque_std: var.sqrt(),
+                load: mean(&|i| m.load[i].abs()),
+                gravity: m.to_joint.map(|nj| {
+                    [
+                        mean(&|i| (m.position[i] / nj).sin()) / nj,
+                        mean(&|i| (m.position[i] / nj).cos()) / nj,
+                    ]
+                }),
+            });
+        }
+    }
+    (out, sel)
+}
+
 /// The constant-speed points of a log, with the motion they came from.
 pub fn points_from_log(log: &Log, spec: &LogSpec) -> Result<(Vec<Window>, Motion), SimError> {
     let m = motion(log, spec)?;

@@ -764,9 +764,10 @@ pub fn sample_points(m: &Motion, spec: &LogSpec) -> (Vec<Window>, SampleSelectio
     let mut last_reversal: Option<f64> = None;
     let mut keep: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
     for i in 0..n {
-        if i == 0 || m.segment[i] != m.segment[i - 1] {
-            last_reversal = Some(m.time[i]);
-        } else if m.velocity[i] * m.velocity[i - 1] < 0.0 {
+        // a segment's start counts as a reversal: its motion's history is
+        // not in the log
+        let new_segment = i == 0 || m.segment[i] != m.segment[i - 1];
+        if new_segment || m.velocity[i] * m.velocity[i - 1] < 0.0 {
             last_reversal = Some(m.time[i]);
         }
         let v = m.velocity[i];

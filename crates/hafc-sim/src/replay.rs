@@ -269,8 +269,18 @@ pub fn replay_log(
     let (map, fit) = match map {
         Some(m) => (m, None),
         None => {
+            // the constant-speed windows, or where they are too few or in
+            // one direction the moving samples binned by speed (as
+            // `identify --fit auto`)
+            let both = windows.iter().any(|w| w.velocity > 0.0)
+                && windows.iter().any(|w| w.velocity < 0.0);
+            let points = if windows.len() < 8 || !both {
+                crate::identify::log::sample_points(&motion, &spec).0
+            } else {
+                windows
+            };
             let (v, u): (Vec<f64>, Vec<f64>) =
-                windows.iter().map(|w| (w.velocity, w.torque)).unzip();
+                points.iter().map(|w| (w.velocity, w.torque)).unzip();
             let f = crate::identify::fit_static_map(&v, &u)?;
             (f.static_map(), Some(f))
         }

@@ -631,4 +631,19 @@ fn an_excitation_trajectory_is_identified_from_its_samples() {
         !r.status.success() && msg.contains("no friction is visible"),
         "{msg}"
     );
+    // and replayed: the map fitted to the samples, the observers along the
+    // motion (the log referred to the default testbed's motor side)
+    let tb = hafc_sim::Testbed::default();
+    let r = hafc_sim::replay::replay_log(&tb, log, joint_spec(), Some(0.0), None).unwrap();
+    let none = r.replay.observers[0].rms;
+    for o in &r.replay.observers {
+        println!("replay {}: RMS {:.3e} N m", o.scheme, o.rms);
+    }
+    let ffs = r
+        .replay
+        .observers
+        .iter()
+        .find(|o| o.scheme == "FF-S")
+        .unwrap();
+    assert!(ffs.rms < 0.2 * none, "{} against {none}", ffs.rms);
 }

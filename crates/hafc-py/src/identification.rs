@@ -128,11 +128,15 @@ pub(crate) fn identify_static_map<'py>(
 /// `gaps` and `duplicates` (a time that starts again or jumps begins a
 /// segment; a repeated time stamp is dropped). `torque_sign = -1` takes the
 /// torque with the other sign; `max_angle` (rad) is the longest span of the
-/// joint angle one window covers.
+/// joint angle one window covers. `fit`: `"windows"` (the constant-speed
+/// windows), `"samples"` (the moving samples binned by speed, as `hafc
+/// identify --fit samples`: the points then are the bins, and `selection`
+/// counts the samples used and left out) or `"auto"` (the samples where the
+/// windows are fewer than 8 or in one direction).
 #[pyfunction]
 #[pyo3(signature = (time, position, torque, *, gravity=0.0, angle_down=0.0, inertia=0.0,
     side=None, ratio=None, window=0.05, min_duration=0.3, tolerance=0.05, torque_sign=1.0,
-    max_angle=0.2))]
+    max_angle=0.2, fit="windows"))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn points_from_log<'py>(
     py: Python<'py>,
@@ -149,7 +153,13 @@ pub(crate) fn points_from_log<'py>(
     tolerance: f64,
     torque_sign: f64,
     max_angle: f64,
+    fit: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
+    if !matches!(fit, "windows" | "samples" | "auto") {
+        return Err(crate::errors::HafcError::new_err(format!(
+            "fit: {fit:?}: one of \"windows\", \"samples\", \"auto\""
+        )));
+    }
     let t = real_vector(py, "time", time)?;
     let x = real_vector(py, "position", position)?;
     let u = real_vector(py, "torque", torque)?;
@@ -173,7 +183,19 @@ pub(crate) fn points_from_log<'py>(
     let (w, m) = py
         .detach(|| points_from_arrays(t.as_slice(), x.as_slice(), u.as_slice(), &spec))
         .map_err(sim_err)?;
+    let both = w.iter().any(|x| x.velocity > 0.0) && w.iter().any(|x| x.velocity < 0.0);
+    let samples = fit == "samples" || (fit == "auto" && (w.len() < 8 || !both));
     let d = PyDict::new(py);
+    let w = if samples {
+        let (bins, sel) = hafc_sim::identify::log::sample_points(&m, &spec);
+        d.set_item(
+            "selection",
+            json(py, &serde_json::to_value(sel).expect("serialisable"))?,
+        )?;
+        bins
+    } else {
+        w
+    };
     let col =
         |f: fn(&hafc_sim::identify::log::Window) -> f64| w.iter().map(f).collect::<Vec<f64>>();
     d.set_item("velocity", PyArray1::from_vec(py, col(|x| x.velocity)))?;

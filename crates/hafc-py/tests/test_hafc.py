@@ -603,3 +603,26 @@ def test_a_gravity_log_from_arrays_is_fitted_with_its_gravity() -> None:
     assert f["gravity"]["amplitude"] == pytest.approx(20.0, rel=0.02)
     assert f["gravity"]["angle_down"] == pytest.approx(0.3, abs=0.02)
     assert f["fc"] == pytest.approx(1.1, rel=0.02)
+
+
+def test_points_from_log_fits_the_moving_samples() -> None:
+    """An excitation trajectory (two sines, irregular stamps): ``fit="samples"``
+    bins its moving samples by speed and counts those left out, and the map
+    fitted to the bins is the log's; ``"auto"`` keeps the windows where
+    they suffice (here the velocity's slow peaks give some in each
+    direction)."""
+    rng = np.random.default_rng(3)
+    t = np.cumsum(rng.uniform(0.002, 0.013, 12000))
+    th = 0.4 * np.sin(0.9 * t) + 0.2 * np.sin(2.3 * t + 1.0)
+    v = 0.36 * np.cos(0.9 * t) + 0.46 * np.cos(2.3 * t + 1.0)
+    u = 1.1 * np.sign(v) + 2.0 * v + 0.02 * rng.standard_normal(t.size)
+    w = hafc.points_from_log(t, th, u, side="joint", fit="auto")
+    assert "selection" not in w and w["velocity"].size >= 8
+    pts = hafc.points_from_log(t, th, u, side="joint", fit="samples")
+    sel = pts["selection"]
+    assert sel["used"] + sel["slow"] + sel["after_reversal"] == sel["samples"]
+    assert pts["velocity"].size == 48
+    f = hafc.identify_static_map(pts["velocity"], pts["torque"])
+    assert f["fc"] == pytest.approx(1.1, abs=3 * f["std_err"][0])
+    with pytest.raises(hafc.HafcError, match="fit: "):
+        hafc.points_from_log(t, th, u, side="joint", fit="every")

@@ -78,6 +78,7 @@ def points_from_log(
     tolerance: float = 0.05,
     torque_sign: float = 1.0,
     max_angle: float = 0.2,
+    fit: str = "windows",
 ) -> Dict[str, Any]: ...
 def replay_log(
     time: npt.ArrayLike,

@@ -7,6 +7,7 @@ so that the cost cannot grow unnoticed while the target stands."""
 
 import re
 import sys
+import tomllib
 from pathlib import Path
 
 BLOCKS = [
@@ -48,27 +49,12 @@ def symbols(path: Path) -> dict[str, int]:
     return out
 
 
-# (figure, target, enforced limit); the figures are computed in main(). Each
-# limit is the measured figure of the current build plus about 1.5 % (a tick,
-# 40 instructions, for the worst case, which SysTick resolves to a tick; 3 %
-# for the compensator step timed on its own, whose count moves by up to 20
-# with the harness's register allocation when unrelated code changes: the
-# same compensator code has measured 536 and 553): a change that costs
-# instructions has to say so here; a target that is met is its own limit. (The axis step's limits carry
-# the gating of finite but wrong readings, about 50 instructions in the
-# estimator's two innovation gates and 80 in the accelerometer pair's
-# plausibility test; and the estimator taking the accelerometer pair's
-# half-sum and computing the gravity angle itself, so that the offsets' stage
-# can correct the half-sum first: about 20 instructions in the Hybrid-only
-# build, which compiles the stage out; and the gravity angle's bias test,
-# about 25 instructions, 1049 to 1052 measured.)
-BUDGETS = [
-    ("compensator step, mean, instructions", 450, 570),
-    ("whole axis step (torque out), steady-state estimator, mean", 900, 1070),
-    ("whole axis step (torque out), steady-state estimator, worst", 1200, 1280),
-    ("whole axis step (torque out), full estimator, mean", 1400, 1400),
-    ("flash: hafc (Hybrid-only build), bytes", 14336, 14336),
-]
+# (figure, target, enforced limit), from the file beside the firmware's
+# memory.x, which gives the reasons; the figures are computed in main(), in
+# the file's order.
+BUDGETS_FILE = Path(__file__).resolve().parents[1] / "crates" / "hafc-firmware" / "budgets.toml"
+BUDGETS = [(b["name"], b["target"], b["limit"])
+           for b in tomllib.loads(BUDGETS_FILE.read_text())["budget"]]
 
 
 def budgets(measured: dict[str, float]) -> bool:

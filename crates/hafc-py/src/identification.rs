@@ -183,8 +183,8 @@ pub(crate) fn points_from_log<'py>(
     let (w, m) = py
         .detach(|| points_from_arrays(t.as_slice(), x.as_slice(), u.as_slice(), &spec))
         .map_err(sim_err)?;
-    let both = w.iter().any(|x| x.velocity > 0.0) && w.iter().any(|x| x.velocity < 0.0);
-    let samples = fit == "samples" || (fit == "auto" && (w.len() < 8 || !both));
+    let samples =
+        fit == "samples" || (fit == "auto" && !hafc_sim::identify::log::windows_suffice(&w));
     let d = PyDict::new(py);
     let w = if samples {
         let (bins, sel) = hafc_sim::identify::log::sample_points(&m, &spec);

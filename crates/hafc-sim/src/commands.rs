@@ -354,11 +354,10 @@ fn load(
                 m.duplicates,
                 w.len()
             );
-            let both = w.iter().any(|x| x.velocity > 0.0) && w.iter().any(|x| x.velocity < 0.0);
             let from_samples = match args.fit {
                 FitFrom::Samples => true,
                 FitFrom::Windows => false,
-                FitFrom::Auto => w.len() < 8 || !both,
+                FitFrom::Auto => !hafc_sim::identify::log::windows_suffice(&w),
             };
             let (w, selection) = if from_samples {
                 let (p, s) = hafc_sim::identify::log::sample_points(&m, &spec);

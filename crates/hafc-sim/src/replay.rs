@@ -272,9 +272,7 @@ pub fn replay_log(
             // the constant-speed windows, or where they are too few or in
             // one direction the moving samples binned by speed (as
             // `identify --fit auto`)
-            let both = windows.iter().any(|w| w.velocity > 0.0)
-                && windows.iter().any(|w| w.velocity < 0.0);
-            let points = if windows.len() < 8 || !both {
+            let points = if !crate::identify::log::windows_suffice(&windows) {
                 crate::identify::log::sample_points(&motion, &spec).0
             } else {
                 windows

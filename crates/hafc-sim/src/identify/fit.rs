@@ -422,7 +422,7 @@ pub fn fit_points(
         }
     };
     if let Some(g) = &fit.gravity {
-        separable(g, &fit)?;
+        separable(g)?;
     }
     // the fit's residuals, for the test against a constant
     let residual: Vec<f64> = (0..vv.len())
@@ -606,7 +606,7 @@ pub const GRAVITY_CORRELATION: f64 = 0.995;
 
 /// Refuses a gravity torque that the points do not separate from the
 /// friction and the offset, with the reason.
-fn separable(g: &GravityFit, fit: &StaticFit) -> Result<(), SimError> {
+fn separable(g: &GravityFit) -> Result<(), SimError> {
     let refuse = |why: String| {
         Err(SimError::invalid(
             "--gravity fit",
@@ -645,7 +645,6 @@ fn separable(g: &GravityFit, fit: &StaticFit) -> Result<(), SimError> {
             eng(g.span)
         ));
     }
-    let _ = fit;
     Ok(())
 }
 

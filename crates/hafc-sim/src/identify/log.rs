@@ -716,6 +716,13 @@ fn window(m: &Motion, a: usize, b: usize) -> Option<Window> {
     })
 }
 
+/// Whether a log's constant-speed windows suffice for the fit: at least 8,
+/// in both directions (else `--fit auto` and `replay` take the moving
+/// samples, [`sample_points`]).
+pub fn windows_suffice(w: &[Window]) -> bool {
+    w.len() >= 8 && w.iter().any(|x| x.velocity > 0.0) && w.iter().any(|x| x.velocity < 0.0)
+}
+
 /// Which samples a fit to the moving samples used, and why the others were
 /// left out ([`sample_points`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

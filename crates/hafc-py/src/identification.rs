@@ -262,6 +262,7 @@ pub(crate) fn replay_log<'py>(
         position: real_vector(py, "position", position)?,
         torque: real_vector(py, "torque", torque)?,
         side: None,
+        compare: Vec::new(),
     };
     let side = side
         .parse::<Side>()

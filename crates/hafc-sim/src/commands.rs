@@ -2,7 +2,7 @@
 //! points or from a recorded log, and the observers replayed on a log.
 
 use clap::Args;
-use hafc_sim::identify::log::{points_from_log, read_log, LogSpec, Window};
+use hafc_sim::identify::log::{points_from_log, read_log_columns, Columns, Log, LogSpec, Window};
 use hafc_sim::identify::{self, Model, Side, StaticFit};
 use hafc_sim::testbed::FrictionMap;
 use hafc_sim::{SimError, Testbed};
@@ -57,6 +57,22 @@ pub struct LogArgs {
     /// where the windows are too few or in one direction.
     #[arg(long, value_enum, default_value_t = FitFrom::Auto)]
     fit: FitFrom,
+    /// The time column, where the header's names do not say it (SI units
+    /// unless the name is one the reader knows with a unit).
+    #[arg(long)]
+    time_column: Option<String>,
+    /// The position column (rad unless its name carries a unit).
+    #[arg(long)]
+    position_column: Option<String>,
+    /// The torque column (N m unless its name carries a unit): e.g. a
+    /// published data set's friction torque column.
+    #[arg(long)]
+    torque_column: Option<String>,
+    /// replay: columns of other models' friction predictions (N m, the
+    /// torque's side and sign), scored on the same samples as the
+    /// observers: `--compare CV,LuGre`.
+    #[arg(long, value_delimiter = ',')]
+    compare: Vec<String>,
 }
 
 /// `--fit`: what a log's map is fitted to.
@@ -102,6 +118,22 @@ impl GravityArg {
 }
 
 impl LogArgs {
+    /// The columns named on the command line.
+    fn columns(&self) -> Columns {
+        Columns {
+            time: self.time_column.clone(),
+            position: self.position_column.clone(),
+            torque: self.torque_column.clone(),
+            compare: self.compare.clone(),
+        }
+    }
+
+    /// Reads the log at `path` with these options.
+    fn read(&self, path: &Path, spec: &LogSpec) -> Result<Log, SimError> {
+        let name = path.display().to_string();
+        read_log_columns(&read(path)?, &name, spec, &self.columns())
+    }
+
     fn spec(&self, side: Option<Side>, ratio: Option<f64>, inertia: f64) -> LogSpec {
         LogSpec {
             torque_constant: self.torque_constant,
@@ -256,7 +288,7 @@ pub enum Source {
     /// A points file.
     Data(PathBuf),
     /// A recorded time series.
-    Log(PathBuf, LogArgs),
+    Log(PathBuf, Box<LogArgs>),
 }
 
 /// The points file of a log's windows.
@@ -340,7 +372,13 @@ fn load(
         Source::Log(path, args) => {
             let name = path.display().to_string();
             let spec0 = args.spec(side_flag, ratio, 0.0);
-            let log = read_log(&read(path)?, &name, &spec0)?;
+            if !args.compare.is_empty() {
+                return Err(SimError::invalid(
+                    "--compare",
+                    "scores prediction columns in `hafc replay`; identify fits the log's own torque",
+                ));
+            }
+            let log = args.read(path, &spec0)?;
             let side = side_of(log.side, side_flag, &name)?;
             let spec = LogSpec { side, ..spec0 };
             let (w, m) = points_from_log(&log, &spec).map_err(|e| e.in_file(path))?;
@@ -736,7 +774,7 @@ pub fn replay(
     };
     let name = log_path.display().to_string();
     let spec = args.spec(side_flag, ratio, 0.0);
-    let log = read_log(&read(&log_path)?, &name, &spec)?;
+    let log = args.read(&log_path, &spec)?;
     let map = match &identified {
         Some(p) => Some(identify::read_identification(p)?.motor_map(tb.drive.n)?),
         None => None,

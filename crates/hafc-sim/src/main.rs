@@ -260,7 +260,7 @@ fn main() -> ExitCode {
         } => {
             let source = match (data, log) {
                 (Some(d), _) => commands::Source::Data(d),
-                (None, Some(l)) => commands::Source::Log(l, log_args),
+                (None, Some(l)) => commands::Source::Log(l, Box::new(log_args)),
                 (None, None) => commands::Source::Testbed(testbed),
             };
             commands::identify(source, side, ratio, asymmetric, load_dependence, out, seed)

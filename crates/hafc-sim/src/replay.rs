@@ -91,6 +91,13 @@ pub struct Replay {
     pub h: f64,
     /// No compensation, then FF-A, FB-A and FF-S.
     pub observers: Vec<ObserverReplay>,
+    /// The log's own prediction columns (`--compare`), scored on the same
+    /// samples as the observers.
+    pub compared: Vec<ObserverReplay>,
+    /// The factor from the torques here (motor side) to the log's side:
+    /// `N` for a joint-side log, 1 for a motor-side one. The table prints
+    /// its figures on the log's side.
+    pub to_log_side: f64,
 }
 
 /// Runs FF-A, FB-A and FF-S over the motion `m` of a motor-side log, with
@@ -119,9 +126,12 @@ pub fn replay(tb: &Testbed, map: &FrictionMap, m: &Motion) -> Result<Replay, Sim
             ),
         ));
     }
-    // (23) without the load term, exact over a sample with Fhat - F held
-    let decay = (-h * dt / j_m).exp();
-    let gain = (1.0 - decay) / h;
+    // (23) without the load term, exact over each sample's own step (the
+    // stamps may be irregular) with Fhat - F held
+    let exact = |step: f64| {
+        let decay = (-h * step / j_m).exp();
+        (decay, (1.0 - decay) / h)
+    };
     let (mut ff, mut fb) = (obs.feedforward_state(), obs.feedback_state());
     let (mut p_ff, mut p_fb) = (0.0, 0.0);
     let mut out: [Vec<f64>; 4] = Default::default();
@@ -147,6 +157,12 @@ pub fn replay(tb: &Testbed, map: &FrictionMap, m: &Motion) -> Result<Replay, Sim
             e_fb += b;
             e_table += b;
         }
+        let step = if k + 1 < n && m.segment[k + 1] == m.segment[k] {
+            m.time[k + 1] - m.time[k]
+        } else {
+            dt
+        };
+        let (decay, gain) = exact(step);
         p_ff = decay * p_ff + gain * (e_ff - f);
         p_fb = decay * p_fb + gain * (e_fb - f);
         out[0].push(0.0);
@@ -168,12 +184,20 @@ pub fn replay(tb: &Testbed, map: &FrictionMap, m: &Motion) -> Result<Replay, Sim
             summarise(name, m, f_hat, k, k0)
         })
         .collect();
+    // the log's own predictions, scored on the same samples
+    let compared = m
+        .compare
+        .iter()
+        .map(|(c, x)| summarise(c, m, x.clone(), None, k0))
+        .collect();
     Ok(Replay {
         samples: n,
         dt,
         map: *map,
         h,
         observers,
+        compared,
+        to_log_side: 1.0,
     })
 }
 
@@ -185,6 +209,11 @@ fn on_motor_side(log: Log, spec: LogSpec, n: f64) -> (Log, LogSpec) {
             Log {
                 position: log.position.iter().map(|x| x * n).collect(),
                 torque: log.torque.iter().map(|x| x / n).collect(),
+                compare: log
+                    .compare
+                    .iter()
+                    .map(|(c, x)| (c.clone(), x.iter().map(|x| x / n).collect()))
+                    .collect(),
                 side: Some(Side::Motor),
                 ..log
             },
@@ -283,8 +312,12 @@ pub fn replay_log(
             (f.static_map(), Some(f))
         }
     };
+    let mut r = replay(tb, &map, &motion)?;
+    if side == Side::Joint {
+        r.to_log_side = n;
+    }
     Ok(LogReplay {
-        replay: replay(tb, &map, &motion)?,
+        replay: r,
         motion,
         inertia: spec.inertia,
         fit,
@@ -362,18 +395,22 @@ fn summarise(
 }
 
 impl Replay {
-    /// The table the command line prints.
+    /// The table the command line prints: each observer's and each compared
+    /// column's RMS error, N m on the log's side, over the log and its
+    /// second half, then the RMS per speed band.
     pub fn table(&self) -> String {
         let none = self.observers[0].rms;
+        let f = self.to_log_side;
+        let side = if f == 1.0 { "" } else { " (joint side)" };
         let mut s = format!(
-            "{:<6} {:>14} {:>12} {:>18}   {}\n",
-            "",
-            "RMS error N m",
+            "{:<18} {:>14} {:>12} {:>18}   {}\n",
+            format!("N m{side}"),
+            "RMS error",
             "explained",
-            "2nd half RMS N m",
+            "2nd half RMS",
             "Khat: start -> end (settled after)"
         );
-        for o in &self.observers {
+        for o in self.observers.iter().chain(&self.compared) {
             let k = match (o.k_hat_initial, o.k_hat_final, o.k_hat_settled) {
                 (Some(a), Some(b), Some(t)) => format!(
                     "[{:.3e}, {:.3e}, {:.3e}] -> [{:.3e}, {:.3e}, {:.3e}] ({t:.1} s)",
@@ -387,9 +424,34 @@ impl Replay {
                 "-".into()
             };
             s.push_str(&format!(
-                "{:<6} {:>14.4e} {:>12} {:>18.4e}   {k}\n",
-                o.scheme, o.rms, explained, o.rms_second_half
+                "{:<18} {:>14.4e} {:>12} {:>18.4e}   {k}\n",
+                o.scheme,
+                o.rms * f,
+                explained,
+                o.rms_second_half * f
             ));
+        }
+        // per speed band: the bands are the same for every row
+        let bands = &self.observers[0].bands;
+        s.push_str(&format!("\n{:<18}", "RMS by |v| rad/s"));
+        for b in bands {
+            s.push_str(&format!(" {:>10}", format!("<{:.2e}", b.speed[1])));
+        }
+        s.push_str(&format!("\n{:<18}", "samples"));
+        for b in bands {
+            s.push_str(&format!(" {:>10}", b.samples));
+        }
+        s.push('\n');
+        for o in self.observers.iter().chain(&self.compared) {
+            s.push_str(&format!("{:<18}", o.scheme));
+            for b in &o.bands {
+                if b.samples == 0 {
+                    s.push_str(&format!(" {:>10}", "-"));
+                } else {
+                    s.push_str(&format!(" {:>10.3e}", b.rms * f));
+                }
+            }
+            s.push('\n');
         }
         s
     }

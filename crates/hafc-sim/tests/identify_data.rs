@@ -614,6 +614,7 @@ mod log_units {
             position: x,
             torque: vec![0.0; t.len()],
             side: Some(Side::Motor),
+            ..Log::default()
         };
         let m = motion(&log, &LogSpec::default()).unwrap();
         for i in [20, 100, 180] {

@@ -19,6 +19,16 @@
 //! Parquet or Arrow logs are read in Python (pandas or pyarrow) and passed
 //! as arrays ([`points_from_arrays`]).
 //!
+//! **Columns by name.** Where a log's names are not these (a published
+//! data set's `q2_tau_J_compensate`), [`Columns`] (`--time-column`,
+//! `--position-column`, `--torque-column`) names the column of each
+//! quantity; a named column is in SI units (s, rad, N m) unless its name
+//! is one of the table's with a unit. [`Columns::compare`] (`--compare
+//! COL,...`) names columns that hold other models' predictions of the
+//! friction torque (N m, the log's side and sign convention): they are
+//! carried sample by sample beside the log, for `replay` to score on the
+//! same samples.
+//!
 //! **Several joints in one log.** Columns whose quantity carries a joint
 //! number, `position_3`, `position3`, `q3`, `tau_3_nm`, belong to that
 //! joint; `--joint K` ([`LogSpec::joint`]) takes joint `K`'s (a column
@@ -189,6 +199,23 @@ pub struct Log {
     pub torque: Vec<f64>,
     /// The side the header names, if it does.
     pub side: Option<Side>,
+    /// Other models' predictions of the friction torque, by column name
+    /// (N m, the torque's side and sign convention; [`Columns::compare`]).
+    pub compare: Vec<(String, Vec<f64>)>,
+}
+
+/// Which of a log's columns hold what, where the names do not say it
+/// (module docs, "Columns by name"). The default reads the header's names.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Columns {
+    /// The time column.
+    pub time: Option<String>,
+    /// The position column.
+    pub position: Option<String>,
+    /// The torque column.
+    pub torque: Option<String>,
+    /// Columns of other models' friction predictions, scored by `replay`.
+    pub compare: Vec<String>,
 }
 
 /// Which quantity a log column holds, and its factor to SI.
@@ -276,6 +303,17 @@ fn log_column(name: &str, spec: &LogSpec) -> Option<LogColumn> {
 /// Reads a CSV log (module docs); `origin` names the file in errors, each of
 /// which gives the line.
 pub fn read_log(text: &str, origin: &str, spec: &LogSpec) -> Result<Log, SimError> {
+    read_log_columns(text, origin, spec, &Columns::default())
+}
+
+/// [`read_log`] with the columns named by `named` (module docs, "Columns by
+/// name").
+pub fn read_log_columns(
+    text: &str,
+    origin: &str,
+    spec: &LogSpec,
+    named: &Columns,
+) -> Result<Log, SimError> {
     let at = |line: usize| format!("{origin} line {line}");
     if text.trim_start().starts_with('{') || text.trim_start().starts_with('[') {
         return Err(SimError::invalid(
@@ -344,6 +382,45 @@ pub fn read_log(text: &str, origin: &str, spec: &LogSpec) -> Result<Log, SimErro
             }
         }
     }
+    // the columns the user named take their quantity's slot
+    let find = |key: &str, name: &str| {
+        names.iter().position(|n| *n == name).ok_or_else(|| {
+            SimError::invalid(
+                key,
+                format!("{name:?}: no such column in the header {header:?} of {origin}"),
+            )
+        })
+    };
+    for (key, q, name) in [
+        ("--time-column", Quantity::Time, &named.time),
+        ("--position-column", Quantity::Position, &named.position),
+        ("--torque-column", Quantity::Torque, &named.torque),
+    ] {
+        if let Some(name) = name {
+            let k = find(key, name)?;
+            // a name of the table keeps its unit and its negation; any other is SI
+            let parsed = parsed[k].as_ref().filter(|c| c.quantity == q);
+            let factor = parsed.and_then(|c| c.factor).unwrap_or(1.0);
+            if q == Quantity::Torque {
+                // the named column's own convention replaces the header's
+                sign = if parsed.is_some_and(|c| c.negated) {
+                    -1.0
+                } else {
+                    1.0
+                };
+                cols[Quantity::Current as usize] = None;
+            }
+            cols[q as usize] = Some((k, factor));
+            if q == Quantity::Position {
+                side = parsed.and_then(|c| c.side);
+            }
+        }
+    }
+    let compare: Vec<(String, usize)> = named
+        .compare
+        .iter()
+        .map(|c| find("--compare", c).map(|k| (c.clone(), k)))
+        .collect::<Result<_, _>>()?;
     let need = |q: Quantity, what: &str| {
         cols[q as usize].ok_or_else(|| {
             SimError::invalid(
@@ -369,6 +446,10 @@ pub fn read_log(text: &str, origin: &str, spec: &LogSpec) -> Result<Log, SimErro
     };
     let mut log = Log {
         side,
+        compare: compare
+            .iter()
+            .map(|(c, _)| (c.clone(), Vec::new()))
+            .collect(),
         ..Log::default()
     };
     for (line, l) in lines {
@@ -395,6 +476,9 @@ pub fn read_log(text: &str, origin: &str, spec: &LogSpec) -> Result<Log, SimErro
         log.time.push(num(time, "time")?);
         log.position.push(num(pos, "position")?);
         log.torque.push(num(tor, "torque")? * kt * sign);
+        for ((name, k), (_, c)) in compare.iter().zip(&mut log.compare) {
+            c.push(num((*k, 1.0), &format!("prediction {name:?}"))? * sign);
+        }
     }
     Ok(log)
 }
@@ -435,6 +519,9 @@ pub struct Motion {
     /// side, 1 on the joint side; `None`: a motor-side log without its
     /// gear ratio, or a log of unknown side).
     pub to_joint: Option<f64>,
+    /// The log's other friction predictions at the same samples (N m, with
+    /// the torque's sign), by column name ([`Columns::compare`]).
+    pub compare: Vec<(String, Vec<f64>)>,
 }
 
 /// Differentiates a log and removes the modelled gravity and inertia
@@ -450,6 +537,22 @@ pub fn motion(log: &Log, spec: &LogSpec) -> Result<Motion, SimError> {
                 log.position.len(),
                 log.torque.len()
             ),
+        ));
+    }
+    if let Some((c, _)) = log.compare.iter().find(|(_, x)| x.len() != n) {
+        return Err(SimError::invalid(
+            "compare",
+            format!("the column {c:?} has not one value per sample ({n})"),
+        ));
+    }
+    if let Some((c, i)) = log
+        .compare
+        .iter()
+        .find_map(|(c, x)| x.iter().position(|v| !v.is_finite()).map(|i| (c, i)))
+    {
+        return Err(SimError::invalid(
+            "compare",
+            format!("sample {i}: the prediction {c:?} is not finite"),
         ));
     }
     for (k, name) in [
@@ -478,6 +581,14 @@ pub fn motion(log: &Log, spec: &LogSpec) -> Result<Motion, SimError> {
             .map(|&i| spec.torque_sign * log.torque[i])
             .collect(),
         side: log.side,
+        compare: log
+            .compare
+            .iter()
+            .map(|(c, x)| {
+                let kept = keep.iter().map(|&i| spec.torque_sign * x[i]).collect();
+                (c.clone(), kept)
+            })
+            .collect(),
     };
     let n = log.time.len();
     let side = spec.side.or(log.side);
@@ -570,6 +681,7 @@ pub fn motion(log: &Log, spec: &LogSpec) -> Result<Motion, SimError> {
         gaps,
         duplicates,
         to_joint,
+        compare: log.compare,
     })
 }
 
@@ -847,6 +959,7 @@ pub fn points_from_arrays(
             position: position.to_vec(),
             torque: torque.to_vec(),
             side: None,
+            compare: Vec::new(),
         },
         spec,
     )

@@ -27,10 +27,12 @@
 //! coarse encoder that cannot resolve the displacement yields a lower bound.
 
 mod data;
+pub mod dynamic;
 mod fit;
 pub mod log;
 
 pub use data::{read_points, Points, Side};
+pub use dynamic::{fit_dynamic, DynamicFit};
 pub use fit::{
     as_offset, fit_asymmetric, fit_load_dependent, fit_points, fit_static_map, Asymmetric, Gravity,
     GravityFit, LoadDependence, Model, Offset, SpeedRange, StaticFit, EXPLAINS_LEVEL,

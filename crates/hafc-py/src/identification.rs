@@ -184,7 +184,7 @@ pub(crate) fn points_from_log<'py>(
         .detach(|| points_from_arrays(t.as_slice(), x.as_slice(), u.as_slice(), &spec))
         .map_err(sim_err)?;
     let samples =
-        fit == "samples" || (fit == "auto" && !hafc_sim::identify::log::windows_suffice(&w));
+        fit == "samples" || (fit == "auto" && !hafc_sim::identify::log::windows_suffice(&w, &m));
     let d = PyDict::new(py);
     let w = if samples {
         let (bins, sel) = hafc_sim::identify::log::sample_points(&m, &spec);
@@ -233,13 +233,19 @@ pub(crate) fn points_from_log<'py>(
 /// and gear ratio from `testbed`; the map they start from as a dict of `fc,
 /// fs, vs, sigma2` (motor side), or `None` to fit the log's own
 /// constant-speed windows; `inertia` on the log's side (default: the
-/// testbed's rigid-body inertia). Returns a dict: `summary` (what
-/// `replay.json` holds: RMS errors, per speed band, `Khat`), and arrays
-/// `time`, `friction` (the log's friction torque, motor side), `f_hat` and
-/// `k_hat` (dicts by observer).
+/// testbed's rigid-body inertia). `compare`: a dict of other models'
+/// friction predictions at the same samples (arrays, N m on the log's side),
+/// scored beside the observers (`summary["compared"]`). `dynamic`: fit the
+/// LuGre model by output error along the log as well (`hafc replay
+/// --dynamic`: `summary["dynamic"]`, and the fitted model scored as
+/// `LuGre`). Returns a dict: `summary` (what `replay.json` holds: RMS
+/// errors, per speed band, `Khat`; motor side, `to_log_side` the factor to
+/// the log's), and arrays `time`, `friction` (the log's friction torque,
+/// motor side), `f_hat` and `k_hat` (dicts by observer).
 #[pyfunction]
 #[pyo3(signature = (time, position, torque, *, side, testbed=None, map=None, inertia=None,
-    gravity=0.0, angle_down=0.0, ratio=None, window=0.05, min_duration=0.3, tolerance=0.05))]
+    gravity=0.0, angle_down=0.0, ratio=None, window=0.05, min_duration=0.3, tolerance=0.05,
+    compare=None, dynamic=false))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn replay_log<'py>(
     py: Python<'py>,
@@ -256,13 +262,25 @@ pub(crate) fn replay_log<'py>(
     window: f64,
     min_duration: f64,
     tolerance: f64,
+    compare: Option<&Bound<'py, PyDict>>,
+    dynamic: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let mut columns = Vec::new();
+    if let Some(c) = compare {
+        for (k, v) in c.iter() {
+            let name: String = k.extract().map_err(|_| {
+                crate::errors::HafcError::new_err("compare: the keys must be column names (str)")
+            })?;
+            let x = real_vector(py, &format!("compare[{name:?}]"), &v)?;
+            columns.push((name, x));
+        }
+    }
     let log = hafc_sim::identify::log::Log {
         time: real_vector(py, "time", time)?,
         position: real_vector(py, "position", position)?,
         torque: real_vector(py, "torque", torque)?,
         side: None,
-        compare: Vec::new(),
+        compare: columns,
     };
     let side = side
         .parse::<Side>()
@@ -288,7 +306,7 @@ pub(crate) fn replay_log<'py>(
         ..LogSpec::default()
     };
     let r = py
-        .detach(|| hafc_sim::replay::replay_log(&tb, log, spec, inertia, map))
+        .detach(|| hafc_sim::replay::replay_log(&tb, log, spec, inertia, map, dynamic))
         .map_err(sim_err)?;
     let d = PyDict::new(py);
     d.set_item(

@@ -463,6 +463,54 @@ def test_points_from_log_and_replay() -> None:
     assert rms["FF-S"] < 0.5 * rms["none"]
 
 
+def _lugre_excitation(seconds: float = 12.0) -> tuple:
+    """A sum of sines through a standard LuGre (sigma0 1000, sigma1 3) at
+    irregular stamps, the torque with noise."""
+    rng = np.random.default_rng(7)
+    fc, fs, vs, s0, s1, s2 = 0.5, 0.8, 0.05, 1000.0, 3.0, 0.1
+    g = lambda v: fc + (fs - fc) * np.exp(-((v / vs) ** 2))  # noqa: E731
+    a, w = np.array([0.3, 0.12, 0.05]), np.array([1.9, 4.4, 7.3])
+    ph = np.arange(3.0)
+    path = lambda t: (a @ np.sin(w * t + ph), a @ (w * np.cos(w * t + ph)))  # noqa: E731
+    ts, xs, us = [], [], []
+    t, z = 0.0, 0.0
+    while t < seconds:
+        x, v = path(t)
+        zd = v - s0 * abs(v) * z / g(v)
+        ts.append(t)
+        xs.append(x)
+        us.append(s0 * z + s1 * zd + s2 * v + rng.normal(0, 0.02))
+        step = rng.uniform(5e-4, 1.5e-3)
+        for _ in range(10):
+            h = step / 10
+            _, vm = path(t + h / 2)
+            zss = np.sign(vm) * g(vm) / s0
+            z = zss + (z - zss) * np.exp(-s0 * abs(vm) / g(vm) * h)
+            t += h
+    return np.array(ts), np.array(xs), np.array(us)
+
+
+def test_replay_log_scores_given_predictions_and_the_output_error_fit() -> None:
+    t, x, u = _lugre_excitation()
+    tb = hafc.Testbed()
+    n = tb.get("drive.n")
+    r = hafc.replay_log(
+        t, x, u, side="joint", inertia=0.0, window=0.02, dynamic=True,
+        compare={"measured": u, "biased": u + 0.1},
+    )
+    s = r["summary"]
+    d = s["dynamic"]
+    # the bristle stiffness on the motor side: sigma0 / N^2
+    assert abs(d["sigma0"] * n * n - 1000.0) < 3 * d["std_err"][0] * n * n + 50.0
+    assert d["rms"] < d["rms_static"]
+    names = [o["scheme"] for o in s["observers"]]
+    assert names == ["none", "FF-A", "FB-A", "FF-S", "LuGre"]
+    c = {o["scheme"]: o["rms"] * s["to_log_side"] for o in s["compared"]}
+    assert c["measured"] < 1e-12 and abs(c["biased"] - 0.1) < 1e-9
+    with pytest.raises(hafc.HafcError, match="compare"):
+        hafc.replay_log(t, x, u, side="joint", compare={"short": u[:10]})
+
+
 def test_recorded_setpoints_stream_through_the_look_ahead() -> None:
     tb = hafc.Testbed()
     stream = hafc.SetpointStream(tb)

@@ -73,6 +73,11 @@ pub struct LogArgs {
     /// observers: `--compare CV,LuGre`.
     #[arg(long, value_delimiter = ',')]
     compare: Vec<String>,
+    /// Fit the LuGre model's sigma0 and sigma1 (with the static map) by
+    /// output error along the log's motion as well; replay then starts the
+    /// observers from it and scores it (`LuGre`).
+    #[arg(long)]
+    dynamic: bool,
 }
 
 /// `--fit`: what a log's map is fitted to.
@@ -328,6 +333,9 @@ struct Loaded {
     /// known side), and whether the gravity torque is fitted.
     angles: Option<Vec<[f64; 2]>>,
     fit_gravity: bool,
+    /// A log's motion, where the LuGre model is fitted along it
+    /// (`--dynamic`).
+    motion: Option<hafc_sim::identify::log::Motion>,
 }
 
 /// Reads or measures the points; what the report records of their source
@@ -367,6 +375,7 @@ fn load(
                 origin: name,
                 angles: None,
                 fit_gravity: false,
+                motion: None,
             }
         }
         Source::Log(path, args) => {
@@ -395,7 +404,7 @@ fn load(
             let from_samples = match args.fit {
                 FitFrom::Samples => true,
                 FitFrom::Windows => false,
-                FitFrom::Auto => !hafc_sim::identify::log::windows_suffice(&w),
+                FitFrom::Auto => !hafc_sim::identify::log::windows_suffice(&w, &m),
             };
             let (w, selection) = if from_samples {
                 let (p, s) = hafc_sim::identify::log::sample_points(&m, &spec);
@@ -414,6 +423,12 @@ fn load(
                 );
             }
             let fit_gravity = args.gravity == GravityArg::Fit;
+            if fit_gravity && args.dynamic {
+                return Err(SimError::invalid(
+                    "--dynamic",
+                    "not with --gravity fit: fit the gravity first, then pass what it reports as --gravity G --angle-down A, so that the torque along the motion is the friction",
+                ));
+            }
             let angles: Option<Vec<[f64; 2]>> = w.iter().map(|x| x.gravity).collect();
             if fit_gravity && angles.is_none() {
                 return Err(SimError::invalid(
@@ -449,6 +464,7 @@ fn load(
                 origin: name,
                 angles,
                 fit_gravity,
+                motion: args.dynamic.then_some(m),
             }
         }
         Source::Testbed(file) => {
@@ -497,6 +513,7 @@ fn load(
                 origin: "testbed".to_string(),
                 angles: None,
                 fit_gravity: false,
+                motion: None,
             }
         }
     })
@@ -620,6 +637,7 @@ pub fn identify(
         origin,
         angles,
         fit_gravity,
+        motion,
     } = load(
         &source,
         side_flag,
@@ -670,6 +688,24 @@ pub fn identify(
     if let Some(f) = &fit {
         print_fit("static map (31)", f, &refs);
     }
+    let mut failed = Vec::new();
+    if let (Some(m), Some(f)) = (&motion, &fit) {
+        match fit_dynamic(m, f) {
+            Ok(d) => {
+                print_dynamic(
+                    &d,
+                    &side.map_or("side unknown".into(), |s| format!("{s} side")),
+                );
+                report.insert("dynamic".into(), json(&d));
+            }
+            Err(e) => {
+                let e = e.to_string();
+                eprintln!("LuGre by output error: refused: {e}");
+                report.insert("dynamic".into(), serde_json::json!({"error": e}));
+                failed.push(e);
+            }
+        }
+    }
     if best.is_some() {
         println!(
             "(best (31): the fit to the plant's exact steady-state friction at the same speeds, \
@@ -698,7 +734,6 @@ pub fn identify(
         &truth,
         &best,
     );
-    let mut failed = Vec::new();
     let directions = if asymmetric {
         let a = fit_asymmetric(&velocity, &torque).map_err(in_file)?;
         record_directions(&mut report, &a, fit.is_some(), &mut failed, &origin)?;
@@ -747,7 +782,12 @@ pub fn identify(
     } else {
         Err(SimError::Invalid {
             origin: format!("{origin}: "),
-            key: "--asymmetric".into(),
+            key: if asymmetric {
+                "--asymmetric"
+            } else {
+                "--dynamic"
+            }
+            .into(),
             reason: format!(
                 "not everything could be fitted ({}); what was is in {}",
                 failed.join("; "),
@@ -755,6 +795,34 @@ pub fn identify(
             ),
         })
     }
+}
+
+/// The output-error fit as the command line prints it.
+fn print_dynamic(d: &identify::DynamicFit, side: &str) {
+    let pm = |x: Option<f64>| x.map_or("-".into(), |e| format!("{e:.2e}"));
+    eprintln!(
+        "LuGre by output error ({side}): sigma0 {:.4e} +- {}, sigma1 {:.4e} +- {} (correlation {}), map Fc {:.4e}, Fs {:.4e}, vs {:.4e}, sigma2 {:.4e}, offset {:.4e}{}; RMS {:.4e} N m against the static map's {:.4e} on the same {} samples ({} reversals, {} samples in a pre-sliding transient)",
+        d.sigma0,
+        pm(d.std_err[0]),
+        d.sigma1,
+        pm(d.std_err[1]),
+        d.correlation.map_or("-".into(), |c| format!("{c:+.2}")),
+        d.map.fc,
+        d.map.fs,
+        d.map.vs,
+        d.map.sigma2,
+        d.map.offset,
+        if d.map_held { " (held at the static fit)" } else { "" },
+        d.rms,
+        d.rms_static,
+        d.samples,
+        d.reversals,
+        d.transient_samples
+    );
+    if let Some(r) = &d.sigma1_reason {
+        eprintln!("  {r}");
+    }
+    eprintln!("  (standard errors assume uncorrelated residuals: optimistic where the model misses a slow effect)");
 }
 
 /// `hafc replay`.
@@ -779,17 +847,22 @@ pub fn replay(
         Some(p) => Some(identify::read_identification(p)?.motor_map(tb.drive.n)?),
         None => None,
     };
-    let r = hafc_sim::replay::replay_log(&tb, log, spec, args.inertia, map)
+    let r = hafc_sim::replay::replay_log(&tb, log, spec, args.inertia, map, args.dynamic)
         .map_err(|e| e.in_file(&log_path))?;
     if let Some(f) = &r.fit {
         eprintln!(
-            "map from the log's constant-speed windows: Fc {:.4e}, Fs {:.4e}, vs {:.4e}, sigma2 {:.4e} ({})",
+            "map from the log's {}: Fc {:.4e}, Fs {:.4e}, vs {:.4e}, sigma2 {:.4e}, offset {:.4e} ({}; motor side)",
+            if r.from_samples { "moving samples" } else { "constant-speed windows" },
             f.fc,
             f.fs,
             f.vs,
             f.sigma2,
+            f.offset.as_ref().map_or(0.0, |o| o.b),
             if f.model == Model::Stribeck { "whole map" } else { "Coulomb + viscous" }
         );
+    }
+    if let Some(d) = &r.replay.dynamic {
+        print_dynamic(d, "motor side");
     }
     eprintln!(
         "{name}: {} samples, step {:.3e} s; inertia {:.4e} kg m^2 (motor side) subtracted",

@@ -22,7 +22,23 @@
 //!   adapt.
 //!
 //! Both adaptive observers start, as in the paper, at half of the
-//! identified values ([`crate::setup::compensator`]).
+//! identified values ([`crate::setup::compensator`]). From an output-error
+//! fit (`--dynamic`, [`crate::identify::dynamic`]) they start from its map
+//! and half its `sigma1`, with the joint's nominal `beta` (its gains are
+//! tuned for that `beta`); the fitted model itself, its `sigma0` and all,
+//! is replayed beside them as `LuGre`, fixed.
+//!
+//! Each sample's step of the virtual loop is the log's own (irregular
+//! stamps are taken as they are); the observers' discretisation takes the
+//! median step.
+//!
+//! # Other models' predictions
+//! Prediction columns the log carries (`--compare`, [`crate::identify::log::Columns::compare`])
+//! are scored exactly as the observers are, on the same samples (after the
+//! repeated stamps are dropped), over the log, its second half and per
+//! speed band: a leaderboard on equal terms. A model fitted to the same log
+//! (the observers' starting map, `LuGre`) has seen those samples; a
+//! published model may not have: say which when comparing.
 //! After an interruption in the log (a gap) their internal states and `p`
 //! restart at rest; `Khat`, what they learned, is kept.
 //!
@@ -35,7 +51,7 @@
 
 use crate::error::SimError;
 use crate::identify::log::{points_from_log, Log, LogSpec, Motion};
-use crate::identify::{Side, StaticFit};
+use crate::identify::{DynamicFit, Model, Side, StaticFit};
 use crate::testbed::{FrictionMap, Testbed};
 use hafc_core::feedforward::StaticMap;
 use hafc_core::Scheme;
@@ -89,8 +105,11 @@ pub struct Replay {
     pub map: FrictionMap,
     /// `h` of (21) in the virtual loop, N m s/rad.
     pub h: f64,
-    /// No compensation, then FF-A, FB-A and FF-S.
+    /// No compensation, then FF-A, FB-A and FF-S, and `LuGre` (the
+    /// output-error fit's model, fixed) where the replay started from it.
     pub observers: Vec<ObserverReplay>,
+    /// The output-error fit the observers started from, if they did.
+    pub dynamic: Option<DynamicFit>,
     /// The log's own prediction columns (`--compare`), scored on the same
     /// samples as the observers.
     pub compared: Vec<ObserverReplay>,
@@ -103,13 +122,25 @@ pub struct Replay {
 /// Runs FF-A, FB-A and FF-S over the motion `m` of a motor-side log, with
 /// the joint's gains from `tb` and the identified motor-side map `map`
 /// (module docs).
-pub fn replay(tb: &Testbed, map: &FrictionMap, m: &Motion) -> Result<Replay, SimError> {
+pub fn replay(
+    tb: &Testbed,
+    map: &FrictionMap,
+    m: &Motion,
+    dynamic: Option<&DynamicFit>,
+) -> Result<Replay, SimError> {
     let n = m.time.len();
     if n < 10 {
         return Err(SimError::invalid("log", "fewer than 10 samples"));
     }
     let dt = m.dt;
-    let cfg = crate::setup::compensator(tb, Scheme::FfA, map)?;
+    // from the output-error fit: its map and half of its sigma1; the
+    // nominal beta stays the joint's, for which its gains are tuned (the
+    // fitted model itself, sigma0 and all, is scored as `LuGre`)
+    let map = dynamic.map_or(map, |d| &d.map);
+    let mut cfg = crate::setup::compensator(tb, Scheme::FfA, map)?;
+    if let Some(d) = dynamic {
+        cfg.observer.initial.sigma1 = d.sigma1 / 2.0;
+    }
     let lugre = cfg.lugre.try_build()?;
     let obs = cfg.observer.try_build(lugre, dt)?;
     let table = StaticMap::try_new(cfg.static_sigma2)?;
@@ -173,8 +204,14 @@ pub fn replay(tb: &Testbed, map: &FrictionMap, m: &Motion) -> Result<Replay, Sim
         k_fb.push(fb.k_hat.into());
     }
     let k0: [f64; 3] = obs.k_initial().into();
-    let names = ["none", "FF-A", "FB-A", "FF-S"];
-    let mut ks = [None, Some(k_ff), Some(k_fb), None];
+    let mut names = vec!["none", "FF-A", "FB-A", "FF-S"];
+    let mut out = out.to_vec();
+    let mut ks = vec![None, Some(k_ff), Some(k_fb), None];
+    if let Some(d) = dynamic {
+        names.push("LuGre");
+        out.push(d.predict(m));
+        ks.push(None);
+    }
     let observers = names
         .iter()
         .zip(out)
@@ -196,6 +233,7 @@ pub fn replay(tb: &Testbed, map: &FrictionMap, m: &Motion) -> Result<Replay, Sim
         map: *map,
         h,
         observers,
+        dynamic: dynamic.cloned(),
         compared,
         to_log_side: 1.0,
     })
@@ -243,21 +281,28 @@ pub struct LogReplay {
     pub motion: Motion,
     /// The inertia subtracted, kg m^2 (motor side).
     pub inertia: f64,
-    /// The fit of the log's constant-speed windows, where no map was given.
+    /// The fit of the log's constant-speed windows (or moving samples),
+    /// where no map was given.
     pub fit: Option<StaticFit>,
+    /// Whether that fit took the moving samples.
+    pub from_samples: bool,
 }
 
 /// [`replay`] on a recorded log of the joint `tb` describes: the log's side
 /// (from `spec` or its header) must be known, a joint-side log is referred
 /// to the motor side through `drive.n`; `inertia` (on the log's side)
 /// defaults to the testbed's rigid-body `Jm + Jl/N^2`; without `map`, the
-/// map is fitted to the log's own constant-speed windows.
+/// map is fitted to the log's own constant-speed windows (or its moving
+/// samples, where the windows do not suffice). With `dynamic`, the LuGre
+/// model is fitted to the log by output error from that map
+/// ([`crate::identify::dynamic`]) and the observers start from it.
 pub fn replay_log(
     tb: &Testbed,
     log: Log,
     spec: LogSpec,
     inertia: Option<f64>,
     map: Option<FrictionMap>,
+    dynamic: bool,
 ) -> Result<LogReplay, SimError> {
     tb.validate()?;
     let n = tb.drive.n;
@@ -295,13 +340,15 @@ pub fn replay_log(
     };
     let (log, spec) = on_motor_side(log, spec, n);
     let (windows, motion) = points_from_log(&log, &spec)?;
+    let mut from_samples = false;
     let (map, fit) = match map {
         Some(m) => (m, None),
         None => {
             // the constant-speed windows, or where they are too few or in
             // one direction the moving samples binned by speed (as
             // `identify --fit auto`)
-            let points = if !crate::identify::log::windows_suffice(&windows) {
+            let points = if !crate::identify::log::windows_suffice(&windows, &motion) {
+                from_samples = true;
                 crate::identify::log::sample_points(&motion, &spec).0
             } else {
                 windows
@@ -312,7 +359,20 @@ pub fn replay_log(
             (f.static_map(), Some(f))
         }
     };
-    let mut r = replay(tb, &map, &motion)?;
+    let dynamic = if dynamic {
+        let model = fit.as_ref().map_or(
+            if map.fs > map.fc {
+                Model::Stribeck
+            } else {
+                Model::CoulombViscous
+            },
+            |f| f.model,
+        );
+        Some(crate::identify::fit_dynamic_from(&motion, &map, model)?)
+    } else {
+        None
+    };
+    let mut r = replay(tb, &map, &motion, dynamic.as_ref())?;
     if side == Side::Joint {
         r.to_log_side = n;
     }
@@ -321,6 +381,7 @@ pub fn replay_log(
         motion,
         inertia: spec.inertia,
         fit,
+        from_samples,
     })
 }
 

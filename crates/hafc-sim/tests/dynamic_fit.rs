@@ -201,7 +201,7 @@ fn replay_scores_the_logs_own_prediction_columns_on_the_same_samples() {
     let read = read_log_columns(&csv, "models.csv", &spec, &cols).unwrap();
     assert_eq!(read.compare.len(), 2);
     let tb = hafc_sim::Testbed::default();
-    let r = hafc_sim::replay::replay_log(&tb, read, spec, Some(0.0), None).unwrap();
+    let r = hafc_sim::replay::replay_log(&tb, read, spec, Some(0.0), None, false).unwrap();
     let n = tb.drive.n;
     let c = &r.replay.compared;
     assert_eq!(c[0].scheme, "exact");
@@ -220,4 +220,75 @@ fn replay_scores_the_logs_own_prediction_columns_on_the_same_samples() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("--compare") && e.contains("\"LuGre\""), "{e}");
+}
+
+/// The command line: `identify --dynamic` writes the fit beside the map,
+/// `replay --dynamic --compare` scores the fitted model and the log's
+/// column, and the combinations that cannot work say why.
+#[test]
+fn the_command_line_fits_and_replays_the_dynamic_model() {
+    let log = excitation(TRUTH, 12.0, 0.02, 1.0, 6);
+    let dir = tempfile::tempdir().unwrap();
+    let mut csv = String::from("t_s,joint_q3,dq3,q3_friction,ModelA\n");
+    for i in 0..log.time.len() {
+        csv.push_str(&format!(
+            "{},{},0,{},{}\n",
+            log.time[i],
+            log.position[i],
+            log.torque[i],
+            log.torque[i] + 0.05
+        ));
+    }
+    let path = dir.path().join("excitation.csv");
+    std::fs::write(&path, csv).unwrap();
+    let exe = env!("CARGO_BIN_EXE_hafc");
+    let run = |args: &[&str]| {
+        let mut c = std::process::Command::new(exe);
+        c.args(args)
+            .args(["--log", path.to_str().unwrap(), "--window", "0.02"])
+            .args(["--torque-column", "q3_friction", "--out"])
+            .arg(dir.path().join("out"));
+        let o = c.output().unwrap();
+        let text = format!(
+            "{}{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        );
+        (o.status.success(), text)
+    };
+    let (ok, text) = run(&["identify", "--fit", "samples", "--dynamic"]);
+    assert!(
+        ok && text.contains("LuGre by output error (joint side)"),
+        "{text}"
+    );
+    let report: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("out/identification.json")).unwrap(),
+    )
+    .unwrap();
+    let s0 = report["dynamic"]["sigma0"].as_f64().unwrap();
+    let e0 = report["dynamic"]["std_err"][0].as_f64().unwrap();
+    assert!((s0 - TRUTH.sigma0).abs() < 3.0 * e0, "{s0} +- {e0}");
+    let (ok, text) = run(&[
+        "replay",
+        "--inertia",
+        "0",
+        "--dynamic",
+        "--compare",
+        "ModelA",
+    ]);
+    assert!(ok, "{text}");
+    let rows: Vec<&str> = text.lines().filter(|l| l.starts_with("ModelA")).collect();
+    // the table row and the speed-band row
+    assert_eq!(rows.len(), 2, "{text}");
+    assert!(rows[0].contains("5.0000e-2"), "{}", rows[0]);
+    assert!(text.lines().any(|l| l.starts_with("LuGre ")), "{text}");
+    let (ok, text) = run(&["identify", "--compare", "ModelA"]);
+    assert!(!ok && text.contains("--compare"), "{text}");
+    let (ok, text) = run(&["identify", "--dynamic", "--gravity", "fit"]);
+    assert!(
+        !ok && text.contains("--dynamic") && text.contains("--gravity G"),
+        "{text}"
+    );
+    let (ok, text) = run(&["replay", "--compare", "ModelB"]);
+    assert!(!ok && text.contains("\"ModelB\""), "{text}");
 }

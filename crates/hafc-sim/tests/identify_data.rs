@@ -374,7 +374,8 @@ fn replay_on_a_testbed_log() {
         &|| {},
     )
     .unwrap();
-    let r = hafc_sim::replay::replay_log(&tb, log, LogSpec::default(), None, Some(map)).unwrap();
+    let r =
+        hafc_sim::replay::replay_log(&tb, log, LogSpec::default(), None, Some(map), false).unwrap();
     print!("{}", r.replay.table());
     let o = &r.replay.observers;
     let none = o[0].rms;

@@ -505,11 +505,11 @@ fn replay_carries_the_offset() {
     };
     let log = sweep(j, &SPEEDS, 0.0, 50);
     let tb = hafc_sim::Testbed::default();
-    let with = replay_log(&tb, log.clone(), joint_spec(), Some(0.0), None).unwrap();
+    let with = replay_log(&tb, log.clone(), joint_spec(), Some(0.0), None, false).unwrap();
     let map = with.fit.as_ref().unwrap().static_map();
     assert!((map.offset * tb.drive.n - 0.4).abs() < 0.02, "{map:?}");
     let zero = hafc_sim::testbed::FrictionMap { offset: 0.0, ..map };
-    let without = replay_log(&tb, log, joint_spec(), Some(0.0), Some(zero)).unwrap();
+    let without = replay_log(&tb, log, joint_spec(), Some(0.0), Some(zero), false).unwrap();
     let rms = |r: &LogReplay, name: &str| {
         r.replay
             .observers
@@ -634,7 +634,7 @@ fn an_excitation_trajectory_is_identified_from_its_samples() {
     // and replayed: the map fitted to the samples, the observers along the
     // motion (the log referred to the default testbed's motor side)
     let tb = hafc_sim::Testbed::default();
-    let r = hafc_sim::replay::replay_log(&tb, log, joint_spec(), Some(0.0), None).unwrap();
+    let r = hafc_sim::replay::replay_log(&tb, log, joint_spec(), Some(0.0), None, false).unwrap();
     let none = r.replay.observers[0].rms;
     for o in &r.replay.observers {
         println!("replay {}: RMS {:.3e} N m", o.scheme, o.rms);

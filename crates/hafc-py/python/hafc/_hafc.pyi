@@ -95,6 +95,8 @@ def replay_log(
     window: float = 0.05,
     min_duration: float = 0.3,
     tolerance: float = 0.05,
+    compare: Optional[Dict[str, npt.ArrayLike]] = None,
+    dynamic: bool = False,
 ) -> Dict[str, Any]: ...
 
 @final

@@ -317,6 +317,17 @@ fn refuse(reason: String) -> SimError {
 /// motion `m`, from the static fit `stat` of the same log ([module
 /// docs](self)).
 pub fn fit_dynamic(m: &Motion, stat: &StaticFit) -> Result<DynamicFit, SimError> {
+    fit_dynamic_from(m, &stat.static_map(), stat.model)
+}
+
+/// [`fit_dynamic`] from a static map given as such (`model`: the form its
+/// fit took; a map with `Fs > Fc` is the whole map).
+pub fn fit_dynamic_from(
+    m: &Motion,
+    map: &FrictionMap,
+    model: Model,
+) -> Result<DynamicFit, SimError> {
+    let map = *map;
     let n = m.time.len();
     if n < 3 * MIN_TRANSIENT {
         return Err(refuse(format!(
@@ -324,7 +335,6 @@ pub fn fit_dynamic(m: &Motion, stat: &StaticFit) -> Result<DynamicFit, SimError>
             3 * MIN_TRANSIENT
         )));
     }
-    let map = stat.static_map();
     if !(physical(&map) && map.fs > 0.0) {
         return Err(refuse(
             "the static fit has no friction level (Fs = 0) for the bristles to carry".into(),
@@ -385,7 +395,7 @@ pub fn fit_dynamic(m: &Motion, stat: &StaticFit) -> Result<DynamicFit, SimError>
         let mut best: Option<(Layout, Run, f64)> = None;
         let forms = [(Model::Stribeck, whole), (Model::CoulombViscous, start)];
         for (form, from) in forms {
-            if form == Model::CoulombViscous && stat.model == Model::Stribeck {
+            if form == Model::CoulombViscous && model == Model::Stribeck {
                 continue;
             }
             let layout = Layout {

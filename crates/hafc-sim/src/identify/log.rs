@@ -829,10 +829,24 @@ fn window(m: &Motion, a: usize, b: usize) -> Option<Window> {
 }
 
 /// Whether a log's constant-speed windows suffice for the fit: at least 8,
-/// in both directions (else `--fit auto` and `replay` take the moving
-/// samples, [`sample_points`]).
-pub fn windows_suffice(w: &[Window]) -> bool {
-    w.len() >= 8 && w.iter().any(|x| x.velocity > 0.0) && w.iter().any(|x| x.velocity < 0.0)
+/// in both directions, and reaching half the median speed of the log's
+/// moving samples (a log that moves fast and holds a constant speed only
+/// when slow is described by its samples); else `--fit auto` and `replay`
+/// take the moving samples, [`sample_points`].
+pub fn windows_suffice(w: &[Window], m: &Motion) -> bool {
+    let mut moving: Vec<f64> = m
+        .velocity
+        .iter()
+        .map(|v| v.abs())
+        .filter(|v| *v > 0.0)
+        .collect();
+    moving.sort_by(f64::total_cmp);
+    let median = moving.get(moving.len() / 2).copied().unwrap_or(0.0);
+    let fastest = w.iter().fold(0.0f64, |a, x| a.max(x.velocity.abs()));
+    w.len() >= 8
+        && w.iter().any(|x| x.velocity > 0.0)
+        && w.iter().any(|x| x.velocity < 0.0)
+        && fastest >= 0.5 * median
 }
 
 /// Which samples a fit to the moving samples used, and why the others were

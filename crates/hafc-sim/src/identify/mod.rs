@@ -32,7 +32,7 @@ mod fit;
 pub mod log;
 
 pub use data::{read_points, Points, Side};
-pub use dynamic::{fit_dynamic, DynamicFit};
+pub use dynamic::{fit_dynamic, fit_dynamic_from, DynamicFit};
 pub use fit::{
     as_offset, fit_asymmetric, fit_load_dependent, fit_points, fit_static_map, Asymmetric, Gravity,
     GravityFit, LoadDependence, Model, Offset, SpeedRange, StaticFit, EXPLAINS_LEVEL,

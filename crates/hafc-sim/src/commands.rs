@@ -819,6 +819,10 @@ fn print_dynamic(d: &identify::DynamicFit, side: &str) {
         d.reversals,
         d.transient_samples
     );
+    eprintln!(
+        "  inside the transients: RMS {:.4e} N m against the static map's {:.4e}",
+        d.rms_transient[1], d.rms_transient[0]
+    );
     if let Some(r) = &d.sigma1_reason {
         eprintln!("  {r}");
     }

@@ -292,3 +292,20 @@ fn the_command_line_fits_and_replays_the_dynamic_model() {
     let (ok, text) = run(&["replay", "--compare", "ModelB"]);
     assert!(!ok && text.contains("\"ModelB\""), "{text}");
 }
+
+/// A joint whose torque is the static map alone (no bristles: it slides
+/// at once): the fit finds nothing the static map does not explain, and
+/// refuses, saying so.
+#[test]
+fn a_log_without_presliding_is_refused() {
+    let mut log = excitation(TRUTH, 12.0, 0.02, 1.0, 8);
+    let m = motion(&log, &spec()).unwrap();
+    let mut rng = StdRng::seed_from_u64(9);
+    let noise = Normal::new(0.0, 0.02).unwrap();
+    let g = |v: f64| TRUTH.fc + (TRUTH.fs - TRUTH.fc) * (-(v / TRUTH.vs).powi(2)).exp();
+    for (u, v) in log.torque.iter_mut().zip(&m.velocity) {
+        *u = g(*v) * v.signum() + TRUTH.sigma2 * v + noise.sample(&mut rng);
+    }
+    let e = fits(&log).1.unwrap_err().to_string();
+    assert!(e.contains("pre-sliding"), "{e}");
+}

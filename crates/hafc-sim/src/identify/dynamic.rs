@@ -28,14 +28,24 @@
 //! optimistic (said beside them).
 //!
 //! `sigma0` is searched between the stiffness whose pre-sliding displacement
-//! `Fs / sigma0` spans the whole log and the one whose transient ends within
-//! a thousandth of the median displacement per sample. Refused, with the
-//! reason, where the data do not excite pre-sliding:
+//! `Fs / sigma0` is [`MAX_PRESLIDING`] of the range the joint moved and the
+//! one whose transient ends within a thousandth of the median displacement
+//! per sample. Refused, with the reason, where `sigma0` is driven to the
+//! soft end (the fit would use the bristles to carry a torque the model
+//! does not have: an inertia or gravity torque left in the log), and where
+//! the data do not excite pre-sliding:
 //! - fewer than [`MIN_TRANSIENT`] samples lie within the fitted pre-sliding
 //!   displacement `3 Fs / sigma0` after a reversal (the transient passes
 //!   between samples, or there are no reversals);
 //! - `sigma0` ends on a bound of its search, or its relative standard error
-//!   exceeds [`MAX_RELATIVE_ERROR`].
+//!   exceeds [`MAX_RELATIVE_ERROR`];
+//! - inside those transients the model lowers the static map's RMS error by
+//!   less than [`MIN_GAIN`] (a fit that explains nothing the static map
+//!   does not).
+//!
+//! Not separated: a torque the log still carries that peaks at each
+//! reversal, as the inertia torque `J a` of a periodic motion does, is
+//! partly taken for pre-sliding; subtract it first (`--inertia`).
 //!
 //! `sigma1` (the bristle damping, seen only in the transient) is kept
 //! where it is positive and determined (relative standard error at most
@@ -56,6 +66,16 @@ use serde::{Deserialize, Serialize};
 /// Fewest samples inside a pre-sliding transient for `sigma0` to be
 /// identified.
 pub const MIN_TRANSIENT: usize = 20;
+
+/// Largest pre-sliding displacement `Fs / sigma0`, as a share of the range
+/// the joint moved over the log: softer "bristles" would be a torque the
+/// model does not carry (an inertia or gravity torque), not pre-sliding.
+pub const MAX_PRESLIDING: f64 = 0.01;
+
+/// The least share by which the model must lower the RMS error of the
+/// static map inside the pre-sliding transients, for `sigma0` to count as
+/// identified.
+pub const MIN_GAIN: f64 = 0.2;
 
 /// Largest relative standard error of a kept `sigma0` or `sigma1`.
 pub const MAX_RELATIVE_ERROR: f64 = 0.5;
@@ -89,6 +109,9 @@ pub struct DynamicFit {
     /// Samples within the fitted pre-sliding displacement `3 Fs / sigma0`
     /// after a reversal: those that determine `sigma0`.
     pub transient_samples: usize,
+    /// RMS error inside those transients of the static map and of the
+    /// model, N m.
+    pub rms_transient: [f64; 2],
 }
 
 /// The parameters the fit moves, and which of them are free.
@@ -358,7 +381,10 @@ pub fn fit_dynamic_from(
             (a.min(x), b.max(x))
         });
     let range = (hi - lo).max(per_sample);
-    let ln_bounds = [(map.fs / range).ln(), (map.fs / (1e-3 * per_sample)).ln()];
+    let ln_bounds = [
+        (map.fs / (MAX_PRESLIDING * range)).ln(),
+        (map.fs / (1e-3 * per_sample)).ln(),
+    ];
     let reversals = (1..n)
         .filter(|&k| m.segment[k] == m.segment[k - 1] && m.velocity[k] * m.velocity[k - 1] < 0.0)
         .count();
@@ -450,7 +476,7 @@ pub fn fit_dynamic_from(
         (sigma0.ln() - ln_bounds[0]).abs() < 1e-6 || (sigma0.ln() - ln_bounds[1]).abs() < 1e-6;
     // samples inside a transient: within 3 Fs / sigma0 of the last reversal
     let reach = 3.0 * model.map.fs / sigma0;
-    let mut transient = 0usize;
+    let mut inside = vec![false; n];
     let mut since = f64::INFINITY;
     for k in 1..n {
         if m.segment[k] != m.segment[k - 1] {
@@ -461,8 +487,19 @@ pub fn fit_dynamic_from(
             since = 0.0;
         }
         since += (0.5 * (m.velocity[k] + m.velocity[k - 1]) * (m.time[k] - m.time[k - 1])).abs();
-        transient += usize::from(since < reach);
+        inside[k] = since < reach;
     }
+    let transient = inside.iter().filter(|x| **x).count();
+    // the error inside the transients, of the static map and of the model
+    let predicted = simulate(m, &model);
+    let within = |f: &dyn Fn(usize) -> f64| {
+        let s: f64 = (0..n).filter(|&k| inside[k]).map(|k| f(k).powi(2)).sum();
+        (s / transient.max(1) as f64).sqrt()
+    };
+    let rms_transient = [
+        within(&|k| map.torque(m.velocity[k]) - m.friction[k]),
+        within(&|k| predicted[k] - m.friction[k]),
+    ];
     let sigma0_err = ln_s0_err.map(|e| e * sigma0);
     let not_excited = |why: String| {
         refuse(format!(
@@ -470,15 +507,30 @@ pub fn fit_dynamic_from(
             crate::error::eng(reach)
         ))
     };
+    if (sigma0.ln() - ln_bounds[0]).abs() < 1e-6 {
+        return Err(refuse(format!(
+            "sigma0 is driven to {} N m/rad, the softest the search allows (a pre-sliding displacement Fs / sigma0 of {} % of the {} rad the joint moved): the torque changes with the motion in a way bristles do not explain; an inertia or gravity torque not removed (--inertia, --gravity)?",
+            crate::error::eng(sigma0),
+            100.0 * MAX_PRESLIDING,
+            crate::error::eng(range)
+        )));
+    }
     if at_bound {
         return Err(not_excited(format!(
-            "sigma0 ends on a bound of its search, {}",
+            "sigma0 ends on the stiff bound of its search, {}",
             crate::error::eng(sigma0)
         )));
     }
     if transient < MIN_TRANSIENT {
         return Err(not_excited(format!(
             "fewer than {MIN_TRANSIENT} samples inside a transient"
+        )));
+    }
+    if rms_transient[1] > (1.0 - MIN_GAIN) * rms_transient[0] {
+        return Err(refuse(format!(
+            "the LuGre transient explains little more of the torque after the reversals than the static map (RMS there {} against {} N m, over {transient} samples): the log does not show pre-sliding, or a torque the model does not carry hides it (an inertia or gravity torque not removed: --inertia, --gravity)",
+            crate::error::eng(rms_transient[1]),
+            crate::error::eng(rms_transient[0])
         )));
     }
     match ln_s0_err {
@@ -512,6 +564,7 @@ pub fn fit_dynamic_from(
         samples: n,
         reversals,
         transient_samples: transient,
+        rms_transient,
     })
 }
 

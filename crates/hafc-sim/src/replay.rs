@@ -86,6 +86,10 @@ pub struct ObserverReplay {
     /// Time after which `Khat` stays within 5 % of its final value, s
     /// (from the start of the log).
     pub k_hat_settled: Option<f64>,
+    /// Where the prediction first left the finite numbers (the observer's
+    /// adaptation unstable at the log's step with these gains), s from the
+    /// start of the log; its RMS figures are then infinite.
+    pub diverged_at: Option<f64>,
     /// `Fhat` at every sample, N m.
     #[serde(skip)]
     pub f_hat: Vec<f64>,
@@ -442,7 +446,12 @@ fn summarise(
         }
         _ => (None, None),
     };
+    let diverged_at = f_hat
+        .iter()
+        .position(|x| !x.is_finite())
+        .map(|k| m.time[k] - m.time[0]);
     ObserverReplay {
+        diverged_at,
         scheme: name.into(),
         rms: rms((0..n).map(err)),
         rms_second_half: rms((n / 2..n).map(err)),
@@ -484,6 +493,13 @@ impl Replay {
             } else {
                 "-".into()
             };
+            if let Some(t) = o.diverged_at {
+                s.push_str(&format!(
+                    "{:<18} {:>14} {:>12} {:>18}   diverged at {t:.2} s: its adaptation is not stable at the log's step with these gains\n",
+                    o.scheme, "-", "-", "-"
+                ));
+                continue;
+            }
             s.push_str(&format!(
                 "{:<18} {:>14.4e} {:>12} {:>18.4e}   {k}\n",
                 o.scheme,

@@ -476,19 +476,21 @@ pub fn fit_dynamic_from(
         (sigma0.ln() - ln_bounds[0]).abs() < 1e-6 || (sigma0.ln() - ln_bounds[1]).abs() < 1e-6;
     // samples inside a transient: within 3 Fs / sigma0 of the last reversal
     let reach = 3.0 * model.map.fs / sigma0;
-    let mut inside = vec![false; n];
     let mut since = f64::INFINITY;
-    for k in 1..n {
-        if m.segment[k] != m.segment[k - 1] {
-            since = f64::INFINITY;
-            continue;
-        }
-        if m.velocity[k] * m.velocity[k - 1] < 0.0 {
-            since = 0.0;
-        }
-        since += (0.5 * (m.velocity[k] + m.velocity[k - 1]) * (m.time[k] - m.time[k - 1])).abs();
-        inside[k] = since < reach;
-    }
+    let inside: Vec<bool> = (0..n)
+        .map(|k| {
+            if k == 0 || m.segment[k] != m.segment[k - 1] {
+                since = f64::INFINITY;
+                return false;
+            }
+            if m.velocity[k] * m.velocity[k - 1] < 0.0 {
+                since = 0.0;
+            }
+            since +=
+                (0.5 * (m.velocity[k] + m.velocity[k - 1]) * (m.time[k] - m.time[k - 1])).abs();
+            since < reach
+        })
+        .collect();
     let transient = inside.iter().filter(|x| **x).count();
     // the error inside the transients, of the static map and of the model
     let predicted = simulate(m, &model);

@@ -12,9 +12,9 @@
 
 use criterion::{criterion_main, Criterion};
 use hafc_core::Scheme;
-use hafc_sim::experiment::{run_scheme, RunOptions};
-use hafc_sim::plant::{Integration, PlantState};
-use hafc_sim::reproduce::{reproduce, Options};
+use hafc_sim::runs::experiment::{run_scheme, RunOptions};
+use hafc_sim::runs::reproduce::{reproduce, Options};
+use hafc_sim::world::plant::{Integration, PlantState};
 use hafc_sim::Testbed;
 use std::hint::black_box;
 use std::time::Duration;
@@ -23,7 +23,7 @@ fn benches(c: &mut Criterion) {
     let tb = Testbed::default();
     // the friction identification every compensator starts from, before
     // timing
-    let map = hafc_sim::identify::identify_map(&tb).unwrap();
+    let map = hafc_sim::runs::identify::identify_map(&tb).unwrap();
     let plant = tb.plant();
     let dt = tb.timing.dt;
     let integ = tb.timing.integration();
@@ -101,7 +101,7 @@ fn benches(c: &mut Criterion) {
                     seed: 1,
                     out: None,
                     progress: false,
-                    signals: hafc_sim::signals::Signals::all(),
+                    signals: hafc_sim::record::signals::Signals::all(),
                     map: Some(map),
                 },
             )

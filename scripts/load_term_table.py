@@ -7,7 +7,7 @@ Usage: python3 scripts/load_term_table.py HAFC [--out DIR]
 (HAFC: a release build of the `hafc` binary.)
 
 The load dependence is the `load_dependent` stress case's
-(`hafc_sim::stress`): the gear meshing's and the load bearing's Coulomb
+(`hafc_sim::runs::stress`): the gear meshing's and the load bearing's Coulomb
 levels rise with the torque they carry, doubling at the plant's own peak
 joint torque `J_l a_max + Fc_l`. The warming plant is the `warm_up` case's
 thermal keys from the start, with a gear ripple of 0.2 at twice the motor
@@ -25,7 +25,7 @@ from family_table import plants, to_toml  # noqa: E402
 
 GAIN = 100.0
 GAINS = [30.0, 100.0, 300.0]
-# the `warm_up` stress case's keys for the default plant (hafc_sim::stress)
+# the `warm_up` stress case's keys for the default plant (hafc_sim::runs::stress)
 WARMING = {
     "friction.thermal.resistance": 1.0,
     "friction.thermal.time_constant": 73.9,

@@ -4,7 +4,7 @@
 
 /// The default testbed's Hybrid axis as a constant of either float type, the one the
 /// Cortex-M4F firmware runs (`crates/hafc-firmware/src/config.rs`, checked
-/// against [`hafc_sim::setup::axis`] on the default testbed's
+/// against [`hafc_sim::control::setup::axis`] on the default testbed's
 /// identification by `tests/firmware.rs`).
 pub mod firmware {
     include!("../crates/hafc-firmware/src/config.rs");

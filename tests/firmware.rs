@@ -25,8 +25,8 @@ fn default_axis() -> AxisConfig<f64> {
     static AXIS: std::sync::OnceLock<AxisConfig<f64>> = std::sync::OnceLock::new();
     *AXIS.get_or_init(|| {
         let tb = Testbed::default();
-        let map = hafc_sim::identify::identify_map(&tb).unwrap();
-        hafc_sim::setup::axis(&tb, Scheme::Hybrid, &map).unwrap()
+        let map = hafc_sim::runs::identify::identify_map(&tb).unwrap();
+        hafc_sim::control::setup::axis(&tb, Scheme::Hybrid, &map).unwrap()
     })
 }
 
@@ -42,7 +42,8 @@ fn the_firmware_configuration_is_the_default_testbeds() {
 /// testbed (whitespace aside: the committed one went through rustfmt).
 #[test]
 fn the_firmware_configuration_is_what_firmware_config_writes() {
-    let text = hafc_sim::firmware::rust_config(&default_axis(), "the default testbed");
+    let text =
+        hafc_sim::control::firmware_config::rust_config(&default_axis(), "the default testbed");
     let committed = include_str!("../crates/hafc-firmware/src/config.rs");
     let squeeze = |s: &str| {
         let s = s.split_whitespace().collect::<String>();

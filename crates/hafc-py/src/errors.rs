@@ -28,7 +28,7 @@ pub(crate) fn core_err(e: hafc_core::Error) -> PyErr {
 }
 
 pub(crate) fn scheme_of(name: &str) -> PyResult<Scheme> {
-    hafc_sim::sweep::scheme_named("scheme", name).map_err(sim_err)
+    hafc_sim::runs::sweep::scheme_named("scheme", name).map_err(sim_err)
 }
 
 /// `x` if it is finite; otherwise a `HafcError` naming the argument.

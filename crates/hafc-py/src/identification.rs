@@ -5,8 +5,8 @@
 use crate::convert::real_vector;
 use crate::errors::sim_err;
 use crate::testbed::json;
-use hafc_sim::identify::log::{points_from_arrays, LogSpec};
-use hafc_sim::identify::Side;
+use hafc_sim::runs::identify::log::{points_from_arrays, LogSpec};
+use hafc_sim::runs::identify::Side;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -64,11 +64,11 @@ pub(crate) fn identify_static_map<'py>(
         }
         let g: Vec<[f64; 2]> = sn.iter().zip(cs.iter()).map(|(a, b)| [*a, *b]).collect();
         let w = load.map(|l| real_vector(py, "load", l)).transpose()?;
-        let f = hafc_sim::identify::fit_points(
+        let f = hafc_sim::runs::identify::fit_points(
             v,
             u,
             w.as_deref(),
-            hafc_sim::identify::Gravity::Fit(&g),
+            hafc_sim::runs::identify::Gravity::Fit(&g),
             true,
         )
         .map_err(sim_err)?;
@@ -81,11 +81,12 @@ pub(crate) fn identify_static_map<'py>(
             ));
         }
         let w = real_vector(py, "load", load)?;
-        let f = hafc_sim::identify::fit_load_dependent(v, u, w.as_slice()).map_err(sim_err)?;
+        let f =
+            hafc_sim::runs::identify::fit_load_dependent(v, u, w.as_slice()).map_err(sim_err)?;
         return json(py, &serde_json::to_value(f).expect("serialisable"));
     }
     let value = if asymmetric {
-        let a = hafc_sim::identify::fit_asymmetric(v, u).map_err(sim_err)?;
+        let a = hafc_sim::runs::identify::fit_asymmetric(v, u).map_err(sim_err)?;
         if let (Err(p), Err(n)) = (&a.positive, &a.negative) {
             return Err(crate::errors::HafcError::new_err(format!(
                 "identification data: {p}; {n}"
@@ -100,13 +101,13 @@ pub(crate) fn identify_static_map<'py>(
             }
         };
         let (p, n) = (side("positive", &a.positive), side("negative", &a.negative));
-        let joined = match hafc_sim::identify::as_offset(&a) {
+        let joined = match hafc_sim::runs::identify::as_offset(&a) {
             Ok(f) => serde_json::to_value(f).expect("serialisable"),
             Err(e) => serde_json::json!({ "error": e }),
         };
         serde_json::json!({"positive": p, "negative": n, "errors": errors, "directions_as_offset": joined})
     } else {
-        serde_json::to_value(hafc_sim::identify::fit_static_map(v, u).map_err(sim_err)?)
+        serde_json::to_value(hafc_sim::runs::identify::fit_static_map(v, u).map_err(sim_err)?)
             .expect("serialisable")
     };
     json(py, &value)
@@ -183,11 +184,11 @@ pub(crate) fn points_from_log<'py>(
     let (w, m) = py
         .detach(|| points_from_arrays(t.as_slice(), x.as_slice(), u.as_slice(), &spec))
         .map_err(sim_err)?;
-    let samples =
-        fit == "samples" || (fit == "auto" && !hafc_sim::identify::log::windows_suffice(&w, &m));
+    let samples = fit == "samples"
+        || (fit == "auto" && !hafc_sim::runs::identify::log::windows_suffice(&w, &m));
     let d = PyDict::new(py);
     let w = if samples {
-        let (bins, sel) = hafc_sim::identify::log::sample_points(&m, &spec);
+        let (bins, sel) = hafc_sim::runs::identify::log::sample_points(&m, &spec);
         d.set_item(
             "selection",
             json(py, &serde_json::to_value(sel).expect("serialisable"))?,
@@ -196,8 +197,9 @@ pub(crate) fn points_from_log<'py>(
     } else {
         w
     };
-    let col =
-        |f: fn(&hafc_sim::identify::log::Window) -> f64| w.iter().map(f).collect::<Vec<f64>>();
+    let col = |f: fn(&hafc_sim::runs::identify::log::Window) -> f64| {
+        w.iter().map(f).collect::<Vec<f64>>()
+    };
     d.set_item("velocity", PyArray1::from_vec(py, col(|x| x.velocity)))?;
     d.set_item("torque", PyArray1::from_vec(py, col(|x| x.torque)))?;
     d.set_item("torque_std", PyArray1::from_vec(py, col(|x| x.torque_std)))?;
@@ -275,7 +277,7 @@ pub(crate) fn replay_log<'py>(
             columns.push((name, x));
         }
     }
-    let log = hafc_sim::identify::log::Log {
+    let log = hafc_sim::runs::identify::log::Log {
         time: real_vector(py, "time", time)?,
         position: real_vector(py, "position", position)?,
         torque: real_vector(py, "torque", torque)?,
@@ -288,7 +290,7 @@ pub(crate) fn replay_log<'py>(
     let map = match map {
         None => None,
         Some(m) => Some(
-            serde_json::from_value::<hafc_sim::testbed::FrictionMap>(crate::convert::json_of(
+            serde_json::from_value::<hafc_sim::control::map::FrictionMap>(crate::convert::json_of(
                 m, "map",
             )?)
             .map_err(|e| crate::errors::HafcError::new_err(format!("map: {e}")))?,
@@ -306,7 +308,7 @@ pub(crate) fn replay_log<'py>(
         ..LogSpec::default()
     };
     let r = py
-        .detach(|| hafc_sim::replay::replay_log(&tb, log, spec, inertia, map, dynamic))
+        .detach(|| hafc_sim::runs::replay::replay_log(&tb, log, spec, inertia, map, dynamic))
         .map_err(sim_err)?;
     let d = PyDict::new(py);
     d.set_item(

@@ -5,10 +5,10 @@ use crate::convert::json_of;
 use crate::errors::{scheme_of, sim_err, HafcError};
 use crate::testbed::{json, testbed_or_default, Testbed};
 use hafc_core::Scheme;
-use hafc_sim::experiment::{run_scheme, RunOptions, Sample};
-use hafc_sim::reproduce::{reproduce as sim_reproduce, Options};
-use hafc_sim::signals::Signals;
-use hafc_sim::sweep::{Row, SweepSpec, NORMS};
+use hafc_sim::record::signals::Signals;
+use hafc_sim::runs::experiment::{run_scheme, RunOptions, Sample};
+use hafc_sim::runs::reproduce::{reproduce as sim_reproduce, Options};
+use hafc_sim::runs::sweep::{Row, SweepSpec, NORMS};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
@@ -138,7 +138,7 @@ pub(crate) fn simulate<'py>(
     out.set_item("seed", seed)?;
     out.set_item("signals", signals_dict(py, &names, columns)?)?;
     let ex = PyDict::new(py);
-    let col = |f: &dyn Fn(&hafc_sim::experiment::Execution) -> f64| -> Vec<f64> {
+    let col = |f: &dyn Fn(&hafc_sim::runs::experiment::Execution) -> f64| -> Vec<f64> {
         run.executions.iter().map(f).collect()
     };
     for (i, name) in NORMS.iter().enumerate() {
@@ -205,7 +205,7 @@ pub(crate) fn reproduce<'py>(
         seed,
         out,
         progress: false,
-        signals: hafc_sim::signals::Signals::all(),
+        signals: hafc_sim::record::signals::Signals::all(),
         map: Some(crate::testbed::identified(py, &tb)?),
     };
     let rep = py.detach(|| sim_reproduce(&tb, &opts)).map_err(sim_err)?;
@@ -244,14 +244,14 @@ pub(crate) fn stress<'py>(
     out: Option<PathBuf>,
 ) -> PyResult<(Bound<'py, PyAny>, String)> {
     let tb = testbed_or_default(testbed);
-    let opts = hafc_sim::stress::StressOptions {
+    let opts = hafc_sim::runs::stress::StressOptions {
         executions,
         seed,
         out,
         progress: false,
     };
     let rep = py
-        .detach(|| hafc_sim::stress::stress(&tb, &opts))
+        .detach(|| hafc_sim::runs::stress::stress(&tb, &opts))
         .map_err(sim_err)?;
     Ok((json(py, &rep.json())?, rep.table()))
 }
@@ -259,7 +259,7 @@ pub(crate) fn stress<'py>(
 /// `sweep_plan`'s result: spec TOML, keys, plants, tasks.
 type SweepPlan<'py> = (String, Vec<String>, Bound<'py, PyAny>, Vec<(usize, u64)>);
 
-/// Expands a sweep spec (a dict in the TOML form of `hafc_sim::sweep`):
+/// Expands a sweep spec (a dict in the TOML form of `hafc_sim::runs::sweep`):
 /// `(spec, keys, plants, tasks)`, with `spec` the self-contained TOML every
 /// task runs from, `plants` a float64 array (one row per plant, one column
 /// per key) and `tasks` the `(plant, seed)` pairs. Every plant's testbed is
@@ -286,7 +286,7 @@ pub(crate) fn sweep_plan<'py>(
 /// the GIL while it runs.
 /// The plants this process has run sweep tasks on, identified once each
 /// (a worker of a distributed sweep runs several seeds of a plant).
-static SWEEP_MAPS: hafc_sim::setup::MapCache = hafc_sim::setup::MapCache::new();
+static SWEEP_MAPS: hafc_sim::runs::identify::MapCache = hafc_sim::runs::identify::MapCache::new();
 
 #[pyfunction]
 pub(crate) fn sweep_task<'py>(

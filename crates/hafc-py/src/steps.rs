@@ -16,8 +16,8 @@ use hafc_core::reference::{LoadReference, Reference, ReferenceConfig, ReferenceS
 use hafc_core::supervisor::{Supervisor as CoreSupervisor, SupervisorConfig, SupervisorState};
 use hafc_core::trajectory::{Limits, Profile};
 use hafc_core::{Compensator as CoreCompensator, CompensatorState, Input};
-use hafc_sim::rig::Rig;
-use hafc_sim::setup;
+use hafc_sim::control::setup;
+use hafc_sim::world::rig::Rig;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -594,8 +594,8 @@ impl Compensator {
 /// (`hafc_core::stream`), for a testbed's compensator.
 #[pyclass(module = "hafc._hafc")]
 pub(crate) struct SetpointStream {
-    stream: hafc_core::Stream<f64, { hafc_sim::program::CAPACITY }>,
-    state: Box<hafc_core::StreamState<f64, { hafc_sim::program::CAPACITY }>>,
+    stream: hafc_core::Stream<f64, { hafc_sim::world::program::CAPACITY }>,
+    state: Box<hafc_core::StreamState<f64, { hafc_sim::world::program::CAPACITY }>>,
     compensator: CoreCompensator<f64>,
     config: hafc_core::CompensatorConfig<f64>,
 }
@@ -623,7 +623,7 @@ impl SetpointStream {
             derivative_step: derivative_step.unwrap_or(rec.derivative_step),
         };
         let (built, stream) = axis
-            .try_build_streamed::<hafc_core::AnyScheme, { hafc_sim::program::CAPACITY }>(&sc)
+            .try_build_streamed::<hafc_core::AnyScheme, { hafc_sim::world::program::CAPACITY }>(&sc)
             .map_err(core_err)?;
         let position = finite("position", position)?;
         Ok(SetpointStream {

@@ -3,9 +3,9 @@
 
 use crate::convert::json_of;
 use crate::errors::{sim_err, HafcError};
-use hafc_sim::keys;
-use hafc_sim::setup::MapCache;
-use hafc_sim::testbed::FrictionMap;
+use hafc_sim::control::map::FrictionMap;
+use hafc_sim::runs::identify::MapCache;
+use hafc_sim::world::keys;
 use hafc_sim::Testbed as SimTestbed;
 use pyo3::exceptions::{PyKeyError, PyTypeError};
 use pyo3::prelude::*;

@@ -2,7 +2,7 @@
 //! (`crates/hafc-firmware`, run by `scripts/firmware-report`):
 //!
 //! - `DIR/config.rs`: the default testbed's Hybrid axis as a constant of
-//!   either float type ([`hafc_sim::firmware::rust_config`], what
+//!   either float type ([`hafc_sim::control::firmware_config::rust_config`], what
 //!   `hafc firmware-config` writes);
 //! - `DIR/inputs.bin`: the sensor readings of a closed-loop Hybrid run on the
 //!   testbed (seed 1), six little-endian `f32` per sample (motor encoder,
@@ -12,8 +12,8 @@
 //! cargo run --release -p hafc-sim --example firmware_replay -- DIR [EXECUTIONS]
 //! ```
 use hafc_core::Scheme;
-use hafc_sim::experiment::{run_scheme, RunOptions};
-use hafc_sim::firmware::rust_config;
+use hafc_sim::control::firmware_config::rust_config;
+use hafc_sim::runs::experiment::{run_scheme, RunOptions};
 use hafc_sim::Testbed;
 use std::path::PathBuf;
 
@@ -30,7 +30,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         None => 2,
     };
     let tb = Testbed::default();
-    let map = hafc_sim::identify::identify_map(&tb)?;
+    let map = hafc_sim::runs::identify::identify_map(&tb)?;
     let mut bytes = Vec::new();
     run_scheme(
         &tb,
@@ -60,7 +60,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     std::fs::write(
         dir.join("config.rs"),
         rust_config(
-            &hafc_sim::setup::axis(&tb, Scheme::Hybrid, &map)?,
+            &hafc_sim::control::setup::axis(&tb, Scheme::Hybrid, &map)?,
             "the default testbed",
         ),
     )?;

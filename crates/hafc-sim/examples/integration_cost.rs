@@ -15,8 +15,8 @@
 //! (8 substeps, never slaved).
 
 use hafc_core::Scheme;
-use hafc_sim::experiment::{run_scheme, RunOptions};
-use hafc_sim::plant::Integration;
+use hafc_sim::runs::experiment::{run_scheme, RunOptions};
+use hafc_sim::world::plant::Integration;
 use hafc_sim::Testbed;
 
 fn main() {

@@ -1,7 +1,7 @@
 //! Pre-sliding stiffness of the default testbed's drive with a fine encoder.
 //!
 //! `cargo run --release -p hafc-sim --example presliding`
-use hafc_sim::identify::presliding;
+use hafc_sim::runs::identify::presliding;
 use hafc_sim::Testbed;
 fn main() {
     for counts in [20_000u32, 1 << 20, 1 << 24] {

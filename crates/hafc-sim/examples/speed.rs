@@ -4,14 +4,14 @@
 //! `cargo run --release -p hafc-sim --example speed`
 
 use hafc_core::Scheme;
-use hafc_sim::experiment::{run_scheme, RunOptions};
+use hafc_sim::runs::experiment::{run_scheme, RunOptions};
 use hafc_sim::Testbed;
 
 fn main() {
     let tb = Testbed::default();
     let executions = 40;
     let sim = f64::from(executions) * tb.task().expect("valid default").period();
-    let map = hafc_sim::identify::identify_map(&tb).expect("the default identifies");
+    let map = hafc_sim::runs::identify::identify_map(&tb).expect("the default identifies");
     for scheme in Scheme::ALL {
         let t0 = std::time::Instant::now();
         run_scheme(

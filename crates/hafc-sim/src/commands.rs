@@ -2,9 +2,11 @@
 //! points or from a recorded log, and the observers replayed on a log.
 
 use clap::Args;
-use hafc_sim::identify::log::{points_from_log, read_log_columns, Columns, Log, LogSpec, Window};
-use hafc_sim::identify::{self, Model, Side, StaticFit};
-use hafc_sim::testbed::FrictionMap;
+use hafc_sim::control::map::FrictionMap;
+use hafc_sim::runs::identify::log::{
+    points_from_log, read_log_columns, Columns, Log, LogSpec, Window,
+};
+use hafc_sim::runs::identify::{self, Model, Side, StaticFit};
 use hafc_sim::{SimError, Testbed};
 use std::path::{Path, PathBuf};
 
@@ -49,7 +51,7 @@ pub struct LogArgs {
     joint: Option<u32>,
     /// The longest span of the joint angle one window averages over, rad
     /// (longer constant-speed runs give several windows).
-    #[arg(long, default_value_t = hafc_sim::identify::log::MAX_ANGLE)]
+    #[arg(long, default_value_t = hafc_sim::runs::identify::log::MAX_ANGLE)]
     max_angle: f64,
     /// The points fitted: the constant-speed `windows`, the moving
     /// `samples` themselves (binned by speed; for excitation trajectories
@@ -335,7 +337,7 @@ struct Loaded {
     fit_gravity: bool,
     /// A log's motion, where the LuGre model is fitted along it
     /// (`--dynamic`).
-    motion: Option<hafc_sim::identify::log::Motion>,
+    motion: Option<hafc_sim::runs::identify::log::Motion>,
 }
 
 /// Reads or measures the points; what the report records of their source
@@ -404,10 +406,10 @@ fn load(
             let from_samples = match args.fit {
                 FitFrom::Samples => true,
                 FitFrom::Windows => false,
-                FitFrom::Auto => !hafc_sim::identify::log::windows_suffice(&w, &m),
+                FitFrom::Auto => !hafc_sim::runs::identify::log::windows_suffice(&w, &m),
             };
             let (w, selection) = if from_samples {
-                let (p, s) = hafc_sim::identify::log::sample_points(&m, &spec);
+                let (p, s) = hafc_sim::runs::identify::log::sample_points(&m, &spec);
                 (p, Some(s))
             } else {
                 (w, None)
@@ -764,10 +766,10 @@ pub fn identify(
             "nothing could be fitted",
         ));
     };
-    let files = hafc_sim::figures::write_identification(
+    let files = hafc_sim::runs::figures::write_identification(
         &out,
         &serde_json::Value::Object(report),
-        &hafc_sim::figures::IdentificationPlot {
+        &hafc_sim::runs::figures::IdentificationPlot {
             points: (&velocity, &torque),
             fit: f,
             truth: truth.as_ref(),
@@ -851,7 +853,7 @@ pub fn replay(
         Some(p) => Some(identify::read_identification(p)?.motor_map(tb.drive.n)?),
         None => None,
     };
-    let r = hafc_sim::replay::replay_log(&tb, log, spec, args.inertia, map, args.dynamic)
+    let r = hafc_sim::runs::replay::replay_log(&tb, log, spec, args.inertia, map, args.dynamic)
         .map_err(|e| e.in_file(&log_path))?;
     if let Some(f) = &r.fit {
         eprintln!(
@@ -875,7 +877,7 @@ pub fn replay(
         r.inertia
     );
     print!("{}", r.replay.table());
-    let files = hafc_sim::figures::write_replay(&out, &r.replay, &r.motion)?;
+    let files = hafc_sim::runs::figures::write_replay(&out, &r.replay, &r.motion)?;
     println!("wrote {} to {}", files.join(", "), out.display());
     Ok(())
 }

@@ -3,10 +3,10 @@
 mod commands;
 
 use clap::{Args, Parser, Subcommand};
-use hafc_sim::identify;
-use hafc_sim::reproduce::{reproduce, Options};
-use hafc_sim::signals::Signals;
-use hafc_sim::sweep::SweepSpec;
+use hafc_sim::record::signals::Signals;
+use hafc_sim::runs::identify;
+use hafc_sim::runs::reproduce::{reproduce, Options};
+use hafc_sim::runs::sweep::SweepSpec;
 use hafc_sim::{SimError, Testbed};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -26,7 +26,7 @@ enum Command {
     /// baselines) and prints its Table 2.
     Reproduce(ReproduceArgs),
     /// Runs a sweep over a family of plants (SPEC.toml: the varied testbed
-    /// keys, schemes, executions, seeds; see `hafc_sim::sweep`). Each
+    /// keys, schemes, executions, seeds; see `hafc_sim::runs::sweep`). Each
     /// finished run is kept in DIR/runs; a rerun resumes.
     Sweep {
         /// The sweep's spec.
@@ -163,23 +163,23 @@ fn firmware_config(
 ) -> Result<(), SimError> {
     let tb = load(&testbed)?;
     tb.validate()?;
-    let scheme = hafc_sim::sweep::scheme_named("--scheme", scheme)?;
+    let scheme = hafc_sim::runs::sweep::scheme_named("--scheme", scheme)?;
     let (map, origin) = match &identified {
         Some(path) => (
             identify::read_identification(path)?.motor_map(tb.drive.n)?,
             format!("the identification {}", path.display()),
         ),
         None => (
-            hafc_sim::identify::identify_map(&tb)?,
+            hafc_sim::runs::identify::identify_map(&tb)?,
             match &testbed {
                 Some(p) => format!("the testbed {}", p.display()),
                 None => "the default testbed".into(),
             },
         ),
     };
-    let config = hafc_sim::setup::axis(&tb, scheme, &map)?;
+    let config = hafc_sim::control::setup::axis(&tb, scheme, &map)?;
     config.try_build()?;
-    let text = hafc_sim::firmware::rust_config(&config, &origin);
+    let text = hafc_sim::control::firmware_config::rust_config(&config, &origin);
     match out {
         None => print!("{text}"),
         Some(path) => {
@@ -314,9 +314,9 @@ fn stress(
     seed: u64,
 ) -> Result<(), SimError> {
     let tb = load(&testbed)?;
-    let rep = hafc_sim::stress::stress(
+    let rep = hafc_sim::runs::stress::stress(
         &tb,
-        &hafc_sim::stress::StressOptions {
+        &hafc_sim::runs::stress::StressOptions {
             executions,
             seed,
             out: Some(out.clone()),
@@ -340,8 +340,11 @@ fn sweep(spec: PathBuf, out: PathBuf, jobs: Option<usize>) -> Result<(), SimErro
         spec.schemes.len(),
         spec.executions
     );
-    let o = hafc_sim::sweep::run_to_dir(&spec, &out, jobs, std::io::stderr().is_terminal())?;
-    print!("{}", hafc_sim::sweep::summary_table(&spec.schemes, &o.rows));
+    let o = hafc_sim::runs::sweep::run_to_dir(&spec, &out, jobs, std::io::stderr().is_terminal())?;
+    print!(
+        "{}",
+        hafc_sim::runs::sweep::summary_table(&spec.schemes, &o.rows)
+    );
     println!(
         "{} runs ({} tasks run now, {} resumed); wrote {}",
         o.rows.len(),
@@ -369,7 +372,7 @@ fn reproduce_command(args: ReproduceArgs) -> Result<(), SimError> {
     }
     let (tb, executions, seed, map) = match &from_log {
         Some(path) => {
-            let run = hafc_sim::log::read_run(path)?;
+            let run = hafc_sim::record::log::read_run(path)?;
             let here = env!("CARGO_PKG_VERSION");
             if run.version != here {
                 eprintln!(

@@ -96,7 +96,7 @@ fn controller_errors_name_the_testbed_key() {
 
 /// Dotted keys: nesting, flattening, lookup and merging.
 mod keys_units {
-    use hafc_sim::keys::*;
+    use hafc_sim::world::keys::*;
     use toml::Value;
 
     #[test]
@@ -129,7 +129,7 @@ mod keys_units {
 
 /// The flattened sample against the JSON the logs carry.
 mod sample_units {
-    use hafc_sim::sample::*;
+    use hafc_sim::record::sample::*;
 
     /// `flatten` and `field_names` agree with the JSON the logs carry.
     #[test]
@@ -180,7 +180,7 @@ mod sample_units {
 
 /// Events: parsing, round trip and errors.
 mod scenario_units {
-    use hafc_sim::scenario::*;
+    use hafc_sim::world::scenario::*;
 
     fn parse(text: &str) -> Result<Vec<Event>, String> {
         let v: toml::Table = toml::from_str(text).unwrap();
@@ -280,8 +280,8 @@ mod scenario_units {
 
 /// The choice of signals a run keeps.
 mod signals_units {
-    use hafc_sim::sample::Sample;
-    use hafc_sim::signals::*;
+    use hafc_sim::record::sample::Sample;
+    use hafc_sim::record::signals::*;
 
     #[test]
     fn selection_keeps_the_fields_and_time() {
@@ -349,7 +349,7 @@ mod signals_units {
 
 /// A sweep's specification: grids, draws and errors.
 mod sweep_spec_units {
-    use hafc_sim::sweep::SweepSpec;
+    use hafc_sim::runs::sweep::SweepSpec;
     use hafc_sim::SimError;
     use std::path::Path;
 
@@ -431,12 +431,12 @@ fn slow_substeps_follow_substeps() {
     let tb = Testbed::from_toml("[timing]\nsubsteps = 16\nslow_substeps = 4\n").unwrap();
     assert_eq!(tb.timing.integration().slow_substeps, 4);
     // the default is the lagged integration, in the file as in the code
-    let lagged = hafc_sim::plant::Integration::lagged();
+    let lagged = hafc_sim::world::plant::Integration::lagged();
     assert_eq!(Testbed::default().timing.integration(), lagged);
     assert_eq!(Testbed::from_toml("").unwrap().timing.integration(), lagged);
     assert_eq!(Testbed::default().timing.slow_substeps, 4);
     // the settings of an integration give it back
-    let steady = hafc_sim::plant::Integration::steady();
+    let steady = hafc_sim::world::plant::Integration::steady();
     let t = Testbed::default().timing.integrating(steady);
     assert_eq!(
         (t.integration(), t.dt),

@@ -6,8 +6,10 @@
 //! bristle state is integrated exactly on a grid ten times finer than the
 //! log's irregular 0.5-1.5 ms stamps, and the torque carries white noise.
 
-use hafc_sim::identify::log::{motion, read_log_columns, sample_points, Columns, Log, LogSpec};
-use hafc_sim::identify::*;
+use hafc_sim::runs::identify::log::{
+    motion, read_log_columns, sample_points, Columns, Log, LogSpec,
+};
+use hafc_sim::runs::identify::*;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, Normal};
@@ -201,7 +203,7 @@ fn replay_scores_the_logs_own_prediction_columns_on_the_same_samples() {
     let read = read_log_columns(&csv, "models.csv", &spec, &cols).unwrap();
     assert_eq!(read.compare.len(), 2);
     let tb = hafc_sim::Testbed::default();
-    let r = hafc_sim::replay::replay_log(&tb, read, spec, Some(0.0), None, false).unwrap();
+    let r = hafc_sim::runs::replay::replay_log(&tb, read, spec, Some(0.0), None, false).unwrap();
     let n = tb.drive.n;
     let c = &r.replay.compared;
     assert_eq!(c[0].scheme, "exact");

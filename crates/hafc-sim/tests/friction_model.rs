@@ -5,7 +5,7 @@
 //! (which the plant and the compensator both use, so that their agreement in
 //! the closed-loop tests would otherwise rest on shared code).
 
-use hafc_sim::plant::{FrictionElement, PlantParams, PlantState};
+use hafc_sim::world::plant::{FrictionElement, PlantParams, PlantState};
 use hafc_sim::Testbed;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};

@@ -6,7 +6,7 @@
 mod common;
 
 use hafc_core::Scheme;
-use hafc_sim::experiment::improvement;
+use hafc_sim::runs::experiment::improvement;
 use hafc_sim::Testbed;
 
 fn with(tb: &Testbed, toml_text: &str) -> Testbed {

@@ -2,8 +2,8 @@
 //! the default testbed with its sensor noise, and refusals of data that
 //! cannot identify the model.
 
-use hafc_sim::identify::*;
-use hafc_sim::plant::FrictionElement;
+use hafc_sim::runs::identify::*;
+use hafc_sim::world::plant::FrictionElement;
 use hafc_sim::Testbed;
 
 fn map(p: [f64; 4], v: f64) -> f64 {
@@ -57,7 +57,7 @@ fn sweep_on_an_exact_plant() {
         distance: 400.0,
         // every point the whole distance: ten decay times of settling and
         // a long window, for the 1e-6 this test asserts
-        duration: hafc_sim::testbed::WHOLE_DISTANCE,
+        duration: hafc_sim::world::testbed::WHOLE_DISTANCE,
         settle: 3.0,
         ..IdentifySpec::default()
     };
@@ -133,10 +133,10 @@ fn the_short_protocol_agrees_with_the_whole_distance() {
     let tb = Testbed::default();
     assert_eq!(
         IdentifySpec::default().duration,
-        hafc_sim::testbed::SHORT_DURATION
+        hafc_sim::world::testbed::SHORT_DURATION
     );
     let whole = IdentifySpec {
-        duration: hafc_sim::testbed::WHOLE_DISTANCE,
+        duration: hafc_sim::world::testbed::WHOLE_DISTANCE,
         ..IdentifySpec::default()
     };
     let short = identify_testbed(&tb, IdentifySpec::default(), &[0.0], 1).unwrap();

@@ -5,8 +5,8 @@
 //! offline on a log of the testbed's closed loop. Every outcome is a
 //! physical map with its uncertainty or a refusal that says why.
 
-use hafc_sim::identify::log::{points_from_log, read_log, Log, LogSpec};
-use hafc_sim::identify::*;
+use hafc_sim::runs::identify::log::{points_from_log, read_log, Log, LogSpec};
+use hafc_sim::runs::identify::*;
 use hafc_sim::Testbed;
 use proptest::prelude::*;
 use rand::rngs::StdRng;
@@ -269,7 +269,10 @@ fn log_windows_recover_the_map_through_gravity_inertia_and_a_gap() {
     assert!(w.len() > 17, "{} windows", w.len());
     for x in &w {
         let span = x.velocity.abs() * (x.t[1] - x.t[0]);
-        assert!(span <= hafc_sim::identify::log::MAX_ANGLE + 1e-2, "{x:?}");
+        assert!(
+            span <= hafc_sim::runs::identify::log::MAX_ANGLE + 1e-2,
+            "{x:?}"
+        );
     }
     let spec = LogSpec {
         max_angle: f64::INFINITY,
@@ -356,11 +359,11 @@ fn replay_on_a_testbed_log() {
     };
     let mut truth = Vec::new();
     let map = identify_map(&tb).unwrap();
-    hafc_sim::experiment::run_scheme(
+    hafc_sim::runs::experiment::run_scheme(
         &tb,
         &map,
         hafc_core::Scheme::FfA,
-        hafc_sim::experiment::RunOptions {
+        hafc_sim::runs::experiment::RunOptions {
             executions: 4,
             seed: 1,
         },
@@ -375,7 +378,8 @@ fn replay_on_a_testbed_log() {
     )
     .unwrap();
     let r =
-        hafc_sim::replay::replay_log(&tb, log, LogSpec::default(), None, Some(map), false).unwrap();
+        hafc_sim::runs::replay::replay_log(&tb, log, LogSpec::default(), None, Some(map), false)
+            .unwrap();
     print!("{}", r.replay.table());
     let o = &r.replay.observers;
     let none = o[0].rms;
@@ -560,7 +564,7 @@ fn commands_identify_log_replay_and_firmware_config() {
 
 /// Points files: units, sides and line numbers.
 mod data_units {
-    use hafc_sim::identify::{read_points, Side};
+    use hafc_sim::runs::identify::{read_points, Side};
 
     #[test]
     fn units_sides_and_line_numbers() {
@@ -599,8 +603,8 @@ mod data_units {
 
 /// Time-series logs: columns, units, refusals and differentiation.
 mod log_units {
-    use hafc_sim::identify::log::*;
-    use hafc_sim::identify::Side;
+    use hafc_sim::runs::identify::log::*;
+    use hafc_sim::runs::identify::Side;
 
     /// A quadratic position is differentiated exactly (the local quadratic
     /// fit), also on jittered time stamps.

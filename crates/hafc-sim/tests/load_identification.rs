@@ -3,8 +3,8 @@
 //! from generated points (sparse, noisy, with outliers, a rise of the wrong
 //! sign) and from a points file's load column, always in the physical region.
 
-use hafc_sim::identify::*;
-use hafc_sim::plant::FrictionElement;
+use hafc_sim::runs::identify::*;
+use hafc_sim::world::plant::FrictionElement;
 use hafc_sim::Testbed;
 use proptest::prelude::*;
 use rand::SeedableRng;
@@ -294,7 +294,7 @@ fn identify_command_fits_a_load_column() {
 /// drop unmeasured, and the Coulomb + viscous model takes its tail).
 #[test]
 fn a_gravity_log_carries_its_load() {
-    use hafc_sim::identify::log::{points_from_arrays, LogSpec};
+    use hafc_sim::runs::identify::log::{points_from_arrays, LogSpec};
     let (p, mu, mgl) = ([6.0, 9.0, 0.05, 1.0], 0.05, 20.0);
     let dt = 1e-3;
     let (mut time, mut position, mut torque) = (vec![], vec![], vec![]);

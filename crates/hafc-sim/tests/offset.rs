@@ -6,8 +6,8 @@
 mod common;
 
 use hafc_core::Scheme;
-use hafc_sim::experiment::{par_map, run_scheme, RunOptions, SchemeRun};
-use hafc_sim::testbed::FrictionMap;
+use hafc_sim::control::map::FrictionMap;
+use hafc_sim::runs::experiment::{par_map, run_scheme, RunOptions, SchemeRun};
 use hafc_sim::Testbed;
 
 const OFFSET: f64 = 0.03;

@@ -6,7 +6,7 @@
 mod common;
 
 use hafc_core::Scheme;
-use hafc_sim::stress::{case_testbed, cell};
+use hafc_sim::runs::stress::{case_testbed, cell};
 use hafc_sim::Testbed;
 
 /// The payload estimate on, with the gain and guards of the README's
@@ -71,7 +71,7 @@ fn the_estimate_costs_little_where_the_payload_is_known() {
         .load_2norm;
     let pct = |t: &Testbed| {
         let l2 = common::run(t, Scheme::Hybrid, 40).final_norms().load_2norm;
-        hafc_sim::experiment::improvement(l2, base)
+        hafc_sim::runs::experiment::improvement(l2, base)
     };
     let (without, with) = (pct(&tb), pct(&estimating(&tb)));
     println!("Hybrid {without:+.1} % without the estimate, {with:+.1} % with it");

@@ -4,7 +4,7 @@
 //! execution.
 
 use hafc_core::Scheme;
-use hafc_sim::experiment::{improvement, SchemeRun};
+use hafc_sim::runs::experiment::{improvement, SchemeRun};
 use hafc_sim::Testbed;
 
 mod common;
@@ -133,7 +133,7 @@ fn tasks_and_random_moves_hold_on_the_family() {
         })
         .collect();
     assert_eq!(plants.len(), 4);
-    hafc_sim::experiment::par_map(&plants, 2, |(name, tb)| {
+    hafc_sim::runs::experiment::par_map(&plants, 2, |(name, tb)| {
         interleaved(tb, name, 30);
         random_moves(tb, name);
     });

@@ -6,8 +6,8 @@
 //! experiments were), so that each identification is checked against the
 //! truth, and each refusal against the reason it must give.
 
-use hafc_sim::identify::log::{points_from_log, read_log, Log, LogSpec};
-use hafc_sim::identify::*;
+use hafc_sim::runs::identify::log::{points_from_log, read_log, Log, LogSpec};
+use hafc_sim::runs::identify::*;
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
@@ -498,7 +498,7 @@ fn the_directions_become_a_symmetric_map_with_an_offset_where_exact() {
 /// it; the observers' figures are printed.
 #[test]
 fn replay_carries_the_offset() {
-    use hafc_sim::replay::{replay_log, LogReplay};
+    use hafc_sim::runs::replay::{replay_log, LogReplay};
     let j = Joint {
         offset: 0.4,
         ..JOINT
@@ -508,7 +508,7 @@ fn replay_carries_the_offset() {
     let with = replay_log(&tb, log.clone(), joint_spec(), Some(0.0), None, false).unwrap();
     let map = with.fit.as_ref().unwrap().static_map();
     assert!((map.offset * tb.drive.n - 0.4).abs() < 0.02, "{map:?}");
-    let zero = hafc_sim::testbed::FrictionMap { offset: 0.0, ..map };
+    let zero = hafc_sim::control::map::FrictionMap { offset: 0.0, ..map };
     let without = replay_log(&tb, log, joint_spec(), Some(0.0), Some(zero), false).unwrap();
     let rms = |r: &LogReplay, name: &str| {
         r.replay
@@ -536,7 +536,7 @@ fn replay_carries_the_offset() {
 /// out are counted. Noise alone on the same motion is still refused.
 #[test]
 fn an_excitation_trajectory_is_identified_from_its_samples() {
-    use hafc_sim::identify::log::{motion, sample_points};
+    use hafc_sim::runs::identify::log::{motion, sample_points};
     use rand::RngExt;
     let mut rng = StdRng::seed_from_u64(60);
     let noise = Normal::new(0.0, 0.02).unwrap();
@@ -579,7 +579,7 @@ fn an_excitation_trajectory_is_identified_from_its_samples() {
         bins.len()
     );
     assert_eq!(sel.used + sel.slow + sel.after_reversal, sel.samples);
-    assert!(sel.after_reversal > 0 && bins.len() == 2 * hafc_sim::identify::log::SAMPLE_BINS);
+    assert!(sel.after_reversal > 0 && bins.len() == 2 * hafc_sim::runs::identify::log::SAMPLE_BINS);
     let v: Vec<f64> = bins.iter().map(|x| x.velocity).collect();
     let u: Vec<f64> = bins.iter().map(|x| x.torque).collect();
     let f = fit_points(&v, &u, None, Gravity::None, true).unwrap();
@@ -634,7 +634,8 @@ fn an_excitation_trajectory_is_identified_from_its_samples() {
     // and replayed: the map fitted to the samples, the observers along the
     // motion (the log referred to the default testbed's motor side)
     let tb = hafc_sim::Testbed::default();
-    let r = hafc_sim::replay::replay_log(&tb, log, joint_spec(), Some(0.0), None, false).unwrap();
+    let r =
+        hafc_sim::runs::replay::replay_log(&tb, log, joint_spec(), Some(0.0), None, false).unwrap();
     let none = r.replay.observers[0].rms;
     for o in &r.replay.observers {
         println!("replay {}: RMS {:.3e} N m", o.scheme, o.rms);

@@ -4,8 +4,8 @@
 //! limit in effect; events are validated like the rest of the testbed.
 
 use hafc_core::Scheme;
-use hafc_sim::experiment::{par_map, run_scheme, RunOptions, SchemeRun};
-use hafc_sim::stress::{
+use hafc_sim::runs::experiment::{par_map, run_scheme, RunOptions, SchemeRun};
+use hafc_sim::runs::stress::{
     stress, StressOptions, StressReport, CASES, MOTION_CASES, PLANT_CHANGES, STATE_DEPENDENT,
 };
 use hafc_sim::Testbed;
@@ -47,7 +47,7 @@ fn supervisor_settles_on_the_family_and_stays() {
     // The paper's literal rule, on the plant where it was seen to cycle,
     // does not settle: the check above can fail.
     let mut lit = plants[2].1.clone();
-    lit.hybrid.rule = hafc_sim::testbed::SupervisorRule::Literal;
+    lit.hybrid.rule = hafc_sim::world::testbed::SupervisorRule::Literal;
     let m = modes(&run(&lit, Scheme::Hybrid, 30));
     let switches = m.as_bytes().windows(2).filter(|w| w[0] != w[1]).count();
     println!("payload x2, literal  {m}");
@@ -100,7 +100,7 @@ fn hybrid_readapts_after_a_real_change_and_rides_out_faults() {
     let base = Testbed::default();
     let map = common::map(&base);
     let from_start = par_map(&PLANT_CHANGES, 2, |case| {
-        let tb = hafc_sim::stress::case_testbed(&base, case, 0).unwrap();
+        let tb = hafc_sim::runs::stress::case_testbed(&base, case, 0).unwrap();
         let opts = RunOptions {
             executions: rep.executions,
             seed: 1,
@@ -305,8 +305,8 @@ fn a_derated_drive_stays_within_the_derated_limit() {
 /// The stress suite's cell: recovery and re-adaptation counts.
 mod stress_units {
     use hafc_core::Scheme;
-    use hafc_sim::experiment::{Execution, Norms, SchemeRun};
-    use hafc_sim::stress::cell;
+    use hafc_sim::runs::experiment::{Execution, Norms, SchemeRun};
+    use hafc_sim::runs::stress::cell;
 
     fn run(l2: &[f64], modes: &[&'static str]) -> SchemeRun {
         SchemeRun {
@@ -417,7 +417,7 @@ fn the_offsets_stage_rides_out_an_accelerometer_bias_step() {
     let base = Testbed::from_toml("[drive]\nn = 120.0\n").unwrap();
     let map = common::map(&base);
     // the stress suite's case: 0.2 m/s^2, a quarter into execution 20
-    let step = hafc_sim::stress::case_events(&base, "accel_bias_step", 20).unwrap();
+    let step = hafc_sim::runs::stress::case_events(&base, "accel_bias_step", 20).unwrap();
     let default = base.estimator.accel_offset;
     assert!(default > 0.0);
     let cases = [(0.0, false), (0.0, true), (default, false), (default, true)];
@@ -477,12 +477,13 @@ fn the_offsets_stage_rides_out_an_accelerometer_bias_step() {
 fn the_rig_counts_commands_above_the_limit_in_effect() {
     let base = Testbed::default();
     let mut tb = base.clone();
-    tb.events = hafc_sim::stress::case_events(&base, "torque_derating", 1).unwrap();
+    tb.events = hafc_sim::runs::stress::case_events(&base, "torque_derating", 1).unwrap();
     let period = base.task().unwrap().period();
     let per = (period / base.timing.dt).round() as u64;
     let u_max = base.drive.u_max;
     let drive = |u: f64, samples: u64| {
-        let mut rig = hafc_sim::rig::Rig::with_events(&tb, 1, &|ex| u64::from(ex) * per).unwrap();
+        let mut rig =
+            hafc_sim::world::rig::Rig::with_events(&tb, 1, &|ex| u64::from(ex) * per).unwrap();
         for _ in 0..samples {
             rig.derating();
             rig.read();
@@ -511,7 +512,7 @@ fn the_rig_counts_commands_above_the_limit_in_effect() {
 /// limit, not a torque that never reaches it).
 #[test]
 fn a_binding_derating_is_respected_by_every_scheme() {
-    use hafc_sim::scenario::{Event, Fault};
+    use hafc_sim::world::scenario::{Event, Fault};
     let base = Testbed::default();
     let mut tb = base.clone();
     tb.events = vec![Event {

@@ -1,11 +1,11 @@
 //! Friction that depends on the state: the load torque the element carries
-//! and the drive's temperature (the plant's equations in `hafc_sim::plant`),
+//! and the drive's temperature (the plant's equations in `hafc_sim::world::plant`),
 //! checked in closed loop against the plant's own signals.
 
 mod common;
 
 use hafc_core::Scheme;
-use hafc_sim::stress::case_testbed;
+use hafc_sim::runs::stress::case_testbed;
 use hafc_sim::Testbed;
 
 /// The default testbed with the changes of stress case `case` made from the
@@ -18,8 +18,10 @@ fn with_case(case: &str) -> Testbed {
         .iter()
         .flat_map(|e| e.changes.iter().cloned())
         .collect();
-    tb.overridden(hafc_sim::keys::nest(pairs.iter().map(|(k, v)| (k.as_str(), v.clone()))).unwrap())
-        .unwrap()
+    tb.overridden(
+        hafc_sim::world::keys::nest(pairs.iter().map(|(k, v)| (k.as_str(), v.clone()))).unwrap(),
+    )
+    .unwrap()
 }
 
 /// Where the gear meshing slides fast (its Stribeck term gone), its
@@ -118,7 +120,7 @@ fn the_load_torque_term_recovers_what_the_load_dependence_costs() {
         let pct = |t: &Testbed| {
             let r = common::run(t, Scheme::Hybrid, 40);
             assert_eq!(r.non_finite_torque + r.torque_limit_violations, 0);
-            hafc_sim::experiment::improvement(r.final_norms().load_2norm, base)
+            hafc_sim::runs::experiment::improvement(r.final_norms().load_2norm, base)
         };
         let (without, with) = (pct(&tb), pct(&with_load_torque_term(&tb)));
         println!("{name}: Hybrid {without:+.1} % without the term, {with:+.1} % with it (No-Comp {base:.3e} rad)");

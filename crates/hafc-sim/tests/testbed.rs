@@ -5,9 +5,9 @@
 use hafc_core::lugre::Sigma;
 use hafc_core::nalgebra::Vector3;
 use hafc_core::{Input, Scheme};
-use hafc_sim::experiment::{run_scheme, RunOptions};
-use hafc_sim::plant::{FrictionElement, PlantState};
-use hafc_sim::reproduce::{reproduce, Options, Reproduction};
+use hafc_sim::runs::experiment::{run_scheme, RunOptions};
+use hafc_sim::runs::reproduce::{reproduce, Options, Reproduction};
+use hafc_sim::world::plant::{FrictionElement, PlantState};
 use hafc_sim::Testbed;
 use std::sync::OnceLock;
 
@@ -23,7 +23,7 @@ fn default_run() -> &'static Reproduction {
                 seed: 1,
                 out: None,
                 progress: false,
-                signals: hafc_sim::signals::Signals::all(),
+                signals: hafc_sim::record::signals::Signals::all(),
                 map: Some(common::map(&Testbed::default())),
             },
         )
@@ -107,7 +107,7 @@ fn same_seed_same_summary() {
         seed: 7,
         out: None,
         progress: false,
-        signals: hafc_sim::signals::Signals::all(),
+        signals: hafc_sim::record::signals::Signals::all(),
         map: Some(common::map(&Testbed::default())),
     };
     let a = reproduce(&Testbed::default(), &opts).unwrap();
@@ -126,7 +126,7 @@ fn output_files_are_complete_and_reproducible() {
         seed: 3,
         out: Some(out),
         progress: false,
-        signals: hafc_sim::signals::Signals::all(),
+        signals: hafc_sim::record::signals::Signals::all(),
         map: Some(common::map(&Testbed::default())),
     };
     let rep = reproduce(&Testbed::default(), &opts(out.clone())).unwrap();
@@ -207,7 +207,7 @@ fn integration_plants() -> Vec<(String, Testbed)> {
 }
 
 /// The default integration, the slaved states with their lag
-/// ([`hafc_sim::plant::Integration::lagged`]: 4 substeps where no state is
+/// ([`hafc_sim::world::plant::Integration::lagged`]: 4 substeps where no state is
 /// fast), and the slaving without the lag (`Integration::steady`: 8
 /// substeps, sliding periods in one, bristle states slaved above rate 5/h)
 /// give the experiment's four norms within 0.1 % of 64 substeps without
@@ -216,7 +216,7 @@ fn integration_plants() -> Vec<(String, Testbed)> {
 /// and the integration before slaving (8 substeps) does not.
 #[test]
 fn integration_converges() {
-    use hafc_sim::plant::Integration;
+    use hafc_sim::world::plant::Integration;
     let run = |tb: &Testbed, i: Integration, s: Scheme| {
         let r = run_scheme(
             &Testbed {
@@ -295,7 +295,7 @@ fn integration_converges() {
 /// stays within 0.2 % of its one-period change.
 #[test]
 fn the_lag_halves_the_substeps() {
-    use hafc_sim::plant::Integration;
+    use hafc_sim::world::plant::Integration;
     for (name, tb) in integration_plants() {
         let mut log = Vec::new();
         common::run_logged(&tb, Scheme::Hybrid, 1, Some(&mut log));
@@ -392,7 +392,7 @@ fn theorem1_on_the_two_mass_plant() {
     // the observer's model is the plant's friction, as Theorem 1 assumes
     // (the lumped static map is the motor bearing's alone here), not an
     // identification of it
-    let mut cfg = hafc_sim::setup::compensator(&tb, Scheme::FbA, &tb.lumped_static_map())
+    let mut cfg = hafc_sim::control::setup::compensator(&tb, Scheme::FbA, &tb.lumped_static_map())
         .unwrap()
         .theorem1(0.02);
     cfg.observer.gamma = [1e-2, 1e7, 50.0];
@@ -435,7 +435,7 @@ fn theorem1_on_the_two_mass_plant() {
             u = out.u;
             v.push(lyap(out.p, &out.k_hat, x.z[0], out.z_hat[0], out.z_hat[1]));
             sum += out.e * out.e;
-            plant.advance(&mut x, u, dt, hafc_sim::plant::Integration::split(1));
+            plant.advance(&mut x, u, dt, hafc_sim::world::plant::Integration::split(1));
         }
         rms.push((sum / per as f64).sqrt());
         comp.end_execution(&mut st);
@@ -571,7 +571,7 @@ fn a_log_reruns_from_itself() {
         a.to_str().unwrap(),
     ]);
     let log = a.join("FB-A.mcap");
-    let record = hafc_sim::log::read_run(&log).unwrap();
+    let record = hafc_sim::record::log::read_run(&log).unwrap();
     assert_eq!((record.seed, record.executions), (9, 2));
     assert_eq!(record.scheme, "FB-A");
     assert_eq!(record.version, env!("CARGO_PKG_VERSION"));
@@ -594,7 +594,9 @@ fn a_log_reruns_from_itself() {
     };
     assert_eq!(schemes(&a), schemes(&b));
     // what is not such a log is refused, naming the file
-    let e = hafc_sim::log::read_run(&tb).unwrap_err().to_string();
+    let e = hafc_sim::record::log::read_run(&tb)
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("tb.toml") && e.contains("not a complete MCAP file"),
         "{e}"

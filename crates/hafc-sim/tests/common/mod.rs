@@ -2,8 +2,8 @@
 //! run, once per test binary.
 #![allow(dead_code)]
 
-use hafc_sim::setup::MapCache;
-use hafc_sim::testbed::FrictionMap;
+use hafc_sim::control::map::FrictionMap;
+use hafc_sim::runs::identify::MapCache;
 use hafc_sim::Testbed;
 
 /// The identifications of the testbeds this binary's tests run.
@@ -15,13 +15,13 @@ pub fn run_logged(
     tb: &Testbed,
     scheme: hafc_core::Scheme,
     executions: u32,
-    mut log: Option<&mut Vec<hafc_sim::experiment::Sample>>,
-) -> hafc_sim::experiment::SchemeRun {
-    hafc_sim::experiment::run_scheme(
+    mut log: Option<&mut Vec<hafc_sim::runs::experiment::Sample>>,
+) -> hafc_sim::runs::experiment::SchemeRun {
+    hafc_sim::runs::experiment::run_scheme(
         tb,
         &map(tb),
         scheme,
-        hafc_sim::experiment::RunOptions {
+        hafc_sim::runs::experiment::RunOptions {
             executions,
             seed: 1,
         },
@@ -41,7 +41,7 @@ pub fn run(
     tb: &Testbed,
     scheme: hafc_core::Scheme,
     executions: u32,
-) -> hafc_sim::experiment::SchemeRun {
+) -> hafc_sim::runs::experiment::SchemeRun {
     run_logged(tb, scheme, executions, None)
 }
 
@@ -68,14 +68,15 @@ pub fn family() -> Vec<(String, Testbed)> {
                     .unwrap_or_default()
             };
             for (k, f) in table("scale") {
-                let x = hafc_sim::keys::get(&base, &k)
+                let x = hafc_sim::world::keys::get(&base, &k)
                     .and_then(|v| v.as_float())
                     .expect("a number");
                 pairs.push((k, toml::Value::Float(x * f.as_float().expect("a factor"))));
             }
             pairs.extend(table("set"));
             let user =
-                hafc_sim::keys::nest(pairs.iter().map(|(k, v)| (k.as_str(), v.clone()))).unwrap();
+                hafc_sim::world::keys::nest(pairs.iter().map(|(k, v)| (k.as_str(), v.clone())))
+                    .unwrap();
             let name = p["name"].as_str().expect("a name").to_string();
             (name, tb.overridden(user).unwrap())
         })

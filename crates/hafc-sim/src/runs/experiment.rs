@@ -6,22 +6,23 @@
 //! Without a `[program]` the drive runs its own task ([`hafc_core::Axis::step`]);
 //! with one, the testbed plays the motion controller and streams the
 //! program's setpoints through the drive's look-ahead buffer
-//! ([`crate::program`], [`hafc_core::stream`]). An execution is what the
+//! ([`crate::world::program`], [`hafc_core::stream`]). An execution is what the
 //! executed motion marks as one (its first sample to the next one's), and
 //! its record is closed with the supervisor's decision on it. The drive
 //! stores its learned state ([`hafc_core::Axis::snapshot`]) after each
-//! decision, which a power-cycle event restores ([`crate::scenario`]).
+//! decision, which a power-cycle event restores ([`crate::world::scenario`]).
 
+use crate::control::map::FrictionMap;
+use crate::control::setup;
 use crate::error::SimError;
-use crate::program::{Feed, CAPACITY};
-use crate::rig::Rig;
-pub use crate::sample::{
+pub use crate::record::sample::{
     CompensatorSignals, EstimatorSignals, PlantSignals, ReferenceSignals, Sample,
 };
-use crate::scenario::PowerCycle;
-use crate::sensors::Reading;
-use crate::setup;
-use crate::testbed::{FrictionMap, Testbed};
+use crate::world::program::{Feed, CAPACITY};
+use crate::world::rig::Rig;
+use crate::world::scenario::PowerCycle;
+use crate::world::sensors::Reading;
+use crate::world::testbed::Testbed;
 use hafc_core::supervisor::{Mode, Transition};
 use hafc_core::{AnyScheme, Axis, AxisOutput, Scheme, Sensors, Stream, StreamConfig, StreamState};
 use serde::Serialize;
@@ -131,7 +132,7 @@ pub struct SchemeRun {
     /// Samples whose torque command was not finite.
     pub non_finite_torque: u64,
     /// Samples whose finite torque command exceeded the limit in effect,
-    /// counted where the plant takes it ([`crate::rig::Rig::over_limit`]:
+    /// counted where the plant takes it ([`crate::world::rig::Rig::over_limit`]:
     /// the derating events' factor times `drive.u_max`, not the
     /// controller's own limit).
     pub torque_limit_violations: u64,
@@ -233,9 +234,9 @@ impl Source {
     }
 }
 
-/// Runs `scheme` on the testbed, with its events ([`crate::scenario`]) and
-/// its program if it has one ([`crate::program`]), its controller built from
-/// the friction map `map` ([`crate::setup`]); `sink` sees every sample (for
+/// Runs `scheme` on the testbed, with its events ([`crate::world::scenario`]) and
+/// its program if it has one ([`crate::world::program`]), its controller built from
+/// the friction map `map` ([`crate::control::setup`]); `sink` sees every sample (for
 /// logging); `progress` is called after each execution.
 ///
 /// The controller is built once, from the testbed as it is at the start;
@@ -266,14 +267,20 @@ pub fn run_scheme(
             };
             let (axis, stream) = config
                 .try_build_streamed::<AnyScheme, CAPACITY>(&sc)
-                .map_err(crate::keys::from_core)?;
+                .map_err(crate::error::from_core)?;
             let mut changes: Vec<(u32, Vec<String>)> = tb
                 .events
                 .iter()
                 .filter_map(|e| Some((e.execution, e.sequence.clone()?)))
                 .collect();
             changes.sort_by_key(|(k, _)| *k);
-            let feed = p.feed(tb, opts.executions, &changes, sc.capacity() + 2)?;
+            let feed = p.feed(
+                &tb.task,
+                tb.timing.dt,
+                opts.executions,
+                &changes,
+                sc.capacity() + 2,
+            )?;
             let state = Box::new(stream.state(0.0));
             let mut source = Source::Streamed {
                 stream,
@@ -350,7 +357,7 @@ pub fn run_scheme(
                     st = match (kind, &record) {
                         (PowerCycle::Restore, Some(rec)) => axis
                             .restore(rec, &key, encoder)
-                            .map_err(crate::keys::from_core)?,
+                            .map_err(crate::error::from_core)?,
                         _ => axis.state(encoder),
                     };
                     rig.power_cycle();

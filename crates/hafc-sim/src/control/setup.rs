@@ -1,18 +1,17 @@
 //! The controller of the testbed's joint, built in one place from two
 //! explicit values: the [`Testbed`] (gains, drive, sensors, task) and the
-//! friction map the observers start from (an identification's result,
-//! [`crate::identify::identify_map`], or the exact
-//! [`Testbed::lumped_static_map`]).
+//! friction map the observers start from (an identification's result, or
+//! the exact [`Testbed::lumped_static_map`]).
 //!
 //! Nothing here runs an experiment or keeps a cache: a caller that builds
 //! several controllers for one testbed identifies it once and passes the
-//! map (or keeps a [`MapCache`] of its own). Errors of the core's
-//! validation are named by the testbed key they come from ([`keys`]).
-//!
-//! [`keys`]: crate::keys
+//! map (the identification keeps a cache for such callers). Errors of the
+//! core's validation are named by the testbed key they come from
+//! ([`crate::error`]).
 
+use crate::control::map::FrictionMap;
 use crate::error::{eng, SimError};
-use crate::testbed::{FrictionMap, LoadFormSpec, OffsetStartSpec, SupervisorRule, Testbed};
+use crate::world::testbed::{LoadFormSpec, OffsetStartSpec, SupervisorRule, Testbed};
 use hafc_core::controller::ControllerConfig;
 use hafc_core::dob::DobConfig;
 use hafc_core::estimator::{EstimatorConfig, Gain, OffsetStart};
@@ -177,7 +176,7 @@ pub fn joint(tb: &Testbed) -> JointConfig<f64> {
 /// compensator it runs with).
 pub fn estimator(tb: &Testbed) -> EstimatorConfig<f64> {
     let s = &tb.sensors;
-    let g = crate::plant::GRAVITY;
+    let g = crate::world::plant::GRAVITY;
     // decoded angular acceleration: difference of two tangential axes / 2r
     let accel = s.accel_noise * std::f64::consts::SQRT_2 / (2.0 * s.accel_radius);
     // gravity angle: half-sum of two axes / g, per sample
@@ -219,54 +218,4 @@ pub fn check(tb: &Testbed) -> Result<(), SimError> {
         axis(tb, scheme, &map)?.try_build()?;
     }
     Ok(())
-}
-
-/// Identified maps of the testbeds a caller has built controllers for, by
-/// the testbed's TOML at the start (its events left out): a caller that runs
-/// many experiments on few testbeds (a test suite, the stress suite, the
-/// Python module) owns one and identifies each testbed once, as a real joint
-/// is identified once.
-#[derive(Debug, Default)]
-pub struct MapCache {
-    maps: std::sync::Mutex<Vec<(String, Result<FrictionMap, String>)>>,
-}
-
-impl MapCache {
-    /// An empty cache.
-    pub const fn new() -> Self {
-        MapCache {
-            maps: std::sync::Mutex::new(Vec::new()),
-        }
-    }
-
-    /// The identified map of `tb` ([`crate::identify::identify_map`]),
-    /// identified on the first call for that testbed. Two threads asking for
-    /// a new testbed at once may both identify it (with the same result).
-    pub fn get(&self, tb: &Testbed) -> Result<FrictionMap, SimError> {
-        // the identification runs its own experiments: neither the events
-        // nor the motion program take part
-        let key = Testbed {
-            program: None,
-            ..tb.without_events()
-        }
-        .to_toml();
-        let lock = || self.maps.lock().unwrap_or_else(|e| e.into_inner());
-        let found = lock()
-            .iter()
-            .find(|(k, _)| *k == key)
-            .map(|(_, m)| m.clone());
-        let map = match found {
-            Some(m) => m,
-            None => {
-                let m = match crate::identify::identify_map(tb) {
-                    // not a property of the testbed: nothing to remember
-                    Err(SimError::Interrupted) => return Err(SimError::Interrupted),
-                    m => m.map_err(|e| e.to_string()),
-                };
-                lock().push((key, m.clone()));
-                m
-            }
-        };
-        map.map_err(|reason| SimError::invalid("identification", reason))
-    }
 }

@@ -1,12 +1,12 @@
 //! MCAP logs that Foxglove plots directly: one JSON-schema channel `/hafc`
-//! carrying the chosen signals ([`crate::signals::Signals`], by default every
-//! signal of every sample, [`crate::experiment::Sample`]), log time in ns,
+//! carrying the chosen signals ([`crate::record::signals::Signals`], by default every
+//! signal of every sample, [`crate::runs::experiment::Sample`]), log time in ns,
 //! zstd-compressed chunks.
 
+use crate::control::map::FrictionMap;
 use crate::error::SimError;
-use crate::experiment::Sample;
-use crate::signals::Signals;
-use crate::testbed::FrictionMap;
+use crate::record::signals::Signals;
+use crate::runs::experiment::Sample;
 use mcap::records::MessageHeader;
 use mcap::{WriteOptions, Writer};
 use serde_json::{json, Value};

@@ -5,12 +5,13 @@
 //! leaves `DIR` as it was, never a half-written file in it; only a killed
 //! process can leave the hidden staging directory `.hafc-*` beside it).
 
+use crate::control::map::FrictionMap;
 use crate::error::SimError;
-use crate::experiment::{improvement, run_scheme, Norms, RunOptions, SchemeRun};
-use crate::log::{McapLog, RunRecord};
 use crate::output::Staging;
-use crate::signals::Signals;
-use crate::testbed::{FrictionMap, Testbed};
+use crate::record::log::{McapLog, RunRecord};
+use crate::record::signals::Signals;
+use crate::runs::experiment::{improvement, run_scheme, Norms, RunOptions, SchemeRun};
+use crate::world::testbed::Testbed;
 use hafc_core::Scheme;
 use serde_json::{json, Map, Value};
 use std::path::PathBuf;
@@ -31,7 +32,7 @@ pub struct Options {
     /// Show a progress bar.
     pub progress: bool,
     /// The friction map the observers start from; `None`: identified on
-    /// the testbed first ([`crate::identify::identify_map`]).
+    /// the testbed first ([`crate::runs::identify::identify_map`]).
     pub map: Option<FrictionMap>,
 }
 
@@ -178,7 +179,7 @@ pub fn reproduce(tb: &Testbed, opts: &Options) -> Result<Reproduction, SimError>
     // the joint is identified once; every scheme starts from that map
     let map = match opts.map {
         Some(m) => m,
-        None => crate::identify::identify_map(tb)?,
+        None => crate::runs::identify::identify_map(tb)?,
     };
     let one = |scheme: &Scheme| -> Result<SchemeRun, SimError> {
         let scheme = *scheme;
@@ -202,7 +203,7 @@ pub fn reproduce(tb: &Testbed, opts: &Options) -> Result<Reproduction, SimError>
             None => run_scheme(tb, &map, scheme, run_opts, &mut |_| Ok(()), &tick),
         }
     };
-    let results = crate::experiment::par_map(&Scheme::ALL, 2, one);
+    let results = crate::runs::experiment::par_map(&Scheme::ALL, 2, one);
     bar.finish_and_clear();
     let runs = results.into_iter().collect::<Result<Vec<_>, _>>()?;
     let mut rep = Reproduction {
@@ -218,7 +219,7 @@ pub fn reproduce(tb: &Testbed, opts: &Options) -> Result<Reproduction, SimError>
         if !opts.signals.is_empty() {
             files.extend(Scheme::ALL.iter().map(|s| format!("{}.mcap", s.name())));
         }
-        files.extend(crate::figures::write_all(staging.path(), &rep.runs)?);
+        files.extend(crate::runs::figures::write_all(staging.path(), &rep.runs)?);
         staging.commit(&files)?;
         rep.files = files;
     }

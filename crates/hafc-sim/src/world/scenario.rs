@@ -48,7 +48,7 @@
 //! # Program changes
 //! `sequence = ["B", "A"]` replaces the motion program's sequence from the
 //! start of the execution on (`at` must be 0; the testbed needs a
-//! `[program]` naming those tasks, [`crate::program`]): the motion
+//! `[program]` naming those tasks, [`crate::world::program`]): the motion
 //! controller switches to other tasks.
 //!
 //! # Power cycles
@@ -59,7 +59,7 @@
 //! it stored after its last completed execution
 //! ([`hafc_core::Compensator::snapshot`], `"restore"`) or from the
 //! configuration, as a drive without non-volatile memory does (`"lost"`).
-//! A streamed motion ([`crate::program`]) is sent again from that
+//! A streamed motion ([`crate::world::program`]) is sent again from that
 //! execution's first setpoint, the look-ahead filled before the first cycle.
 
 use crate::error::SimError;
@@ -213,7 +213,7 @@ pub struct Event {
     /// A power cycle of the drive at the start of the execution, if any.
     pub power_cycle: Option<PowerCycle>,
     /// The program's sequence from this execution on, if it changes
-    /// ([`crate::program`]).
+    /// ([`crate::world::program`]).
     pub sequence: Option<Vec<String>>,
 }
 
@@ -380,7 +380,7 @@ fn parse_changes(
     let bad = |k: &str, reason: &str| SimError::invalid(key(k), reason);
     let mut changes = Vec::new();
     for (k, v) in t {
-        crate::keys::flatten(&k, v, &mut changes);
+        crate::world::keys::flatten(&k, v, &mut changes);
     }
     for (k, _) in &changes {
         let section = k.split('.').next().unwrap_or_default();
@@ -471,7 +471,7 @@ impl Event {
             ));
         }
         // a key given both as a value and as a section
-        crate::keys::nest(changes.iter().map(|(k, v)| (k.as_str(), v.clone())))
+        crate::world::keys::nest(changes.iter().map(|(k, v)| (k.as_str(), v.clone())))
             .map_err(|e| SimError::invalid(format!("events[{index}]"), e))?;
         Ok(Event {
             execution,
@@ -501,7 +501,7 @@ impl Event {
     /// The changed testbed keys as one nested table (what
     /// [`crate::Testbed::overridden`] takes).
     pub fn changes_table(&self) -> toml::Value {
-        crate::keys::nest(self.changes.iter().map(|(k, v)| (k.as_str(), v.clone())))
+        crate::world::keys::nest(self.changes.iter().map(|(k, v)| (k.as_str(), v.clone())))
             .expect("an event's keys are checked when it is parsed")
     }
 }

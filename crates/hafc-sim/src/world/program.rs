@@ -44,7 +44,7 @@
 //!
 //! Each entry of `sequence` is one execution; the sequence is cycled for the
 //! run's executions, and an event can replace it from an execution on
-//! (`sequence = ["B"]` in an `[[events]]` table, [`crate::scenario`]).
+//! (`sequence = ["B"]` in an `[[events]]` table, [`crate::world::scenario`]).
 //!
 //! # The stream
 //! The setpoints are generated in advance and pushed one per cycle, `depth`
@@ -56,8 +56,7 @@
 //! the stream. With `depth` below the compensator's lead the paper's form of
 //! the load compensation runs ([`hafc_core::stream`]).
 
-use crate::error::SimError;
-use crate::testbed::{positive, Testbed};
+use crate::error::{positive, SimError};
 use hafc_core::reference::LoadReference;
 use hafc_core::supervisor::TaskId;
 use hafc_core::trajectory::{Limits, Profile, TaskConfig};
@@ -148,6 +147,24 @@ pub struct Program {
     pub sends: Sends,
 }
 
+/// The repeated task (load side).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskSpec {
+    /// Move distance, rad.
+    pub distance: f64,
+    /// Velocity limit, rad/s.
+    pub velocity: f64,
+    /// Acceleration limit, rad/s^2.
+    pub acceleration: f64,
+    /// Jerk limit, rad/s^3.
+    pub jerk: f64,
+    /// Snap limit, rad/s^4.
+    pub snap: f64,
+    /// Dwell at each end, s.
+    pub dwell: f64,
+}
+
 /// The largest look-ahead the testbed's stream holds, samples.
 pub const MAX_DEPTH: u32 = 1600;
 
@@ -167,8 +184,7 @@ pub struct Feed {
 }
 
 impl ProgramTask {
-    fn limits(&self, tb: &Testbed) -> Limits<f64> {
-        let t = &tb.task;
+    fn limits(&self, t: &TaskSpec) -> Limits<f64> {
         Limits {
             velocity: self.velocity.unwrap_or(t.velocity),
             acceleration: self.acceleration.unwrap_or(t.acceleration),
@@ -179,9 +195,10 @@ impl ProgramTask {
 }
 
 impl Program {
-    /// Checks the program against the testbed; errors name
+    /// Checks the program against the testbed's default task `task` (what
+    /// a program task leaves out it takes from there); errors name
     /// `program.KEY` (`program.tasks[1].distance`).
-    pub fn validate(&self, tb: &Testbed) -> Result<(), SimError> {
+    pub fn validate(&self, task: &TaskSpec) -> Result<(), SimError> {
         let bad = |k: String, reason: &str| Err(SimError::invalid(k, reason));
         if self.tasks.is_empty() {
             return bad("program.tasks".into(), "must name at least one task");
@@ -217,9 +234,9 @@ impl Program {
                     not_for("duration", t.duration.is_some())?;
                     TaskConfig {
                         start: 0.0,
-                        target: t.distance.unwrap_or(tb.task.distance),
-                        limits: t.limits(tb),
-                        dwell: t.dwell.unwrap_or(tb.task.dwell),
+                        target: t.distance.unwrap_or(task.distance),
+                        limits: t.limits(task),
+                        dwell: t.dwell.unwrap_or(task.dwell),
                     }
                     .try_build()
                     .map_err(|e| SimError::invalid(key("distance"), e.to_string()))?;
@@ -285,12 +302,12 @@ impl Program {
     /// at rest.
     pub fn feed(
         &self,
-        tb: &Testbed,
+        task: &TaskSpec,
+        dt: f64,
         executions: u32,
         changes: &[(u32, Vec<String>)],
         tail: u32,
     ) -> Result<Feed, SimError> {
-        let dt = tb.timing.dt;
         let mut feed = Feed {
             setpoints: Vec::new(),
             starts: Vec::new(),
@@ -321,13 +338,13 @@ impl Program {
             let t = &self.tasks[index];
             feed.starts.push(feed.setpoints.len() as u64);
             feed.tasks.push(index);
-            let dwell = t.dwell.unwrap_or(tb.task.dwell);
+            let dwell = t.dwell.unwrap_or(task.dwell);
             let samples: Vec<LoadReference<f64>> = match t.kind {
                 TaskKind::Move => {
                     let task = TaskConfig {
                         start: pos,
-                        target: pos + t.distance.unwrap_or(tb.task.distance),
-                        limits: t.limits(tb),
+                        target: pos + t.distance.unwrap_or(task.distance),
+                        limits: t.limits(task),
                         dwell,
                     }
                     .try_build()?;
@@ -345,7 +362,7 @@ impl Program {
                             break x;
                         }
                     };
-                    let mut limits = t.limits(tb);
+                    let mut limits = t.limits(task);
                     limits.velocity *= rng.random_range(0.5..=1.0);
                     let p = Profile::try_new(pos, target, &limits)?;
                     let n = ((p.duration() + dwell) / dt).round() as u32;

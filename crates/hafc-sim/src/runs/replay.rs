@@ -5,7 +5,7 @@
 //!
 //! # What each observer sees
 //! The log's friction torque `F` at each sample is the torque less the
-//! modelled gravity and inertia torques ([`crate::identify::log::Motion`]).
+//! modelled gravity and inertia torques ([`crate::runs::identify::log::Motion`]).
 //! Offline there is no closed loop to produce the sliding variable `p` that
 //! drives (16)-(18), so it comes from the closed loop of Theorem 1 with the
 //! load term left out, (23): `Jm p' = -h p + (Fhat - F)`, `h = k_v - Jm k_s`
@@ -22,8 +22,8 @@
 //!   adapt.
 //!
 //! Both adaptive observers start, as in the paper, at half of the
-//! identified values ([`crate::setup::compensator`]). From an output-error
-//! fit (`--dynamic`, [`crate::identify::dynamic`]) they start from its map
+//! identified values ([`crate::control::setup::compensator`]). From an output-error
+//! fit (`--dynamic`, [`crate::runs::identify::dynamic`]) they start from its map
 //! and half its `sigma1`, with the joint's nominal `beta` (its gains are
 //! tuned for that `beta`); the fitted model itself, its `sigma0` and all,
 //! is replayed beside them as `LuGre`, fixed.
@@ -33,7 +33,7 @@
 //! median step.
 //!
 //! # Other models' predictions
-//! Prediction columns the log carries (`--compare`, [`crate::identify::log::Columns::compare`])
+//! Prediction columns the log carries (`--compare`, [`crate::runs::identify::log::Columns::compare`])
 //! are scored exactly as the observers are, on the same samples (after the
 //! repeated stamps are dropped), over the log, its second half and per
 //! speed band: a leaderboard on equal terms. A model fitted to the same log
@@ -49,10 +49,11 @@
 //! which it stays within 5 % of its final value. The RMS of `F` itself (no
 //! compensation) is the reference.
 
+use crate::control::map::FrictionMap;
 use crate::error::SimError;
-use crate::identify::log::{points_from_log, Log, LogSpec, Motion};
-use crate::identify::{DynamicFit, Model, Side, StaticFit};
-use crate::testbed::{FrictionMap, Testbed};
+use crate::runs::identify::log::{points_from_log, Log, LogSpec, Motion};
+use crate::runs::identify::{DynamicFit, Model, Side, StaticFit};
+use crate::world::testbed::Testbed;
 use hafc_core::feedforward::StaticMap;
 use hafc_core::Scheme;
 use serde::Serialize;
@@ -141,7 +142,7 @@ pub fn replay(
     // nominal beta stays the joint's, for which its gains are tuned (the
     // fitted model itself, sigma0 and all, is scored as `LuGre`)
     let map = dynamic.map_or(map, |d| &d.map);
-    let mut cfg = crate::setup::compensator(tb, Scheme::FfA, map)?;
+    let mut cfg = crate::control::setup::compensator(tb, Scheme::FfA, map)?;
     if let Some(d) = dynamic {
         cfg.observer.initial.sigma1 = d.sigma1 / 2.0;
     }
@@ -299,7 +300,7 @@ pub struct LogReplay {
 /// map is fitted to the log's own constant-speed windows (or its moving
 /// samples, where the windows do not suffice). With `dynamic`, the LuGre
 /// model is fitted to the log by output error from that map
-/// ([`crate::identify::dynamic`]) and the observers start from it.
+/// ([`crate::runs::identify::dynamic`]) and the observers start from it.
 pub fn replay_log(
     tb: &Testbed,
     log: Log,
@@ -351,15 +352,15 @@ pub fn replay_log(
             // the constant-speed windows, or where they are too few or in
             // one direction the moving samples binned by speed (as
             // `identify --fit auto`)
-            let points = if !crate::identify::log::windows_suffice(&windows, &motion) {
+            let points = if !crate::runs::identify::log::windows_suffice(&windows, &motion) {
                 from_samples = true;
-                crate::identify::log::sample_points(&motion, &spec).0
+                crate::runs::identify::log::sample_points(&motion, &spec).0
             } else {
                 windows
             };
             let (v, u): (Vec<f64>, Vec<f64>) =
                 points.iter().map(|w| (w.velocity, w.torque)).unzip();
-            let f = crate::identify::fit_static_map(&v, &u)?;
+            let f = crate::runs::identify::fit_static_map(&v, &u)?;
             (f.static_map(), Some(f))
         }
     };
@@ -372,7 +373,9 @@ pub fn replay_log(
             },
             |f| f.model,
         );
-        Some(crate::identify::fit_dynamic_from(&motion, &map, model)?)
+        Some(crate::runs::identify::fit_dynamic_from(
+            &motion, &map, model,
+        )?)
     } else {
         None
     };
@@ -489,7 +492,10 @@ impl Replay {
                 _ => String::new(),
             };
             let explained = if none > 0.0 {
-                format!("{:+.1} %", crate::experiment::improvement(o.rms, none))
+                format!(
+                    "{:+.1} %",
+                    crate::runs::experiment::improvement(o.rms, none)
+                )
             } else {
                 "-".into()
             };

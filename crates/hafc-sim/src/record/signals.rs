@@ -9,7 +9,7 @@
 //! with any other signal.
 
 use crate::error::SimError;
-use crate::experiment::Sample;
+use crate::runs::experiment::Sample;
 use serde_json::Value;
 
 /// A choice of signals and a decimation.

@@ -219,7 +219,7 @@ fn is_number(s: &str) -> bool {
 /// the file in errors, each of which gives the line.
 ///
 /// ```
-/// # use hafc_sim::identify::{read_points, Side};
+/// # use hafc_sim::runs::identify::{read_points, Side};
 /// let p = read_points("joint_speed_rpm,torque_mnm\n60,500\n-60,-500\n", "f.csv").unwrap();
 /// assert!((p.velocity[0] - std::f64::consts::TAU).abs() < 1e-12 && p.torque[1] == -0.5);
 /// assert_eq!((p.side, p.line[1]), (Some(Side::Joint), 3));

@@ -3,8 +3,8 @@
 //! plant's testbed.
 
 use crate::error::SimError;
-use crate::keys;
-use crate::testbed::Testbed;
+use crate::world::keys;
+use crate::world::testbed::Testbed;
 use hafc_core::Scheme;
 use rand::SeedableRng;
 use rand_distr::Distribution;

@@ -7,18 +7,18 @@
 //! `density * sqrt(fs / 2)`. Encoders count whole increments (`floor`).
 //!
 //! [`FaultInjector`] corrupts the readings as the testbed's fault events say
-//! ([`crate::scenario`]).
+//! ([`crate::world::scenario`]).
 
-use crate::plant::{PlantForces, PlantState};
-use crate::scenario::{Fault, FaultSensor};
-use crate::testbed::Testbed;
+use crate::world::plant::{PlantForces, PlantState};
+use crate::world::scenario::{Fault, FaultSensor};
+use crate::world::testbed::Testbed;
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 
-pub use crate::plant::GRAVITY;
+pub use crate::world::plant::GRAVITY;
 
-crate::sample::signals! {
+crate::flat::signals! {
     /// What the sensors read at one sample (logged as `sensors.*`).
     pub struct Reading {
         /// Motor encoder, rad.
@@ -152,7 +152,7 @@ struct Window {
     counted: Option<(f64, f64)>,
 }
 
-/// The testbed's faults ([`crate::scenario`]), applied to the readings
+/// The testbed's faults ([`crate::world::scenario`]), applied to the readings
 /// sample by sample.
 #[derive(Debug, Clone)]
 pub struct FaultInjector {

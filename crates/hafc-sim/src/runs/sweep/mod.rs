@@ -32,8 +32,8 @@
 //! ```
 
 use crate::error::SimError;
-use crate::experiment::{run_scheme, RunOptions, SchemeRun};
-use crate::setup::MapCache;
+use crate::runs::experiment::{run_scheme, RunOptions, SchemeRun};
+use crate::runs::identify::MapCache;
 use hafc_core::Scheme;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -188,7 +188,7 @@ fn row(plant: usize, values: &[f64], seed: u64, r: &SchemeRun, base: &[f64; 4]) 
         if r.scheme == Scheme::NoComp {
             f64::NAN
         } else {
-            crate::experiment::improvement(norms[i], base[i])
+            crate::runs::experiment::improvement(norms[i], base[i])
         }
     });
     let hybrid = r.scheme == Scheme::Hybrid;
@@ -292,7 +292,7 @@ pub fn run_to_dir(
     let bar = crate::output::progress_bar(tasks.len() as u64, progress, "runs");
     bar.set_position(resumed as u64);
     let maps = MapCache::new();
-    let results = crate::experiment::par_map(&todo, jobs, |&(p, s)| {
+    let results = crate::runs::experiment::par_map(&todo, jobs, |&(p, s)| {
         check_interrupt()?;
         let rows = spec.run_task_recorded(p, s, &maps)?;
         let json = serde_json::to_string(&rows).expect("rows are JSON");
@@ -367,7 +367,7 @@ pub fn summary_table(schemes: &[Scheme], rows: &[Row]) -> String {
 }
 
 /// The names of the norms, in [`Row::norms`] order.
-pub const NORMS: [&str; 4] = crate::experiment::Norms::NAMES;
+pub const NORMS: [&str; 4] = crate::runs::experiment::Norms::NAMES;
 
 /// Rows as CSV: `plant`, the varied keys, `scheme`, `seed`, the norms, their
 /// improvements (`*_improvement_percent`, empty for No-Comp) and the

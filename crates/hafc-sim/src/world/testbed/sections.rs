@@ -3,7 +3,7 @@
 //! documentation](super)).
 
 use crate::error::SimError;
-use crate::plant::FrictionElement;
+use crate::world::plant::FrictionElement;
 use serde::{Deserialize, Serialize};
 
 /// Sample time and plant integration.
@@ -19,7 +19,7 @@ pub struct Timing {
     /// (stick, pre-sliding, reversals); a divisor of `substeps`. 4 by
     /// default; it follows a `substeps` set without it, so that a file
     /// asking for more substeps gets them everywhere (see
-    /// `hafc_sim::plant`).
+    /// `hafc_sim::world::plant`).
     #[serde(default = "default_slow_substeps")]
     pub slow_substeps: u32,
     /// Substeps of a period in which every bristle state stays slaved
@@ -40,11 +40,11 @@ pub struct Timing {
 }
 
 fn default_slow_substeps() -> u32 {
-    crate::plant::Integration::lagged().slow_substeps
+    crate::world::plant::Integration::lagged().slow_substeps
 }
 
 fn default_sliding_substeps() -> u32 {
-    crate::plant::Integration::lagged().sliding_substeps
+    crate::world::plant::Integration::lagged().sliding_substeps
 }
 
 fn default_slaved_rate() -> f64 {
@@ -52,15 +52,15 @@ fn default_slaved_rate() -> f64 {
 }
 
 fn default_slaved_lag() -> bool {
-    crate::plant::Integration::lagged().lag
+    crate::world::plant::Integration::lagged().lag
 }
 
 /// The default [`Timing::slaved_rate`].
-pub const SLAVED_RATE: f64 = crate::plant::Integration::lagged().slaved_rate;
+pub const SLAVED_RATE: f64 = crate::world::plant::Integration::lagged().slaved_rate;
 
 impl Timing {
     /// These settings integrating as `i` says (the sample time kept).
-    pub fn integrating(self, i: crate::plant::Integration) -> Timing {
+    pub fn integrating(self, i: crate::world::plant::Integration) -> Timing {
         Timing {
             substeps: i.substeps,
             slow_substeps: i.slow_substeps,
@@ -72,8 +72,8 @@ impl Timing {
     }
 
     /// The plant integration these settings describe.
-    pub fn integration(&self) -> crate::plant::Integration {
-        crate::plant::Integration {
+    pub fn integration(&self) -> crate::world::plant::Integration {
+        crate::world::plant::Integration {
             substeps: self.substeps,
             slow_substeps: self.slow_substeps,
             sliding_substeps: self.sliding_substeps,
@@ -132,7 +132,7 @@ pub struct Friction {
     /// The drive's thermal state, which the elements'
     /// `thermal_sensitivity` follows.
     #[serde(default)]
-    pub thermal: crate::plant::Thermal,
+    pub thermal: crate::world::plant::Thermal,
 }
 
 /// Harmonic-drive transmission error `A sin(h th_m + phi)` (load side).
@@ -170,24 +170,6 @@ pub struct SensorSpec {
     /// Ideal sensors: no quantisation, noise or bias (for numerical studies;
     /// the estimator keeps the configured noise levels as its model).
     pub ideal: bool,
-}
-
-/// The repeated task (load side).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TaskSpec {
-    /// Move distance, rad.
-    pub distance: f64,
-    /// Velocity limit, rad/s.
-    pub velocity: f64,
-    /// Acceleration limit, rad/s^2.
-    pub acceleration: f64,
-    /// Jerk limit, rad/s^3.
-    pub jerk: f64,
-    /// Snap limit, rad/s^4.
-    pub snap: f64,
-    /// Dwell at each end, s.
-    pub dwell: f64,
 }
 
 /// Feedback gains of (11).
@@ -513,35 +495,5 @@ impl Default for IdentifySpec {
             load_levels: default_load_levels(),
             offset: false,
         }
-    }
-}
-
-/// The lumped static friction map referred to the motor side, (31).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct FrictionMap {
-    /// Coulomb level, N m.
-    pub fc: f64,
-    /// Static level, N m.
-    pub fs: f64,
-    /// Stribeck velocity, rad/s (motor side).
-    pub vs: f64,
-    /// Viscous coefficient, N m s/rad.
-    pub sigma2: f64,
-    /// The direction offset `b` of (31b), N m (0: a symmetric map).
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub offset: f64,
-}
-
-fn is_zero(x: &f64) -> bool {
-    *x == 0.0
-}
-
-impl FrictionMap {
-    /// The map (31) with its offset, (31b), at speed `v` (rad/s), N m, with
-    /// hafc-core's (5) and (31).
-    pub fn torque(&self, v: f64) -> f64 {
-        let g =
-            hafc_core::lugre::stribeck(self.fc, self.fs - self.fc, 1.0 / (self.vs * self.vs), v);
-        hafc_core::lugre::static_map(g, self.sigma2, v) + self.offset
     }
 }

@@ -26,11 +26,13 @@
 //! to 10 % of the static level, in both directions, and averages them; a
 //! coarse encoder that cannot resolve the displacement yields a lower bound.
 
+mod cache;
 mod data;
 pub mod dynamic;
 mod fit;
 pub mod log;
 
+pub use cache::MapCache;
 pub use data::{read_points, Points, Side};
 pub use dynamic::{fit_dynamic, fit_dynamic_from, DynamicFit};
 pub use fit::{
@@ -39,11 +41,12 @@ pub use fit::{
     GRAVITY_CORRELATION, GRAVITY_SPAN,
 };
 
+use crate::control::map::FrictionMap;
+use crate::control::setup;
 use crate::error::SimError;
-use crate::rig::Rig;
-use crate::setup;
-pub use crate::testbed::IdentifySpec;
-use crate::testbed::{FrictionMap, Testbed};
+use crate::world::rig::Rig;
+pub use crate::world::testbed::IdentifySpec;
+use crate::world::testbed::Testbed;
 use hafc_core::trajectory::{Limits, Profile};
 use hafc_core::{Input, Scheme};
 use serde::Serialize;
@@ -435,7 +438,7 @@ pub fn identify_testbed(
 /// experiment on `tb` (sweep with `tb.identify`, sensor seed 0) as it stands
 /// at the start, before any of its events, fitted. Runs the experiments at
 /// each call; a caller that builds many controllers for one testbed
-/// identifies once and passes the map on ([`crate::setup::MapCache`]).
+/// identifies once and passes the map on ([`crate::runs::identify::MapCache`]).
 pub fn identify_map(tb: &Testbed) -> Result<FrictionMap, SimError> {
     let tb = &tb.without_events();
     Ok(identify_testbed(tb, tb.identify, &[0.0], 0)?

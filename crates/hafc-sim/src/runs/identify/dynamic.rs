@@ -56,8 +56,8 @@
 
 use super::log::Motion;
 use super::{Model, StaticFit};
+use crate::control::map::FrictionMap;
 use crate::error::SimError;
-use crate::testbed::FrictionMap;
 use hafc_core::lugre::{exact_step, friction_and_rate, stribeck, Sigma};
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::{storage::Owned, DMatrix, DVector, Dyn};

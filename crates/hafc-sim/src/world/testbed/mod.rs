@@ -25,7 +25,7 @@
 //!   displacements of 1e-5 to 5e-5 rad; bristle damping well below critical.
 //!   The load friction deflects the joint by `1.2 / 6064 = 2e-4 rad`: the
 //!   offset the load-side compensation removes. Its dependence on the state
-//!   ([`crate::plant`]: load torque, motor angle, temperature) is off
+//!   ([`crate::world::plant`]: load torque, motor angle, temperature) is off
 //!   (`load_coefficient = ripple = thermal_sensitivity = 0`;
 //!   `[friction.thermal]` `resistance = 0`, `time_constant = 600 s`); the
 //!   stress suite's `load_dependent` and `warm_up` cases switch it on.
@@ -46,7 +46,7 @@
 //!   task's peak transmitted torque).
 //! - **Compensator**: gains chosen for this plant (velocity loop well below the
 //!   19 Hz resonance) and the observer initialised at half the identified
-//!   values, as in the paper (see [`crate::setup::compensator`]).
+//!   values, as in the paper (see [`crate::control::setup::compensator`]).
 //! - **FB-A's dual observer** (`observer.gamma3`, `gamma4`): positive, as in
 //!   the paper's FB-A experiment. `gamma3 = 0.01` corrects `zhat0` by the
 //!   sliding variable: the knee of FB-A's load 2-norm over `gamma3`, the
@@ -77,13 +77,13 @@
 //!   12 Hz is the best of 8-40 Hz on the default testbed's load 2-norm (the
 //!   README gives the sweep).
 
-use crate::error::SimError;
-use crate::plant::{FrictionElement, Integration, PlantParams, Thermal};
-use crate::program::Program;
-use crate::scenario::Event;
+use crate::error::{positive, SimError};
+use crate::world::plant::{FrictionElement, Integration, PlantParams, Thermal};
+use crate::world::program::Program;
+pub use crate::world::program::TaskSpec;
+use crate::world::scenario::Event;
 use hafc_core::trajectory::{Limits, Task, TaskConfig};
 use serde::{Deserialize, Serialize};
-use std::path::Path;
 
 mod sections;
 pub use sections::*;
@@ -119,11 +119,11 @@ pub struct Testbed {
     pub estimator: EstimatorTuning,
     /// The friction identification the compensators start from.
     pub identify: IdentifySpec,
-    /// The motion program a motion controller streams ([`crate::program`]);
+    /// The motion program a motion controller streams ([`crate::world::program`]);
     /// without one the drive runs its own task (`[task]`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub program: Option<Program>,
-    /// What changes during a run ([`crate::scenario`]); empty by default.
+    /// What changes during a run ([`crate::world::scenario`]); empty by default.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub events: Vec<Event>,
 }
@@ -231,17 +231,6 @@ impl Default for Testbed {
     }
 }
 
-/// `x` finite and positive, else an error naming `key`.
-pub(crate) fn positive(key: &str, x: f64) -> Result<(), SimError> {
-    if !x.is_finite() {
-        Err(SimError::invalid(key, "must be finite"))
-    } else if x <= 0.0 {
-        Err(SimError::invalid(key, "must be positive"))
-    } else {
-        Ok(())
-    }
-}
-
 fn non_negative(key: &str, x: f64) -> Result<(), SimError> {
     if !x.is_finite() {
         Err(SimError::invalid(key, "must be finite"))
@@ -286,37 +275,9 @@ fn state_dependence(key: &str, f: &FrictionElement) -> Result<(), SimError> {
 }
 
 impl Testbed {
-    /// Reads a testbed TOML file over the default (every key optional).
-    pub fn from_file(path: &Path) -> Result<Self, SimError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_toml(&text).map_err(|e| match e {
-            SimError::Toml { message, .. } => SimError::Toml {
-                path: path.to_path_buf(),
-                message,
-            },
-            other => other.in_file(path),
-        })
-    }
-
-    /// Parses TOML over the default: keys present override, unknown keys are
-    /// an error, and the result is validated.
-    pub fn from_toml(text: &str) -> Result<Self, SimError> {
-        let user: toml::Value = toml::from_str(text).map_err(|e| toml_err(e.to_string()))?;
-        Testbed::default().overridden(user)
-    }
-
-    /// This testbed with the keys present in `user` (a TOML table of any
-    /// subset of the sections) replaced, validated. Unknown keys and values of
-    /// the wrong type are [`SimError::Toml`] errors naming the key.
-    ///
-    /// An `events` array replaces this testbed's events (see
-    /// [`crate::scenario`]); each event is checked against the testbed as it
-    /// stands at that execution, and errors name the event. A `[program]`
-    /// replaces this testbed's program as a whole ([`crate::program`]).
-    pub fn overridden(&self, mut user: toml::Value) -> Result<Self, SimError> {
+    /// [`Testbed::overridden`] before its validation: the keys present in
+    /// `user` replaced, its events and program parsed.
+    pub(crate) fn overridden_unchecked(&self, mut user: toml::Value) -> Result<Self, SimError> {
         let (events, program) = match &mut user {
             toml::Value::Table(t) => (
                 t.remove("events").map(Event::parse_all).transpose()?,
@@ -336,7 +297,6 @@ impl Testbed {
         if program.is_some() {
             tb.program = program;
         }
-        tb.validate()?;
         Ok(tb)
     }
 
@@ -354,7 +314,7 @@ impl Testbed {
             ..self.without_events()
         };
         let mut base = toml::Value::try_from(world).map_err(|e| toml_err(e.to_string()))?;
-        crate::keys::merge(&mut base, user, "").map_err(toml_err)?;
+        crate::world::keys::merge(&mut base, user, "").map_err(toml_err)?;
         let mut tb: Testbed = base
             .try_into()
             .map_err(|e: toml::de::Error| toml_err(e.to_string()))?;
@@ -427,9 +387,10 @@ impl Testbed {
         toml::to_string(self).expect("a testbed always serialises")
     }
 
-    /// Checks every parameter, and every event against the testbed as it
-    /// stands when the event takes effect; the error names the key.
-    pub fn validate(&self) -> Result<(), SimError> {
+    /// Checks every section the testbed declares, and every event against
+    /// the testbed as it stands when the event takes effect; the error names
+    /// the key. [`Testbed::validate`] adds the controller built from them.
+    pub(crate) fn check_sections(&self) -> Result<(), SimError> {
         self.validate_world()?;
         positive("timing.dt", self.timing.dt)?;
         if self.timing.sliding_substeps == 0 {
@@ -466,12 +427,9 @@ impl Testbed {
                 ),
             ));
         }
-        // the task, the controller and the estimator: the core's
-        // validation, named by the testbed keys
-        crate::setup::check(self)?;
         self.task()?;
         if let Some(p) = &self.program {
-            p.validate(self)?;
+            p.validate(&self.task)?;
         }
         for (i, e) in self.events.iter().enumerate() {
             if let Some(seq) = &e.sequence {
@@ -640,40 +598,6 @@ impl Testbed {
         f.motor.load_coefficient + f.gear.load_coefficient + f.load.load_coefficient
     }
 
-    /// The plant's exact lumped static map referred to the motor side, the
-    /// truth an identification is compared with: `Fc` and `Fs` are the sums
-    /// of the three frictions' levels (the load's divided by `N`), `sigma2` the
-    /// sum of the viscous coefficients (the load's divided by `N^2`), and `vs`
-    /// the mean of the motor-referred Stribeck velocities weighted by each
-    /// friction's Stribeck drop `Fs - Fc`.
-    pub fn lumped_static_map(&self) -> FrictionMap {
-        let n = self.drive.n;
-        let f = &self.friction;
-        let parts = [
-            (f.motor, 1.0, 1.0),
-            (f.gear, 1.0, 1.0),
-            (f.load, 1.0 / n, n),
-        ];
-        let mut m = FrictionMap {
-            fc: 0.0,
-            fs: 0.0,
-            vs: 0.0,
-            sigma2: 0.0,
-            offset: f.offset,
-        };
-        let mut drop = 0.0;
-        for (p, scale, vscale) in parts {
-            m.fc += p.fc * scale;
-            m.fs += p.fs * scale;
-            m.sigma2 += p.sigma2 * scale / vscale;
-            let d = (p.fs - p.fc) * scale;
-            m.vs += d * p.vs * vscale;
-            drop += d;
-        }
-        m.vs = if drop > 0.0 { m.vs / drop } else { 1.0 };
-        m
-    }
-
     /// The friction torque that holds the motor at the constant speed `v`
     /// (rad/s) in steady state: the static maps of the motor bearing and the
     /// gear at `v`, and the load bearing's at `v / N` referred to the motor
@@ -711,7 +635,7 @@ impl Testbed {
 
 /// A TOML error of text that did not come from a file (`from_file` puts the
 /// file's name in its place).
-fn toml_err(message: String) -> SimError {
+pub(crate) fn toml_err(message: String) -> SimError {
     SimError::Toml {
         path: "<testbed>".into(),
         message,

@@ -1,7 +1,7 @@
 //! SVG figures in the spirit of the paper's Figures 7-11.
 
 use crate::error::SimError;
-use crate::experiment::SchemeRun;
+use crate::runs::experiment::SchemeRun;
 use hafc_core::Scheme;
 use plotters::prelude::*;
 use std::path::Path;
@@ -105,7 +105,7 @@ pub fn write_all(dir: &Path, runs: &[SchemeRun]) -> Result<Vec<String>, SimError
         files.push(name.to_string());
         Ok::<(), SimError>(())
     };
-    let last = |f: fn(&crate::experiment::Traces) -> &Vec<f64>| -> Vec<Series> {
+    let last = |f: fn(&crate::runs::experiment::Traces) -> &Vec<f64>| -> Vec<Series> {
         runs.iter()
             .map(|r| Series {
                 name: r.scheme.name().into(),
@@ -262,9 +262,9 @@ pub struct IdentificationPlot<'a> {
     /// The points fitted: velocity, rad/s, and torque, N m.
     pub points: (&'a [f64], &'a [f64]),
     /// The fitted map.
-    pub fit: &'a crate::identify::StaticFit,
+    pub fit: &'a crate::runs::identify::StaticFit,
     /// A reference map (for a testbed, its true lumped map).
-    pub truth: Option<&'a crate::testbed::FrictionMap>,
+    pub truth: Option<&'a crate::control::map::FrictionMap>,
     /// The speed axis' label, with the side of the reducer.
     pub speed_axis: &'a str,
     /// Each point's load magnitude (data's side), where the fit is (31a):
@@ -298,8 +298,8 @@ pub fn write_identification(
         .map(|i| -hi + 2.0 * hi * f64::from(i) / 400.0)
         .collect();
     let name = match fit.model {
-        crate::identify::Model::Stribeck => "fit (31)",
-        crate::identify::Model::CoulombViscous => "fit (31), Coulomb + viscous",
+        crate::runs::identify::Model::Stribeck => "fit (31)",
+        crate::runs::identify::Model::CoulombViscous => "fit (31), Coulomb + viscous",
     };
     let mut series = vec![Series {
         name: "points".into(),
@@ -359,8 +359,8 @@ pub fn write_identification(
 /// atomically; returns their names.
 pub fn write_replay(
     dir: &std::path::Path,
-    r: &crate::replay::Replay,
-    m: &crate::identify::log::Motion,
+    r: &crate::runs::replay::Replay,
+    m: &crate::runs::identify::log::Motion,
 ) -> Result<Vec<String>, SimError> {
     let staging = crate::output::Staging::new(dir)?;
     staging.write(

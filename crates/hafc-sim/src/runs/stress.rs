@@ -1,5 +1,5 @@
 //! The stress suite: every scheme through a built-in set of plant changes
-//! and sensor faults ([`crate::scenario`]), each taking effect in the same
+//! and sensor faults ([`crate::world::scenario`]), each taking effect in the same
 //! execution of an otherwise unchanged run, with what each scheme made of
 //! it (`hafc stress`).
 //!
@@ -23,7 +23,7 @@
 //! | `accel_bias_step` | the `+r` accelerometer's tangential axis reads 0.2 m/s^2 more, for good |
 //! | `gyro_bias_step` | the gyro reads 0.01 rad/s more, for good |
 //! | `encoder_count_loss` | the motor encoder misses one count in 1000 for 0.5 s (the counts stay lost) |
-//! | `task_switch` | the testbed's task streamed by a motion controller ([`crate::program`]), switched to another (40 % of the distance at 1.5 times the velocity) from the event, and back to the first at twice the event's execution |
+//! | `task_switch` | the testbed's task streamed by a motion controller ([`crate::world::program`]), switched to another (40 % of the distance at 1.5 times the velocity) from the event, and back to the first at twice the event's execution |
 //! | `random_moves` | the task streamed, then random point-to-point moves (targets within the task's distance) from the event |
 //! | `power_cycle` | the drive switched off and on before the event's execution, its learned state restored from its record |
 //! | `no_lookahead` | the task streamed without look-ahead (`depth = 0`): the load compensation in the paper's form for the whole run |
@@ -46,11 +46,11 @@
 //!   or the scheme has none).
 
 use crate::error::SimError;
-use crate::experiment::{par_map, run_scheme, RunOptions, SchemeRun};
-use crate::figures::{line_chart, Series};
 use crate::output::Staging;
-use crate::scenario::{Event, Fault, FaultSensor};
-use crate::testbed::Testbed;
+use crate::runs::experiment::{par_map, run_scheme, RunOptions, SchemeRun};
+use crate::runs::figures::{line_chart, Series};
+use crate::world::scenario::{Event, Fault, FaultSensor};
+use crate::world::testbed::Testbed;
 use hafc_core::Scheme;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -217,7 +217,11 @@ pub fn case_testbed(tb: &Testbed, name: &str, k: u32) -> Result<Testbed, SimErro
         }
         "no_lookahead" => program("depth = 0")?,
         "power_cycle" => Testbed {
-            events: vec![event(Some(crate::scenario::PowerCycle::Restore), None, k)],
+            events: vec![event(
+                Some(crate::world::scenario::PowerCycle::Restore),
+                None,
+                k,
+            )],
             ..tb.clone()
         },
         _ => Testbed {
@@ -235,7 +239,7 @@ pub fn case_testbed(tb: &Testbed, name: &str, k: u32) -> Result<Testbed, SimErro
 pub fn case_events(tb: &Testbed, name: &str, k: u32) -> Result<Vec<Event>, SimError> {
     let at = tb.task()?.period() / 4.0;
     let f = &tb.friction;
-    let scaled = |section: &str, p: &crate::plant::FrictionElement, x: f64| {
+    let scaled = |section: &str, p: &crate::world::plant::FrictionElement, x: f64| {
         [
             (format!("friction.{section}.fc"), p.fc * x),
             (format!("friction.{section}.fs"), p.fs * x),
@@ -399,7 +403,7 @@ pub fn stress(tb: &Testbed, opts: &StressOptions) -> Result<StressReport, SimErr
     let mut jobs = Vec::new();
     // each case's testbed at its start identified once (the cases differ
     // by their events, so this is one identification of `tb`)
-    let maps = crate::setup::MapCache::new();
+    let maps = crate::runs::identify::MapCache::new();
     for case in CASES {
         let t = case_testbed(tb, case, k)?;
         let map = maps.get(&t)?;

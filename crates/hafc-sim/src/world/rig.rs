@@ -17,9 +17,9 @@
 //!    applied torque held.
 
 use crate::error::SimError;
-use crate::plant::{Integration, PlantForces, PlantParams, PlantState};
-use crate::sensors::{FaultInjector, Reading, SensorModel};
-use crate::testbed::Testbed;
+use crate::world::plant::{Integration, PlantForces, PlantParams, PlantState};
+use crate::world::sensors::{FaultInjector, Reading, SensorModel};
+use crate::world::testbed::Testbed;
 
 /// The plant, its sensors and the events of one run.
 #[derive(Debug)]

@@ -206,8 +206,8 @@ pub struct LoadDependence {
 impl StaticFit {
     /// The fit as the compensator takes it (the same numbers: a fit is
     /// physical by construction).
-    pub fn static_map(&self) -> crate::testbed::FrictionMap {
-        crate::testbed::FrictionMap {
+    pub fn static_map(&self) -> crate::control::map::FrictionMap {
+        crate::control::map::FrictionMap {
             fc: self.fc,
             fs: self.fs,
             vs: self.vs,
@@ -225,7 +225,7 @@ impl StaticFit {
 /// (31) with (5), both hafc-core's, at the parameters
 /// `p = [Fc, Fs, vs, sigma2]` the fit moves (its Jacobian below).
 fn map(p: &Vector4<f64>, v: f64) -> f64 {
-    crate::testbed::FrictionMap {
+    crate::control::map::FrictionMap {
         fc: p[0],
         fs: p[1],
         vs: p[2],
@@ -294,7 +294,7 @@ fn bad(reason: impl Into<String>) -> SimError {
 /// Points at `v = 0` carry no information on (31) and are left out.
 ///
 /// ```
-/// # use hafc_sim::identify::{fit_static_map, Model};
+/// # use hafc_sim::runs::identify::{fit_static_map, Model};
 /// // a Coulomb level that reads slightly negative: the data say Fc is 0
 /// // at best, and the viscous friction explains the rest
 /// let v: Vec<f64> = (1..=10).flat_map(|i| [0.4 * i as f64, -0.4 * i as f64]).collect();
@@ -322,7 +322,7 @@ pub fn fit_static_map(v: &[f64], u: &[f64]) -> Result<StaticFit, SimError> {
 /// levels (the rise could not be told from a Coulomb level).
 ///
 /// ```
-/// # use hafc_sim::identify::fit_load_dependent;
+/// # use hafc_sim::runs::identify::fit_load_dependent;
 /// // friction whose Coulomb level rises by 0.4 |tau|, swept at three loads
 /// let (mut v, mut u, mut w) = (vec![], vec![], vec![]);
 /// for load in [0.0, 0.1, 0.2] {

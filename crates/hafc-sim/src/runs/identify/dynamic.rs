@@ -343,14 +343,26 @@ pub fn fit_dynamic(m: &Motion, stat: &StaticFit) -> Result<DynamicFit, SimError>
     fit_dynamic_from(m, &stat.static_map(), stat.model)
 }
 
-/// [`fit_dynamic`] from a static map given as such (`model`: the form its
-/// fit took; a map with `Fs > Fc` is the whole map).
-pub fn fit_dynamic_from(
-    m: &Motion,
-    map: &FrictionMap,
-    model: Model,
-) -> Result<DynamicFit, SimError> {
-    let map = *map;
+/// The span of `sigma0`'s search, from what the log holds.
+struct Search {
+    /// `ln sigma0` at the soft and the stiff end.
+    ln_bounds: [f64; 2],
+    /// The range the joint moved, rad.
+    range: f64,
+    /// Reversals of the velocity.
+    reversals: usize,
+    /// The median displacement per sample, rad.
+    per_sample: f64,
+}
+
+/// `|v| dt` between samples `k - 1` and `k` (trapezoidal), rad.
+fn displacement(m: &Motion, k: usize) -> f64 {
+    (0.5 * (m.velocity[k] + m.velocity[k - 1]) * (m.time[k] - m.time[k - 1])).abs()
+}
+
+/// Refuses a log the fit cannot start on; else the span of the search
+/// (module docs).
+fn search(m: &Motion, map: &FrictionMap) -> Result<Search, SimError> {
     let n = m.time.len();
     if n < 3 * MIN_TRANSIENT {
         return Err(refuse(format!(
@@ -358,15 +370,15 @@ pub fn fit_dynamic_from(
             3 * MIN_TRANSIENT
         )));
     }
-    if !(physical(&map) && map.fs > 0.0) {
+    if !(physical(map) && map.fs > 0.0) {
         return Err(refuse(
             "the static fit has no friction level (Fs = 0) for the bristles to carry".into(),
         ));
     }
-    // the displacement per sample and the log's range bound sigma0's search
+    let same = |k: usize| m.segment[k] == m.segment[k - 1];
     let mut steps: Vec<f64> = (1..n)
-        .filter(|&k| m.segment[k] == m.segment[k - 1])
-        .map(|k| (0.5 * (m.velocity[k] + m.velocity[k - 1]) * (m.time[k] - m.time[k - 1])).abs())
+        .filter(|&k| same(k))
+        .map(|k| displacement(m, k))
         .filter(|d| *d > 0.0)
         .collect();
     if steps.is_empty() {
@@ -381,103 +393,91 @@ pub fn fit_dynamic_from(
             (a.min(x), b.max(x))
         });
     let range = (hi - lo).max(per_sample);
-    let ln_bounds = [
-        (map.fs / (MAX_PRESLIDING * range)).ln(),
-        (map.fs / (1e-3 * per_sample)).ln(),
-    ];
     let reversals = (1..n)
-        .filter(|&k| m.segment[k] == m.segment[k - 1] && m.velocity[k] * m.velocity[k - 1] < 0.0)
+        .filter(|&k| same(k) && m.velocity[k] * m.velocity[k - 1] < 0.0)
         .count();
     if reversals == 0 {
         return Err(refuse(
             "the velocity never reverses: no pre-sliding to fit (sigma0 and sigma1 show only after a reversal)".into(),
         ));
     }
-    let start = Params {
-        sigma0: map.fs / (0.1 * per_sample),
-        sigma1: 0.0,
-        map,
-    };
-    let offset = map.offset != 0.0;
-    let rss_static: f64 = m
-        .velocity
-        .iter()
-        .zip(&m.friction)
-        .map(|(&v, &y)| (map.torque(v) - y).powi(2))
-        .sum();
-    // the whole map is tried even where the static fit fell back to
-    // Coulomb + viscous (the samples after a reversal, which the static fit
-    // leaves out, can show the Stribeck drop), started a quarter above Fc
+    Ok(Search {
+        ln_bounds: [
+            (map.fs / (MAX_PRESLIDING * range)).ln(),
+            (map.fs / (1e-3 * per_sample)).ln(),
+        ],
+        range,
+        reversals,
+        per_sample,
+    })
+}
+
+/// The fit with `sigma1` free or not: the lower AICc of the map's forms
+/// (the whole map always tried, started a quarter above `Fc`, since the
+/// samples after a reversal, which the static fit leaves out, can show the
+/// Stribeck drop), or the map held where neither stays physical (the
+/// `bool`).
+fn best_fit(
+    m: &Motion,
+    start: Params,
+    model: Model,
+    ln_bounds: [f64; 2],
+    sigma1: bool,
+) -> (Layout, Run, bool) {
+    let n = m.time.len() as f64;
     let whole = Params {
         map: FrictionMap {
-            fs: map.fs.max(1.25 * map.fc),
-            ..map
+            fs: start.map.fs.max(1.25 * start.map.fc),
+            ..start.map
         },
         ..start
     };
-    // sigma1 with the map, then without sigma1; each with the lower AICc
-    // of the map's forms, or with the map held where neither stays physical
-    let attempt = |sigma1: bool| {
-        let mut best: Option<(Layout, Run, f64)> = None;
-        let forms = [(Model::Stribeck, whole), (Model::CoulombViscous, start)];
-        for (form, from) in forms {
-            if form == Model::CoulombViscous && model == Model::Stribeck {
-                continue;
-            }
-            let layout = Layout {
-                sigma1,
-                map: Some(form),
-                offset,
-            };
-            let r = run(m, layout, from, ln_bounds);
-            if !(physical(&r.0.map) && r.3) {
-                continue;
-            }
-            let k = layout.pack(&r.0).len() as f64;
-            let aic = n as f64 * (r.1 / n as f64).ln() + 2.0 * k;
-            if best.as_ref().is_none_or(|b| aic < b.2) {
-                best = Some((layout, r, aic));
-            }
+    let offset = start.map.offset != 0.0;
+    let mut best: Option<(Layout, Run, f64)> = None;
+    for (form, from) in [(Model::Stribeck, whole), (Model::CoulombViscous, start)] {
+        if form == Model::CoulombViscous && model == Model::Stribeck {
+            continue;
         }
-        match best {
-            Some((layout, r, _)) => (layout, r, false),
-            None => {
-                let held = Layout {
-                    sigma1,
-                    map: None,
-                    offset: false,
-                };
-                (held, run(m, held, start, ln_bounds), true)
-            }
+        let layout = Layout {
+            sigma1,
+            map: Some(form),
+            offset,
+        };
+        let r = run(m, layout, from, ln_bounds);
+        if !(physical(&r.0.map) && r.3) {
+            continue;
         }
-    };
-    let se = |cov: &Option<DMatrix<f64>>, i: usize| {
-        cov.as_ref()
-            .map(|c| c[(i, i)])
-            .filter(|v| v.is_finite() && *v >= 0.0)
-            .map(f64::sqrt)
-    };
-    let (mut layout, mut r, mut held) = attempt(true);
-    let mut sigma1_reason = None;
-    let s1 = r.0.sigma1;
-    let s1_err = se(&r.2, 1);
-    if !(s1 > 0.0 && s1_err.is_some_and(|e| e <= MAX_RELATIVE_ERROR * s1)) {
-        sigma1_reason = Some(format!(
-            "sigma1 {} (standard error {}) is not determined by the transients in the log: set to 0",
-            crate::error::eng(s1),
-            s1_err.map_or("not estimated".into(), crate::error::eng)
-        ));
-        (layout, r, held) = attempt(false);
+        let k = layout.pack(&r.0).len() as f64;
+        let aic = n * (r.1 / n).ln() + 2.0 * k;
+        if best.as_ref().is_none_or(|b| aic < b.2) {
+            best = Some((layout, r, aic));
+        }
     }
-    let (model, rss, cov, _) = r;
-    let ln_s0_err = se(&cov, 0);
-    let sigma0 = model.sigma0;
-    let at_bound =
-        (sigma0.ln() - ln_bounds[0]).abs() < 1e-6 || (sigma0.ln() - ln_bounds[1]).abs() < 1e-6;
-    // samples inside a transient: within 3 Fs / sigma0 of the last reversal
-    let reach = 3.0 * model.map.fs / sigma0;
+    match best {
+        Some((layout, r, _)) => (layout, r, false),
+        None => {
+            let held = Layout {
+                sigma1,
+                map: None,
+                offset: false,
+            };
+            (held, run(m, held, start, ln_bounds), true)
+        }
+    }
+}
+
+/// The standard error of free parameter `i` from the covariance.
+fn std_err(cov: &Option<DMatrix<f64>>, i: usize) -> Option<f64> {
+    cov.as_ref()
+        .map(|c| c[(i, i)])
+        .filter(|v| v.is_finite() && *v >= 0.0)
+        .map(f64::sqrt)
+}
+
+/// Which samples lie within the displacement `reach` after a reversal.
+fn transients(m: &Motion, reach: f64) -> Vec<bool> {
     let mut since = f64::INFINITY;
-    let inside: Vec<bool> = (0..n)
+    (0..m.time.len())
         .map(|k| {
             if k == 0 || m.segment[k] != m.segment[k - 1] {
                 since = f64::INFINITY;
@@ -486,41 +486,44 @@ pub fn fit_dynamic_from(
             if m.velocity[k] * m.velocity[k - 1] < 0.0 {
                 since = 0.0;
             }
-            since +=
-                (0.5 * (m.velocity[k] + m.velocity[k - 1]) * (m.time[k] - m.time[k - 1])).abs();
+            since += displacement(m, k);
             since < reach
         })
-        .collect();
-    let transient = inside.iter().filter(|x| **x).count();
-    // the error inside the transients, of the static map and of the model
-    let predicted = simulate(m, &model);
-    let within = |f: &dyn Fn(usize) -> f64| {
-        let s: f64 = (0..n).filter(|&k| inside[k]).map(|k| f(k).powi(2)).sum();
-        (s / transient.max(1) as f64).sqrt()
-    };
-    let rms_transient = [
-        within(&|k| map.torque(m.velocity[k]) - m.friction[k]),
-        within(&|k| predicted[k] - m.friction[k]),
-    ];
-    let sigma0_err = ln_s0_err.map(|e| e * sigma0);
+        .collect()
+}
+
+/// The refusals of an identified `sigma0` (module docs): on a bound of the
+/// search, too few samples inside a transient, no gain there over the
+/// static map, or too large an error.
+fn check_identified(
+    sigma0: f64,
+    ln_err: Option<f64>,
+    s: &Search,
+    reach: f64,
+    transient: usize,
+    rms_transient: [f64; 2],
+) -> Result<(), SimError> {
+    let eng = crate::error::eng;
+    let reversals = s.reversals;
     let not_excited = |why: String| {
         refuse(format!(
             "the log does not excite pre-sliding ({why}; {reversals} reversals, {transient} samples within the pre-sliding displacement 3 Fs / sigma0 = {} rad of one): sigma0 needs slower reversals or faster sampling; the static map (31) stands alone",
-            crate::error::eng(reach)
+            eng(reach)
         ))
     };
-    if (sigma0.ln() - ln_bounds[0]).abs() < 1e-6 {
+    let on = |b: f64| (sigma0.ln() - b).abs() < 1e-6;
+    if on(s.ln_bounds[0]) {
         return Err(refuse(format!(
             "sigma0 is driven to {} N m/rad, the softest the search allows (a pre-sliding displacement Fs / sigma0 of {} % of the {} rad the joint moved): the torque changes with the motion in a way bristles do not explain; an inertia or gravity torque not removed (--inertia, --gravity)?",
-            crate::error::eng(sigma0),
+            eng(sigma0),
             100.0 * MAX_PRESLIDING,
-            crate::error::eng(range)
+            eng(s.range)
         )));
     }
-    if at_bound {
+    if on(s.ln_bounds[1]) {
         return Err(not_excited(format!(
             "sigma0 ends on the stiff bound of its search, {}",
-            crate::error::eng(sigma0)
+            eng(sigma0)
         )));
     }
     if transient < MIN_TRANSIENT {
@@ -531,40 +534,90 @@ pub fn fit_dynamic_from(
     if rms_transient[1] > (1.0 - MIN_GAIN) * rms_transient[0] {
         return Err(refuse(format!(
             "the LuGre transient explains little more of the torque after the reversals than the static map (RMS there {} against {} N m, over {transient} samples): the log does not show pre-sliding, or a torque the model does not carry hides it (an inertia or gravity torque not removed: --inertia, --gravity)",
-            crate::error::eng(rms_transient[1]),
-            crate::error::eng(rms_transient[0])
+            eng(rms_transient[1]),
+            eng(rms_transient[0])
         )));
     }
-    match ln_s0_err {
-        Some(e) if e <= MAX_RELATIVE_ERROR => {}
-        _ => {
-            return Err(not_excited(format!(
-                "sigma0 {} with standard error {}",
-                crate::error::eng(sigma0),
-                sigma0_err.map_or("not estimated".into(), crate::error::eng)
-            )))
-        }
+    match ln_err {
+        Some(e) if e <= MAX_RELATIVE_ERROR => Ok(()),
+        _ => Err(not_excited(format!(
+            "sigma0 {} with standard error {}",
+            eng(sigma0),
+            ln_err.map_or("not estimated".into(), |e| eng(e * sigma0))
+        ))),
     }
+}
+
+/// [`fit_dynamic`] from a static map given as such (`model`: the form its
+/// fit took; a map with `Fs > Fc` is the whole map).
+pub fn fit_dynamic_from(
+    m: &Motion,
+    map: &FrictionMap,
+    model: Model,
+) -> Result<DynamicFit, SimError> {
+    let map = *map;
+    let n = m.time.len();
+    let s = search(m, &map)?;
+    let start = Params {
+        sigma0: map.fs / (0.1 * s.per_sample),
+        sigma1: 0.0,
+        map,
+    };
+    // sigma1 free, then without it where the transients do not determine it
+    let (mut layout, mut r, mut held) = best_fit(m, start, model, s.ln_bounds, true);
+    let mut sigma1_reason = None;
+    let (s1, s1_err) = (r.0.sigma1, std_err(&r.2, 1));
+    if !(s1 > 0.0 && s1_err.is_some_and(|e| e <= MAX_RELATIVE_ERROR * s1)) {
+        sigma1_reason = Some(format!(
+            "sigma1 {} (standard error {}) is not determined by the transients in the log: set to 0",
+            crate::error::eng(s1),
+            s1_err.map_or("not estimated".into(), crate::error::eng)
+        ));
+        (layout, r, held) = best_fit(m, start, model, s.ln_bounds, false);
+    }
+    let (fitted, rss, cov, _) = r;
+    let sigma0 = fitted.sigma0;
+    // the error inside the transients, of the static map and of the model
+    let reach = 3.0 * fitted.map.fs / sigma0;
+    let inside = transients(m, reach);
+    let transient = inside.iter().filter(|x| **x).count();
+    let predicted = simulate(m, &fitted);
+    let within = |f: &dyn Fn(usize) -> f64| {
+        let sq: f64 = (0..n).filter(|&k| inside[k]).map(|k| f(k).powi(2)).sum();
+        (sq / transient.max(1) as f64).sqrt()
+    };
+    let rms_transient = [
+        within(&|k| map.torque(m.velocity[k]) - m.friction[k]),
+        within(&|k| predicted[k] - m.friction[k]),
+    ];
+    let ln_err = std_err(&cov, 0);
+    check_identified(sigma0, ln_err, &s, reach, transient, rms_transient)?;
     let (sigma1_err, correlation) = if layout.sigma1 {
         let c = cov
             .as_ref()
             .map(|c| c[(0, 1)] / (c[(0, 0)] * c[(1, 1)]).sqrt());
-        (se(&cov, 1), c.filter(|x| x.is_finite()))
+        (std_err(&cov, 1), c.filter(|x| x.is_finite()))
     } else {
         (None, None)
     };
+    let rss_static: f64 = m
+        .velocity
+        .iter()
+        .zip(&m.friction)
+        .map(|(&v, &y)| (map.torque(v) - y).powi(2))
+        .sum();
     Ok(DynamicFit {
         sigma0,
-        sigma1: if layout.sigma1 { model.sigma1 } else { 0.0 },
-        std_err: [sigma0_err, sigma1_err],
+        sigma1: if layout.sigma1 { fitted.sigma1 } else { 0.0 },
+        std_err: [ln_err.map(|e| e * sigma0), sigma1_err],
         correlation,
         sigma1_reason,
-        map: model.map,
+        map: fitted.map,
         map_held: held,
         rms: (rss / n as f64).sqrt(),
         rms_static: (rss_static / n as f64).sqrt(),
         samples: n,
-        reversals,
+        reversals: s.reversals,
         transient_samples: transient,
         rms_transient,
     })

@@ -1,0 +1,42 @@
+//! The feedback controller (11).
+
+use super::*;
+
+/// The cascade controller (11) with torque limit.
+#[pyclass(module = "hafc._hafc")]
+pub(crate) struct Controller {
+    inner: CoreController<f64>,
+    state: ControllerState<f64>,
+}
+
+#[pymethods]
+impl Controller {
+    #[new]
+    #[pyo3(signature = (*, k_p, k_v, k_i, u_max, dt, j_m))]
+    fn new(k_p: f64, k_v: f64, k_i: f64, u_max: f64, dt: f64, j_m: f64) -> PyResult<Self> {
+        let inner = ControllerConfig {
+            k_p,
+            k_v,
+            k_i,
+            u_max,
+        }
+        .try_build(dt, j_m)
+        .map_err(core_err)?;
+        Ok(Controller {
+            inner,
+            state: ControllerState::default(),
+        })
+    }
+    /// One sample: returns `(u, u_fb, saturated)`.
+    fn step(&mut self, e: f64, e_dot: f64, u_ff: f64) -> PyResult<(f64, f64, bool)> {
+        let (e, e_dot, u_ff) = (
+            finite("e", e)?,
+            finite("e_dot", e_dot)?,
+            finite("u_ff", u_ff)?,
+        );
+        let o = self
+            .inner
+            .step(&mut self.state, e, e_dot, u_ff, self.inner.u_max());
+        Ok((o.u, o.u_fb, o.saturated))
+    }
+}

@@ -59,10 +59,13 @@ use nalgebra::Vector3;
 
 mod config;
 mod snapshot;
+mod stages;
+
 pub use config::{
     AnyScheme, CompensatorConfig, HybridExtended, HybridOnly, LoadAcceleration, Scheme, Schemes,
 };
 pub use snapshot::{SnapshotKey, SNAPSHOT_BYTES, SNAPSHOT_VERSION};
+use stages::Inputs;
 
 /// Validated compensator: immutable, `Copy`; one instance can serve many
 /// joints with one [`CompensatorState`] each. `S`: the schemes its code
@@ -552,180 +555,57 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
     #[inline(always)]
     pub(crate) fn step_inline(&self, st: &mut CompensatorState<T>, input: &Input<T>) -> Output<T> {
         let mut flags = Flags::default();
-        let omega_m = valid(input.omega_m, &mut flags.ignored_input);
-        let r = &input.reference;
-        let essential = crate::all_finite([
-            input.theta_m,
-            r.theta,
-            r.velocity,
-            r.acceleration,
-            r.jerk,
-            r.snap,
-        ]);
-        if input.omega_m.is_some() && omega_m.is_none() || !essential {
+        let Some(ins) = Inputs::of(input, &mut flags) else {
             flags.ignored_input = false;
             st.skipped = st.skipped.saturating_add(1);
             return Output::rejected(st, self.k_hat(st), flags);
-        }
-        let load_accel = valid(input.load_acceleration, &mut flags.ignored_input);
-        let theta_l_hat = valid(input.theta_l_hat, &mut flags.ignored_input);
-        let v_ahead = valid(input.load_velocity_ahead, &mut flags.ignored_input);
+        };
+        let r = &input.reference;
 
         // The sample advances copies of the states it changes, checks the
         // values it computed, and commits them only if all are finite: a
         // rejected sample leaves `st` as it was without copying the whole
         // state twice or scanning what it did not touch.
-        // `None` unless the build and the configuration have the term: a
-        // build without it compiles none of it
-        let load_torque = S::EXTENSIONS && self.observer.has_load_torque();
-        let payload = S::EXTENSIONS && self.payload.is_on();
-        let gravity = S::EXTENSIONS && self.payload.gravity().is_on();
-        let (j_l, j_l_n) = self.load_inertia(st);
-        // the payload's gravity torque (9b) along the reference
-        let phi = gravity.then(|| GravityRegressor::at(r.theta));
-        let tau_g = match &phi {
-            Some(phi) => self
-                .payload
-                .gravity()
-                .torque(st.g_hat, phi, r.velocity, r.acceleration),
-            None => [T::zero(); 3],
-        };
-        let tau = load_torque
-            .then(|| self.transmitted_torque(r.acceleration, &st.reference, j_l_n, tau_g[0]));
-        let mut reference = st.reference;
-        // (the build without the extensions runs the configured joint's)
-        let m = if payload || gravity {
-            self.reference.step_with(&mut reference, r, j_l, tau_g)
-        } else {
-            self.reference.step(&mut reference, r)
-        };
-        let e = input.theta_m - m.theta;
-        let span = self.dt * T::of_u32(st.skipped.saturating_add(1));
-        let (e_dot, v) = match (omega_m, st.last) {
-            (Some(w), _) => (w - m.velocity, w),
-            (None, Some((e0, th0))) => ((e - e0) / span, (input.theta_m - th0) / span),
-            (None, None) => (T::zero(), T::zero()),
-        };
-        let p = self.observer.sliding(e, e_dot);
+        let lt = self.load_terms(st, r);
+        let mut tr = self.track(st, input, ins.omega_m, &lt);
+        let p = self.observer.sliding(tr.e, tr.e_dot);
         let mode = match self.scheme() {
             Scheme::Hybrid => st.supervisor.mode,
             _ => Mode::Q0,
         };
         let adapt = mode == Mode::Q0;
-        let (f_hat, mut advanced) = match self.scheme() {
-            Scheme::NoComp => (T::zero(), Advanced::Nothing),
-            Scheme::FfC => (self.coulomb.f_hat(m.velocity), Advanced::Nothing),
-            Scheme::FfS => (
-                self.static_map.f_hat(self.observer.lugre(), m.velocity),
-                Advanced::Nothing,
-            ),
-            Scheme::Dob => match &self.dob {
-                Some(d) => {
-                    let mut s = st.dob;
-                    (d.estimate(&mut s, v), Advanced::Dob(s))
-                }
-                None => (T::zero(), Advanced::Nothing),
-            },
-            Scheme::FbA => {
-                let mut s = st.feedback;
-                let f = self.observer.step_feedback(&mut s, v, tau, p, adapt).f_hat;
-                (f, Advanced::Feedback(s))
-            }
-            Scheme::FfA | Scheme::Hybrid => {
-                let mut s = st.feedforward;
-                let f = self
-                    .observer
-                    .step_feedforward(&mut s, m.velocity, tau, p, adapt)
-                    .f_hat;
-                (f, Advanced::Feedforward(s))
-            }
-        };
-        let mut load = st.load;
-        let f_ahead = if self.anticipates() {
-            let tau_ahead = match (tau, v_ahead, st.last) {
-                (None, _, _) => None,
-                (Some(_), Some(w), Some(_)) => {
-                    let a = (w - load.v_ahead) / span;
-                    load.v_ahead = w;
-                    Some(self.transmitted_torque(a, &st.reference, j_l_n, tau_g[0]))
-                }
-                (Some(t), w, _) => {
-                    load.v_ahead = w.unwrap_or(r.velocity);
-                    Some(t)
-                }
-            };
-            self.friction_ahead(
-                (&st.feedforward.k_hat, st.feedforward.mu_hat),
-                &mut load.z_ahead,
-                v_ahead,
-                r.velocity,
-                tau_ahead,
-            )
-        } else {
-            T::zero()
-        };
-        let lc = self.load.step(
-            &mut load,
-            &LoadInput {
-                f_hat,
-                f_ahead,
-                f_smoothed: st.reference.f,
-                theta_l_hat,
-                theta_ld: r.theta,
-                active: self.scheme() == Scheme::Hybrid && mode == Mode::Q1,
-            },
+        let (f_hat, mut advanced) = self.friction(st, tr.m.velocity, tr.v, lt.tau, p, adapt);
+        let (load, lc) = self.load_stage(
+            st,
+            r,
+            &lt,
+            &mut tr,
+            ins.v_ahead,
+            f_hat,
+            ins.theta_l_hat,
+            mode,
         );
-        self.reference
-            .hold_load_friction(&mut reference, lc.filter_input, lc.filter_gain);
         let a_l = match self.load_acceleration {
             LoadAcceleration::Desired => r.acceleration,
-            LoadAcceleration::Measured => load_accel.unwrap_or(r.acceleration),
+            LoadAcceleration::Measured => ins.load_accel.unwrap_or(r.acceleration),
         };
-        let u_ff = if payload || gravity {
-            self.reference
-                .torque_feedforward_with(m.acceleration, a_l, f_hat, j_l_n)
-                + tau_g[0] * self.joint().inv_n()
-        } else {
-            self.reference
-                .torque_feedforward(m.acceleration, a_l, f_hat)
-        } + input.torque_feedforward;
-        // (31b): the map's offset beside Fhat, on the motor only
-        let u_ff = match self.offset.torque() {
-            Some(b) if S::EXTENSIONS => u_ff + b,
-            _ => u_ff,
-        };
+        let u_ff = self.feedforward(tr.m.acceleration, a_l, f_hat, &lt, input.torque_feedforward);
         let mut controller = st.controller;
         let c = self
             .controller
-            .step(&mut controller, e, e_dot, u_ff, st.u_limit);
+            .step(&mut controller, tr.e, tr.e_dot, u_ff, st.u_limit);
         if c.saturated {
             advanced.keep_k_hat(st, S::EXTENSIONS);
         }
-        let mut j_l_hat = st.j_l_hat;
-        let mut g_hat = st.g_hat;
         let adaptive = matches!(self.scheme(), Scheme::FbA | Scheme::FfA | Scheme::Hybrid);
-        if payload && adaptive && adapt && !c.saturated {
-            self.payload
-                .adapt(&mut j_l_hat, a_l, self.joint().inv_n(), p);
-        }
-        let g = self.payload.gravity();
-        // (9b) on the feedback torque, under its guards
-        if let Some(phi) = &phi {
-            if g.adapts()
-                && g.learns_at(r.velocity, r.acceleration)
-                && adaptive
-                && adapt
-                && !c.saturated
-            {
-                let eps = -c.u_fb / self.controller.k_v();
-                g.adapt(&mut g_hat, phi, self.joint().inv_n(), eps);
-            }
-        }
+        let learns = adaptive && adapt && !c.saturated;
+        let (j_l_hat, g_hat) = self.adapt_payload(st, r, &lt, a_l, p, c.u_fb, learns);
         let mut supervisor = st.supervisor;
         self.supervisor.trace(&mut supervisor, r.theta);
-        self.supervisor.accumulate(&mut supervisor, e);
+        self.supervisor.accumulate(&mut supervisor, tr.e);
         flags.saturated = c.saturated;
 
+        let reference = &tr.reference;
         let computed = crate::all_finite([
             reference.f,
             reference.f_dot,
@@ -745,21 +625,21 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             st.skipped = st.skipped.saturating_add(1);
             return Output::rejected(st, self.k_hat(st), flags);
         }
-        st.reference = reference;
+        st.reference = tr.reference;
         st.controller = controller;
         st.load = load;
         st.supervisor = supervisor;
-        if payload {
+        if lt.payload {
             st.j_l_hat = j_l_hat;
         }
-        if gravity {
+        if lt.gravity {
             st.g_hat = g_hat;
         }
         advanced.commit(st);
         if Self::contains(Scheme::Dob) {
             st.dob.u_last = c.u;
         }
-        st.last = Some((e, input.theta_m));
+        st.last = Some((tr.e, input.theta_m));
         st.skipped = 0;
         let (k_hat, mu_hat) = self.k_hat(st);
         Output {
@@ -779,10 +659,10 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
                 [T::zero(), T::zero(), st.feedforward.z_d]
             },
             p,
-            e,
-            e_dot,
-            omega_m: v,
-            motor_reference: m,
+            e: tr.e,
+            e_dot: tr.e_dot,
+            omega_m: tr.v,
+            motor_reference: tr.m,
             mode,
             flags,
         }

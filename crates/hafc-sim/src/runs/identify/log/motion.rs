@@ -44,10 +44,9 @@ pub struct Motion {
     pub compare: Vec<(String, Vec<f64>)>,
 }
 
-/// Differentiates a log and removes the modelled gravity and inertia
-/// torques (module docs, steps 1-3).
-pub fn motion(log: &Log, spec: &LogSpec) -> Result<Motion, SimError> {
-    spec.validate()?;
+/// Refuses a log too short, of unequal columns, or with a value that is
+/// not finite.
+fn check(log: &Log) -> Result<(), SimError> {
     let n = log.time.len();
     if n < 10 || log.position.len() != n || log.torque.len() != n {
         return Err(SimError::invalid(
@@ -87,29 +86,91 @@ pub fn motion(log: &Log, spec: &LogSpec) -> Result<Motion, SimError> {
             ));
         }
     }
-    // a repeated time stamp: the sample is dropped; a time below the
-    // previous one: a new recording, a new segment
-    let keep: Vec<usize> = (0..n)
+    Ok(())
+}
+
+/// The log without the samples whose time stamp repeats the previous one
+/// (and how many were dropped), its torques taken with `torque_sign`.
+fn deduplicated(log: &Log, torque_sign: f64) -> (Log, u32) {
+    let keep: Vec<usize> = (0..log.time.len())
         .filter(|&i| i == 0 || log.time[i] != log.time[i - 1])
         .collect();
-    let duplicates = (n - keep.len()) as u32;
-    let log = Log {
-        time: keep.iter().map(|&i| log.time[i]).collect(),
-        position: keep.iter().map(|&i| log.position[i]).collect(),
-        torque: keep
-            .iter()
-            .map(|&i| spec.torque_sign * log.torque[i])
-            .collect(),
+    let pick = |x: &[f64], scale: f64| keep.iter().map(|&i| scale * x[i]).collect();
+    let kept = Log {
+        time: pick(&log.time, 1.0),
+        position: pick(&log.position, 1.0),
+        torque: pick(&log.torque, torque_sign),
         side: log.side,
         compare: log
             .compare
             .iter()
-            .map(|(c, x)| {
-                let kept = keep.iter().map(|&i| spec.torque_sign * x[i]).collect();
-                (c.clone(), kept)
-            })
+            .map(|(c, x)| (c.clone(), pick(x, torque_sign)))
             .collect(),
     };
+    (kept, (log.time.len() - keep.len()) as u32)
+}
+
+/// The median step, and each sample's segment: a new one after each
+/// interruption (a step over three medians) and each restart of the time;
+/// with the counts of restarts and gaps.
+fn segments(time: &[f64]) -> Result<(f64, Vec<u32>, u32, u32), SimError> {
+    let mut steps: Vec<f64> = time
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|d| *d > 0.0)
+        .collect();
+    if steps.is_empty() {
+        return Err(SimError::invalid(
+            "log",
+            "the time never increases from one sample to the next",
+        ));
+    }
+    steps.sort_by(f64::total_cmp);
+    let dt = steps[steps.len() / 2];
+    let mut segment = vec![0u32; time.len()];
+    let (mut restarts, mut gaps) = (0u32, 0u32);
+    for i in 1..time.len() {
+        let step = time[i] - time[i - 1];
+        let (restart, gap) = (step < 0.0, step > 3.0 * dt);
+        restarts += u32::from(restart);
+        gaps += u32::from(gap);
+        segment[i] = segment[i - 1] + u32::from(restart || gap);
+    }
+    Ok((dt, segment, restarts, gaps))
+}
+
+/// Velocity and acceleration at every sample: the local quadratic over
+/// `window` seconds centred on it, within its segment.
+fn differentiated(log: &Log, segment: &[u32], window: f64) -> (Vec<f64>, Vec<f64>) {
+    let n = log.time.len();
+    let half = 0.5 * window;
+    let (mut velocity, mut acceleration) = (vec![0.0; n], vec![0.0; n]);
+    let (mut a, mut b) = (0, 0);
+    for i in 0..n {
+        while log.time[i] - log.time[a] > half || segment[a] != segment[i] {
+            a += 1;
+        }
+        while b + 1 < n && log.time[b + 1] - log.time[i] <= half && segment[b + 1] == segment[i] {
+            b += 1;
+        }
+        (velocity[i], acceleration[i]) = local_quadratic(
+            &log.time[a..=b],
+            &log.position[a..=b],
+            log.time[i],
+            log.position[i],
+        );
+    }
+    (velocity, acceleration)
+}
+
+/// Differentiates a log and removes the modelled gravity and inertia
+/// torques (module docs, steps 1-3).
+pub fn motion(log: &Log, spec: &LogSpec) -> Result<Motion, SimError> {
+    spec.validate()?;
+    check(log)?;
+    // a repeated time stamp: the sample is dropped; a time below the
+    // previous one: a new recording, a new segment
+    let (log, duplicates) = deduplicated(log, spec.torque_sign);
     let n = log.time.len();
     let side = spec.side.or(log.side);
     let to_joint = match (side, spec.ratio) {
@@ -132,53 +193,14 @@ pub fn motion(log: &Log, spec: &LogSpec) -> Result<Motion, SimError> {
             ))
         }
     };
-    let mut steps: Vec<f64> = log
-        .time
-        .windows(2)
-        .map(|w| w[1] - w[0])
-        .filter(|d| *d > 0.0)
-        .collect();
-    if steps.is_empty() {
-        return Err(SimError::invalid(
-            "log",
-            "the time never increases from one sample to the next",
-        ));
-    }
-    steps.sort_by(f64::total_cmp);
-    let dt = steps[steps.len() / 2];
-    let mut segment = vec![0u32; n];
-    let (mut restarts, mut gaps) = (0u32, 0u32);
-    for i in 1..n {
-        let step = log.time[i] - log.time[i - 1];
-        let (restart, gap) = (step < 0.0, step > 3.0 * dt);
-        restarts += u32::from(restart);
-        gaps += u32::from(gap);
-        segment[i] = segment[i - 1] + u32::from(restart || gap);
-    }
+    let (dt, segment, restarts, gaps) = segments(&log.time)?;
     let quantum = log
         .position
         .windows(2)
         .map(|w| (w[1] - w[0]).abs())
         .filter(|d| *d > 0.0)
         .fold(f64::INFINITY, f64::min);
-    let half = 0.5 * spec.window;
-    let (mut velocity, mut acceleration) = (vec![0.0; n], vec![0.0; n]);
-    let mut a = 0;
-    let mut b = 0;
-    for i in 0..n {
-        while log.time[i] - log.time[a] > half || segment[a] != segment[i] {
-            a += 1;
-        }
-        while b + 1 < n && log.time[b + 1] - log.time[i] <= half && segment[b + 1] == segment[i] {
-            b += 1;
-        }
-        (velocity[i], acceleration[i]) = local_quadratic(
-            &log.time[a..=b],
-            &log.position[a..=b],
-            log.time[i],
-            log.position[i],
-        );
-    }
+    let (velocity, acceleration) = differentiated(&log, &segment, spec.window);
     let load: Vec<f64> = (0..n)
         .map(|i| {
             let joint = log.position[i] / gravity_to_joint;

@@ -90,6 +90,179 @@ pub fn read_log(text: &str, origin: &str, spec: &LogSpec) -> Result<Log, SimErro
     read_log_columns(text, origin, spec, &Columns::default())
 }
 
+/// Where a log's quantities are: each one's column and factor to SI, the
+/// torque's sign and torque constant, the side the position's name states,
+/// the compared columns, and the number of columns.
+struct Layout {
+    time: (usize, f64),
+    position: (usize, f64),
+    torque: (usize, f64),
+    kt: f64,
+    sign: f64,
+    side: Option<Side>,
+    compare: Vec<(String, usize)>,
+    width: usize,
+}
+
+/// The quantities' slots (time, position, torque, current) as the header's
+/// names give them, for the joint `spec` chooses; the torque's sign and the
+/// position's side.
+type Slots = ([Option<(usize, f64)>; 4], f64, Option<Side>);
+
+/// Refuses a header with several joints' columns and no (or another)
+/// `--joint`.
+fn check_joints(
+    parsed: &[Option<LogColumn>],
+    spec: &LogSpec,
+    at: &str,
+    header: &str,
+    origin: &str,
+) -> Result<(), SimError> {
+    let mut joints: Vec<u32> = parsed.iter().flatten().filter_map(|c| c.joint).collect();
+    joints.sort_unstable();
+    joints.dedup();
+    match (spec.joint, joints.as_slice()) {
+        (None, [_, _, ..]) => Err(SimError::invalid(
+            at,
+            format!("the log has the columns of joints {joints:?}: choose one with --joint K"),
+        )),
+        (Some(k), _) if !joints.contains(&k) => Err(SimError::invalid(
+            "--joint",
+            format!(
+                "joint {k}: the log {origin} numbers the columns of joints {joints:?} in its header {header:?}"
+            ),
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// The slots from the header's names (module docs: the first column of each
+/// quantity; a leading `-` negates the torque).
+fn slots_of_names(
+    names: &[&str],
+    parsed: &[Option<LogColumn>],
+    spec: &LogSpec,
+    at: &str,
+) -> Result<Slots, SimError> {
+    let mut cols: [Option<(usize, f64)>; 4] = [None; 4];
+    let (mut sign, mut side) = (1.0, None);
+    for (k, (name, c)) in names.iter().zip(parsed).enumerate() {
+        let Some(c) = c else {
+            continue;
+        };
+        if c.joint.is_some() && c.joint != spec.joint.or(c.joint) {
+            continue;
+        }
+        let Some(factor) = c.factor else {
+            return Err(SimError::invalid(
+                at,
+                format!(
+                    "column {name:?} is in encoder counts: give counts_per_rev (--counts-per-rev)"
+                ),
+            ));
+        };
+        let slot = &mut cols[c.quantity as usize];
+        if slot.is_none() {
+            *slot = Some((k, factor));
+            if c.quantity == Quantity::Position {
+                side = c.side;
+            }
+            if c.negated {
+                sign = -sign;
+            }
+        }
+    }
+    Ok((cols, sign, side))
+}
+
+/// Where the quantities of a log with this header are (module docs,
+/// "Columns by name": the columns the user named take their quantity's
+/// slot).
+fn layout(
+    header: &str,
+    hline: usize,
+    origin: &str,
+    spec: &LogSpec,
+    named: &Columns,
+) -> Result<Layout, SimError> {
+    let at = format!("{origin} line {hline}");
+    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    let parsed: Vec<Option<LogColumn>> = names.iter().map(|n| log_column(n, spec)).collect();
+    check_joints(&parsed, spec, &at, header, origin)?;
+    let (mut cols, mut sign, mut side) = slots_of_names(&names, &parsed, spec, &at)?;
+    let find = |key: &str, name: &str| {
+        names.iter().position(|n| *n == name).ok_or_else(|| {
+            SimError::invalid(
+                key,
+                format!("{name:?}: no such column in the header {header:?} of {origin}"),
+            )
+        })
+    };
+    for (key, q, name) in [
+        ("--time-column", Quantity::Time, &named.time),
+        ("--position-column", Quantity::Position, &named.position),
+        ("--torque-column", Quantity::Torque, &named.torque),
+    ] {
+        let Some(name) = name else {
+            continue;
+        };
+        let k = find(key, name)?;
+        // a name of the table keeps its unit and its negation; any other is SI
+        let parsed = parsed[k].as_ref().filter(|c| c.quantity == q);
+        if q == Quantity::Torque {
+            // the named column's own convention replaces the header's
+            sign = if parsed.is_some_and(|c| c.negated) {
+                -1.0
+            } else {
+                1.0
+            };
+            cols[Quantity::Current as usize] = None;
+        }
+        cols[q as usize] = Some((k, parsed.and_then(|c| c.factor).unwrap_or(1.0)));
+        if q == Quantity::Position {
+            side = parsed.and_then(|c| c.side);
+        }
+    }
+    let compare: Vec<(String, usize)> = named
+        .compare
+        .iter()
+        .map(|c| find("--compare", c).map(|k| (c.clone(), k)))
+        .collect::<Result<_, _>>()?;
+    let need = |q: Quantity, what: &str| {
+        cols[q as usize].ok_or_else(|| {
+            SimError::invalid(
+                &at,
+                format!("no {what} column in the header {header:?} (names: time, position, torque or current; see `hafc identify --help`)"),
+            )
+        })
+    };
+    let time = need(Quantity::Time, "time")?;
+    let position = need(Quantity::Position, "position")?;
+    let (torque, kt) = match (cols[Quantity::Torque as usize], cols[Quantity::Current as usize]) {
+        (Some(c), _) => (c, 1.0),
+        (None, Some(c)) => match spec.torque_constant {
+            Some(kt) => (c, kt),
+            None => {
+                return Err(SimError::invalid(
+                    &at,
+                    "the log has a current but no torque column: give the torque constant (--torque-constant, N m/A)",
+                ))
+            }
+        },
+        (None, None) => return Err(need(Quantity::Torque, "torque (or current)").unwrap_err()),
+    };
+    Ok(Layout {
+        time,
+        position,
+        torque,
+        kt,
+        sign,
+        side,
+        compare,
+        width: names.len(),
+    })
+}
+
 /// [`read_log`] with the columns named by `named` (module docs, "Columns by
 /// name").
 pub fn read_log_columns(
@@ -113,124 +286,11 @@ pub fn read_log_columns(
     let Some((hline, header)) = lines.next() else {
         return Err(SimError::invalid(origin, "empty: no header and no samples"));
     };
-    let mut cols: [Option<(usize, f64)>; 4] = [None; 4];
-    let mut side = None;
-    let names: Vec<&str> = header.split(',').map(str::trim).collect();
-    let parsed: Vec<Option<LogColumn>> = names.iter().map(|n| log_column(n, spec)).collect();
-    let mut joints: Vec<u32> = parsed.iter().flatten().filter_map(|c| c.joint).collect();
-    joints.sort_unstable();
-    joints.dedup();
-    match (spec.joint, joints.as_slice()) {
-        (None, [_, _, ..]) => {
-            return Err(SimError::invalid(
-                at(hline),
-                format!(
-                    "the log has the columns of joints {joints:?}: choose one with --joint K"
-                ),
-            ))
-        }
-        (Some(k), _) if !joints.contains(&k) => {
-            return Err(SimError::invalid(
-                "--joint",
-                format!(
-                    "joint {k}: the log {origin} numbers the columns of joints {joints:?} in its header {header:?}"
-                ),
-            ))
-        }
-        _ => {}
-    }
-    let mut sign = 1.0;
-    for (k, (name, c)) in names.iter().zip(&parsed).enumerate() {
-        let Some(c) = c else {
-            continue;
-        };
-        if c.joint.is_some() && c.joint != spec.joint.or(c.joint) {
-            continue;
-        }
-        let Some(factor) = c.factor else {
-            return Err(SimError::invalid(
-                at(hline),
-                format!(
-                    "column {name:?} is in encoder counts: give counts_per_rev (--counts-per-rev)"
-                ),
-            ));
-        };
-        let slot = &mut cols[c.quantity as usize];
-        if slot.is_none() {
-            *slot = Some((k, factor));
-            if c.quantity == Quantity::Position {
-                side = c.side;
-            }
-            if c.negated {
-                sign = -sign;
-            }
-        }
-    }
-    // the columns the user named take their quantity's slot
-    let find = |key: &str, name: &str| {
-        names.iter().position(|n| *n == name).ok_or_else(|| {
-            SimError::invalid(
-                key,
-                format!("{name:?}: no such column in the header {header:?} of {origin}"),
-            )
-        })
-    };
-    for (key, q, name) in [
-        ("--time-column", Quantity::Time, &named.time),
-        ("--position-column", Quantity::Position, &named.position),
-        ("--torque-column", Quantity::Torque, &named.torque),
-    ] {
-        if let Some(name) = name {
-            let k = find(key, name)?;
-            // a name of the table keeps its unit and its negation; any other is SI
-            let parsed = parsed[k].as_ref().filter(|c| c.quantity == q);
-            let factor = parsed.and_then(|c| c.factor).unwrap_or(1.0);
-            if q == Quantity::Torque {
-                // the named column's own convention replaces the header's
-                sign = if parsed.is_some_and(|c| c.negated) {
-                    -1.0
-                } else {
-                    1.0
-                };
-                cols[Quantity::Current as usize] = None;
-            }
-            cols[q as usize] = Some((k, factor));
-            if q == Quantity::Position {
-                side = parsed.and_then(|c| c.side);
-            }
-        }
-    }
-    let compare: Vec<(String, usize)> = named
-        .compare
-        .iter()
-        .map(|c| find("--compare", c).map(|k| (c.clone(), k)))
-        .collect::<Result<_, _>>()?;
-    let need = |q: Quantity, what: &str| {
-        cols[q as usize].ok_or_else(|| {
-            SimError::invalid(
-                at(hline),
-                format!("no {what} column in the header {header:?} (names: time, position, torque or current; see `hafc identify --help`)"),
-            )
-        })
-    };
-    let time = need(Quantity::Time, "time")?;
-    let pos = need(Quantity::Position, "position")?;
-    let (tor, kt) = match (cols[Quantity::Torque as usize], cols[Quantity::Current as usize]) {
-        (Some(c), _) => (c, 1.0),
-        (None, Some(c)) => match spec.torque_constant {
-            Some(kt) => (c, kt),
-            None => {
-                return Err(SimError::invalid(
-                    at(hline),
-                    "the log has a current but no torque column: give the torque constant (--torque-constant, N m/A)",
-                ))
-            }
-        },
-        (None, None) => return Err(need(Quantity::Torque, "torque (or current)").unwrap_err()),
-    };
+    let lay = layout(header, hline, origin, spec, named)?;
     let mut log = Log {
-        side,
-        compare: compare
+        side: lay.side,
+        compare: lay
+            .compare
             .iter()
             .map(|(c, _)| (c.clone(), Vec::new()))
             .collect(),
@@ -238,10 +298,10 @@ pub fn read_log_columns(
     };
     for (line, l) in lines {
         let f: Vec<&str> = l.split(',').map(str::trim).collect();
-        if f.len() != names.len() {
+        if f.len() != lay.width {
             return Err(SimError::invalid(
                 at(line),
-                format!("{} columns, the header has {}", f.len(), names.len()),
+                format!("{} columns, the header has {}", f.len(), lay.width),
             ));
         }
         let num = |(k, factor): (usize, f64), what: &str| -> Result<f64, SimError> {
@@ -257,11 +317,12 @@ pub fn read_log_columns(
                 )),
             }
         };
-        log.time.push(num(time, "time")?);
-        log.position.push(num(pos, "position")?);
-        log.torque.push(num(tor, "torque")? * kt * sign);
-        for ((name, k), (_, c)) in compare.iter().zip(&mut log.compare) {
-            c.push(num((*k, 1.0), &format!("prediction {name:?}"))? * sign);
+        log.time.push(num(lay.time, "time")?);
+        log.position.push(num(lay.position, "position")?);
+        log.torque
+            .push(num(lay.torque, "torque")? * lay.kt * lay.sign);
+        for ((name, k), (_, c)) in lay.compare.iter().zip(&mut log.compare) {
+            c.push(num((*k, 1.0), &format!("prediction {name:?}"))? * lay.sign);
         }
     }
     Ok(log)

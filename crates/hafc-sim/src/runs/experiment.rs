@@ -216,6 +216,84 @@ impl Source {
         }
     }
 
+    /// The motion of the next sample (`None`: the drive's own task), with
+    /// the stream's flags: the controller sends one setpoint, the drive
+    /// takes one.
+    fn next_motion(
+        &mut self,
+    ) -> (
+        Option<hafc_core::Motion<f64>>,
+        hafc_core::stream::StreamFlags,
+    ) {
+        match self {
+            Source::Own { .. } => (None, Default::default()),
+            Source::Streamed {
+                stream,
+                state,
+                feed,
+                next,
+            } => {
+                Self::send(stream, state, feed, next);
+                let (motion, flags) = stream.next(state);
+                (Some(motion), flags)
+            }
+        }
+    }
+
+    /// The program task of execution `k` (0 for the drive's own task).
+    fn task_of(&self, k: u32) -> u32 {
+        match self {
+            Source::Own { .. } => 0,
+            Source::Streamed { feed, .. } => feed.tasks[k as usize] as u32,
+        }
+    }
+
+    /// The drive's own task, or the testbed's program through the stream
+    /// (its sequence changed where the events say), with the axis that runs
+    /// it.
+    fn of(
+        tb: &Testbed,
+        config: &hafc_core::AxisConfig<f64>,
+        own: Axis<f64>,
+        executions: u32,
+    ) -> Result<(Axis<f64>, Source), SimError> {
+        let Some(p) = &tb.program else {
+            let per = own.samples_per_execution();
+            return Ok((own, Source::Own { per }));
+        };
+        let lead = own.compensator().lead_samples();
+        let rec = StreamConfig::recommended(lead, tb.timing.dt);
+        let sc = StreamConfig {
+            depth: p.depth.unwrap_or(rec.depth),
+            derivative_step: p.derivative_step.unwrap_or(rec.derivative_step),
+        };
+        let (axis, stream) = config
+            .try_build_streamed::<AnyScheme, CAPACITY>(&sc)
+            .map_err(crate::error::from_core)?;
+        let mut changes: Vec<(u32, Vec<String>)> = tb
+            .events
+            .iter()
+            .filter_map(|e| Some((e.execution, e.sequence.clone()?)))
+            .collect();
+        changes.sort_by_key(|(k, _)| *k);
+        let feed = p.feed(
+            &tb.task,
+            tb.timing.dt,
+            executions,
+            &changes,
+            sc.capacity() + 2,
+        )?;
+        let state = Box::new(stream.state(0.0));
+        let mut source = Source::Streamed {
+            stream,
+            state,
+            feed,
+            next: 0,
+        };
+        source.restart(0);
+        Ok((axis, source))
+    }
+
     /// The controller's setpoint of one cycle.
     fn send(
         stream: &Stream<f64, CAPACITY>,
@@ -251,55 +329,15 @@ pub fn run_scheme(
     progress: &dyn Fn(),
 ) -> Result<SchemeRun, SimError> {
     let config = setup::axis(tb, scheme, map)?;
-    let key = config.compensator.snapshot_key(DRIVE_IDENTITY);
     let own: Axis<f64> = config.try_build()?;
-    let (axis, mut source) = match &tb.program {
-        None => {
-            let per = own.samples_per_execution();
-            (own, Source::Own { per })
-        }
-        Some(p) => {
-            let lead = own.compensator().lead_samples();
-            let rec = StreamConfig::recommended(lead, tb.timing.dt);
-            let sc = StreamConfig {
-                depth: p.depth.unwrap_or(rec.depth),
-                derivative_step: p.derivative_step.unwrap_or(rec.derivative_step),
-            };
-            let (axis, stream) = config
-                .try_build_streamed::<AnyScheme, CAPACITY>(&sc)
-                .map_err(crate::error::from_core)?;
-            let mut changes: Vec<(u32, Vec<String>)> = tb
-                .events
-                .iter()
-                .filter_map(|e| Some((e.execution, e.sequence.clone()?)))
-                .collect();
-            changes.sort_by_key(|(k, _)| *k);
-            let feed = p.feed(
-                &tb.task,
-                tb.timing.dt,
-                opts.executions,
-                &changes,
-                sc.capacity() + 2,
-            )?;
-            let state = Box::new(stream.state(0.0));
-            let mut source = Source::Streamed {
-                stream,
-                state,
-                feed,
-                next: 0,
-            };
-            source.restart(0);
-            (axis, source)
-        }
-    };
+    let (axis, mut source) = Source::of(tb, &config, own, opts.executions)?;
     let mut rig = Rig::with_events(tb, opts.seed, &|ex| source.start_of(ex))?;
     let power_cycles: Vec<(u32, PowerCycle)> = tb
         .events
         .iter()
         .filter_map(|e| Some((e.execution, e.power_cycle?)))
         .collect();
-    let u_max = axis.compensator().controller().u_max();
-    let mut st = axis.state(0.0);
+    let mut drive = Drive::new(axis, config.compensator.snapshot_key(DRIVE_IDENTITY));
     let mut run = SchemeRun {
         scheme,
         executions: Vec::with_capacity(opts.executions as usize),
@@ -308,33 +346,18 @@ pub fn run_scheme(
         torque_limit_violations: 0,
         paper_form: false,
     };
-    // the execution in progress, its metrics, the decision on the last one
+    // the execution in progress and its metrics
     let mut ex: Option<u32> = None;
     let mut m = ExecutionMetrics::default();
-    let mut decided: Option<Decision> = None;
-    let mut record: Option<[u8; hafc_core::compensator::SNAPSHOT_BYTES]> = None;
     let mut i_in: u32 = 0;
     let mut encoder = 0.0;
     loop {
-        let (motion, flags) = match &mut source {
-            Source::Own { .. } => (None, Default::default()),
-            Source::Streamed {
-                stream,
-                state,
-                feed,
-                next,
-            } => {
-                Source::send(stream, state, feed, next);
-                let (motion, flags) = stream.next(state);
-                (Some(motion), flags)
-            }
-        };
+        let (mut motion, flags) = source.next_motion();
         let starts = match &motion {
-            None => st.sample == 0,
+            None => drive.st.sample == 0,
             Some(mo) => mo.starts,
         };
         let mut closing = None;
-        let mut motion = motion;
         if starts {
             let next_ex = ex.map_or(0, |k| k + 1);
             if let Some(k) = ex {
@@ -347,31 +370,10 @@ pub fn run_scheme(
                 rig.begin_execution(next_ex);
                 if let Some((_, kind)) = power_cycles.iter().find(|(k, _)| *k == next_ex && *k > 0)
                 {
-                    // the drive decides on the execution that ended, stores
-                    // its record, and is switched off and on
-                    if st.compensator.supervisor.samples > 0 {
-                        let t = axis.compensator().end_execution(&mut st.compensator);
-                        decided = Some(Decision::of(&axis, &st, t));
-                        record = Some(axis.snapshot(&st, &key));
-                    }
-                    st = match (kind, &record) {
-                        (PowerCycle::Restore, Some(rec)) => axis
-                            .restore(rec, &key, encoder)
-                            .map_err(crate::error::from_core)?,
-                        _ => axis.state(encoder),
-                    };
-                    rig.power_cycle();
-                    axis.set_torque_limit(&mut st, rig.torque_factor() * u_max);
+                    drive.power_cycle(*kind, encoder, &mut rig)?;
                     source.restart(next_ex);
-                    if let Source::Streamed {
-                        stream,
-                        state,
-                        feed,
-                        next,
-                    } = &mut source
-                    {
-                        Source::send(stream, state, feed, next);
-                        motion = Some(stream.next(state).0);
+                    if let (Some(mo), _) = source.next_motion() {
+                        motion = Some(mo);
                     }
                 }
             }
@@ -380,34 +382,17 @@ pub fn run_scheme(
             }
         }
         if let Some(factor) = rig.derating() {
-            axis.set_torque_limit(&mut st, factor * u_max);
+            drive
+                .axis
+                .set_torque_limit(&mut drive.st, factor * drive.u_max);
         }
         let reading = rig.read();
         encoder = reading.encoder_m;
-        let truth = *rig.state();
-        let sensors = Sensors {
-            theta_m: reading.encoder_m,
-            gyro: reading.gyro,
-            accel_plus: reading.accel_plus,
-            accel_minus: reading.accel_minus,
-            theta_l: tb.estimator.oracle.then_some(truth.theta_l),
-        };
-        let a = match &motion {
-            None => axis.step(&mut st, &sensors),
-            Some(mo) => axis.step_motion(&mut st, &sensors, mo),
-        };
+        let a = drive.step(tb, &reading, rig.state().theta_l, motion.as_ref());
         run.paper_form |= flags.paper_form;
-        if let Some(t) = a.end {
-            decided = Some(Decision::of(&axis, &st, t));
-            record = Some(axis.snapshot(&st, &key));
-        }
         if let Some((k, done)) = closing {
-            let d = decided.take().unwrap_or_else(|| Decision::none(&axis, &st));
-            let task = match &source {
-                Source::Own { .. } => 0,
-                Source::Streamed { feed, .. } => feed.tasks[k as usize] as u32,
-            };
-            run.executions.push(done.execution(&d, task));
+            let d = drive.decision();
+            run.executions.push(done.execution(&d, source.task_of(k)));
             progress();
         }
         let k = ex.expect("the first sample starts an execution");
@@ -420,7 +405,7 @@ pub fn run_scheme(
         }
         rig.actuate(u_cmd);
         run.torque_limit_violations = rig.over_limit();
-        let cs = &st.compensator;
+        let cs = &drive.st.compensator;
         let sample = record_sample(&rig, &reading, &a, k, (cs.j_l_hat, cs.g_hat));
         m.add(&sample, a.compensator.flags.rejected);
         m.short += u32::from(flags.short);
@@ -432,6 +417,102 @@ pub fn run_scheme(
         rig.advance();
     }
     Ok(run)
+}
+
+/// The drive under test: its axis and state, the learned-state record it
+/// stores at each decision, and the decision on the last execution.
+struct Drive {
+    axis: Axis<f64>,
+    st: hafc_core::AxisState<f64>,
+    key: hafc_core::compensator::SnapshotKey,
+    decided: Option<Decision>,
+    record: Option<[u8; hafc_core::compensator::SNAPSHOT_BYTES]>,
+    u_max: f64,
+}
+
+impl Drive {
+    fn new(axis: Axis<f64>, key: hafc_core::compensator::SnapshotKey) -> Self {
+        let u_max = axis.compensator().controller().u_max();
+        let st = axis.state(0.0);
+        Drive {
+            axis,
+            st,
+            key,
+            decided: None,
+            record: None,
+            u_max,
+        }
+    }
+
+    /// The supervisor's decision on an execution: kept, and the learned
+    /// state stored, as a drive stores it.
+    fn decide(&mut self, t: Transition<f64>) {
+        self.decided = Some(Decision::of(&self.axis, &self.st, t));
+        self.record = Some(self.axis.snapshot(&self.st, &self.key));
+    }
+
+    /// The decision on the execution that ended (none where the drive made
+    /// none).
+    fn decision(&mut self) -> Decision {
+        self.decided
+            .take()
+            .unwrap_or_else(|| Decision::none(&self.axis, &self.st))
+    }
+
+    /// Switched off and on: the drive decides on the execution that ended,
+    /// stores its record, and starts again from it (`Restore`) or fresh,
+    /// with the encoder's reading.
+    fn power_cycle(
+        &mut self,
+        kind: PowerCycle,
+        encoder: f64,
+        rig: &mut Rig,
+    ) -> Result<(), SimError> {
+        if self.st.compensator.supervisor.samples > 0 {
+            let t = self
+                .axis
+                .compensator()
+                .end_execution(&mut self.st.compensator);
+            self.decide(t);
+        }
+        self.st = match (kind, &self.record) {
+            (PowerCycle::Restore, Some(rec)) => self
+                .axis
+                .restore(rec, &self.key, encoder)
+                .map_err(crate::error::from_core)?,
+            _ => self.axis.state(encoder),
+        };
+        rig.power_cycle();
+        self.axis
+            .set_torque_limit(&mut self.st, rig.torque_factor() * self.u_max);
+        Ok(())
+    }
+
+    /// One sample of the drive on the sensors' `reading` (the load angle
+    /// `theta_l` to the estimator where the testbed gives it an oracle).
+    fn step(
+        &mut self,
+        tb: &Testbed,
+        reading: &Reading,
+        theta_l: f64,
+        motion: Option<&hafc_core::Motion<f64>>,
+    ) -> AxisOutput<f64> {
+        let sensors = Sensors {
+            theta_m: reading.encoder_m,
+            gyro: reading.gyro,
+            accel_plus: reading.accel_plus,
+            accel_minus: reading.accel_minus,
+            theta_l: tb.estimator.oracle.then_some(theta_l),
+        };
+        let a = match motion {
+            None => self.axis.step(&mut self.st, &sensors),
+            Some(mo) => self.axis.step_motion(&mut self.st, &sensors, mo),
+        };
+        if let Some(t) = a.end {
+            self.decide(t);
+        }
+        a
+    }
 }
 
 /// The supervisor's decision on an execution and what the drive had learned

@@ -408,26 +408,7 @@ pub(super) fn fit_nonzero(
     // the load term's parameter count and gradient
     let extra = usize::from(w.is_some()) + nz.len();
     let load_at = |i: usize| w.map_or(0.0, |w| w[i].abs() * vv[i].signum());
-    let glob = global(vv, uu, w, nz, lo, hi);
-    let local = if w.is_none() && nz.is_empty() {
-        local(vv, uu, lo, hi)
-    } else {
-        None
-    };
-    let (whole, stage) = match local {
-        Some(c) if c.rss <= glob.rss * (1.0 + 1e-9) => (c, "local"),
-        _ => (glob, "global"),
-    };
-    // Coulomb + viscous: the drop held at 0
-    let sgn: Vec<f64> = vv.iter().map(|v| v.signum()).collect();
-    let (x, mu_cv, z_cv, rss_cv) = nnls_loaded(vec![sgn, vv.to_vec()], vv, uu, w, nz);
-    let cv = Candidate {
-        p: Vector4::new(x[0], x[0], lo, x[1]),
-        mu: mu_cv,
-        z: z_cv,
-        rss: rss_cv,
-        at_bound: [x[0] == 0.0, true, x[1] == 0.0, mu_cv == 0.0],
-    };
+    let (whole, stage, cv) = candidates(vv, uu, w, nz, lo, hi);
     let scores = [aicc(whole.rss, m, 4 + extra), aicc(cv.rss, m, 2 + extra)];
     let free_whole = [
         !whole.at_bound[0],
@@ -447,6 +428,95 @@ pub(super) fn fit_nonzero(
         }
     };
     let uw = uncertainty(m, whole.rss, free_whole, jac_of(&whole));
+    let reason = why_not_whole(&whole, &uw, vv, lo, scores);
+    let (chosen, model, free) = match reason {
+        None => (whole, Model::Stribeck, free_whole),
+        Some(_) => (
+            cv,
+            Model::CoulombViscous,
+            [
+                !cv.at_bound[0],
+                false,
+                false,
+                !cv.at_bound[2],
+                !cv.at_bound[3],
+                has(0),
+                has(1),
+                has(2),
+            ],
+        ),
+    };
+    let un = match model {
+        Model::Stribeck => uncertainty(m, chosen.rss, free, jac_of(&chosen)),
+        // Fs = Fc: the map's gradient in Fc is sgn(v)
+        Model::CoulombViscous => uncertainty(m, chosen.rss, free, |i| {
+            [
+                vv[i].signum(),
+                0.0,
+                0.0,
+                vv[i],
+                load_at(i),
+                col(0, i),
+                col(1, i),
+                col(2, i),
+            ]
+        }),
+    };
+    let chosen = Chosen {
+        c: chosen,
+        model,
+        reason,
+        un,
+        whole_on_drop_bound: whole.at_bound[1],
+        scores,
+        stage,
+    };
+    Ok(chosen.report(vv, uu, w, nz, range))
+}
+
+/// The whole map's optimum (the exact search, or the local refinement
+/// where it is better and there are no extra terms) and its stage, and
+/// Coulomb + viscous (the drop held at 0).
+fn candidates(
+    vv: &[f64],
+    uu: &[f64],
+    w: Option<&[f64]>,
+    nz: &[Vec<f64>],
+    lo: f64,
+    hi: f64,
+) -> (Candidate, &'static str, Candidate) {
+    let glob = global(vv, uu, w, nz, lo, hi);
+    let local = if w.is_none() && nz.is_empty() {
+        local(vv, uu, lo, hi)
+    } else {
+        None
+    };
+    let (whole, stage) = match local {
+        Some(c) if c.rss <= glob.rss * (1.0 + 1e-9) => (c, "local"),
+        _ => (glob, "global"),
+    };
+    let sgn: Vec<f64> = vv.iter().map(|v| v.signum()).collect();
+    let (x, mu_cv, z_cv, rss_cv) = nnls_loaded(vec![sgn, vv.to_vec()], vv, uu, w, nz);
+    let cv = Candidate {
+        p: Vector4::new(x[0], x[0], lo, x[1]),
+        mu: mu_cv,
+        z: z_cv,
+        rss: rss_cv,
+        at_bound: [x[0] == 0.0, true, x[1] == 0.0, mu_cv == 0.0],
+    };
+    (whole, stage, cv)
+}
+
+/// Why the whole map is not kept (`None`: it is): no drop at its optimum,
+/// too few speeds, a Stribeck velocity below the slowest point, a singular
+/// fit, a drop within two standard errors of zero, or no gain in AICc.
+fn why_not_whole(
+    whole: &Candidate,
+    uw: &Uncertainty,
+    vv: &[f64],
+    lo: f64,
+    scores: [f64; 2],
+) -> Option<String> {
     let se_whole = uw.se;
     let drop = whole.p[1] - whole.p[0];
     // the standard error of the drop Fs - Fc, from the covariance of Fc, Fs
@@ -455,7 +525,7 @@ pub(super) fn fit_nonzero(
         (None, Some(b), _) => Some(b.max(0.0).sqrt()),
         _ => None,
     };
-    let reason = if whole.at_bound[1] {
+    if whole.at_bound[1] {
         Some("the best fit has no Stribeck drop: Fs = Fc at its bound".to_string())
     } else if distinct_speeds(vv) < 4 {
         Some(format!(
@@ -484,102 +554,99 @@ pub(super) fn fit_nonzero(
         ))
     } else {
         None
-    };
-    let (chosen, model, free) = match reason {
-        None => (whole, Model::Stribeck, free_whole),
-        Some(_) => (
-            cv,
-            Model::CoulombViscous,
-            [
-                !cv.at_bound[0],
-                false,
-                false,
-                !cv.at_bound[2],
-                !cv.at_bound[3],
-                has(0),
-                has(1),
-                has(2),
-            ],
-        ),
-    };
-    let cp = chosen.p;
-    let un = match model {
-        Model::Stribeck => uncertainty(m, chosen.rss, free, jac_of(&chosen)),
-        // Fs = Fc: the map's gradient in Fc is sgn(v)
-        Model::CoulombViscous => uncertainty(m, chosen.rss, free, |i| {
-            [
-                vv[i].signum(),
-                0.0,
-                0.0,
-                vv[i],
-                load_at(i),
-                col(0, i),
-                col(1, i),
-                col(2, i),
-            ]
-        }),
-    };
-    let first4 = |x: [Option<f64>; PARAMS]| [x[0], x[1], x[2], x[3]];
-    // the bounds the reported parameters lie on; for Coulomb + viscous,
-    // `Fs >= Fc` only where the whole map's optimum lay on it (otherwise
-    // `Fs = Fc` is the model's choice, given in `reason`)
-    let held = [chosen.at_bound[0], whole.at_bound[1], chosen.at_bound[2]];
-    let mut active_bounds: Vec<String> = held
-        .iter()
-        .zip(["Fc >= 0", "Fs >= Fc", "sigma2 >= 0"])
-        .filter(|(h, _)| **h)
-        .map(|(_, name)| name.to_string())
-        .collect();
-    if w.is_some() && chosen.at_bound[3] {
-        active_bounds.push("mu >= 0".into());
     }
-    let mean = uu.iter().sum::<f64>() / m as f64;
-    let tss: f64 = uu.iter().map(|y| (y - mean) * (y - mean)).sum();
-    let rms = (chosen.rss / m as f64).sqrt();
-    let outliers = outliers(&residuals(vv, uu, w, nz, &cp, chosen.mu, chosen.z));
-    let load = w.map(|w| {
-        let mags: Vec<f64> = w.iter().map(|x| x.abs()).collect();
-        LoadDependence {
-            mu: chosen.mu,
-            std_err: un.se[4],
-            correlation: first4(un.corr[4]),
-            fitted: chosen.mu,
-            reason: None,
-            levels: distinct_loads(&mags),
-            range: [
-                mags.iter().copied().fold(f64::INFINITY, f64::min),
-                mags.iter().copied().fold(0.0, f64::max),
-            ],
+}
+
+/// The model the fit chose, with what the report says of it.
+struct Chosen {
+    c: Candidate,
+    model: Model,
+    reason: Option<String>,
+    un: Uncertainty,
+    /// The whole map's optimum lay on `Fs >= Fc`.
+    whole_on_drop_bound: bool,
+    scores: [f64; 2],
+    stage: &'static str,
+}
+
+impl Chosen {
+    /// The fit as reported, and the free terms' values and errors.
+    fn report(
+        self,
+        vv: &[f64],
+        uu: &[f64],
+        w: Option<&[f64]>,
+        nz: &[Vec<f64>],
+        range: SpeedRange,
+    ) -> (StaticFit, FreeTerms) {
+        let (chosen, un, m) = (self.c, &self.un, vv.len());
+        let cp = chosen.p;
+        let first4 = |x: [Option<f64>; PARAMS]| [x[0], x[1], x[2], x[3]];
+        // the bounds the reported parameters lie on; for Coulomb + viscous,
+        // `Fs >= Fc` only where the whole map's optimum lay on it (otherwise
+        // `Fs = Fc` is the model's choice, given in `reason`)
+        let held = [
+            chosen.at_bound[0],
+            self.whole_on_drop_bound,
+            chosen.at_bound[2],
+        ];
+        let mut active_bounds: Vec<String> = held
+            .iter()
+            .zip(["Fc >= 0", "Fs >= Fc", "sigma2 >= 0"])
+            .filter(|(h, _)| **h)
+            .map(|(_, name)| name.to_string())
+            .collect();
+        if w.is_some() && chosen.at_bound[3] {
+            active_bounds.push("mu >= 0".into());
         }
-    });
-    let terms = FreeTerms {
-        z: chosen.z,
-        se: [un.se[5], un.se[6], un.se[7]],
-        corr: std::array::from_fn(|j| first4(un.corr[5 + j])),
-        corr_free: std::array::from_fn(|j| std::array::from_fn(|k| un.corr[5 + j][5 + k])),
-    };
-    let fit = StaticFit {
-        fc: cp[0],
-        fs: cp[1],
-        vs: cp[2],
-        sigma2: cp[3],
-        model,
-        reason,
-        std_err: first4(un.se),
-        correlation: std::array::from_fn(|i| first4(un.corr[i])),
-        rms,
-        r2: 1.0 - chosen.rss / tss,
-        points: m,
-        active_bounds,
-        speed_range: range,
-        aicc: scores,
-        stage: stage.into(),
-        outliers,
-        load,
-        offset: None,
-        gravity: None,
-    };
-    Ok((fit, terms))
+        let mean = uu.iter().sum::<f64>() / m as f64;
+        let tss: f64 = uu.iter().map(|y| (y - mean) * (y - mean)).sum();
+        let rms = (chosen.rss / m as f64).sqrt();
+        let outliers = outliers(&residuals(vv, uu, w, nz, &cp, chosen.mu, chosen.z));
+        let load = w.map(|w| {
+            let mags: Vec<f64> = w.iter().map(|x| x.abs()).collect();
+            LoadDependence {
+                mu: chosen.mu,
+                std_err: un.se[4],
+                correlation: first4(un.corr[4]),
+                fitted: chosen.mu,
+                reason: None,
+                levels: distinct_loads(&mags),
+                range: [
+                    mags.iter().copied().fold(f64::INFINITY, f64::min),
+                    mags.iter().copied().fold(0.0, f64::max),
+                ],
+            }
+        });
+        let terms = FreeTerms {
+            z: chosen.z,
+            se: [un.se[5], un.se[6], un.se[7]],
+            corr: std::array::from_fn(|j| first4(un.corr[5 + j])),
+            corr_free: std::array::from_fn(|j| std::array::from_fn(|k| un.corr[5 + j][5 + k])),
+        };
+        let fit = StaticFit {
+            fc: cp[0],
+            fs: cp[1],
+            vs: cp[2],
+            sigma2: cp[3],
+            model: self.model,
+            reason: self.reason,
+            std_err: first4(un.se),
+            correlation: std::array::from_fn(|i| first4(un.corr[i])),
+            rms,
+            r2: 1.0 - chosen.rss / tss,
+            points: m,
+            active_bounds,
+            speed_range: range,
+            aicc: self.scores,
+            stage: self.stage.into(),
+            outliers,
+            load,
+            offset: None,
+            gravity: None,
+        };
+        (fit, terms)
+    }
 }
 
 /// The points whose residual is more than 4 robust standard deviations: a

@@ -227,148 +227,214 @@ fn parse_fault(
     key: &dyn Fn(&str) -> String,
 ) -> Result<Option<Fault>, SimError> {
     let bad = |k: &str, reason: &str| SimError::invalid(key(k), reason);
-    let number = |t: &mut toml::Table, k: &str| -> Result<Option<f64>, SimError> {
-        match t.remove(k) {
-            None => Ok(None),
-            Some(toml::Value::Float(x)) if x.is_finite() => Ok(Some(x)),
-            Some(toml::Value::Integer(i)) => Ok(Some(i as f64)),
-            Some(toml::Value::Float(_)) => Err(bad(k, "must be finite")),
-            Some(_) => Err(bad(k, "must be a number")),
-        }
-    };
-    let kind = match t.remove("fault") {
-        None => None,
-        Some(toml::Value::String(s)) => Some(s),
-        Some(_) => return Err(bad("fault", "must be a string")),
-    };
-    let duration = number(t, "duration")?;
-    let limit = number(t, "limit")?;
-    let factor = number(t, "factor")?;
-    let bias = number(t, "bias")?;
-    let fraction = number(t, "fraction")?;
-    let counts = match t.remove("counts") {
-        None => None,
-        Some(toml::Value::Integer(0)) => return Err(bad("counts", "must not be zero")),
-        Some(toml::Value::Integer(i)) => Some(i),
-        Some(_) => return Err(bad("counts", "must be an integer")),
-    };
-    let sensor = match t.remove("sensor") {
-        None => None,
-        Some(v) => Some(
-            FaultSensor::deserialize(v)
-                .map_err(|_| bad("sensor", "must be one of encoder, gyro, accel, all"))?,
-        ),
-    };
-    let optional_duration = || {
-        duration
-            .map(|d| {
-                if d > 0.0 {
-                    Ok(d)
-                } else {
-                    Err(bad("duration", "must be positive"))
-                }
-            })
-            .transpose()
-    };
-    let need_duration = || match duration {
-        Some(d) if d > 0.0 => Ok(d),
-        Some(_) => Err(bad("duration", "must be positive")),
-        None => Err(bad("duration", "is required for this fault")),
-    };
-    let fault = match kind.as_deref() {
-        None => None,
-        Some("encoder_stuck") => Some(Fault::EncoderStuck {
-            duration: need_duration()?,
-        }),
-        Some("encoder_spike") => Some(Fault::EncoderSpike {
-            counts: counts.ok_or_else(|| bad("counts", "is required for this fault"))?,
-        }),
-        Some("non_finite") => Some(Fault::NonFinite {
-            sensor: sensor.ok_or_else(|| bad("sensor", "is required for this fault"))?,
-            duration: need_duration()?,
-        }),
-        Some("gyro_dropout") => Some(Fault::GyroDropout {
-            duration: need_duration()?,
-        }),
-        Some("accel_saturation") => Some(Fault::AccelSaturation {
-            limit: match limit {
-                Some(l) if l > 0.0 => l,
-                Some(_) => return Err(bad("limit", "must be positive")),
-                None => return Err(bad("limit", "is required for this fault")),
-            },
-            duration: need_duration()?,
-        }),
-        Some("accel_dropout") => Some(Fault::AccelDropout {
-            duration: need_duration()?,
-        }),
-        Some("torque_derating") => Some(Fault::TorqueDerating {
-            factor: match factor {
-                Some(f) if f > 0.0 && f <= 1.0 => f,
-                Some(_) => return Err(bad("factor", "must lie in (0, 1]")),
-                None => return Err(bad("factor", "is required for this fault")),
-            },
-            duration: optional_duration()?,
-        }),
-        Some("accel_stuck") => Some(Fault::AccelStuck {
-            duration: need_duration()?,
-        }),
-        Some(kind @ ("accel_bias_step" | "gyro_bias_step")) => {
-            let bias = match bias {
-                Some(b) if b != 0.0 => b,
-                Some(_) => return Err(bad("bias", "must not be zero")),
-                None => return Err(bad("bias", "is required for this fault")),
-            };
-            let duration = optional_duration()?;
-            Some(if kind == "accel_bias_step" {
-                Fault::AccelBiasStep { bias, duration }
-            } else {
-                Fault::GyroBiasStep { bias, duration }
-            })
-        }
-        Some("encoder_count_loss") => Some(Fault::EncoderCountLoss {
-            fraction: match fraction {
-                Some(f) if f > 0.0 && f <= 1.0 => f,
-                Some(_) => return Err(bad("fraction", "must lie in (0, 1]")),
-                None => return Err(bad("fraction", "is required for this fault")),
-            },
-            duration: need_duration()?,
-        }),
-        Some(other) => {
-            return Err(bad(
-                "fault",
-                &format!(
-                    "unknown fault `{other}` (encoder_stuck, encoder_spike, non_finite, \
-                     gyro_dropout, accel_saturation, accel_dropout, torque_derating, \
-                     accel_stuck, accel_bias_step, gyro_bias_step, encoder_count_loss)"
-                ),
-            ))
-        }
-    };
-    // parameters that belong to no fault of this event
-    let used: &[&str] = match &fault {
-        None => &[],
-        Some(Fault::EncoderSpike { .. }) => &["counts"],
-        Some(Fault::NonFinite { .. }) => &["sensor", "duration"],
-        Some(Fault::AccelSaturation { .. }) => &["limit", "duration"],
-        Some(Fault::TorqueDerating { .. }) => &["factor", "duration"],
-        Some(Fault::AccelBiasStep { .. } | Fault::GyroBiasStep { .. }) => &["bias", "duration"],
-        Some(Fault::EncoderCountLoss { .. }) => &["fraction", "duration"],
-        Some(_) => &["duration"],
-    };
-    for (k, present) in [
-        ("duration", duration.is_some()),
-        ("limit", limit.is_some()),
-        ("factor", factor.is_some()),
-        ("bias", bias.is_some()),
-        ("fraction", fraction.is_some()),
-        ("counts", counts.is_some()),
-        ("sensor", sensor.is_some()),
-    ] {
-        if present && !used.contains(&k) {
-            return Err(bad(k, "is not a parameter of this event's fault"));
-        }
-    }
+    let keys = FaultKeys::take(t, &bad)?;
+    let fault = keys.fault(&bad)?;
+    keys.check_unused(&fault, &bad)?;
     Ok(fault)
+}
+
+/// An event's fault keys, each taken from its table where present.
+struct FaultKeys {
+    kind: Option<String>,
+    duration: Option<f64>,
+    limit: Option<f64>,
+    factor: Option<f64>,
+    bias: Option<f64>,
+    fraction: Option<f64>,
+    counts: Option<i64>,
+    sensor: Option<FaultSensor>,
+}
+
+type Bad<'a> = dyn Fn(&str, &str) -> SimError + 'a;
+
+impl FaultKeys {
+    /// Takes the fault keys out of `t`, checking each one's type.
+    fn take(t: &mut toml::Table, bad: &Bad<'_>) -> Result<Self, SimError> {
+        let number = |t: &mut toml::Table, k: &str| -> Result<Option<f64>, SimError> {
+            match t.remove(k) {
+                None => Ok(None),
+                Some(toml::Value::Float(x)) if x.is_finite() => Ok(Some(x)),
+                Some(toml::Value::Integer(i)) => Ok(Some(i as f64)),
+                Some(toml::Value::Float(_)) => Err(bad(k, "must be finite")),
+                Some(_) => Err(bad(k, "must be a number")),
+            }
+        };
+        let kind = match t.remove("fault") {
+            None => None,
+            Some(toml::Value::String(s)) => Some(s),
+            Some(_) => return Err(bad("fault", "must be a string")),
+        };
+        let duration = number(t, "duration")?;
+        let limit = number(t, "limit")?;
+        let factor = number(t, "factor")?;
+        let bias = number(t, "bias")?;
+        let fraction = number(t, "fraction")?;
+        let counts = match t.remove("counts") {
+            None => None,
+            Some(toml::Value::Integer(0)) => return Err(bad("counts", "must not be zero")),
+            Some(toml::Value::Integer(i)) => Some(i),
+            Some(_) => return Err(bad("counts", "must be an integer")),
+        };
+        let sensor = match t.remove("sensor") {
+            None => None,
+            Some(v) => Some(
+                FaultSensor::deserialize(v)
+                    .map_err(|_| bad("sensor", "must be one of encoder, gyro, accel, all"))?,
+            ),
+        };
+        Ok(FaultKeys {
+            kind,
+            duration,
+            limit,
+            factor,
+            bias,
+            fraction,
+            counts,
+            sensor,
+        })
+    }
+
+    /// The fault the keys describe (`None`: the event has none).
+    fn fault(&self, bad: &Bad<'_>) -> Result<Option<Fault>, SimError> {
+        let FaultKeys {
+            kind,
+            duration,
+            limit,
+            factor,
+            bias,
+            fraction,
+            counts,
+            sensor,
+        } = self;
+        let (duration, limit, factor, bias, fraction, counts, sensor) = (
+            *duration, *limit, *factor, *bias, *fraction, *counts, *sensor,
+        );
+        let optional_duration = || {
+            duration
+                .map(|d| {
+                    if d > 0.0 {
+                        Ok(d)
+                    } else {
+                        Err(bad("duration", "must be positive"))
+                    }
+                })
+                .transpose()
+        };
+        let need_duration = || match duration {
+            Some(d) if d > 0.0 => Ok(d),
+            Some(_) => Err(bad("duration", "must be positive")),
+            None => Err(bad("duration", "is required for this fault")),
+        };
+        let fault = match kind.as_deref() {
+            None => None,
+            Some("encoder_stuck") => Some(Fault::EncoderStuck {
+                duration: need_duration()?,
+            }),
+            Some("encoder_spike") => Some(Fault::EncoderSpike {
+                counts: counts.ok_or_else(|| bad("counts", "is required for this fault"))?,
+            }),
+            Some("non_finite") => Some(Fault::NonFinite {
+                sensor: sensor.ok_or_else(|| bad("sensor", "is required for this fault"))?,
+                duration: need_duration()?,
+            }),
+            Some("gyro_dropout") => Some(Fault::GyroDropout {
+                duration: need_duration()?,
+            }),
+            Some("accel_saturation") => Some(Fault::AccelSaturation {
+                limit: match limit {
+                    Some(l) if l > 0.0 => l,
+                    Some(_) => return Err(bad("limit", "must be positive")),
+                    None => return Err(bad("limit", "is required for this fault")),
+                },
+                duration: need_duration()?,
+            }),
+            Some("accel_dropout") => Some(Fault::AccelDropout {
+                duration: need_duration()?,
+            }),
+            Some("torque_derating") => Some(Fault::TorqueDerating {
+                factor: match factor {
+                    Some(f) if f > 0.0 && f <= 1.0 => f,
+                    Some(_) => return Err(bad("factor", "must lie in (0, 1]")),
+                    None => return Err(bad("factor", "is required for this fault")),
+                },
+                duration: optional_duration()?,
+            }),
+            Some("accel_stuck") => Some(Fault::AccelStuck {
+                duration: need_duration()?,
+            }),
+            Some(kind @ ("accel_bias_step" | "gyro_bias_step")) => {
+                let bias = match bias {
+                    Some(b) if b != 0.0 => b,
+                    Some(_) => return Err(bad("bias", "must not be zero")),
+                    None => return Err(bad("bias", "is required for this fault")),
+                };
+                let duration = optional_duration()?;
+                Some(if kind == "accel_bias_step" {
+                    Fault::AccelBiasStep { bias, duration }
+                } else {
+                    Fault::GyroBiasStep { bias, duration }
+                })
+            }
+            Some("encoder_count_loss") => Some(Fault::EncoderCountLoss {
+                fraction: match fraction {
+                    Some(f) if f > 0.0 && f <= 1.0 => f,
+                    Some(_) => return Err(bad("fraction", "must lie in (0, 1]")),
+                    None => return Err(bad("fraction", "is required for this fault")),
+                },
+                duration: need_duration()?,
+            }),
+            Some(other) => {
+                return Err(bad(
+                    "fault",
+                    &format!(
+                        "unknown fault `{other}` (encoder_stuck, encoder_spike, non_finite, \
+                         gyro_dropout, accel_saturation, accel_dropout, torque_derating, \
+                         accel_stuck, accel_bias_step, gyro_bias_step, encoder_count_loss)"
+                    ),
+                ))
+            }
+        };
+        Ok(fault)
+    }
+
+    /// Refuses the keys that belong to no parameter of `fault`.
+    fn check_unused(&self, fault: &Option<Fault>, bad: &Bad<'_>) -> Result<(), SimError> {
+        let FaultKeys {
+            duration,
+            limit,
+            factor,
+            bias,
+            fraction,
+            counts,
+            sensor,
+            ..
+        } = self;
+        // parameters that belong to no fault of this event
+        let used: &[&str] = match fault {
+            None => &[],
+            Some(Fault::EncoderSpike { .. }) => &["counts"],
+            Some(Fault::NonFinite { .. }) => &["sensor", "duration"],
+            Some(Fault::AccelSaturation { .. }) => &["limit", "duration"],
+            Some(Fault::TorqueDerating { .. }) => &["factor", "duration"],
+            Some(Fault::AccelBiasStep { .. } | Fault::GyroBiasStep { .. }) => &["bias", "duration"],
+            Some(Fault::EncoderCountLoss { .. }) => &["fraction", "duration"],
+            Some(_) => &["duration"],
+        };
+        for (k, present) in [
+            ("duration", duration.is_some()),
+            ("limit", limit.is_some()),
+            ("factor", factor.is_some()),
+            ("bias", bias.is_some()),
+            ("fraction", fraction.is_some()),
+            ("counts", counts.is_some()),
+            ("sensor", sensor.is_some()),
+        ] {
+            if present && !used.contains(&k) {
+                return Err(bad(k, "is not a parameter of this event's fault"));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// The testbed keys an event changes, as dotted keys (a quoted `"a.b.c"`

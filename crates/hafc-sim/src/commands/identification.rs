@@ -65,173 +65,203 @@ fn load(
     report: &mut serde_json::Map<String, serde_json::Value>,
     extra: &mut Vec<(&'static str, String)>,
 ) -> Result<Loaded, SimError> {
+    match source {
+        Source::Data(path) => load_points(path, side_flag, ratio, loaded, report),
+        Source::Log(path, args) => load_log(path, args, side_flag, ratio, loaded, report, extra),
+        Source::Testbed(file) => load_testbed(file.as_deref(), loaded, seed, report),
+    }
+}
+
+/// A points file's points.
+fn load_points(
+    path: &Path,
+    side_flag: Option<Side>,
+    ratio: Option<f64>,
+    loaded: bool,
+    report: &mut serde_json::Map<String, serde_json::Value>,
+) -> Result<Loaded, SimError> {
     use identify::*;
-    Ok(match &source {
-        Source::Data(path) => {
-            let name = path.display().to_string();
-            let p = read_points(&read(path)?, &name)?;
-            let side = side_of(p.side, side_flag, &name)?;
-            report.insert("units_read".into(), p.units.clone().into());
-            let (torque, load) = p.friction(side, ratio).map_err(|e| e.in_file(path))?;
-            if loaded && load.is_none() {
-                return Err(SimError::invalid(
-                    "--load-dependence",
-                    format!("{name} has no load column (name one load_torque_nm, at the output, or motor_load_torque_nm)"),
-                ));
-            }
-            Loaded {
-                velocity: p.velocity,
-                torque,
-                load,
-                side,
-                ratio,
-                truth: None,
-                lumped_mu: f64::NAN,
-                best: None,
-                origin: name,
-                angles: None,
-                fit_gravity: false,
-                motion: None,
-            }
+    let name = path.display().to_string();
+    let p = read_points(&read(path)?, &name)?;
+    let side = side_of(p.side, side_flag, &name)?;
+    report.insert("units_read".into(), p.units.clone().into());
+    let (torque, load) = p.friction(side, ratio).map_err(|e| e.in_file(path))?;
+    if loaded && load.is_none() {
+        return Err(SimError::invalid(
+            "--load-dependence",
+            format!("{name} has no load column (name one load_torque_nm, at the output, or motor_load_torque_nm)"),
+        ));
+    }
+    Ok(Loaded {
+        velocity: p.velocity,
+        torque,
+        load,
+        side,
+        ratio,
+        truth: None,
+        lumped_mu: f64::NAN,
+        best: None,
+        origin: name,
+        angles: None,
+        fit_gravity: false,
+        motion: None,
+    })
+}
+
+/// A recorded log's constant-speed windows or moving samples.
+#[allow(clippy::too_many_arguments)]
+fn load_log(
+    path: &Path,
+    args: &LogArgs,
+    side_flag: Option<Side>,
+    ratio: Option<f64>,
+    loaded: bool,
+    report: &mut serde_json::Map<String, serde_json::Value>,
+    extra: &mut Vec<(&'static str, String)>,
+) -> Result<Loaded, SimError> {
+    let name = path.display().to_string();
+    let spec0 = args.spec(side_flag, ratio, 0.0);
+    if !args.compare.is_empty() {
+        return Err(SimError::invalid(
+            "--compare",
+            "scores prediction columns in `hafc replay`; identify fits the log's own torque",
+        ));
+    }
+    let log = args.read(path, &spec0)?;
+    let side = side_of(log.side, side_flag, &name)?;
+    let spec = LogSpec { side, ..spec0 };
+    let (w, m) = points_from_log(&log, &spec).map_err(|e| e.in_file(path))?;
+    eprintln!(
+        "{name}: {} samples (median step {:.3e} s, {} segment(s): {} restart(s) of the time, {} gap(s); {} repeated time stamp(s) dropped), {} constant-speed windows",
+        m.time.len(),
+        m.dt,
+        m.segment.last().map_or(0, |s| s + 1),
+        m.restarts,
+        m.gaps,
+        m.duplicates,
+        w.len()
+    );
+    let from_samples = match args.fit {
+        FitFrom::Samples => true,
+        FitFrom::Windows => false,
+        FitFrom::Auto => !hafc_sim::runs::identify::log::windows_suffice(&w, &m),
+    };
+    let (w, selection) = if from_samples {
+        let (p, s) = hafc_sim::runs::identify::log::sample_points(&m, &spec);
+        (p, Some(s))
+    } else {
+        (w, None)
+    };
+    if let Some(s) = &selection {
+        eprintln!(
+            "fitting the moving samples: {} of {} used ({} slower than {:.3e} rad/s, {} within --window of a reversal), in {} speed bins",
+            s.used, s.samples, s.slow, s.slowest, s.after_reversal, w.len()
+        );
+        report.insert(
+            "samples".into(),
+            serde_json::to_value(s).expect("serialisable"),
+        );
+    }
+    let fit_gravity = args.gravity == GravityArg::Fit;
+    if fit_gravity && args.dynamic {
+        return Err(SimError::invalid(
+            "--dynamic",
+            "not with --gravity fit: fit the gravity first, then pass what it reports as --gravity G --angle-down A, so that the torque along the motion is the friction",
+        ));
+    }
+    let angles: Option<Vec<[f64; 2]>> = w.iter().map(|x| x.gravity).collect();
+    if fit_gravity && angles.is_none() {
+        return Err(SimError::invalid(
+            "--gravity fit",
+            "needs the joint angle: the log's side (--side motor|joint, or a motor_/joint_ position column) and, on the motor side, the gear ratio (--ratio)",
+        ));
+    }
+    report.insert(
+        "segments".into(),
+        serde_json::json!({"restarts": m.restarts, "gaps": m.gaps, "duplicates_dropped": m.duplicates}),
+    );
+    report.insert(
+        "log".into(),
+        serde_json::json!({"spec": spec, "windows": w}),
+    );
+    extra.push(("points.csv", windows_csv(&w)));
+    let (v, u): (Vec<f64>, Vec<f64>) = w.iter().map(|x| (x.velocity, x.torque)).unzip();
+    if loaded && spec.gravity == 0.0 {
+        return Err(SimError::invalid(
+            "--load-dependence",
+            "a log's load is its gravity torque: give --gravity (and --angle-down) for a joint that moved through it",
+        ));
+    }
+    Ok(Loaded {
+        velocity: v,
+        torque: u,
+        load: loaded.then(|| w.iter().map(|x| x.load).collect()),
+        side,
+        ratio,
+        truth: None,
+        lumped_mu: f64::NAN,
+        best: None,
+        origin: name,
+        angles,
+        fit_gravity,
+        motion: args.dynamic.then_some(m),
+    })
+}
+
+/// The testbed's own sweep and pre-sliding experiments.
+fn load_testbed(
+    file: Option<&Path>,
+    loaded: bool,
+    seed: u64,
+    report: &mut serde_json::Map<String, serde_json::Value>,
+) -> Result<Loaded, SimError> {
+    use identify::*;
+    let tb = match file {
+        Some(p) => Testbed::from_file(p)?,
+        None => Testbed::default(),
+    };
+    let loads = if loaded {
+        tb.identify.load_torques()
+    } else {
+        vec![0.0]
+    };
+    eprintln!(
+        "running the velocity sweep{} and the pre-sliding ramps and steps on the testbed",
+        if loaded {
+            format!(" at load torques {loads:?} N m")
+        } else {
+            String::new()
         }
-        Source::Log(path, args) => {
-            let name = path.display().to_string();
-            let spec0 = args.spec(side_flag, ratio, 0.0);
-            if !args.compare.is_empty() {
-                return Err(SimError::invalid(
-                    "--compare",
-                    "scores prediction columns in `hafc replay`; identify fits the log's own torque",
-                ));
-            }
-            let log = args.read(path, &spec0)?;
-            let side = side_of(log.side, side_flag, &name)?;
-            let spec = LogSpec { side, ..spec0 };
-            let (w, m) = points_from_log(&log, &spec).map_err(|e| e.in_file(path))?;
-            eprintln!(
-                "{name}: {} samples (median step {:.3e} s, {} segment(s): {} restart(s) of the time, {} gap(s); {} repeated time stamp(s) dropped), {} constant-speed windows",
-                m.time.len(),
-                m.dt,
-                m.segment.last().map_or(0, |s| s + 1),
-                m.restarts,
-                m.gaps,
-                m.duplicates,
-                w.len()
-            );
-            let from_samples = match args.fit {
-                FitFrom::Samples => true,
-                FitFrom::Windows => false,
-                FitFrom::Auto => !hafc_sim::runs::identify::log::windows_suffice(&w, &m),
-            };
-            let (w, selection) = if from_samples {
-                let (p, s) = hafc_sim::runs::identify::log::sample_points(&m, &spec);
-                (p, Some(s))
-            } else {
-                (w, None)
-            };
-            if let Some(s) = &selection {
-                eprintln!(
-                    "fitting the moving samples: {} of {} used ({} slower than {:.3e} rad/s, {} within --window of a reversal), in {} speed bins",
-                    s.used, s.samples, s.slow, s.slowest, s.after_reversal, w.len()
-                );
-                report.insert(
-                    "samples".into(),
-                    serde_json::to_value(s).expect("serialisable"),
-                );
-            }
-            let fit_gravity = args.gravity == GravityArg::Fit;
-            if fit_gravity && args.dynamic {
-                return Err(SimError::invalid(
-                    "--dynamic",
-                    "not with --gravity fit: fit the gravity first, then pass what it reports as --gravity G --angle-down A, so that the torque along the motion is the friction",
-                ));
-            }
-            let angles: Option<Vec<[f64; 2]>> = w.iter().map(|x| x.gravity).collect();
-            if fit_gravity && angles.is_none() {
-                return Err(SimError::invalid(
-                    "--gravity fit",
-                    "needs the joint angle: the log's side (--side motor|joint, or a motor_/joint_ position column) and, on the motor side, the gear ratio (--ratio)",
-                ));
-            }
-            report.insert(
-                "segments".into(),
-                serde_json::json!({"restarts": m.restarts, "gaps": m.gaps, "duplicates_dropped": m.duplicates}),
-            );
-            report.insert(
-                "log".into(),
-                serde_json::json!({"spec": spec, "windows": w}),
-            );
-            extra.push(("points.csv", windows_csv(&w)));
-            let (v, u): (Vec<f64>, Vec<f64>) = w.iter().map(|x| (x.velocity, x.torque)).unzip();
-            if loaded && spec.gravity == 0.0 {
-                return Err(SimError::invalid(
-                    "--load-dependence",
-                    "a log's load is its gravity torque: give --gravity (and --angle-down) for a joint that moved through it",
-                ));
-            }
-            Loaded {
-                velocity: v,
-                torque: u,
-                load: loaded.then(|| w.iter().map(|x| x.load).collect()),
-                side,
-                ratio,
-                truth: None,
-                lumped_mu: f64::NAN,
-                best: None,
-                origin: name,
-                angles,
-                fit_gravity,
-                motion: args.dynamic.then_some(m),
-            }
-        }
-        Source::Testbed(file) => {
-            let tb = match file {
-                Some(p) => Testbed::from_file(p)?,
-                None => Testbed::default(),
-            };
-            let loads = if loaded {
-                tb.identify.load_torques()
-            } else {
-                vec![0.0]
-            };
-            eprintln!(
-                "running the velocity sweep{} and the pre-sliding ramps and steps on the testbed",
-                if loaded {
-                    format!(" at load torques {loads:?} N m")
-                } else {
-                    String::new()
-                }
-            );
-            let id = identify_testbed(&tb, tb.identify, &loads, seed)?;
-            println!(
-                "the sweep simulated {:.0} s of motion over {} points",
-                id.sweep_seconds,
-                id.velocity.len()
-            );
-            let referred: Vec<f64> = id.load.iter().map(|l| l / tb.drive.n).collect();
-            report.insert(
-                "presliding".into(),
-                serde_json::to_value(&id.presliding).expect("serialisable"),
-            );
-            print_presliding(&id.presliding);
-            Loaded {
-                velocity: id.velocity,
-                torque: id.torque,
-                load: loaded.then_some(referred),
-                side: Some(Side::Motor),
-                ratio: Some(tb.drive.n),
-                truth: Some(tb.lumped_static_map()),
-                lumped_mu: if loaded {
-                    tb.lumped_load_coefficient()
-                } else {
-                    f64::NAN
-                },
-                best: Some(id.best),
-                origin: "testbed".to_string(),
-                angles: None,
-                fit_gravity: false,
-                motion: None,
-            }
-        }
+    );
+    let id = identify_testbed(&tb, tb.identify, &loads, seed)?;
+    println!(
+        "the sweep simulated {:.0} s of motion over {} points",
+        id.sweep_seconds,
+        id.velocity.len()
+    );
+    let referred: Vec<f64> = id.load.iter().map(|l| l / tb.drive.n).collect();
+    report.insert(
+        "presliding".into(),
+        serde_json::to_value(&id.presliding).expect("serialisable"),
+    );
+    print_presliding(&id.presliding);
+    Ok(Loaded {
+        velocity: id.velocity,
+        torque: id.torque,
+        load: loaded.then_some(referred),
+        side: Some(Side::Motor),
+        ratio: Some(tb.drive.n),
+        truth: Some(tb.lumped_static_map()),
+        lumped_mu: if loaded {
+            tb.lumped_load_coefficient()
+        } else {
+            f64::NAN
+        },
+        best: Some(id.best),
+        origin: "testbed".to_string(),
+        angles: None,
+        fit_gravity: false,
+        motion: None,
     })
 }
 
@@ -388,51 +418,10 @@ pub fn identify(
             None
         }
     };
-    let mut refs = Vec::new();
-    if let Some(b) = &best {
-        let mu = b.load.as_ref().map_or(f64::NAN, |l| l.mu);
-        let name = if b.load.is_some() {
-            "best (31a)"
-        } else {
-            "best (31)"
-        };
-        refs.push((name, [b.fc, b.fs, b.vs, b.sigma2, mu]));
-    }
-    if let Some(t) = &truth {
-        refs.push(("lumped sums", [t.fc, t.fs, t.vs, t.sigma2, lumped_mu]));
-    }
-    if let Some(f) = &fit {
-        print_fit("static map (31)", f, &refs);
-    }
+    print_static(fit.as_ref(), best.as_ref(), truth.as_ref(), lumped_mu);
     let mut failed = Vec::new();
     if let (Some(m), Some(f)) = (&motion, &fit) {
-        match fit_dynamic(m, f) {
-            Ok(d) => {
-                print_dynamic(
-                    &d,
-                    &side.map_or("side unknown".into(), |s| format!("{s} side")),
-                );
-                report.insert("dynamic".into(), json(&d));
-            }
-            Err(e) => {
-                let e = e.to_string();
-                eprintln!("LuGre by output error: refused: {e}");
-                report.insert("dynamic".into(), serde_json::json!({"error": e}));
-                failed.push(e);
-            }
-        }
-    }
-    if best.is_some() {
-        println!(
-            "(best (31): the fit to the plant's exact steady-state friction at the same speeds, \
-             what the standard errors refer to; lumped sums: the three frictions' levels added)"
-        );
-        if !lumped_mu.is_nan() {
-            println!(
-                "(mu: per N m of the load torque against which the sweep ran; the lumped sum is per N m \
-                 the joint transmits, smaller by 1 - mu of the load bearing, whose own rise the joint also carries)"
-            );
-        }
+        record_dynamic(&mut report, m, f, side, &mut failed);
     }
     let side_text = side.map_or("side unknown".to_string(), |s| format!("{s} side"));
     if side.is_none() {
@@ -453,19 +442,7 @@ pub fn identify(
     let directions = if asymmetric {
         let a = fit_asymmetric(&velocity, &torque).map_err(in_file)?;
         record_directions(&mut report, &a, fit.is_some(), &mut failed, &origin)?;
-        match as_offset(&a) {
-            Ok(f) => {
-                print_fit("the directions as a symmetric map with an offset", &f, &[]);
-                report.insert("directions_as_offset".into(), json(&f));
-            }
-            Err(why) => {
-                println!("the directions as a symmetric map with an offset: refused: {why}");
-                report.insert(
-                    "directions_as_offset".into(),
-                    serde_json::json!({"error": why}),
-                );
-            }
-        }
+        record_as_offset(&mut report, &a);
         Some(a)
     } else {
         None
@@ -510,5 +487,90 @@ pub fn identify(
                 out.join("identification.json").display()
             ),
         })
+    }
+}
+
+/// The symmetric fit as printed, beside the testbed's references (the best
+/// (31) at the same speeds, the lumped sums) where there are any.
+fn print_static(
+    fit: Option<&StaticFit>,
+    best: Option<&StaticFit>,
+    truth: Option<&FrictionMap>,
+    lumped_mu: f64,
+) {
+    let mut refs = Vec::new();
+    if let Some(b) = best {
+        let mu = b.load.as_ref().map_or(f64::NAN, |l| l.mu);
+        let name = if b.load.is_some() {
+            "best (31a)"
+        } else {
+            "best (31)"
+        };
+        refs.push((name, [b.fc, b.fs, b.vs, b.sigma2, mu]));
+    }
+    if let Some(t) = truth {
+        refs.push(("lumped sums", [t.fc, t.fs, t.vs, t.sigma2, lumped_mu]));
+    }
+    if let Some(f) = fit {
+        print_fit("static map (31)", f, &refs);
+    }
+    if best.is_some() {
+        println!(
+            "(best (31): the fit to the plant's exact steady-state friction at the same speeds, \
+             what the standard errors refer to; lumped sums: the three frictions' levels added)"
+        );
+        if !lumped_mu.is_nan() {
+            println!(
+                "(mu: per N m of the load torque against which the sweep ran; the lumped sum is per N m \
+                 the joint transmits, smaller by 1 - mu of the load bearing, whose own rise the joint also carries)"
+            );
+        }
+    }
+}
+
+/// The LuGre model fitted by output error along the log's motion `m`, into
+/// the report (its refusal too, named in `failed`).
+fn record_dynamic(
+    report: &mut serde_json::Map<String, serde_json::Value>,
+    m: &hafc_sim::runs::identify::log::Motion,
+    f: &StaticFit,
+    side: Option<Side>,
+    failed: &mut Vec<String>,
+) {
+    match identify::fit_dynamic(m, f) {
+        Ok(d) => {
+            print_dynamic(
+                &d,
+                &side.map_or("side unknown".into(), |s| format!("{s} side")),
+            );
+            report.insert("dynamic".into(), json(&d));
+        }
+        Err(e) => {
+            let e = e.to_string();
+            eprintln!("LuGre by output error: refused: {e}");
+            report.insert("dynamic".into(), serde_json::json!({"error": e}));
+            failed.push(e);
+        }
+    }
+}
+
+/// The directions as one symmetric map with an offset, or why not, into the
+/// report.
+fn record_as_offset(
+    report: &mut serde_json::Map<String, serde_json::Value>,
+    a: &identify::Asymmetric,
+) {
+    match identify::as_offset(a) {
+        Ok(f) => {
+            print_fit("the directions as a symmetric map with an offset", &f, &[]);
+            report.insert("directions_as_offset".into(), json(&f));
+        }
+        Err(why) => {
+            println!("the directions as a symmetric map with an offset: refused: {why}");
+            report.insert(
+                "directions_as_offset".into(),
+                serde_json::json!({"error": why}),
+            );
+        }
     }
 }

@@ -447,29 +447,14 @@ pub fn identify(
     } else {
         None
     };
-    // the figure shows the symmetric fit, else a direction's
-    let shown = fit
-        .clone()
-        .or_else(|| directions.and_then(|a: Asymmetric| a.positive.ok().or(a.negative.ok())));
-    let Some(f) = &shown else {
-        return Err(SimError::invalid(
-            "identification data",
-            "nothing could be fitted",
-        ));
+    let plot = Plot {
+        velocity: &velocity,
+        torque: &torque,
+        load: load.as_deref(),
+        truth: truth.as_ref(),
+        side_text: &side_text,
     };
-    let files = hafc_sim::runs::figures::write_identification(
-        &out,
-        &serde_json::Value::Object(report),
-        &hafc_sim::runs::figures::IdentificationPlot {
-            points: (&velocity, &torque),
-            fit: f,
-            truth: truth.as_ref(),
-            speed_axis: &format!("speed (rad/s, {side_text})"),
-            loads: load.as_deref(),
-        },
-        &extra,
-    )?;
-    println!("wrote {} to {}", files.join(", "), out.display());
+    write(&out, report, &extra, fit, directions, &plot)?;
     if failed.is_empty() {
         Ok(())
     } else {
@@ -573,4 +558,46 @@ fn record_as_offset(
             );
         }
     }
+}
+
+/// What the identification's figure shows besides the fit.
+struct Plot<'a> {
+    velocity: &'a [f64],
+    torque: &'a [f64],
+    load: Option<&'a [f64]>,
+    truth: Option<&'a FrictionMap>,
+    side_text: &'a str,
+}
+
+/// Writes the report, its figure (the symmetric fit, else a direction's)
+/// and the extra files to `out`.
+fn write(
+    out: &Path,
+    report: serde_json::Map<String, serde_json::Value>,
+    extra: &[(&'static str, String)],
+    fit: Option<StaticFit>,
+    directions: Option<identify::Asymmetric>,
+    plot: &Plot<'_>,
+) -> Result<(), SimError> {
+    let shown = fit.or_else(|| directions.and_then(|a| a.positive.ok().or(a.negative.ok())));
+    let Some(f) = &shown else {
+        return Err(SimError::invalid(
+            "identification data",
+            "nothing could be fitted",
+        ));
+    };
+    let files = hafc_sim::runs::figures::write_identification(
+        out,
+        &serde_json::Value::Object(report),
+        &hafc_sim::runs::figures::IdentificationPlot {
+            points: (plot.velocity, plot.torque),
+            fit: f,
+            truth: plot.truth,
+            speed_axis: &format!("speed (rad/s, {})", plot.side_text),
+            loads: plot.load,
+        },
+        extra,
+    )?;
+    println!("wrote {} to {}", files.join(", "), out.display());
+    Ok(())
 }

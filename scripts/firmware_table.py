@@ -174,7 +174,7 @@ def main(out: Path) -> None:
     if ext:
         print()
         print("With the extensions (`HybridExtended`: the load-torque term (7a), the payload "
-              "estimate (9a) and its gravity torque (9b) on, as the README configures them; steady-state estimator), "
+              "estimate (9a) and its gravity torque (9b) on, as docs/changing-world.md configures them; steady-state estimator), "
               "instructions per call, the Hybrid-only build on the same readings in brackets")
         print()
         print("| run | compensator step | whole axis step (torque out) |")
@@ -195,7 +195,7 @@ def main(out: Path) -> None:
         ext_stack = int((out / "extended.log").read_text().split()[1])
         print()
         print("With the extensions (`HybridExtended`: the load-torque term (7a), the payload "
-              "estimate (9a) and its gravity torque (9b) on, as the README configures them; steady-state estimator; "
+              "estimate (9a) and its gravity torque (9b) on, as docs/changing-world.md configures them; steady-state estimator; "
               "image `extended_replay`), instructions per call, the Hybrid-only build's on the "
               "same readings in brackets")
         print()

@@ -1,5 +1,5 @@
 """The load-torque term (7a) on plants whose friction depends on the state:
-the README's two tables ("The compensator's model has an optional
+docs/changing-world.md's two tables ("The compensator's model has an optional
 load-torque term", "The gain holds across the family"), measured with
 `hafc reproduce`.
 

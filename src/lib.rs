@@ -9,3 +9,7 @@
 pub mod firmware {
     include!("../crates/hafc-firmware/src/config.rs");
 }
+
+/// The book's firmware page, whose example is compiled and run as a test.
+#[doc = include_str!("../docs/firmware.md")]
+pub mod firmware_page {}

@@ -172,7 +172,7 @@ impl<T: Real> SupervisorConfig<T> {
     /// `tests/scenarios.rs` checks them): with `enter` every plant enters
     /// `q1` within the test's bound, no plant crosses `leave` in `q1` without
     /// a change, and the stress suite's changes of the motor-side friction by
-    /// 50 % either way do. The README gives the measured figures.
+    /// 50 % either way do. docs/changing-world.md gives the measured figures.
     pub fn recommended() -> Self {
         SupervisorConfig::Settling {
             enter: T::of(DEFAULT_ENTER),

@@ -47,7 +47,7 @@ pub fn axis_config() -> AxisConfig<f32> {
     AXIS
 }
 
-/// [`AXIS`] with the extensions on, as the README configures them: the
+/// [`AXIS`] with the extensions on, as docs/changing-world.md configures them: the
 /// load-torque term (7a) with `gamma_mu = 100`, the payload estimate (9a)
 /// with `gamma_J = 30` within 0.5 and 4 times `Jl` above 1 rad/s^2, and
 /// the payload's gravity torque (9b) with `gamma_G = 100` within 50 N m; in

@@ -13,7 +13,7 @@ fn with(tb: &Testbed, toml_text: &str) -> Testbed {
     tb.overridden(toml::from_str(toml_text).unwrap()).unwrap()
 }
 
-/// The README's configuration of (9b): `[payload] gravity_gamma = 100`.
+/// The configuration of (9b) in docs/changing-world.md: `[payload] gravity_gamma = 100`.
 const ESTIMATING: &str = "[payload]\ngravity_gamma = 100.0\n";
 
 /// An unbalanced payload (`m g l = 10 N m`, about the task's peak inertia

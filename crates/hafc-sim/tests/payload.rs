@@ -9,7 +9,7 @@ use hafc_core::Scheme;
 use hafc_sim::runs::stress::{case_testbed, cell};
 use hafc_sim::Testbed;
 
-/// The payload estimate on, with the gain and guards of the README's
+/// The payload estimate on, with the gain and guards of docs/changing-world.md's
 /// configuration (`[payload] gamma = 30`, the default bounds and
 /// `min_acceleration`).
 fn estimating(tb: &Testbed) -> Testbed {

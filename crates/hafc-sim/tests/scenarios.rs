@@ -28,7 +28,7 @@ fn modes(r: &SchemeRun) -> String {
 /// still falls by several percent per execution well into the run, and
 /// the first execution that changes it by less than `enter` moves by
 /// several executions between integrations of the plant that agree closely
-/// (the README's supervisor section gives the figures; the test prints each
+/// (docs/changing-world.md's supervisor section gives the figures; the test prints each
 /// plant's modes).
 #[test]
 fn supervisor_settles_on_the_family_and_stays() {

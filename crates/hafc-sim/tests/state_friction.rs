@@ -96,7 +96,7 @@ fn the_warming_drive_loses_friction() {
 }
 
 /// The recommended gains of the compensator's load-torque term (7a) on the
-/// default joint (`[observer.load_torque]`, README "State-dependent
+/// default joint (`[observer.load_torque]`, docs/changing-world.md "State-dependent
 /// friction").
 fn with_load_torque_term(tb: &Testbed) -> Testbed {
     let gains: toml::Value = toml::from_str("[observer.load_torque]\ngamma = 100.0\n").unwrap();

@@ -168,7 +168,7 @@
 //! reference: on the testbed's calibrated accelerometers the stage costs
 //! Hybrid up to 1.7 % of its load 2-norm over a family of plants, and in
 //! return a bias step on one accelerometer leaves no trace (figures in the
-//! repository's README). With all of `accel_offset_std` zero the stage is
+//! docs/changing-world.md). With all of `accel_offset_std` zero the stage is
 //! not run, and the estimates are the four-state filter's to the bit.
 //! [`OffsetStart::OnBias`] keeps both: the stage is dormant (the estimates
 //! the four-state filter's to the bit) until the bias test confirms a bias,

@@ -1,6 +1,6 @@
 //! The build with the extensions ([`HybridExtended`]: the load-torque term
 //! (7a), the payload estimate (9a) and its gravity torque (9b), all on with
-//! the gains of the README's configuration) in the control loop of [`hafc_firmware::drive`]:
+//! the gains of docs/changing-world.md's configuration) in the control loop of [`hafc_firmware::drive`]:
 //! against `baseline` its flash and stack, as `footprint` measures the
 //! Hybrid-only build's.
 #![no_std]

@@ -50,7 +50,7 @@
 //! - **FB-A's dual observer** (`observer.gamma3`, `gamma4`): positive, as in
 //!   the paper's FB-A experiment. `gamma3 = 0.01` corrects `zhat0` by the
 //!   sliding variable: the knee of FB-A's load 2-norm over `gamma3`, the
-//!   smallest gain with all but a point of the benefit (the README gives the
+//!   smallest gain with all but a point of the benefit (docs/changing-world.md gives the
 //!   sweep). `gamma4` corrects `zhat1`, which enters `Fhat` only through
 //!   `k2 = beta sigma1`; with the paper's `gamma2 = 0` and `sigma1 = 0` that
 //!   term is zero and `gamma4` has no effect (0.01, for a configuration that
@@ -60,7 +60,7 @@
 //!   paper's reproduction runs the paper's model. On a joint whose friction
 //!   grows with the torque it carries, `gamma = 100` is the best of 10, 30,
 //!   100 and 300 on the default joint, and within 4.2 points of the best of
-//!   30, 100 and 300 on six plants of the family (README, "The stress
+//!   30, 100 and 300 on six plants of the family (docs/changing-world.md, "The stress
 //!   suite").
 //! - **The payload estimate** (`[payload]`: `gamma`, `min_factor`,
 //!   `max_factor`, `min_acceleration`; [`hafc_core::payload`]): off, so
@@ -68,14 +68,14 @@
 //!   bounds are factors of `drive.j_l` (0.5 and 4 by default) and
 //!   `min_acceleration` (1 rad/s^2) is an eighth of the task's peak. Its
 //!   gravity torque (9b) (`gravity_gamma`, `gravity_max`, `gravity`) is off
-//!   too; `gravity_gamma = 100` is the README's configuration (FF-A
+//!   too; `gravity_gamma = 100` is the configuration of docs/changing-world.md (FF-A
 //!   diverges at 1000 on 8 of the family's 9 plants with an unbalanced
 //!   payload), `gravity_max = 50` N m a third of the joint's peak torque.
 //! - **Gravity on the load** (`drive.gravity_torque`, `gravity_offset`): 0,
 //!   a balanced load, as the paper's joint.
 //! - **Baselines**: FF-S evaluates the identified map (31); DOB's Q-filter at
 //!   12 Hz is the best of 8-40 Hz on the default testbed's load 2-norm (the
-//!   README gives the sweep).
+//!   docs/changing-world.md gives the sweep).
 
 use crate::error::{positive, SimError};
 use crate::world::plant::{FrictionElement, Integration, PlantParams, Thermal};

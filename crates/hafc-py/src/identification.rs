@@ -296,7 +296,7 @@ pub(crate) fn replay_log<'py>(
             .map_err(|e| crate::errors::HafcError::new_err(format!("map: {e}")))?,
         ),
     };
-    let tb = crate::testbed::testbed_or_default(testbed);
+    let tb = crate::testbed::testbed_or_default(testbed).inner;
     let spec = LogSpec {
         gravity,
         angle_down,

@@ -81,8 +81,8 @@ fn signals_of(arg: Option<SignalsArg>, every: u32) -> PyResult<Signals> {
 /// Releases the GIL while it runs.
 #[pyfunction]
 #[pyo3(
-    signature = (testbed=None, scheme="Hybrid", executions=10, seed=1, events=None, signals=Some(SignalsArg::Word("all".into())), every=1),
-    text_signature = "(testbed=None, scheme='Hybrid', executions=10, seed=1, events=None, signals='all', every=1)"
+    signature = (testbed=None, scheme="Hybrid", executions=40, seed=1, events=None, signals=Some(SignalsArg::Word("all".into())), every=1),
+    text_signature = "(testbed=None, scheme='Hybrid', executions=40, seed=1, events=None, signals='all', every=1)"
 )]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate<'py>(
@@ -100,7 +100,7 @@ pub(crate) fn simulate<'py>(
     if let Some(ev) = events {
         let d = PyDict::new(py);
         d.set_item("events", ev)?;
-        tb = Testbed { inner: tb }.updated(d.as_any())?.inner;
+        tb = tb.updated(d.as_any())?;
     }
     let scheme = scheme_of(scheme)?;
     if executions == 0 {
@@ -108,6 +108,7 @@ pub(crate) fn simulate<'py>(
     }
     let names = signals.names();
     let map = crate::testbed::identified(py, &tb)?;
+    let tb = tb.inner;
     let (columns, run) = py.detach(|| {
         let mut columns: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
         let mut row = Vec::with_capacity(Sample::field_names().len());
@@ -208,6 +209,7 @@ pub(crate) fn reproduce<'py>(
         signals: hafc_sim::record::signals::Signals::all(),
         map: Some(crate::testbed::identified(py, &tb)?),
     };
+    let tb = tb.inner;
     let rep = py.detach(|| sim_reproduce(&tb, &opts)).map_err(sim_err)?;
     let mut summary = rep.summary();
     let mut table = serde_json::Map::new();
@@ -243,7 +245,7 @@ pub(crate) fn stress<'py>(
     seed: u64,
     out: Option<PathBuf>,
 ) -> PyResult<(Bound<'py, PyAny>, String)> {
-    let tb = testbed_or_default(testbed);
+    let tb = testbed_or_default(testbed).inner;
     let opts = hafc_sim::runs::stress::StressOptions {
         executions,
         seed,
@@ -284,9 +286,11 @@ pub(crate) fn sweep_plan<'py>(
 /// as a dict of lists (the columns of `hafc.sweep`'s result). A plant that
 /// cannot run is recorded in the `error` column with NaN metrics. Releases
 /// the GIL while it runs.
-/// The plants this process has run sweep tasks on, identified once each
-/// (a worker of a distributed sweep runs several seeds of a plant).
-static SWEEP_MAPS: hafc_sim::runs::identify::MapCache = hafc_sim::runs::identify::MapCache::new();
+/// The plants this process has run sweep tasks on, identified once each (a
+/// worker of a distributed sweep runs several seeds of a plant, in the
+/// plan's order): the last 64 plants.
+static SWEEP_MAPS: hafc_sim::runs::identify::MapCache =
+    hafc_sim::runs::identify::MapCache::bounded(64);
 
 #[pyfunction]
 pub(crate) fn sweep_task<'py>(

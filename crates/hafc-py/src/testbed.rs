@@ -10,18 +10,23 @@ use hafc_sim::Testbed as SimTestbed;
 use pyo3::exceptions::{PyKeyError, PyTypeError};
 use pyo3::prelude::*;
 use std::path::PathBuf;
+use std::sync::Arc;
 
 pub(crate) fn json<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
     py.import("json")?.call_method1("loads", (v.to_string(),))
 }
 
-/// The identifications of the testbeds this process has built controllers
-/// for: each testbed is identified once, as a real joint is.
-static MAPS: MapCache = MapCache::new();
+/// The friction map identified on `tb` (once per testbed object and the
+/// copies made from it: its cache).
+pub(crate) fn identified(py: Python<'_>, tb: &Testbed) -> PyResult<FrictionMap> {
+    py.detach(|| tb.maps.get(&tb.inner)).map_err(sim_err)
+}
 
-/// The friction map identified on `tb` (once per testbed and process).
-pub(crate) fn identified(py: Python<'_>, tb: &SimTestbed) -> PyResult<FrictionMap> {
-    py.detach(|| MAPS.get(tb)).map_err(sim_err)
+/// The default testbed, for the functions called without one: its cache
+/// holds the default testbed's identification (events do not enter it).
+fn default_testbed() -> &'static Testbed {
+    static DEFAULT: std::sync::OnceLock<Testbed> = std::sync::OnceLock::new();
+    DEFAULT.get_or_init(Testbed::new)
 }
 
 /// The virtual testbed's complete configuration.
@@ -29,23 +34,47 @@ pub(crate) fn identified(py: Python<'_>, tb: &SimTestbed) -> PyResult<FrictionMa
 #[derive(Clone)]
 pub(crate) struct Testbed {
     pub(crate) inner: SimTestbed,
+    /// The friction maps identified on this testbed (and on the testbeds
+    /// derived from it, which share the cache): each identified once, as a
+    /// real joint is; `clear_identified()` empties it.
+    pub(crate) maps: Arc<MapCache>,
 }
+
+impl Testbed {
+    /// A testbed with a cache of its own.
+    pub(crate) fn of(inner: SimTestbed) -> Self {
+        Testbed {
+            inner,
+            maps: Arc::new(MapCache::bounded(MAPS_PER_TESTBED)),
+        }
+    }
+
+    /// `inner`, derived from this testbed: it shares the cache.
+    pub(crate) fn derived(&self, inner: SimTestbed) -> Self {
+        Testbed {
+            inner,
+            maps: self.maps.clone(),
+        }
+    }
+}
+
+/// The most identifications one testbed's cache (it and the testbeds derived
+/// from it) holds.
+const MAPS_PER_TESTBED: usize = 16;
 
 #[pymethods]
 impl Testbed {
     /// The default testbed (the paper's setup).
     #[new]
     fn new() -> Self {
-        Testbed {
-            inner: SimTestbed::default(),
-        }
+        Testbed::of(SimTestbed::default())
     }
 
     /// Parses TOML over the default.
     #[staticmethod]
     fn from_toml(text: &str) -> PyResult<Self> {
         SimTestbed::from_toml(text)
-            .map(|inner| Testbed { inner })
+            .map(Testbed::of)
             .map_err(sim_err)
     }
 
@@ -53,7 +82,7 @@ impl Testbed {
     #[staticmethod]
     fn from_file(path: PathBuf) -> PyResult<Self> {
         SimTestbed::from_file(&path)
-            .map(|inner| Testbed { inner })
+            .map(Testbed::of)
             .map_err(sim_err)
     }
 
@@ -83,8 +112,20 @@ impl Testbed {
             toml::Value::try_from(v).map_err(|e| PyTypeError::new_err(e.to_string()))?;
         self.inner
             .overridden(t)
-            .map(|inner| Testbed { inner })
+            .map(|inner| self.derived(inner))
             .map_err(sim_err)
+    }
+
+    /// Forgets the friction maps identified on this testbed (and on those
+    /// derived from it): the next run identifies again.
+    fn clear_identified(&self) {
+        self.maps.clear();
+    }
+
+    /// How many identified maps this testbed's cache holds (it and the
+    /// testbeds derived from it; at most 16, the oldest forgotten first).
+    fn identifications(&self) -> usize {
+        self.maps.len()
     }
 
     /// The value at a dotted key such as `"drive.k_j"`.
@@ -122,7 +163,7 @@ impl Testbed {
     /// The static map identified on this testbed, which the observers start
     /// from (at half of it); runs the identification once per testbed.
     fn identified<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let m = identified(py, &self.inner)?;
+        let m = identified(py, self)?;
         json(py, &serde_json::to_value(m).expect("serialisable"))
     }
 
@@ -139,6 +180,6 @@ impl Testbed {
     }
 }
 
-pub(crate) fn testbed_or_default(t: Option<&Testbed>) -> SimTestbed {
-    t.map_or_else(SimTestbed::default, |t| t.inner.clone())
+pub(crate) fn testbed_or_default(t: Option<&Testbed>) -> Testbed {
+    t.unwrap_or_else(|| default_testbed()).clone()
 }

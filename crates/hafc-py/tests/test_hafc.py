@@ -511,6 +511,25 @@ def test_replay_log_scores_given_predictions_and_the_output_error_fit() -> None:
         hafc.replay_log(t, x, u, side="joint", compare={"short": u[:10]})
 
 
+def test_the_identification_cache_is_the_testbeds_and_clearable() -> None:
+    tb = hafc.Testbed()
+    assert tb.identifications() == 0
+    m = tb.identified()
+    assert tb.identifications() == 1
+    # a copy derived from it shares the cache; an event does not enter the key
+    derived = tb.updated({"drive": {"k_j": 5000.0}})
+    derived.identified()
+    assert tb.identifications() == 2 and derived.identifications() == 2
+    hafc.simulate(tb, executions=2, signals=None,
+                  events=[{"execution": 1, "friction.motor.fc": 0.03, "friction.motor.fs": 0.045}])
+    assert tb.identifications() == 2
+    # another testbed has a cache of its own
+    assert hafc.Testbed().identifications() == 0
+    tb.clear_identified()
+    assert derived.identifications() == 0
+    assert tb.identified() == m and tb.identifications() == 1
+
+
 def test_recorded_setpoints_stream_through_the_look_ahead() -> None:
     tb = hafc.Testbed()
     stream = hafc.SetpointStream(tb)

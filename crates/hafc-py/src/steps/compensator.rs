@@ -13,7 +13,7 @@ pub(crate) struct Compensator {
 impl Compensator {
     fn build(py: Python<'_>, testbed: &Testbed, scheme: &str) -> PyResult<Self> {
         let tb = &testbed.inner;
-        let map = crate::testbed::identified(py, tb)?;
+        let map = crate::testbed::identified(py, testbed)?;
         let config = setup::compensator(tb, scheme_of(scheme)?, &map).map_err(sim_err)?;
         let inner = config.try_build().map_err(core_err)?;
         Ok(Compensator {

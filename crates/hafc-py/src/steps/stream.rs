@@ -25,7 +25,7 @@ impl SetpointStream {
         position: f64,
     ) -> PyResult<Self> {
         let tb = &testbed.inner;
-        let map = crate::testbed::identified(py, tb)?;
+        let map = crate::testbed::identified(py, testbed)?;
         let axis = setup::axis(tb, scheme_of(scheme)?, &map).map_err(sim_err)?;
         let own = axis.try_build().map_err(core_err)?;
         let rec =

@@ -11,17 +11,52 @@ use crate::world::testbed::Testbed;
 /// many experiments on few testbeds (a test suite, the stress suite, the
 /// Python module) owns one and identifies each testbed once, as a real joint
 /// is identified once.
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub struct MapCache {
     maps: std::sync::Mutex<Vec<(String, Result<FrictionMap, String>)>>,
+    /// The most testbeds it holds: past that, the one identified first is
+    /// forgotten.
+    capacity: usize,
+}
+
+impl Default for MapCache {
+    fn default() -> Self {
+        MapCache::new()
+    }
 }
 
 impl MapCache {
-    /// An empty cache.
+    /// An empty cache without a bound (a caller with a known, small set of
+    /// testbeds: a test suite, the stress suite).
     pub const fn new() -> Self {
+        MapCache::bounded(usize::MAX)
+    }
+
+    /// An empty cache of at most `capacity` testbeds (at least one).
+    pub const fn bounded(capacity: usize) -> Self {
         MapCache {
             maps: std::sync::Mutex::new(Vec::new()),
+            capacity: if capacity == 0 { 1 } else { capacity },
         }
+    }
+
+    /// Forgets every map.
+    pub fn clear(&self) {
+        self.lock().clear();
+    }
+
+    /// The testbeds it holds maps of.
+    pub fn len(&self) -> usize {
+        self.lock().len()
+    }
+
+    /// Whether it holds no map.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, Vec<(String, Result<FrictionMap, String>)>> {
+        self.maps.lock().unwrap_or_else(|e| e.into_inner())
     }
 
     /// The identified map of `tb` ([`identify_map`]),
@@ -35,8 +70,8 @@ impl MapCache {
             ..tb.without_events()
         }
         .to_toml();
-        let lock = || self.maps.lock().unwrap_or_else(|e| e.into_inner());
-        let found = lock()
+        let found = self
+            .lock()
             .iter()
             .find(|(k, _)| *k == key)
             .map(|(_, m)| m.clone());
@@ -48,7 +83,11 @@ impl MapCache {
                     Err(SimError::Interrupted) => return Err(SimError::Interrupted),
                     m => m.map_err(|e| e.to_string()),
                 };
-                lock().push((key, m.clone()));
+                let mut maps = self.lock();
+                if maps.len() >= self.capacity {
+                    drop(maps.remove(0));
+                }
+                maps.push((key, m.clone()));
                 m
             }
         };

@@ -36,3 +36,15 @@ pub use float::Real;
 pub use nalgebra;
 pub use stream::{Setpoint, Stream, StreamConfig, StreamState};
 pub use trajectory::TaskConfig;
+
+/// What a drive's firmware uses, in one `use hafc_core::prelude::*;`: the
+/// axis and its configuration, the sensors of a sample, the schemes a build
+/// compiles in, the setpoint stream, the learned-state record's key, the
+/// error type and the float trait.
+pub mod prelude {
+    pub use crate::compensator::{SnapshotKey, SNAPSHOT_BYTES};
+    pub use crate::{
+        AnyScheme, Axis, AxisConfig, AxisOutput, AxisState, Error, HybridExtended, HybridOnly,
+        Motion, Real, Scheme, Sensors, Setpoint, Stream, StreamConfig, StreamState,
+    };
+}

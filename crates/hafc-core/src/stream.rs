@@ -284,12 +284,32 @@ impl<T: Real> AxisConfig<T> {
             },
         ))
     }
+
+    /// [`Self::try_build_streamed`] with the recommended stream for this
+    /// axis ([`StreamConfig::recommended`]: the depth its look-ahead needs
+    /// plus 8 ms, and the recommended derivative step), resolved here from
+    /// the axis' own lead ([`Stream::config`] gives it back). Errors as
+    /// `try_build_streamed`'s.
+    pub fn try_build_recommended_stream<S: Schemes, const N: usize>(
+        &self,
+    ) -> Result<(Axis<T, S>, Stream<T, N>), Error> {
+        let lead = self.try_build_for::<S>()?.compensator().lead_samples();
+        self.try_build_streamed::<S, N>(&StreamConfig::recommended(lead, self.compensator.dt))
+    }
 }
 
 impl<T: Real, const N: usize> Stream<T, N> {
     /// Cycles between arrival and execution.
     pub fn depth(&self) -> u32 {
         self.depth
+    }
+
+    /// The configuration it was built from.
+    pub fn config(&self) -> StreamConfig {
+        StreamConfig {
+            depth: self.depth,
+            derivative_step: self.h,
+        }
     }
 
     /// The preview the compensator gets, samples (0 in the paper's form).

@@ -1,6 +1,7 @@
 use super::*;
 use crate::axis::tests::at_rest;
 use crate::compensator::AnyScheme;
+use std::format;
 use std::vec;
 use std::vec::Vec;
 
@@ -254,4 +255,25 @@ fn the_streamed_own_task_is_the_own_task() {
         ends += usize::from(x.end.is_some());
     }
     assert_eq!(ends, 3);
+}
+
+/// The recommended stream resolved by the axis itself: the depth its own
+/// lead needs plus 8 ms, the look-ahead kept (not the paper's form), and
+/// the same stream as the one built from the recommendation by hand.
+#[test]
+fn the_recommended_stream_is_resolved_from_the_axis_lead() {
+    let c = config::<f64>();
+    let (axis, stream) = c.try_build_recommended_stream::<AnyScheme, 512>().unwrap();
+    let lead = axis.compensator().lead_samples();
+    assert!(lead > 0);
+    let sc = StreamConfig::recommended(lead, c.compensator.dt);
+    assert_eq!(stream.config(), sc);
+    assert!(stream.depth() >= lead && stream.lead() == lead);
+    let (_, by_hand) = c.try_build_streamed::<AnyScheme, 512>(&sc).unwrap();
+    assert_eq!(by_hand.config(), stream.config());
+    // a buffer too small for the recommended depth is refused, naming it
+    let e = c
+        .try_build_recommended_stream::<AnyScheme, 8>()
+        .unwrap_err();
+    assert!(format!("{e}").contains("stream.depth"), "{e}");
 }

@@ -268,6 +268,11 @@ impl<T: Real, S: Schemes> Axis<T, S> {
         self.samples
     }
 
+    /// What the drive has learned ([`Compensator::learned`]).
+    pub fn learned(&self, st: &AxisState<T>) -> crate::compensator::Learned<T> {
+        self.compensator().learned(&st.compensator)
+    }
+
     /// The compensator.
     pub fn compensator(&self) -> &Compensator<T, S> {
         &self.compensator

@@ -29,7 +29,7 @@ pub mod trajectory;
 pub use axis::{Axis, AxisConfig, AxisOutput, AxisState, Motion, Sensors};
 pub use compensator::{
     AnyScheme, Compensator, CompensatorConfig, CompensatorState, Flags, HybridExtended, HybridOnly,
-    Input, LoadAcceleration, Output, Scheme, Schemes,
+    Input, Learned, LoadAcceleration, Output, Scheme, Schemes,
 };
 pub use error::Error;
 pub use float::Real;
@@ -45,6 +45,6 @@ pub mod prelude {
     pub use crate::compensator::{SnapshotKey, SNAPSHOT_BYTES};
     pub use crate::{
         AnyScheme, Axis, AxisConfig, AxisOutput, AxisState, Error, HybridExtended, HybridOnly,
-        Motion, Real, Scheme, Sensors, Setpoint, Stream, StreamConfig, StreamState,
+        Learned, Motion, Real, Scheme, Sensors, Setpoint, Stream, StreamConfig, StreamState,
     };
 }

@@ -127,6 +127,25 @@ pub struct CompensatorState<T> {
     pub tasks: TaskTable<T>,
 }
 
+/// What a drive has learned ([`Compensator::learned`]): the estimates a
+/// learned-state record carries, for display and logging.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Learned<T> {
+    /// `Khat = [sigma1 + sigma2, sigma0, beta sigma1]` of (7).
+    pub k_hat: [T; 3],
+    /// `muhat` of the load-torque term (7a) (0 without it).
+    pub mu_hat: T,
+    /// `rhat_l` of the load-side compensation (28).
+    pub r_hat_l: T,
+    /// The supervisor's mode for the running task (`q0` for a scheme other
+    /// than Hybrid).
+    pub mode: Mode,
+    /// `Jlhat` of (9a), kg m^2 (the configured `Jl` with the estimate off).
+    pub j_l_hat: T,
+    /// `Ghat = [G_s, G_c]` of (9b), N m.
+    pub g_hat: [T; 2],
+}
+
 /// Measurements and reference for one sample.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Input<T> {
@@ -530,6 +549,26 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             st.u_limit = limit.within(T::zero(), self.controller.u_max());
         }
         st.u_limit
+    }
+
+    /// What the drive has learned, read from its state: the running
+    /// scheme's parameter estimate `Khat` (the initial one for a scheme
+    /// that does not adapt) and `muhat` of (7a), the load-side estimate
+    /// `rhat_l` of (28), the supervisor's mode for the running task, and
+    /// the payload's `Jlhat` (9a) and `Ghat` (9b).
+    pub fn learned(&self, st: &CompensatorState<T>) -> Learned<T> {
+        let (k_hat, mu_hat) = self.k_hat(st);
+        Learned {
+            k_hat: [k_hat[0], k_hat[1], k_hat[2]],
+            mu_hat,
+            r_hat_l: st.load.r_hat,
+            mode: match self.scheme() {
+                Scheme::Hybrid => st.supervisor.mode,
+                _ => Mode::Q0,
+            },
+            j_l_hat: st.j_l_hat,
+            g_hat: st.g_hat,
+        }
     }
 
     fn k_hat(&self, st: &CompensatorState<T>) -> (Vector3<T>, T) {

@@ -541,3 +541,34 @@ fn the_offset_is_in_the_feedforward_of_the_schemes_that_use_the_map() {
     );
     assert!(hybrid.try_build_for::<HybridExtended>().is_ok());
 }
+
+/// What the drive has learned is what its outputs report: `Khat` and
+/// `muhat` of the running scheme, `rhat_l`, the mode; a scheme that does not
+/// adapt reports its initial `Khat`.
+#[test]
+fn the_learned_state_is_read_as_the_outputs_report_it() {
+    for scheme in [Scheme::FfA, Scheme::FbA, Scheme::Hybrid, Scheme::FfS] {
+        let c = config::<f64>(scheme).try_build().unwrap();
+        let mut st = c.state();
+        let mut last = None;
+        for k in 0..2000 {
+            let t = k as f64 * 1e-3;
+            let th = moving(t).theta * 80.0 + 1e-3 * (7.0 * t).sin();
+            last = Some(c.step(&mut st, &input(th, t)));
+        }
+        let out = last.unwrap();
+        let l = c.learned(&st);
+        assert_eq!(
+            l.k_hat,
+            [out.k_hat[0], out.k_hat[1], out.k_hat[2]],
+            "{scheme:?}"
+        );
+        assert_eq!(
+            (l.mu_hat, l.r_hat_l, l.mode),
+            (out.mu_hat, out.r_hat_l, out.mode)
+        );
+        let initial = c.observer().k_initial();
+        let moved = (0..3).any(|i| l.k_hat[i] != initial[i]);
+        assert_eq!(moved, scheme != Scheme::FfS, "{scheme:?}: {l:?}");
+    }
+}

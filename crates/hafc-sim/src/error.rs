@@ -192,6 +192,36 @@ const CORE_FIELDS: &[(&str, &str)] = &[
     ("estimator.accel_offset_walk", "estimator.accel_offset_walk"),
     ("estimator.offsets_start", "estimator.accel_offset_start"),
     ("stream.depth", "program.depth"),
+    ("estimator.accel_offset_std[0]", "estimator.accel_offset"),
+    ("estimator.accel_offset_std[1]", "estimator.accel_offset"),
+    ("estimator.accel_offset_std[2]", "estimator.accel_offset"),
+    (
+        "estimator.accel_offset_walk[0]",
+        "estimator.accel_offset_walk",
+    ),
+    (
+        "estimator.accel_offset_walk[1]",
+        "estimator.accel_offset_walk",
+    ),
+    (
+        "estimator.accel_offset_walk[2]",
+        "estimator.accel_offset_walk",
+    ),
+    ("observer.load_torque.gamma", "observer.load_torque.gamma"),
+    ("observer.load_torque.gamma5", "observer.load_torque.gamma5"),
+    (
+        "observer.load_torque.initial",
+        "observer.load_torque.initial",
+    ),
+    ("observer.load_torque", "observer.load_torque"),
+    ("payload.gamma", "payload.gamma"),
+    ("payload.j_min", "payload.min_factor"),
+    ("payload.j_max", "payload.max_factor"),
+    ("payload", "payload.min_factor, payload.max_factor"),
+    ("payload.min_acceleration", "payload.min_acceleration"),
+    ("payload.gravity", "payload.gravity"),
+    ("payload.gravity_gamma", "payload.gravity_gamma"),
+    ("payload.gravity_max", "payload.gravity_max"),
     ("stream.derivative_step", "program.derivative_step"),
 ];
 

@@ -443,3 +443,52 @@ fn slow_substeps_follow_substeps() {
         (steady, Testbed::default().timing.dt)
     );
 }
+
+/// Every number of the testbed, set to a value the core may refuse (zero,
+/// negative, huge): where it is refused, the error names a key the user can
+/// write (the key itself, or the testbed keys the core's field is built
+/// from), never the core's own field alone.
+#[test]
+fn every_refused_number_is_named_by_a_testbed_key() {
+    let tb = Testbed::default();
+    let root: toml::Value = toml::from_str(&tb.to_toml()).unwrap();
+    let mut all = Vec::new();
+    hafc_sim::world::keys::flatten("", root, &mut all);
+    let mut unnamed = Vec::new();
+    let mut refused = 0;
+    for (key, v) in all {
+        if key.starts_with("events") || key.starts_with("program") {
+            continue;
+        }
+        let bad: Vec<toml::Value> = match v {
+            toml::Value::Float(_) => vec![0.0, -1.0, 1e300]
+                .into_iter()
+                .map(toml::Value::Float)
+                .collect(),
+            toml::Value::Integer(_) => vec![0, -1].into_iter().map(toml::Value::Integer).collect(),
+            _ => continue,
+        };
+        for b in bad {
+            let user = hafc_sim::world::keys::nest([(key.as_str(), b.clone())]).unwrap();
+            if let Err(e) = tb.overridden(user) {
+                refused += 1;
+                let msg = e.to_string();
+                if msg.starts_with("configuration:") {
+                    unnamed.push(format!("{key} = {b}: {msg}"));
+                }
+            }
+        }
+    }
+    println!("{refused} refusals");
+    // the case that found the gap: a payload bound named by the user's key
+    let e = Testbed::from_toml("[payload]\ngamma = 30.0\nmin_factor = 0\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("payload.min_factor: must be positive"), "{e}");
+    assert!(refused > 50, "{refused}");
+    assert!(
+        unnamed.is_empty(),
+        "refused without a testbed key:\n{}",
+        unnamed.join("\n")
+    );
+}

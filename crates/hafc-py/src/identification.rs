@@ -232,8 +232,8 @@ pub(crate) fn points_from_log<'py>(
 /// The observers FF-A, FB-A and FF-S replayed offline on a recorded log
 /// (`hafc replay`, from arrays): `time` s, `position` rad, `torque` N m,
 /// on the `side` given (`"motor"` or `"joint"`, required); the joint's gains
-/// and gear ratio from `testbed`; the map they start from as a dict of `fc,
-/// fs, vs, sigma2` (motor side), or `None` to fit the log's own
+/// and gear ratio from `testbed`; the map they start from, `friction_map`, as
+/// a dict of `fc, fs, vs, sigma2` (motor side), or `None` to fit the log's own
 /// constant-speed windows; `inertia` on the log's side (default: the
 /// testbed's rigid-body inertia). `compare`: a dict of other models'
 /// friction predictions at the same samples (arrays, N m on the log's side),
@@ -245,7 +245,7 @@ pub(crate) fn points_from_log<'py>(
 /// the log's), and arrays `time`, `friction` (the log's friction torque,
 /// motor side), `f_hat` and `k_hat` (dicts by observer).
 #[pyfunction]
-#[pyo3(signature = (time, position, torque, *, side, testbed=None, map=None, inertia=None,
+#[pyo3(signature = (time, position, torque, *, side, testbed=None, friction_map=None, inertia=None,
     gravity=0.0, angle_down=0.0, ratio=None, window=0.05, min_duration=0.3, tolerance=0.05,
     compare=None, dynamic=false))]
 #[allow(clippy::too_many_arguments)]
@@ -256,7 +256,7 @@ pub(crate) fn replay_log<'py>(
     torque: &Bound<'py, PyAny>,
     side: &str,
     testbed: Option<&crate::testbed::Testbed>,
-    map: Option<&Bound<'py, PyAny>>,
+    friction_map: Option<&Bound<'py, PyAny>>,
     inertia: Option<f64>,
     gravity: f64,
     angle_down: f64,
@@ -287,13 +287,14 @@ pub(crate) fn replay_log<'py>(
     let side = side
         .parse::<Side>()
         .map_err(|e| crate::errors::HafcError::new_err(format!("side: {e}")))?;
-    let map = match map {
+    let map = match friction_map {
         None => None,
         Some(m) => Some(
             serde_json::from_value::<hafc_sim::control::map::FrictionMap>(crate::convert::json_of(
-                m, "map",
+                m,
+                "friction_map",
             )?)
-            .map_err(|e| crate::errors::HafcError::new_err(format!("map: {e}")))?,
+            .map_err(|e| crate::errors::HafcError::new_err(format!("friction_map: {e}")))?,
         ),
     };
     let tb = crate::testbed::testbed_or_default(testbed).inner;

@@ -1,12 +1,14 @@
 """Type stubs of the compiled module ``hafc._hafc``."""
 
 from os import PathLike
-from typing import Any, Dict, List, Optional, Sequence, Tuple, Union, final
+from typing import Any, Dict, List, Literal, Optional, Sequence, Tuple, Union, final
 
 import numpy as np
 import numpy.typing as npt
 
 _Reference = Tuple[float, float, float, float, float]
+_Scheme = Literal["No-Comp", "FF-C", "FF-S", "DOB", "FB-A", "FF-A", "Hybrid"]
+_Side = Literal["motor", "joint"]
 
 __version__: str
 
@@ -35,7 +37,7 @@ class Testbed:
 
 def simulate(
     testbed: Optional[Testbed] = None,
-    scheme: str = "Hybrid",
+    scheme: _Scheme = "Hybrid",
     executions: int = 40,
     seed: int = 1,
     events: Optional[List[Dict[str, Any]]] = None,
@@ -73,23 +75,23 @@ def points_from_log(
     gravity: float = 0.0,
     angle_down: float = 0.0,
     inertia: float = 0.0,
-    side: Optional[str] = None,
+    side: Optional[_Side] = None,
     ratio: Optional[float] = None,
     window: float = 0.05,
     min_duration: float = 0.3,
     tolerance: float = 0.05,
     torque_sign: float = 1.0,
     max_angle: float = 0.2,
-    fit: str = "windows",
+    fit: Literal["windows", "samples", "auto"] = "windows",
 ) -> Dict[str, Any]: ...
 def replay_log(
     time: npt.ArrayLike,
     position: npt.ArrayLike,
     torque: npt.ArrayLike,
     *,
-    side: str,
+    side: _Side,
     testbed: Optional[Testbed] = None,
-    map: Optional[Dict[str, Any]] = None,
+    friction_map: Optional[Dict[str, Any]] = None,
     inertia: Optional[float] = None,
     gravity: float = 0.0,
     angle_down: float = 0.0,
@@ -115,7 +117,7 @@ class AdaptiveObserver:
     def __new__(
         cls,
         *,
-        form: str,
+        form: Literal["feedback", "feedforward"],
         beta: float,
         fc: float,
         fs: float,
@@ -162,7 +164,7 @@ class ReferenceGenerator:
 @final
 class Supervisor:
     def __new__(
-        cls, *, rule: str = "settling", enter: float = 0.05, leave: float = 0.25, delta: float = 0.03
+        cls, *, rule: Literal["settling", "literal"] = "settling", enter: float = 0.05, leave: float = 0.25, delta: float = 0.03
     ) -> Supervisor: ...
     def accumulate(self, e_m: float) -> None: ...
     def end_execution(self) -> Tuple[float, str, str]: ...
@@ -199,7 +201,7 @@ class LoadEstimator:
 
 @final
 class Compensator:
-    def __new__(cls, testbed: Testbed, scheme: str = "Hybrid") -> Compensator: ...
+    def __new__(cls, testbed: Testbed, scheme: _Scheme = "Hybrid") -> Compensator: ...
     def step(
         self,
         theta_m: float,
@@ -223,7 +225,7 @@ class SetpointStream:
     def __new__(
         cls,
         testbed: Testbed,
-        scheme: str = "Hybrid",
+        scheme: _Scheme = "Hybrid",
         *,
         depth: Optional[int] = None,
         derivative_step: Optional[int] = None,

@@ -11,29 +11,44 @@ use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-/// Fits the static friction map (31) to measured `(velocity, torque)`
-/// points (any 1-D array-likes of real numbers, rad/s and N m) within the
-/// physical region (`Fc >= 0`, `Fs >= Fc`, `vs > 0`, `sigma2 >= 0`): a dict
-/// with `fc, fs, vs, sigma2`, the `model` reported (`"stribeck"` or
-/// `"coulomb_viscous"`, with its `reason`), `std_err` and `correlation`
-/// (`None` where not determined), `rms`, `r2`, `points`, `active_bounds`,
-/// `speed_range`, `aicc`, `stage` and `outliers`. With `asymmetric`, a dict
-/// of `positive` and `negative` fits, `None` for a direction that could not
-/// be fitted, whose reason is in `errors`. With `load` (the magnitude of
-/// the load torque each point's joint transmitted, on the torque's side:
-/// `|tau_l| / N` for motor-side points), the load dependence (31a) as well:
-/// the dict's `load` gives `mu`, its `std_err`, `correlation`, `fitted`,
-/// `reason` (why it was not kept), `levels` and `range`. The direction
-/// offset `b` of (31b) is tried on every symmetric fit (`offset`: `b`,
-/// `std_err`, `fitted`, `reason` where it was not kept). With `gravity`,
-/// the pair `(sin, cos)` of the points' joint-angle regressors
-/// (`points_from_log`'s `gravity_sin` and `gravity_cos`), a gravity torque
-/// `G_s sin + G_c cos` is fitted with the friction (`gravity`: `g`,
-/// `std_err`, `amplitude`, `angle_down`, `span`). With `asymmetric`, also
-/// `directions_as_offset`: the directions as one symmetric map with an
-/// offset where only their levels differ (else `{"error": reason}`). Data
-/// that cannot identify the model, or a map that explains nothing, raise
-/// `HafcError` naming what is missing or what the data look like.
+/// Fits the static friction map (31) to constant-speed points.
+///
+/// The fit stays in the physical region (``Fc >= 0``, ``Fs >= Fc``,
+/// ``vs > 0``, ``sigma2 >= 0``), falls back to Coulomb + viscous where the
+/// points do not determine the Stribeck drop (and says why), and tries the
+/// direction offset ``b`` of (31b) on every symmetric fit.
+///
+/// Parameters
+/// ----------
+/// velocity, torque : array_like
+///     The points, rad/s and N m (any 1-D array-likes of real numbers).
+/// asymmetric : bool
+///     Fit each direction on its own instead.
+/// load : array_like, optional
+///     The magnitude of the load torque each point's joint transmitted, on the
+///     torque's side: the load dependence (31a) is fitted as well.
+/// gravity : tuple of array_like, optional
+///     The points' joint-angle regressors ``(sin, cos)`` (``points_from_log``'s
+///     ``gravity_sin`` and ``gravity_cos``): a gravity torque
+///     ``G_s sin + G_c cos`` is fitted with the friction.
+///
+/// Returns
+/// -------
+/// dict
+///     ``fc, fs, vs, sigma2``, the ``model`` (``"stribeck"`` or
+///     ``"coulomb_viscous"`` with its ``reason``), ``std_err`` and
+///     ``correlation`` (None where not determined), ``rms``, ``r2``,
+///     ``points``, ``active_bounds``, ``speed_range``, ``aicc``, ``stage``,
+///     ``outliers``, and where fitted ``load``, ``offset`` and ``gravity``.
+///     With ``asymmetric``: ``positive`` and ``negative`` fits (None where a
+///     direction could not be fitted, its reason in ``errors``) and
+///     ``directions_as_offset``.
+///
+/// Raises
+/// ------
+/// HafcError
+///     Data that cannot identify the model, or a map that explains nothing,
+///     naming what is missing or what the data look like.
 #[pyfunction]
 #[pyo3(signature = (velocity, torque, asymmetric=false, *, load=None, gravity=None))]
 pub(crate) fn identify_static_map<'py>(
@@ -113,27 +128,48 @@ pub(crate) fn identify_static_map<'py>(
     json(py, &value)
 }
 
-/// The constant-speed points of a recorded time series (`hafc identify
-/// --log`, from arrays: a Parquet or Arrow log read with pandas or pyarrow
-/// passes its columns here). `time` s, `position` rad, `torque` N m (a
-/// current times its torque constant); gravity `m g l` (N m, at the joint)
-/// with `angle_down`, `inertia` on the log's side, `side` and `ratio` as
-/// for the command line. Returns a dict of arrays: the windows' `velocity`,
-/// `torque`, `torque_std`, `t_start`, `t_end`, `samples`, `load` (the mean
-/// magnitude of the gravity and inertia torque removed, the `load` of
-/// `identify_static_map`), `gravity_sin` and `gravity_cos` (the means of
-/// `sin` and `cos` of the joint angle, referred to the log's side: the
-/// gravity regressors of `identify_static_map`; NaN where the joint angle
-/// is not known), and per sample the smoothed `sample_velocity`,
-/// `sample_acceleration` and `sample_friction`, and the counts `restarts`,
-/// `gaps` and `duplicates` (a time that starts again or jumps begins a
-/// segment; a repeated time stamp is dropped). `torque_sign = -1` takes the
-/// torque with the other sign; `max_angle` (rad) is the longest span of the
-/// joint angle one window covers. `fit`: `"windows"` (the constant-speed
-/// windows), `"samples"` (the moving samples binned by speed, as `hafc
-/// identify --fit samples`: the points then are the bins, and `selection`
-/// counts the samples used and left out) or `"auto"` (the samples where the
-/// windows are fewer than 8 or in one direction).
+/// The points of a recorded time series (``hafc identify --log``, from arrays).
+///
+/// Parameters
+/// ----------
+/// time, position, torque : array_like
+///     s, rad and N m (a current times its torque constant); a Parquet or
+///     Arrow log read with pandas or pyarrow passes its columns here.
+/// gravity, angle_down : float
+///     A known gravity torque ``m g l`` (N m, at the joint) and the angle at
+///     which the load hangs down.
+/// inertia : float
+///     The inertia on the log's side, whose torque ``J a`` is removed.
+/// side : {"motor", "joint"}, optional
+///     The side of the reducer the log was recorded on.
+/// ratio : float, optional
+///     The gear ratio (needed for gravity on a motor-side log).
+/// window, min_duration, tolerance : float
+///     The differentiation window (s), the shortest constant-speed window (s)
+///     and the largest relative speed deviation within one.
+/// torque_sign : {1.0, -1.0}
+///     ``-1`` takes the torque with the other sign convention.
+/// max_angle : float
+///     The longest span of the joint angle one window covers, rad.
+/// fit : {"windows", "samples", "auto"}
+///     The constant-speed windows, the moving samples binned by speed, or the
+///     samples where the windows are fewer than 8, in one direction, or slower
+///     than the log.
+///
+/// Returns
+/// -------
+/// dict
+///     The points' ``velocity``, ``torque``, ``torque_std``, ``t_start``,
+///     ``t_end``, ``samples``, ``load``, ``gravity_sin`` and ``gravity_cos``
+///     (NaN where the joint angle is not known); per sample the smoothed
+///     ``sample_velocity``, ``sample_acceleration`` and ``sample_friction``;
+///     the counts ``restarts``, ``gaps`` and ``duplicates``; with the samples,
+///     ``selection`` (the samples used and left out).
+///
+/// Raises
+/// ------
+/// HafcError
+///     A log that cannot be read, named by the argument and the sample.
 #[pyfunction]
 #[pyo3(signature = (time, position, torque, *, gravity=0.0, angle_down=0.0, inertia=0.0,
     side=None, ratio=None, window=0.05, min_duration=0.3, tolerance=0.05, torque_sign=1.0,
@@ -229,21 +265,44 @@ pub(crate) fn points_from_log<'py>(
     Ok(d)
 }
 
-/// The observers FF-A, FB-A and FF-S replayed offline on a recorded log
-/// (`hafc replay`, from arrays): `time` s, `position` rad, `torque` N m,
-/// on the `side` given (`"motor"` or `"joint"`, required); the joint's gains
-/// and gear ratio from `testbed`; the map they start from, `friction_map`, as
-/// a dict of `fc, fs, vs, sigma2` (motor side), or `None` to fit the log's own
-/// constant-speed windows; `inertia` on the log's side (default: the
-/// testbed's rigid-body inertia). `compare`: a dict of other models'
-/// friction predictions at the same samples (arrays, N m on the log's side),
-/// scored beside the observers (`summary["compared"]`). `dynamic`: fit the
-/// LuGre model by output error along the log as well (`hafc replay
-/// --dynamic`: `summary["dynamic"]`, and the fitted model scored as
-/// `LuGre`). Returns a dict: `summary` (what `replay.json` holds: RMS
-/// errors, per speed band, `Khat`; motor side, `to_log_side` the factor to
-/// the log's), and arrays `time`, `friction` (the log's friction torque,
-/// motor side), `f_hat` and `k_hat` (dicts by observer).
+/// The observers FF-A, FB-A and FF-S replayed offline on a recorded log.
+///
+/// Parameters
+/// ----------
+/// time, position, torque : array_like
+///     s, rad and N m.
+/// side : {"motor", "joint"}
+///     The side of the reducer the log was recorded on.
+/// testbed : Testbed, optional
+///     The joint: its gear ratio, inertias and the observers' gains.
+/// friction_map : dict, optional
+///     The map the observers start from (``fc, fs, vs, sigma2``, motor side);
+///     None fits the log's own windows (or its moving samples).
+/// inertia : float, optional
+///     The inertia on the log's side (default: the testbed's rigid-body one).
+/// gravity, angle_down, ratio, window, min_duration, tolerance
+///     As for ``points_from_log``.
+/// compare : dict of array_like, optional
+///     Other models' friction predictions at the same samples (N m, the
+///     log's side), scored beside the observers.
+/// dynamic : bool
+///     Fit the LuGre model by output error along the log as well; the
+///     observers start from it, and it is scored as ``LuGre``.
+///
+/// Returns
+/// -------
+/// dict
+///     ``summary`` (``replay.json``'s content: RMS errors over the log, its
+///     second half and per speed band, ``Khat``; motor side, ``to_log_side``
+///     the factor to the log's; ``compared``; ``dynamic``), and arrays
+///     ``time``, ``friction`` (motor side), ``f_hat`` and ``k_hat`` (dicts
+///     by observer).
+///
+/// Raises
+/// ------
+/// HafcError
+///     A log, a map or a comparison column that is refused, or a dynamic fit
+///     the log does not determine, with the reason.
 #[pyfunction]
 #[pyo3(signature = (time, position, torque, *, side, testbed=None, friction_map=None, inertia=None,
     gravity=0.0, angle_down=0.0, ratio=None, window=0.05, min_duration=0.3, tolerance=0.05,

@@ -72,13 +72,42 @@ fn signals_of(arg: Option<SignalsArg>, every: u32) -> PyResult<Signals> {
     s.map_err(sim_err)
 }
 
-/// One scheme on a testbed for `executions` executions: the chosen signals
-/// as numpy arrays (the MCAP log's names; `signals="all"`, a list of field
-/// paths such as `["plant.theta_l", "compensator"]`, or `None` for the
-/// metrics alone), every `every`-th sample, plus per-execution metrics and
-/// the supervisor states, which are always complete. `events` (a list of
-/// dicts, the testbed TOML's `[[events]]`) replaces the testbed's events.
-/// Releases the GIL while it runs.
+/// One scheme on a testbed, execution by execution, with its signals.
+///
+/// Parameters
+/// ----------
+/// testbed : Testbed, optional
+///     The joint (the default testbed where None).
+/// scheme : {"No-Comp", "FF-C", "FF-S", "DOB", "FB-A", "FF-A", "Hybrid"}
+///     The compensation scheme.
+/// executions : int
+///     Executions of the task (at least 1).
+/// seed : int
+///     The sensors' noise seed.
+/// events : list of dict, optional
+///     Replaces the testbed's events (the TOML's ``[[events]]``).
+/// signals : "all", list of str or None
+///     The signals kept: every one, those named (field paths such as
+///     ``"plant.theta_l"`` or ``"compensator"``), or none (metrics only).
+/// every : int
+///     Keep every ``every``-th sample of the signals.
+///
+/// Returns
+/// -------
+/// dict
+///     ``signals`` (numpy arrays by the MCAP log's names), ``executions``
+///     (per-execution metrics as arrays: the load and motor 2- and inf-norms,
+///     the transitions, the estimates), ``supervisor_states``,
+///     ``non_finite_torque`` and ``torque_limit_violations``.
+///
+/// Raises
+/// ------
+/// HafcError
+///     A testbed, event or signal that is refused, named by its key.
+///
+/// Notes
+/// -----
+/// Releases the GIL while it runs: independent runs go in parallel threads.
 #[pyfunction]
 #[pyo3(
     signature = (testbed=None, scheme="Hybrid", executions=40, seed=1, events=None, signals=Some(SignalsArg::Word("all".into())), every=1),
@@ -183,10 +212,28 @@ pub(crate) fn simulate<'py>(
     Ok(out)
 }
 
-/// The seven-scheme comparison: `(summary, text)`, the summary
-/// `summary.json`'s content plus `table`, a flat dict per scheme, and the
-/// text the command line's table (`hafc.reproduce` joins them into a
-/// `SchemeTable`). With `out`, also writes the logs and figures there.
+/// The seven-scheme comparison of the paper's Table 2 on a testbed.
+///
+/// Parameters
+/// ----------
+/// testbed : Testbed, optional
+///     The joint (the default testbed where None).
+/// executions : int
+///     Executions of the task per scheme.
+/// seed : int
+///     The sensors' noise seed.
+/// out : str or PathLike, optional
+///     Also write the logs and figures there, atomically.
+///
+/// Returns
+/// -------
+/// tuple of (dict, str)
+///     ``summary.json``'s content with ``table`` (a flat dict per scheme),
+///     and the command line's table (``hafc.reproduce`` joins them into a
+///     ``SchemeTable``).
+///
+/// Notes
+/// -----
 /// Releases the GIL while it runs.
 #[pyfunction]
 #[pyo3(signature = (testbed=None, executions=40, seed=1, out=None))]
@@ -232,10 +279,27 @@ pub(crate) fn reproduce<'py>(
     Ok((json(py, &summary)?, rep.table()))
 }
 
-/// `hafc stress`: every scheme through the built-in plant changes and
-/// sensor faults; `(stress.json's content, the command line's table)`.
-/// With `out`, writes `stress.json` and the figures there. Releases the GIL
-/// while it runs.
+/// Every scheme through the built-in plant changes and sensor faults.
+///
+/// Parameters
+/// ----------
+/// testbed : Testbed, optional
+///     The joint (the default testbed where None).
+/// executions : int
+///     Executions per scenario.
+/// seed : int
+///     The sensors' noise seed.
+/// out : str or PathLike, optional
+///     Also write ``stress.json`` and the figures there.
+///
+/// Returns
+/// -------
+/// tuple of (dict, str)
+///     ``stress.json``'s content and the command line's table.
+///
+/// Notes
+/// -----
+/// Releases the GIL while it runs.
 #[pyfunction]
 #[pyo3(signature = (testbed=None, executions=40, seed=1, out=None))]
 pub(crate) fn stress<'py>(
@@ -261,11 +325,26 @@ pub(crate) fn stress<'py>(
 /// `sweep_plan`'s result: spec TOML, keys, plants, tasks.
 type SweepPlan<'py> = (String, Vec<String>, Bound<'py, PyAny>, Vec<(usize, u64)>);
 
-/// Expands a sweep spec (a dict in the TOML form of `hafc_sim::runs::sweep`):
-/// `(spec, keys, plants, tasks)`, with `spec` the self-contained TOML every
-/// task runs from, `plants` a float64 array (one row per plant, one column
-/// per key) and `tasks` the `(plant, seed)` pairs. Every plant's testbed is
-/// validated here, before anything runs.
+/// Expands a sweep spec into its plants and tasks.
+///
+/// Parameters
+/// ----------
+/// spec : dict
+///     The sweep in the TOML form of ``hafc sweep`` (a testbed, distributions
+///     or grids of keys, schemes, seeds).
+///
+/// Returns
+/// -------
+/// tuple of (str, list of str, numpy.ndarray, list of (int, int))
+///     The self-contained spec TOML every task runs from, the swept keys, the
+///     plants (one row per plant, one column per key) and the
+///     ``(plant, seed)`` tasks.
+///
+/// Raises
+/// ------
+/// HafcError
+///     A spec or a plant's testbed that is refused (every plant is validated
+///     here, before anything runs).
 #[pyfunction]
 pub(crate) fn sweep_plan<'py>(
     py: Python<'py>,
@@ -282,16 +361,33 @@ pub(crate) fn sweep_plan<'py>(
     Ok((spec.to_toml(), spec.keys(), arr.into_any(), spec.tasks()))
 }
 
-/// Runs one task of a sweep (`spec` from `sweep_plan`): one row per scheme,
-/// as a dict of lists (the columns of `hafc.sweep`'s result). A plant that
-/// cannot run is recorded in the `error` column with NaN metrics. Releases
-/// the GIL while it runs.
 /// The plants this process has run sweep tasks on, identified once each (a
 /// worker of a distributed sweep runs several seeds of a plant, in the
 /// plan's order): the last 64 plants.
 static SWEEP_MAPS: hafc_sim::runs::identify::MapCache =
     hafc_sim::runs::identify::MapCache::bounded(64);
 
+/// Runs one task of a sweep: every scheme on one plant and seed.
+///
+/// Parameters
+/// ----------
+/// spec : str
+///     The spec TOML from ``sweep_plan``.
+/// plant : int
+///     The plant's row.
+/// seed : int
+///     The noise seed.
+///
+/// Returns
+/// -------
+/// dict of list
+///     One row per scheme, the columns of ``hafc.sweep``'s result; a plant
+///     that cannot run is recorded in the ``error`` column with NaN metrics.
+///
+/// Notes
+/// -----
+/// Releases the GIL while it runs; the worker identifies each plant once
+/// (its last 64 plants).
 #[pyfunction]
 pub(crate) fn sweep_task<'py>(
     py: Python<'py>,

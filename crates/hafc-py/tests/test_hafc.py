@@ -3,8 +3,10 @@ MCAP round trip, step-level classes against ``simulate``, the stub, the GIL."""
 
 from __future__ import annotations
 
+import inspect
 import json
 import os
+import re
 import subprocess
 import sys
 import threading
@@ -693,3 +695,15 @@ def test_points_from_log_fits_the_moving_samples() -> None:
     assert f["fc"] == pytest.approx(1.1, abs=3 * f["std_err"][0])
     with pytest.raises(hafc.HafcError, match="fit: "):
         hafc.points_from_log(t, th, u, side="joint", fit="every")
+
+
+def test_the_module_functions_carry_numpydoc_docstrings() -> None:
+    names = ["simulate", "reproduce", "stress", "sweep_plan", "sweep_task",
+             "identify_static_map", "points_from_log", "replay_log"]
+    for name in names:
+        doc = getattr(hafc._hafc, name).__doc__ or ""
+        for section in ("Parameters\n----------", "Returns\n-------"):
+            assert section in doc, f"{name}: no {section.splitlines()[0]} section"
+        # every parameter of the signature is described
+        for p in inspect.signature(getattr(hafc._hafc, name)).parameters:
+            assert re.search(rf"^{p}\b|, {p}\b|^{p},", doc, re.M), f"{name}: {p} undocumented"

@@ -11,7 +11,7 @@ fn the_python_stub_has_the_cores_supervisor_defaults() {
     use hafc_core::supervisor::{DEFAULT_DELTA, DEFAULT_ENTER, DEFAULT_LEAVE};
     let stub = include_str!("../../hafc-py/python/hafc/_hafc.pyi");
     let want = format!(
-        "rule: str = \"settling\", enter: float = {DEFAULT_ENTER}, leave: float = {DEFAULT_LEAVE}, \
+        "rule: Literal[\"settling\", \"literal\"] = \"settling\", enter: float = {DEFAULT_ENTER}, leave: float = {DEFAULT_LEAVE}, \
          delta: float = {DEFAULT_DELTA}"
     );
     assert!(

@@ -46,7 +46,7 @@
 //! For each: the RMS prediction error `Fhat - F` over the whole log and over
 //! its second half (after most of the adaptation), per speed band, and for
 //! the adaptive ones `Khat` at the start and the end, and the time after
-//! which it stays within 5 % of its final value. The RMS of `F` itself (no
+//! which each of its elements stays within 5 % of its final value. The RMS of `F` itself (no
 //! compensation) is the reference.
 
 use crate::control::map::FrictionMap;
@@ -84,8 +84,9 @@ pub struct ObserverReplay {
     pub k_hat_initial: Option<[f64; 3]>,
     /// `Khat` at the end.
     pub k_hat_final: Option<[f64; 3]>,
-    /// Time after which `Khat` stays within 5 % of its final value, s
-    /// (from the start of the log).
+    /// Time after which every element of `Khat` stays within 5 % of its
+    /// final value (of its start where it ends at 0), s (from the start of
+    /// the log).
     pub k_hat_settled: Option<f64>,
     /// Where the prediction first left the finite numbers (the observer's
     /// adaptation unstable at the log's step with these gains), s from the
@@ -437,9 +438,17 @@ fn summarise(
     let (k_hat_final, k_hat_settled) = match &k_hat {
         Some(k) if !k.is_empty() => {
             let fin = k[n - 1];
-            let norm = |a: &[f64; 3]| a.iter().map(|x| x * x).sum::<f64>().sqrt();
-            let tol = 0.05 * norm(&fin);
-            let far = |a: &[f64; 3]| norm(&[a[0] - fin[0], a[1] - fin[1], a[2] - fin[2]]) > tol;
+            // each element within 5 % of its own final value (of its start
+            // where it ends at 0): the elements differ by orders of
+            // magnitude, and a norm would see only the largest
+            let tol: [f64; 3] = std::array::from_fn(|i| {
+                0.05 * if fin[i] != 0.0 {
+                    fin[i].abs()
+                } else {
+                    k0[i].abs()
+                }
+            });
+            let far = |a: &[f64; 3]| (0..3).any(|i| (a[i] - fin[i]).abs() > tol[i]);
             let settled = match (0..n).rev().find(|&i| far(&k[i])) {
                 Some(i) if i + 1 < n => m.time[i + 1] - m.time[0],
                 Some(_) => m.time[n - 1] - m.time[0],

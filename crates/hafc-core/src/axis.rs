@@ -77,6 +77,9 @@ const G0: f64 = 9.806_65;
 
 /// Everything one joint's controller needs.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = hafc_core::axis))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct AxisConfig<T> {
     /// The compensator; its sample time is the axis's.
     pub compensator: CompensatorConfig<T>,

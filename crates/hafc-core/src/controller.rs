@@ -38,6 +38,9 @@ use nalgebra::{Matrix4, SMatrix};
 
 /// Gains of (11) and the torque limit, in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = hafc_core::controller))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct ControllerConfig<T> {
     /// Position-loop gain `k_p`, 1/s, positive (without it nothing drives `e`
     /// itself to zero).

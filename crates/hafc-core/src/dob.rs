@@ -40,6 +40,9 @@ use nalgebra::SMatrix;
 
 /// The disturbance observer's configuration.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = hafc_core::dob))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct DobConfig<T> {
     /// Natural frequency of the Q-filter, Hz, positive, at most a quarter of
     /// the sample rate.

@@ -19,6 +19,9 @@ use crate::Real;
 
 /// The joint's nominal parameters, in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = hafc_core::joint))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct JointConfig<T> {
     /// Gear ratio `N` (motor turns per load turn), positive.
     pub n: T,

@@ -54,6 +54,9 @@ use crate::Real;
 
 /// Which friction estimate (28) injects; see the [module documentation](self).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = hafc_core::load_compensation))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum LoadForm {
     /// FF-A's `Fhat` of the sample, (29) on it (the paper).
     Paper,
@@ -65,6 +68,9 @@ pub enum LoadForm {
 
 /// Gains of (28)-(29).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = hafc_core::load_compensation))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct LoadCompensationConfig<T> {
     /// Adaptation gain `gamma_rl` of (29), 1/(N m rad s), `>= 0`.
     pub gamma_rl: T,

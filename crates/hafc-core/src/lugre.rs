@@ -58,6 +58,9 @@ use nalgebra::Vector3;
 
 /// Static-map parameters of the modified LuGre model, in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = hafc_core::lugre))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct LuGreConfig<T> {
     /// Nominal micro-stiffness `beta` of (4), N m/rad (the standard LuGre's
     /// `sigma0`). Positive.
@@ -120,6 +123,9 @@ impl<T: Real> LuGreConfig<T> {
 
 /// Physical parameters `(sigma0, sigma1, sigma2)` of (6).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = hafc_core::lugre))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Sigma<T> {
     /// Bristle stiffness `sigma0`, N m/rad.
     pub sigma0: T,

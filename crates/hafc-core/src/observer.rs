@@ -67,6 +67,9 @@ use nalgebra::Vector3;
 
 /// Gains of the adaptive observer, shared by FB-A and FF-A.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = hafc_core::observer))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct ObserverConfig<T> {
     /// `Gamma = diag(gamma0, gamma1, gamma2)` of (16), each `>= 0`; the unit of
     /// `gamma_i` is that of `k_i / (Phi_i p s)`. `gamma_i = 0` freezes `k_i`.
@@ -86,6 +89,9 @@ pub struct ObserverConfig<T> {
 
 /// Gains of the load-torque term (7a), (16a) and (18a).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = hafc_core::observer))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct LoadTorqueConfig<T> {
     /// `gamma_mu` of (16a), `>= 0`, 1/(N m rad/s s) per unit `Phi_tau p`.
     pub gamma: T,

@@ -31,6 +31,9 @@ use crate::Real;
 /// The offset's configuration: the `offset` of a
 /// [`crate::CompensatorConfig`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = hafc_core::offset))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct OffsetConfig<T> {
     /// The identified `b` of (31b), N m (motor side).
     pub b: T,

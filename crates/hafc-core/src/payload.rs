@@ -85,6 +85,9 @@ use crate::Real;
 
 /// Gains and bounds of (9a).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = hafc_core::payload))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct PayloadConfig<T> {
     /// `gamma_J` of (9a), `>= 0`, kg m^2 per unit `(a_l/N) p s`; 0 turns the
     /// estimate off.

@@ -93,6 +93,9 @@ pub struct MotorReference<T> {
 
 /// F1's own parameter (the drive train's are the [`Joint`]'s).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = hafc_core::reference))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct ReferenceConfig<T> {
     /// Natural frequency of the `fhat_l` smoothing filter, Hz, positive and
     /// below a quarter of the sample rate.

@@ -134,6 +134,8 @@ impl Mode {
 
 /// The supervisor's switching rule; see the [module documentation](self).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = hafc_core::supervisor))]
 pub enum SupervisorConfig<T> {
     /// Relative enter and leave conditions with the level of `q1` as the
     /// reference (the default).

@@ -59,6 +59,9 @@ use crate::Real;
 /// Symmetric limits on the derivatives of the motion (all positive, SI:
 /// rad/s, rad/s^2, rad/s^3, rad/s^4 for a rotary axis).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = hafc_core::trajectory))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Limits<T> {
     /// Velocity limit `V`.
     pub velocity: T,
@@ -385,6 +388,9 @@ fn advanced_velocity<T: Real>(x: [T; 4], s: T, h: T) -> T {
 
 /// Parameters of a [`Task`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = hafc_core::trajectory))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct TaskConfig<T> {
     /// Start (and end) of each execution, rad.
     pub start: T,

@@ -125,9 +125,13 @@ impl From<hafc_core::Error> for SimError {
 // `from_core` names the testbed key each one comes from, so that
 // `hybrid.enter = 1.5` is refused as `hybrid.enter: out of range ...`.
 
-/// The core's configuration fields and the testbed keys they are built from
-/// (in `setup`). A field built from several keys names them all; one built
-/// from the identified map names the map.
+/// The core's configuration fields that the testbed names otherwise, and
+/// the testbed keys they are built from (in `setup`). A field built from
+/// several keys names them all; one built from the identified map names the
+/// map. A field not here is named by its own path where the testbed has a
+/// key of that path (`controller.k_p`, `observer.load_torque.gamma`, an
+/// array's element `observer.gamma[1]` by the array), so that a parameter
+/// of a section that is the core's own type needs no line here.
 const CORE_FIELDS: &[(&str, &str)] = &[
     ("dt", "timing.dt"),
     ("joint.n", "drive.n"),
@@ -135,9 +139,6 @@ const CORE_FIELDS: &[(&str, &str)] = &[
     ("joint.d_j", "drive.d_j"),
     ("joint.j_m", "drive.j_m"),
     ("joint.j_l", "drive.j_l"),
-    ("controller.k_p", "controller.k_p"),
-    ("controller.k_v", "controller.k_v"),
-    ("controller.k_i", "controller.k_i"),
     ("controller.u_max", "drive.u_max"),
     (
         "controller",
@@ -149,18 +150,11 @@ const CORE_FIELDS: &[(&str, &str)] = &[
     ("lugre.vs", "identified map: vs"),
     ("lugre", "identified map"),
     ("coulomb_fc", "identified map: fc"),
-    ("observer.gamma[0]", "observer.gamma"),
-    ("observer.gamma[1]", "observer.gamma"),
-    ("observer.gamma[2]", "observer.gamma"),
-    ("observer.gamma3", "observer.gamma3"),
-    ("observer.gamma4", "observer.gamma4"),
-    ("observer.k_s", "observer.k_s"),
     ("reference.filter_hz", "hybrid.filter_hz"),
     ("supervisor.enter", "hybrid.enter"),
     ("supervisor.leave", "hybrid.leave"),
     ("supervisor.delta", "hybrid.delta"),
     ("load.gamma_rl", "hybrid.gamma_rl"),
-    ("dob.bandwidth_hz", "dob.bandwidth_hz"),
     ("dob.inertia", "drive.j_m, drive.j_l"),
     ("dob", "dob.bandwidth_hz"),
     ("trajectory.target", "task.distance"),
@@ -187,9 +181,7 @@ const CORE_FIELDS: &[(&str, &str)] = &[
     ("estimator.gyro_bias_walk", "sensors.gyro_bias_walk"),
     ("estimator.accel_noise", "sensors.accel_noise"),
     ("estimator.encoder_resolution", "sensors.encoder_counts"),
-    ("estimator.offset_walk", "estimator.offset_walk"),
     ("estimator.accel_offset_std", "estimator.accel_offset"),
-    ("estimator.accel_offset_walk", "estimator.accel_offset_walk"),
     ("estimator.offsets_start", "estimator.accel_offset_start"),
     ("stream.depth", "program.depth"),
     ("estimator.accel_offset_std[0]", "estimator.accel_offset"),
@@ -207,31 +199,27 @@ const CORE_FIELDS: &[(&str, &str)] = &[
         "estimator.accel_offset_walk[2]",
         "estimator.accel_offset_walk",
     ),
-    ("observer.load_torque.gamma", "observer.load_torque.gamma"),
-    ("observer.load_torque.gamma5", "observer.load_torque.gamma5"),
-    (
-        "observer.load_torque.initial",
-        "observer.load_torque.initial",
-    ),
-    ("observer.load_torque", "observer.load_torque"),
-    ("payload.gamma", "payload.gamma"),
     ("payload.j_min", "payload.min_factor"),
     ("payload.j_max", "payload.max_factor"),
     ("payload", "payload.min_factor, payload.max_factor"),
-    ("payload.min_acceleration", "payload.min_acceleration"),
-    ("payload.gravity", "payload.gravity"),
-    ("payload.gravity_gamma", "payload.gravity_gamma"),
-    ("payload.gravity_max", "payload.gravity_max"),
     ("stream.derivative_step", "program.derivative_step"),
 ];
 
 /// The testbed key a core field is built from (`None`: a field with no
-/// testbed key).
-pub fn testbed_key(core_field: &str) -> Option<&'static str> {
-    CORE_FIELDS
-        .iter()
-        .find(|(f, _)| *f == core_field)
-        .map(|(_, k)| *k)
+/// testbed key): [`CORE_FIELDS`]' entry, else the field's own path (an
+/// array's element named by the array) where the testbed has that key.
+pub fn testbed_key(core_field: &str) -> Option<String> {
+    if let Some((_, k)) = CORE_FIELDS.iter().find(|(f, _)| *f == core_field) {
+        return Some((*k).to_string());
+    }
+    static KEYS: std::sync::OnceLock<toml::Value> = std::sync::OnceLock::new();
+    let keys = KEYS.get_or_init(|| {
+        toml::Value::try_from(crate::Testbed::default()).expect("the default testbed is TOML")
+    });
+    let path = core_field.split('[').next().unwrap_or(core_field);
+    crate::world::keys::get(keys, path)
+        .filter(|v| !v.is_table())
+        .map(|_| path.to_string())
 }
 
 /// A core configuration error, named by the testbed key the field comes

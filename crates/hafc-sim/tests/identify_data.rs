@@ -471,9 +471,9 @@ fn commands_identify_log_replay_and_firmware_config() {
     let fit = |key: &str| report["fit"][key].as_f64().unwrap();
     let n = 80.0;
     for (after, key, want) in [
-        ("lugre: LuGreConfig", "fc", fit("fc") / n),
-        ("lugre: LuGreConfig", "fs", fit("fs") / n),
-        ("lugre: LuGreConfig", "vs", fit("vs") * n),
+        ("lugre: hafc_core::lugre::LuGreConfig", "fc", fit("fc") / n),
+        ("lugre: hafc_core::lugre::LuGreConfig", "fs", fit("fs") / n),
+        ("lugre: hafc_core::lugre::LuGreConfig", "vs", fit("vs") * n),
         ("compensator:", "coulomb_fc", fit("fc") / n),
         ("compensator:", "static_sigma2", fit("sigma2") / (n * n)),
     ] {

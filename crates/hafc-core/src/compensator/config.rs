@@ -19,22 +19,31 @@ use core::marker::PhantomData;
 
 /// The compensation schemes: the paper's five and two industrial baselines.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = hafc_core))]
 pub enum Scheme {
     /// No friction compensation (F1, F2 without `Fhat`, and `Cfb`).
+    #[cfg_attr(feature = "serde", serde(rename = "No-Comp"))]
     NoComp,
     /// Coulomb feedforward `Fchat sgn(th_md')`.
+    #[cfg_attr(feature = "serde", serde(rename = "FF-C"))]
     FfC,
     /// The identified static map (31) on `th_md'` as torque feedforward (a
     /// drive's friction table; [`crate::feedforward::StaticMap`]).
+    #[cfg_attr(feature = "serde", serde(rename = "FF-S"))]
     FfS,
     /// A motor-side disturbance observer, its estimate fed back as torque
     /// ([`crate::dob`]).
+    #[cfg_attr(feature = "serde", serde(rename = "DOB"))]
     Dob,
     /// Adaptive observer, feedback form (16)-(18).
+    #[cfg_attr(feature = "serde", serde(rename = "FB-A"))]
     FbA,
     /// Adaptive observer, feedforward form (27).
+    #[cfg_attr(feature = "serde", serde(rename = "FF-A"))]
     FfA,
     /// FF-A plus the supervisor, with load-side compensation in `q1`.
+    #[cfg_attr(feature = "serde", serde(rename = "Hybrid"))]
     Hybrid,
 }
 
@@ -126,6 +135,9 @@ impl Schemes for HybridExtended {
 
 /// Which load acceleration F2 (9) uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = hafc_core))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum LoadAcceleration {
     /// The desired `th_ld''` (the paper's experiments).
     #[default]
@@ -137,6 +149,9 @@ pub enum LoadAcceleration {
 
 /// Complete configuration, in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = hafc_core))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct CompensatorConfig<T> {
     /// Sample time, s.
     pub dt: T,

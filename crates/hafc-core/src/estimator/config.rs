@@ -6,6 +6,9 @@ use super::*;
 
 /// Sensor noise levels and model parameters, in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = hafc_core::estimator))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct EstimatorConfig<T> {
     /// Gyro rate noise density, (rad/s)/sqrt(Hz), positive. Sampled noise
     /// has standard deviation `density * sqrt(fs / 2)`.
@@ -43,6 +46,9 @@ pub struct EstimatorConfig<T> {
 /// When the accelerometer offsets' stage starts (see
 /// [the accelerometer offsets](super#accelerometer-offsets-a-second-stage)).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = hafc_core::estimator))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum OffsetStart {
     /// At the first sample: the offsets are estimated throughout.
     #[default]

@@ -235,6 +235,9 @@ pub const BIAS_HOLD: f64 = 1.0;
 
 /// Covariance handling.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = hafc_core::estimator))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum Gain {
     /// Full covariance propagation and update every sample.
     #[default]

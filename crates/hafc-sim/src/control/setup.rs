@@ -11,14 +11,14 @@
 
 use crate::control::map::FrictionMap;
 use crate::error::{eng, SimError};
-use crate::world::testbed::{LoadFormSpec, OffsetStartSpec, SupervisorRule, Testbed};
+use crate::world::testbed::{SupervisorRule, Testbed};
 use hafc_core::controller::ControllerConfig;
 use hafc_core::dob::DobConfig;
-use hafc_core::estimator::{EstimatorConfig, Gain, OffsetStart};
+use hafc_core::estimator::{EstimatorConfig, Gain};
 use hafc_core::joint::JointConfig;
-use hafc_core::load_compensation::{LoadCompensationConfig, LoadForm};
+use hafc_core::load_compensation::LoadCompensationConfig;
 use hafc_core::lugre::{LuGreConfig, Sigma};
-use hafc_core::observer::{LoadTorqueConfig, ObserverConfig};
+use hafc_core::observer::ObserverConfig;
 use hafc_core::offset::OffsetConfig;
 use hafc_core::payload::PayloadConfig;
 use hafc_core::reference::ReferenceConfig;
@@ -70,11 +70,7 @@ pub fn compensator(
                 sigma1: 0.0,
                 sigma2: map.sigma2 / 2.0,
             },
-            load_torque: LoadTorqueConfig {
-                gamma: o.load_torque.gamma,
-                gamma5: o.load_torque.gamma5,
-                initial: o.load_torque.initial,
-            },
+            load_torque: o.load_torque,
         },
         coulomb_fc: map.fc,
         static_sigma2: map.sigma2,
@@ -86,10 +82,7 @@ pub fn compensator(
         load: LoadCompensationConfig {
             gamma_rl: h.gamma_rl,
             r_l_initial: 0.0,
-            form: match h.load_form {
-                LoadFormSpec::Anticipating => LoadForm::Anticipating,
-                LoadFormSpec::Paper => LoadForm::Paper,
-            },
+            form: h.load_form,
         },
         supervisor: match h.rule {
             SupervisorRule::Settling => SupervisorConfig::Settling {
@@ -200,10 +193,7 @@ pub fn estimator(tb: &Testbed) -> EstimatorConfig<f64> {
         initial_std: [1e-3, 1e-2, (s.gyro_bias.abs() * 2.0).max(1e-3), 1e-3],
         accel_offset_std: offsets(tb.estimator.accel_offset),
         accel_offset_walk: offsets(tb.estimator.accel_offset_walk),
-        offsets_start: match tb.estimator.accel_offset_start {
-            OffsetStartSpec::Always => OffsetStart::Always,
-            OffsetStartSpec::OnBias => OffsetStart::OnBias,
-        },
+        offsets_start: tb.estimator.accel_offset_start,
         gain: Gain::Full,
     }
 }

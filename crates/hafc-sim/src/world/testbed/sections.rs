@@ -4,6 +4,9 @@
 
 use crate::error::SimError;
 use crate::world::plant::FrictionElement;
+use hafc_core::estimator::OffsetStart;
+use hafc_core::load_compensation::LoadForm;
+use hafc_core::observer::LoadTorqueConfig;
 use serde::{Deserialize, Serialize};
 
 /// Sample time and plant integration.
@@ -199,9 +202,10 @@ pub struct ObserverGains {
     /// `k_s`, 1/s.
     pub k_s: f64,
     /// The load-torque term (7a) of the compensator's friction model
-    /// (`[observer.load_torque]`; off unless a gain or `initial` is set).
+    /// (`[observer.load_torque]`, the core's own type; off unless a gain or
+    /// `initial` is set).
     #[serde(default)]
-    pub load_torque: LoadTorqueGains,
+    pub load_torque: LoadTorqueConfig<f64>,
 }
 
 /// The payload estimate (9a) ([`hafc_core::payload`]): `gamma = 0` (the
@@ -242,19 +246,6 @@ impl Default for PayloadGains {
     }
 }
 
-/// Gains of the load-torque term (7a) ([`hafc_core::observer`]): all zero
-/// (the default) leaves the compensator's model as (7).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct LoadTorqueGains {
-    /// `gamma_mu` of (16a).
-    pub gamma: f64,
-    /// `gamma5` of (18a) (FB-A).
-    pub gamma5: f64,
-    /// `mu(0)`.
-    pub initial: f64,
-}
-
 /// The supervisor's switching rule ([`hafc_core::supervisor`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -265,28 +256,6 @@ pub enum SupervisorRule {
     Literal,
 }
 
-/// The form of the load-side compensation ([`hafc_core::load_compensation`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum LoadFormSpec {
-    /// `Fhat` along the desired motion a lead ahead (default).
-    Anticipating,
-    /// The paper's (28)-(29) on FF-A's `Fhat` of the sample.
-    Paper,
-}
-
-/// When the estimator's accelerometer offsets start
-/// ([`hafc_core::estimator::OffsetStart`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum OffsetStartSpec {
-    /// From the first biased gravity angle (default).
-    #[default]
-    OnBias,
-    /// From the first sample.
-    Always,
-}
-
 /// Load-side compensation and supervisor.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -295,8 +264,8 @@ pub struct Hybrid {
     pub gamma_rl: f64,
     /// Smoothing filter of `fhat_l` in F1, Hz.
     pub filter_hz: f64,
-    /// Form of (28)-(29).
-    pub load_form: LoadFormSpec,
+    /// Form of (28)-(29): `"anticipating"` (the default) or `"paper"`.
+    pub load_form: LoadForm,
     /// Supervisor rule.
     pub rule: SupervisorRule,
     /// Settling rule: relative change of `Theta_m` that counts as converged.
@@ -315,6 +284,10 @@ pub struct DobTuning {
     /// Natural frequency of the Q-filter, Hz (its nominal inertia is the
     /// rigid-body `Jm + Jl/N^2`).
     pub bandwidth_hz: f64,
+}
+
+fn on_bias() -> OffsetStart {
+    OffsetStart::OnBias
 }
 
 pub(super) fn default_accel_offset_walk() -> f64 {
@@ -343,8 +316,8 @@ pub struct EstimatorTuning {
     /// `"on_bias"` (the default: from the first gravity angle the
     /// estimator's bias test finds biased, so that without a fault the
     /// estimates are those of `accel_offset = 0`), or `"always"`.
-    #[serde(default)]
-    pub accel_offset_start: OffsetStartSpec,
+    #[serde(default = "on_bias")]
+    pub accel_offset_start: OffsetStart,
     /// Load speed above which the load counts as sliding, so that its
     /// friction has the direction of its motion, rad/s (the load bearing's
     /// Stribeck velocity); below it the deflection counts as unknown.

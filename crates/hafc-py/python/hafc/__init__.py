@@ -28,12 +28,16 @@ from ._hafc import (
     Testbed,
     Trajectory,
     __version__,
-    identify_static_map,
-    points_from_log,
-    replay_log,
-    simulate,
 )
+from . import _hafc
+from .result import FrictionMap, LogPoints, Replay, Result, SimulationResult, returning
 from .sweep import SweepResult, sweep
+
+# the module functions that return a dict return a Result (attribute access)
+simulate = returning(SimulationResult)(_hafc.simulate)
+identify_static_map = returning(FrictionMap)(_hafc.identify_static_map)
+points_from_log = returning(LogPoints)(_hafc.points_from_log)
+replay_log = returning(Replay)(_hafc.replay_log)
 from .tables import SchemeTable, StressResult, reproduce, stress
 
 __all__ = [
@@ -46,6 +50,11 @@ __all__ = [
     "McapLog",
     "Plant",
     "ReferenceGenerator",
+    "Result",
+    "SimulationResult",
+    "FrictionMap",
+    "LogPoints",
+    "Replay",
     "SchemeTable",
     "SetpointStream",
     "StressResult",
@@ -74,7 +83,7 @@ def _flatten(prefix: str, value: object, out: Dict[str, list]) -> None:
         out.setdefault(prefix, []).append(float(value))  # type: ignore[arg-type]
 
 
-class McapLog(Dict[str, np.ndarray]):
+class McapLog(Result):
     """The signals of a log as numpy arrays, one per signal (a dict), and in
     :attr:`run` what produced it: ``version``, ``scheme``, ``testbed`` (the
     complete testbed with its events, as TOML), ``identified_map`` (the

@@ -27,13 +27,14 @@ from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Union
 import numpy as np
 
 from . import _hafc
+from .result import Result, as_result
 
 __all__ = ["SweepResult", "sweep"]
 
 _DISTRIBUTIONS = ("uniform", "normal", "lognormal")
 
 
-class SweepResult(dict):  # type: ignore[type-arg]
+class SweepResult(Result):
     """The rows of a sweep: a dict of equally long numpy arrays (``plant``,
     one column per varied key, ``scheme``, ``seed``, the four norms, their
     ``*_improvement_percent`` over No-Comp, the supervisor summary

@@ -8,6 +8,7 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 from os import PathLike
 
 from . import _hafc
+from .result import Result, as_result
 
 
 def _pandas() -> Any:
@@ -30,7 +31,7 @@ def _html(columns: List[str], rows: List[Tuple[str, List[Any]]]) -> str:
     return f"<table><thead><tr><th></th>{head}</tr></thead><tbody>{body}</tbody></table>"
 
 
-class SchemeTable(Dict[str, Dict[str, float]]):
+class SchemeTable(Result):
     """Table 2 of a reproduction: per scheme, the last execution's norms and
     their improvement over No-Comp in %. ``str()`` is the command line's
     table; the numbers are the dict's."""
@@ -53,13 +54,13 @@ class SchemeTable(Dict[str, Dict[str, float]]):
         return _pandas().DataFrame.from_dict(dict(self), orient="index")
 
 
-class StressResult(Dict[str, Any]):
+class StressResult(Result):
     """``hafc stress``'s result (``stress.json``'s content: ``cases``, each
     case's cell per scheme, ``executions``, ``event_execution``). ``str()``
     is the command line's table."""
 
     def __init__(self, result: Dict[str, Any], text: str) -> None:
-        super().__init__(result)
+        super().__init__(as_result(result))
         self._text = text
 
     def __str__(self) -> str:
@@ -85,14 +86,15 @@ class StressResult(Dict[str, Any]):
 
 
 def reproduce(testbed: Optional[_hafc.Testbed] = None, executions: int = 40, seed: int = 1,
-              out: Optional[Union[str, PathLike[str]]] = None) -> Dict[str, Any]:
+              out: Optional[Union[str, PathLike[str]]] = None) -> Result:
     """The seven schemes, as ``hafc reproduce`` runs them: the summary as a
     dict, its ``table`` a :class:`SchemeTable` (``print`` shows the command
     line's table). With ``out``, also writes the logs and figures there.
     Releases the GIL while it runs."""
     summary, text = _hafc.reproduce(testbed, executions, seed, out)
-    summary["table"] = SchemeTable(summary["table"], text)
-    return summary
+    result: Result = as_result(summary)
+    result["table"] = SchemeTable(summary["table"], text)
+    return result
 
 
 def stress(testbed: Optional[_hafc.Testbed] = None, executions: int = 40, seed: int = 1,

@@ -54,3 +54,26 @@ def test_the_tables_and_sweeps_are_results() -> None:
     assert issubclass(hafc.StressResult, hafc.Result)
     assert issubclass(hafc.SweepResult, hafc.Result)
     assert issubclass(hafc.McapLog, hafc.Result)
+
+
+def test_references_transitions_and_states_are_named_tuples() -> None:
+    tb = hafc.Testbed()
+    traj = hafc.Trajectory(0.0, 0.5, velocity=0.8, acceleration=8.0, jerk=150.0, snap=5000.0)
+    r = traj.sample(0.1)
+    assert isinstance(r, hafc.Reference) and isinstance(r, tuple)
+    assert r.velocity == r[1] and r.snap == r[4]
+    # a named tuple goes where a plain one did
+    gen = hafc.ReferenceGenerator(n=80.0, k_j=6000.0, j_m=1e-4, j_l=1.27, filter_hz=3.0, dt=1e-3)
+    m = gen.step(r)
+    assert isinstance(m, hafc.MotorReference) and m.theta == m[0]
+    sup = hafc.Supervisor()
+    sup.accumulate(1e-3)
+    t = sup.end_execution()
+    assert isinstance(t, hafc.Transition)
+    assert (t.before, t.after) == (t[1], t[2]) and t.before in ("q0", "q1")
+    plant = hafc.Plant(tb)
+    s = plant.state
+    assert isinstance(s, hafc.PlantState) and s.theta_l == s[2]
+    ctl = hafc.Controller(k_p=40.0, k_v=0.05, k_i=1.0, u_max=2.0, dt=1e-3, j_m=1e-4)
+    c = ctl.step(1e-3, 0.0, 0.0)
+    assert isinstance(c, hafc.ControllerOutput) and isinstance(c.saturated, bool)

@@ -30,7 +30,19 @@ from ._hafc import (
     __version__,
 )
 from . import _hafc
-from .result import FrictionMap, LogPoints, Replay, Result, SimulationResult, returning
+from .result import (
+    ControllerOutput,
+    FrictionMap,
+    LogPoints,
+    MotorReference,
+    PlantState,
+    Reference,
+    Replay,
+    Result,
+    SimulationResult,
+    Transition,
+    returning,
+)
 from .sweep import SweepResult, sweep
 
 # the module functions that return a dict return a Result (attribute access)
@@ -55,6 +67,11 @@ __all__ = [
     "FrictionMap",
     "LogPoints",
     "Replay",
+    "Reference",
+    "MotorReference",
+    "Transition",
+    "PlantState",
+    "ControllerOutput",
     "SchemeTable",
     "SetpointStream",
     "StressResult",

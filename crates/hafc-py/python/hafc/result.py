@@ -3,9 +3,20 @@
 from __future__ import annotations
 
 import functools
-from typing import TYPE_CHECKING, Any, Callable, Dict, List, Type, TypeVar
+from typing import TYPE_CHECKING, Any, Callable, Dict, List, NamedTuple, Type, TypeVar
 
-__all__ = ["FrictionMap", "LogPoints", "Replay", "Result", "SimulationResult"]
+__all__ = [
+    "ControllerOutput",
+    "FrictionMap",
+    "LogPoints",
+    "MotorReference",
+    "PlantState",
+    "Reference",
+    "Replay",
+    "Result",
+    "SimulationResult",
+    "Transition",
+]
 
 
 class Result(Dict[str, Any]):
@@ -142,3 +153,50 @@ class Replay(Result):
     friction: Any
     f_hat: Result
     k_hat: Result
+
+
+class Reference(NamedTuple):
+    """A point of a load reference: the angle and its four derivatives
+    (``Trajectory.sample``; what ``ReferenceGenerator.step`` and
+    ``Compensator.step`` take)."""
+
+    theta: float
+    velocity: float
+    acceleration: float
+    jerk: float
+    snap: float
+
+
+class MotorReference(NamedTuple):
+    """F1's motor reference (``ReferenceGenerator.step``)."""
+
+    theta: float
+    velocity: float
+    acceleration: float
+
+
+class Transition(NamedTuple):
+    """The supervisor at the end of an execution (``end_execution``): the
+    execution's ``Theta_m`` of (30) and the modes before and after."""
+
+    theta_m: float
+    before: str
+    after: str
+
+
+class PlantState(NamedTuple):
+    """The plant's true state (``Plant.state``), rad and rad/s."""
+
+    theta_m: float
+    omega_m: float
+    theta_l: float
+    omega_l: float
+
+
+class ControllerOutput(NamedTuple):
+    """``Controller.step``: the torque, its feedback part and whether it
+    saturated."""
+
+    u: float
+    u_fb: float
+    saturated: bool

@@ -114,8 +114,8 @@ impl Compensator {
         Ok(d)
     }
     /// Ends an execution: `(Theta_m, mode_before, mode_after)`.
-    fn end_execution(&mut self) -> (f64, &'static str, &'static str) {
+    fn end_execution<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let t = self.inner.end_execution(&mut self.state);
-        (t.theta, t.from.name(), t.to.name())
+        named(py, "Transition", (t.theta, t.from.name(), t.to.name()))
     }
 }

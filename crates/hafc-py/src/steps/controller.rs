@@ -28,7 +28,13 @@ impl Controller {
         })
     }
     /// One sample: returns `(u, u_fb, saturated)`.
-    fn step(&mut self, e: f64, e_dot: f64, u_ff: f64) -> PyResult<(f64, f64, bool)> {
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        e: f64,
+        e_dot: f64,
+        u_ff: f64,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let (e, e_dot, u_ff) = (
             finite("e", e)?,
             finite("e_dot", e_dot)?,
@@ -37,6 +43,6 @@ impl Controller {
         let o = self
             .inner
             .step(&mut self.state, e, e_dot, u_ff, self.inner.u_max());
-        Ok((o.u, o.u_fb, o.saturated))
+        named(py, "ControllerOutput", (o.u, o.u_fb, o.saturated))
     }
 }

@@ -28,6 +28,16 @@ pub(crate) use trajectory::*;
 use crate::convert::real_vector;
 use crate::errors::{core_err, finite, positive, scheme_of, sim_err, HafcError};
 use crate::testbed::Testbed;
+
+/// `values` as the named tuple `name` of `hafc.result` (`Reference`,
+/// `Transition`, `PlantState`, ...): a tuple, so code that unpacks it is
+/// unchanged, whose fields also read by name.
+fn named<'py, A>(py: Python<'py>, name: &str, values: A) -> PyResult<Bound<'py, PyAny>>
+where
+    A: pyo3::call::PyCallArgs<'py>,
+{
+    py.import("hafc.result")?.getattr(name)?.call1(values)
+}
 use hafc_core::controller::{Controller as CoreController, ControllerConfig, ControllerState};
 use hafc_core::estimator::{Estimator, EstimatorInput, EstimatorState};
 use hafc_core::feedforward::FeedforwardState;

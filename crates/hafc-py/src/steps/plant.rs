@@ -47,8 +47,12 @@ impl Plant {
     }
     /// The true state: `(theta_m, omega_m, theta_l, omega_l)`.
     #[getter]
-    fn state(&self) -> (f64, f64, f64, f64) {
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let s = self.rig.state();
-        (s.theta_m, s.omega_m, s.theta_l, s.omega_l)
+        named(
+            py,
+            "PlantState",
+            (s.theta_m, s.omega_m, s.theta_l, s.omega_l),
+        )
     }
 }

@@ -44,16 +44,17 @@ impl ReferenceGenerator {
     /// `(th_ld, th_ld', th_ld'', th_ld''', th_ld'''')`; `f_hat_l` takes
     /// effect from the next sample.
     #[pyo3(signature = (reference, f_hat_l=0.0))]
-    fn step(
+    fn step<'py>(
         &mut self,
+        py: Python<'py>,
         reference: (f64, f64, f64, f64, f64),
         f_hat_l: f64,
-    ) -> PyResult<(f64, f64, f64)> {
+    ) -> PyResult<Bound<'py, PyAny>> {
         let r = finite_reference(reference)?;
         let f_hat_l = finite("f_hat_l", f_hat_l)?;
         let m = self.inner.step(&mut self.state, &r);
         self.inner.hold_load_friction(&mut self.state, f_hat_l, 1.0);
-        Ok((m.theta, m.velocity, m.acceleration))
+        named(py, "MotorReference", (m.theta, m.velocity, m.acceleration))
     }
     /// F2 (9).
     fn torque_feedforward(&self, motor_accel: f64, load_accel: f64, f_hat: f64) -> PyResult<f64> {

@@ -51,8 +51,8 @@ impl Trajectory {
         }
     }
     /// `(th, th', th'', th''', th'''')` at time `t`.
-    fn sample(&self, t: f64) -> PyResult<(f64, f64, f64, f64, f64)> {
-        Ok(self.at(finite("t", t)?))
+    fn sample<'py>(&self, py: Python<'py>, t: f64) -> PyResult<Bound<'py, PyAny>> {
+        named(py, "Reference", self.at(finite("t", t)?))
     }
     /// The samples at the times `t` (any 1-D array-like of real numbers)
     /// as an array of shape `(len(t), 5)`.

@@ -9,6 +9,7 @@
 //! One module per concept: [`errors`], [`convert`], [`testbed`], [`simulation`],
 //! [`identification`], [`steps`].
 
+mod arm;
 mod convert;
 mod errors;
 mod identification;
@@ -34,6 +35,7 @@ fn _hafc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<steps::Compensator>()?;
     m.add_class::<steps::SetpointStream>()?;
     m.add_class::<steps::Plant>()?;
+    m.add_class::<arm::Arm>()?;
     m.add_function(wrap_pyfunction!(simulation::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulation::reproduce, m)?)?;
     m.add_function(wrap_pyfunction!(simulation::stress, m)?)?;

@@ -206,8 +206,9 @@ const CORE_FIELDS: &[(&str, &str)] = &[
 ];
 
 /// The testbed key a core field is built from (`None`: a field with no
-/// testbed key): [`CORE_FIELDS`]' entry, else the field's own path (an
-/// array's element named by the array) where the testbed has that key.
+/// testbed key): the key table's entry (the core fields the testbed names
+/// otherwise), else the field's own path (an array's element named by the
+/// array) where the testbed has that key.
 pub fn testbed_key(core_field: &str) -> Option<String> {
     if let Some((_, k)) = CORE_FIELDS.iter().find(|(f, _)| *f == core_field) {
         return Some((*k).to_string());

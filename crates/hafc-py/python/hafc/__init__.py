@@ -16,6 +16,7 @@ import numpy as np
 
 from ._hafc import (
     AdaptiveObserver,
+    Arm,
     Compensator,
     Controller,
     FrictionModel,
@@ -54,6 +55,7 @@ from .tables import SchemeTable, StressResult, reproduce, stress
 
 __all__ = [
     "AdaptiveObserver",
+    "Arm",
     "Compensator",
     "Controller",
     "FrictionModel",

@@ -2,6 +2,7 @@
 //! programs that drive it, the plant, its sensors, and the rig that steps
 //! them together.
 
+pub mod arm;
 pub mod keys;
 pub mod plant;
 pub mod program;

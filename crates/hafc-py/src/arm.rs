@@ -1,0 +1,208 @@
+//! `hafc.Arm`: an arm's rigid-body model, read from a URDF, and its
+//! dynamics (`hafc_sim::world::arm`), numpy in and numpy out.
+
+use crate::convert::real_vector;
+use crate::errors::{sim_err, HafcError};
+use hafc_sim::world::arm::{chain_from_urdf, Chain};
+use nalgebra::Vector3;
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::prelude::*;
+
+/// An arm's rigid-body part (method section 12): a serial chain of
+/// revolute joints on a fixed base, read from a URDF.
+///
+/// Parameters
+/// ----------
+/// (use ``Arm.from_urdf`` or ``Arm.shipped``)
+#[pyclass(module = "hafc._hafc", frozen)]
+pub(crate) struct Arm {
+    chain: Chain,
+    urdf: String,
+}
+
+impl Arm {
+    /// `x` as the arm's joint vector, named `name`.
+    fn joints(&self, py: Python<'_>, name: &str, x: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+        let v = real_vector(py, name, x)?;
+        if v.len() != self.chain.dof() {
+            return Err(HafcError::new_err(format!(
+                "{name}: expected {} values, one per joint, got {}",
+                self.chain.dof(),
+                v.len()
+            )));
+        }
+        Ok(v)
+    }
+}
+
+fn vector<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyAny> {
+    PyArray1::from_vec(py, v.to_vec()).into_any()
+}
+
+#[pymethods]
+impl Arm {
+    /// The arm of a URDF's text.
+    ///
+    /// Parameters
+    /// ----------
+    /// text : str
+    ///     The URDF (revolute, continuous and fixed joints; a serial chain).
+    /// tool_link : str, optional
+    ///     The link whose origin is the tool point (default: the last link).
+    /// gravity : tuple of float
+    ///     Gravity in the base frame, m/s^2.
+    ///
+    /// Returns
+    /// -------
+    /// Arm
+    ///
+    /// Raises
+    /// ------
+    /// HafcError
+    ///     An element the model does not take, named.
+    #[staticmethod]
+    #[pyo3(signature = (text, tool_link=None, gravity=(0.0, 0.0, -hafc_sim::world::plant::GRAVITY)))]
+    fn from_urdf(text: &str, tool_link: Option<&str>, gravity: (f64, f64, f64)) -> PyResult<Arm> {
+        let g = Vector3::new(gravity.0, gravity.1, gravity.2);
+        if !g.iter().all(|x| x.is_finite()) {
+            return Err(HafcError::new_err("gravity: must be finite"));
+        }
+        let chain = chain_from_urdf(text, g, tool_link).map_err(sim_err)?;
+        Ok(Arm {
+            chain,
+            urdf: text.to_string(),
+        })
+    }
+
+    /// A shipped arm's rigid-body model.
+    ///
+    /// Parameters
+    /// ----------
+    /// name : {"iiwa14"}
+    ///     The arm.
+    ///
+    /// Returns
+    /// -------
+    /// Arm
+    #[staticmethod]
+    fn shipped(name: &str) -> PyResult<Arm> {
+        let text = hafc_sim::world::arm::shipped(name).map_err(sim_err)?;
+        Arm::from_urdf(text, None, (0.0, 0.0, -hafc_sim::world::plant::GRAVITY))
+    }
+
+    /// The URDF the arm was read from.
+    fn to_urdf(&self) -> String {
+        self.urdf.clone()
+    }
+
+    /// The number of joints.
+    #[getter]
+    fn dof(&self) -> usize {
+        self.chain.dof()
+    }
+
+    /// The joints' names, base outwards.
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.chain.bodies.iter().map(|b| b.joint.clone()).collect()
+    }
+
+    /// ``M(q)`` (CRBA), kg m^2, shape ``(dof, dof)``.
+    fn mass_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let q = self.joints(py, "q", q)?;
+        let m = self.chain.mass_matrix(&q);
+        let n = self.chain.dof();
+        // nalgebra is column-major; M is symmetric
+        Ok(PyArray1::from_vec(py, m.as_slice().to_vec())
+            .reshape([n, n])?
+            .into_any())
+    }
+
+    /// ``g(q)``: the torques that hold the arm still, N m.
+    fn gravity<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let q = self.joints(py, "q", q)?;
+        Ok(vector(py, self.chain.gravity_torques(&q).as_slice()))
+    }
+
+    /// ``C(q, q') q'``: the Coriolis and centrifugal torques, N m.
+    fn coriolis<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (q, qd) = (self.joints(py, "q", q)?, self.joints(py, "qd", qd)?);
+        Ok(vector(py, self.chain.coriolis(&q, &qd).as_slice()))
+    }
+
+    /// ``M q'' + C q' + g`` (RNEA), N m.
+    fn inverse_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (q, qd, qdd) = (
+            self.joints(py, "q", q)?,
+            self.joints(py, "qd", qd)?,
+            self.joints(py, "qdd", qdd)?,
+        );
+        Ok(vector(
+            py,
+            self.chain.inverse_dynamics(&q, &qd, &qdd, true).as_slice(),
+        ))
+    }
+
+    /// ``q''`` under the joint torques ``tau`` (Cholesky of ``M``), rad/s^2.
+    fn forward_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (q, qd, tau) = (
+            self.joints(py, "q", q)?,
+            self.joints(py, "qd", qd)?,
+            self.joints(py, "tau", tau)?,
+        );
+        let qdd = self.chain.forward_dynamics(&q, &qd, &tau).ok_or_else(|| {
+            HafcError::new_err("q: the mass matrix is not positive definite there")
+        })?;
+        Ok(vector(py, qdd.as_slice()))
+    }
+
+    /// The tool point in the base frame, m.
+    fn tool_position<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let q = self.joints(py, "q", q)?;
+        Ok(vector(py, self.chain.tool_position(&q).as_slice()))
+    }
+
+    /// Kinetic and potential energy, J (potential zero at the base).
+    fn energy(
+        &self,
+        py: Python<'_>,
+        q: &Bound<'_, PyAny>,
+        qd: &Bound<'_, PyAny>,
+    ) -> PyResult<(f64, f64)> {
+        let (q, qd) = (self.joints(py, "q", q)?, self.joints(py, "qd", qd)?);
+        Ok(self.chain.energy(&q, &qd))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Arm({} joints: {})",
+            self.chain.dof(),
+            self.joint_names().join(", ")
+        )
+    }
+}

@@ -1,0 +1,66 @@
+"""The arm's rigid-body dynamics against Pinocchio (an independent
+implementation, the ``pin`` package), read from the same URDF: ``M(q)``,
+``C(q, q') q'``, ``g(q)``, the inverse dynamics and the tool point on 1,000
+random configurations of each shipped arm."""
+
+import numpy as np
+import pytest
+
+import hafc
+
+pin = pytest.importorskip("pinocchio")
+
+GRAVITY = 9.80665
+
+
+def pinocchio_model(text: str):
+    model = pin.buildModelFromXML(text)
+    model.gravity.linear = np.array([0.0, 0.0, -GRAVITY])
+    return model, model.createData()
+
+
+def relative(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
+
+
+@pytest.mark.parametrize("name", ["iiwa14"])
+def test_the_dynamics_agree_with_pinocchio(name: str) -> None:
+    arm = hafc.Arm.shipped(name)
+    model, data = pinocchio_model(arm.to_urdf())
+    assert model.nq == model.nv == arm.dof
+    # Pinocchio's joints in the same order as hafc's
+    assert [model.names[i] for i in range(1, model.njoints)] == arm.joint_names
+    rng = np.random.default_rng(7)
+    worst = {"M": 0.0, "Cqd": 0.0, "g": 0.0, "rnea": 0.0, "tool": 0.0}
+    tool_frame = model.getFrameId("iiwa_link_ee")
+    for _ in range(1000):
+        q = rng.uniform(-np.pi, np.pi, arm.dof)
+        qd = rng.uniform(-2.0, 2.0, arm.dof)
+        qdd = rng.uniform(-5.0, 5.0, arm.dof)
+        m_pin = pin.crba(model, data, q)
+        m_pin = np.triu(m_pin) + np.triu(m_pin, 1).T
+        g_pin = pin.computeGeneralizedGravity(model, data, q)
+        c_pin = pin.nonLinearEffects(model, data, q, qd) - g_pin
+        tau_pin = pin.rnea(model, data, q, qd, qdd)
+        pin.framesForwardKinematics(model, data, q)
+        tool_pin = data.oMf[tool_frame].translation
+        worst["M"] = max(worst["M"], relative(arm.mass_matrix(q), m_pin))
+        worst["g"] = max(worst["g"], relative(arm.gravity(q), g_pin))
+        worst["Cqd"] = max(worst["Cqd"], relative(arm.coriolis(q, qd), c_pin))
+        worst["rnea"] = max(worst["rnea"], relative(arm.inverse_dynamics(q, qd, qdd), tau_pin))
+        worst["tool"] = max(worst["tool"], relative(arm.tool_position(q), tool_pin))
+    print(name, {k: f"{v:.2e}" for k, v in worst.items()})
+    assert all(v < 1e-10 for v in worst.values()), worst
+
+
+def test_the_arm_refuses_bad_input_naming_it() -> None:
+    arm = hafc.Arm.shipped("iiwa14")
+    with pytest.raises(hafc.HafcError, match="q: expected 7 values, one per joint, got 3"):
+        arm.mass_matrix([0.0, 0.0, 0.0])
+    with pytest.raises(hafc.HafcError, match=r"qd\[2\]: must be finite"):
+        arm.coriolis(np.zeros(7), [0, 0, np.nan, 0, 0, 0, 0])
+    with pytest.raises(hafc.HafcError, match="no shipped arm 'ur5'"):
+        hafc.Arm.shipped("ur5")
+    text = arm.to_urdf().replace('type="revolute"', 'type="prismatic"', 1)
+    with pytest.raises(hafc.HafcError, match="urdf: joint 'iiwa_joint_1': type Prismatic is not supported"):
+        hafc.Arm.from_urdf(text)

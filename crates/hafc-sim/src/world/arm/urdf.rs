@@ -1,0 +1,251 @@
+//! An arm's rigid-body model from a URDF: a serial chain of revolute joints
+//! on a fixed base (URDF read by `urdf-rs`). Fixed joints merge their link
+//! into the body they hang on (its inertia moved to that body's frame);
+//! `continuous` joints are revolute joints without limits. What the model
+//! cannot take is refused naming the element: a prismatic, floating,
+//! planar or spherical joint, a mimic joint, a zero axis, a tree that
+//! branches into two moving joints, a robot with no joint or several roots.
+//! A joint's `<dynamics>` (damping, friction) is read by nobody: the
+//! drive's friction and damping are the testbed's (`[[arm.joints]]`), and
+//! the rotor's inertia is the motor side's `J_m N^2` (method section 12),
+//! never added to the links as well.
+
+use super::dynamics::{Body, Chain};
+use crate::error::SimError;
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3};
+use std::collections::HashMap;
+
+/// A pose of the URDF (`xyz`, `rpy`) as an isometry.
+fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
+    let [x, y, z] = *p.xyz;
+    let [r, pi, yaw] = *p.rpy;
+    Isometry3::from_parts(
+        Translation3::new(x, y, z),
+        UnitQuaternion::from_euler_angles(r, pi, yaw),
+    )
+}
+
+/// Mass, centre of mass and inertia about it, in one frame.
+#[derive(Debug, Clone, Copy)]
+struct MassProperties {
+    mass: f64,
+    com: Vector3<f64>,
+    inertia: Matrix3<f64>,
+}
+
+impl MassProperties {
+    const NONE: MassProperties = MassProperties {
+        mass: 0.0,
+        com: Vector3::new(0.0, 0.0, 0.0),
+        inertia: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    };
+
+    /// The two bodies as one (parallel-axis theorem about the joint
+    /// centre of mass).
+    fn plus(self, o: MassProperties) -> MassProperties {
+        let mass = self.mass + o.mass;
+        if mass == 0.0 {
+            return MassProperties::NONE;
+        }
+        let com = (self.com * self.mass + o.com * o.mass) / mass;
+        let shift =
+            |m: f64, d: Vector3<f64>| m * (Matrix3::identity() * d.dot(&d) - d * d.transpose());
+        MassProperties {
+            mass,
+            com,
+            inertia: self.inertia
+                + shift(self.mass, self.com - com)
+                + o.inertia
+                + shift(o.mass, o.com - com),
+        }
+    }
+
+    /// These properties, given in a frame placed at `at` in another, in
+    /// that other frame.
+    fn moved(self, at: &Isometry3<f64>) -> MassProperties {
+        let r = at.rotation.to_rotation_matrix().into_inner();
+        MassProperties {
+            mass: self.mass,
+            com: at.transform_point(&self.com.into()).coords,
+            inertia: r * self.inertia * r.transpose(),
+        }
+    }
+}
+
+/// A link's inertial element in the link's frame (none: massless).
+fn link_mass(link: &urdf_rs::Link) -> Result<MassProperties, SimError> {
+    let i = &link.inertial;
+    let t = &i.inertia;
+    let inertia = Matrix3::new(
+        t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz,
+    );
+    let m = i.mass.value;
+    let key = || format!("urdf: link '{}'", link.name);
+    if !(m.is_finite() && m >= 0.0) {
+        return Err(SimError::invalid(
+            key(),
+            format!("mass must be finite and not negative (is {m})"),
+        ));
+    }
+    if !inertia.iter().all(|x| x.is_finite()) {
+        return Err(SimError::invalid(key(), "inertia must be finite"));
+    }
+    let at = pose(&i.origin);
+    Ok(MassProperties {
+        mass: m,
+        com: Vector3::zeros(),
+        inertia,
+    }
+    .moved(&at))
+}
+
+/// The chain of the URDF `text`, gravity `gravity` (base frame, m/s^2), the
+/// tool point at the origin of `tool_link` (default: the last link of the
+/// chain, after its fixed joints).
+pub fn chain_from_urdf(
+    text: &str,
+    gravity: Vector3<f64>,
+    tool_link: Option<&str>,
+) -> Result<Chain, SimError> {
+    let robot =
+        urdf_rs::read_from_string(text).map_err(|e| SimError::invalid("urdf", e.to_string()))?;
+    let links: HashMap<&str, &urdf_rs::Link> =
+        robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
+    let mut children: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();
+    for j in &robot.joints {
+        for l in [&j.parent.link, &j.child.link] {
+            if !links.contains_key(l.as_str()) {
+                return Err(SimError::invalid(
+                    format!("urdf: joint '{}'", j.name),
+                    format!("names the link '{l}', which the file does not have"),
+                ));
+            }
+        }
+        if j.mimic.is_some() {
+            return Err(SimError::invalid(
+                format!("urdf: joint '{}'", j.name),
+                "mimic joints are not supported",
+            ));
+        }
+        use urdf_rs::JointType::*;
+        match j.joint_type {
+            Revolute | Continuous | Fixed => {}
+            ref other => {
+                return Err(SimError::invalid(
+                    format!("urdf: joint '{}'", j.name),
+                    format!(
+                    "type {other:?} is not supported: revolute, continuous and fixed joints only"
+                ),
+                ))
+            }
+        }
+        children.entry(j.parent.link.as_str()).or_default().push(j);
+    }
+    let child_of: std::collections::HashSet<&str> =
+        robot.joints.iter().map(|j| j.child.link.as_str()).collect();
+    let roots: Vec<&str> = robot
+        .links
+        .iter()
+        .map(|l| l.name.as_str())
+        .filter(|l| !child_of.contains(l))
+        .collect();
+    let root = match roots.as_slice() {
+        [r] => *r,
+        _ => {
+            return Err(SimError::invalid(
+                "urdf",
+                format!(
+                    "a chain has one root link; the file has {}: {}",
+                    roots.len(),
+                    roots.join(", ")
+                ),
+            ))
+        }
+    };
+    let mut bodies: Vec<Body> = Vec::new();
+    // the cluster of links rigidly attached to the current body (the base
+    // first), each with its placement in the body's frame
+    let mut start: (&str, Isometry3<f64>) = (root, Isometry3::identity());
+    let mut tool = (None::<&str>, Vector3::zeros());
+    loop {
+        let mut cluster = vec![start];
+        let mut moving: Vec<(&urdf_rs::Joint, Isometry3<f64>)> = Vec::new();
+        let mut k = 0;
+        while k < cluster.len() {
+            let (link, at) = cluster[k];
+            for j in children.get(link).into_iter().flatten() {
+                let placed = at * pose(&j.origin);
+                match j.joint_type {
+                    urdf_rs::JointType::Fixed => cluster.push((j.child.link.as_str(), placed)),
+                    _ => moving.push((j, placed)),
+                }
+            }
+            k += 1;
+        }
+        if let Some(b) = bodies.last_mut() {
+            let mut m = MassProperties::NONE;
+            for (link, at) in &cluster {
+                m = m.plus(link_mass(links[link])?.moved(at));
+            }
+            b.mass = m.mass;
+            b.com = m.com;
+            b.inertia = m.inertia;
+        }
+        match moving.as_slice() {
+            [] => {
+                // the tool: the named link of the last body, else its last
+                // link
+                let pick = match tool_link {
+                    Some(name) => cluster.iter().find(|(l, _)| *l == name),
+                    None => cluster.last(),
+                };
+                tool = pick.map_or(tool, |(l, at)| (Some(*l), at.translation.vector));
+                break;
+            }
+            [(j, at)] => {
+                let a = Vector3::new(j.axis.xyz[0], j.axis.xyz[1], j.axis.xyz[2]);
+                let axis = Unit::try_new(a, 1e-12).ok_or_else(|| {
+                    SimError::invalid(format!("urdf: joint '{}'", j.name), "the axis is zero")
+                })?;
+                bodies.push(Body {
+                    joint: j.name.clone(),
+                    rotation: Rotation3::from(at.rotation),
+                    translation: at.translation.vector,
+                    axis,
+                    mass: 0.0,
+                    com: Vector3::zeros(),
+                    inertia: Matrix3::zeros(),
+                });
+                start = (j.child.link.as_str(), Isometry3::identity());
+            }
+            many => {
+                let names: Vec<&str> = many.iter().map(|(j, _)| j.name.as_str()).collect();
+                return Err(SimError::invalid(
+                    format!("urdf: link '{}'", cluster[0].0),
+                    format!(
+                        "the arm branches into {} moving joints ({}): a serial chain only",
+                        many.len(),
+                        names.join(", ")
+                    ),
+                ));
+            }
+        }
+    }
+    if bodies.is_empty() {
+        return Err(SimError::invalid(
+            "urdf",
+            "no revolute joint: nothing moves",
+        ));
+    }
+    if let (Some(name), None) = (tool_link, tool.0) {
+        return Err(SimError::invalid(
+            "tool_link",
+            format!("'{name}' is not a link of the last body"),
+        ));
+    }
+    Ok(Chain {
+        bodies,
+        gravity,
+        tool: tool.1,
+    })
+}

@@ -1,0 +1,152 @@
+//! The arm's rigid-body part: the URDF reader's refusals and the dynamics'
+//! physics (the comparison with Pinocchio is in the Python tests, where
+//! Pinocchio is).
+
+use hafc_sim::world::arm::{chain_from_urdf, Chain};
+use nalgebra::{DVector, Vector3};
+
+const IIWA: &str = include_str!("../arms/iiwa14.urdf");
+const G: Vector3<f64> = Vector3::new(0.0, 0.0, -hafc_sim::world::plant::GRAVITY);
+
+fn iiwa() -> Chain {
+    chain_from_urdf(IIWA, G, None).unwrap()
+}
+
+/// A reproducible configuration in the joints' ranges.
+fn config(k: usize) -> Vec<f64> {
+    (0..7)
+        .map(|i| ((k * 7 + i) as f64 * 0.618_034).fract() * 4.0 - 2.0)
+        .collect()
+}
+
+#[test]
+fn the_iiwa_reads_as_seven_joints_with_its_masses_and_flange() {
+    let c = iiwa();
+    assert_eq!(c.dof(), 7);
+    assert_eq!(c.bodies[0].joint, "iiwa_joint_1");
+    let mass: f64 = c.bodies.iter().map(|b| b.mass).sum();
+    // the links 1..7 of Drake's file (link 0 is the fixed base)
+    assert!(
+        (mass - (5.76 + 6.35 + 3.5 * 3.0 + 1.8 + 1.2)).abs() < 1e-12,
+        "{mass}"
+    );
+    // stretched upwards: the flange 0.1575 + 0.2025 + 0.2045 + 0.2155 + 0.1845
+    // + 0.2155 + 0.081 + 0.045 m above the base
+    let p = c.tool_position(&[0.0; 7]);
+    assert!(p.x.abs() < 1e-12 && p.y.abs() < 1e-12, "{p}");
+    assert!((p.z - 1.306).abs() < 1e-12, "{p}");
+}
+
+#[test]
+fn inverse_dynamics_is_m_qdd_plus_c_plus_g_and_m_is_positive_definite() {
+    let c = iiwa();
+    for k in 0..50 {
+        let (q, qd, qdd) = (config(k), config(k + 1000), config(k + 2000));
+        let m = c.mass_matrix(&q);
+        assert!((&m - m.transpose()).amax() < 1e-14);
+        assert!(m.clone().cholesky().is_some());
+        let tau = c.inverse_dynamics(&q, &qd, &qdd, true);
+        let sum =
+            &m * DVector::from_column_slice(&qdd) + c.coriolis(&q, &qd) + c.gravity_torques(&q);
+        assert!((&tau - &sum).amax() < 1e-10 * tau.amax(), "{k}");
+        // and the forward dynamics inverts it
+        let back = c.forward_dynamics(&q, &qd, tau.as_slice()).unwrap();
+        assert!((back - DVector::from_column_slice(&qdd)).amax() < 1e-9);
+        // C q' does no work on the arm: q'^T (M' - 2C) q' = 0 in the
+        // energy balance, checked through the power of gravity below
+    }
+}
+
+/// The power that the gravity torques take is the rate of the potential
+/// energy: `q'^T g(q) = dV/dt`.
+#[test]
+fn gravity_torques_are_the_gradient_of_the_potential() {
+    let c = iiwa();
+    for k in 0..20 {
+        let q = config(k);
+        let g = c.gravity_torques(&q);
+        for i in 0..7 {
+            let h = 1e-6;
+            let (mut a, mut b) = (q.clone(), q.clone());
+            a[i] += h;
+            b[i] -= h;
+            let dv = (c.energy(&a, &[0.0; 7]).1 - c.energy(&b, &[0.0; 7]).1) / (2.0 * h);
+            assert!(
+                (dv - g[i]).abs() < 1e-6 * g.amax().max(1.0),
+                "{k} {i}: {dv} {}",
+                g[i]
+            );
+        }
+    }
+}
+
+/// Without friction and damping the arm falls and swings for 10 s keeping
+/// its energy (RK4, 0.25 ms).
+#[test]
+fn the_free_arm_conserves_its_energy() {
+    let c = iiwa();
+    let mut q = vec![0.3, 1.0, -0.4, -1.2, 0.5, 0.8, 0.1];
+    let mut qd = vec![0.0; 7];
+    let tau = [0.0; 7];
+    let e0 = {
+        let (k, v) = c.energy(&q, &qd);
+        k + v
+    };
+    let dt = 2.5e-4;
+    let f = |q: &[f64], qd: &[f64]| c.forward_dynamics(q, qd, &tau).unwrap();
+    let add = |x: &[f64], d: &[f64], s: f64| -> Vec<f64> {
+        x.iter().zip(d).map(|(a, b)| a + s * b).collect()
+    };
+    let mut swing: f64 = 0.0;
+    for _ in 0..(10.0 / dt) as usize {
+        let k1v = f(&q, &qd);
+        let k1q = qd.clone();
+        let (q2, v2) = (add(&q, &k1q, dt / 2.0), add(&qd, k1v.as_slice(), dt / 2.0));
+        let k2v = f(&q2, &v2);
+        let (q3, v3) = (add(&q, &v2, dt / 2.0), add(&qd, k2v.as_slice(), dt / 2.0));
+        let k3v = f(&q3, &v3);
+        let (q4, v4) = (add(&q, &v3, dt), add(&qd, k3v.as_slice(), dt));
+        let k4v = f(&q4, &v4);
+        for i in 0..7 {
+            q[i] += dt / 6.0 * (k1q[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
+            qd[i] += dt / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i]);
+        }
+        swing = swing.max(qd.iter().fold(0.0, |m: f64, x| m.max(x.abs())));
+    }
+    let (k, v) = c.energy(&q, &qd);
+    let drift = ((k + v) - e0).abs() / e0.abs().max(k.abs());
+    assert!(swing > 1.0, "the arm swings ({swing} rad/s)");
+    eprintln!("energy drift over 10 s: {drift:.2e} (swing up to {swing:.2} rad/s)");
+    assert!(drift < 1e-9, "energy drift {drift:e}");
+}
+
+#[test]
+fn what_the_model_cannot_take_is_refused_naming_the_element() {
+    let cases = [
+        (IIWA.replacen("type=\"revolute\"", "type=\"prismatic\"", 1), "urdf: joint 'iiwa_joint_1': type Prismatic is not supported"),
+        (IIWA.replacen("<axis xyz=\"0 0 1\"/>", "<axis xyz=\"0 0 0\"/>", 1), "urdf: joint 'iiwa_joint_1': the axis is zero"),
+        (IIWA.replacen("<mass value=\"5.76\"/>", "<mass value=\"-1\"/>", 1), "urdf: link 'iiwa_link_1': mass must be finite and not negative"),
+        (IIWA.replacen("<link name=\"base\"/>", "<link name=\"base\"/><link name=\"stray\"/>", 1), "urdf: a chain has one root link; the file has 2"),
+        (
+            IIWA.replacen(
+                "</robot>",
+                "<joint name=\"extra\" type=\"revolute\"><parent link=\"iiwa_link_3\"/><child link=\"side\"/><axis xyz=\"1 0 0\"/><limit effort=\"1\" lower=\"-1\" upper=\"1\" velocity=\"1\"/></joint><link name=\"side\"/></robot>",
+                1,
+            ),
+            "urdf: link 'iiwa_link_3': the arm branches into 2 moving joints",
+        ),
+        ("<robot name=\"x\"><link name=\"a\"/></robot>".to_string(), "urdf: no revolute joint"),
+        ("not xml".to_string(), "urdf: "),
+    ];
+    for (text, want) in cases {
+        let e = chain_from_urdf(&text, G, None).unwrap_err().to_string();
+        assert!(e.starts_with(want), "{want}: {e}");
+    }
+    let e = chain_from_urdf(IIWA, G, Some("iiwa_link_3"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("tool_link: 'iiwa_link_3' is not a link of the last body"),
+        "{e}"
+    );
+}

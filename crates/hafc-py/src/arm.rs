@@ -78,7 +78,7 @@ impl Arm {
     ///
     /// Parameters
     /// ----------
-    /// name : {"iiwa14"}
+    /// name : {"iiwa14", "manutec_r3"}
     ///     The arm.
     ///
     /// Returns

@@ -23,8 +23,8 @@ def relative(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
 
 
-@pytest.mark.parametrize("name", ["iiwa14"])
-def test_the_dynamics_agree_with_pinocchio(name: str) -> None:
+@pytest.mark.parametrize("name, tool", [("iiwa14", "iiwa_link_ee"), ("manutec_r3", "r3_flange")])
+def test_the_dynamics_agree_with_pinocchio(name: str, tool: str) -> None:
     arm = hafc.Arm.shipped(name)
     model, data = pinocchio_model(arm.to_urdf())
     assert model.nq == model.nv == arm.dof
@@ -32,7 +32,7 @@ def test_the_dynamics_agree_with_pinocchio(name: str) -> None:
     assert [model.names[i] for i in range(1, model.njoints)] == arm.joint_names
     rng = np.random.default_rng(7)
     worst = {"M": 0.0, "Cqd": 0.0, "g": 0.0, "rnea": 0.0, "tool": 0.0}
-    tool_frame = model.getFrameId("iiwa_link_ee")
+    tool_frame = model.getFrameId(tool)
     for _ in range(1000):
         q = rng.uniform(-np.pi, np.pi, arm.dof)
         qd = rng.uniform(-2.0, 2.0, arm.dof)

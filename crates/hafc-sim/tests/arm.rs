@@ -38,6 +38,22 @@ fn the_iiwa_reads_as_seven_joints_with_its_masses_and_flange() {
 }
 
 #[test]
+fn the_manutec_r3_reads_as_six_joints_with_its_masses_and_flange() {
+    let text = hafc_sim::world::arm::shipped("manutec_r3").unwrap();
+    let c = chain_from_urdf(text, G, None).unwrap();
+    assert_eq!(c.dof(), 6);
+    let mass: f64 = c.bodies.iter().map(|b| b.mass).sum();
+    assert!(
+        (mass - (1.0 + 56.5 + 26.4 + 28.7 + 5.2 + 0.5)).abs() < 1e-12,
+        "{mass}"
+    );
+    // the MSL's frames are y-up; the bodies' r add up to 2.05 m along it
+    // and 0.3 - 0.155 m along its z, this file's -y
+    let p = c.tool_position(&[0.0; 6]);
+    assert!((p - Vector3::new(0.0, -0.145, 2.05)).norm() < 1e-12, "{p}");
+}
+
+#[test]
 fn inverse_dynamics_is_m_qdd_plus_c_plus_g_and_m_is_positive_definite() {
     let c = iiwa();
     for k in 0..50 {
@@ -84,10 +100,17 @@ fn gravity_torques_are_the_gradient_of_the_potential() {
 /// its energy (RK4, 0.25 ms).
 #[test]
 fn the_free_arm_conserves_its_energy() {
-    let c = iiwa();
-    let mut q = vec![0.3, 1.0, -0.4, -1.2, 0.5, 0.8, 0.1];
-    let mut qd = vec![0.0; 7];
-    let tau = [0.0; 7];
+    for name in ["iiwa14", "manutec_r3"] {
+        let c = chain_from_urdf(hafc_sim::world::arm::shipped(name).unwrap(), G, None).unwrap();
+        free_fall(name, &c);
+    }
+}
+
+fn free_fall(name: &str, c: &Chain) {
+    let n = c.dof();
+    let mut q: Vec<f64> = [0.3, 1.0, -0.4, -1.2, 0.5, 0.8, 0.1][..n].to_vec();
+    let mut qd = vec![0.0; n];
+    let tau = vec![0.0; n];
     let e0 = {
         let (k, v) = c.energy(&q, &qd);
         k + v
@@ -107,7 +130,7 @@ fn the_free_arm_conserves_its_energy() {
         let k3v = f(&q3, &v3);
         let (q4, v4) = (add(&q, &v3, dt), add(&qd, k3v.as_slice(), dt));
         let k4v = f(&q4, &v4);
-        for i in 0..7 {
+        for i in 0..n {
             q[i] += dt / 6.0 * (k1q[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
             qd[i] += dt / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i]);
         }
@@ -116,7 +139,7 @@ fn the_free_arm_conserves_its_energy() {
     let (k, v) = c.energy(&q, &qd);
     let drift = ((k + v) - e0).abs() / e0.abs().max(k.abs());
     assert!(swing > 1.0, "the arm swings ({swing} rad/s)");
-    eprintln!("energy drift over 10 s: {drift:.2e} (swing up to {swing:.2} rad/s)");
+    eprintln!("{name}: energy drift over 10 s: {drift:.2e} (joints up to {swing:.2} rad/s)");
     assert!(drift < 1e-9, "energy drift {drift:e}");
 }
 

@@ -9,7 +9,10 @@ pub use urdf::chain_from_urdf;
 
 /// The shipped arms' URDFs by name (`crates/hafc-sim/arms/`, each with the
 /// provenance of its numbers in its header).
-pub const SHIPPED: &[(&str, &str)] = &[("iiwa14", include_str!("../../../arms/iiwa14.urdf"))];
+pub const SHIPPED: &[(&str, &str)] = &[
+    ("iiwa14", include_str!("../../../arms/iiwa14.urdf")),
+    ("manutec_r3", include_str!("../../../arms/manutec_r3.urdf")),
+];
 
 /// A shipped arm's URDF; the error names the shipped ones.
 pub fn shipped(name: &str) -> Result<&'static str, crate::error::SimError> {

@@ -90,9 +90,88 @@ impl Arm {
         Arm::from_urdf(text, None, (0.0, 0.0, -hafc_sim::world::plant::GRAVITY))
     }
 
-    /// The URDF the arm was read from.
-    fn to_urdf(&self) -> String {
+    /// The URDF text the arm was read from.
+    #[getter]
+    fn source_urdf(&self) -> String {
         self.urdf.clone()
+    }
+
+    /// The arm's rigid-body model written back as a URDF (fixed links and
+    /// the payload merged into the bodies they hang on; no visual or
+    /// collision elements).
+    ///
+    /// Parameters
+    /// ----------
+    /// name : str
+    ///     The robot's name in the file.
+    ///
+    /// Returns
+    /// -------
+    /// str
+    #[pyo3(signature = (name="arm"))]
+    fn to_urdf(&self, name: &str) -> PyResult<String> {
+        hafc_sim::world::arm::chain_to_urdf(&self.chain, name).map_err(sim_err)
+    }
+
+    /// This arm carrying a payload at its tool frame.
+    ///
+    /// Parameters
+    /// ----------
+    /// mass : float
+    ///     kg.
+    /// com : array_like of 3 floats
+    ///     The centre of mass in the tool frame, m.
+    /// inertia : array_like of shape (3, 3), optional
+    ///     About the centre of mass, tool frame axes, kg m^2 (default: a
+    ///     point mass).
+    ///
+    /// Returns
+    /// -------
+    /// Arm
+    ///
+    /// Raises
+    /// ------
+    /// HafcError
+    ///     A payload that is not physical, naming the field.
+    #[pyo3(signature = (mass, com, inertia=None))]
+    fn with_payload(
+        &self,
+        py: Python<'_>,
+        mass: f64,
+        com: &Bound<'_, PyAny>,
+        inertia: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Arm> {
+        let c = real_vector(py, "com", com)?;
+        if c.len() != 3 {
+            return Err(HafcError::new_err(format!(
+                "com: expected 3 values, got {}",
+                c.len()
+            )));
+        }
+        let i = match inertia {
+            None => nalgebra::Matrix3::zeros(),
+            Some(x) => {
+                let flat = py.import("numpy")?.call_method1("ravel", (x,))?;
+                let v = real_vector(py, "inertia", &flat)?;
+                if v.len() != 9 {
+                    return Err(HafcError::new_err(format!(
+                        "inertia: expected a 3 x 3 matrix, got {} values",
+                        v.len()
+                    )));
+                }
+                nalgebra::Matrix3::from_row_slice(&v)
+            }
+        };
+        let p = hafc_sim::world::arm::Payload {
+            mass,
+            com: Vector3::new(c[0], c[1], c[2]),
+            inertia: i,
+        };
+        p.validate().map_err(sim_err)?;
+        Ok(Arm {
+            chain: self.chain.with_payload(&p),
+            urdf: self.urdf.clone(),
+        })
     }
 
     /// The number of joints.

@@ -26,7 +26,7 @@ def relative(a: np.ndarray, b: np.ndarray) -> float:
 @pytest.mark.parametrize("name, tool", [("iiwa14", "iiwa_link_ee"), ("manutec_r3", "r3_flange")])
 def test_the_dynamics_agree_with_pinocchio(name: str, tool: str) -> None:
     arm = hafc.Arm.shipped(name)
-    model, data = pinocchio_model(arm.to_urdf())
+    model, data = pinocchio_model(arm.source_urdf)
     assert model.nq == model.nv == arm.dof
     # Pinocchio's joints in the same order as hafc's
     assert [model.names[i] for i in range(1, model.njoints)] == arm.joint_names
@@ -61,6 +61,36 @@ def test_the_arm_refuses_bad_input_naming_it() -> None:
         arm.coriolis(np.zeros(7), [0, 0, np.nan, 0, 0, 0, 0])
     with pytest.raises(hafc.HafcError, match="no shipped arm 'ur5'"):
         hafc.Arm.shipped("ur5")
-    text = arm.to_urdf().replace('type="revolute"', 'type="prismatic"', 1)
+    text = arm.source_urdf.replace('type="revolute"', 'type="prismatic"', 1)
     with pytest.raises(hafc.HafcError, match="urdf: joint 'iiwa_joint_1': type Prismatic is not supported"):
         hafc.Arm.from_urdf(text)
+
+
+@pytest.mark.parametrize("name, tool", [("iiwa14", "iiwa_link_ee"), ("manutec_r3", "r3_flange")])
+def test_a_payload_and_the_written_urdf_agree_with_pinocchio(name: str, tool: str) -> None:
+    """The payload merged into the last body against Pinocchio's own
+    ``appendBodyToJoint`` at the tool frame; the written URDF read by
+    Pinocchio as the same arm."""
+    mass, com = 7.5, np.array([0.02, -0.01, 0.09])
+    inertia = np.array([[0.03, 0.001, 0.0], [0.001, 0.02, 0.002], [0.0, 0.002, 0.01]])
+    arm = hafc.Arm.shipped(name).with_payload(mass, com, inertia)
+    model, data = pinocchio_model(hafc.Arm.shipped(name).source_urdf)
+    frame = model.frames[model.getFrameId(tool)]
+    model.appendBodyToJoint(frame.parentJoint, pin.Inertia(mass, com, inertia), frame.placement)
+    data = model.createData()
+    written, wdata = pinocchio_model(arm.to_urdf(name))
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        q = rng.uniform(-np.pi, np.pi, arm.dof)
+        qd = rng.uniform(-2.0, 2.0, arm.dof)
+        m_pin = pin.crba(model, data, q)
+        m_pin = np.triu(m_pin) + np.triu(m_pin, 1).T
+        assert relative(arm.mass_matrix(q), m_pin) < 1e-10
+        assert relative(arm.gravity(q), pin.computeGeneralizedGravity(model, data, q)) < 1e-10
+        nle = pin.nonLinearEffects(model, data, q, qd)
+        assert relative(arm.coriolis(q, qd) + arm.gravity(q), nle) < 1e-10
+        assert relative(arm.gravity(q), pin.computeGeneralizedGravity(written, wdata, q)) < 1e-10
+    with pytest.raises(hafc.HafcError, match="payload.mass: must be finite and not negative"):
+        arm.with_payload(-1.0, [0, 0, 0])
+    with pytest.raises(hafc.HafcError, match="payload.inertia: must be finite and symmetric"):
+        arm.with_payload(1.0, [0, 0, 0], [[1, 2, 0], [0, 1, 0], [0, 0, 1]])

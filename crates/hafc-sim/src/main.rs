@@ -22,6 +22,26 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// An arm's rigid-body model (a shipped arm or a URDF): prints its
+    /// joints, masses and tool point, and with --export-urdf writes the
+    /// model back as a URDF (fixed links and the payload merged).
+    Arm {
+        /// A shipped arm: iiwa14 or manutec_r3.
+        #[arg(long, conflicts_with = "urdf")]
+        arm: Option<String>,
+        /// A URDF file (a serial chain of revolute joints).
+        #[arg(long)]
+        urdf: Option<PathBuf>,
+        /// A payload at the tool frame, kg (a point mass at --payload-com).
+        #[arg(long, default_value_t = 0.0)]
+        payload_mass: f64,
+        /// The payload's centre of mass in the tool frame, m: `x,y,z`.
+        #[arg(long, value_delimiter = ',', default_value = "0,0,0")]
+        payload_com: Vec<f64>,
+        /// Write the model as a URDF to this file (atomically).
+        #[arg(long)]
+        export_urdf: Option<PathBuf>,
+    },
     /// Runs the paper's comparison (its five schemes and two industrial
     /// baselines) and prints its Table 2.
     Reproduce(ReproduceArgs),
@@ -284,6 +304,13 @@ fn main() -> ExitCode {
             print!("{}", Testbed::default().to_toml());
             Ok(())
         }
+        Command::Arm {
+            arm,
+            urdf,
+            payload_mass,
+            payload_com,
+            export_urdf,
+        } => commands::arm(arm, urdf, payload_mass, &payload_com, export_urdf),
         Command::Stress {
             testbed,
             executions,

@@ -173,3 +173,53 @@ fn what_the_model_cannot_take_is_refused_naming_the_element() {
         "{e}"
     );
 }
+
+/// The model written back as a URDF reads as the same dynamics, with a
+/// payload merged into its last body.
+#[test]
+fn the_exported_urdf_reads_back_as_the_same_arm() {
+    use hafc_sim::world::arm::{chain_to_urdf, Payload};
+    for name in ["iiwa14", "manutec_r3"] {
+        let c = chain_from_urdf(hafc_sim::world::arm::shipped(name).unwrap(), G, None).unwrap();
+        let loaded = c.with_payload(&Payload::point(7.0, Vector3::new(0.01, -0.02, 0.08)));
+        for arm in [&c, &loaded] {
+            let text = chain_to_urdf(arm, name).unwrap();
+            let back = chain_from_urdf(&text, G, None).unwrap();
+            let n = arm.dof();
+            for k in 0..20 {
+                let (q, qd) = (&config(k)[..n], &config(k + 500)[..n]);
+                let scale = arm.mass_matrix(q).amax();
+                assert!(
+                    (arm.mass_matrix(q) - back.mass_matrix(q)).amax() < 1e-12 * scale,
+                    "{name}"
+                );
+                let g = arm.gravity_torques(q);
+                assert!(
+                    (&g - back.gravity_torques(q)).amax() < 1e-12 * g.amax(),
+                    "{name}"
+                );
+                let c1 = arm.coriolis(q, qd);
+                assert!(
+                    (&c1 - back.coriolis(q, qd)).amax() < 1e-12 * c1.amax(),
+                    "{name}"
+                );
+                assert!((arm.tool_position(q) - back.tool_position(q)).norm() < 1e-12);
+            }
+        }
+        // the payload weighs on the arm: 7 kg more held at the flange
+        let q = [0.0, 0.6, 0.0, -0.8, 0.0, 0.5, 0.0];
+        let q = &q[..c.dof()];
+        assert!(
+            loaded.gravity_torques(q).amax() > c.gravity_torques(q).amax() + 1.0,
+            "{name}"
+        );
+    }
+    let bad = Payload::point(-1.0, Vector3::zeros())
+        .validate()
+        .unwrap_err()
+        .to_string();
+    assert!(
+        bad.starts_with("payload.mass: must be finite and not negative"),
+        "{bad}"
+    );
+}

@@ -1,10 +1,13 @@
-//! The `identify` and `replay` commands: friction from the testbed, from
-//! points or from a recorded log, and the observers replayed on a log.
+//! The `identify` and `replay` commands (friction from the testbed, from
+//! points or from a recorded log, and the observers replayed on a log) and
+//! the `arm` command.
 
+mod arm;
 mod identification;
 mod log_args;
 mod replay_log;
 
+pub use arm::arm;
 pub use identification::{identify, Source};
 pub use log_args::LogArgs;
 use log_args::{FitFrom, GravityArg};

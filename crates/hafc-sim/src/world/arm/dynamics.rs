@@ -13,13 +13,18 @@
 //! algorithms are short and are checked against Pinocchio on every shipped
 //! arm (`crates/hafc-py/tests/test_arm.py`).
 
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Rotation3, Unit, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Matrix6, Rotation3, Unit, Vector3, Vector6};
 
 /// One moving body of the chain and the revolute joint that carries it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Body {
     /// The joint's name in the URDF.
     pub joint: String,
+    /// The name of the link it moves (the first of the links fixed to it).
+    pub link: String,
+    /// The joint's limits `[lower, upper, effort, velocity]` as the URDF
+    /// gives them (rad, N m, rad/s; `None` for a continuous joint).
+    pub limits: Option<[f64; 4]>,
     /// The joint frame in the parent body's frame at `q = 0`: rotation.
     pub rotation: Rotation3<f64>,
     /// The joint frame's origin in the parent body's frame, m.
@@ -42,8 +47,110 @@ pub struct Chain {
     pub bodies: Vec<Body>,
     /// Gravity in the base frame, m/s^2.
     pub gravity: Vector3<f64>,
-    /// The tool point in the last body's frame, m.
-    pub tool: Vector3<f64>,
+    /// The tool frame (its origin the tool point) in the last body's
+    /// frame.
+    pub tool: Isometry3<f64>,
+    /// The tool frame's link name.
+    pub tool_link: String,
+}
+
+/// A payload at the flange (the tool frame): mass, centre of mass and the
+/// rotational inertia about it, in the tool frame's axes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Payload {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Centre of mass in the tool frame, m.
+    pub com: Vector3<f64>,
+    /// Inertia about the centre of mass, tool frame axes, kg m^2.
+    pub inertia: Matrix3<f64>,
+}
+
+impl Payload {
+    /// A point mass `mass` at `com` (tool frame).
+    pub fn point(mass: f64, com: Vector3<f64>) -> Payload {
+        Payload {
+            mass,
+            com,
+            inertia: Matrix3::zeros(),
+        }
+    }
+
+    /// Checks the payload; the error names the field (`payload.mass`).
+    pub fn validate(&self) -> Result<(), crate::error::SimError> {
+        let bad = |key: &str, why: &str| {
+            Err(crate::error::SimError::invalid(
+                format!("payload.{key}"),
+                why,
+            ))
+        };
+        if !(self.mass.is_finite() && self.mass >= 0.0) {
+            return bad("mass", "must be finite and not negative");
+        }
+        if !self.com.iter().all(|x| x.is_finite()) {
+            return bad("com", "must be finite");
+        }
+        let i = &self.inertia;
+        if !i.iter().all(|x| x.is_finite())
+            || (i - i.transpose()).amax() > 1e-12 * i.amax().max(1e-300)
+        {
+            return bad("inertia", "must be finite and symmetric");
+        }
+        if i.symmetric_eigenvalues()
+            .iter()
+            .any(|&e| e < -1e-12 * i.amax())
+        {
+            return bad("inertia", "must be positive semi-definite");
+        }
+        Ok(())
+    }
+}
+
+/// Mass, centre of mass and inertia about it, in one frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct MassProperties {
+    pub(crate) mass: f64,
+    pub(crate) com: Vector3<f64>,
+    pub(crate) inertia: Matrix3<f64>,
+}
+
+impl MassProperties {
+    pub(crate) const NONE: MassProperties = MassProperties {
+        mass: 0.0,
+        com: Vector3::new(0.0, 0.0, 0.0),
+        inertia: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    };
+
+    /// The two bodies as one (parallel-axis theorem about the joint
+    /// centre of mass).
+    pub(crate) fn plus(self, o: MassProperties) -> MassProperties {
+        let mass = self.mass + o.mass;
+        if mass == 0.0 {
+            return MassProperties::NONE;
+        }
+        let com = (self.com * self.mass + o.com * o.mass) / mass;
+        let shift =
+            |m: f64, d: Vector3<f64>| m * (Matrix3::identity() * d.dot(&d) - d * d.transpose());
+        MassProperties {
+            mass,
+            com,
+            inertia: self.inertia
+                + shift(self.mass, self.com - com)
+                + o.inertia
+                + shift(o.mass, o.com - com),
+        }
+    }
+
+    /// These properties, given in a frame placed at `at` in another, in
+    /// that other frame.
+    pub(crate) fn moved(self, at: &Isometry3<f64>) -> MassProperties {
+        let r = at.rotation.to_rotation_matrix().into_inner();
+        MassProperties {
+            mass: self.mass,
+            com: at.transform_point(&self.com.into()).coords,
+            inertia: r * self.inertia * r.transpose(),
+        }
+    }
 }
 
 /// The skew matrix `x×` of a vector.
@@ -233,10 +340,33 @@ impl Chain {
 
     /// The tool point in the base frame at `q`, m.
     pub fn tool_position(&self, q: &[f64]) -> Vector3<f64> {
+        let t = self.tool.translation.vector;
         match self.frames(q).last() {
-            Some((r, p)) => p + r * self.tool,
-            None => self.tool,
+            Some((r, p)) => p + r * t,
+            None => t,
         }
+    }
+
+    /// This chain carrying `payload` at its tool frame (merged into the
+    /// last body, as a fixed link is).
+    pub fn with_payload(&self, payload: &Payload) -> Chain {
+        let mut c = self.clone();
+        if let Some(b) = c.bodies.last_mut() {
+            let own = MassProperties {
+                mass: b.mass,
+                com: b.com,
+                inertia: b.inertia,
+            };
+            let carried = MassProperties {
+                mass: payload.mass,
+                com: payload.com,
+                inertia: payload.inertia,
+            }
+            .moved(&self.tool);
+            let m = own.plus(carried);
+            (b.mass, b.com, b.inertia) = (m.mass, m.com, m.inertia);
+        }
+        c
     }
 
     /// Kinetic and potential energy at `(q, q')`, J (the potential zero at

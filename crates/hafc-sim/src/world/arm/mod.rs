@@ -4,8 +4,8 @@
 pub mod dynamics;
 pub mod urdf;
 
-pub use dynamics::{Body, Chain};
-pub use urdf::chain_from_urdf;
+pub use dynamics::{Body, Chain, Payload};
+pub use urdf::{chain_from_urdf, chain_to_urdf};
 
 /// The shipped arms' URDFs by name (`crates/hafc-sim/arms/`, each with the
 /// provenance of its numbers in its header).

@@ -10,7 +10,7 @@
 //! the rotor's inertia is the motor side's `J_m N^2` (method section 12),
 //! never added to the links as well.
 
-use super::dynamics::{Body, Chain};
+use super::dynamics::{Body, Chain, MassProperties};
 use crate::error::SimError;
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3};
 use std::collections::HashMap;
@@ -23,53 +23,6 @@ fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
         Translation3::new(x, y, z),
         UnitQuaternion::from_euler_angles(r, pi, yaw),
     )
-}
-
-/// Mass, centre of mass and inertia about it, in one frame.
-#[derive(Debug, Clone, Copy)]
-struct MassProperties {
-    mass: f64,
-    com: Vector3<f64>,
-    inertia: Matrix3<f64>,
-}
-
-impl MassProperties {
-    const NONE: MassProperties = MassProperties {
-        mass: 0.0,
-        com: Vector3::new(0.0, 0.0, 0.0),
-        inertia: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
-    };
-
-    /// The two bodies as one (parallel-axis theorem about the joint
-    /// centre of mass).
-    fn plus(self, o: MassProperties) -> MassProperties {
-        let mass = self.mass + o.mass;
-        if mass == 0.0 {
-            return MassProperties::NONE;
-        }
-        let com = (self.com * self.mass + o.com * o.mass) / mass;
-        let shift =
-            |m: f64, d: Vector3<f64>| m * (Matrix3::identity() * d.dot(&d) - d * d.transpose());
-        MassProperties {
-            mass,
-            com,
-            inertia: self.inertia
-                + shift(self.mass, self.com - com)
-                + o.inertia
-                + shift(o.mass, o.com - com),
-        }
-    }
-
-    /// These properties, given in a frame placed at `at` in another, in
-    /// that other frame.
-    fn moved(self, at: &Isometry3<f64>) -> MassProperties {
-        let r = at.rotation.to_rotation_matrix().into_inner();
-        MassProperties {
-            mass: self.mass,
-            com: at.transform_point(&self.com.into()).coords,
-            inertia: r * self.inertia * r.transpose(),
-        }
-    }
 }
 
 /// A link's inertial element in the link's frame (none: massless).
@@ -166,7 +119,7 @@ pub fn chain_from_urdf(
     // the cluster of links rigidly attached to the current body (the base
     // first), each with its placement in the body's frame
     let mut start: (&str, Isometry3<f64>) = (root, Isometry3::identity());
-    let mut tool = (None::<&str>, Vector3::zeros());
+    let mut tool = (None::<&str>, Isometry3::identity());
     loop {
         let mut cluster = vec![start];
         let mut moving: Vec<(&urdf_rs::Joint, Isometry3<f64>)> = Vec::new();
@@ -199,7 +152,7 @@ pub fn chain_from_urdf(
                     Some(name) => cluster.iter().find(|(l, _)| *l == name),
                     None => cluster.last(),
                 };
-                tool = pick.map_or(tool, |(l, at)| (Some(*l), at.translation.vector));
+                tool = pick.map_or(tool, |(l, at)| (Some(*l), *at));
                 break;
             }
             [(j, at)] => {
@@ -207,8 +160,13 @@ pub fn chain_from_urdf(
                 let axis = Unit::try_new(a, 1e-12).ok_or_else(|| {
                     SimError::invalid(format!("urdf: joint '{}'", j.name), "the axis is zero")
                 })?;
+                use urdf_rs::JointType::Continuous;
+                let l = &j.limit;
                 bodies.push(Body {
                     joint: j.name.clone(),
+                    link: j.child.link.clone(),
+                    limits: (j.joint_type != Continuous)
+                        .then_some([l.lower, l.upper, l.effort, l.velocity]),
                     rotation: Rotation3::from(at.rotation),
                     translation: at.translation.vector,
                     axis,
@@ -243,9 +201,130 @@ pub fn chain_from_urdf(
             format!("'{name}' is not a link of the last body"),
         ));
     }
+    let tool_link = tool.0.unwrap_or_default().to_string();
     Ok(Chain {
         bodies,
         gravity,
         tool: tool.1,
+        tool_link,
     })
+}
+
+/// The rigid-body model of `chain` as a URDF named `name`: a base link,
+/// each body's joint (its placement, axis and limits) and link (its mass
+/// properties, fixed links and payload merged), and the tool frame on a
+/// fixed joint; reading it back gives the same dynamics.
+pub fn chain_to_urdf(chain: &Chain, name: &str) -> Result<String, SimError> {
+    let v = |x: &Vector3<f64>| urdf_rs::Vec3([x.x, x.y, x.z]);
+    let placed = |r: &Rotation3<f64>, p: &Vector3<f64>| {
+        let (roll, pitch, yaw) = r.euler_angles();
+        urdf_rs::Pose {
+            xyz: v(p),
+            rpy: urdf_rs::Vec3([roll, pitch, yaw]),
+        }
+    };
+    let link = |name: &str, m: Option<&Body>| urdf_rs::Link {
+        name: name.to_string(),
+        inertial: match m {
+            None => urdf_rs::Inertial::default(),
+            Some(b) => urdf_rs::Inertial {
+                origin: urdf_rs::Pose {
+                    xyz: v(&b.com),
+                    rpy: urdf_rs::Vec3([0.0; 3]),
+                },
+                mass: urdf_rs::Mass { value: b.mass },
+                inertia: urdf_rs::Inertia {
+                    ixx: b.inertia[(0, 0)],
+                    ixy: b.inertia[(0, 1)],
+                    ixz: b.inertia[(0, 2)],
+                    iyy: b.inertia[(1, 1)],
+                    iyz: b.inertia[(1, 2)],
+                    izz: b.inertia[(2, 2)],
+                },
+            },
+        },
+        visual: Vec::new(),
+        collision: Vec::new(),
+    };
+    let joint = |name: &str,
+                 parent: &str,
+                 child: &str,
+                 kind,
+                 origin,
+                 axis: Vector3<f64>,
+                 limits: Option<[f64; 4]>| {
+        let [lower, upper, effort, velocity] = limits.unwrap_or([0.0; 4]);
+        urdf_rs::Joint {
+            name: name.to_string(),
+            joint_type: kind,
+            origin,
+            parent: urdf_rs::LinkName {
+                link: parent.to_string(),
+            },
+            child: urdf_rs::LinkName {
+                link: child.to_string(),
+            },
+            axis: urdf_rs::Axis { xyz: v(&axis) },
+            limit: urdf_rs::JointLimit {
+                lower,
+                upper,
+                effort,
+                velocity,
+                ..Default::default()
+            },
+            calibration: None,
+            dynamics: None,
+            mimic: None,
+            safety_controller: None,
+        }
+    };
+    let base = "base";
+    let mut links = vec![link(base, None)];
+    let mut joints = Vec::new();
+    let mut parent = base.to_string();
+    for b in &chain.bodies {
+        use urdf_rs::JointType::{Continuous, Revolute};
+        let kind = if b.limits.is_some() {
+            Revolute
+        } else {
+            Continuous
+        };
+        let origin = placed(&b.rotation, &b.translation);
+        joints.push(joint(
+            &b.joint,
+            &parent,
+            &b.link,
+            kind,
+            origin,
+            b.axis.into_inner(),
+            b.limits,
+        ));
+        links.push(link(&b.link, Some(b)));
+        parent = b.link.clone();
+    }
+    let t = &chain.tool;
+    let tool_name =
+        if chain.tool_link.is_empty() || chain.bodies.iter().any(|b| b.link == chain.tool_link) {
+            format!("{parent}_tool")
+        } else {
+            chain.tool_link.clone()
+        };
+    joints.push(joint(
+        &format!("{tool_name}_joint"),
+        &parent,
+        &tool_name,
+        urdf_rs::JointType::Fixed,
+        placed(&t.rotation.to_rotation_matrix(), &t.translation.vector),
+        Vector3::x(),
+        None,
+    ));
+    links.push(link(&tool_name, None));
+    let robot = urdf_rs::Robot {
+        name: name.to_string(),
+        version: None,
+        links,
+        joints,
+        materials: Vec::new(),
+    };
+    urdf_rs::write_to_string(&robot).map_err(|e| SimError::invalid("urdf", e.to_string()))
 }

@@ -27,6 +27,7 @@
 //!   figures stay those of a firmware without them).
 #![no_std]
 
+pub mod cia402;
 pub mod control;
 
 use hafc_core::AxisConfig;

@@ -1,0 +1,225 @@
+//! The CiA 402 power state machine of the drive
+//! (`crates/hafc-firmware/src/cia402.rs`): every transition of IEC
+//! 61800-7-201 by its number, the statusword's patterns as a master reads
+//! them, faults that stay until a fault reset, and the modes of operation.
+
+#[path = "../crates/hafc-firmware/src/cia402.rs"]
+mod cia402;
+
+use cia402::*;
+
+const SHUTDOWN: u16 = 0x06;
+const SWITCH_ON: u16 = 0x07;
+const ENABLE: u16 = 0x0F;
+const DISABLE_VOLTAGE: u16 = 0x00;
+const QUICK_STOP: u16 = 0x02;
+const FAULT_RESET: u16 = 0x80;
+
+/// The statusword masks and values a master (python-canopen's BaseNode402,
+/// after CiA 402) tells the states by.
+fn state_of(sw: u16) -> &'static str {
+    const TABLE: [(&str, u16, u16); 8] = [
+        ("not ready to switch on", 0x4F, 0x00),
+        ("switch on disabled", 0x4F, 0x40),
+        ("ready to switch on", 0x6F, 0x21),
+        ("switched on", 0x6F, 0x23),
+        ("operation enabled", 0x6F, 0x27),
+        ("fault", 0x4F, 0x08),
+        ("fault reaction active", 0x4F, 0x0F),
+        ("quick stop active", 0x6F, 0x07),
+    ];
+    let hits: Vec<&str> = TABLE
+        .iter()
+        .filter(|(_, m, v)| sw & m == *v)
+        .map(|(n, _, _)| *n)
+        .collect();
+    assert_eq!(hits.len(), 1, "statusword {sw:#06x} reads as {hits:?}");
+    hits[0]
+}
+
+fn drive_in(state: State) -> Drive402 {
+    let mut d = Drive402::new();
+    d.advance(true);
+    let path: &[u16] = match state {
+        State::SwitchOnDisabled => &[],
+        State::ReadyToSwitchOn => &[SHUTDOWN],
+        State::SwitchedOn => &[SHUTDOWN, SWITCH_ON],
+        State::OperationEnabled => &[SHUTDOWN, SWITCH_ON, ENABLE],
+        State::QuickStopActive => &[SHUTDOWN, SWITCH_ON, ENABLE, QUICK_STOP],
+        _ => unreachable!(),
+    };
+    for &cw in path {
+        d.write_controlword(cw);
+    }
+    assert_eq!(d.state(), state);
+    d
+}
+
+#[test]
+fn every_transition_of_the_standard() {
+    use State::*;
+    let mut d = Drive402::new();
+    assert_eq!(
+        (d.state(), d.last_transition),
+        (NotReadyToSwitchOn, Some(0))
+    );
+    d.advance(false);
+    assert_eq!((d.state(), d.last_transition), (SwitchOnDisabled, Some(1)));
+    // (from, controlword, to, transition)
+    let cases = [
+        (SwitchOnDisabled, SHUTDOWN, ReadyToSwitchOn, 2),
+        (ReadyToSwitchOn, SWITCH_ON, SwitchedOn, 3),
+        (SwitchedOn, ENABLE, OperationEnabled, 4),
+        (OperationEnabled, SWITCH_ON, SwitchedOn, 5),
+        (SwitchedOn, SHUTDOWN, ReadyToSwitchOn, 6),
+        (ReadyToSwitchOn, DISABLE_VOLTAGE, SwitchOnDisabled, 7),
+        (ReadyToSwitchOn, QUICK_STOP, SwitchOnDisabled, 7),
+        (OperationEnabled, SHUTDOWN, ReadyToSwitchOn, 8),
+        (OperationEnabled, DISABLE_VOLTAGE, SwitchOnDisabled, 9),
+        (SwitchedOn, DISABLE_VOLTAGE, SwitchOnDisabled, 10),
+        (SwitchedOn, QUICK_STOP, SwitchOnDisabled, 10),
+        (OperationEnabled, QUICK_STOP, QuickStopActive, 11),
+        (QuickStopActive, DISABLE_VOLTAGE, SwitchOnDisabled, 12),
+        // Switch on and Enable operation at once: 3 then 4
+        (ReadyToSwitchOn, ENABLE, OperationEnabled, 4),
+    ];
+    for (from, cw, to, t) in cases {
+        let mut d = drive_in(from);
+        d.write_controlword(cw);
+        assert_eq!(
+            (d.state(), d.last_transition),
+            (to, Some(t)),
+            "{from:?} + {cw:#04x}"
+        );
+    }
+    // 12 by itself: the quick stop's ramp complete
+    let mut d = drive_in(QuickStopActive);
+    d.advance(false);
+    assert_eq!(d.state(), QuickStopActive);
+    d.advance(true);
+    assert_eq!((d.state(), d.last_transition), (SwitchOnDisabled, Some(12)));
+}
+
+#[test]
+fn commands_a_state_has_no_transition_for_are_ignored() {
+    use State::*;
+    for (from, cw) in [
+        (SwitchOnDisabled, SWITCH_ON),
+        (SwitchOnDisabled, ENABLE),
+        (ReadyToSwitchOn, SHUTDOWN),
+        (OperationEnabled, ENABLE),
+        (QuickStopActive, ENABLE),
+        (QuickStopActive, SHUTDOWN),
+    ] {
+        let mut d = drive_in(from);
+        d.write_controlword(cw);
+        assert_eq!(d.state(), from, "{from:?} + {cw:#04x}");
+    }
+}
+
+#[test]
+fn a_fault_stays_until_a_fault_reset() {
+    use State::*;
+    for from in [
+        SwitchOnDisabled,
+        ReadyToSwitchOn,
+        SwitchedOn,
+        OperationEnabled,
+        QuickStopActive,
+    ] {
+        let mut d = drive_in(from);
+        d.fault(ERROR_ENCODER);
+        assert_eq!(
+            (d.state(), d.last_transition),
+            (FaultReactionActive, Some(13))
+        );
+        assert!(!d.torque_enabled());
+        // a second fault does not replace the first's code
+        d.fault(ERROR_FOLLOWING);
+        assert_eq!(d.error_code(), ERROR_ENCODER);
+        d.advance(false);
+        assert_eq!(d.state(), FaultReactionActive);
+        d.advance(true);
+        assert_eq!((d.state(), d.last_transition), (Fault, Some(14)));
+        // nothing but a fault reset leaves Fault, and it takes an edge
+        for cw in [SHUTDOWN, SWITCH_ON, ENABLE, DISABLE_VOLTAGE, QUICK_STOP] {
+            d.write_controlword(cw);
+            d.advance(true);
+            assert_eq!(d.state(), Fault, "{cw:#04x}");
+        }
+        d.write_controlword(FAULT_RESET);
+        assert_eq!(
+            (d.state(), d.last_transition, d.error_code()),
+            (SwitchOnDisabled, Some(15), 0)
+        );
+        // bit 7 held high is no second reset
+        let mut again = d;
+        again.fault(ERROR_FOLLOWING);
+        again.advance(true);
+        again.write_controlword(FAULT_RESET);
+        assert_eq!(again.state(), Fault);
+        again.write_controlword(0);
+        again.write_controlword(FAULT_RESET);
+        assert_eq!(again.state(), SwitchOnDisabled);
+    }
+}
+
+#[test]
+fn the_statusword_reads_as_its_state_to_a_master() {
+    use State::*;
+    let mut d = Drive402::new();
+    assert_eq!(state_of(d.statusword(false)), "not ready to switch on");
+    d.advance(true);
+    let expect = [
+        (SwitchOnDisabled, "switch on disabled"),
+        (ReadyToSwitchOn, "ready to switch on"),
+        (SwitchedOn, "switched on"),
+        (OperationEnabled, "operation enabled"),
+        (QuickStopActive, "quick stop active"),
+    ];
+    for (s, name) in expect {
+        let d = drive_in(s);
+        let sw = d.statusword(true);
+        assert_eq!(state_of(sw), name);
+        assert!(sw & (1 << 9) != 0, "remote");
+        assert!(sw & (1 << 10) != 0, "target reached");
+        assert_eq!(
+            sw & (1 << 4) != 0,
+            s != SwitchOnDisabled,
+            "voltage enabled in {s:?}"
+        );
+        assert_eq!(
+            d.torque_enabled(),
+            matches!(s, OperationEnabled | QuickStopActive)
+        );
+    }
+    let mut d = drive_in(OperationEnabled);
+    d.fault(ERROR_ENCODER);
+    assert_eq!(state_of(d.statusword(false)), "fault reaction active");
+    d.advance(true);
+    assert_eq!(state_of(d.statusword(false)), "fault");
+}
+
+#[test]
+fn the_modes_of_operation_are_csp_and_cst() {
+    let mut d = Drive402::new();
+    assert_eq!(d.mode(), CYCLIC_SYNCHRONOUS_POSITION);
+    assert_eq!(d.write_mode(CYCLIC_SYNCHRONOUS_TORQUE), Ok(()));
+    assert_eq!(d.mode(), CYCLIC_SYNCHRONOUS_TORQUE);
+    for refused in [1, 3, 6, 9, -1] {
+        assert_eq!(
+            d.write_mode(refused),
+            Err(ABORT_VALUE_RANGE),
+            "mode {refused}"
+        );
+        assert_eq!(d.mode(), CYCLIC_SYNCHRONOUS_TORQUE);
+    }
+    assert_eq!(
+        SUPPORTED_MODES & (1 << (CYCLIC_SYNCHRONOUS_POSITION - 1)),
+        1 << 7
+    );
+    assert_eq!(
+        SUPPORTED_MODES & (1 << (CYCLIC_SYNCHRONOUS_TORQUE - 1)),
+        1 << 9
+    );
+}

@@ -223,3 +223,74 @@ fn the_modes_of_operation_are_csp_and_cst() {
         1 << 9
     );
 }
+
+#[path = "../crates/hafc-firmware/src/od.rs"]
+mod od;
+
+/// The shipped EDS is what the dictionary's declaration writes
+/// (regenerate it with `HAFC_UPDATE_EDS=1 cargo test --test cia402`).
+#[test]
+fn the_shipped_eds_is_the_dictionarys() {
+    let mut text = String::new();
+    od::write_eds(&mut text).unwrap();
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/crates/hafc-firmware/hafc-drive.eds"
+    );
+    if std::env::var_os("HAFC_UPDATE_EDS").is_some() {
+        std::fs::write(path, &text).unwrap();
+    }
+    let shipped = std::fs::read_to_string(path).unwrap_or_default();
+    assert!(
+        shipped == text,
+        "{path} is not what od::write_eds writes: regenerate it"
+    );
+}
+
+/// The dictionary holds the objects the profile and the drive need, each
+/// once, and its PDO mappings name mappable entries of the right size.
+#[test]
+fn the_dictionary_has_the_profiles_objects_and_consistent_mappings() {
+    for index in [
+        0x1000, 0x1001, 0x1017, 0x1018, 0x6040, 0x6041, 0x6060, 0x6061, 0x6502, 0x603F, 0x607A,
+        0x6064, 0x606C, 0x6071, 0x6077, 0x60B1, 0x60B2, 0x60C2, 0x60E4,
+    ] {
+        assert!(od::object(index).is_some(), "{index:#06x} missing");
+    }
+    let mut seen = std::collections::HashSet::new();
+    for o in od::OBJECTS {
+        assert!(seen.insert(o.index), "{:#06x} twice", o.index);
+        if o.shape != od::Shape::Var {
+            assert_eq!(o.entries[0].sub, 0);
+            let n: u8 = o.entries[0].default.parse().unwrap();
+            assert_eq!(
+                usize::from(n),
+                o.entries.len() - 1,
+                "{:#06x}: sub-index 0",
+                o.index
+            );
+        }
+    }
+    for map in [0x1600u16, 0x1A00] {
+        let o = od::object(map).unwrap();
+        let mut bits = 0u32;
+        for e in &o.entries[1..] {
+            let v = u32::from_str_radix(e.default.trim_start_matches("0x"), 16).unwrap();
+            let (index, sub, size) = ((v >> 16) as u16, ((v >> 8) & 0xFF) as u8, (v & 0xFF) as u8);
+            let target =
+                od::entry(index, sub).unwrap_or_else(|| panic!("{map:#06x} maps {index:#06x}"));
+            assert!(
+                target.pdo,
+                "{map:#06x} maps {index:#06x}, which is not mappable"
+            );
+            assert_eq!(target.kind.bits(), size, "{map:#06x}: size of {index:#06x}");
+            bits += u32::from(size);
+        }
+        assert!(bits <= 64, "{map:#06x}: {bits} bits do not fit a CAN frame");
+    }
+    // the supported modes object is the profile's constant
+    assert_eq!(
+        od::entry(0x6502, 0).unwrap().default,
+        format!("0x{:08X}", SUPPORTED_MODES)
+    );
+}

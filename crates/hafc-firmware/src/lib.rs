@@ -1,6 +1,8 @@
 //! hafc-core on a Cortex-M4F: the board-independent control loop
-//! ([`control`]), shared by every board's firmware, and, with the `qemu`
-//! feature, its measurement under QEMU.
+//! ([`control`]), shared by every board's firmware, the CiA 402 drive
+//! profile's power state machine ([`cia402`]) and the drive's CANopen
+//! object dictionary ([`od`], from which `hafc-drive.eds` is written), and,
+//! with the `qemu` feature, its measurement under QEMU.
 //!
 //! The configuration is `src/config.rs`, the default testbed's Hybrid axis
 //! as a constant of either float type ([`AXIS`] in `f32`), written by
@@ -29,6 +31,7 @@
 
 pub mod cia402;
 pub mod control;
+pub mod od;
 
 use hafc_core::AxisConfig;
 

@@ -13,7 +13,7 @@ use pyo3::prelude::*;
 ///
 /// Parameters
 /// ----------
-/// (use ``Arm.from_urdf`` or ``Arm.shipped``)
+/// (none: built by ``Arm.from_urdf`` or ``Arm.shipped``)
 #[pyclass(module = "hafc._hafc", frozen)]
 pub(crate) struct Arm {
     chain: Chain,

@@ -29,7 +29,13 @@ fn default_testbed() -> &'static Testbed {
     DEFAULT.get_or_init(Testbed::new)
 }
 
-/// The virtual testbed's complete configuration.
+/// The virtual testbed's complete configuration: the default testbed (the
+/// paper's setup); ``from_toml``, ``from_file`` and ``from_dict`` read
+/// others, ``set`` and ``updated`` change keys.
+///
+/// Parameters
+/// ----------
+/// (none: ``Testbed()`` is the default testbed)
 #[pyclass(name = "Testbed", module = "hafc._hafc")]
 #[derive(Clone)]
 pub(crate) struct Testbed {

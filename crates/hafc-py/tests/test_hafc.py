@@ -707,3 +707,20 @@ def test_the_module_functions_carry_numpydoc_docstrings() -> None:
         # every parameter of the signature is described
         for p in inspect.signature(getattr(hafc._hafc, name)).parameters:
             assert re.search(rf"^{p}\b|, {p}\b|^{p},", doc, re.M), f"{name}: {p} undocumented"
+
+
+def test_the_classes_carry_numpydoc_docstrings() -> None:
+    """Every class of the compiled module documents its constructor: a
+    Parameters section naming each of the constructor's parameters."""
+    classes = [c for c in vars(hafc._hafc).values()
+               if isinstance(c, type) and not issubclass(c, BaseException)]
+    assert len(classes) >= 12
+    for cls in classes:
+        doc = cls.__doc__ or ""
+        assert "Parameters\n----------" in doc, f"{cls.__name__}: no Parameters section"
+        try:
+            params = inspect.signature(cls).parameters
+        except (TypeError, ValueError):  # no constructor (built by static methods)
+            params = {}
+        for p in params:
+            assert re.search(rf"^{p}\b|, {p}\b|^{p},", doc, re.M), f"{cls.__name__}: {p} undocumented"

@@ -2,7 +2,21 @@
 
 use super::*;
 
-/// The whole compensator for one scheme, configured from a testbed.
+/// The whole compensator for one scheme, configured from a testbed: the
+/// firmware's `Compensator`, one sample per `step`.
+///
+/// Parameters
+/// ----------
+/// testbed : Testbed
+///     The joint, gains and identified map (the testbed's identification,
+///     cached on it).
+/// scheme : {"No-Comp", "FF-C", "FF-S", "DOB", "FB-A", "FF-A", "Hybrid"}
+///     The compensation scheme.
+///
+/// Raises
+/// ------
+/// HafcError
+///     A configuration the core refuses, named by the testbed key.
 #[pyclass(module = "hafc._hafc")]
 pub(crate) struct Compensator {
     pub(super) inner: CoreCompensator<f64>,

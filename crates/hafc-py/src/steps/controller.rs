@@ -3,6 +3,26 @@
 use super::*;
 
 /// The cascade controller (11) with torque limit.
+///
+/// Parameters
+/// ----------
+/// k_p : float
+///     Position gain, 1/s.
+/// k_v : float
+///     Velocity gain, N m s/rad.
+/// k_i : float
+///     Integral gain, N m/rad.
+/// u_max : float
+///     Motor torque limit, N m.
+/// dt : float
+///     Sample time, s.
+/// j_m : float
+///     Motor-side inertia, kg m^2.
+///
+/// Raises
+/// ------
+/// HafcError
+///     A gain or limit out of range, named.
 #[pyclass(module = "hafc._hafc")]
 pub(crate) struct Controller {
     inner: CoreController<f64>,

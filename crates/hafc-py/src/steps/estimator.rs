@@ -3,6 +3,16 @@
 use super::*;
 
 /// The load-side estimator configured for the testbed's sensors.
+///
+/// Parameters
+/// ----------
+/// testbed : Testbed
+///     The joint and its sensors (noise levels, accelerometer radius).
+///
+/// Raises
+/// ------
+/// HafcError
+///     A configuration the core refuses, named by the testbed key.
 #[pyclass(module = "hafc._hafc")]
 pub(crate) struct LoadEstimator {
     inner: Estimator<f64>,

@@ -3,6 +3,22 @@
 use super::*;
 
 /// The modified LuGre model (4)-(7).
+///
+/// Parameters
+/// ----------
+/// beta : float
+///     Nominal micro-stiffness, N m/rad.
+/// fc : float
+///     Coulomb level, N m.
+/// fs : float
+///     Static level, N m (at least ``fc``).
+/// vs : float
+///     Stribeck velocity, rad/s.
+///
+/// Raises
+/// ------
+/// HafcError
+///     A parameter out of range, named.
 #[pyclass(module = "hafc._hafc")]
 pub(crate) struct FrictionModel {
     inner: CoreLuGre<f64>,

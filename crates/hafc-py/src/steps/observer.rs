@@ -4,6 +4,30 @@ use super::*;
 
 /// The adaptive observer, feedback (FB-A, (16)-(18)) or feedforward
 /// (FF-A, (27)) form.
+///
+/// Parameters
+/// ----------
+/// form : {"feedback", "feedforward"}
+///     FB-A or FF-A.
+/// beta, fc, fs, vs : float
+///     The friction model's `g(v)` (as for ``FrictionModel``).
+/// gamma : tuple of 3 floats
+///     The adaptation gains `Gamma = diag(gamma0, gamma1, gamma2)` of (16).
+/// gamma3, gamma4 : float
+///     The gains of (17) and (18).
+/// k_s : float
+///     The sliding variable's `k_s`, 1/s.
+/// sigma0, sigma1, sigma2 : float
+///     The initial physical parameters, mapped to `Khat(0)` by (7).
+/// dt : float
+///     Sample time, s.
+/// load_torque : tuple of 3 floats
+///     ``(gamma_mu, gamma5, mu0)`` of the load-torque term (7a); zeros: off.
+///
+/// Raises
+/// ------
+/// HafcError
+///     A parameter out of range, named.
 #[pyclass(module = "hafc._hafc")]
 pub(crate) struct AdaptiveObserver {
     inner: Observer<f64>,

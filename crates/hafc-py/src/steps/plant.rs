@@ -4,6 +4,13 @@ use super::*;
 
 /// The testbed's two-mass plant with its seeded sensors (the testbed as it
 /// stands at the start, its events left out).
+///
+/// Parameters
+/// ----------
+/// testbed : Testbed
+///     The plant, its friction and its sensors.
+/// seed : int
+///     The sensor noise's seed.
 #[pyclass(module = "hafc._hafc")]
 pub(crate) struct Plant {
     rig: Rig,

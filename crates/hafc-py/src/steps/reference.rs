@@ -3,6 +3,26 @@
 use super::*;
 
 /// Reference generator F1 (10) and torque feedforward F2 (9).
+///
+/// Parameters
+/// ----------
+/// n : float
+///     Gear ratio.
+/// k_j : float
+///     Joint stiffness, N m/rad.
+/// j_m, j_l : float
+///     Motor and load inertia, kg m^2.
+/// filter_hz : float
+///     The smoothing filter of the load friction estimate in F1, Hz.
+/// dt : float
+///     Sample time, s.
+/// d_j : float
+///     Joint damping, N m s/rad.
+///
+/// Raises
+/// ------
+/// HafcError
+///     A parameter out of range, named.
 #[pyclass(module = "hafc._hafc")]
 pub(crate) struct ReferenceGenerator {
     inner: Reference<f64>,

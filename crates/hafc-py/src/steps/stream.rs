@@ -4,6 +4,24 @@ use super::*;
 
 /// Setpoints streamed through the drive's look-ahead buffer
 /// (`hafc_core::stream`), for a testbed's compensator.
+///
+/// Parameters
+/// ----------
+/// testbed : Testbed
+///     The joint whose compensator the stream feeds.
+/// scheme : {"No-Comp", "FF-C", "FF-S", "DOB", "FB-A", "FF-A", "Hybrid"}
+///     The compensator's scheme.
+/// depth : int, optional
+///     The look-ahead in samples (default: the compensator's lead).
+/// derivative_step : int, optional
+///     Samples between the points the derivatives are taken over.
+/// position : float
+///     The position the stream starts at, rad (load side).
+///
+/// Raises
+/// ------
+/// HafcError
+///     A depth or step out of range, named.
 #[pyclass(module = "hafc._hafc")]
 pub(crate) struct SetpointStream {
     stream: hafc_core::Stream<f64, { hafc_sim::world::program::CAPACITY }>,

@@ -3,6 +3,24 @@
 use super::*;
 
 /// The hybrid supervisor (section 8).
+///
+/// Parameters
+/// ----------
+/// rule : {"settling", "literal"}
+///     The switching rule.
+/// enter : float
+///     Settling rule: the relative change of `Theta_m` that counts as
+///     converged.
+/// leave : float
+///     Settling rule: the relative rise above the level of `q1` that counts
+///     as a degradation.
+/// delta : float
+///     Literal rule: the threshold, rad.
+///
+/// Raises
+/// ------
+/// HafcError
+///     A threshold out of range, named.
 #[pyclass(module = "hafc._hafc")]
 pub(crate) struct Supervisor {
     inner: CoreSupervisor<f64>,

@@ -3,6 +3,18 @@
 use super::*;
 
 /// A snap-limited rest-to-rest move, or the testbed's repeated task.
+///
+/// Parameters
+/// ----------
+/// start, target : float
+///     The move's ends, rad.
+/// velocity, acceleration, jerk, snap : float
+///     The limits of the four derivatives (rad/s to rad/s^4).
+///
+/// Raises
+/// ------
+/// HafcError
+///     A limit that is not positive and finite, named.
 #[pyclass(module = "hafc._hafc")]
 pub(crate) struct Trajectory {
     task: Option<hafc_core::trajectory::Task<f64>>,

@@ -1,7 +1,8 @@
 //! hafc-core on a Cortex-M4F: the board-independent control loop
 //! ([`control`]), shared by every board's firmware, the CiA 402 drive
-//! profile's power state machine ([`cia402`]) and the drive's CANopen
-//! object dictionary ([`od`], from which `hafc-drive.eds` is written), and,
+//! profile's power state machine ([`cia402`]), the drive's CANopen
+//! object dictionary ([`od`], from which `hafc-drive.eds` is written) and
+//! its CANopen node ([`canopen`]), and,
 //! with the `qemu` feature, its measurement under QEMU.
 //!
 //! The configuration is `src/config.rs`, the default testbed's Hybrid axis
@@ -29,6 +30,7 @@
 //!   figures stay those of a firmware without them).
 #![no_std]
 
+pub mod canopen;
 pub mod cia402;
 pub mod control;
 pub mod od;

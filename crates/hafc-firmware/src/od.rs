@@ -195,15 +195,17 @@ pub const OBJECTS: &[Object] = &[
             sub(4, "Serial number", U32, Ro, false, "0"),
         ],
     },
-    // RPDO1: controlword, target position, torque offset
+    // RPDO1: controlword, target position, torque offset (the PDOs'
+    // COB-IDs, transmission types and mappings are fixed: synchronous,
+    // every SYNC)
     Object {
         index: 0x1400,
         name: "RPDO1 communication parameter",
         shape: Shape::Record,
         entries: &[
             sub(0, "Highest sub-index supported", U8, Const, false, "2"),
-            sub(1, "COB-ID used by RPDO", U32, Rw, false, "$NODEID+0x200"),
-            sub(2, "Transmission type", U8, Rw, false, "1"),
+            sub(1, "COB-ID used by RPDO", U32, Const, false, "$NODEID+0x200"),
+            sub(2, "Transmission type", U8, Const, false, "1"),
         ],
     },
     Object {
@@ -211,10 +213,10 @@ pub const OBJECTS: &[Object] = &[
         name: "RPDO1 mapping parameter",
         shape: Shape::Record,
         entries: &[
-            sub(0, "Number of mapped objects", U8, Rw, false, "3"),
-            sub(1, "Mapped object 1", U32, Rw, false, "0x60400010"),
-            sub(2, "Mapped object 2", U32, Rw, false, "0x607A0020"),
-            sub(3, "Mapped object 3", U32, Rw, false, "0x60B20010"),
+            sub(0, "Number of mapped objects", U8, Const, false, "3"),
+            sub(1, "Mapped object 1", U32, Const, false, "0x60400010"),
+            sub(2, "Mapped object 2", U32, Const, false, "0x607A0020"),
+            sub(3, "Mapped object 3", U32, Const, false, "0x60B20010"),
         ],
     },
     // TPDO1: statusword, position actual, torque actual
@@ -224,8 +226,8 @@ pub const OBJECTS: &[Object] = &[
         shape: Shape::Record,
         entries: &[
             sub(0, "Highest sub-index supported", U8, Const, false, "2"),
-            sub(1, "COB-ID used by TPDO", U32, Rw, false, "$NODEID+0x180"),
-            sub(2, "Transmission type", U8, Rw, false, "1"),
+            sub(1, "COB-ID used by TPDO", U32, Const, false, "$NODEID+0x180"),
+            sub(2, "Transmission type", U8, Const, false, "1"),
         ],
     },
     Object {
@@ -233,10 +235,10 @@ pub const OBJECTS: &[Object] = &[
         name: "TPDO1 mapping parameter",
         shape: Shape::Record,
         entries: &[
-            sub(0, "Number of mapped objects", U8, Rw, false, "3"),
-            sub(1, "Mapped object 1", U32, Rw, false, "0x60410010"),
-            sub(2, "Mapped object 2", U32, Rw, false, "0x60640020"),
-            sub(3, "Mapped object 3", U32, Rw, false, "0x60770010"),
+            sub(0, "Number of mapped objects", U8, Const, false, "3"),
+            sub(1, "Mapped object 1", U32, Const, false, "0x60410010"),
+            sub(2, "Mapped object 2", U32, Const, false, "0x60640020"),
+            sub(3, "Mapped object 3", U32, Const, false, "0x60770010"),
         ],
     },
     // hafc's own objects

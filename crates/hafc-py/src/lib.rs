@@ -10,9 +10,20 @@
 //! [`identification`], [`steps`].
 
 mod arm;
+// the drive's CANopen node, CiA 402 profile and object dictionary: the
+// firmware's own files, built for the host
+#[path = "../../hafc-firmware/src/canopen.rs"]
+mod canopen;
+#[path = "../../hafc-firmware/src/cia402.rs"]
+#[allow(dead_code)]
+mod cia402;
 mod convert;
 mod errors;
+mod fieldbus;
 mod identification;
+#[path = "../../hafc-firmware/src/od.rs"]
+#[allow(dead_code)]
+mod od;
 mod simulation;
 mod steps;
 mod testbed;
@@ -36,6 +47,7 @@ fn _hafc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<steps::SetpointStream>()?;
     m.add_class::<steps::Plant>()?;
     m.add_class::<arm::Arm>()?;
+    m.add_class::<fieldbus::VirtualDrive>()?;
     m.add_function(wrap_pyfunction!(simulation::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulation::reproduce, m)?)?;
     m.add_function(wrap_pyfunction!(simulation::stress, m)?)?;

@@ -28,6 +28,7 @@ from ._hafc import (
     Supervisor,
     Testbed,
     Trajectory,
+    VirtualDrive,
     __version__,
 )
 from . import _hafc
@@ -81,6 +82,7 @@ __all__ = [
     "SweepResult",
     "Testbed",
     "Trajectory",
+    "VirtualDrive",
     "identify_static_map",
     "points_from_log",
     "read_mcap",

@@ -1,0 +1,87 @@
+"""A :class:`hafc.VirtualDrive` on a python-can bus, so that any CANopen
+master (python-canopen's ``BaseNode402``, a PLC's stack on a virtual
+interface) drives it: every frame the bus carries goes to the drive, every
+frame the drive answers goes back on the bus, and the heartbeat runs on the
+bus's clock (``pip install python-can``; ``canopen`` for a master)."""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import Any, Optional
+
+from ._hafc import VirtualDrive
+
+__all__ = ["DriveOnBus", "attach"]
+
+
+class DriveOnBus:
+    """A drive attached to a bus; ``close()`` (or leaving a ``with`` block)
+    detaches it."""
+
+    def __init__(self, drive: VirtualDrive, bus: Any, heartbeat_ms: int = 10) -> None:
+        import can
+
+        self.drive = drive
+        self.bus = bus
+        self._can = can
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._send(drive.boot())
+        self._rx = threading.Thread(target=self._receive, daemon=True)
+        self._hb = threading.Thread(target=self._beat, args=(heartbeat_ms,), daemon=True)
+        self._rx.start()
+        self._hb.start()
+
+    def _send(self, frames: Any) -> None:
+        for cob_id, data in frames:
+            self.bus.send(self._can.Message(arbitration_id=cob_id, data=data, is_extended_id=False))
+
+    def _receive(self) -> None:
+        while not self._stop.is_set():
+            msg = self.bus.recv(timeout=0.05)
+            if msg is None or msg.is_extended_id or msg.is_remote_frame:
+                continue
+            with self._lock:
+                frames = self.drive.receive(msg.arbitration_id, bytes(msg.data))
+            self._send(frames)
+
+    def _beat(self, period_ms: int) -> None:
+        while not self._stop.wait(period_ms / 1000.0):
+            with self._lock:
+                frames = self.drive.tick(period_ms)
+            self._send(frames)
+
+    def close(self) -> None:
+        """Detaches the drive (its threads end; the bus stays open)."""
+        self._stop.set()
+        self._rx.join()
+        self._hb.join()
+
+    def __enter__(self) -> "DriveOnBus":
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+def attach(drive: VirtualDrive, bus: Optional[Any] = None, channel: str = "hafc",
+           heartbeat_ms: int = 10) -> DriveOnBus:
+    """Puts ``drive`` on ``bus`` (default: python-can's virtual interface on
+    ``channel``, which a master joins with
+    ``canopen.Network().connect(interface="virtual", channel=channel)``)."""
+    if bus is None:
+        import can
+
+        bus = can.Bus(interface="virtual", channel=channel, receive_own_messages=False)
+    return DriveOnBus(drive, bus, heartbeat_ms)
+
+
+def wait_for(predicate: Any, timeout: float = 2.0) -> bool:
+    """Polls ``predicate`` until it is true or ``timeout`` seconds passed."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if predicate():
+            return True
+        time.sleep(0.002)
+    return bool(predicate())

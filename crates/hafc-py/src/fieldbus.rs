@@ -1,0 +1,320 @@
+//! `hafc.VirtualDrive`: the testbed's plant, the drive's control loop and
+//! its CANopen node as one simulated CiA 402 drive, frame in, frames out,
+//! one control sample per SYNC (the bus's cycle is the drive's), so that an
+//! independent master drives it over a virtual bus (`hafc.fieldbus`).
+
+use crate::canopen::{abort, Nmt, Node, Objects};
+use crate::cia402::{self, Drive402, State};
+use crate::errors::{core_err, sim_err, HafcError};
+use crate::testbed::{testbed_or_default, Testbed};
+use hafc_core::{AnyScheme, Axis, AxisState, Scheme, Sensors, Setpoint, Stream, StreamState};
+use hafc_sim::world::program::CAPACITY;
+use hafc_sim::world::rig::Rig;
+use pyo3::prelude::*;
+
+/// The drive behind the node: the CiA 402 profile, the axis with its
+/// setpoint stream, and the plant.
+struct DriveApp {
+    profile: Drive402,
+    rig: Rig,
+    axis: Axis<f64, AnyScheme>,
+    st: AxisState<f64>,
+    stream: Stream<f64, CAPACITY>,
+    sst: Box<StreamState<f64, CAPACITY>>,
+    /// Motor encoder increments per motor radian.
+    increments: f64,
+    n: f64,
+    rated_mnm: u32,
+    target: i32,
+    torque_offset: i16,
+    target_torque: i16,
+    u: f64,
+    theta_l_hat: f64,
+    f_hat: f64,
+    k_hat: [f64; 3],
+    was_running: bool,
+}
+
+impl DriveApp {
+    /// A load-side angle, rad, in motor encoder increments.
+    fn to_increments(&self, theta_l: f64) -> i32 {
+        (theta_l * self.n * self.increments).round() as i32
+    }
+
+    fn rated(&self) -> f64 {
+        f64::from(self.rated_mnm) * 1e-3
+    }
+
+    /// One control sample.
+    fn cycle(&mut self, fresh: bool) {
+        let reading = self.rig.read();
+        let running = self.profile.state() == State::OperationEnabled;
+        let holding = self.profile.state() == State::QuickStopActive;
+        if running && !self.was_running {
+            // enabled: the stream starts from where the load stands
+            *self.sst = self.stream.state(self.theta_l_hat);
+        }
+        self.was_running = running;
+        if fresh && running {
+            let sp = Setpoint {
+                torque: f64::from(self.torque_offset) * 1e-3 * self.rated(),
+                ..Setpoint::position(f64::from(self.target) / (self.n * self.increments))
+            };
+            if self.stream.push(&mut self.sst, &sp).is_err() {
+                self.stream.missed(&mut self.sst);
+            }
+        } else if holding {
+            // the quick stop: the axis holds the load where it is
+            let here = self.theta_l_hat;
+            let _ = self.stream.push(&mut self.sst, &Setpoint::position(here));
+        } else {
+            self.stream.missed(&mut self.sst);
+        }
+        let (motion, _) = self.stream.next(&mut self.sst);
+        let sensors = Sensors {
+            theta_m: reading.encoder_m,
+            gyro: reading.gyro,
+            accel_plus: reading.accel_plus,
+            accel_minus: reading.accel_minus,
+            theta_l: None,
+        };
+        let out = self.axis.step_motion(&mut self.st, &sensors, &motion);
+        self.theta_l_hat = out.theta_l_hat;
+        self.f_hat = out.compensator.f_hat;
+        let cs = &self.st.compensator;
+        self.k_hat = cs.feedforward.k_hat.into();
+        self.u = match (self.profile.torque_enabled(), self.profile.mode()) {
+            (false, _) => 0.0,
+            (true, cia402::CYCLIC_SYNCHRONOUS_TORQUE) => {
+                f64::from(self.target_torque) * 1e-3 * self.rated()
+            }
+            (true, _) => out.compensator.u,
+        };
+        self.rig.actuate(self.u);
+        self.rig.advance();
+        let stopped = self.rig.state().omega_m.abs() < 0.05 * self.n
+            && !self.profile.torque_enabled()
+            || self.profile.state() == State::QuickStopActive
+                && self.rig.state().omega_m.abs() < 1.0;
+        self.profile.advance(stopped);
+    }
+}
+
+fn bytes<const K: usize>(buf: &mut [u8], b: [u8; K]) -> Result<usize, u32> {
+    buf[..K].copy_from_slice(&b);
+    Ok(K)
+}
+
+impl Objects for DriveApp {
+    fn read(&mut self, index: u16, sub: u8, buf: &mut [u8]) -> Result<usize, u32> {
+        let s = self.rig.state();
+        let position = (s.theta_m * self.increments).round() as i32;
+        match (index, sub) {
+            (0x6041, 0) => {
+                let reached = (position - self.target).abs() < 50;
+                bytes(buf, self.profile.statusword(reached).to_le_bytes())
+            }
+            (0x603F, 0) => bytes(buf, self.profile.error_code().to_le_bytes()),
+            (0x6040, 0) => Err(abort::STATE),
+            (0x6060 | 0x6061, 0) => bytes(buf, self.profile.mode().to_le_bytes()),
+            (0x6064, 0) => bytes(buf, position.to_le_bytes()),
+            (0x606C, 0) => bytes(
+                buf,
+                ((s.omega_m * self.increments).round() as i32).to_le_bytes(),
+            ),
+            (0x6071, 0) => bytes(buf, self.target_torque.to_le_bytes()),
+            (0x6076, 0) => bytes(buf, self.rated_mnm.to_le_bytes()),
+            (0x6077, 0) => bytes(
+                buf,
+                ((self.u / self.rated() * 1e3).round() as i16).to_le_bytes(),
+            ),
+            (0x607A, 0) => bytes(buf, self.target.to_le_bytes()),
+            (0x60B2, 0) => bytes(buf, self.torque_offset.to_le_bytes()),
+            (0x60E4, 1) => bytes(buf, self.to_increments(self.theta_l_hat).to_le_bytes()),
+            (0x2000, 0) => bytes(buf, (self.f_hat as f32).to_le_bytes()),
+            (0x2001, k @ 1..=3) => {
+                bytes(buf, (self.k_hat[usize::from(k) - 1] as f32).to_le_bytes())
+            }
+            (0x2002, 1) => bytes(buf, [self.st.compensator.supervisor.mode as u8]),
+            _ => Err(abort::STATE),
+        }
+    }
+
+    fn write(&mut self, index: u16, sub: u8, data: &[u8]) -> Result<(), u32> {
+        match (index, sub) {
+            (0x6040, 0) => self
+                .profile
+                .write_controlword(u16::from_le_bytes([data[0], data[1]])),
+            (0x6060, 0) => self.profile.write_mode(data[0] as i8)?,
+            (0x607A, 0) => self.target = i32::from_le_bytes([data[0], data[1], data[2], data[3]]),
+            (0x60B2, 0) => self.torque_offset = i16::from_le_bytes([data[0], data[1]]),
+            (0x6071, 0) => self.target_torque = i16::from_le_bytes([data[0], data[1]]),
+            _ => return Err(abort::STATE),
+        }
+        Ok(())
+    }
+
+    fn sync(&mut self, fresh: bool) {
+        self.cycle(fresh);
+    }
+}
+
+type Frames = Vec<(u16, Vec<u8>)>;
+
+/// A simulated CiA 402 drive on CANopen: the testbed's plant, the Hybrid
+/// axis with its setpoint stream, the CiA 402 profile and the CANopen node
+/// (``crates/hafc-firmware``'s, on the host), one control sample per SYNC.
+///
+/// Parameters
+/// ----------
+/// testbed : Testbed, optional
+///     The joint (default: the default testbed).
+/// node_id : int
+///     The node's id, 1 to 127.
+/// seed : int
+///     The sensor noise's seed.
+///
+/// Raises
+/// ------
+/// HafcError
+///     A node id out of range, or a configuration the core refuses.
+#[pyclass(module = "hafc._hafc")]
+pub(crate) struct VirtualDrive {
+    node: Node,
+    app: Box<DriveApp>,
+}
+
+#[pymethods]
+impl VirtualDrive {
+    #[new]
+    #[pyo3(signature = (testbed=None, node_id=5, seed=1))]
+    fn new(py: Python<'_>, testbed: Option<&Testbed>, node_id: u8, seed: u64) -> PyResult<Self> {
+        if !(1..=127).contains(&node_id) {
+            return Err(HafcError::new_err(format!(
+                "node_id: must be 1 to 127, got {node_id}"
+            )));
+        }
+        let tbo = testbed_or_default(testbed);
+        let tb = tbo.inner.clone();
+        let map = crate::testbed::identified(py, &tbo)?;
+        let cfg = hafc_sim::control::setup::axis(&tb, Scheme::Hybrid, &map).map_err(sim_err)?;
+        let (axis, stream) = cfg
+            .try_build_recommended_stream::<AnyScheme, CAPACITY>()
+            .map_err(core_err)?;
+        let rig = Rig::new(&tb, seed);
+        let st = axis.state(rig.state().theta_m);
+        let sst = Box::new(stream.state(rig.state().theta_l));
+        let mut profile = Drive402::new();
+        profile.advance(true);
+        Ok(VirtualDrive {
+            node: Node::new(node_id),
+            app: Box::new(DriveApp {
+                profile,
+                rig,
+                axis,
+                st,
+                stream,
+                sst,
+                increments: f64::from(tb.sensors.encoder_counts) / (2.0 * std::f64::consts::PI),
+                n: tb.drive.n,
+                rated_mnm: (tb.drive.u_max * 1e3).round() as u32,
+                target: 0,
+                torque_offset: 0,
+                target_torque: 0,
+                u: 0.0,
+                theta_l_hat: 0.0,
+                f_hat: 0.0,
+                k_hat: [0.0; 3],
+                was_running: false,
+            }),
+        })
+    }
+
+    /// Initialisation complete: the boot-up frame.
+    ///
+    /// Returns
+    /// -------
+    /// list of (int, bytes)
+    ///     The frames to send: ``(cob_id, data)``.
+    fn boot(&mut self) -> Frames {
+        let mut out = Vec::new();
+        self.node.boot(&mut |c, d| out.push((c, d.to_vec())));
+        out
+    }
+
+    /// One frame from the bus.
+    ///
+    /// Parameters
+    /// ----------
+    /// cob_id : int
+    ///     Its 11-bit identifier.
+    /// data : bytes
+    ///     Its data, at most 8 bytes.
+    ///
+    /// Returns
+    /// -------
+    /// list of (int, bytes)
+    ///     The frames the drive answers with.
+    fn receive(&mut self, cob_id: u16, data: &[u8]) -> Frames {
+        let mut out = Vec::new();
+        self.node
+            .on_frame(&mut *self.app, cob_id, data, &mut |c, d| {
+                out.push((c, d.to_vec()))
+            });
+        out
+    }
+
+    /// ``ms`` milliseconds of bus time passed.
+    ///
+    /// Parameters
+    /// ----------
+    /// ms : int
+    ///
+    /// Returns
+    /// -------
+    /// list of (int, bytes)
+    ///     The heartbeat when it is due.
+    fn tick(&mut self, ms: u32) -> Frames {
+        let mut out = Vec::new();
+        self.node.tick(ms, &mut |c, d| out.push((c, d.to_vec())));
+        out
+    }
+
+    /// The CiA 402 state, as a master names it (``"OPERATION ENABLED"``).
+    #[getter]
+    fn state(&self) -> &'static str {
+        match self.app.profile.state() {
+            State::NotReadyToSwitchOn => "NOT READY TO SWITCH ON",
+            State::SwitchOnDisabled => "SWITCH ON DISABLED",
+            State::ReadyToSwitchOn => "READY TO SWITCH ON",
+            State::SwitchedOn => "SWITCHED ON",
+            State::OperationEnabled => "OPERATION ENABLED",
+            State::QuickStopActive => "QUICK STOP ACTIVE",
+            State::FaultReactionActive => "FAULT REACTION ACTIVE",
+            State::Fault => "FAULT",
+        }
+    }
+
+    /// The node's NMT state (``"PRE-OPERATIONAL"``, ``"OPERATIONAL"``, ...).
+    #[getter]
+    fn nmt(&self) -> &'static str {
+        match self.node.nmt() {
+            Nmt::Initialising => "INITIALISING",
+            Nmt::PreOperational => "PRE-OPERATIONAL",
+            Nmt::Operational => "OPERATIONAL",
+            Nmt::Stopped => "STOPPED",
+        }
+    }
+
+    /// The true load angle, rad.
+    #[getter]
+    fn load_angle(&self) -> f64 {
+        self.app.rig.state().theta_l
+    }
+
+    /// Motor encoder increments per load-side radian.
+    #[getter]
+    fn increments_per_rad(&self) -> f64 {
+        self.app.increments * self.app.n
+    }
+}

@@ -7,6 +7,7 @@ use crate::canopen::{abort, Nmt, Node, Objects};
 use crate::cia402::{self, Drive402, State};
 use crate::errors::{core_err, sim_err, HafcError};
 use crate::testbed::{testbed_or_default, Testbed};
+use hafc_core::compensator::SnapshotKey;
 use hafc_core::{AnyScheme, Axis, AxisState, Scheme, Sensors, Setpoint, Stream, StreamState};
 use hafc_sim::world::program::CAPACITY;
 use hafc_sim::world::rig::Rig;
@@ -33,7 +34,16 @@ struct DriveApp {
     f_hat: f64,
     k_hat: [f64; 3],
     was_running: bool,
+    /// What the learned-state record is tied to.
+    key: SnapshotKey,
+    /// The motor encoder reads nothing (a simulated encoder fault).
+    encoder_dead: bool,
+    /// Samples rejected in a row.
+    rejected_run: u32,
 }
+
+/// Rejected encoder samples in a row that are an encoder fault.
+const TRIP_AFTER: u32 = 5;
 
 impl DriveApp {
     /// A load-side angle, rad, in motor encoder increments.
@@ -47,7 +57,10 @@ impl DriveApp {
 
     /// One control sample.
     fn cycle(&mut self, fresh: bool) {
-        let reading = self.rig.read();
+        let mut reading = self.rig.read();
+        if self.encoder_dead {
+            reading.encoder_m = f64::NAN;
+        }
         let running = self.profile.state() == State::OperationEnabled;
         let holding = self.profile.state() == State::QuickStopActive;
         if running && !self.was_running {
@@ -79,6 +92,15 @@ impl DriveApp {
             theta_l: None,
         };
         let out = self.axis.step_motion(&mut self.st, &sensors, &motion);
+        self.rejected_run = if out.compensator.flags.rejected {
+            self.rejected_run + 1
+        } else {
+            0
+        };
+        if self.rejected_run >= TRIP_AFTER {
+            // the fault reaction: torque off, Fault until a fault reset
+            self.profile.fault(cia402::ERROR_ENCODER);
+        }
         self.theta_l_hat = out.theta_l_hat;
         self.f_hat = out.compensator.f_hat;
         let cs = &self.st.compensator;
@@ -136,6 +158,11 @@ impl Objects for DriveApp {
                 bytes(buf, (self.k_hat[usize::from(k) - 1] as f32).to_le_bytes())
             }
             (0x2002, 1) => bytes(buf, [self.st.compensator.supervisor.mode as u8]),
+            (0x2004, 0) => {
+                let record = self.axis.snapshot(&self.st, &self.key);
+                buf[..record.len()].copy_from_slice(&record);
+                Ok(record.len())
+            }
             _ => Err(abort::STATE),
         }
     }
@@ -149,6 +176,15 @@ impl Objects for DriveApp {
             (0x607A, 0) => self.target = i32::from_le_bytes([data[0], data[1], data[2], data[3]]),
             (0x60B2, 0) => self.torque_offset = i16::from_le_bytes([data[0], data[1]]),
             (0x6071, 0) => self.target_torque = i16::from_le_bytes([data[0], data[1]]),
+            // a learned-state record, at rest only, checked as restore
+            // checks it (configuration, identity, version, checksum)
+            (0x2004, 0) if self.profile.torque_enabled() => return Err(abort::STATE),
+            (0x2004, 0) => {
+                self.st = self
+                    .axis
+                    .restore(data, &self.key, self.rig.state().theta_m)
+                    .map_err(|_| cia402::ABORT_VALUE_RANGE)?;
+            }
             _ => return Err(abort::STATE),
         }
         Ok(())
@@ -226,6 +262,9 @@ impl VirtualDrive {
                 f_hat: 0.0,
                 k_hat: [0.0; 3],
                 was_running: false,
+                key: cfg.compensator.snapshot_key(1),
+                encoder_dead: false,
+                rejected_run: 0,
             }),
         })
     }
@@ -257,11 +296,25 @@ impl VirtualDrive {
     ///     The frames the drive answers with.
     fn receive(&mut self, cob_id: u16, data: &[u8]) -> Frames {
         let mut out = Vec::new();
-        self.node
-            .on_frame(&mut *self.app, cob_id, data, &mut |c, d| {
-                out.push((c, d.to_vec()))
-            });
+        let code = self.app.profile.error_code();
+        let mut send = |c: u16, d: &[u8]| out.push((c, d.to_vec()));
+        self.node.on_frame(&mut *self.app, cob_id, data, &mut send);
+        // a fault, or its reset, is announced (error register bit 0: generic)
+        let now = self.app.profile.error_code();
+        if now != code {
+            self.node.emergency(now, u8::from(now != 0), &mut send);
+        }
         out
+    }
+
+    /// Simulates a dead motor encoder (``True``) or its repair: the drive
+    /// rejects the readings and, after a few in a row, faults (0x7305).
+    ///
+    /// Parameters
+    /// ----------
+    /// dead : bool
+    fn fail_encoder(&mut self, dead: bool) {
+        self.app.encoder_dead = dead;
     }
 
     /// ``ms`` milliseconds of bus time passed.

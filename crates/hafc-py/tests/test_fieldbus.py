@@ -94,3 +94,87 @@ def test_an_independent_master_drives_the_virtual_drive_to_a_position() -> None:
     finally:
         link.close()
         network.disconnect()
+
+
+def test_an_encoder_fault_stops_the_drive_until_a_fault_reset() -> None:
+    """The drive's fault reaction, frame by frame: a dead encoder in
+    Operation enabled puts the drive in Fault with an emergency and 0x603F,
+    it stays there until a fault reset, and the learned-state record goes
+    up and comes back over SDO (refused while the drive runs)."""
+    import hafc
+
+    drive = hafc.VirtualDrive(node_id=7)
+    frames = drive.boot()
+    assert frames == [(0x707, b"\x00")]
+
+    emcy: list = []
+
+    def sdo(req: bytes) -> bytes:
+        frames = drive.receive(0x607, req)
+        emcy.extend(d for c, d in frames if c == 0x87)
+        (data,) = [d for c, d in frames if c == 0x587]
+        return data
+
+    def write16(index: int, value: int) -> bytes:
+        return sdo(bytes([0x2B, index & 0xFF, index >> 8, 0]) + value.to_bytes(2, "little") + b"\0\0")
+
+    def download(record: bytes) -> bytes:
+        """A segmented download to 0x2004: the server's last answer."""
+        answer = sdo(bytes([0x21, 0x04, 0x20, 0]) + len(record).to_bytes(4, "little"))
+        assert answer[0] == 0x60, answer
+        toggle = 0
+        for k in range(0, len(record), 7):
+            chunk = record[k:k + 7]
+            last = k + 7 >= len(record)
+            answer = sdo(bytes([toggle << 4 | (7 - len(chunk)) << 1 | int(last)])
+                         + chunk + b"\0" * (7 - len(chunk)))
+            if answer[0] == 0x80:
+                return answer
+            assert answer[0] == 0x20 | toggle << 4, answer
+            toggle ^= 1
+        return answer
+
+    def abort_code(answer: bytes) -> int:
+        assert answer[0] == 0x80, answer
+        return int.from_bytes(answer[4:8], "little")
+
+    drive.receive(0x000, bytes([0x01, 7]))
+    assert drive.nmt == "OPERATIONAL"
+    for cw in (0x06, 0x07, 0x0F):
+        assert write16(0x6040, cw)[0] == 0x60
+    assert drive.state == "OPERATION ENABLED"
+    # the record cannot be written while the drive runs
+    assert abort_code(download(bytes(432))) == 0x08000022
+    drive.fail_encoder(True)
+    for _ in range(20):
+        emcy += [d for c, d in drive.receive(0x080, b"") if c == 0x87]
+    assert drive.state == "FAULT"
+    assert emcy == [bytes([0x05, 0x73, 0x01, 0, 0, 0, 0, 0])]
+    assert sdo(bytes([0x40, 0x3F, 0x60, 0, 0, 0, 0, 0]))[4:6] == (0x7305).to_bytes(2, "little")
+    # repaired, it stays in Fault until the fault reset's edge
+    drive.fail_encoder(False)
+    for _ in range(5):
+        drive.receive(0x080, b"")
+    assert write16(0x6040, 0x0F)[0] == 0x60
+    assert drive.state == "FAULT"
+    write16(0x6040, 0x80)
+    assert drive.state == "SWITCH ON DISABLED"
+    # the error reset is announced too
+    assert emcy[-1] == bytes(8)
+    # (the learned-state record up and back, at rest)
+    up = sdo(bytes([0x40, 0x04, 0x20, 0, 0, 0, 0, 0]))
+    assert up[0] == 0x41 and int.from_bytes(up[4:8], "little") == 432
+    record, toggle = b"", 0
+    while True:
+        seg = sdo(bytes([0x60 | toggle << 4]) + b"\0" * 7)
+        n = 7 - ((seg[0] >> 1) & 7)
+        record += seg[1:1 + n]
+        toggle ^= 1
+        if seg[0] & 1:
+            break
+    assert record[:4] == b"HAFC"
+    assert download(record)[0] == 0x20 | ((len(record) + 6) // 7 - 1) % 2 << 4
+    # a corrupted record is refused, checked as restore checks it
+    bad = bytearray(record)
+    bad[10] ^= 0xFF
+    assert abort_code(download(bytes(bad))) == 0x06090030

@@ -5,12 +5,14 @@
 
 use crate::canopen::{abort, Nmt, Node, Objects};
 use crate::cia402::{self, Drive402, State};
-use crate::errors::{core_err, sim_err, HafcError};
+use crate::errors::{sim_err, HafcError};
 use crate::testbed::{testbed_or_default, Testbed};
 use hafc_core::compensator::SnapshotKey;
 use hafc_core::{AnyScheme, Axis, AxisState, Scheme, Sensors, Setpoint, Stream, StreamState};
+use hafc_sim::control::map::FrictionMap;
 use hafc_sim::world::program::CAPACITY;
 use hafc_sim::world::rig::Rig;
+use hafc_sim::Testbed as SimTestbed;
 use pyo3::prelude::*;
 
 /// The drive behind the node: the CiA 402 profile, the axis with its
@@ -40,10 +42,26 @@ struct DriveApp {
     encoder_dead: bool,
     /// Samples rejected in a row.
     rejected_run: u32,
+    /// The testbed and the friction map the axis is built from.
+    tb: SimTestbed,
+    map: FrictionMap,
+    /// Written over the bus, validated, waiting for the next execution
+    /// boundary (or for the drive to be at rest).
+    pending: Option<(SimTestbed, FrictionMap)>,
 }
 
 /// Rejected encoder samples in a row that are an encoder fault.
 const TRIP_AFTER: u32 = 5;
+
+/// The drive's axis, its stream and its record key for the testbed `tb`
+/// and the friction map `map` (the setup every testbed run uses).
+type Built = (Axis<f64, AnyScheme>, Stream<f64, CAPACITY>, SnapshotKey);
+
+fn build(tb: &SimTestbed, map: &FrictionMap) -> Result<Built, hafc_sim::SimError> {
+    let cfg = hafc_sim::control::setup::axis(tb, Scheme::Hybrid, map)?;
+    let (axis, stream) = cfg.try_build_recommended_stream::<AnyScheme, CAPACITY>()?;
+    Ok((axis, stream, cfg.compensator.snapshot_key(1)))
+}
 
 impl DriveApp {
     /// A load-side angle, rad, in motor encoder increments.
@@ -53,6 +71,64 @@ impl DriveApp {
 
     fn rated(&self) -> f64 {
         f64::from(self.rated_mnm) * 1e-3
+    }
+
+    /// The configuration written over the bus takes effect: the axis is
+    /// rebuilt from it, its learned state started again from the new map
+    /// (a record of the old configuration does not restore into the new).
+    fn apply_pending(&mut self) {
+        if let Some((tb, map)) = self.pending.take() {
+            if let Ok((axis, stream, key)) = build(&tb, &map) {
+                let theta_m = self.rig.state().theta_m;
+                self.axis = axis;
+                self.stream = stream;
+                self.key = key;
+                self.st = self.axis.state(theta_m);
+                *self.sst = self.stream.state(self.theta_l_hat);
+                (self.tb, self.map) = (tb, map);
+            }
+        }
+    }
+
+    /// A parameter written over the bus: validated now (the axis it gives
+    /// must build), in effect at the next execution boundary.
+    fn write_parameter(&mut self, index: u16, sub: u8, x: f32) -> Result<(), u32> {
+        let (mut tb, mut map) = self.pending.clone().unwrap_or((self.tb.clone(), self.map));
+        let x = f64::from(x);
+        match (index, sub) {
+            (0x2010, 1) => map.fc = x,
+            (0x2010, 2) => map.fs = x,
+            (0x2010, 3) => map.vs = x,
+            (0x2010, 4) => map.sigma2 = x,
+            (0x2010, 5) => map.offset = x,
+            (0x2011, 1) => tb.controller.k_p = x,
+            (0x2011, 2) => tb.controller.k_v = x,
+            (0x2011, 3) => tb.controller.k_i = x,
+            _ => return Err(abort::STATE),
+        }
+        build(&tb, &map).map_err(|_| cia402::ABORT_VALUE_RANGE)?;
+        self.pending = Some((tb, map));
+        Ok(())
+    }
+
+    /// The parameter's value: the one written last (pending or in effect).
+    fn parameter(&self, index: u16, sub: u8) -> Option<f32> {
+        let (tb, map) = match &self.pending {
+            Some((tb, map)) => (tb, map),
+            None => (&self.tb, &self.map),
+        };
+        let x = match (index, sub) {
+            (0x2010, 1) => map.fc,
+            (0x2010, 2) => map.fs,
+            (0x2010, 3) => map.vs,
+            (0x2010, 4) => map.sigma2,
+            (0x2010, 5) => map.offset,
+            (0x2011, 1) => tb.controller.k_p,
+            (0x2011, 2) => tb.controller.k_v,
+            (0x2011, 3) => tb.controller.k_i,
+            _ => return None,
+        };
+        Some(x as f32)
     }
 
     /// One control sample.
@@ -92,6 +168,9 @@ impl DriveApp {
             theta_l: None,
         };
         let out = self.axis.step_motion(&mut self.st, &sensors, &motion);
+        if self.pending.is_some() && (out.end.is_some() || !self.profile.torque_enabled()) {
+            self.apply_pending();
+        }
         self.rejected_run = if out.compensator.flags.rejected {
             self.rejected_run + 1
         } else {
@@ -163,6 +242,10 @@ impl Objects for DriveApp {
                 buf[..record.len()].copy_from_slice(&record);
                 Ok(record.len())
             }
+            (0x2010 | 0x2011, _) => match self.parameter(index, sub) {
+                Some(x) => bytes(buf, x.to_le_bytes()),
+                None => Err(abort::STATE),
+            },
             _ => Err(abort::STATE),
         }
     }
@@ -179,6 +262,11 @@ impl Objects for DriveApp {
             // a learned-state record, at rest only, checked as restore
             // checks it (configuration, identity, version, checksum)
             (0x2004, 0) if self.profile.torque_enabled() => return Err(abort::STATE),
+            (0x2010 | 0x2011, _) => self.write_parameter(
+                index,
+                sub,
+                f32::from_le_bytes([data[0], data[1], data[2], data[3]]),
+            )?,
             (0x2004, 0) => {
                 self.st = self
                     .axis
@@ -233,10 +321,7 @@ impl VirtualDrive {
         let tbo = testbed_or_default(testbed);
         let tb = tbo.inner.clone();
         let map = crate::testbed::identified(py, &tbo)?;
-        let cfg = hafc_sim::control::setup::axis(&tb, Scheme::Hybrid, &map).map_err(sim_err)?;
-        let (axis, stream) = cfg
-            .try_build_recommended_stream::<AnyScheme, CAPACITY>()
-            .map_err(core_err)?;
+        let (axis, stream, key) = build(&tb, &map).map_err(sim_err)?;
         let rig = Rig::new(&tb, seed);
         let st = axis.state(rig.state().theta_m);
         let sst = Box::new(stream.state(rig.state().theta_l));
@@ -262,9 +347,12 @@ impl VirtualDrive {
                 f_hat: 0.0,
                 k_hat: [0.0; 3],
                 was_running: false,
-                key: cfg.compensator.snapshot_key(1),
+                key,
                 encoder_dead: false,
                 rejected_run: 0,
+                tb,
+                map,
+                pending: None,
             }),
         })
     }
@@ -357,6 +445,22 @@ impl VirtualDrive {
             Nmt::Operational => "OPERATIONAL",
             Nmt::Stopped => "STOPPED",
         }
+    }
+
+    /// The friction map in effect (motor side): ``fc``, ``fs``, ``vs``,
+    /// ``sigma2``, ``offset``.
+    #[getter]
+    fn friction_map(&self) -> std::collections::BTreeMap<&'static str, f64> {
+        let m = &self.app.map;
+        [
+            ("fc", m.fc),
+            ("fs", m.fs),
+            ("vs", m.vs),
+            ("sigma2", m.sigma2),
+            ("offset", m.offset),
+        ]
+        .into_iter()
+        .collect()
     }
 
     /// The true load angle, rad.

@@ -178,3 +178,48 @@ def test_an_encoder_fault_stops_the_drive_until_a_fault_reset() -> None:
     bad = bytearray(record)
     bad[10] ^= 0xFF
     assert abort_code(download(bytes(bad))) == 0x06090030
+
+
+def test_the_friction_map_and_the_gains_are_written_over_the_bus() -> None:
+    """Validated when written (refused with 0x06090030), in effect at the
+    next execution boundary or at rest, read back as written."""
+    import struct
+
+    import hafc
+
+    drive = hafc.VirtualDrive(node_id=9)
+    drive.boot()
+
+    def sdo(req: bytes) -> bytes:
+        (data,) = [d for c, d in drive.receive(0x609, req) if c == 0x589]
+        return data
+
+    def write_real(index: int, sub: int, x: float) -> bytes:
+        return sdo(bytes([0x23, index & 0xFF, index >> 8, sub]) + struct.pack("<f", x))
+
+    def read_real(index: int, sub: int) -> float:
+        answer = sdo(bytes([0x40, index & 0xFF, index >> 8, sub, 0, 0, 0, 0]))
+        assert answer[0] == 0x43, answer
+        return struct.unpack("<f", answer[4:8])[0]
+
+    drive.receive(0x000, bytes([0x01, 9]))
+    before = drive.friction_map
+    assert read_real(0x2010, 1) == pytest.approx(before["fc"], rel=1e-6)
+    # refused: a Coulomb level that is not positive, Fs below Fc, a zero k_p
+    for index, sub, x in [(0x2010, 1, -0.1), (0x2010, 2, 0.01), (0x2011, 1, 0.0)]:
+        answer = write_real(index, sub, x)
+        assert answer[0] == 0x80 and int.from_bytes(answer[4:8], "little") == 0x06090030, (index, sub)
+    # enabled: a new Coulomb level waits for the boundary
+    for cw in (0x06, 0x07, 0x0F):
+        sdo(bytes([0x2B, 0x40, 0x60, 0]) + cw.to_bytes(2, "little") + b"\0\0")
+    assert drive.state == "OPERATION ENABLED"
+    assert write_real(0x2010, 1, 0.09)[0] == 0x60
+    assert read_real(0x2010, 1) == pytest.approx(0.09)
+    drive.receive(0x080, b"")
+    assert drive.friction_map["fc"] == before["fc"], "not while the task runs"
+    # at rest it takes effect at the next SYNC
+    sdo(bytes([0x2B, 0x40, 0x60, 0]) + (0x07).to_bytes(2, "little") + b"\0\0")
+    drive.receive(0x080, b"")
+    assert drive.friction_map["fc"] == pytest.approx(0.09)
+    assert write_real(0x2011, 1, 35.0)[0] == 0x60
+    assert read_real(0x2011, 1) == pytest.approx(35.0)

@@ -20,6 +20,7 @@ mod cia402;
 mod convert;
 mod errors;
 mod fieldbus;
+mod follow;
 mod identification;
 #[path = "../../hafc-firmware/src/od.rs"]
 #[allow(dead_code)]
@@ -49,6 +50,7 @@ fn _hafc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<arm::Arm>()?;
     m.add_class::<fieldbus::VirtualDrive>()?;
     m.add_function(wrap_pyfunction!(simulation::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(follow::follow, m)?)?;
     m.add_function(wrap_pyfunction!(simulation::reproduce, m)?)?;
     m.add_function(wrap_pyfunction!(simulation::stress, m)?)?;
     m.add_function(wrap_pyfunction!(identification::identify_static_map, m)?)?;

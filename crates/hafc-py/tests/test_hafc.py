@@ -699,7 +699,7 @@ def test_points_from_log_fits_the_moving_samples() -> None:
 
 def test_the_module_functions_carry_numpydoc_docstrings() -> None:
     names = ["simulate", "reproduce", "stress", "sweep_plan", "sweep_task",
-             "identify_static_map", "points_from_log", "replay_log"]
+             "identify_static_map", "points_from_log", "replay_log", "follow"]
     for name in names:
         doc = getattr(hafc._hafc, name).__doc__ or ""
         for section in ("Parameters\n----------", "Returns\n-------"):

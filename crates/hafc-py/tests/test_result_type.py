@@ -34,7 +34,8 @@ def test_a_result_pickles_and_copies_as_its_type() -> None:
 
 
 def test_the_wrappers_keep_their_signatures_and_docstrings() -> None:
-    for f in (hafc.simulate, hafc.identify_static_map, hafc.points_from_log, hafc.replay_log):
+    for f in (hafc.simulate, hafc.identify_static_map, hafc.points_from_log, hafc.replay_log,
+              hafc.follow):
         compiled = getattr(hafc._hafc, f.__name__)
         assert inspect.signature(f) == inspect.signature(compiled)
         assert f.__doc__ == compiled.__doc__

@@ -34,6 +34,7 @@ from ._hafc import (
 from . import _hafc
 from .result import (
     ControllerOutput,
+    Following,
     FrictionMap,
     LogPoints,
     MotorReference,
@@ -49,6 +50,7 @@ from .sweep import SweepResult, sweep
 
 # the module functions that return a dict return a Result (attribute access)
 simulate = returning(SimulationResult)(_hafc.simulate)
+follow = returning(Following)(_hafc.follow)
 identify_static_map = returning(FrictionMap)(_hafc.identify_static_map)
 points_from_log = returning(LogPoints)(_hafc.points_from_log)
 replay_log = returning(Replay)(_hafc.replay_log)
@@ -83,6 +85,8 @@ __all__ = [
     "Testbed",
     "Trajectory",
     "VirtualDrive",
+    "follow",
+    "Following",
     "identify_static_map",
     "points_from_log",
     "read_mcap",

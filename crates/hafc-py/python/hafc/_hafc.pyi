@@ -46,6 +46,15 @@ def simulate(
     signals: Optional[Union[str, List[str]]] = "all",
     every: int = 1,
 ) -> Dict[str, Any]: ...
+def follow(
+    positions: npt.ArrayLike,
+    *,
+    testbed: Optional[Testbed] = None,
+    scheme: _Scheme = "Hybrid",
+    velocities: Optional[npt.ArrayLike] = None,
+    torques: Optional[npt.ArrayLike] = None,
+    seed: int = 1,
+) -> Dict[str, Any]: ...
 def sweep_plan(spec: Dict[str, Any]) -> Tuple[str, List[str], Any, List[Tuple[int, int]]]: ...
 def sweep_task(spec: str, plant: int, seed: int) -> Dict[str, List[Any]]: ...
 def reproduce(

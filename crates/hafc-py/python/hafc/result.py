@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING, Any, Callable, Dict, List, NamedTuple, Type, T
 
 __all__ = [
     "ControllerOutput",
+    "Following",
     "FrictionMap",
     "LogPoints",
     "MotorReference",
@@ -101,6 +102,22 @@ class SimulationResult(Result):
     supervisor_states: List[Any]
     non_finite_torque: int
     torque_limit_violations: int
+
+
+class Following(Result):
+    """:func:`hafc.follow`'s result: per sample ``time``, ``reference``,
+    ``theta_l``, ``theta_l_hat``, ``theta_m``, ``u``, ``f_hat``; and the
+    tracking error's ``error_rms`` and ``error_max``, rad."""
+
+    time: Any
+    reference: Any
+    theta_l: Any
+    theta_l_hat: Any
+    theta_m: Any
+    u: Any
+    f_hat: Any
+    error_rms: float
+    error_max: float
 
 
 class FrictionMap(Result):

@@ -1,0 +1,60 @@
+"""Any motion generator's setpoints in closed loop (``hafc.follow``): a
+move streamed sample by sample through the drive's look-ahead buffer on
+the testbed's plant, the compensation cutting the tracking error; and a
+jerk-limited move from ruckig, as a user would plan one."""
+
+import numpy as np
+import pytest
+
+import hafc
+
+
+def quintic(distance: float, duration: float, hold: float, dt: float = 1e-3) -> np.ndarray:
+    t = np.arange(0.0, duration + hold, dt)
+    s = np.clip(t / duration, 0.0, 1.0)
+    return distance * (10 * s**3 - 15 * s**4 + 6 * s**5)
+
+
+def test_the_drive_follows_streamed_setpoints_and_compensation_cuts_the_error() -> None:
+    x = np.tile(np.concatenate([quintic(0.5, 0.8, 0.3), quintic(-0.5, 0.8, 0.3) + 0.5]), 3)
+    runs = {s: hafc.follow(x, scheme=s) for s in ["No-Comp", "FF-S", "Hybrid"]}
+    for s, r in runs.items():
+        assert isinstance(r, hafc.Following)
+        assert len(r.theta_l) == len(x) and np.all(np.isfinite(r.u))
+        # the executed reference is the streamed one, `depth` samples late at most
+        assert np.max(np.abs(r.reference - x)) < 0.05, s
+        print(s, f"error rms {r.error_rms:.3e} max {r.error_max:.3e} rad")
+    # the physics: friction compensation reduces the tracking error (a
+    # motion of no task: Hybrid has no repeated task to learn on, so it runs
+    # as FF-A here)
+    for s in ["FF-S", "Hybrid"]:
+        assert runs[s].error_rms < runs["No-Comp"].error_rms, s
+        assert runs[s].error_max < runs["No-Comp"].error_max, s
+
+
+def test_follow_refuses_bad_setpoints_naming_them() -> None:
+    with pytest.raises(hafc.HafcError, match="velocities: 2 values for 3 positions"):
+        hafc.follow([0.0, 0.1, 0.2], velocities=[0.0, 1.0])
+    with pytest.raises(hafc.HafcError, match=r"positions\[1\]: must be finite"):
+        hafc.follow([0.0, np.nan, 0.2])
+    with pytest.raises(hafc.HafcError, match="positions: no setpoint"):
+        hafc.follow([])
+
+
+def test_a_ruckig_move_in_closed_loop() -> None:
+    ruckig = pytest.importorskip("ruckig")
+    dt = 1e-3
+    otg = ruckig.Ruckig(1, dt)
+    inp, out = ruckig.InputParameter(1), ruckig.OutputParameter(1)
+    inp.current_position, inp.target_position = [0.0], [0.4]
+    inp.max_velocity, inp.max_acceleration, inp.max_jerk = [0.8], [8.0], [150.0]
+    pos, vel = [], []
+    while otg.update(inp, out) == ruckig.Result.Working:
+        pos.append(out.new_position[0])
+        vel.append(out.new_velocity[0])
+        out.pass_to_input(inp)
+    pos += [0.4] * 300
+    vel += [0.0] * 300
+    r = hafc.follow(pos, velocities=vel)
+    assert abs(r.theta_l[-1] - 0.4) < 2e-3, r.theta_l[-1]
+    assert r.error_max < 0.02

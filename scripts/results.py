@@ -23,6 +23,7 @@ RESULTS = Path(os.environ.get("HAFC_RESULTS_DIR", ROOT / "docs" / "results"))
 # the command that writes each result file
 COMMANDS = {
     "firmware": "./scripts/firmware-report --update",
+    "arm": "python3 scripts/arm_report.py --update",
 }
 
 

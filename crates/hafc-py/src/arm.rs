@@ -18,9 +18,21 @@ use pyo3::prelude::*;
 pub(crate) struct Arm {
     chain: Chain,
     urdf: String,
+    /// Each joint's drive as a single-joint testbed (empty: the rigid-body
+    /// model alone).
+    joints: Vec<hafc_sim::Testbed>,
 }
 
 impl Arm {
+    /// The arm of an arm file's description.
+    fn of(spec: hafc_sim::world::arm::ArmSpec) -> Arm {
+        Arm {
+            chain: spec.chain,
+            urdf: spec.urdf,
+            joints: spec.joints,
+        }
+    }
+
     /// `x` as the arm's joint vector, named `name`.
     fn joints(&self, py: Python<'_>, name: &str, x: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
         let v = real_vector(py, name, x)?;
@@ -71,10 +83,12 @@ impl Arm {
         Ok(Arm {
             chain,
             urdf: text.to_string(),
+            joints: Vec::new(),
         })
     }
 
-    /// A shipped arm's rigid-body model.
+    /// A shipped arm: its rigid-body model and, where it ships with them
+    /// (``manutec_r3``), its drives.
     ///
     /// Parameters
     /// ----------
@@ -86,8 +100,48 @@ impl Arm {
     /// Arm
     #[staticmethod]
     fn shipped(name: &str) -> PyResult<Arm> {
+        if let Ok(spec) = hafc_sim::world::arm::ArmSpec::shipped(name) {
+            return Ok(Arm::of(spec));
+        }
         let text = hafc_sim::world::arm::shipped(name).map_err(sim_err)?;
         Arm::from_urdf(text, None, (0.0, 0.0, -hafc_sim::world::plant::GRAVITY))
+    }
+
+    /// An arm with its drives from a testbed file with an ``[arm]`` section
+    /// (docs/arm.md).
+    ///
+    /// Parameters
+    /// ----------
+    /// path : str or path-like
+    ///     The testbed TOML; a URDF path in it is relative to the file.
+    ///
+    /// Returns
+    /// -------
+    /// Arm
+    ///
+    /// Raises
+    /// ------
+    /// HafcError
+    ///     A key out of range or unknown, named as the file writes it
+    ///     (``arm.joints[2].drive.k_j``).
+    #[staticmethod]
+    fn from_file(path: std::path::PathBuf) -> PyResult<Arm> {
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| HafcError::new_err(format!("{}: {e}", path.display())))?;
+        let spec = hafc_sim::world::arm::ArmSpec::from_toml(&text, path.parent())
+            .map_err(|e| sim_err(e.in_file(&path)))?;
+        Ok(Arm::of(spec))
+    }
+
+    /// Each joint's drive, frictions, sensors and gains as a single-joint
+    /// testbed (empty for a rigid-body model alone).
+    #[getter]
+    fn joint_testbeds(&self) -> Vec<crate::testbed::Testbed> {
+        self.joints
+            .iter()
+            .cloned()
+            .map(crate::testbed::Testbed::of)
+            .collect()
     }
 
     /// The URDF text the arm was read from.
@@ -171,6 +225,7 @@ impl Arm {
         Ok(Arm {
             chain: self.chain.with_payload(&p),
             urdf: self.urdf.clone(),
+            joints: self.joints.clone(),
         })
     }
 

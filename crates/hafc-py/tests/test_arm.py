@@ -94,3 +94,22 @@ def test_a_payload_and_the_written_urdf_agree_with_pinocchio(name: str, tool: st
         arm.with_payload(-1.0, [0, 0, 0])
     with pytest.raises(hafc.HafcError, match="payload.inertia: must be finite and symmetric"):
         arm.with_payload(1.0, [0, 0, 0], [[1, 2, 0], [0, 1, 0], [0, 0, 1]])
+
+
+def test_the_manutec_r3_ships_with_its_drives(tmp_path) -> None:
+    arm = hafc.Arm.shipped("manutec_r3")
+    drives = arm.joint_testbeds
+    assert [d.get("drive.n") for d in drives] == [105.0, 210.0, 60.0, 99.0, 79.2, 99.0]
+    m = arm.mass_matrix(np.zeros(6))
+    assert [d.get("drive.j_l") for d in drives] == pytest.approx(list(np.diag(m)), rel=0, abs=0)
+    assert hafc.Arm.shipped("iiwa14").joint_testbeds == []
+    # an arm file of one's own: a URDF beside it, errors named as written
+    (tmp_path / "arm.urdf").write_text(arm.source_urdf)
+    joints = "".join("[[arm.joints]]\ndrive = { n = 105.0, j_m = 0.0013, k_j = 474075.0, d_j = 55.0, u_max = 10.0 }\n"
+                     for _ in range(6))
+    (tmp_path / "arm.toml").write_text(f'[arm]\nurdf = "arm.urdf"\n{joints}')
+    own = hafc.Arm.from_file(tmp_path / "arm.toml")
+    assert own.dof == 6 and len(own.joint_testbeds) == 6
+    (tmp_path / "bad.toml").write_text(f'[arm]\nurdf = "arm.urdf"\n{joints}'.replace("k_j = 474075.0", "k_j = 0.0", 1))
+    with pytest.raises(hafc.HafcError, match=r"bad.toml: arm.joints\[0\].drive.k_j"):
+        hafc.Arm.from_file(tmp_path / "bad.toml")

@@ -223,3 +223,83 @@ fn the_exported_urdf_reads_back_as_the_same_arm() {
         "{bad}"
     );
 }
+
+/// The shipped Manutec r3 with its drives: six single-joint testbeds in the
+/// single joint's keys, each link inertia its drive sees from the model.
+#[test]
+fn the_manutec_r3_reads_with_its_drives() {
+    use hafc_sim::world::arm::ArmSpec;
+    let arm = ArmSpec::shipped("manutec_r3").unwrap();
+    assert_eq!(arm.joints.len(), 6);
+    let ratios: Vec<f64> = arm.joints.iter().map(|j| j.drive.n).collect();
+    assert_eq!(ratios, [105.0, 210.0, 60.0, 99.0, 79.2, 99.0]);
+    // the gear's motor-side spring c = 43 N m/rad of axis 1, at the joint
+    assert_eq!(arm.joints[0].drive.k_j, 43.0 * 105.0 * 105.0);
+    assert_eq!(arm.joints[3].friction.load.fs, 26.7);
+    // each drive's link inertia is M_ii at the home pose
+    let m = arm.chain.mass_matrix(&[0.0; 6]);
+    for (i, j) in arm.joints.iter().enumerate() {
+        assert_eq!(j.drive.j_l, m[(i, i)], "joint {i}");
+        assert!(j.drive.j_l > 0.0);
+    }
+    // the shared sections are the testbed's own
+    assert_eq!(
+        arm.joints[2].controller.k_p,
+        hafc_sim::Testbed::default().controller.k_p
+    );
+}
+
+#[test]
+fn an_arm_file_is_refused_naming_the_key_the_user_wrote() {
+    use hafc_sim::world::arm::ArmSpec;
+    let r3 = include_str!("../arms/manutec_r3.toml");
+    let last = r3.rfind("[[arm.joints]]").unwrap();
+    let cases = [
+        (
+            r3[..last].to_string(),
+            "arm.joints: 5 joints for the 6 moving joints",
+        ),
+        (
+            r3.replacen("k_j = 208800.0", "k_j = -1.0", 1),
+            "arm.joints[2].drive.k_j: ",
+        ),
+        (
+            r3.replacen(
+                "u_max = 2.1285 }",
+                "u_max = 2.1285, gravity_torque = 3.0 }",
+                1,
+            ),
+            "arm.joints[3].drive.gravity_torque: the arm's gravity comes from its links",
+        ),
+        (
+            r3.replacen(
+                "tool_link = \"r3_flange\"",
+                "tool_link = \"r3_flange\"\n[arm.payload]\nmass = -2.0",
+                1,
+            ),
+            "arm.payload.mass: must be finite and not negative",
+        ),
+        (
+            "[controller]\nk_p = 40.0\n".to_string(),
+            "arm: the file has no [arm] section",
+        ),
+        (
+            r3.replacen("urdf = \"manutec_r3\"", "urdf = \"nowhere.urdf\"", 1),
+            "arm.urdf: 'nowhere.urdf' is neither a shipped arm (iiwa14, manutec_r3) nor a file that reads",
+        ),
+    ];
+    for (text, want) in cases {
+        let e = ArmSpec::from_toml(&text, None).unwrap_err().to_string();
+        assert!(e.starts_with(want), "{want}: {e}");
+    }
+    let e = ArmSpec::from_toml(
+        &r3.replacen("n = 60.0,", "n = 60.0, stiffness = 1.0,", 1),
+        None,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("arm.joints[2]") && e.contains("drive.stiffness"),
+        "{e}"
+    );
+}

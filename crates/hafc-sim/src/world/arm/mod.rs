@@ -2,9 +2,11 @@
 //! read from a URDF ([`urdf`]) and its dynamics ([`dynamics`]).
 
 pub mod dynamics;
+pub mod spec;
 pub mod urdf;
 
 pub use dynamics::{Body, Chain, Payload};
+pub use spec::ArmSpec;
 pub use urdf::{chain_from_urdf, chain_to_urdf};
 
 /// The shipped arms' URDFs by name (`crates/hafc-sim/arms/`, each with the

@@ -81,23 +81,52 @@ impl Nmt {
 /// record is 432).
 pub const TRANSFER_BYTES: usize = 512;
 
+/// A segmented transfer under way.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Transfer {
+    index: u16,
+    sub: u8,
+    /// Its size, bytes.
+    len: usize,
+    /// Bytes sent or received so far.
+    done: usize,
+    /// The toggle bit the next segment carries.
+    toggle: bool,
+}
+
+impl Transfer {
+    fn new(index: u16, sub: u8, len: usize) -> Transfer {
+        Transfer {
+            index,
+            sub,
+            len,
+            done: 0,
+            toggle: false,
+        }
+    }
+
+    /// The abort of this transfer with `code`.
+    fn abort(&self, code: u32) -> (u16, u8, u32) {
+        (self.index, self.sub, code)
+    }
+
+    /// The segment command `cmd`'s toggle bit, checked against the
+    /// transfer's.
+    fn check_toggle(&self, cmd: u8) -> Result<bool, (u16, u8, u32)> {
+        let t = cmd & 0x10 != 0;
+        if t == self.toggle {
+            Ok(t)
+        } else {
+            Err(self.abort(abort::TOGGLE))
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Sdo {
     Idle,
-    Upload {
-        index: u16,
-        sub: u8,
-        len: usize,
-        sent: usize,
-        toggle: bool,
-    },
-    Download {
-        index: u16,
-        sub: u8,
-        len: usize,
-        got: usize,
-        toggle: bool,
-    },
+    Upload(Transfer),
+    Download(Transfer),
 }
 
 /// A CANopen node of the drive.
@@ -335,9 +364,9 @@ impl Node {
                 return None;
             }
             (1, _) => self.download_initiate(app, data, index, sub),
-            (0, Sdo::Download { .. }) => self.download_segment(app, data),
+            (0, Sdo::Download(t)) => self.download_segment(app, data, t),
             (2, _) => self.upload_initiate(app, index, sub),
-            (3, Sdo::Upload { .. }) => self.upload_segment(data),
+            (3, Sdo::Upload(t)) => self.upload_segment(data, t),
             _ => Err((index, sub, abort::COMMAND)),
         };
         Some(answer.unwrap_or_else(|(index, sub, code)| {
@@ -378,13 +407,7 @@ impl Node {
         if !sized || len > TRANSFER_BYTES {
             return Err(fail(if sized { abort::MEMORY } else { abort::LENGTH }));
         }
-        self.sdo = Sdo::Download {
-            index,
-            sub,
-            len,
-            got: 0,
-            toggle: false,
-        };
+        self.sdo = Sdo::Download(Transfer::new(index, sub, len));
         Ok(ok)
     }
 
@@ -392,43 +415,26 @@ impl Node {
         &mut self,
         app: &mut impl Objects,
         data: &[u8],
+        mut tr: Transfer,
     ) -> Result<[u8; 8], (u16, u8, u32)> {
-        let Sdo::Download {
-            index,
-            sub,
-            len,
-            got,
-            toggle,
-        } = self.sdo
-        else {
-            return Err((0, 0, abort::COMMAND));
-        };
-        let t = data[0] & 0x10 != 0;
-        if t != toggle {
-            return Err((index, sub, abort::TOGGLE));
-        }
+        let t = tr.check_toggle(data[0])?;
         let n = 7 - usize::from((data[0] >> 1) & 0x07);
-        if got + n > len {
-            return Err((index, sub, abort::LENGTH));
+        if tr.done + n > tr.len {
+            return Err(tr.abort(abort::LENGTH));
         }
-        self.buffer[got..got + n].copy_from_slice(&data[1..1 + n]);
-        let got = got + n;
-        let last = data[0] & 0x01 != 0;
-        if last {
+        self.buffer[tr.done..tr.done + n].copy_from_slice(&data[1..1 + n]);
+        tr.done += n;
+        if data[0] & 0x01 != 0 {
+            // the last segment
             self.sdo = Sdo::Idle;
-            if got != len {
-                return Err((index, sub, abort::LENGTH));
+            if tr.done != tr.len {
+                return Err(tr.abort(abort::LENGTH));
             }
-            self.write(app, index, sub, len)
-                .map_err(|c| (index, sub, c))?;
+            self.write(app, tr.index, tr.sub, tr.len)
+                .map_err(|c| tr.abort(c))?;
         } else {
-            self.sdo = Sdo::Download {
-                index,
-                sub,
-                len,
-                got,
-                toggle: !toggle,
-            };
+            tr.toggle = !tr.toggle;
+            self.sdo = Sdo::Download(tr);
         }
         Ok([0x20 | (u8::from(t) << 4), 0, 0, 0, 0, 0, 0, 0])
     }
@@ -450,47 +456,20 @@ impl Node {
             return Ok(frame);
         }
         let [s0, s1, s2, s3] = (len as u32).to_le_bytes();
-        self.sdo = Sdo::Upload {
-            index,
-            sub,
-            len,
-            sent: 0,
-            toggle: false,
-        };
+        self.sdo = Sdo::Upload(Transfer::new(index, sub, len));
         Ok([0x41, i0, i1, sub, s0, s1, s2, s3])
     }
 
-    fn upload_segment(&mut self, data: &[u8]) -> Result<[u8; 8], (u16, u8, u32)> {
-        let Sdo::Upload {
-            index,
-            sub,
-            len,
-            sent,
-            toggle,
-        } = self.sdo
-        else {
-            return Err((0, 0, abort::COMMAND));
-        };
-        let t = data[0] & 0x10 != 0;
-        if t != toggle {
-            return Err((index, sub, abort::TOGGLE));
-        }
-        let n = (len - sent).min(7);
-        let last = sent + n == len;
+    fn upload_segment(&mut self, data: &[u8], mut tr: Transfer) -> Result<[u8; 8], (u16, u8, u32)> {
+        let t = tr.check_toggle(data[0])?;
+        let n = (tr.len - tr.done).min(7);
+        let last = tr.done + n == tr.len;
         let mut frame = [0u8; 8];
         frame[0] = (u8::from(t) << 4) | (((7 - n) as u8) << 1) | u8::from(last);
-        frame[1..1 + n].copy_from_slice(&self.buffer[sent..sent + n]);
-        self.sdo = if last {
-            Sdo::Idle
-        } else {
-            Sdo::Upload {
-                index,
-                sub,
-                len,
-                sent: sent + n,
-                toggle: !toggle,
-            }
-        };
+        frame[1..1 + n].copy_from_slice(&self.buffer[tr.done..tr.done + n]);
+        tr.done += n;
+        tr.toggle = !tr.toggle;
+        self.sdo = if last { Sdo::Idle } else { Sdo::Upload(tr) };
         Ok(frame)
     }
 }

@@ -23,32 +23,26 @@ def relative(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
 
 
+def report():
+    """scripts/arm_report.py, whose comparison writes docs/results/arm.md."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[3] / "scripts" / "arm_report.py"
+    spec = importlib.util.spec_from_file_location("arm_report", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 @pytest.mark.parametrize("name, tool", [("iiwa14", "iiwa_link_ee"), ("manutec_r3", "r3_flange")])
 def test_the_dynamics_agree_with_pinocchio(name: str, tool: str) -> None:
     arm = hafc.Arm.shipped(name)
-    model, data = pinocchio_model(arm.source_urdf)
+    model, _ = pinocchio_model(arm.source_urdf)
     assert model.nq == model.nv == arm.dof
     # Pinocchio's joints in the same order as hafc's
     assert [model.names[i] for i in range(1, model.njoints)] == arm.joint_names
-    rng = np.random.default_rng(7)
-    worst = {"M": 0.0, "Cqd": 0.0, "g": 0.0, "rnea": 0.0, "tool": 0.0}
-    tool_frame = model.getFrameId(tool)
-    for _ in range(1000):
-        q = rng.uniform(-np.pi, np.pi, arm.dof)
-        qd = rng.uniform(-2.0, 2.0, arm.dof)
-        qdd = rng.uniform(-5.0, 5.0, arm.dof)
-        m_pin = pin.crba(model, data, q)
-        m_pin = np.triu(m_pin) + np.triu(m_pin, 1).T
-        g_pin = pin.computeGeneralizedGravity(model, data, q)
-        c_pin = pin.nonLinearEffects(model, data, q, qd) - g_pin
-        tau_pin = pin.rnea(model, data, q, qd, qdd)
-        pin.framesForwardKinematics(model, data, q)
-        tool_pin = data.oMf[tool_frame].translation
-        worst["M"] = max(worst["M"], relative(arm.mass_matrix(q), m_pin))
-        worst["g"] = max(worst["g"], relative(arm.gravity(q), g_pin))
-        worst["Cqd"] = max(worst["Cqd"], relative(arm.coriolis(q, qd), c_pin))
-        worst["rnea"] = max(worst["rnea"], relative(arm.inverse_dynamics(q, qd, qdd), tau_pin))
-        worst["tool"] = max(worst["tool"], relative(arm.tool_position(q), tool_pin))
+    worst = report().worst(name, tool)
     print(name, {k: f"{v:.2e}" for k, v in worst.items()})
     assert all(v < 1e-10 for v in worst.values()), worst
 

@@ -210,6 +210,18 @@ def main(out: Path) -> None:
               f"{flash(ext_fp) - flash(base)} B (Hybrid-only {flash(fp) - flash(base)} B) |")
         print(f"| stack: build + step with the extensions (`extended` - baseline) | "
               f"{ext_stack - stack['baseline']} B |")
+    if (out / "bus.size").exists():
+        bus = sections(out / "bus.size")
+        bus_stack = int((out / "bus.log").read_text().split()[1])
+        print()
+        print("The drive on a bus (image `bus`: `footprint` with the CANopen node, the CiA 402 "
+              "profile and the object dictionary serving a frame each cycle, the learned-state "
+              "record as its domain object; not in the Hybrid-only image above)")
+        print()
+        print("| what | value |")
+        print("|---|---:|")
+        print(f"| flash: the bus (`bus` image - `footprint`) | {flash(bus) - flash(fp)} B |")
+        print(f"| stack: the axis and the bus (`bus` - baseline) | {bus_stack - stack['baseline']} B |")
     if (out / "footprint.nm").exists():
         fs, bs = symbols(out / "footprint.nm"), symbols(out / "baseline.nm")
         extra = sorted(((n, v - bs.get(n, 0)) for n, v in fs.items() if v > bs.get(n, 0)),

@@ -47,6 +47,7 @@ fn _hafc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<steps::Compensator>()?;
     m.add_class::<steps::SetpointStream>()?;
     m.add_class::<steps::Plant>()?;
+    m.add_class::<steps::Axis>()?;
     m.add_class::<arm::Arm>()?;
     m.add_class::<fieldbus::VirtualDrive>()?;
     m.add_function(wrap_pyfunction!(simulation::simulate, m)?)?;

@@ -58,3 +58,37 @@ def test_a_ruckig_move_in_closed_loop() -> None:
     r = hafc.follow(pos, velocities=vel)
     assert abs(r.theta_l[-1] - 0.4) < 2e-3, r.theta_l[-1]
     assert r.error_max < 0.02
+
+
+def test_the_step_level_axis_on_the_plant_is_follow() -> None:
+    """hafc.Axis (the firmware's Axis, one step per sample on the raw
+    readings) driving hafc.Plant with the same setpoints reproduces
+    hafc.follow to the bit: one mechanism, two ways in."""
+    tb = hafc.Testbed()
+    x = quintic(0.3, 0.6, 0.2)
+    plant = hafc.Plant(tb, seed=3)
+    axis = hafc.Axis(tb, streamed=True, theta_m=plant.state.theta_m, position=float(x[0]))
+    depth = axis.depth
+    for i in range(min(depth, len(x))):
+        axis.push(float(x[i]))
+    theta_l = []
+    for i in range(len(x)):
+        axis.push(float(x[min(i + depth, len(x) - 1)]))
+        r = plant.read()
+        out = axis.step(r["encoder_m"], r["gyro"], r["accel_plus"], r["accel_minus"])
+        plant.advance(out["u"])
+        theta_l.append(plant.state.theta_l)
+    ref = hafc.follow(x, testbed=tb, seed=3)
+    np.testing.assert_array_equal(np.array(theta_l), ref.theta_l)
+    # the testbed's task instead of setpoints: its executions end with a
+    # supervisor transition
+    plant, axis = hafc.Plant(tb), hafc.Axis(tb)
+    ends = []
+    period = int(round((2 * (tb.get("task.dwell")) + 2.0) / tb.get("timing.dt")))
+    for _ in range(period * 2):
+        r = plant.read()
+        out = axis.step(r["encoder_m"], r["gyro"], r["accel_plus"], r["accel_minus"])
+        plant.advance(out["u"])
+        if out["end"] is not None:
+            ends.append(out["end"])
+    assert ends and all(isinstance(t, hafc.Transition) for t in ends)

@@ -17,6 +17,7 @@ import numpy as np
 from ._hafc import (
     AdaptiveObserver,
     Arm,
+    Axis,
     Compensator,
     Controller,
     FrictionModel,
@@ -59,6 +60,7 @@ from .tables import SchemeTable, StressResult, reproduce, stress
 __all__ = [
     "AdaptiveObserver",
     "Arm",
+    "Axis",
     "Compensator",
     "Controller",
     "FrictionModel",

@@ -266,6 +266,29 @@ class SetpointStream:
     def run(self, positions: Any, velocities: Any = None) -> Dict[str, Any]: ...
 
 @final
+class Axis:
+    def __new__(
+        cls,
+        testbed: Testbed,
+        scheme: _Scheme = "Hybrid",
+        *,
+        streamed: bool = False,
+        theta_m: float = 0.0,
+        position: float = 0.0,
+    ) -> Axis: ...
+    @property
+    def depth(self) -> int: ...
+    def push(self, position: float, *, velocity: Optional[float] = None, torque: float = 0.0) -> None: ...
+    def missed(self) -> None: ...
+    def step(
+        self,
+        theta_m: float,
+        gyro: float,
+        accel_plus: Tuple[float, float],
+        accel_minus: Tuple[float, float],
+    ) -> Dict[str, Any]: ...
+
+@final
 class Plant:
     def __new__(cls, testbed: Testbed, seed: int = 1) -> Plant: ...
     def read(self) -> Dict[str, Any]: ...

@@ -3,6 +3,7 @@
 //! estimator, whole compensator) and the testbed's plant, advanced one
 //! sample at a time.
 
+mod axis;
 mod compensator;
 mod controller;
 mod estimator;
@@ -14,6 +15,7 @@ mod stream;
 mod supervisor;
 mod trajectory;
 
+pub(crate) use axis::*;
 pub(crate) use compensator::*;
 pub(crate) use controller::*;
 pub(crate) use estimator::*;

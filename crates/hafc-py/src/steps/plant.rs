@@ -30,7 +30,8 @@ impl Plant {
         })
     }
     /// Reads the sensors at the current state: a dict with the encoders,
-    /// the gyro, and the accelerometer pair decoded (`angular_acceleration`,
+    /// the gyro, the accelerometer pair's raw readings (`accel_plus`,
+    /// `accel_minus`, what `Axis.step` takes) and decoded (`angular_acceleration`,
     /// the half-sum `gravity` and its angle `gravity_angle`).
     fn read<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let r = self.rig.read();
@@ -39,6 +40,8 @@ impl Plant {
         d.set_item("encoder_m", r.encoder_m)?;
         d.set_item("encoder_l", r.encoder_l)?;
         d.set_item("gyro", r.gyro)?;
+        d.set_item("accel_plus", (r.accel_plus[0], r.accel_plus[1]))?;
+        d.set_item("accel_minus", (r.accel_minus[0], r.accel_minus[1]))?;
         d.set_item("angular_acceleration", m.angular_acceleration)?;
         d.set_item("gravity", m.gravity)?;
         d.set_item("gravity_angle", m.gravity_angle())?;

@@ -18,8 +18,6 @@ const ID: u8 = 5;
 /// A drive application: the CiA 402 state machine and a few values.
 struct Drive {
     profile: cia402::Drive402,
-    target: i32,
-    torque_offset: i16,
     position: i32,
     torque: i16,
     record: Vec<u8>,
@@ -32,8 +30,6 @@ impl Drive {
         profile.advance(true);
         Drive {
             profile,
-            target: 0,
-            torque_offset: 0,
             position: 1234,
             torque: -56,
             record: (0..432).map(|i| (i * 7 % 251) as u8).collect(),
@@ -44,12 +40,12 @@ impl Drive {
 
 impl Objects for Drive {
     fn read(&mut self, index: u16, sub: u8, buf: &mut [u8]) -> Result<usize, u32> {
+        if let Some(n) = self.profile.read_object(index, sub, buf, false) {
+            return Ok(n);
+        }
         let bytes: Vec<u8> = match (index, sub) {
-            (0x6041, 0) => self.profile.statusword(false).to_le_bytes().to_vec(),
             (0x6064, 0) => self.position.to_le_bytes().to_vec(),
             (0x6077, 0) => self.torque.to_le_bytes().to_vec(),
-            (0x607A, 0) => self.target.to_le_bytes().to_vec(),
-            (0x6061, 0) => self.profile.mode().to_le_bytes().to_vec(),
             (0x2004, 0) => self.record.clone(),
             _ => return Err(abort::NO_OBJECT),
         };
@@ -58,13 +54,10 @@ impl Objects for Drive {
     }
 
     fn write(&mut self, index: u16, sub: u8, data: &[u8]) -> Result<(), u32> {
+        if let Some(r) = self.profile.write_object(index, sub, data) {
+            return r;
+        }
         match (index, sub) {
-            (0x6040, 0) => self
-                .profile
-                .write_controlword(u16::from_le_bytes([data[0], data[1]])),
-            (0x607A, 0) => self.target = i32::from_le_bytes(data.try_into().unwrap()),
-            (0x60B2, 0) => self.torque_offset = i16::from_le_bytes([data[0], data[1]]),
-            (0x6060, 0) => self.profile.write_mode(data[0] as i8)?,
             (0x2004, 0) => self.record = data.to_vec(),
             _ => return Err(abort::STATE),
         }
@@ -277,7 +270,13 @@ fn each_sync_steps_the_drive_and_answers_with_the_tpdo() {
     rpdo.extend_from_slice(&(-40_000i32).to_le_bytes());
     rpdo.extend_from_slice(&25i16.to_le_bytes());
     assert!(bus.send(0x205, &rpdo).is_empty());
-    assert_eq!((bus.drive.target, bus.drive.torque_offset), (-40_000, 25));
+    assert_eq!(
+        (
+            bus.drive.profile.target_position(),
+            bus.drive.profile.torque_offset()
+        ),
+        (-40_000, 25)
+    );
     assert_eq!(bus.drive.profile.state(), cia402::State::ReadyToSwitchOn);
     let out = bus.send(0x080, &[]);
     assert_eq!(bus.drive.syncs, vec![true]);

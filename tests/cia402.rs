@@ -294,3 +294,39 @@ fn the_dictionary_has_the_profiles_objects_and_consistent_mappings() {
         format!("0x{:08X}", SUPPORTED_MODES)
     );
 }
+
+#[test]
+fn the_profiles_objects_read_back_as_written() {
+    let mut d = Drive402::new();
+    assert_eq!(
+        d.write_object(0x607A, 0, &(-1234i32).to_le_bytes()),
+        Some(Ok(()))
+    );
+    assert_eq!(
+        d.write_object(0x60B2, 0, &77i16.to_le_bytes()),
+        Some(Ok(()))
+    );
+    assert_eq!(
+        d.write_object(0x6060, 0, &[3]),
+        Some(Err(ABORT_VALUE_RANGE))
+    );
+    assert_eq!(
+        d.write_object(0x2010, 1, &[0; 4]),
+        None,
+        "not the profile's"
+    );
+    let mut buf = [0u8; 4];
+    assert_eq!(d.read_object(0x607A, 0, &mut buf, false), Some(4));
+    assert_eq!(i32::from_le_bytes(buf), -1234);
+    assert_eq!(d.read_object(0x60B2, 0, &mut buf, false), Some(2));
+    assert_eq!(i16::from_le_bytes([buf[0], buf[1]]), 77);
+    assert_eq!(d.read_object(0x6064, 0, &mut buf, false), None);
+    assert_eq!(
+        d.write_object(0x6071, 0, &(-5i16).to_le_bytes()),
+        Some(Ok(()))
+    );
+    assert_eq!(
+        (d.target_position(), d.torque_offset(), d.target_torque()),
+        (-1234, 77, -5)
+    );
+}

@@ -120,6 +120,11 @@ pub struct Drive402 {
     controlword: u16,
     mode: i8,
     error_code: u16,
+    /// Target position (0x607A), torque offset (0x60B2) and target torque
+    /// (0x6071), as the master last wrote them.
+    target_position: i32,
+    torque_offset: i16,
+    target_torque: i16,
     /// The last transition taken, by the standard's number (for the
     /// record and the tests).
     pub last_transition: Option<u8>,
@@ -139,6 +144,9 @@ impl Drive402 {
             controlword: 0,
             mode: CYCLIC_SYNCHRONOUS_POSITION,
             error_code: 0,
+            target_position: 0,
+            torque_offset: 0,
+            target_torque: 0,
             last_transition: Some(0),
         }
     }
@@ -156,6 +164,66 @@ impl Drive402 {
     /// The mode of operation in effect (0x6061).
     pub fn mode(&self) -> i8 {
         self.mode
+    }
+
+    /// The target position (0x607A), motor encoder increments.
+    pub fn target_position(&self) -> i32 {
+        self.target_position
+    }
+
+    /// The torque offset (0x60B2), thousandths of the rated torque.
+    pub fn torque_offset(&self) -> i16 {
+        self.torque_offset
+    }
+
+    /// The target torque (0x6071), thousandths of the rated torque.
+    pub fn target_torque(&self) -> i16 {
+        self.target_torque
+    }
+
+    /// Reads one of the profile's own objects (statusword, error code,
+    /// mode, targets) into `buf`: its length, or `None` for an object that
+    /// is not the profile's. `target_reached` is the statusword's bit 10,
+    /// which the drive knows.
+    pub fn read_object(
+        &self,
+        index: u16,
+        sub: u8,
+        buf: &mut [u8],
+        target_reached: bool,
+    ) -> Option<usize> {
+        let mut put = |b: &[u8]| {
+            buf[..b.len()].copy_from_slice(b);
+            Some(b.len())
+        };
+        match (index, sub) {
+            (0x6041, 0) => put(&self.statusword(target_reached).to_le_bytes()),
+            (0x603F, 0) => put(&self.error_code.to_le_bytes()),
+            (0x6060 | 0x6061, 0) => put(&self.mode.to_le_bytes()),
+            (0x607A, 0) => put(&self.target_position.to_le_bytes()),
+            (0x60B2, 0) => put(&self.torque_offset.to_le_bytes()),
+            (0x6071, 0) => put(&self.target_torque.to_le_bytes()),
+            _ => None,
+        }
+    }
+
+    /// Writes one of the profile's own objects (the controlword, the mode,
+    /// the targets) from its little-endian bytes, of the dictionary's
+    /// length: `None` for an object that is not the profile's, else whether
+    /// it was taken (the SDO abort code of a refused mode).
+    pub fn write_object(&mut self, index: u16, sub: u8, data: &[u8]) -> Option<Result<(), u32>> {
+        let w16 = || i16::from_le_bytes([data[0], data[1]]);
+        match (index, sub) {
+            (0x6040, 0) => self.write_controlword(u16::from_le_bytes([data[0], data[1]])),
+            (0x6060, 0) => return Some(self.write_mode(data[0] as i8)),
+            (0x607A, 0) => {
+                self.target_position = i32::from_le_bytes([data[0], data[1], data[2], data[3]])
+            }
+            (0x60B2, 0) => self.torque_offset = w16(),
+            (0x6071, 0) => self.target_torque = w16(),
+            _ => return None,
+        }
+        Some(Ok(()))
     }
 
     /// The drive function may command torque: Operation enabled, or the

@@ -28,9 +28,6 @@ struct DriveApp {
     increments: f64,
     n: f64,
     rated_mnm: u32,
-    target: i32,
-    torque_offset: i16,
-    target_torque: i16,
     u: f64,
     theta_l_hat: f64,
     f_hat: f64,
@@ -146,8 +143,10 @@ impl DriveApp {
         self.was_running = running;
         if fresh && running {
             let sp = Setpoint {
-                torque: f64::from(self.torque_offset) * 1e-3 * self.rated(),
-                ..Setpoint::position(f64::from(self.target) / (self.n * self.increments))
+                torque: f64::from(self.profile.torque_offset()) * 1e-3 * self.rated(),
+                ..Setpoint::position(
+                    f64::from(self.profile.target_position()) / (self.n * self.increments),
+                )
             };
             if self.stream.push(&mut self.sst, &sp).is_err() {
                 self.stream.missed(&mut self.sst);
@@ -187,7 +186,7 @@ impl DriveApp {
         self.u = match (self.profile.torque_enabled(), self.profile.mode()) {
             (false, _) => 0.0,
             (true, cia402::CYCLIC_SYNCHRONOUS_TORQUE) => {
-                f64::from(self.target_torque) * 1e-3 * self.rated()
+                f64::from(self.profile.target_torque()) * 1e-3 * self.rated()
             }
             (true, _) => out.compensator.u,
         };
@@ -210,27 +209,21 @@ impl Objects for DriveApp {
     fn read(&mut self, index: u16, sub: u8, buf: &mut [u8]) -> Result<usize, u32> {
         let s = self.rig.state();
         let position = (s.theta_m * self.increments).round() as i32;
+        let reached = (position - self.profile.target_position()).abs() < 50;
+        if let Some(n) = self.profile.read_object(index, sub, buf, reached) {
+            return Ok(n);
+        }
         match (index, sub) {
-            (0x6041, 0) => {
-                let reached = (position - self.target).abs() < 50;
-                bytes(buf, self.profile.statusword(reached).to_le_bytes())
-            }
-            (0x603F, 0) => bytes(buf, self.profile.error_code().to_le_bytes()),
-            (0x6040, 0) => Err(abort::STATE),
-            (0x6060 | 0x6061, 0) => bytes(buf, self.profile.mode().to_le_bytes()),
             (0x6064, 0) => bytes(buf, position.to_le_bytes()),
             (0x606C, 0) => bytes(
                 buf,
                 ((s.omega_m * self.increments).round() as i32).to_le_bytes(),
             ),
-            (0x6071, 0) => bytes(buf, self.target_torque.to_le_bytes()),
             (0x6076, 0) => bytes(buf, self.rated_mnm.to_le_bytes()),
             (0x6077, 0) => bytes(
                 buf,
                 ((self.u / self.rated() * 1e3).round() as i16).to_le_bytes(),
             ),
-            (0x607A, 0) => bytes(buf, self.target.to_le_bytes()),
-            (0x60B2, 0) => bytes(buf, self.torque_offset.to_le_bytes()),
             (0x60E4, 1) => bytes(buf, self.to_increments(self.theta_l_hat).to_le_bytes()),
             (0x2000, 0) => bytes(buf, (self.f_hat as f32).to_le_bytes()),
             (0x2001, k @ 1..=3) => {
@@ -251,14 +244,10 @@ impl Objects for DriveApp {
     }
 
     fn write(&mut self, index: u16, sub: u8, data: &[u8]) -> Result<(), u32> {
+        if let Some(r) = self.profile.write_object(index, sub, data) {
+            return r;
+        }
         match (index, sub) {
-            (0x6040, 0) => self
-                .profile
-                .write_controlword(u16::from_le_bytes([data[0], data[1]])),
-            (0x6060, 0) => self.profile.write_mode(data[0] as i8)?,
-            (0x607A, 0) => self.target = i32::from_le_bytes([data[0], data[1], data[2], data[3]]),
-            (0x60B2, 0) => self.torque_offset = i16::from_le_bytes([data[0], data[1]]),
-            (0x6071, 0) => self.target_torque = i16::from_le_bytes([data[0], data[1]]),
             // a learned-state record, at rest only, checked as restore
             // checks it (configuration, identity, version, checksum)
             (0x2004, 0) if self.profile.torque_enabled() => return Err(abort::STATE),
@@ -339,9 +328,6 @@ impl VirtualDrive {
                 increments: f64::from(tb.sensors.encoder_counts) / (2.0 * std::f64::consts::PI),
                 n: tb.drive.n,
                 rated_mnm: (tb.drive.u_max * 1e3).round() as u32,
-                target: 0,
-                torque_offset: 0,
-                target_torque: 0,
                 u: 0.0,
                 theta_l_hat: 0.0,
                 f_hat: 0.0,

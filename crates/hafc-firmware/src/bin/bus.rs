@@ -27,8 +27,6 @@ struct App<'a> {
     st: AxisState<f32>,
     key: SnapshotKey,
     profile: Drive402,
-    target: i32,
-    torque_offset: i16,
     position: i32,
     u: f32,
 }
@@ -39,10 +37,10 @@ impl Objects for App<'_> {
             buf[..b.len()].copy_from_slice(b);
             Ok(b.len())
         };
+        if let Some(n) = self.profile.read_object(index, sub, buf, false) {
+            return Ok(n);
+        }
         match (index, sub) {
-            (0x6041, 0) => put(buf, &self.profile.statusword(false).to_le_bytes()),
-            (0x603F, 0) => put(buf, &self.profile.error_code().to_le_bytes()),
-            (0x6061, 0) => put(buf, &self.profile.mode().to_le_bytes()),
             (0x6064, 0) => put(buf, &self.position.to_le_bytes()),
             (0x6077, 0) => put(buf, &((self.u * 500.0) as i16).to_le_bytes()),
             (0x2004, 0) => put(buf, &self.axis.snapshot(&self.st, &self.key)),
@@ -51,13 +49,10 @@ impl Objects for App<'_> {
     }
 
     fn write(&mut self, index: u16, sub: u8, data: &[u8]) -> Result<(), u32> {
+        if let Some(r) = self.profile.write_object(index, sub, data) {
+            return r;
+        }
         match (index, sub) {
-            (0x6040, 0) => self
-                .profile
-                .write_controlword(u16::from_le_bytes([data[0], data[1]])),
-            (0x6060, 0) => self.profile.write_mode(data[0] as i8)?,
-            (0x607A, 0) => self.target = i32::from_le_bytes([data[0], data[1], data[2], data[3]]),
-            (0x60B2, 0) => self.torque_offset = i16::from_le_bytes([data[0], data[1]]),
             (0x2004, 0) if !self.profile.torque_enabled() => {
                 self.st = self
                     .axis
@@ -85,8 +80,6 @@ fn main() -> ! {
         st: axis.state(0.0),
         key: AXIS.compensator.snapshot_key(1),
         profile: Drive402::new(),
-        target: 0,
-        torque_offset: 0,
         position: 0,
         u: 0.0,
     };

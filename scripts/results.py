@@ -24,6 +24,7 @@ RESULTS = Path(os.environ.get("HAFC_RESULTS_DIR", ROOT / "docs" / "results"))
 COMMANDS = {
     "firmware": "./scripts/firmware-report --update",
     "arm": "python3 scripts/arm_report.py --update",
+    "streaming": "python3 scripts/streaming_report.py --update",
 }
 
 

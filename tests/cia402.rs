@@ -330,3 +330,18 @@ fn the_profiles_objects_read_back_as_written() {
         (-1234, 77, -5)
     );
 }
+
+#[test]
+fn the_controlwords_manufacturer_bits_carry_the_task_without_changing_the_state() {
+    let mut d = drive_in(State::OperationEnabled);
+    assert_eq!(d.setpoint_task(), (None, false));
+    // task 5, an execution starts: Enable operation all the same
+    d.write_controlword(0x0F | CW_TASK | 5 << 13 | CW_EXECUTION_START);
+    assert_eq!(d.state(), State::OperationEnabled);
+    assert_eq!(d.setpoint_task(), (Some(5), true));
+    d.write_controlword(0x0F | CW_TASK);
+    assert_eq!(d.setpoint_task(), (Some(0), false));
+    // a quick stop with the bits set is still a quick stop
+    d.write_controlword(0x02 | CW_TASK | 7 << 13);
+    assert_eq!(d.state(), State::QuickStopActive);
+}

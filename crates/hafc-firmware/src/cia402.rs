@@ -81,6 +81,14 @@ pub const CYCLIC_SYNCHRONOUS_TORQUE: i8 = 10;
 /// Supported drive modes (0x6502): bit 7 CSP, bit 9 CST.
 pub const SUPPORTED_MODES: u32 = (1 << 7) | (1 << 9);
 
+/// Controlword bit 11 (manufacturer-specific, CiA 402 leaves bits 11 to 15
+/// to the drive): the cycle's setpoint begins an execution of its task.
+pub const CW_EXECUTION_START: u16 = 1 << 11;
+/// Controlword bit 12 (manufacturer-specific): the cycle's setpoint belongs
+/// to a repeated task, numbered by bits 13 to 15 (0 to 7); clear, a motion
+/// that never repeats.
+pub const CW_TASK: u16 = 1 << 12;
+
 /// SDO abort code: the value of the parameter is out of range.
 pub const ABORT_VALUE_RANGE: u32 = 0x0609_0030;
 
@@ -159,6 +167,15 @@ impl Drive402 {
     /// The error code (0x603F) of the last fault, 0 after a fault reset.
     pub fn error_code(&self) -> u16 {
         self.error_code
+    }
+
+    /// The task of the cycle's setpoint and whether it begins an execution,
+    /// from the controlword's manufacturer-specific bits ([`CW_TASK`],
+    /// [`CW_EXECUTION_START`]).
+    pub fn setpoint_task(&self) -> (Option<u16>, bool) {
+        let cw = self.controlword;
+        let task = (cw & CW_TASK != 0).then_some(cw >> 13);
+        (task, cw & CW_EXECUTION_START != 0)
     }
 
     /// The mode of operation in effect (0x6061).

@@ -45,6 +45,34 @@ struct DriveApp {
     /// Written over the bus, validated, waiting for the next execution
     /// boundary (or for the drive to be at rest).
     pending: Option<(SimTestbed, FrictionMap)>,
+    /// What each cycle executed, for `VirtualDrive.trace`.
+    trace: Trace,
+}
+
+/// The cycles' executed load reference, true load angle and supervisor
+/// mode since the trace was last taken; the most recent [`Trace::KEEP`]
+/// cycles at most.
+#[derive(Default)]
+struct Trace {
+    reference: Vec<f64>,
+    theta_l: Vec<f64>,
+    mode: Vec<u8>,
+}
+
+impl Trace {
+    const KEEP: usize = 1 << 22;
+
+    fn push(&mut self, reference: f64, theta_l: f64, mode: u8) {
+        if self.reference.len() >= Self::KEEP {
+            let half = Self::KEEP / 2;
+            self.reference.drain(..half);
+            self.theta_l.drain(..half);
+            self.mode.drain(..half);
+        }
+        self.reference.push(reference);
+        self.theta_l.push(theta_l);
+        self.mode.push(mode);
+    }
 }
 
 /// Rejected encoder samples in a row that are an encoder fault.
@@ -142,12 +170,14 @@ impl DriveApp {
         }
         self.was_running = running;
         if fresh && running {
+            let (task, starts) = self.profile.setpoint_task();
             let sp = Setpoint {
                 torque: f64::from(self.profile.torque_offset()) * 1e-3 * self.rated(),
                 ..Setpoint::position(
                     f64::from(self.profile.target_position()) / (self.n * self.increments),
                 )
-            };
+            }
+            .of_task(task, starts);
             if self.stream.push(&mut self.sst, &sp).is_err() {
                 self.stream.missed(&mut self.sst);
             }
@@ -179,6 +209,11 @@ impl DriveApp {
             // the fault reaction: torque off, Fault until a fault reset
             self.profile.fault(cia402::ERROR_ENCODER);
         }
+        self.trace.push(
+            motion.reference.theta,
+            self.rig.state().theta_l,
+            self.st.compensator.supervisor.mode as u8,
+        );
         self.theta_l_hat = out.theta_l_hat;
         self.f_hat = out.compensator.f_hat;
         let cs = &self.st.compensator;
@@ -339,8 +374,23 @@ impl VirtualDrive {
                 tb,
                 map,
                 pending: None,
+                trace: Trace::default(),
             }),
         })
+    }
+
+    /// The drive's electronic data sheet (CiA 306), generated from the
+    /// object dictionary it serves: what a master loads
+    /// (:func:`hafc.fieldbus.eds_path` writes it to a file).
+    ///
+    /// Returns
+    /// -------
+    /// str
+    #[staticmethod]
+    fn eds() -> String {
+        let mut text = String::new();
+        crate::od::write_eds(&mut text).expect("a String takes any text");
+        text
     }
 
     /// Initialisation complete: the boot-up frame.
@@ -449,10 +499,42 @@ impl VirtualDrive {
         .collect()
     }
 
+    /// What the drive executed, one value per cycle since the last call
+    /// (the most recent 4,194,304 cycles at most), as numpy arrays:
+    /// ``reference`` (the executed load reference, rad), ``theta_l`` (the
+    /// true load angle, rad) and ``mode`` (the supervisor's: 0 q0, 1 q1).
+    ///
+    /// Returns
+    /// -------
+    /// dict
+    fn trace<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+        let t = std::mem::take(&mut self.app.trace);
+        let d = pyo3::types::PyDict::new(py);
+        d.set_item("reference", numpy::PyArray1::from_vec(py, t.reference))?;
+        d.set_item("theta_l", numpy::PyArray1::from_vec(py, t.theta_l))?;
+        d.set_item("mode", numpy::PyArray1::from_vec(py, t.mode))?;
+        Ok(d)
+    }
+
     /// The true load angle, rad.
     #[getter]
     fn load_angle(&self) -> f64 {
         self.app.rig.state().theta_l
+    }
+
+    /// The drive's look-ahead, cycles: a target position received at a SYNC
+    /// is executed this many cycles later (the stream's depth, chosen from
+    /// the compensator's lead as the testbed's runs choose it).
+    #[getter]
+    fn depth(&self) -> u32 {
+        self.app.stream.depth()
+    }
+
+    /// The motor's rated torque (0x6076), N m: the unit of the torque
+    /// offset (0x60B2) and of the target torque (0x6071) is its thousandth.
+    #[getter]
+    fn rated_torque(&self) -> f64 {
+        self.app.rated()
     }
 
     /// Motor encoder increments per load-side radian.

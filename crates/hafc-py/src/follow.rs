@@ -33,6 +33,11 @@ use pyo3::types::PyDict;
 /// torques : array_like, optional
 ///     Torque feed-forward per sample, N m, motor side (a motion
 ///     controller's rigid-body torques).
+/// tasks : array_like of int, optional
+///     The task each setpoint belongs to (0 to 65535; negative: a motion
+///     that never repeats). A repeated task is what Hybrid learns.
+/// starts : array_like of bool, optional
+///     The setpoints that begin an execution (of their task).
 /// seed : int
 ///     The sensor noise's seed.
 ///
@@ -41,16 +46,22 @@ use pyo3::types::PyDict;
 /// Result
 ///     numpy arrays, one value per sample: ``time``, ``reference`` (the
 ///     executed load reference), ``theta_l`` (the true load angle),
-///     ``theta_l_hat``, ``theta_m``, ``u`` and ``f_hat``; and ``error_rms``
-///     and ``error_max`` (rad) of ``theta_l - reference``.
+///     ``theta_l_hat``, ``theta_m``, ``u``, ``f_hat`` and ``mode`` (the
+///     supervisor's, 0 for q0 and 1 for q1); ``error_rms`` and
+///     ``error_max`` (rad) of ``theta_l - reference``; and ``executions``,
+///     one value per execution (from each start; the whole motion without
+///     ``starts``): ``start`` (its first sample), ``load_2norm``
+///     (``sqrt(sum (theta_l - reference)^2)``), ``load_infnorm`` and
+///     ``mode`` (the supervisor's at its last sample).
 ///
 /// Raises
 /// ------
 /// HafcError
-///     Arrays of different lengths, a non-finite value, or a configuration
-///     the core refuses.
+///     Arrays of different lengths, a non-finite value, a task out of range,
+///     or a configuration the core refuses.
 #[pyfunction]
-#[pyo3(signature = (positions, *, testbed=None, scheme="Hybrid", velocities=None, torques=None, seed=1))]
+#[pyo3(signature = (positions, *, testbed=None, scheme="Hybrid", velocities=None, torques=None, tasks=None, starts=None, seed=1))]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn follow<'py>(
     py: Python<'py>,
     positions: &Bound<'py, PyAny>,
@@ -58,6 +69,8 @@ pub(crate) fn follow<'py>(
     scheme: &str,
     velocities: Option<&Bound<'py, PyAny>>,
     torques: Option<&Bound<'py, PyAny>>,
+    tasks: Option<&Bound<'py, PyAny>>,
+    starts: Option<&Bound<'py, PyAny>>,
     seed: u64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let x = real_vector(py, "positions", positions)?;
@@ -74,6 +87,33 @@ pub(crate) fn follow<'py>(
         Ok(Some(v))
     };
     let (v, tq) = (same("velocities", velocities)?, same("torques", torques)?);
+    let task_ids: Option<Vec<Option<hafc_core::supervisor::TaskId>>> = same("tasks", tasks)?
+        .map(|t| {
+            t.iter()
+                .enumerate()
+                .map(|(i, &k)| match k {
+                    k if k < 0.0 => Ok(None),
+                    k if k.fract() == 0.0 && k <= 65535.0 => Ok(Some(k as u16)),
+                    k => Err(HafcError::new_err(format!(
+                        "tasks: sample {i} is {k}, not a task number (0 to 65535, negative for none)"
+                    ))),
+                })
+                .collect::<PyResult<_>>()
+        })
+        .transpose()?;
+    // booleans (or 0 and 1) as numbers
+    let starts = match starts {
+        Some(s) => Some(
+            py.import("numpy")?
+                .call_method1("asarray", (s,))?
+                .call_method1("astype", ("float64",))
+                .map_err(|e| HafcError::new_err(format!("starts: expected booleans ({e})")))?,
+        ),
+        None => None,
+    };
+    let begins: Vec<bool> = same("starts", starts.as_ref())?
+        .map(|s| s.iter().map(|&b| b != 0.0).collect())
+        .unwrap_or_default();
     if x.is_empty() {
         return Err(HafcError::new_err("positions: no setpoint"));
     }
@@ -84,12 +124,18 @@ pub(crate) fn follow<'py>(
     let (axis, stream) = cfg
         .try_build_recommended_stream::<AnyScheme, CAPACITY>()
         .map_err(core_err)?;
-    let sp = |i: usize| Setpoint {
-        velocity: v.as_ref().map(|v| v[i]),
-        torque: tq.as_ref().map_or(0.0, |t| t[i]),
-        ..Setpoint::position(x[i])
+    let sp = |i: usize| {
+        Setpoint {
+            velocity: v.as_ref().map(|v| v[i]),
+            torque: tq.as_ref().map_or(0.0, |t| t[i]),
+            ..Setpoint::position(x[i])
+        }
+        .of_task(
+            task_ids.as_ref().and_then(|t| t[i]),
+            begins.get(i).copied().unwrap_or(false),
+        )
     };
-    let cols = py.detach(|| -> Result<[Vec<f64>; 7], hafc_core::Error> {
+    let cols = py.detach(|| -> Result<[Vec<f64>; 8], hafc_core::Error> {
         let mut rig = Rig::new(&tb, seed);
         let mut st = axis.state(rig.state().theta_m);
         let mut sst = Box::new(stream.state(x[0]));
@@ -97,7 +143,7 @@ pub(crate) fn follow<'py>(
         for i in 0..depth.min(x.len()) {
             stream.push(&mut sst, &sp(i))?;
         }
-        let mut cols: [Vec<f64>; 7] = Default::default();
+        let mut cols: [Vec<f64>; 8] = Default::default();
         for i in 0..x.len() {
             if i + depth < x.len() {
                 stream.push(&mut sst, &sp(i + depth))?;
@@ -115,9 +161,11 @@ pub(crate) fn follow<'py>(
                 theta_l: tb.estimator.oracle.then_some(rig.state().theta_l),
             };
             let out = axis.step_motion(&mut st, &sensors, &motion);
+            // the joint as it stood when the sample was read (as the
+            // experiment's norms take it)
+            let s = *rig.state();
             let u = rig.actuate(out.compensator.u);
             rig.advance();
-            let s = rig.state();
             for (c, y) in cols.iter_mut().zip([
                 i as f64 * tb.timing.dt,
                 motion.reference.theta,
@@ -126,6 +174,7 @@ pub(crate) fn follow<'py>(
                 s.theta_m,
                 u,
                 out.compensator.f_hat,
+                f64::from(st.compensator.supervisor.mode as u8),
             ]) {
                 c.push(y);
             }
@@ -136,6 +185,37 @@ pub(crate) fn follow<'py>(
     let e: Vec<f64> = cols[2].iter().zip(&cols[1]).map(|(a, b)| a - b).collect();
     let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
     let max = e.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    let mut first: Vec<usize> = (0..x.len())
+        .filter(|&i| begins.get(i) == Some(&true))
+        .collect();
+    if first.first() != Some(&0) {
+        first.insert(0, 0);
+    }
+    let ends: Vec<usize> = first.iter().skip(1).copied().chain([x.len()]).collect();
+    let seg = |f: &dyn Fn(&[f64]) -> f64| -> Vec<f64> {
+        first
+            .iter()
+            .zip(&ends)
+            .map(|(&a, &b)| f(&e[a..b]))
+            .collect()
+    };
+    let executions = PyDict::new(py);
+    executions.set_item(
+        "start",
+        PyArray1::from_vec(py, first.iter().map(|&a| a as i64).collect()),
+    )?;
+    executions.set_item(
+        "load_2norm",
+        PyArray1::from_vec(py, seg(&|s| s.iter().map(|x| x * x).sum::<f64>().sqrt())),
+    )?;
+    executions.set_item(
+        "load_infnorm",
+        PyArray1::from_vec(py, seg(&|s| s.iter().fold(0.0_f64, |m, x| m.max(x.abs())))),
+    )?;
+    executions.set_item(
+        "mode",
+        PyArray1::from_vec(py, ends.iter().map(|&b| cols[7][b - 1] as i64).collect()),
+    )?;
     let d = PyDict::new(py);
     for (name, c) in [
         "time",
@@ -145,6 +225,7 @@ pub(crate) fn follow<'py>(
         "theta_m",
         "u",
         "f_hat",
+        "mode",
     ]
     .into_iter()
     .zip(cols)
@@ -153,5 +234,6 @@ pub(crate) fn follow<'py>(
     }
     d.set_item("error_rms", rms)?;
     d.set_item("error_max", max)?;
+    d.set_item("executions", executions)?;
     Ok(d)
 }

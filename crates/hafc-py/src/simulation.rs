@@ -1,7 +1,7 @@
 //! Whole runs: `simulate`, `reproduce`, and the two halves of `hafc.sweep`
 //! (`sweep_plan`, `sweep_task`). Each releases the GIL while it runs.
 
-use crate::convert::json_of;
+use crate::convert::{json_of, real_vector};
 use crate::errors::{scheme_of, sim_err, HafcError};
 use crate::testbed::{json, testbed_or_default, Testbed};
 use hafc_core::Scheme;
@@ -58,6 +58,56 @@ pub(crate) enum SignalsArg {
     Paths(Vec<String>),
 }
 
+/// `tb` with the motion `sp` (a mapping of columns) as its program's one
+/// recorded task.
+fn with_setpoints(py: Python<'_>, tb: &Testbed, sp: &Bound<'_, PyAny>) -> PyResult<Testbed> {
+    use hafc_sim::world::program::{Program, ProgramTask, Recording, Sends, TaskKind};
+    let column = |name: &str| -> PyResult<Option<Vec<f64>>> {
+        let has: bool = sp
+            .call_method1("__contains__", (name,))
+            .and_then(|b| b.extract())
+            .map_err(|_| {
+                HafcError::new_err(
+                    "setpoints: expected a dict or a DataFrame of columns (position, velocity, acceleration, torque)",
+                )
+            })?;
+        if !has {
+            return Ok(None);
+        }
+        real_vector(py, &format!("setpoints[{name:?}]"), &sp.get_item(name)?).map(Some)
+    };
+    let Some(position) = column("position")? else {
+        return Err(HafcError::new_err("setpoints: no \"position\" column"));
+    };
+    let recording = Recording {
+        position,
+        velocity: column("velocity")?,
+        acceleration: column("acceleration")?,
+        torque: column("torque")?,
+        step: None,
+    };
+    let task = ProgramTask {
+        kind: TaskKind::Recorded,
+        recording: Some(recording),
+        ..ProgramTask::named("setpoints")
+    };
+    let mut inner = tb.inner.clone();
+    inner.program = Some(Program {
+        tasks: vec![task],
+        sequence: vec!["setpoints".into()],
+        depth: None,
+        derivative_step: None,
+        sends: Sends::All,
+    });
+    inner.validate().map_err(|e| {
+        HafcError::new_err(
+            e.to_string()
+                .replace("program.tasks[0].recording.", "setpoints."),
+        )
+    })?;
+    Ok(tb.derived(inner))
+}
+
 fn signals_of(arg: Option<SignalsArg>, every: u32) -> PyResult<Signals> {
     let s = match arg {
         None => Signals::none().every(every),
@@ -91,6 +141,14 @@ fn signals_of(arg: Option<SignalsArg>, every: u32) -> PyResult<Signals> {
 ///     ``"plant.theta_l"`` or ``"compensator"``), or none (metrics only).
 /// every : int
 ///     Keep every ``every``-th sample of the signals.
+/// setpoints : dict or DataFrame, optional
+///     Another generator's motion as the task, streamed to the drive: columns
+///     ``position`` (rad, load side, one per ``timing.dt``) and optionally
+///     ``velocity`` (rad/s), ``acceleration`` (rad/s^2) and ``torque`` (N m,
+///     motor side, feed-forward). Each execution plays it from where the joint
+///     stands, as the testbed's ``[program]`` task of kind ``recorded`` does
+///     (it replaces the testbed's program); the stream derives what it does
+///     not give.
 ///
 /// Returns
 /// -------
@@ -110,8 +168,8 @@ fn signals_of(arg: Option<SignalsArg>, every: u32) -> PyResult<Signals> {
 /// Releases the GIL while it runs: independent runs go in parallel threads.
 #[pyfunction]
 #[pyo3(
-    signature = (testbed=None, scheme="Hybrid", executions=40, seed=1, events=None, signals=Some(SignalsArg::Word("all".into())), every=1),
-    text_signature = "(testbed=None, scheme='Hybrid', executions=40, seed=1, events=None, signals='all', every=1)"
+    signature = (testbed=None, scheme="Hybrid", executions=40, seed=1, events=None, signals=Some(SignalsArg::Word("all".into())), every=1, setpoints=None),
+    text_signature = "(testbed=None, scheme='Hybrid', executions=40, seed=1, events=None, signals='all', every=1, setpoints=None)"
 )]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate<'py>(
@@ -123,9 +181,13 @@ pub(crate) fn simulate<'py>(
     events: Option<&Bound<'py, PyAny>>,
     signals: Option<SignalsArg>,
     every: u32,
+    setpoints: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let signals = signals_of(signals, every)?;
     let mut tb = testbed_or_default(testbed);
+    if let Some(sp) = setpoints {
+        tb = with_setpoints(py, &tb, sp)?;
+    }
     if let Some(ev) = events {
         let d = PyDict::new(py);
         d.set_item("events", ev)?;

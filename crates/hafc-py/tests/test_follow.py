@@ -76,8 +76,8 @@ def test_the_step_level_axis_on_the_plant_is_follow() -> None:
         axis.push(float(x[min(i + depth, len(x) - 1)]))
         r = plant.read()
         out = axis.step(r["encoder_m"], r["gyro"], r["accel_plus"], r["accel_minus"])
+        theta_l.append(plant.state.theta_l)  # as it stood when read
         plant.advance(out["u"])
-        theta_l.append(plant.state.theta_l)
     ref = hafc.follow(x, testbed=tb, seed=3)
     np.testing.assert_array_equal(np.array(theta_l), ref.theta_l)
     # the testbed's task instead of setpoints: its executions end with a
@@ -92,3 +92,57 @@ def test_the_step_level_axis_on_the_plant_is_follow() -> None:
         if out["end"] is not None:
             ends.append(out["end"])
     assert ends and all(isinstance(t, hafc.Transition) for t in ends)
+
+
+def ruckig_there_and_back(distance: float = 0.4, dt: float = 1e-3, rest: int = 300) -> dict:
+    """A point-to-point move there and back from ruckig (position, velocity
+    and acceleration each cycle), then at rest: one execution."""
+    ruckig = pytest.importorskip("ruckig")
+    columns: dict = {"position": [], "velocity": [], "acceleration": []}
+    start = 0.0
+    for target in (distance, 0.0):
+        otg = ruckig.Ruckig(1, dt)
+        inp, out = ruckig.InputParameter(1), ruckig.OutputParameter(1)
+        inp.current_position, inp.target_position = [start], [target]
+        inp.max_velocity, inp.max_acceleration, inp.max_jerk = [0.8], [8.0], [150.0]
+        while otg.update(inp, out) == ruckig.Result.Working:
+            for key, v in zip(columns, (out.new_position, out.new_velocity, out.new_acceleration)):
+                columns[key].append(v[0])
+            out.pass_to_input(inp)
+        for key, v in zip(columns, (target, 0.0, 0.0)):
+            columns[key] += [v] * rest
+        start = target
+    return {k: np.array(v) for k, v in columns.items()}
+
+
+def test_another_generators_motion_as_the_repeated_task() -> None:
+    """ruckig's move as the task of ``simulate(setpoints=...)`` (the
+    testbed's recorded task): Hybrid learns it as it learns its own task,
+    and ``follow`` with the same setpoints marked as one task's executions
+    reaches q1 too."""
+    sp = ruckig_there_and_back()
+    runs = {s: hafc.simulate(scheme=s, executions=30, signals=None, setpoints=sp)
+            for s in ["No-Comp", "FF-A", "Hybrid"]}
+    last = {s: r.executions["load_2norm"][-1] for s, r in runs.items()}
+    print({s: f"{v:.3e}" for s, v in last.items()})
+    assert last["Hybrid"] < last["FF-A"] < last["No-Comp"]
+    assert runs["Hybrid"].supervisor_states[-1] == "q1"
+    n = len(sp["position"])
+    x = np.tile(sp["position"], 12)
+    starts = np.zeros(len(x), bool)
+    starts[::n] = True
+    f = hafc.follow(x, velocities=np.tile(sp["velocity"], 12), tasks=np.zeros(len(x)), starts=starts)
+    assert len(f.executions["load_2norm"]) == 12
+    assert f.executions["mode"][-1] == 1
+    assert f.executions["load_2norm"][-1] < 0.8 * f.executions["load_2norm"][0]
+
+
+def test_setpoints_are_refused_naming_the_column() -> None:
+    with pytest.raises(hafc.HafcError, match='no "position" column'):
+        hafc.simulate(setpoints={"velocity": [0.0, 1.0]})
+    with pytest.raises(hafc.HafcError, match="setpoints.velocity: 1 samples for 2 positions"):
+        hafc.simulate(setpoints={"position": [0.0, 1e-4], "velocity": [0.0]})
+    with pytest.raises(hafc.HafcError, match=r'setpoints\["position"\]\[1\]: must be finite'):
+        hafc.simulate(setpoints={"position": [0.0, np.inf]})
+    with pytest.raises(hafc.HafcError, match="tasks: sample 1 is 0.5"):
+        hafc.follow([0.0, 0.0], tasks=[0, 0.5])

@@ -24,8 +24,9 @@
 //!   ([`runs::stress`]), sweeps ([`runs::sweep`]) and the observers
 //!   replayed on a recorded log ([`runs::replay`]).
 //! - Beneath all: errors named by the key the user wrote ([`error`]),
-//!   output directories written atomically ([`output`]) and records
-//!   flattened to numbers ([`flat`]).
+//!   output directories written atomically ([`output`]), records
+//!   flattened to numbers ([`flat`]) and the units of recorded columns
+//!   ([`units`]).
 //!
 //! The `hafc` command line drives it all.
 
@@ -35,6 +36,7 @@ pub mod flat;
 pub mod output;
 pub mod record;
 pub mod runs;
+pub mod units;
 pub mod world;
 
 pub use error::SimError;

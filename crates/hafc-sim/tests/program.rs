@@ -215,3 +215,126 @@ fn a_power_cycle_with_a_restored_record_costs_at_most_one_execution() {
     assert!(lost.executions[20].mode == "q0" && l[20] > 2.0 * b[20]);
     assert!((20..30).filter(|&k| l[k] > 1.2 * b[k]).count() >= 5);
 }
+
+/// The move task's first execution as a setpoint file (time, position,
+/// velocity at the testbed's period), in a directory of its own.
+fn recorded_move(tb: &Testbed, dir: &std::path::Path, header: &str, scale: f64) -> String {
+    let program = with_program(
+        "[program]\nsequence = [\"main\"]\nsends = \"velocity\"\n[[program.tasks]]\nname = \"main\"\n",
+    )
+    .program
+    .unwrap();
+    let feed = program
+        .feed(&tb.task, tb.timing.dt, 1, &[], 0)
+        .expect("the move's setpoints");
+    let mut csv = format!("{header}\n");
+    for (i, sp) in feed.setpoints[..feed.starts[1] as usize].iter().enumerate() {
+        csv += &format!(
+            "{:?},{:?},{:?}\n",
+            i as f64 * tb.timing.dt * scale,
+            sp.position,
+            sp.velocity.unwrap()
+        );
+    }
+    std::fs::create_dir_all(dir).unwrap();
+    std::fs::write(dir.join("move.csv"), csv).unwrap();
+    "[program]\nsequence = [\"rec\"]\nsends = \"velocity\"\n[[program.tasks]]\nname = \"rec\"\nkind = \"recorded\"\nfile = \"move.csv\"\n".into()
+}
+
+#[test]
+fn a_recorded_task_is_the_motion_it_recorded() {
+    // the move task streamed with its velocity, and the same setpoints read
+    // back from a file (relative to the testbed file) as a recorded task:
+    // the same run
+    let tb = Testbed::default();
+    let dir = std::env::temp_dir().join(format!("hafc-recorded-{}", std::process::id()));
+    let text = recorded_move(&tb, &dir, "time [s],position [rad],velocity (rad/s)", 1.0);
+    std::fs::write(dir.join("testbed.toml"), &text).unwrap();
+    let recorded = Testbed::from_file(&dir.join("testbed.toml")).unwrap();
+    let rec = &recorded.program.as_ref().unwrap().tasks[0];
+    let samples = rec.recording.as_ref().unwrap().position.len();
+    assert_eq!(
+        samples as f64,
+        (tb.task().unwrap().period() / tb.timing.dt).round()
+    );
+    let streamed = with_program(
+        "[program]\nsequence = [\"main\"]\nsends = \"velocity\"\n[[program.tasks]]\nname = \"main\"\n",
+    );
+    let a = common::run(&streamed, Scheme::Hybrid, 30);
+    let b = common::run(&recorded, Scheme::Hybrid, 30);
+    assert_eq!(a.executions.len(), b.executions.len());
+    for (k, (x, y)) in a.executions.iter().zip(&b.executions).enumerate() {
+        let (p, q) = (x.norms.load_2norm, y.norms.load_2norm);
+        assert!((p - q).abs() <= 1e-9 * p, "execution {k}: {p} vs {q}");
+    }
+    // tracked as a task: Hybrid learns it and switches to q1
+    assert_eq!(
+        b.executions.last().unwrap().mode,
+        "q1",
+        "Hybrid on the recorded task"
+    );
+    let none = common::run(&recorded, Scheme::NoComp, 3);
+    let cut = improvement(
+        b.executions.last().unwrap().norms.load_2norm,
+        none.executions.last().unwrap().norms.load_2norm,
+    );
+    assert!(
+        cut > 50.0,
+        "Hybrid cuts the recorded motion's error by {cut:.1} %"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn recorded_setpoints_are_refused_naming_the_line_or_the_key() {
+    let tb = Testbed::default();
+    let dir = std::env::temp_dir().join(format!("hafc-recorded-bad-{}", std::process::id()));
+    let refused = |text: &str| -> String {
+        std::fs::write(dir.join("testbed.toml"), text).unwrap();
+        Testbed::from_file(&dir.join("testbed.toml"))
+            .unwrap_err()
+            .to_string()
+    };
+    // recorded at 2 ms on a 1 ms testbed
+    let text = recorded_move(&tb, &dir, "time [s],position [rad],velocity [rad/s]", 2.0);
+    let e = refused(&text);
+    assert!(
+        e.contains("program.tasks[0].recording.step") && e.contains("timing.dt"),
+        "{e}"
+    );
+    // a motor-side column
+    let text = recorded_move(&tb, &dir, "time [ms],motor_position [rad],velocity", 1.0);
+    let e = refused(&text);
+    assert!(e.contains("line 1") && e.contains("motor-side"), "{e}");
+    // an unknown unit
+    let text = recorded_move(&tb, &dir, "time [s],position [furlong],velocity", 1.0);
+    assert!(refused(&text).contains("unit \"furlong\""));
+    // a missing file, and a move's parameter on a recorded task
+    let e = refused("[program]\nsequence = [\"r\"]\n[[program.tasks]]\nname = \"r\"\nkind = \"recorded\"\nfile = \"none.csv\"\n");
+    assert!(
+        e.contains("program.tasks[0].file") && e.contains("none.csv"),
+        "{e}"
+    );
+    let e = refused("[program]\nsequence = [\"r\"]\n[[program.tasks]]\nname = \"r\"\nkind = \"recorded\"\ndistance = 0.3\nrecording = { position = [0.0, 0.1] }\n");
+    assert!(e.contains("program.tasks[0].distance"), "{e}");
+    let e = refused(
+        "[program]\nsequence = [\"r\"]\n[[program.tasks]]\nname = \"r\"\nkind = \"recorded\"\n",
+    );
+    assert!(
+        e.contains("program.tasks[0].file") && e.contains("required"),
+        "{e}"
+    );
+    let e = refused("[program]\nsequence = [\"r\"]\n[[program.tasks]]\nname = \"r\"\nkind = \"recorded\"\nrecording = { position = [0.0, 0.1], velocity = [0.0] }\n");
+    assert!(
+        e.contains("program.tasks[0].recording.velocity") && e.contains("1 samples for 2"),
+        "{e}"
+    );
+    // a non-finite sample names its line
+    std::fs::write(dir.join("nan.csv"), "position\n0.0\nnan\n").unwrap();
+    let e = refused("[program]\nsequence = [\"r\"]\n[[program.tasks]]\nname = \"r\"\nkind = \"recorded\"\nfile = \"nan.csv\"\n");
+    assert!(
+        e.contains("nan.csv line 3") && e.contains("not finite"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -6,24 +6,28 @@ bus's clock (``pip install python-can``; ``canopen`` for a master)."""
 
 from __future__ import annotations
 
+import os
+import tempfile
 import threading
 import time
 from typing import Any, Optional
 
 from ._hafc import VirtualDrive
 
-__all__ = ["DriveOnBus", "attach"]
+__all__ = ["DriveOnBus", "attach", "eds_path", "wait_for"]
 
 
 class DriveOnBus:
     """A drive attached to a bus; ``close()`` (or leaving a ``with`` block)
     detaches it."""
 
-    def __init__(self, drive: VirtualDrive, bus: Any, heartbeat_ms: int = 10) -> None:
+    def __init__(self, drive: VirtualDrive, bus: Any, heartbeat_ms: int = 10,
+                 owns_bus: bool = False) -> None:
         import can
 
         self.drive = drive
         self.bus = bus
+        self._owns_bus = owns_bus
         self._can = can
         self._lock = threading.Lock()
         self._stop = threading.Event()
@@ -53,10 +57,13 @@ class DriveOnBus:
             self._send(frames)
 
     def close(self) -> None:
-        """Detaches the drive (its threads end; the bus stays open)."""
+        """Detaches the drive (its threads end); a bus that :func:`attach`
+        opened is shut down, one it was given stays open."""
         self._stop.set()
         self._rx.join()
         self._hb.join()
+        if self._owns_bus:
+            self.bus.shutdown()
 
     def __enter__(self) -> "DriveOnBus":
         return self
@@ -74,6 +81,7 @@ def attach(drive: VirtualDrive, bus: Optional[Any] = None, channel: str = "hafc"
         import can
 
         bus = can.Bus(interface="virtual", channel=channel, receive_own_messages=False)
+        return DriveOnBus(drive, bus, heartbeat_ms, owns_bus=True)
     return DriveOnBus(drive, bus, heartbeat_ms)
 
 
@@ -85,3 +93,16 @@ def wait_for(predicate: Any, timeout: float = 2.0) -> bool:
             return True
         time.sleep(0.002)
     return bool(predicate())
+
+
+def eds_path(directory: Optional[str] = None) -> str:
+    """Writes the drive's electronic data sheet (:meth:`VirtualDrive.eds`)
+    to ``hafc-drive.eds`` in ``directory`` (default: a temporary directory)
+    and returns its path, for a master that loads a file
+    (``canopen.BaseNode402(node_id, eds_path())``)."""
+    directory = directory or tempfile.mkdtemp(prefix="hafc-eds-")
+    path = os.path.join(directory, "hafc-drive.eds")
+    with open(path + ".part", "w", encoding="utf-8") as f:
+        f.write(VirtualDrive.eds())
+    os.replace(path + ".part", path)
+    return path

@@ -106,8 +106,10 @@ class SimulationResult(Result):
 
 class Following(Result):
     """:func:`hafc.follow`'s result: per sample ``time``, ``reference``,
-    ``theta_l``, ``theta_l_hat``, ``theta_m``, ``u``, ``f_hat``; and the
-    tracking error's ``error_rms`` and ``error_max``, rad."""
+    ``theta_l``, ``theta_l_hat``, ``theta_m``, ``u``, ``f_hat``, ``mode``;
+    the tracking error's ``error_rms`` and ``error_max``, rad; and per
+    execution ``executions`` (``start``, ``load_2norm``, ``load_infnorm``,
+    ``mode``)."""
 
     time: Any
     reference: Any
@@ -116,8 +118,10 @@ class Following(Result):
     theta_m: Any
     u: Any
     f_hat: Any
+    mode: Any
     error_rms: float
     error_max: float
+    executions: Dict[str, Any]
 
 
 class FrictionMap(Result):

@@ -16,7 +16,8 @@ impl Testbed {
             path: path.to_path_buf(),
             source,
         })?;
-        Self::from_toml(&text).map_err(|e| match e {
+        let dir = path.parent().unwrap_or(Path::new("."));
+        Self::from_toml_in(&text, dir).map_err(|e| match e {
             SimError::Toml { message, .. } => SimError::Toml {
                 path: path.to_path_buf(),
                 message,
@@ -28,8 +29,23 @@ impl Testbed {
     /// Parses TOML over the default: keys present override, unknown keys are
     /// an error, and the result is validated.
     pub fn from_toml(text: &str) -> Result<Self, SimError> {
-        let user: toml::Value =
+        Self::from_toml_in(text, Path::new("."))
+    }
+
+    /// [`Testbed::from_toml`] with the files it names (a recorded task's
+    /// setpoints) relative to `dir`.
+    pub fn from_toml_in(text: &str, dir: &Path) -> Result<Self, SimError> {
+        let mut user: toml::Value =
             toml::from_str(text).map_err(|e| crate::world::testbed::toml_err(e.to_string()))?;
+        let tasks = user
+            .get_mut("program")
+            .and_then(|p| p.get_mut("tasks"))
+            .and_then(|t| t.as_array_mut());
+        for t in tasks.into_iter().flatten() {
+            if let Some(toml::Value::String(f)) = t.get_mut("file") {
+                *f = dir.join(&*f).display().to_string();
+            }
+        }
         Testbed::default().overridden(user)
     }
 

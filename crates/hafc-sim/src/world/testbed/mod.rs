@@ -287,7 +287,10 @@ impl Testbed {
         };
         let program = program
             .map(|v| {
-                Program::deserialize(v).map_err(|e| toml_err(format!("program: {}", e.message())))
+                let mut p = Program::deserialize(v)
+                    .map_err(|e| toml_err(format!("program: {}", e.message())))?;
+                p.read_recordings(std::path::Path::new("."))?;
+                Ok::<_, SimError>(p)
             })
             .transpose()?;
         let mut tb = self.merged(user)?;
@@ -429,7 +432,7 @@ impl Testbed {
         }
         self.task()?;
         if let Some(p) = &self.program {
-            p.validate(&self.task)?;
+            p.validate(&self.task, self.timing.dt)?;
         }
         for (i, e) in self.events.iter().enumerate() {
             if let Some(seq) = &e.sequence {

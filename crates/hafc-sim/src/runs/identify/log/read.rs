@@ -46,7 +46,7 @@ fn log_column(name: &str, spec: &LogSpec) -> Option<LogColumn> {
         Some(rest) => (true, rest),
         None => (false, trimmed),
     };
-    let (side, base, unit) = crate::runs::identify::data::split_name(name);
+    let (side, base, unit) = crate::units::split_name(name);
     let (base, joint, unit) = numbered(&base, &unit);
     let q = match base {
         "t" | "time" | "timestamp" => Quantity::Time,

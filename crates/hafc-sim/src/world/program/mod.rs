@@ -41,6 +41,9 @@
 //!   `[0.5, 1]` times `velocity`, then the dwell; seeded by `seed`. Never the
 //!   same twice: untracked (no task number).
 //! - `kind = "pause"`: at rest for `duration` s; untracked.
+//! - `kind = "recorded"`: the setpoints of a CSV file (`file`), another
+//!   generator's motion, played from where the joint is; tracked
+//!   ([`recorded`]).
 //!
 //! Each entry of `sequence` is one execution; the sequence is cycled for the
 //! run's executions, and an event can replace it from an execution on
@@ -55,6 +58,10 @@
 //! with a velocity offset), or `"position"`; what is not sent is derived by
 //! the stream. With `depth` below the compensator's lead the paper's form of
 //! the load compensation runs ([`hafc_core::stream`]).
+
+mod recorded;
+
+pub use recorded::{read_recording, Recording};
 
 use crate::error::{positive, SimError};
 use hafc_core::reference::LoadReference;
@@ -89,6 +96,8 @@ pub enum TaskKind {
     Random,
     /// At rest (untracked).
     Pause,
+    /// Another generator's setpoints, from a file (tracked).
+    Recorded,
 }
 
 /// One task of a program; see the [module documentation](self).
@@ -124,6 +133,12 @@ pub struct ProgramTask {
     /// Pause: how long, s.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub duration: Option<f64>,
+    /// Recorded: the setpoint file, relative to the testbed file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    /// Recorded: its setpoints (read from `file` with the testbed, or given).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub recording: Option<Recording>,
 }
 
 /// A motion program; see the [module documentation](self).
@@ -184,6 +199,24 @@ pub struct Feed {
 }
 
 impl ProgramTask {
+    /// A move task named `name` with every parameter from `[task]`.
+    pub fn named(name: &str) -> Self {
+        ProgramTask {
+            name: name.into(),
+            kind: TaskKind::Move,
+            distance: None,
+            velocity: None,
+            acceleration: None,
+            jerk: None,
+            snap: None,
+            dwell: None,
+            seed: None,
+            duration: None,
+            file: None,
+            recording: None,
+        }
+    }
+
     fn limits(&self, t: &TaskSpec) -> Limits<f64> {
         Limits {
             velocity: self.velocity.unwrap_or(t.velocity),
@@ -198,7 +231,7 @@ impl Program {
     /// Checks the program against the testbed's default task `task` (what
     /// a program task leaves out it takes from there); errors name
     /// `program.KEY` (`program.tasks[1].distance`).
-    pub fn validate(&self, task: &TaskSpec) -> Result<(), SimError> {
+    pub fn validate(&self, task: &TaskSpec, dt: f64) -> Result<(), SimError> {
         let bad = |k: String, reason: &str| Err(SimError::invalid(k, reason));
         if self.tasks.is_empty() {
             return bad("program.tasks".into(), "must name at least one task");
@@ -228,6 +261,10 @@ impl Program {
                     Ok(())
                 }
             };
+            if t.kind != TaskKind::Recorded {
+                not_for("file", t.file.is_some())?;
+                not_for("recording", t.recording.is_some())?;
+            }
             match t.kind {
                 TaskKind::Move => {
                     not_for("seed", t.seed.is_some())?;
@@ -245,6 +282,29 @@ impl Program {
                     not_for("duration", t.duration.is_some())?;
                     if t.distance.is_none() {
                         return bad(key("distance"), "is required for random moves");
+                    }
+                }
+                TaskKind::Recorded => {
+                    for (k, given) in [
+                        ("distance", t.distance.is_some()),
+                        ("velocity", t.velocity.is_some()),
+                        ("acceleration", t.acceleration.is_some()),
+                        ("jerk", t.jerk.is_some()),
+                        ("snap", t.snap.is_some()),
+                        ("dwell", t.dwell.is_some()),
+                        ("seed", t.seed.is_some()),
+                        ("duration", t.duration.is_some()),
+                    ] {
+                        not_for(k, given)?;
+                    }
+                    match &t.recording {
+                        Some(r) => r.validate(&key("recording"), dt)?,
+                        None => {
+                            return bad(
+                                key("file"),
+                                "is required for a recorded task (its setpoints)",
+                            )
+                        }
                     }
                 }
                 TaskKind::Pause => {
@@ -339,6 +399,18 @@ impl Program {
             feed.starts.push(feed.setpoints.len() as u64);
             feed.tasks.push(index);
             let dwell = t.dwell.unwrap_or(task.dwell);
+            let id =
+                matches!(t.kind, TaskKind::Move | TaskKind::Recorded).then_some(index as TaskId);
+            if let (TaskKind::Recorded, Some(rec)) = (t.kind, &t.recording) {
+                let shift = pos - rec.position[0];
+                for i in 0..rec.position.len() {
+                    let sp = self.recorded(rec, i, shift);
+                    feed.setpoints.push(sp.of_task(id, i == 0));
+                }
+                pos = rec.position[rec.position.len() - 1] + shift;
+                ex += 1;
+                continue;
+            }
             let samples: Vec<LoadReference<f64>> = match t.kind {
                 TaskKind::Move => {
                     let task = TaskConfig {
@@ -368,12 +440,11 @@ impl Program {
                     let n = ((p.duration() + dwell) / dt).round() as u32;
                     (0..n).map(|i| p.sample(f64::from(i) * dt)).collect()
                 }
-                TaskKind::Pause => {
+                TaskKind::Pause | TaskKind::Recorded => {
                     let n = (t.duration.unwrap_or(0.0) / dt).round().max(1.0) as u32;
                     vec![LoadReference::at_rest(pos); n as usize]
                 }
             };
-            let id = (t.kind == TaskKind::Move).then_some(index as TaskId);
             for (i, r) in samples.iter().enumerate() {
                 feed.setpoints.push(self.setpoint(r).of_task(id, i == 0));
             }
@@ -386,6 +457,37 @@ impl Program {
             feed.setpoints.push(rest.of_task(None, i == 0));
         }
         Ok(feed)
+    }
+
+    /// What the controller sends of sample `i` of the recording `rec`, its
+    /// position shifted by `shift`.
+    fn recorded(&self, rec: &Recording, i: usize, shift: f64) -> Setpoint<f64> {
+        let at = |c: &Option<Vec<f64>>| c.as_ref().map(|c| c[i]);
+        Setpoint {
+            velocity: at(&rec.velocity).filter(|_| self.sends != Sends::Position),
+            acceleration: at(&rec.acceleration).filter(|_| self.sends == Sends::All),
+            torque: at(&rec.torque).unwrap_or(0.0),
+            ..Setpoint::position(rec.position[i] + shift)
+        }
+    }
+
+    /// Reads the setpoint files of the recorded tasks that name one and do
+    /// not hold their setpoints yet, relative to `dir`.
+    pub fn read_recordings(&mut self, dir: &std::path::Path) -> Result<(), SimError> {
+        for (i, t) in self.tasks.iter_mut().enumerate() {
+            let (Some(file), None) = (&t.file, &t.recording) else {
+                continue;
+            };
+            let path = dir.join(file);
+            let text = std::fs::read_to_string(&path).map_err(|e| {
+                SimError::invalid(
+                    format!("program.tasks[{i}].file"),
+                    format!("{}: {e}", path.display()),
+                )
+            })?;
+            t.recording = Some(read_recording(&text, &path.display().to_string())?);
+        }
+        Ok(())
     }
 
     /// What the controller sends of `r`.

@@ -94,25 +94,18 @@ def test_the_step_level_axis_on_the_plant_is_follow() -> None:
     assert ends and all(isinstance(t, hafc.Transition) for t in ends)
 
 
-def ruckig_there_and_back(distance: float = 0.4, dt: float = 1e-3, rest: int = 300) -> dict:
-    """A point-to-point move there and back from ruckig (position, velocity
-    and acceleration each cycle), then at rest: one execution."""
-    ruckig = pytest.importorskip("ruckig")
-    columns: dict = {"position": [], "velocity": [], "acceleration": []}
-    start = 0.0
-    for target in (distance, 0.0):
-        otg = ruckig.Ruckig(1, dt)
-        inp, out = ruckig.InputParameter(1), ruckig.OutputParameter(1)
-        inp.current_position, inp.target_position = [start], [target]
-        inp.max_velocity, inp.max_acceleration, inp.max_jerk = [0.8], [8.0], [150.0]
-        while otg.update(inp, out) == ruckig.Result.Working:
-            for key, v in zip(columns, (out.new_position, out.new_velocity, out.new_acceleration)):
-                columns[key].append(v[0])
-            out.pass_to_input(inp)
-        for key, v in zip(columns, (target, 0.0, 0.0)):
-            columns[key] += [v] * rest
-        start = target
-    return {k: np.array(v) for k, v in columns.items()}
+def ruckig_there_and_back() -> dict:
+    """The ruckig move there and back of scripts/streaming_report.py (the
+    results it reports are this motion's)."""
+    pytest.importorskip("ruckig")
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[3] / "scripts" / "streaming_report.py"
+    spec = importlib.util.spec_from_file_location("streaming_report", path)
+    report = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(report)
+    return report.ruckig_there_and_back()
 
 
 def test_another_generators_motion_as_the_repeated_task() -> None:

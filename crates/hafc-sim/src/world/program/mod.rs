@@ -265,6 +265,17 @@ impl Program {
                 not_for("file", t.file.is_some())?;
                 not_for("recording", t.recording.is_some())?;
             }
+            // the parameters of a generated motion (move or random), which
+            // a pause and a recording do not take
+            let motion_keys = [
+                ("distance", t.distance.is_some()),
+                ("velocity", t.velocity.is_some()),
+                ("acceleration", t.acceleration.is_some()),
+                ("jerk", t.jerk.is_some()),
+                ("snap", t.snap.is_some()),
+                ("dwell", t.dwell.is_some()),
+                ("seed", t.seed.is_some()),
+            ];
             match t.kind {
                 TaskKind::Move => {
                     not_for("seed", t.seed.is_some())?;
@@ -285,18 +296,10 @@ impl Program {
                     }
                 }
                 TaskKind::Recorded => {
-                    for (k, given) in [
-                        ("distance", t.distance.is_some()),
-                        ("velocity", t.velocity.is_some()),
-                        ("acceleration", t.acceleration.is_some()),
-                        ("jerk", t.jerk.is_some()),
-                        ("snap", t.snap.is_some()),
-                        ("dwell", t.dwell.is_some()),
-                        ("seed", t.seed.is_some()),
-                        ("duration", t.duration.is_some()),
-                    ] {
+                    for (k, given) in motion_keys {
                         not_for(k, given)?;
                     }
+                    not_for("duration", t.duration.is_some())?;
                     match &t.recording {
                         Some(r) => r.validate(&key("recording"), dt)?,
                         None => {
@@ -308,15 +311,7 @@ impl Program {
                     }
                 }
                 TaskKind::Pause => {
-                    for (k, given) in [
-                        ("distance", t.distance.is_some()),
-                        ("velocity", t.velocity.is_some()),
-                        ("acceleration", t.acceleration.is_some()),
-                        ("jerk", t.jerk.is_some()),
-                        ("snap", t.snap.is_some()),
-                        ("dwell", t.dwell.is_some()),
-                        ("seed", t.seed.is_some()),
-                    ] {
+                    for (k, given) in motion_keys {
                         not_for(k, given)?;
                     }
                     if t.duration.is_none() {

@@ -210,18 +210,37 @@ def main(out: Path) -> None:
               f"{flash(ext_fp) - flash(base)} B (Hybrid-only {flash(fp) - flash(base)} B) |")
         print(f"| stack: build + step with the extensions (`extended` - baseline) | "
               f"{ext_stack - stack['baseline']} B |")
-    if (out / "bus.size").exists():
-        bus = sections(out / "bus.size")
-        bus_stack = int((out / "bus.log").read_text().split()[1])
-        print()
-        print("The drive on a bus (image `bus`: `footprint` with the CANopen node, the CiA 402 "
-              "profile and the object dictionary serving a frame each cycle, the learned-state "
-              "record as its domain object; not in the Hybrid-only image above)")
-        print()
-        print("| what | value |")
-        print("|---|---:|")
-        print(f"| flash: the bus (`bus` image - `footprint`) | {flash(bus) - flash(fp)} B |")
-        print(f"| stack: the axis and the bus (`bus` - baseline) | {bus_stack - stack['baseline']} B |")
+    bus = sections(out / "bus.size")
+    bus_stack = int((out / "bus.log").read_text().split()[1])
+    per_sync = {l[1]: ((int(l[3]) / int(l[2]) - probe) * per_tick, (int(l[4]) - probe) * per_tick)
+                for l in lines if l[0] == "bus"}
+    run = next(l for l in lines if l[0] == "busrun")
+    if run[1] != "4":
+        sys.exit(f"{log}: the drive on the bus did not reach Operation enabled (state {run[1]})")
+    print()
+    print("The drive on a bus (image `bus`: `footprint` as the STM32G474 example composes it, "
+          "the CANopen node, the CiA 402 profile and the dictionary's values (`BusDrive`), the "
+          "setpoint stream the bus fills, the learned-state record as a domain object, and the "
+          "friction map and gains writable over the bus, which validates a configuration on "
+          "the target; not in the Hybrid-only image above). Per cycle, instructions, on the "
+          f"recorded readings ({samples} cycles in Operation enabled, cyclic synchronous "
+          "position, the configuration's task streamed)")
+    print()
+    print("| what | mean | worst |")
+    print("|---|---:|---:|")
+    rows = [("frames", "per SYNC: RPDO1 (controlword, target position, torque offset), then the "
+                       "SYNC with its TPDO1 (statusword, position, torque), through the node"),
+            ("motion", "per sample: the SYNC's setpoint into the stream and the sample's motion "
+                       "(`BusDrive::motion`, with the stream's front end)"),
+            ("report", "per sample: the loop's values back to the profile (`BusDrive::report`)")]
+    for key, label in rows:
+        m, w = per_sync[key]
+        print(f"| {label} | {m:.0f} | {w:.0f} |")
+    print()
+    print("| what | value |")
+    print("|---|---:|")
+    print(f"| flash: the drive on a bus (`bus` image - `footprint`) | {flash(bus) - flash(fp)} B |")
+    print(f"| stack: the axis and the bus (`bus` - baseline) | {bus_stack - stack['baseline']} B |")
     if (out / "footprint.nm").exists():
         fs, bs = symbols(out / "footprint.nm"), symbols(out / "baseline.nm")
         extra = sorted(((n, v - bs.get(n, 0)) for n, v in fs.items() if v > bs.get(n, 0)),
@@ -244,6 +263,8 @@ def main(out: Path) -> None:
         BUDGETS[2][0]: max(worst[(r, "step_torque")][0] for r in steady),
         BUDGETS[3][0]: max(blocks[(r, "step_torque")] for r in ["full-q0", "full-q1", "full-faults"]),
         BUDGETS[4][0]: flash(fp) - flash(base),
+        BUDGETS[5][0]: per_sync["frames"][0] + per_sync["report"][0],
+        BUDGETS[6][0]: flash(bus) - flash(fp),
     })
     print()
     dev = (out / "deviation.txt").read_text().split("\n")

@@ -403,7 +403,21 @@ fn the_shared_control_loop_on_the_target_is_the_axis() {
 }
 
 #[path = "../crates/hafc-firmware/src/control.rs"]
+#[allow(dead_code)]
 mod control;
+// what the control loop hands the fieldbus (`ControlLoop::actual`)
+#[path = "../crates/hafc-firmware/src/bus.rs"]
+#[allow(dead_code)]
+mod bus;
+#[path = "../crates/hafc-firmware/src/canopen.rs"]
+#[allow(dead_code)]
+mod canopen;
+#[path = "../crates/hafc-firmware/src/cia402.rs"]
+#[allow(dead_code)]
+mod cia402;
+#[path = "../crates/hafc-firmware/src/od.rs"]
+#[allow(dead_code)]
+mod od;
 
 /// The encoder of the shared control loop unwraps 16- and 32-bit counters
 /// through many wraps, both ways, and refuses what it cannot count.

@@ -138,8 +138,48 @@ pub struct Node {
     since_heartbeat_ms: u32,
     error_register: u8,
     rpdo_fresh: bool,
+    /// The PDOs' mappings, read from the dictionary once ([`Node::new`]).
+    rpdo: Mapping,
+    tpdo: Mapping,
     sdo: Sdo,
     buffer: [u8; TRANSFER_BYTES],
+}
+
+/// The mapped entries of a PDO: `(index, sub, bytes)` each, and the PDO's
+/// length, bytes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Mapping {
+    entries: [(u16, u8, u8); 8],
+    count: usize,
+    bytes: usize,
+}
+
+impl Mapping {
+    /// The mapping object `index`'s entries (at most 8, 8 bytes in all).
+    fn of(index: u16) -> Mapping {
+        let mut m = Mapping {
+            entries: [(0, 0, 0); 8],
+            count: 0,
+            bytes: 0,
+        };
+        let mapped = od::object(index).map(|o| &o.entries[1..]).unwrap_or(&[]);
+        for v in mapped.iter().filter_map(|e| parse(e.default, 0)) {
+            let n = (v & 0xFF) as u8 / 8;
+            if m.count == m.entries.len() || m.bytes + usize::from(n) > 8 {
+                break;
+            }
+            m.entries[m.count] = ((v >> 16) as u16, (v >> 8) as u8, n);
+            m.count += 1;
+            m.bytes += usize::from(n);
+        }
+        m
+    }
+
+    fn iter(&self) -> impl Iterator<Item = (u16, u8, usize)> + '_ {
+        self.entries[..self.count]
+            .iter()
+            .map(|&(i, s, n)| (i, s, usize::from(n)))
+    }
 }
 
 /// COB-ID function codes (the predefined connection set).
@@ -166,6 +206,8 @@ impl Node {
             since_heartbeat_ms: 0,
             error_register: 0,
             rpdo_fresh: false,
+            rpdo: Mapping::of(0x1600),
+            tpdo: Mapping::of(0x1A00),
             sdo: Sdo::Idle,
             buffer: [0; TRANSFER_BYTES],
         }
@@ -255,31 +297,19 @@ impl Node {
         }
     }
 
-    /// The mapped entries of the PDO mapping object `index`: `(index, sub,
-    /// bytes)` each.
-    fn mapping(index: u16) -> impl Iterator<Item = (u16, u8, usize)> {
-        od::object(index)
-            .map(|o| &o.entries[1..])
-            .unwrap_or(&[])
-            .iter()
-            .filter_map(|e| parse(e.default, 0))
-            .map(|v| ((v >> 16) as u16, (v >> 8) as u8, (v & 0xFF) as usize / 8))
-    }
-
     fn receive_rpdo(
         &mut self,
         app: &mut impl Objects,
         data: &[u8],
         out: &mut impl FnMut(u16, &[u8]),
     ) {
-        let need: usize = Self::mapping(0x1600).map(|(_, _, n)| n).sum();
-        if data.len() < need {
+        if data.len() < self.rpdo.bytes {
             // PDO not processed due to length error
             self.emergency(0x8210, self.error_register | 0x10, out);
             return;
         }
         let mut at = 0;
-        for (index, sub, n) in Self::mapping(0x1600) {
+        for (index, sub, n) in self.rpdo.iter() {
             // a refused value leaves the object as it was (the application
             // reports it through its own state: a PDO has no answer)
             let _ = app.write(index, sub, &data[at..at + n]);
@@ -291,7 +321,7 @@ impl Node {
     fn transmit_tpdo(&mut self, app: &mut impl Objects, out: &mut impl FnMut(u16, &[u8])) {
         let mut frame = [0u8; 8];
         let mut at = 0;
-        for (index, sub, n) in Self::mapping(0x1A00) {
+        for (index, sub, n) in self.tpdo.iter() {
             let mut buf = [0u8; 4];
             if app.read(index, sub, &mut buf).is_ok() {
                 frame[at..at + n].copy_from_slice(&buf[..n]);

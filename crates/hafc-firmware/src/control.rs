@@ -22,6 +22,8 @@
 //! (a non-finite IMU reading) and saturated samples are counted in
 //! [`Faults`] for the application to judge.
 
+use crate::bus::{Actual, Command, NO_TASK};
+use crate::cia402::ERROR_ENCODER;
 use hafc_core::compensator::{SnapshotKey, SNAPSHOT_BYTES};
 use hafc_core::supervisor::{Mode, Transition};
 use hafc_core::{
@@ -153,6 +155,55 @@ pub struct ControlLoop<S: Schemes = HybridOnly> {
     trip_after: u32,
     faults: Faults,
     end: Option<Transition<f32>>,
+    /// The last sample's values (`Self::actual`).
+    last: Last,
+}
+
+/// What a sample leaves for the fieldbus.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Last {
+    omega_m: f32,
+    theta_l_hat: f32,
+    f_hat: f32,
+    u: f32,
+    task: u16,
+}
+
+/// A torque stage behind the CiA 402 profile's [`Command`]: the axis's
+/// torque, the target torque of cyclic synchronous torque, or the stage
+/// disabled.
+pub struct Gated<'a, G: TorqueStage> {
+    stage: &'a mut G,
+    command: Command<f32>,
+    applied: f32,
+}
+
+impl<'a, G: TorqueStage> Gated<'a, G> {
+    /// `stage` as `command` allows.
+    pub fn new(stage: &'a mut G, command: Command<f32>) -> Self {
+        Gated {
+            stage,
+            command,
+            applied: 0.0,
+        }
+    }
+}
+
+impl<G: TorqueStage> TorqueStage for Gated<'_, G> {
+    fn command(&mut self, u: f32) {
+        match self.command.apply(u) {
+            Some(u) => {
+                self.applied = u;
+                self.stage.command(u)
+            }
+            None => self.disable(),
+        }
+    }
+
+    fn disable(&mut self) {
+        self.applied = 0.0;
+        self.stage.disable();
+    }
 }
 
 impl<S: Schemes> ControlLoop<S> {
@@ -180,6 +231,7 @@ impl<S: Schemes> ControlLoop<S> {
             trip_after,
             faults: Faults::default(),
             end: None,
+            last: Last::default(),
         })
     }
 
@@ -276,6 +328,13 @@ impl<S: Schemes> ControlLoop<S> {
             Some(m) => self.axis.step_motion(&mut self.state, &sensors, m),
         };
         let c = &out.compensator;
+        self.last = Last {
+            omega_m: c.omega_m,
+            theta_l_hat: out.theta_l_hat,
+            f_hat: c.f_hat,
+            u: c.u,
+            task: motion.and_then(|m| m.task).unwrap_or(NO_TASK),
+        };
         let f = &mut self.faults;
         if c.flags.rejected {
             f.rejected = f.rejected.saturating_add(1);
@@ -300,6 +359,54 @@ impl<S: Schemes> ControlLoop<S> {
         }
         stage.command(c.u);
         c.u
+    }
+
+    /// [`Self::sample_motion`] behind the CiA 402 profile's `command`
+    /// ([`Gated`]): returns the torque applied, N m (0 with the stage off).
+    pub fn sample_gated(
+        &mut self,
+        encoder_raw: u32,
+        motion: &Motion<f32>,
+        imu: &mut impl Imu,
+        stage: &mut impl TorqueStage,
+        command: Command<f32>,
+    ) -> f32 {
+        let mut gated = Gated::new(stage, command);
+        self.run(encoder_raw, Some(motion), imu, &mut gated);
+        self.last.u = gated.applied;
+        gated.applied
+    }
+
+    /// The last sample's values for the fieldbus ([`crate::bus`]): a
+    /// tripped loop is an encoder fault (0x7305).
+    pub fn actual(&self) -> Actual<f32> {
+        let f = &self.faults;
+        let l = &self.last;
+        Actual {
+            theta_m: self.encoder.current(),
+            omega_m: l.omega_m,
+            u: l.u,
+            theta_l_hat: l.theta_l_hat,
+            f_hat: l.f_hat,
+            k_hat: self.state.compensator.feedforward.k_hat.into(),
+            mode: self.mode() as u8,
+            task: l.task,
+            health: [f.rejected, f.gated[1], f.gated[3], f.saturated],
+            fault: f.tripped.then_some(ERROR_ENCODER),
+        }
+    }
+
+    /// The load angle estimate of the last sample, rad.
+    pub fn theta_l_hat(&self) -> f32 {
+        self.last.theta_l_hat
+    }
+
+    /// Takes `axis` (a configuration written over the bus,
+    /// `BusDrive::reconfigured`): its learned state starts from its own
+    /// configuration, at the encoder's angle.
+    pub fn reconfigure(&mut self, axis: Axis<f32, S>) {
+        self.axis = axis;
+        self.state = axis.state(self.encoder.current());
     }
 
     /// The fault counters.

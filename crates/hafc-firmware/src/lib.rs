@@ -30,6 +30,7 @@
 //!   figures stay those of a firmware without them).
 #![no_std]
 
+pub mod bus;
 pub mod canopen;
 pub mod cia402;
 pub mod control;

@@ -123,6 +123,17 @@ pub struct Object {
     pub entries: &'static [Entry],
 }
 
+/// A name of the dictionary: the EDS's, written on the host. A bare-metal
+/// image carries none (the node never reads them), which keeps the
+/// dictionary's text out of its flash.
+const fn label(name: &'static str) -> &'static str {
+    if cfg!(target_os = "none") {
+        ""
+    } else {
+        name
+    }
+}
+
 const fn var(
     name: &'static str,
     kind: DataType,
@@ -132,7 +143,7 @@ const fn var(
 ) -> Entry {
     Entry {
         sub: 0,
-        name,
+        name: label(name),
         kind,
         access,
         pdo,
@@ -150,7 +161,7 @@ const fn sub(
 ) -> Entry {
     Entry {
         sub,
-        name,
+        name: label(name),
         kind,
         access,
         pdo,
@@ -166,26 +177,26 @@ pub const OBJECTS: &[Object] = &[
     // CiA 301 communication objects
     Object {
         index: 0x1000,
-        name: "Device type",
+        name: label("Device type"),
         shape: Shape::Var,
         // profile 402 (0x0192), type: servo drive (0x0002)
         entries: &[var("Device type", U32, Const, false, "0x00020192")],
     },
     Object {
         index: 0x1001,
-        name: "Error register",
+        name: label("Error register"),
         shape: Shape::Var,
         entries: &[var("Error register", U8, Ro, true, "0")],
     },
     Object {
         index: 0x1017,
-        name: "Producer heartbeat time",
+        name: label("Producer heartbeat time"),
         shape: Shape::Var,
         entries: &[var("Producer heartbeat time", U16, Rw, false, "100")],
     },
     Object {
         index: 0x1018,
-        name: "Identity object",
+        name: label("Identity object"),
         shape: Shape::Record,
         entries: &[
             sub(0, "Highest sub-index supported", U8, Const, false, "4"),
@@ -200,7 +211,7 @@ pub const OBJECTS: &[Object] = &[
     // every SYNC)
     Object {
         index: 0x1400,
-        name: "RPDO1 communication parameter",
+        name: label("RPDO1 communication parameter"),
         shape: Shape::Record,
         entries: &[
             sub(0, "Highest sub-index supported", U8, Const, false, "2"),
@@ -210,7 +221,7 @@ pub const OBJECTS: &[Object] = &[
     },
     Object {
         index: 0x1600,
-        name: "RPDO1 mapping parameter",
+        name: label("RPDO1 mapping parameter"),
         shape: Shape::Record,
         entries: &[
             sub(0, "Number of mapped objects", U8, Const, false, "3"),
@@ -222,7 +233,7 @@ pub const OBJECTS: &[Object] = &[
     // TPDO1: statusword, position actual, torque actual
     Object {
         index: 0x1800,
-        name: "TPDO1 communication parameter",
+        name: label("TPDO1 communication parameter"),
         shape: Shape::Record,
         entries: &[
             sub(0, "Highest sub-index supported", U8, Const, false, "2"),
@@ -232,7 +243,7 @@ pub const OBJECTS: &[Object] = &[
     },
     Object {
         index: 0x1A00,
-        name: "TPDO1 mapping parameter",
+        name: label("TPDO1 mapping parameter"),
         shape: Shape::Record,
         entries: &[
             sub(0, "Number of mapped objects", U8, Const, false, "3"),
@@ -244,13 +255,13 @@ pub const OBJECTS: &[Object] = &[
     // hafc's own objects
     Object {
         index: 0x2000,
-        name: "Friction estimate",
+        name: label("Friction estimate"),
         shape: Shape::Var,
         entries: &[var("Friction estimate", F32, Ro, true, "0")],
     },
     Object {
         index: 0x2001,
-        name: "Observer parameters Khat",
+        name: label("Observer parameters Khat"),
         shape: Shape::Array,
         entries: &[
             sub(0, "Number of entries", U8, Const, false, "3"),
@@ -261,7 +272,7 @@ pub const OBJECTS: &[Object] = &[
     },
     Object {
         index: 0x2002,
-        name: "Supervisor",
+        name: label("Supervisor"),
         shape: Shape::Record,
         entries: &[
             sub(0, "Highest sub-index supported", U8, Const, false, "2"),
@@ -271,7 +282,7 @@ pub const OBJECTS: &[Object] = &[
     },
     Object {
         index: 0x2003,
-        name: "Sensor health",
+        name: label("Sensor health"),
         shape: Shape::Record,
         entries: &[
             sub(0, "Highest sub-index supported", U8, Const, false, "4"),
@@ -283,13 +294,13 @@ pub const OBJECTS: &[Object] = &[
     },
     Object {
         index: 0x2004,
-        name: "Learned state record",
+        name: label("Learned state record"),
         shape: Shape::Var,
         entries: &[var("Learned state record", Domain, Rw, false, "")],
     },
     Object {
         index: 0x2010,
-        name: "Friction map",
+        name: label("Friction map"),
         shape: Shape::Record,
         entries: &[
             sub(0, "Highest sub-index supported", U8, Const, false, "5"),
@@ -302,7 +313,7 @@ pub const OBJECTS: &[Object] = &[
     },
     Object {
         index: 0x2011,
-        name: "Controller gains",
+        name: label("Controller gains"),
         shape: Shape::Record,
         entries: &[
             sub(0, "Highest sub-index supported", U8, Const, false, "3"),
@@ -314,73 +325,73 @@ pub const OBJECTS: &[Object] = &[
     // CiA 402 drive objects
     Object {
         index: 0x603F,
-        name: "Error code",
+        name: label("Error code"),
         shape: Shape::Var,
         entries: &[var("Error code", U16, Ro, true, "0")],
     },
     Object {
         index: 0x6040,
-        name: "Controlword",
+        name: label("Controlword"),
         shape: Shape::Var,
         entries: &[var("Controlword", U16, Rw, true, "0")],
     },
     Object {
         index: 0x6041,
-        name: "Statusword",
+        name: label("Statusword"),
         shape: Shape::Var,
         entries: &[var("Statusword", U16, Ro, true, "0")],
     },
     Object {
         index: 0x6060,
-        name: "Modes of operation",
+        name: label("Modes of operation"),
         shape: Shape::Var,
         entries: &[var("Modes of operation", I8, Rw, true, "8")],
     },
     Object {
         index: 0x6061,
-        name: "Modes of operation display",
+        name: label("Modes of operation display"),
         shape: Shape::Var,
         entries: &[var("Modes of operation display", I8, Ro, true, "8")],
     },
     Object {
         index: 0x6064,
-        name: "Position actual value",
+        name: label("Position actual value"),
         shape: Shape::Var,
         entries: &[var("Position actual value", I32, Ro, true, "0")],
     },
     Object {
         index: 0x606C,
-        name: "Velocity actual value",
+        name: label("Velocity actual value"),
         shape: Shape::Var,
         entries: &[var("Velocity actual value", I32, Ro, true, "0")],
     },
     Object {
         index: 0x6071,
-        name: "Target torque",
+        name: label("Target torque"),
         shape: Shape::Var,
         entries: &[var("Target torque", I16, Rw, true, "0")],
     },
     Object {
         index: 0x6076,
-        name: "Motor rated torque",
+        name: label("Motor rated torque"),
         shape: Shape::Var,
         entries: &[var("Motor rated torque", U32, Rw, false, "2000")],
     },
     Object {
         index: 0x6077,
-        name: "Torque actual value",
+        name: label("Torque actual value"),
         shape: Shape::Var,
         entries: &[var("Torque actual value", I16, Ro, true, "0")],
     },
     Object {
         index: 0x607A,
-        name: "Target position",
+        name: label("Target position"),
         shape: Shape::Var,
         entries: &[var("Target position", I32, Rw, true, "0")],
     },
     Object {
         index: 0x608F,
-        name: "Position encoder resolution",
+        name: label("Position encoder resolution"),
         shape: Shape::Record,
         entries: &[
             sub(0, "Highest sub-index supported", U8, Const, false, "2"),
@@ -390,19 +401,19 @@ pub const OBJECTS: &[Object] = &[
     },
     Object {
         index: 0x60B1,
-        name: "Velocity offset",
+        name: label("Velocity offset"),
         shape: Shape::Var,
         entries: &[var("Velocity offset", I32, Rw, true, "0")],
     },
     Object {
         index: 0x60B2,
-        name: "Torque offset",
+        name: label("Torque offset"),
         shape: Shape::Var,
         entries: &[var("Torque offset", I16, Rw, true, "0")],
     },
     Object {
         index: 0x60C2,
-        name: "Interpolation time period",
+        name: label("Interpolation time period"),
         shape: Shape::Record,
         entries: &[
             sub(0, "Highest sub-index supported", U8, Const, false, "2"),
@@ -412,7 +423,7 @@ pub const OBJECTS: &[Object] = &[
     },
     Object {
         index: 0x60E4,
-        name: "Additional position actual value",
+        name: label("Additional position actual value"),
         shape: Shape::Array,
         entries: &[
             sub(0, "Number of entries", U8, Const, false, "1"),
@@ -421,7 +432,7 @@ pub const OBJECTS: &[Object] = &[
     },
     Object {
         index: 0x6502,
-        name: "Supported drive modes",
+        name: label("Supported drive modes"),
         shape: Shape::Var,
         entries: &[var("Supported drive modes", U32, Ro, false, "0x00000280")],
     },

@@ -3,48 +3,37 @@
 //! one control sample per SYNC (the bus's cycle is the drive's), so that an
 //! independent master drives it over a virtual bus (`hafc.fieldbus`).
 
+use crate::bus::{Actual, BusDrive, NO_TASK};
 use crate::canopen::{abort, Nmt, Node, Objects};
-use crate::cia402::{self, Drive402, State};
-use crate::errors::{sim_err, HafcError};
+use crate::cia402::{self, State};
+use crate::errors::{core_err, sim_err, HafcError};
 use crate::testbed::{testbed_or_default, Testbed};
-use hafc_core::compensator::SnapshotKey;
-use hafc_core::{AnyScheme, Axis, AxisState, Scheme, Sensors, Setpoint, Stream, StreamState};
+use hafc_core::{AnyScheme, Axis, AxisState, Scheme, Sensors, Stream, StreamState};
 use hafc_sim::control::map::FrictionMap;
 use hafc_sim::world::program::CAPACITY;
 use hafc_sim::world::rig::Rig;
-use hafc_sim::Testbed as SimTestbed;
 use pyo3::prelude::*;
 
-/// The drive behind the node: the CiA 402 profile, the axis with its
-/// setpoint stream, and the plant.
+/// The drive behind the node: the firmware's drive application (the
+/// CiA 402 profile, the dictionary's values, the parameters written over
+/// the bus), the axis with its setpoint stream, and the plant.
 struct DriveApp {
-    profile: Drive402,
+    bus: BusDrive<f64, AnyScheme, CAPACITY>,
     rig: Rig,
     axis: Axis<f64, AnyScheme>,
     st: AxisState<f64>,
     stream: Stream<f64, CAPACITY>,
     sst: Box<StreamState<f64, CAPACITY>>,
-    /// Motor encoder increments per motor radian.
-    increments: f64,
-    n: f64,
-    rated_mnm: u32,
-    u: f64,
     theta_l_hat: f64,
-    f_hat: f64,
-    k_hat: [f64; 3],
-    was_running: bool,
-    /// What the learned-state record is tied to.
-    key: SnapshotKey,
+    /// The friction map in effect.
+    map: FrictionMap,
     /// The motor encoder reads nothing (a simulated encoder fault).
     encoder_dead: bool,
     /// Samples rejected in a row.
     rejected_run: u32,
-    /// The testbed and the friction map the axis is built from.
-    tb: SimTestbed,
-    map: FrictionMap,
-    /// Written over the bus, validated, waiting for the next execution
-    /// boundary (or for the drive to be at rest).
-    pending: Option<(SimTestbed, FrictionMap)>,
+    /// Encoder readings rejected, gyro and gravity angle readings gated,
+    /// torque saturations.
+    health: [u32; 4],
     /// What each cycle executed, for `VirtualDrive.trace`.
     trace: Trace,
 }
@@ -78,117 +67,19 @@ impl Trace {
 /// Rejected encoder samples in a row that are an encoder fault.
 const TRIP_AFTER: u32 = 5;
 
-/// The drive's axis, its stream and its record key for the testbed `tb`
-/// and the friction map `map` (the setup every testbed run uses).
-type Built = (Axis<f64, AnyScheme>, Stream<f64, CAPACITY>, SnapshotKey);
-
-fn build(tb: &SimTestbed, map: &FrictionMap) -> Result<Built, hafc_sim::SimError> {
-    let cfg = hafc_sim::control::setup::axis(tb, Scheme::Hybrid, map)?;
-    let (axis, stream) = cfg.try_build_recommended_stream::<AnyScheme, CAPACITY>()?;
-    Ok((axis, stream, cfg.compensator.snapshot_key(1)))
-}
-
 impl DriveApp {
-    /// A load-side angle, rad, in motor encoder increments.
-    fn to_increments(&self, theta_l: f64) -> i32 {
-        (theta_l * self.n * self.increments).round() as i32
-    }
-
-    fn rated(&self) -> f64 {
-        f64::from(self.rated_mnm) * 1e-3
-    }
-
-    /// The configuration written over the bus takes effect: the axis is
-    /// rebuilt from it, its learned state started again from the new map
-    /// (a record of the old configuration does not restore into the new).
-    fn apply_pending(&mut self) {
-        if let Some((tb, map)) = self.pending.take() {
-            if let Ok((axis, stream, key)) = build(&tb, &map) {
-                let theta_m = self.rig.state().theta_m;
-                self.axis = axis;
-                self.stream = stream;
-                self.key = key;
-                self.st = self.axis.state(theta_m);
-                *self.sst = self.stream.state(self.theta_l_hat);
-                (self.tb, self.map) = (tb, map);
-            }
-        }
-    }
-
-    /// A parameter written over the bus: validated now (the axis it gives
-    /// must build), in effect at the next execution boundary.
-    fn write_parameter(&mut self, index: u16, sub: u8, x: f32) -> Result<(), u32> {
-        let (mut tb, mut map) = self.pending.clone().unwrap_or((self.tb.clone(), self.map));
-        let x = f64::from(x);
-        match (index, sub) {
-            (0x2010, 1) => map.fc = x,
-            (0x2010, 2) => map.fs = x,
-            (0x2010, 3) => map.vs = x,
-            (0x2010, 4) => map.sigma2 = x,
-            (0x2010, 5) => map.offset = x,
-            (0x2011, 1) => tb.controller.k_p = x,
-            (0x2011, 2) => tb.controller.k_v = x,
-            (0x2011, 3) => tb.controller.k_i = x,
-            _ => return Err(abort::STATE),
-        }
-        build(&tb, &map).map_err(|_| cia402::ABORT_VALUE_RANGE)?;
-        self.pending = Some((tb, map));
-        Ok(())
-    }
-
-    /// The parameter's value: the one written last (pending or in effect).
-    fn parameter(&self, index: u16, sub: u8) -> Option<f32> {
-        let (tb, map) = match &self.pending {
-            Some((tb, map)) => (tb, map),
-            None => (&self.tb, &self.map),
-        };
-        let x = match (index, sub) {
-            (0x2010, 1) => map.fc,
-            (0x2010, 2) => map.fs,
-            (0x2010, 3) => map.vs,
-            (0x2010, 4) => map.sigma2,
-            (0x2010, 5) => map.offset,
-            (0x2011, 1) => tb.controller.k_p,
-            (0x2011, 2) => tb.controller.k_v,
-            (0x2011, 3) => tb.controller.k_i,
-            _ => return None,
-        };
-        Some(x as f32)
-    }
-
-    /// One control sample.
-    fn cycle(&mut self, fresh: bool) {
+    /// One control sample, on the setpoint of the SYNC that starts it.
+    fn cycle(&mut self) {
         let mut reading = self.rig.read();
         if self.encoder_dead {
             reading.encoder_m = f64::NAN;
         }
-        let running = self.profile.state() == State::OperationEnabled;
-        let holding = self.profile.state() == State::QuickStopActive;
-        if running && !self.was_running {
-            // enabled: the stream starts from where the load stands
-            *self.sst = self.stream.state(self.theta_l_hat);
+        let (motion, c) = self
+            .bus
+            .motion(&self.stream, &mut self.sst, self.theta_l_hat);
+        if c.clear_trip {
+            self.rejected_run = 0;
         }
-        self.was_running = running;
-        if fresh && running {
-            let (task, starts) = self.profile.setpoint_task();
-            let sp = Setpoint {
-                torque: f64::from(self.profile.torque_offset()) * 1e-3 * self.rated(),
-                ..Setpoint::position(
-                    f64::from(self.profile.target_position()) / (self.n * self.increments),
-                )
-            }
-            .of_task(task, starts);
-            if self.stream.push(&mut self.sst, &sp).is_err() {
-                self.stream.missed(&mut self.sst);
-            }
-        } else if holding {
-            // the quick stop: the axis holds the load where it is
-            let here = self.theta_l_hat;
-            let _ = self.stream.push(&mut self.sst, &Setpoint::position(here));
-        } else {
-            self.stream.missed(&mut self.sst);
-        }
-        let (motion, _) = self.stream.next(&mut self.sst);
         let sensors = Sensors {
             theta_m: reading.encoder_m,
             gyro: reading.gyro,
@@ -197,113 +88,75 @@ impl DriveApp {
             theta_l: None,
         };
         let out = self.axis.step_motion(&mut self.st, &sensors, &motion);
-        if self.pending.is_some() && (out.end.is_some() || !self.profile.torque_enabled()) {
-            self.apply_pending();
-        }
-        self.rejected_run = if out.compensator.flags.rejected {
+        let flags = &out.compensator.flags;
+        self.rejected_run = if flags.rejected {
             self.rejected_run + 1
         } else {
             0
         };
-        if self.rejected_run >= TRIP_AFTER {
-            // the fault reaction: torque off, Fault until a fault reset
-            self.profile.fault(cia402::ERROR_ENCODER);
-        }
-        self.trace.push(
-            motion.reference.theta,
-            self.rig.state().theta_l,
-            self.st.compensator.supervisor.mode as u8,
-        );
+        let h = &mut self.health;
+        h[0] += u32::from(flags.rejected);
+        h[1] += u32::from(out.estimate.gated[1]);
+        h[2] += u32::from(out.estimate.gated[3]);
+        h[3] += u32::from(flags.saturated);
+        let u = c.command.apply(out.compensator.u).unwrap_or(0.0);
+        let mode = self.st.compensator.supervisor.mode as u8;
+        self.trace
+            .push(motion.reference.theta, self.rig.state().theta_l, mode);
         self.theta_l_hat = out.theta_l_hat;
-        self.f_hat = out.compensator.f_hat;
-        let cs = &self.st.compensator;
-        self.k_hat = cs.feedforward.k_hat.into();
-        self.u = match (self.profile.torque_enabled(), self.profile.mode()) {
-            (false, _) => 0.0,
-            (true, cia402::CYCLIC_SYNCHRONOUS_TORQUE) => {
-                f64::from(self.profile.target_torque()) * 1e-3 * self.rated()
-            }
-            (true, _) => out.compensator.u,
-        };
-        self.rig.actuate(self.u);
+        self.rig.actuate(u);
         self.rig.advance();
-        let stopped = self.rig.state().omega_m.abs() < 0.05 * self.n
-            && !self.profile.torque_enabled()
-            || self.profile.state() == State::QuickStopActive
-                && self.rig.state().omega_m.abs() < 1.0;
-        self.profile.advance(stopped);
+        self.bus.report(Actual {
+            theta_m: reading.encoder_m,
+            omega_m: out.compensator.omega_m,
+            u,
+            theta_l_hat: out.theta_l_hat,
+            f_hat: out.compensator.f_hat,
+            k_hat: self.st.compensator.feedforward.k_hat.into(),
+            mode,
+            task: motion.task.unwrap_or(NO_TASK),
+            health: self.health,
+            // the fault reaction: torque off, Fault until a fault reset
+            fault: (self.rejected_run >= TRIP_AFTER).then_some(cia402::ERROR_ENCODER),
+        });
+        if let Some(axis) = self.bus.reconfigured(out.end.is_some()) {
+            // the configuration written over the bus, from its own start
+            self.axis = axis;
+            self.st = axis.state(self.rig.state().theta_m);
+            self.map = self.bus.config().compensator.friction_map();
+        }
     }
-}
-
-fn bytes<const K: usize>(buf: &mut [u8], b: [u8; K]) -> Result<usize, u32> {
-    buf[..K].copy_from_slice(&b);
-    Ok(K)
 }
 
 impl Objects for DriveApp {
     fn read(&mut self, index: u16, sub: u8, buf: &mut [u8]) -> Result<usize, u32> {
-        let s = self.rig.state();
-        let position = (s.theta_m * self.increments).round() as i32;
-        let reached = (position - self.profile.target_position()).abs() < 50;
-        if let Some(n) = self.profile.read_object(index, sub, buf, reached) {
-            return Ok(n);
+        if (index, sub) == (0x2004, 0) {
+            let record = self.axis.snapshot(&self.st, self.bus.key());
+            buf[..record.len()].copy_from_slice(&record);
+            return Ok(record.len());
         }
-        match (index, sub) {
-            (0x6064, 0) => bytes(buf, position.to_le_bytes()),
-            (0x606C, 0) => bytes(
-                buf,
-                ((s.omega_m * self.increments).round() as i32).to_le_bytes(),
-            ),
-            (0x6076, 0) => bytes(buf, self.rated_mnm.to_le_bytes()),
-            (0x6077, 0) => bytes(
-                buf,
-                ((self.u / self.rated() * 1e3).round() as i16).to_le_bytes(),
-            ),
-            (0x60E4, 1) => bytes(buf, self.to_increments(self.theta_l_hat).to_le_bytes()),
-            (0x2000, 0) => bytes(buf, (self.f_hat as f32).to_le_bytes()),
-            (0x2001, k @ 1..=3) => {
-                bytes(buf, (self.k_hat[usize::from(k) - 1] as f32).to_le_bytes())
-            }
-            (0x2002, 1) => bytes(buf, [self.st.compensator.supervisor.mode as u8]),
-            (0x2004, 0) => {
-                let record = self.axis.snapshot(&self.st, &self.key);
-                buf[..record.len()].copy_from_slice(&record);
-                Ok(record.len())
-            }
-            (0x2010 | 0x2011, _) => match self.parameter(index, sub) {
-                Some(x) => bytes(buf, x.to_le_bytes()),
-                None => Err(abort::STATE),
-            },
-            _ => Err(abort::STATE),
-        }
+        self.bus.read(index, sub, buf)
     }
 
     fn write(&mut self, index: u16, sub: u8, data: &[u8]) -> Result<(), u32> {
-        if let Some(r) = self.profile.write_object(index, sub, data) {
-            return r;
-        }
-        match (index, sub) {
+        if (index, sub) == (0x2004, 0) {
             // a learned-state record, at rest only, checked as restore
             // checks it (configuration, identity, version, checksum)
-            (0x2004, 0) if self.profile.torque_enabled() => return Err(abort::STATE),
-            (0x2010 | 0x2011, _) => self.write_parameter(
-                index,
-                sub,
-                f32::from_le_bytes([data[0], data[1], data[2], data[3]]),
-            )?,
-            (0x2004, 0) => {
-                self.st = self
-                    .axis
-                    .restore(data, &self.key, self.rig.state().theta_m)
-                    .map_err(|_| cia402::ABORT_VALUE_RANGE)?;
+            if self.bus.profile().torque_enabled() {
+                return Err(abort::STATE);
             }
-            _ => return Err(abort::STATE),
+            self.st = self
+                .axis
+                .restore(data, self.bus.key(), self.rig.state().theta_m)
+                .map_err(|_| cia402::ABORT_VALUE_RANGE)?;
+            return Ok(());
         }
-        Ok(())
+        self.bus.write(index, sub, data)
     }
 
     fn sync(&mut self, fresh: bool) {
-        self.cycle(fresh);
+        self.bus.sync(fresh);
+        self.cycle();
     }
 }
 
@@ -345,35 +198,27 @@ impl VirtualDrive {
         let tbo = testbed_or_default(testbed);
         let tb = tbo.inner.clone();
         let map = crate::testbed::identified(py, &tbo)?;
-        let (axis, stream, key) = build(&tb, &map).map_err(sim_err)?;
+        let cfg = hafc_sim::control::setup::axis(&tb, Scheme::Hybrid, &map).map_err(sim_err)?;
+        let (axis, stream) = cfg
+            .try_build_recommended_stream::<AnyScheme, CAPACITY>()
+            .map_err(core_err)?;
         let rig = Rig::new(&tb, seed);
         let st = axis.state(rig.state().theta_m);
         let sst = Box::new(stream.state(rig.state().theta_l));
-        let mut profile = Drive402::new();
-        profile.advance(true);
         Ok(VirtualDrive {
             node: Node::new(node_id),
             app: Box::new(DriveApp {
-                profile,
+                bus: BusDrive::new(&cfg, stream.config(), tb.sensors.encoder_counts, 1),
                 rig,
                 axis,
                 st,
                 stream,
                 sst,
-                increments: f64::from(tb.sensors.encoder_counts) / (2.0 * std::f64::consts::PI),
-                n: tb.drive.n,
-                rated_mnm: (tb.drive.u_max * 1e3).round() as u32,
-                u: 0.0,
                 theta_l_hat: 0.0,
-                f_hat: 0.0,
-                k_hat: [0.0; 3],
-                was_running: false,
-                key,
+                map,
                 encoder_dead: false,
                 rejected_run: 0,
-                tb,
-                map,
-                pending: None,
+                health: [0; 4],
                 trace: Trace::default(),
             }),
         })
@@ -420,13 +265,11 @@ impl VirtualDrive {
     ///     The frames the drive answers with.
     fn receive(&mut self, cob_id: u16, data: &[u8]) -> Frames {
         let mut out = Vec::new();
-        let code = self.app.profile.error_code();
         let mut send = |c: u16, d: &[u8]| out.push((c, d.to_vec()));
         self.node.on_frame(&mut *self.app, cob_id, data, &mut send);
         // a fault, or its reset, is announced (error register bit 0: generic)
-        let now = self.app.profile.error_code();
-        if now != code {
-            self.node.emergency(now, u8::from(now != 0), &mut send);
+        if let Some(code) = self.app.bus.emergency() {
+            self.node.emergency(code, u8::from(code != 0), &mut send);
         }
         out
     }
@@ -460,7 +303,7 @@ impl VirtualDrive {
     /// The CiA 402 state, as a master names it (``"OPERATION ENABLED"``).
     #[getter]
     fn state(&self) -> &'static str {
-        match self.app.profile.state() {
+        match self.app.bus.profile().state() {
             State::NotReadyToSwitchOn => "NOT READY TO SWITCH ON",
             State::SwitchOnDisabled => "SWITCH ON DISABLED",
             State::ReadyToSwitchOn => "READY TO SWITCH ON",
@@ -534,12 +377,12 @@ impl VirtualDrive {
     /// offset (0x60B2) and of the target torque (0x6071) is its thousandth.
     #[getter]
     fn rated_torque(&self) -> f64 {
-        self.app.rated()
+        self.app.bus.rated()
     }
 
     /// Motor encoder increments per load-side radian.
     #[getter]
     fn increments_per_rad(&self) -> f64 {
-        self.app.increments * self.app.n
+        self.app.bus.increments_per_rad()
     }
 }

@@ -12,6 +12,9 @@
 mod arm;
 // the drive's CANopen node, CiA 402 profile and object dictionary: the
 // firmware's own files, built for the host
+#[path = "../../hafc-firmware/src/bus.rs"]
+#[allow(dead_code)]
+mod bus;
 #[path = "../../hafc-firmware/src/canopen.rs"]
 mod canopen;
 #[path = "../../hafc-firmware/src/cia402.rs"]

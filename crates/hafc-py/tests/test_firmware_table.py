@@ -23,7 +23,8 @@ def test_budgets_come_from_the_file_and_a_figure_over_its_limit_fails(
     ft = table()
     assert ft.BUDGETS_FILE == ROOT / "crates" / "hafc-firmware" / "budgets.toml"
     names = [name for name, _, _ in ft.BUDGETS]
-    assert names[-1] == "flash: hafc (Hybrid-only build), bytes" and len(names) == 5
+    assert "flash: hafc (Hybrid-only build), bytes" in names and len(names) == 7
+    assert names[-2].startswith("the bus per SYNC") and names[-1].startswith("flash: a drive on a bus")
     assert all(target <= limit for _, target, limit in ft.BUDGETS)
     at_limit = {name: limit for name, _, limit in ft.BUDGETS}
     assert ft.budgets(at_limit) is True

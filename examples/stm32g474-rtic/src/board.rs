@@ -10,12 +10,12 @@
 //! | current set value to the servo amplifier, 20 kHz PWM | TIM1 channel 1 | PA8, AF6 |
 //! | amplifier enable | GPIO output | PB0 |
 //! | fault lamp (LD2) | GPIO output | PA5 |
+//! | CANopen, classic CAN at 1 Mbit/s (through a transceiver) | FDCAN1, its Rx FIFO 0 interrupt, kernel clock PCLK1 | PA11 (RX), PA12 (TX), AF9 |
 //! | the learned-state record | FLASH, the last 2 KiB page of bank 2 (dual-bank mode, the reset default), outside the image (`memory.x`) | |
 
 use hafc_core::compensator::SNAPSHOT_BYTES;
-use hafc_core::Setpoint;
 use hafc_firmware::control::{Imu, Inertial, TorqueStage};
-use stm32g4::stm32g474::{FLASH, GPIOA, GPIOB, PWR, RCC, TIM1, TIM2, TIM6};
+use stm32g4::stm32g474::{FDCAN1, FLASH, GPIOA, GPIOB, PWR, RCC, TIM1, TIM2, TIM6};
 
 /// System clock, Hz.
 pub const SYSCLK_HZ: u32 = 170_000_000;
@@ -211,29 +211,157 @@ impl Imu for ImuMailbox {
     }
 }
 
-/// The setpoint of the coming cycle, as a fieldbus stack delivers it: the
-/// stack's frame handler (here the `fieldbus` task) publishes one per
-/// cycle, the control interrupt takes it; a cycle without one is a lost
-/// frame.
-pub struct SetpointMailbox {
-    latest: Option<Setpoint<f32>>,
+/// FDCAN1's message RAM (RM0440, 44.3.3: its layout is fixed, 212 words).
+const CAN_RAM: usize = 0x4000_A400;
+/// The message RAM's Rx FIFO 0 (3 elements of 18 words) and Tx buffers (3
+/// elements of 18 words), byte offsets.
+const RX_FIFO0: usize = 0x0B0;
+const TX_BUFFERS: usize = 0x278;
+const ELEMENT: usize = 72;
+
+/// The drive's CAN controller: FDCAN1 in classic CAN (no flexible data
+/// rate) at 1 Mbit/s, every standard frame accepted into Rx FIFO 0 (the
+/// node picks its own), extended and remote frames rejected, a frame
+/// arriving interrupt line 0 (`FDCAN1_IT0`), transmission through the Tx
+/// FIFO.
+pub struct Can {
+    regs: FDCAN1,
+    /// Frames lost to a full receive FIFO, and frames not sent (the Tx FIFO
+    /// full: the bus is off or nobody acknowledges).
+    pub lost: u32,
+    pub unsent: u32,
 }
 
-impl SetpointMailbox {
-    /// Empty.
-    pub const fn new() -> Self {
-        SetpointMailbox { latest: None }
+/// 1 Mbit/s from the 170 MHz kernel clock: prescaler 10 (17 MHz), 17 time
+/// quanta per bit (1 + 13 + 3: sample point at 82 %, CiA 301's
+/// recommendation for 1 Mbit/s being 75 to 90 %), resynchronisation jump 3.
+const PRESCALER: u32 = 10;
+const TSEG1: u32 = 13;
+const TSEG2: u32 = 3;
+const SJW: u32 = 3;
+
+/// FDCAN1 on PA11/PA12, running (out of initialisation) at 1 Mbit/s.
+pub fn can(regs: FDCAN1, rcc: &RCC, gpioa: &GPIOA) -> Can {
+    rcc.ahb2enr().modify(|_, w| w.gpioaen().set_bit());
+    rcc.ccipr().modify(|_, w| w.fdcansel().pclk());
+    rcc.apb1enr1().modify(|_, w| w.fdcanen().set_bit());
+    gpioa
+        .moder()
+        .modify(|_, w| w.moder11().alternate().moder12().alternate());
+    gpioa.afrh().modify(|_, w| w.afrh11().af9().afrh12().af9());
+    gpioa
+        .ospeedr()
+        .modify(|_, w| w.ospeedr12().very_high_speed());
+    // initialisation, with the configuration registers writable
+    regs.cccr().modify(|_, w| w.init().set_bit());
+    while regs.cccr().read().init().bit_is_clear() {}
+    regs.cccr()
+        .modify(|_, w| w.cce().set_bit().fdoe().clear_bit());
+    // SAFETY (each `bits`): the values are within the fields' widths.
+    regs.nbtp().write(|w| unsafe {
+        w.nbrp()
+            .bits((PRESCALER - 1) as u16)
+            .ntseg1()
+            .bits((TSEG1 - 1) as u8)
+            .ntseg2()
+            .bits((TSEG2 - 1) as u8)
+            .nsjw()
+            .bits((SJW - 1) as u8)
+    });
+    // no filter elements: standard frames into FIFO 0, extended rejected,
+    // remote frames rejected; FIFO 0 blocking (a full FIFO drops the new
+    // frame, counted)
+    regs.rxgfc().write(|w| unsafe {
+        w.lss()
+            .bits(0)
+            .lse()
+            .bits(0)
+            .anfs()
+            .bits(0)
+            .anfe()
+            .bits(2)
+            .rrfs()
+            .set_bit()
+            .rrfe()
+            .set_bit()
+    });
+    regs.txbc().write(|w| w.tfqm().clear_bit());
+    regs.ie().write(|w| w.rf0ne().set_bit().rf0le().set_bit());
+    regs.ils().write(|w| w.rxfifo0().clear_bit());
+    regs.ile().write(|w| w.eint0().set_bit());
+    regs.cccr().modify(|_, w| w.init().clear_bit());
+    while regs.cccr().read().init().bit_is_set() {}
+    Can {
+        regs,
+        lost: 0,
+        unsent: 0,
+    }
+}
+
+impl Can {
+    /// The oldest frame in Rx FIFO 0, taken out of it: its COB-ID, data and
+    /// length. Acknowledges the interrupt's flags.
+    pub fn receive(&mut self) -> Option<(u16, [u8; 8], usize)> {
+        let ir = self.regs.ir().read();
+        if ir.rf0l().bit_is_set() {
+            self.lost = self.lost.saturating_add(1);
+        }
+        self.regs
+            .ir()
+            .write(|w| w.rf0n().set_bit().rf0l().set_bit());
+        let status = self.regs.rxf0s().read().bits();
+        if status & 0xF == 0 {
+            return None;
+        }
+        let get = ((status >> 8) & 0x3) as usize;
+        let at = (CAN_RAM + RX_FIFO0 + get * ELEMENT) as *const u32;
+        // SAFETY: the element `get` of Rx FIFO 0 in FDCAN1's message RAM,
+        // filled by the controller and ours until acknowledged below.
+        let [r0, r1, lo, hi] = unsafe {
+            [
+                at.read_volatile(),
+                at.add(1).read_volatile(),
+                at.add(2).read_volatile(),
+                at.add(3).read_volatile(),
+            ]
+        };
+        self.regs
+            .rxf0a()
+            .write(|w| unsafe { w.f0ai().bits(get as u8) });
+        let cob = ((r0 >> 18) & 0x7FF) as u16;
+        let len = (((r1 >> 16) & 0xF) as usize).min(8);
+        let mut data = [0u8; 8];
+        data[..4].copy_from_slice(&lo.to_le_bytes());
+        data[4..].copy_from_slice(&hi.to_le_bytes());
+        Some((cob, data, len))
     }
 
-    /// A setpoint arrived (a second one before the first was taken
-    /// replaces it, as a cyclic fieldbus's process image does).
-    pub fn publish(&mut self, sp: Setpoint<f32>) {
-        self.latest = Some(sp);
-    }
-
-    /// The setpoint of this cycle, if one arrived.
-    pub fn take(&mut self) -> Option<Setpoint<f32>> {
-        self.latest.take()
+    /// Queues the frame `cob` with `data` (at most 8 bytes) for
+    /// transmission; counted in `unsent` when the Tx FIFO is full.
+    pub fn send(&mut self, cob: u16, data: &[u8]) {
+        let status = self.regs.txfqs().read().bits();
+        if status & (1 << 21) != 0 {
+            self.unsent = self.unsent.saturating_add(1);
+            return;
+        }
+        let put = ((status >> 16) & 0x3) as usize;
+        let len = data.len().min(8);
+        let mut bytes = [0u8; 8];
+        bytes[..len].copy_from_slice(&data[..len]);
+        let at = (CAN_RAM + TX_BUFFERS + put * ELEMENT) as *mut u32;
+        // SAFETY: the Tx buffer `put` in FDCAN1's message RAM, free (the
+        // FIFO is not full) until its add request below.
+        unsafe {
+            at.write_volatile(u32::from(cob & 0x7FF) << 18);
+            at.add(1).write_volatile((len as u32) << 16);
+            at.add(2)
+                .write_volatile(u32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]));
+            at.add(3)
+                .write_volatile(u32::from_le_bytes([bytes[4], bytes[5], bytes[6], bytes[7]]));
+        }
+        self.regs
+            .txbar()
+            .write(|w| unsafe { w.ar().bits(1 << put) });
     }
 }
 

@@ -9,20 +9,33 @@
 //!   restored from flash (`board::stored_record`); a missing, corrupted or
 //!   foreign record is refused and the drive starts from the configuration.
 //! - Every millisecond (`control`, TIM6's update interrupt, the highest
-//!   priority): the setpoint the fieldbus delivered for this cycle into the
-//!   look-ahead buffer (a lost frame extrapolated), the encoder counter (TIM2
-//!   in encoder mode), the latest IMU reading, one
-//!   [`ControlLoop::sample_motion`] on the buffer's motion, the current set
-//!   value out.
-//! - The fieldbus (`fieldbus`): the frame handler of a cyclic-synchronous
-//!   position stack, which publishes the next setpoint in a mailbox. Here it
-//!   plays the motion controller itself, sending the configuration's task
-//!   (positions and velocities, task 0) `depth` cycles ahead; on a drive it
-//!   is the EtherCAT or CANopen stack's process-data callback.
+//!   priority): the setpoint of the last SYNC into the look-ahead buffer
+//!   (none since the last sample: a missed one, extrapolated), the encoder
+//!   counter (TIM2 in encoder mode), the latest IMU reading, one sample of
+//!   the control loop on the buffer's motion, the current set value out as
+//!   the CiA 402 profile allows it (nothing unless Operation enabled), and
+//!   the loop's values back to the profile. A tripped loop is an encoder
+//!   fault: the profile's Fault, with an emergency message, until the
+//!   master's fault reset.
+//! - The fieldbus (`can`, FDCAN1's receive interrupt): each frame through
+//!   the CANopen node (`hafc_firmware::canopen`) to the drive application
+//!   (`hafc_firmware::bus::BusDrive`: the profile, the dictionary's values,
+//!   the friction map and gains written over the bus, taken by the loop at
+//!   the next execution boundary), the learned-state record served from
+//!   the loop (object 0x2004); the node's answers out through FDCAN1. An
+//!   independent master drives it as it drives the virtual drive of the
+//!   Python package (`examples/canopen_master.py`, the same node and
+//!   application on the host). `heartbeat`, spawned every cycle: the node's
+//!   heartbeat and the emergency messages of faults the loop found.
 //! - In the background (`report`, `store`, `idle`): the supervisor's
 //!   decision at each end of an execution, the learned state written to
 //!   flash after it, and the fault lamp (on: tripped or a flash error;
 //!   blinking with each execution: running).
+//!
+//! The fieldbus's lock on the drive masks the control interrupt while it
+//! handles a frame: a SYNC with its PDOs costs the instructions the
+//! firmware report measures per SYNC (docs/results/firmware.md), a few
+//! microseconds at 170 MHz, which the control sample may start late by.
 //!
 //! The board's registers are in `board.rs`; the loop around the axis (encoder
 //! unwrapping, fault counting, tripping) is `hafc_firmware::control`, the
@@ -50,23 +63,36 @@ const IDENTITY: u32 = 0x0000_0001;
 /// Setpoints the look-ahead buffer holds: the recommended depth (98 at
 /// 1 kHz) with the derivatives' reach.
 const STREAM: usize = 160;
+/// The drive's CANopen node id.
+const NODE_ID: u8 = 5;
 
 #[rtic::app(device = stm32g4::stm32g474, peripherals = true, dispatchers = [USART1, USART2, USART3])]
 mod app {
-    use super::{board, IDENTITY, I_MAX, K_T, STREAM, TRIP_AFTER};
-    use hafc_core::compensator::{SnapshotKey, SNAPSHOT_BYTES};
+    use super::{board, IDENTITY, I_MAX, K_T, NODE_ID, STREAM, TRIP_AFTER};
+    use hafc_core::compensator::SNAPSHOT_BYTES;
     use hafc_core::supervisor::Transition;
-    use hafc_core::trajectory::Task;
-    use hafc_core::{Setpoint, Stream, StreamConfig, StreamState};
+    use hafc_core::{HybridOnly, StreamConfig, StreamState};
+    use hafc_firmware::bus::BusDrive;
+    use hafc_firmware::canopen::{abort, Node, Objects};
+    use hafc_firmware::cia402;
     use hafc_firmware::control::{ControlLoop, Encoder, Faults, Inertial};
     use stm32g4::stm32g474::{FLASH, GPIOA, TIM2, TIM6};
+
+    /// The drive application of the bus.
+    pub type Bus = BusDrive<f32, HybridOnly, STREAM>;
 
     #[shared]
     struct Shared {
         /// The latest load-side reading, from the sensor driver.
         imu: board::ImuMailbox,
-        /// The setpoint of the coming cycle, from the fieldbus.
-        setpoints: board::SetpointMailbox,
+        /// The control loop and its look-ahead buffer (none: a
+        /// configuration error).
+        drive: Option<Drive>,
+        /// The CiA 402 drive application: the control loop's side of the
+        /// bus.
+        bus: Bus,
+        /// The CANopen node and its controller.
+        canopen: CanOpen,
         /// The control loop's fault counters, for the background.
         faults: Faults,
         /// The learned state to write to flash, from the control loop.
@@ -78,39 +104,69 @@ mod app {
     /// The control loop and the look-ahead buffer its motion comes from.
     pub struct Drive {
         control: ControlLoop,
-        stream: Stream<f32, STREAM>,
+        stream: hafc_core::Stream<f32, STREAM>,
         buffer: StreamState<f32, STREAM>,
-        key: SnapshotKey,
     }
 
-    /// The motion controller's side of the fieldbus (see `fieldbus`).
-    pub struct Planner {
-        task: Task<f32>,
-        dt: f32,
-        per: u32,
-        /// Setpoints sent so far.
-        sent: u32,
+    /// The node and the CAN controller it speaks through.
+    pub struct CanOpen {
+        node: Node,
+        can: board::Can,
     }
 
-    impl Planner {
-        /// The next setpoint: the task's position and velocity, task 0, the
-        /// first sample of each execution marked.
-        fn next(&mut self) -> Setpoint<f32> {
-            let k = self.sent % self.per;
-            self.sent = self.sent.wrapping_add(1);
-            let r = self.task.sample(k as f32 * self.dt);
-            Setpoint {
-                velocity: Some(r.velocity),
-                ..Setpoint::position(r.theta)
+    impl CanOpen {
+        /// The node's heartbeat when due and the emergency message of a new
+        /// fault (or of its reset), after `ms` milliseconds.
+        fn housekeeping(&mut self, bus: &mut Bus, ms: u32) {
+            let CanOpen { node, can } = self;
+            let mut send = |cob: u16, d: &[u8]| can.send(cob, d);
+            node.tick(ms, &mut send);
+            if let Some(code) = bus.emergency() {
+                // the error register's generic bit with any error
+                node.emergency(code, u8::from(code != 0), &mut send);
             }
-            .of_task(Some(0), k == 0)
+        }
+    }
+
+    /// The objects the node serves: the drive application's, and the
+    /// learned-state record (0x2004) from the loop.
+    struct Objects402<'a> {
+        bus: &'a mut Bus,
+        drive: &'a mut Option<Drive>,
+    }
+
+    impl Objects for Objects402<'_> {
+        fn read(&mut self, index: u16, sub: u8, buf: &mut [u8]) -> Result<usize, u32> {
+            match (index, sub, self.drive.as_ref()) {
+                (0x2004, 0, Some(d)) => {
+                    let record = d.control.snapshot(self.bus.key());
+                    buf[..record.len()].copy_from_slice(&record);
+                    Ok(record.len())
+                }
+                (0x2004, 0, None) => Err(abort::STATE),
+                _ => self.bus.read(index, sub, buf),
+            }
+        }
+
+        fn write(&mut self, index: u16, sub: u8, data: &[u8]) -> Result<(), u32> {
+            match (index, sub, self.drive.as_mut()) {
+                // at rest only, checked as restore checks it
+                (0x2004, 0, Some(d)) if !self.bus.profile().torque_enabled() => d
+                    .control
+                    .restore(data, self.bus.key())
+                    .map_err(|_| cia402::ABORT_VALUE_RANGE),
+                (0x2004, 0, _) => Err(abort::STATE),
+                _ => self.bus.write(index, sub, data),
+            }
+        }
+
+        fn sync(&mut self, fresh: bool) {
+            self.bus.sync(fresh);
         }
     }
 
     #[local]
     struct Local {
-        drive: Option<Drive>,
-        planner: Option<Planner>,
         encoder: TIM2,
         tick: TIM6,
         stage: board::CurrentCommand,
@@ -129,67 +185,62 @@ mod app {
         let config = &hafc_firmware::AXIS;
         // the encoder's counts per revolution from the configuration's
         // resolution (rad per count)
-        let counts = core::f32::consts::TAU / config.estimator.encoder_resolution + 0.5;
+        let counts = (core::f32::consts::TAU / config.estimator.encoder_resolution + 0.5) as u32;
         let dt = config.compensator.dt;
-        let built = Encoder::try_new(counts as u32, 32, board::encoder_count(&encoder))
+        let built = Encoder::try_new(counts, 32, board::encoder_count(&encoder))
             .and_then(|e| {
-                let own = config.try_build()?;
+                let own = config.try_build_for::<HybridOnly>()?;
                 let sc = StreamConfig::recommended(own.compensator().lead_samples(), dt);
                 let (control, stream) =
                     ControlLoop::try_new_streamed::<STREAM>(config, &sc, e, TRIP_AFTER)?;
-                let planner = Planner {
-                    task: config.task.try_build()?,
-                    dt,
-                    per: own.samples_per_execution(),
-                    sent: 0,
-                };
-                Ok((control, stream, planner))
+                Ok((control, stream, sc))
             })
             .ok();
         let mut faults = Faults::default();
-        let (drive, planner, tick) = match built {
-            Some((mut control, stream, mut planner)) => {
-                let key = config.compensator.snapshot_key(IDENTITY);
+        let (drive, bus, tick) = match built {
+            Some((mut control, stream, sc)) => {
+                let bus = Bus::new(config, sc, counts, IDENTITY);
                 // resume from the record stored before the power-down; a
                 // refused one (none yet, corrupted, another configuration)
                 // leaves the loop as configured
-                let _ = control.restore(board::stored_record(), &key);
-                // the controller sends the first `depth` setpoints before
-                // the first cycle
-                let mut buffer = stream.state(0.0);
-                for _ in 0..stream.depth() {
-                    let _ = stream.push(&mut buffer, &planner.next());
-                }
+                let _ = control.restore(board::stored_record(), bus.key());
+                let drive = Drive {
+                    control,
+                    buffer: stream.state(0.0),
+                    stream,
+                };
                 // the tick, at the configuration's 1/dt, starts only with a
                 // valid axis
                 let hz = (1.0 / dt + 0.5) as u32;
                 let tick = board::control_tick(dp.TIM6, &dp.RCC, hz);
-                let drive = Drive {
-                    control,
-                    stream,
-                    buffer,
-                    key,
-                };
-                (Some(drive), Some(planner), tick)
+                (Some(drive), bus, tick)
             }
             None => {
                 // a configuration error: no tick, amplifier disabled, lamp on
                 faults.tripped = true;
                 board::lamp(&dp.GPIOA, true);
-                (None, None, dp.TIM6)
+                let bus = Bus::new(config, StreamConfig::recommended(0, dt), counts, IDENTITY);
+                (None, bus, dp.TIM6)
             }
         };
+        // the node on the bus: boot-up message, then Pre-operational
+        let mut canopen = CanOpen {
+            node: Node::new(NODE_ID),
+            can: board::can(dp.FDCAN1, &dp.RCC, &dp.GPIOA),
+        };
+        let CanOpen { node, can } = &mut canopen;
+        node.boot(&mut |cob, d| can.send(cob, d));
         (
             Shared {
                 imu: board::ImuMailbox::new(),
-                setpoints: board::SetpointMailbox::new(),
+                drive,
+                bus,
+                canopen,
                 faults,
                 record: None,
                 flash_error: false,
             },
             Local {
-                drive,
-                planner,
                 encoder,
                 tick,
                 stage,
@@ -201,50 +252,62 @@ mod app {
     }
 
     /// One control sample, every millisecond.
-    #[task(binds = TIM6_DACUNDER, priority = 3, local = [drive, encoder, tick, stage], shared = [imu, setpoints, faults, record])]
-    fn control(mut cx: control::Context) {
+    #[task(binds = TIM6_DACUNDER, priority = 3, local = [encoder, tick, stage], shared = [imu, drive, bus, faults, record])]
+    fn control(cx: control::Context) {
         board::acknowledge_tick(cx.local.tick);
-        let Some(d) = cx.local.drive.as_mut() else {
-            return;
-        };
-        let buffer = &mut d.buffer;
-        match cx.shared.setpoints.lock(|m| m.take()) {
-            // a non-finite setpoint is refused and extrapolated instead
-            Some(sp) => {
-                let _ = d.stream.push(buffer, &sp);
+        let (encoder, stage) = (cx.local.encoder, cx.local.stage);
+        let s = cx.shared;
+        (s.drive, s.bus, s.imu, s.faults, s.record).lock(|drive, bus, imu, faults, record| {
+            let Some(d) = drive.as_mut() else {
+                return;
+            };
+            let lp = &mut d.control;
+            let (motion, c) = bus.motion(&d.stream, &mut d.buffer, lp.theta_l_hat());
+            if c.clear_trip {
+                lp.clear_trip();
             }
-            None => d.stream.missed(buffer),
-        }
-        let (motion, _) = d.stream.next(buffer);
-        let raw = board::encoder_count(cx.local.encoder);
-        let stage = &mut *cx.local.stage;
-        let lp = &mut d.control;
-        cx.shared
-            .imu
-            .lock(|imu| lp.sample_motion(raw, &motion, imu, stage));
-        let f = lp.faults();
-        cx.shared.faults.lock(|s| *s = f);
-        // the fieldbus's frame for the next cycle
-        let _ = fieldbus::spawn();
-        if let Some(t) = lp.take_end() {
-            // the report's queue holds one decision, a second before the
-            // first is reported is dropped (telemetry); the record to store
-            // is always the newest
-            let _ = report::spawn(t);
-            let rec = lp.snapshot(&d.key);
-            cx.shared.record.lock(|r| *r = Some(rec));
-            let _ = store::spawn();
-        }
+            let raw = board::encoder_count(encoder);
+            lp.sample_gated(raw, &motion, imu, stage, c.command);
+            let end = lp.take_end();
+            bus.report(lp.actual());
+            *faults = lp.faults();
+            if let Some(axis) = bus.reconfigured(end.is_some()) {
+                lp.reconfigure(axis);
+            }
+            if let Some(t) = end {
+                // the report's queue holds one decision, a second before the
+                // first is reported is dropped (telemetry); the record to
+                // store is always the newest
+                let _ = report::spawn(t);
+                *record = Some(lp.snapshot(bus.key()));
+                let _ = store::spawn();
+            }
+        });
+        let _ = heartbeat::spawn();
     }
 
-    /// The fieldbus stack's frame handler: publishes the setpoint of the
-    /// next cycle (see the module documentation).
-    #[task(priority = 2, local = [planner], shared = [setpoints])]
-    async fn fieldbus(mut cx: fieldbus::Context) {
-        if let Some(p) = cx.local.planner.as_mut() {
-            let sp = p.next();
-            cx.shared.setpoints.lock(|m| m.publish(sp));
-        }
+    /// The frames FDCAN1 received, through the node.
+    #[task(binds = FDCAN1_IT0, priority = 2, shared = [canopen, drive, bus])]
+    fn can(cx: can::Context) {
+        let s = cx.shared;
+        (s.canopen, s.drive, s.bus).lock(|co, drive, bus| {
+            while let Some((cob, data, len)) = co.can.receive() {
+                let mut objects = Objects402 {
+                    bus: &mut *bus,
+                    drive: &mut *drive,
+                };
+                let CanOpen { node, can } = &mut *co;
+                node.on_frame(&mut objects, cob, &data[..len], &mut |c, d| can.send(c, d));
+            }
+            co.housekeeping(bus, 0);
+        });
+    }
+
+    /// The node's heartbeat and the emergency messages, every cycle.
+    #[task(priority = 2, shared = [canopen, bus])]
+    async fn heartbeat(cx: heartbeat::Context) {
+        let s = cx.shared;
+        (s.canopen, s.bus).lock(|co, bus| co.housekeeping(bus, 1));
     }
 
     /// Writes the learned state to flash after an execution's decision, so
@@ -256,7 +319,6 @@ mod app {
             cx.shared.flash_error.lock(|e| *e = failed);
         }
     }
-
     /// Hands a reading from the sensor driver to the control loop: the
     /// driver's own task (a data-ready or DMA-complete interrupt) calls
     /// `publish_imu::spawn(reading)`.

@@ -147,6 +147,49 @@ pub enum LoadAcceleration {
     Measured,
 }
 
+/// The lumped static friction map (31) with its direction offset (31b),
+/// referred to the motor side: what an identification produces and what a
+/// compensator starts from. Its five numbers enter a configuration in one
+/// place, [`CompensatorConfig::set_friction_map`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(bound(
+        serialize = "T: serde::Serialize + Default + PartialEq",
+        deserialize = "T: serde::Deserialize<'de> + Default"
+    ))
+)]
+pub struct FrictionMap<T> {
+    /// Coulomb level `Fc`, N m.
+    pub fc: T,
+    /// Static level `Fs`, N m.
+    pub fs: T,
+    /// Stribeck velocity `vs`, rad/s (motor side).
+    pub vs: T,
+    /// Viscous coefficient `sigma2`, N m s/rad.
+    pub sigma2: T,
+    /// The direction offset `b` of (31b), N m (0: a symmetric map).
+    #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "is_default"))]
+    pub offset: T,
+}
+
+impl<T: Real> FrictionMap<T> {
+    /// The map (31) with its offset (31b) at the motor speed `v`, rad/s:
+    /// N m, by (5) and (31).
+    pub fn torque(&self, v: T) -> T {
+        let dfs = self.fs - self.fc;
+        let g = crate::lugre::stribeck(self.fc, dfs, T::one() / (self.vs * self.vs), v);
+        crate::lugre::static_map(g, self.sigma2, v) + self.offset
+    }
+}
+
+/// A field at its default (serde leaves a symmetric map's offset out).
+#[cfg(feature = "serde")]
+fn is_default<T: Default + PartialEq>(x: &T) -> bool {
+    *x == T::default()
+}
+
 /// Complete configuration, in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -190,6 +233,34 @@ pub struct CompensatorConfig<T> {
 }
 
 impl<T: Real> CompensatorConfig<T> {
+    /// Starts every scheme from the friction map `map`: the friction
+    /// model's levels and Stribeck velocity (4)-(5) (the observers' start,
+    /// F1), FF-C's Coulomb level, FF-S's map (31) with its offset (31b), and
+    /// the FF-A observer's viscous estimate at half the map's (`sigma2 /
+    /// 2`; its `sigma0` and `sigma1` are the observer's own). Validated
+    /// when the configuration is built, like every other value.
+    pub fn set_friction_map(&mut self, map: &FrictionMap<T>) {
+        self.lugre.fc = map.fc;
+        self.lugre.fs = map.fs;
+        self.lugre.vs = map.vs;
+        self.observer.initial.sigma2 = map.sigma2 * T::of(0.5);
+        self.coulomb_fc = map.fc;
+        self.static_sigma2 = map.sigma2;
+        self.offset.b = map.offset;
+    }
+
+    /// The friction map the configuration starts from (what
+    /// [`Self::set_friction_map`] set).
+    pub fn friction_map(&self) -> FrictionMap<T> {
+        FrictionMap {
+            fc: self.lugre.fc,
+            fs: self.lugre.fs,
+            vs: self.lugre.vs,
+            sigma2: self.static_sigma2,
+            offset: self.offset.b,
+        }
+    }
+
     /// The Theorem 1 setting: gains from `(h, k_s)` by (21) with the
     /// observer's `k_s`, `k_i = 0`, and the measured load acceleration in (9).
     pub fn theorem1(mut self, h: T) -> Self {

@@ -62,7 +62,8 @@ mod snapshot;
 mod stages;
 
 pub use config::{
-    AnyScheme, CompensatorConfig, HybridExtended, HybridOnly, LoadAcceleration, Scheme, Schemes,
+    AnyScheme, CompensatorConfig, FrictionMap, HybridExtended, HybridOnly, LoadAcceleration,
+    Scheme, Schemes,
 };
 pub use snapshot::{SnapshotKey, SNAPSHOT_BYTES, SNAPSHOT_VERSION};
 use stages::Inputs;

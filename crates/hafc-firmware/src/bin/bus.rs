@@ -1,19 +1,24 @@
-//! The `footprint` image with the drive on a bus: the CANopen node
-//! ([`hafc_firmware::canopen`]), the CiA 402 profile
-//! ([`hafc_firmware::cia402`]) and the object dictionary, serving frames read
-//! from volatile memory each cycle (SDO, NMT, RPDO1, SYNC with TPDO1),
-//! with the learned-state record as its domain object. Against
-//! `footprint`, its sections are what the bus costs in flash.
+//! The `footprint` image as a drive on a bus: the board's composition
+//! (`examples/stm32g474-rtic`) without the board. The CANopen node
+//! ([`hafc_firmware::canopen`]) serves a frame read from volatile memory
+//! each cycle to the drive application ([`hafc_firmware::bus::BusDrive`],
+//! the CiA 402 profile and the dictionary's values), with the learned-state
+//! record as its domain object; the control loop runs the streamed axis on
+//! the setpoints the bus delivers, behind the profile's torque command.
+//! Against `footprint`, its sections are what a drive on a bus adds to the
+//! Hybrid-only image: the node, the profile, the dictionary, the setpoint
+//! stream and the record.
 #![no_std]
 #![no_main]
 
 use core::ptr::{addr_of, addr_of_mut, read_volatile, write_volatile};
 use cortex_m_rt::entry;
 use cortex_m_semihosting::debug;
-use hafc_core::compensator::SnapshotKey;
-use hafc_core::{Axis, AxisState, HybridOnly, Sensors};
-use hafc_firmware::canopen::{abort, Node, Objects};
-use hafc_firmware::cia402::{self, Drive402};
+use hafc_core::{HybridOnly, Sensors, StreamConfig};
+use hafc_firmware::bus::BusDrive;
+use hafc_firmware::canopen::{Node, Objects};
+use hafc_firmware::cia402;
+use hafc_firmware::control::{ControlLoop, Encoder, Imu, Inertial, TorqueStage};
 use hafc_firmware::{drive, exit, paint_stack, AXIS};
 use panic_semihosting as _;
 
@@ -22,67 +27,89 @@ static mut FRAME: [u8; 11] = [0; 11];
 /// The last frame the node sent.
 static mut SENT: [u8; 10] = [0; 10];
 
-struct App<'a> {
-    axis: &'a Axis<f32, HybridOnly>,
-    st: AxisState<f32>,
-    key: SnapshotKey,
-    profile: Drive402,
-    position: i32,
-    u: f32,
+/// Setpoints the stream holds (the recommended depth and the derivatives'
+/// reach, as on the board).
+const STREAM: usize = 160;
+
+/// The drive on the bus: the application and the loop whose learned state
+/// is the record.
+struct App {
+    bus: BusDrive<f32, HybridOnly, STREAM>,
+    lp: ControlLoop,
 }
 
-impl Objects for App<'_> {
+impl Objects for App {
     fn read(&mut self, index: u16, sub: u8, buf: &mut [u8]) -> Result<usize, u32> {
-        let put = |buf: &mut [u8], b: &[u8]| {
-            buf[..b.len()].copy_from_slice(b);
-            Ok(b.len())
-        };
-        if let Some(n) = self.profile.read_object(index, sub, buf, false) {
-            return Ok(n);
+        if (index, sub) == (0x2004, 0) {
+            let record = self.lp.snapshot(self.bus.key());
+            buf[..record.len()].copy_from_slice(&record);
+            return Ok(record.len());
         }
-        match (index, sub) {
-            (0x6064, 0) => put(buf, &self.position.to_le_bytes()),
-            (0x6077, 0) => put(buf, &((self.u * 500.0) as i16).to_le_bytes()),
-            (0x2004, 0) => put(buf, &self.axis.snapshot(&self.st, &self.key)),
-            _ => Err(abort::STATE),
-        }
+        self.bus.read(index, sub, buf)
     }
 
     fn write(&mut self, index: u16, sub: u8, data: &[u8]) -> Result<(), u32> {
-        if let Some(r) = self.profile.write_object(index, sub, data) {
-            return r;
-        }
-        match (index, sub) {
-            (0x2004, 0) if !self.profile.torque_enabled() => {
-                self.st = self
-                    .axis
-                    .restore(data, &self.key, 0.0)
-                    .map_err(|_| cia402::ABORT_VALUE_RANGE)?
+        if (index, sub) == (0x2004, 0) {
+            if self.bus.profile().torque_enabled() {
+                return Err(hafc_firmware::canopen::abort::STATE);
             }
-            _ => return Err(abort::STATE),
+            return self
+                .lp
+                .restore(data, self.bus.key())
+                .map_err(|_| cia402::ABORT_VALUE_RANGE);
         }
-        Ok(())
+        self.bus.write(index, sub, data)
     }
 
-    fn sync(&mut self, _fresh: bool) {
-        self.profile.advance(true);
+    fn sync(&mut self, fresh: bool) {
+        self.bus.sync(fresh);
+    }
+}
+
+/// The sensors of the cycle, as the loop reads them.
+struct Reading(Sensors<f32>);
+
+impl Imu for Reading {
+    fn read(&mut self) -> Inertial {
+        Inertial {
+            gyro: self.0.gyro,
+            accel_plus: self.0.accel_plus,
+            accel_minus: self.0.accel_minus,
+        }
+    }
+}
+
+/// The torque command register.
+struct Stage(f32);
+
+impl TorqueStage for Stage {
+    fn command(&mut self, u: f32) {
+        self.0 = u;
+    }
+    fn disable(&mut self) {
+        self.0 = 0.0;
     }
 }
 
 #[entry]
 fn main() -> ! {
     let bottom = paint_stack();
-    let Ok(axis) = AXIS.try_build_for::<HybridOnly>() else {
+    let per_count = AXIS.estimator.encoder_resolution;
+    let counts_per_rev = (core::f32::consts::TAU / per_count + 0.5) as u32;
+    let built = AXIS.try_build_for::<HybridOnly>().and_then(|own| {
+        let sc = StreamConfig::recommended(own.compensator().lead_samples(), AXIS.compensator.dt);
+        let enc = Encoder::try_new(counts_per_rev, 32, 0)?;
+        let (lp, stream) = ControlLoop::try_new_streamed::<STREAM>(&AXIS, &sc, enc, 5)?;
+        Ok((lp, stream, sc))
+    });
+    let Ok((lp, stream, sc)) = built else {
         exit(debug::EXIT_FAILURE)
     };
     let mut app = App {
-        axis: &axis,
-        st: axis.state(0.0),
-        key: AXIS.compensator.snapshot_key(1),
-        profile: Drive402::new(),
-        position: 0,
-        u: 0.0,
+        bus: BusDrive::new(&AXIS, sc, counts_per_rev, 1),
+        lp,
     };
+    let mut buffer = stream.state(0.0);
     let mut node = Node::new(1);
     let mut send = |cob: u16, d: &[u8]| {
         let mut f = [0u8; 10];
@@ -92,7 +119,9 @@ fn main() -> ! {
         unsafe { write_volatile(addr_of_mut!(SENT), f) };
     };
     node.boot(&mut send);
+    let mut stage = Stage(0.0);
     drive(bottom, &mut |s: &Sensors<f32>| {
+        // the fieldbus: this cycle's frame
         // SAFETY: as above.
         let f = unsafe { read_volatile(addr_of!(FRAME)) };
         let len = usize::from(f[2]).min(8);
@@ -103,13 +132,23 @@ fn main() -> ! {
             &mut send,
         );
         node.tick(1, &mut send);
-        let out = app.axis.step(&mut app.st, s);
-        app.position = (out.estimate.theta_l * 1e4) as i32;
-        app.u = if app.profile.torque_enabled() {
-            out.compensator.u
-        } else {
-            0.0
-        };
-        app.u
+        if let Some(code) = app.bus.emergency() {
+            node.emergency(code, u8::from(code != 0), &mut send);
+        }
+        // the control sample
+        let (motion, c) = app.bus.motion(&stream, &mut buffer, app.lp.theta_l_hat());
+        if c.clear_trip {
+            app.lp.clear_trip();
+        }
+        let raw = (s.theta_m / per_count) as i32 as u32;
+        let u = app
+            .lp
+            .sample_gated(raw, &motion, &mut Reading(*s), &mut stage, c.command);
+        let boundary = app.lp.take_end().is_some();
+        app.bus.report(app.lp.actual());
+        if let Some(axis) = app.bus.reconfigured(boundary) {
+            app.lp.reconfigure(axis);
+        }
+        u
     })
 }

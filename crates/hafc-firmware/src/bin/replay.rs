@@ -350,6 +350,97 @@ fn control_loop(out: &mut impl Write) {
     );
 }
 
+/// The drive on a bus, per cycle (`bus` lines), on the recorded readings:
+/// the drive in Operation enabled, its master streaming the
+/// configuration's task in cyclic synchronous position. Timed: the cycle's
+/// frames through the CANopen node (`frames`: an RPDO1 with the
+/// controlword, the target position and the torque offset, then the SYNC
+/// with its TPDO1 of statusword, position and torque), the bus's setpoint
+/// into the stream and the sample's motion (`motion`,
+/// `BusDrive::motion`: the stream's front end with the exchange), and
+/// the loop's values back (`report`, `BusDrive::report`).
+fn bus_blocks(out: &mut impl Write) {
+    use hafc_firmware::bus::BusDrive;
+    use hafc_firmware::canopen::Node;
+    use hafc_firmware::cia402::{CW_EXECUTION_START, CW_TASK};
+    let config = axis_config();
+    let per_count = config.estimator.encoder_resolution;
+    let counts = |theta: f32| libm_round(theta / per_count) as i32 as u32;
+    let counts_per_rev = libm_round(core::f32::consts::TAU / per_count) as u32;
+    let Ok(own) = config.try_build_for::<HybridOnly>() else {
+        exit(debug::EXIT_FAILURE)
+    };
+    let sc = hafc_core::StreamConfig::recommended(
+        own.compensator().lead_samples(),
+        config.compensator.dt,
+    );
+    let Ok(enc) = Encoder::try_new(counts_per_rev, 16, counts(sensors(0).theta_m)) else {
+        exit(debug::EXIT_FAILURE)
+    };
+    let Ok((mut lp, stream)) =
+        ControlLoop::<HybridOnly>::try_new_streamed::<STREAM>(&config, &sc, enc, 5)
+    else {
+        exit(debug::EXIT_FAILURE)
+    };
+    let mut drive = BusDrive::<f32, HybridOnly, STREAM>::new(&config, sc, counts_per_rev, 1);
+    let mut buffer = stream.state(0.0);
+    let mut node = Node::new(1);
+    let mut sent = 0u32;
+    let mut send = |cob: u16, d: &[u8]| {
+        sent = sent.wrapping_add(u32::from(cob) + d.len() as u32);
+        black_box(d);
+    };
+    node.boot(&mut send);
+    node.on_frame(&mut drive, 0x000, &[0x01, 1], &mut send);
+    let per = own.samples_per_execution();
+    let inc = drive.increments_per_rad();
+    let mut stage = Stage::default();
+    let (mut frames, mut motion_acc, mut report) = (Acc::default(), Acc::default(), Acc::default());
+    for i in 0..samples() {
+        let k = i as u32 % per;
+        let target = libm_round(own.reference(k).theta * inc) as i32;
+        // shutdown, switch on, then enable operation with the task's bits
+        let cw: u16 = match i {
+            0 => 0x06,
+            1 => 0x07,
+            _ => 0x0F | CW_TASK | if k == 0 { CW_EXECUTION_START } else { 0 },
+        };
+        let mut rpdo = [0u8; 8];
+        rpdo[..2].copy_from_slice(&cw.to_le_bytes());
+        rpdo[2..6].copy_from_slice(&target.to_le_bytes());
+        let rpdo = black_box(rpdo);
+        frames.time::<true, _>(i, || {
+            node.on_frame(&mut drive, 0x201, &rpdo, &mut send);
+            node.on_frame(&mut drive, 0x080, &[], &mut send);
+        });
+        let theta_l_hat = lp.theta_l_hat();
+        let (m, c) = motion_acc.time::<true, _>(i, || {
+            drive.motion(&stream, &mut buffer, black_box(theta_l_hat))
+        });
+        let raw = counts(sensors(i).theta_m) & 0xFFFF;
+        lp.sample_gated(raw, &m, &mut Recorded(i), &mut stage, c.command);
+        let boundary = lp.take_end().is_some();
+        let actual = lp.actual();
+        report.time::<true, _>(i, || {
+            drive.report(black_box(actual));
+            drive.reconfigured(boundary).is_some()
+        });
+    }
+    for (name, a) in [
+        ("frames", frames),
+        ("motion", motion_acc),
+        ("report", report),
+    ] {
+        let _ = writeln!(out, "bus {name} {} {} {} {}", a.calls, a.ticks, a.max, a.at);
+    }
+    let _ = writeln!(
+        out,
+        "busrun {} {} {sent}",
+        drive.profile().state() as u8,
+        drive.actual().mode
+    );
+}
+
 /// The buffer the streamed front end is timed with: the recommended depth
 /// (the lead plus 8 ms) and its derivative steps.
 const STREAM: usize = 160;
@@ -479,6 +570,7 @@ fn main() -> ! {
     }
     control_loop(&mut out);
     stream_blocks(&mut out);
+    bus_blocks(&mut out);
     let _ = writeln!(out, "stack {}", stack_used(bottom));
     let _ = writeln!(out, "end");
     exit(debug::EXIT_SUCCESS)

@@ -2,37 +2,10 @@
 //! identification produces and what the compensator starts from.
 
 use crate::world::testbed::Testbed;
-use serde::{Deserialize, Serialize};
 
-/// The lumped static friction map referred to the motor side, (31).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct FrictionMap {
-    /// Coulomb level, N m.
-    pub fc: f64,
-    /// Static level, N m.
-    pub fs: f64,
-    /// Stribeck velocity, rad/s (motor side).
-    pub vs: f64,
-    /// Viscous coefficient, N m s/rad.
-    pub sigma2: f64,
-    /// The direction offset `b` of (31b), N m (0: a symmetric map).
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub offset: f64,
-}
-
-fn is_zero(x: &f64) -> bool {
-    *x == 0.0
-}
-
-impl FrictionMap {
-    /// The map (31) with its offset, (31b), at speed `v` (rad/s), N m, with
-    /// hafc-core's (5) and (31).
-    pub fn torque(&self, v: f64) -> f64 {
-        let g =
-            hafc_core::lugre::stribeck(self.fc, self.fs - self.fc, 1.0 / (self.vs * self.vs), v);
-        hafc_core::lugre::static_map(g, self.sigma2, v) + self.offset
-    }
-}
+/// The lumped static friction map referred to the motor side, (31), with
+/// its offset (31b): hafc-core's, in `f64`.
+pub type FrictionMap = hafc_core::compensator::FrictionMap<f64>;
 
 // The plant's own lumped map is a property of the testbed, computed here
 // where the map is declared (the testbed knows nothing of maps).

@@ -41,7 +41,7 @@ pub fn compensator(
 ) -> Result<CompensatorConfig<f64>, SimError> {
     check_map(map)?;
     let (d, o, c, h) = (&tb.drive, &tb.observer, &tb.controller, &tb.hybrid);
-    Ok(CompensatorConfig {
+    let mut config = CompensatorConfig {
         dt: tb.timing.dt,
         scheme,
         joint: joint(tb),
@@ -54,11 +54,13 @@ pub fn compensator(
             k_i: c.k_i,
             u_max: d.u_max,
         },
+        // the map's numbers are the friction map's, set below by
+        // `set_friction_map`, the one place a map enters a configuration
         lugre: LuGreConfig {
             beta: o.beta,
-            fc: map.fc,
-            fs: map.fs,
-            vs: map.vs,
+            fc: 0.0,
+            fs: 0.0,
+            vs: 0.0,
         },
         observer: ObserverConfig {
             gamma: o.gamma,
@@ -68,13 +70,13 @@ pub fn compensator(
             initial: Sigma {
                 sigma0: o.beta / 2.0,
                 sigma1: 0.0,
-                sigma2: map.sigma2 / 2.0,
+                sigma2: 0.0,
             },
             load_torque: o.load_torque,
         },
-        coulomb_fc: map.fc,
-        static_sigma2: map.sigma2,
-        offset: OffsetConfig { b: map.offset },
+        coulomb_fc: 0.0,
+        static_sigma2: 0.0,
+        offset: OffsetConfig { b: 0.0 },
         dob: DobConfig {
             bandwidth_hz: tb.dob.bandwidth_hz,
             inertia: d.j_m + d.j_l / (d.n * d.n),
@@ -101,7 +103,9 @@ pub fn compensator(
             gravity_max: tb.payload.gravity_max,
             gravity: tb.payload.gravity,
         },
-    })
+    };
+    config.set_friction_map(map);
+    Ok(config)
 }
 
 /// The map's physical region, which the core's `try_build` does not check

@@ -1,11 +1,15 @@
 //! An arm of N compliant joints (method section 12): its rigid-body part
-//! read from a URDF ([`urdf`]) and its dynamics ([`dynamics`]).
+//! read from a URDF ([`urdf`]) and its dynamics ([`dynamics`]), the
+//! elastic-joint plant with a single joint's drive in every joint
+//! ([`plant`]).
 
 pub mod dynamics;
+pub mod plant;
 pub mod spec;
 pub mod urdf;
 
 pub use dynamics::{Body, Chain, Payload};
+pub use plant::{ArmPlant, ArmState};
 pub use spec::ArmSpec;
 pub use urdf::{chain_from_urdf, chain_to_urdf};
 

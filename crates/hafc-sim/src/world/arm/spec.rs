@@ -80,6 +80,14 @@ fn of_joint(i: usize, e: SimError) -> SimError {
 }
 
 impl ArmSpec {
+    /// The arm's plant: the chain with the payload and each joint's drive.
+    pub fn plant(&self) -> super::ArmPlant {
+        super::ArmPlant {
+            chain: self.chain.clone(),
+            drives: self.joints.iter().map(Testbed::plant).collect(),
+        }
+    }
+
     /// A shipped arm with its drives (`manutec_r3`).
     pub fn shipped(name: &str) -> Result<ArmSpec, SimError> {
         let text = SHIPPED

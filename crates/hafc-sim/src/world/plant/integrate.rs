@@ -423,3 +423,74 @@ pub(super) fn state(y: &[f64; 7], temperature: f64) -> PlantState {
         temperature,
     }
 }
+
+/// One joint of an arm (`crate::world::arm::plant`): the two-mass plant's
+/// drive side, its link side the arm's, coupled to the other joints. A
+/// joint's `theta_l` and `omega_l` are its link's angle and speed, and its
+/// `j_l`, `gravity_torque` play no part (the arm's inertia and gravity are
+/// its links').
+impl PlantParams {
+    /// The bristle states that are stiff over a substep of `h` at `s`
+    /// (`sigma0 |v| / g h > 1`): frozen in the RK4 stages and advanced
+    /// exactly around them, as [`Integration::split`] treats them.
+    pub(crate) fn stiff_states(&self, s: &PlantState, h: f64) -> [bool; 3] {
+        let k = self.fast();
+        let c = k.curves(s);
+        let speeds = [s.omega_m, s.omega_m, s.omega_l];
+        std::array::from_fn(|i| {
+            k.el[i].bristles && lugre::decay_rate(k.el[i].sigma.sigma0, c.g[i], speeds[i]) * h > 1.0
+        })
+    }
+
+    /// The states `frozen` advanced exactly over `h` at `s`'s speeds.
+    pub(crate) fn advance_frozen(&self, s: &mut PlantState, frozen: [bool; 3], h: f64) {
+        let k = self.fast();
+        let c = k.curves(s);
+        let t = Treatment {
+            frozen,
+            slaved: [false; 3],
+            lag: false,
+        };
+        k.exact_half_steps(s, &c, h, &t);
+    }
+
+    /// At the state `s` with the torque `u` (N m, clamped to the limit):
+    /// the motor's acceleration (1), the torque the joint applies to its
+    /// link, `tau_j - f_l - tau_e` (the right-hand side of the link's row
+    /// of the arm's dynamics), and the bristle rates, zero for the states
+    /// `frozen`.
+    pub(crate) fn drive_side(
+        &self,
+        s: &PlantState,
+        u: f64,
+        frozen: [bool; 3],
+    ) -> (f64, f64, [f64; 3]) {
+        let k = self.fast();
+        let u = u.clamp(-self.u_max, self.u_max);
+        let (f, mut zd) = k.forces_and_rates(s, u, [false; 3], [0.0; 3], &k.curves(s));
+        for (z, frozen) in zd.iter_mut().zip(frozen) {
+            if frozen {
+                *z = 0.0;
+            }
+        }
+        (f.alpha_m, f.tau_j - f.friction[2] - self.load_torque, zd)
+    }
+
+    /// The drive's thermal state over a period `dt` that ends at `s` with
+    /// the torque `u` (first order, driven by the friction power at the
+    /// period's end, as [`PlantParams::advance`] advances it).
+    pub(crate) fn advance_temperature(&self, s: &mut PlantState, u: f64, dt: f64) {
+        let th = &self.thermal;
+        if th.resistance > 0.0 {
+            let k = self.fast();
+            let f = k
+                .forces_and_rates(s, u, [false; 3], [0.0; 3], &k.curves(s))
+                .0
+                .friction;
+            let power =
+                (f[0] * s.omega_m).abs() + (f[1] * s.omega_m).abs() + (f[2] * s.omega_l).abs();
+            let target = th.resistance * power;
+            s.temperature = target + (s.temperature - target) * (-dt / th.time_constant).exp();
+        }
+    }
+}

@@ -298,17 +298,7 @@ impl PlantParams {
                 }
             }
         }
-        let th = &self.thermal;
-        if th.resistance > 0.0 {
-            let f = k
-                .forces_and_rates(s, u, [false; 3], [0.0; 3], &k.curves(s))
-                .0
-                .friction;
-            let power =
-                (f[0] * s.omega_m).abs() + (f[1] * s.omega_m).abs() + (f[2] * s.omega_l).abs();
-            let target = th.resistance * power;
-            s.temperature = target + (s.temperature - target) * (-dt / th.time_constant).exp();
-        }
+        self.advance_temperature(s, u, dt);
         taken
     }
 }

@@ -52,6 +52,85 @@ fn link_mass(link: &urdf_rs::Link) -> Result<MassProperties, SimError> {
     .moved(&at))
 }
 
+/// The file's joints by their parent link, each checked: its links exist,
+/// it is revolute, continuous or fixed, and no mimic.
+fn joints_by_parent<'a>(
+    robot: &'a urdf_rs::Robot,
+    links: &HashMap<&str, &urdf_rs::Link>,
+) -> Result<HashMap<&'a str, Vec<&'a urdf_rs::Joint>>, SimError> {
+    let mut children: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();
+    for j in &robot.joints {
+        let refused =
+            |reason: String| SimError::invalid(format!("urdf: joint '{}'", j.name), reason);
+        for l in [&j.parent.link, &j.child.link] {
+            if !links.contains_key(l.as_str()) {
+                return Err(refused(format!(
+                    "names the link '{l}', which the file does not have"
+                )));
+            }
+        }
+        if j.mimic.is_some() {
+            return Err(refused("mimic joints are not supported".into()));
+        }
+        use urdf_rs::JointType::*;
+        match j.joint_type {
+            Revolute | Continuous | Fixed => {}
+            ref other => {
+                return Err(refused(format!(
+                    "type {other:?} is not supported: revolute, continuous and fixed joints only"
+                )))
+            }
+        }
+        children.entry(j.parent.link.as_str()).or_default().push(j);
+    }
+    Ok(children)
+}
+
+/// The one link that no joint moves.
+fn root_link(robot: &urdf_rs::Robot) -> Result<&str, SimError> {
+    let child_of: std::collections::HashSet<&str> =
+        robot.joints.iter().map(|j| j.child.link.as_str()).collect();
+    let roots: Vec<&str> = robot
+        .links
+        .iter()
+        .map(|l| l.name.as_str())
+        .filter(|l| !child_of.contains(l))
+        .collect();
+    match roots.as_slice() {
+        [r] => Ok(*r),
+        _ => Err(SimError::invalid(
+            "urdf",
+            format!(
+                "a chain has one root link; the file has {}: {}",
+                roots.len(),
+                roots.join(", ")
+            ),
+        )),
+    }
+}
+
+/// The body that the moving joint `j`, placed at `at` in its parent body,
+/// carries (its mass properties summed later, with its fixed links').
+fn moving_body(j: &urdf_rs::Joint, at: &Isometry3<f64>) -> Result<Body, SimError> {
+    let a = Vector3::new(j.axis.xyz[0], j.axis.xyz[1], j.axis.xyz[2]);
+    let axis = Unit::try_new(a, 1e-12).ok_or_else(|| {
+        SimError::invalid(format!("urdf: joint '{}'", j.name), "the axis is zero")
+    })?;
+    let l = &j.limit;
+    Ok(Body {
+        joint: j.name.clone(),
+        link: j.child.link.clone(),
+        limits: (j.joint_type != urdf_rs::JointType::Continuous)
+            .then_some([l.lower, l.upper, l.effort, l.velocity]),
+        rotation: Rotation3::from(at.rotation),
+        translation: at.translation.vector,
+        axis,
+        mass: 0.0,
+        com: Vector3::zeros(),
+        inertia: Matrix3::zeros(),
+    })
+}
+
 /// The chain of the URDF `text`, gravity `gravity` (base frame, m/s^2), the
 /// tool point at the origin of `tool_link` (default: the last link of the
 /// chain, after its fixed joints).
@@ -64,57 +143,8 @@ pub fn chain_from_urdf(
         urdf_rs::read_from_string(text).map_err(|e| SimError::invalid("urdf", e.to_string()))?;
     let links: HashMap<&str, &urdf_rs::Link> =
         robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
-    let mut children: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();
-    for j in &robot.joints {
-        for l in [&j.parent.link, &j.child.link] {
-            if !links.contains_key(l.as_str()) {
-                return Err(SimError::invalid(
-                    format!("urdf: joint '{}'", j.name),
-                    format!("names the link '{l}', which the file does not have"),
-                ));
-            }
-        }
-        if j.mimic.is_some() {
-            return Err(SimError::invalid(
-                format!("urdf: joint '{}'", j.name),
-                "mimic joints are not supported",
-            ));
-        }
-        use urdf_rs::JointType::*;
-        match j.joint_type {
-            Revolute | Continuous | Fixed => {}
-            ref other => {
-                return Err(SimError::invalid(
-                    format!("urdf: joint '{}'", j.name),
-                    format!(
-                    "type {other:?} is not supported: revolute, continuous and fixed joints only"
-                ),
-                ))
-            }
-        }
-        children.entry(j.parent.link.as_str()).or_default().push(j);
-    }
-    let child_of: std::collections::HashSet<&str> =
-        robot.joints.iter().map(|j| j.child.link.as_str()).collect();
-    let roots: Vec<&str> = robot
-        .links
-        .iter()
-        .map(|l| l.name.as_str())
-        .filter(|l| !child_of.contains(l))
-        .collect();
-    let root = match roots.as_slice() {
-        [r] => *r,
-        _ => {
-            return Err(SimError::invalid(
-                "urdf",
-                format!(
-                    "a chain has one root link; the file has {}: {}",
-                    roots.len(),
-                    roots.join(", ")
-                ),
-            ))
-        }
-    };
+    let children = joints_by_parent(&robot, &links)?;
+    let root = root_link(&robot)?;
     let mut bodies: Vec<Body> = Vec::new();
     // the cluster of links rigidly attached to the current body (the base
     // first), each with its placement in the body's frame
@@ -156,24 +186,7 @@ pub fn chain_from_urdf(
                 break;
             }
             [(j, at)] => {
-                let a = Vector3::new(j.axis.xyz[0], j.axis.xyz[1], j.axis.xyz[2]);
-                let axis = Unit::try_new(a, 1e-12).ok_or_else(|| {
-                    SimError::invalid(format!("urdf: joint '{}'", j.name), "the axis is zero")
-                })?;
-                use urdf_rs::JointType::Continuous;
-                let l = &j.limit;
-                bodies.push(Body {
-                    joint: j.name.clone(),
-                    link: j.child.link.clone(),
-                    limits: (j.joint_type != Continuous)
-                        .then_some([l.lower, l.upper, l.effort, l.velocity]),
-                    rotation: Rotation3::from(at.rotation),
-                    translation: at.translation.vector,
-                    axis,
-                    mass: 0.0,
-                    com: Vector3::zeros(),
-                    inertia: Matrix3::zeros(),
-                });
+                bodies.push(moving_body(j, at)?);
                 start = (j.child.link.as_str(), Isometry3::identity());
             }
             many => {

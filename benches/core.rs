@@ -183,6 +183,7 @@ fn bench_steps<T: Real>(g: &mut BenchmarkGroup<'_, WallTime>, axis_cfg: &AxisCon
                     theta_l_hat: Some(T::of(0.1) * t),
                     load_velocity_ahead: Some(T::of(0.1)),
                     torque_feedforward: Default::default(),
+                    joint_torque: None,
                 };
                 black_box(comp.step(&mut st, &input))
             })

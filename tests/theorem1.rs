@@ -337,6 +337,7 @@ fn run_from<T: Real>(
                     theta_l_hat: None,
                     load_velocity_ahead: None,
                     torque_feedforward: Default::default(),
+                    joint_torque: None,
                 },
             );
             if o.flags.rejected || o.flags.saturated {

@@ -191,6 +191,11 @@ pub struct Motion<T> {
     /// Torque feed-forward from the motion controller, N m, motor side
     /// ([`Input::torque_feedforward`]).
     pub torque_feedforward: T,
+    /// The joint torque the motion needs with its first two derivatives,
+    /// N m, load side (an arm's rigid-body torque,
+    /// [`Input::joint_torque`]): with the extensions, it replaces the joint's
+    /// own load model in F1, F2 and the estimator's joint model.
+    pub joint_torque: Option<[T; 3]>,
     /// The task the sample belongs to (`None`: a motion without one).
     pub task: Option<TaskId>,
     /// The first sample of an execution.
@@ -386,6 +391,7 @@ impl<T: Real, S: Schemes> Axis<T, S> {
             velocity_ahead: (self.lead > 0)
                 .then(|| self.task.velocity(ahead(sample.saturating_add(self.lead)))),
             torque_feedforward: T::zero(),
+            joint_torque: None,
             task: Some(0),
             starts: sample == 0,
             ends: sample.saturating_add(1) >= self.samples,
@@ -484,16 +490,24 @@ impl<T: Real, S: Schemes> Axis<T, S> {
         // the payload estimate's Jl, and the gravity torque's deflection, in
         // the encoder measurement (the joint's Jl and none without them): one
         // call, so that the filter's body is compiled once
-        let (jl_over_kj, deflection) =
-            if S::EXTENSIONS && (c.payload().is_on() || c.payload().gravity().is_on()) {
-                let inv_kj = T::one() / c.joint().k_j();
-                (
-                    st.compensator.j_l_hat * inv_kj,
-                    c.gravity_torque(&st.compensator, reference.theta) * inv_kj,
-                )
-            } else {
-                (c.joint().jl_over_kj(), T::zero())
-            };
+        let known = if S::EXTENSIONS {
+            motion.joint_torque.filter(|t| crate::all_finite(*t))
+        } else {
+            None
+        };
+        let (jl_over_kj, deflection) = if let Some(t) = known {
+            // the motion's joint torque deflects the joint (method section
+            // 12), in place of `Jl` times the measured acceleration
+            (T::zero(), t[0] / c.joint().k_j())
+        } else if S::EXTENSIONS && (c.payload().is_on() || c.payload().gravity().is_on()) {
+            let inv_kj = T::one() / c.joint().k_j();
+            (
+                st.compensator.j_l_hat * inv_kj,
+                c.gravity_torque(&st.compensator, reference.theta) * inv_kj,
+            )
+        } else {
+            (c.joint().jl_over_kj(), T::zero())
+        };
         let mut estimate = self.estimator.step_for(
             &mut st.estimator,
             &input,
@@ -524,6 +538,7 @@ impl<T: Real, S: Schemes> Axis<T, S> {
                     theta_l_hat: Some(theta_l_hat),
                     load_velocity_ahead,
                     torque_feedforward: motion.torque_feedforward,
+                    joint_torque: motion.joint_torque,
                 },
             ),
             end,

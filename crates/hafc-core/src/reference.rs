@@ -8,7 +8,11 @@
 //!
 //! (10) inverts the joint's compliance ([`crate::joint`], which holds the
 //! drive train's parameters): the motor leads the load by the joint
-//! deflection that the load's inertia and friction torque cause.
+//! deflection that the load's inertia and friction torque cause. Where the
+//! joint torque is known instead (an arm's `tau_Jd` of the method's section
+//! 12, `Motion::joint_torque`), it takes the place of `Jl th_ld''` in both:
+//! `th_md = (N/k_j) (tau_Jd + fhat_l) + N th_ld`, `u_ff = Jm th_md'' +
+//! tau_Jd / N + Fhat` ([`Reference::step_with`] with `Jl = 0`).
 //!
 //! # Smoothness of `th_md`
 //! `th_md'` feeds the feedback loop and `th_md''` feeds (9), so `th_md` must be

@@ -498,6 +498,7 @@ impl<T: Real, const N: usize> Stream<T, N> {
             reference,
             velocity_ahead,
             torque_feedforward: sp.torque,
+            joint_torque: None,
             task: sp.task,
             starts: sp.starts,
             ends,

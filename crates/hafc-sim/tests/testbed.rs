@@ -429,6 +429,7 @@ fn theorem1_on_the_two_mass_plant() {
                     theta_l_hat: None,
                     load_velocity_ahead: None,
                     torque_feedforward: Default::default(),
+                    joint_torque: None,
                 },
             );
             assert!(!out.flags.saturated && !out.flags.rejected);

@@ -170,6 +170,14 @@ pub struct Input<T> {
     /// torque offset of a fieldbus drive profile), N m, motor side: added to
     /// `u_ff` of (9). Zero when none.
     pub torque_feedforward: T,
+    /// The joint torque the motion needs, `tau_Jd` and its first two time
+    /// derivatives, N m (load side): a motion controller's rigid-body
+    /// torque, the method's section 12. Where the build has the extensions,
+    /// F1 (10) deflects the motor by it and F2 (9) feeds `tau_Jd / N`
+    /// forward, in place of the joint's own load model (`Jl th_ld''`, the
+    /// payload estimate (9a) and its gravity torque (9b)); `None`: the
+    /// joint's own model. A build without the extensions ignores it.
+    pub joint_torque: Option<[T; 3]>,
 }
 
 /// Conditions of one sample; see the [module documentation](self).
@@ -606,7 +614,7 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         // values it computed, and commits them only if all are finite: a
         // rejected sample leaves `st` as it was without copying the whole
         // state twice or scanning what it did not touch.
-        let lt = self.load_terms(st, r);
+        let lt = self.load_terms(st, r, ins.joint_torque);
         let mut tr = self.track(st, input, ins.omega_m, &lt);
         let p = self.observer.sliding(tr.e, tr.e_dot);
         let mode = match self.scheme() {

@@ -15,6 +15,7 @@ pub(super) struct Inputs<T> {
     pub(super) load_accel: Option<T>,
     pub(super) theta_l_hat: Option<T>,
     pub(super) v_ahead: Option<T>,
+    pub(super) joint_torque: Option<[T; 3]>,
 }
 
 impl<T: Real> Inputs<T> {
@@ -40,6 +41,13 @@ impl<T: Real> Inputs<T> {
             load_accel: valid(input.load_acceleration, &mut flags.ignored_input),
             theta_l_hat: valid(input.theta_l_hat, &mut flags.ignored_input),
             v_ahead: valid(input.load_velocity_ahead, &mut flags.ignored_input),
+            joint_torque: match input.joint_torque {
+                Some(t) if !crate::all_finite(t) => {
+                    flags.ignored_input = true;
+                    None
+                }
+                t => t,
+            },
         })
     }
 }
@@ -57,6 +65,9 @@ pub(super) struct LoadTerms<T> {
     pub(super) j_l_n: T,
     pub(super) phi: Option<GravityRegressor<T>>,
     pub(super) tau_g: [T; 3],
+    /// The motion's joint torque replaces the joint's load model: F1 and F2
+    /// take `tau_g` with `Jl = 0`.
+    pub(super) known: bool,
 }
 
 /// The motor reference of the sample and the tracking error.
@@ -73,14 +84,32 @@ pub(super) struct Tracking<T> {
 }
 
 impl<T: Real, S: Schemes> Compensator<T, S> {
-    /// The load's terms of the sample ([`LoadTerms`]).
+    /// The load's terms of the sample ([`LoadTerms`]); `known`, the
+    /// motion's joint torque (`Input::joint_torque`), replaces the joint's
+    /// load model where the build has the extensions.
     #[inline(always)]
     pub(super) fn load_terms(
         &self,
         st: &CompensatorState<T>,
         r: &LoadReference<T>,
+        known: Option<[T; 3]>,
     ) -> LoadTerms<T> {
         let load_torque = S::EXTENSIONS && self.observer.has_load_torque();
+        if let (true, Some(tau_g)) = (S::EXTENSIONS, known) {
+            let tau = load_torque.then(|| {
+                self.transmitted_torque(r.acceleration, &st.reference, T::zero(), tau_g[0])
+            });
+            return LoadTerms {
+                tau,
+                payload: false,
+                gravity: false,
+                j_l: T::zero(),
+                j_l_n: T::zero(),
+                phi: None,
+                tau_g,
+                known: true,
+            };
+        }
         let payload = S::EXTENSIONS && self.payload.is_on();
         let gravity = S::EXTENSIONS && self.payload.gravity().is_on();
         let (j_l, j_l_n) = self.load_inertia(st);
@@ -103,6 +132,7 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
             j_l_n,
             phi,
             tau_g,
+            known: false,
         }
     }
 
@@ -119,7 +149,7 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         let r = &input.reference;
         let mut reference = st.reference;
         // (the build without the extensions runs the configured joint's)
-        let m = if lt.payload || lt.gravity {
+        let m = if lt.payload || lt.gravity || lt.known {
             self.reference
                 .step_with(&mut reference, r, lt.j_l, lt.tau_g)
         } else {
@@ -251,7 +281,7 @@ impl<T: Real, S: Schemes> Compensator<T, S> {
         lt: &LoadTerms<T>,
         torque_feedforward: T,
     ) -> T {
-        let u_ff = if lt.payload || lt.gravity {
+        let u_ff = if lt.payload || lt.gravity || lt.known {
             self.reference
                 .torque_feedforward_with(motor_acceleration, a_l, f_hat, lt.j_l_n)
                 + lt.tau_g[0] * self.joint().inv_n()

@@ -348,6 +348,7 @@ proptest! {
                 theta_l_hat: thl,
                 load_velocity_ahead: None,
                 torque_feedforward: Default::default(),
+                joint_torque: None,
             };
             let o = c64.step(&mut s64, &i);
             prop_assert!(o.u.is_finite() && o.u.abs() <= 2.5);
@@ -361,6 +362,7 @@ proptest! {
                 theta_l_hat: thl.map(|x| x as f32),
                 load_velocity_ahead: None,
                 torque_feedforward: Default::default(),
+                joint_torque: None,
             };
             let o = c32.step(&mut s32, &i32);
             prop_assert!(o.u.is_finite() && o.u.abs() <= 2.5);
@@ -401,6 +403,7 @@ fn a_torque_feedforward_adds_to_u_ff_and_a_non_finite_one_is_rejected() {
         &mut b,
         &Input {
             torque_feedforward: 0.05,
+            joint_torque: None,
             ..input
         },
     );
@@ -410,6 +413,7 @@ fn a_torque_feedforward_adds_to_u_ff_and_a_non_finite_one_is_rejected() {
         &mut b,
         &Input {
             torque_feedforward: f64::NAN,
+            joint_torque: None,
             ..input
         },
     );

@@ -72,6 +72,7 @@ fn main() -> ! {
                 theta_l_hat: Some(o.theta_l_hat),
                 load_velocity_ahead: o.load_velocity_ahead,
                 torque_feedforward: Default::default(),
+                joint_torque: None,
             };
             ticks(&mut alone, || comp.step(&mut whole, &input));
         }

@@ -184,6 +184,7 @@ fn run<const WORST: bool>(
                     theta_l_hat: Some(o.theta_l_hat),
                     load_velocity_ahead: o.load_velocity_ahead,
                     torque_feedforward: Default::default(),
+                    joint_torque: None,
                 },
             )
         });

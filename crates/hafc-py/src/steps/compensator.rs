@@ -98,6 +98,7 @@ impl Compensator {
                 theta_l_hat,
                 load_velocity_ahead,
                 torque_feedforward,
+                joint_torque: None,
             },
         );
         let d = PyDict::new(py);

@@ -2,6 +2,7 @@
 //! identification, the comparison of the schemes, the stress suite, sweeps,
 //! the replay of a log, and their figures.
 
+pub mod arm;
 pub mod experiment;
 pub mod figures;
 pub mod identify;

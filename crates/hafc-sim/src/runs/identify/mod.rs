@@ -137,6 +137,7 @@ pub fn sweep_point(
                 theta_m: r.encoder_m,
                 reference: prof.sample(t),
                 torque_feedforward: held,
+                joint_torque: None,
                 ..Default::default()
             },
         );

@@ -66,7 +66,7 @@ pub struct ArmSpec {
 const SHIPPED: &[(&str, &str)] = &[("manutec_r3", include_str!("../../../arms/manutec_r3.toml"))];
 
 /// An error of joint `i`, named by the key the user wrote.
-fn of_joint(i: usize, e: SimError) -> SimError {
+pub(crate) fn of_joint(i: usize, e: SimError) -> SimError {
     match e {
         SimError::Invalid { key, reason, .. } => {
             SimError::invalid(format!("arm.joints[{i}].{key}"), reason)

@@ -26,7 +26,7 @@
 //! mN m).
 
 use crate::cia402::{self, Drive402, State};
-use hafc_core::compensator::SnapshotKey;
+use hafc_core::compensator::{SnapshotKey, SNAPSHOT_BYTES};
 use hafc_core::{
     Axis, AxisConfig, Motion, Real, Schemes, Setpoint, Stream, StreamConfig, StreamState,
 };
@@ -116,6 +116,16 @@ pub struct Actual<T> {
     pub health: [u32; 4],
     /// A fault of the loop (`cia402::ERROR_ENCODER`, ...), or none.
     pub fault: Option<u16>,
+}
+
+/// The learned state a drive keeps (its control loop's, or an axis and its
+/// state): what the learned-state record object (0x2004) reads and writes.
+pub trait Learned {
+    /// The record of the learned state (`Axis::snapshot`).
+    fn snapshot(&self, key: &SnapshotKey) -> [u8; SNAPSHOT_BYTES];
+    /// Resumes from `record` (`Axis::restore`, checked as it checks it), or
+    /// why not; the state is then unchanged.
+    fn restore(&mut self, record: &[u8], key: &SnapshotKey) -> Result<(), hafc_core::Error>;
 }
 
 /// The drive application of one axis of `T`, schemes `S`, its setpoint
@@ -388,6 +398,43 @@ impl<T: Real, S: Schemes, const N: usize> BusDrive<T, S, N> {
             (0x2011, 3) => put(&real(c.controller.k_i)),
             _ => None,
         }
+    }
+
+    /// Reads the learned-state record object (0x2004) of `learned` into
+    /// `buf` (the record's bytes): `None` for any other object.
+    pub fn read_record(
+        &self,
+        index: u16,
+        sub: u8,
+        learned: &impl Learned,
+        buf: &mut [u8],
+    ) -> Option<Result<usize, u32>> {
+        ((index, sub) == (0x2004, 0)).then(|| {
+            let record = learned.snapshot(&self.key);
+            buf[..record.len()].copy_from_slice(&record);
+            Ok(record.len())
+        })
+    }
+
+    /// Writes the learned-state record object (0x2004) into `learned`: at
+    /// rest only (else refused as not available in the present state), a
+    /// record `restore` refuses (another configuration or drive, corrupted)
+    /// with 0x06090030; `None` for any other object.
+    pub fn write_record(
+        &self,
+        index: u16,
+        sub: u8,
+        learned: &mut impl Learned,
+        data: &[u8],
+    ) -> Option<Result<(), u32>> {
+        ((index, sub) == (0x2004, 0)).then(|| {
+            if self.profile.torque_enabled() {
+                return Err(crate::canopen::abort::STATE);
+            }
+            learned
+                .restore(data, &self.key)
+                .map_err(|_| cia402::ABORT_VALUE_RANGE)
+        })
     }
 
     /// Writes one of the application's objects: whether it was taken (the

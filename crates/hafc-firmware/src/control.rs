@@ -22,7 +22,7 @@
 //! (a non-finite IMU reading) and saturated samples are counted in
 //! [`Faults`] for the application to judge.
 
-use crate::bus::{Actual, Command, NO_TASK};
+use crate::bus::{Actual, Command, Learned, NO_TASK};
 use crate::cia402::ERROR_ENCODER;
 use hafc_core::compensator::{SnapshotKey, SNAPSHOT_BYTES};
 use hafc_core::supervisor::{Mode, Transition};
@@ -167,6 +167,16 @@ struct Last {
     f_hat: f32,
     u: f32,
     task: u16,
+}
+
+impl<S: Schemes> Learned for ControlLoop<S> {
+    fn snapshot(&self, key: &SnapshotKey) -> [u8; SNAPSHOT_BYTES] {
+        ControlLoop::snapshot(self, key)
+    }
+
+    fn restore(&mut self, record: &[u8], key: &SnapshotKey) -> Result<(), Error> {
+        ControlLoop::restore(self, record, key)
+    }
 }
 
 /// A torque stage behind the CiA 402 profile's [`Command`]: the axis's

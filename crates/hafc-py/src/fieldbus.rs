@@ -3,11 +3,12 @@
 //! one control sample per SYNC (the bus's cycle is the drive's), so that an
 //! independent master drives it over a virtual bus (`hafc.fieldbus`).
 
-use crate::bus::{Actual, BusDrive, NO_TASK};
-use crate::canopen::{abort, Nmt, Node, Objects};
+use crate::bus::{Actual, BusDrive, Learned, NO_TASK};
+use crate::canopen::{Nmt, Node, Objects};
 use crate::cia402::{self, State};
 use crate::errors::{core_err, sim_err, HafcError};
 use crate::testbed::{testbed_or_default, Testbed};
+use hafc_core::compensator::{SnapshotKey, SNAPSHOT_BYTES};
 use hafc_core::{AnyScheme, Axis, AxisState, Scheme, Sensors, Stream, StreamState};
 use hafc_sim::control::map::FrictionMap;
 use hafc_sim::world::program::CAPACITY;
@@ -128,30 +129,43 @@ impl DriveApp {
     }
 }
 
+/// The axis's learned state, restored at the motor's angle `theta_m`.
+struct Learning<'a> {
+    axis: &'a Axis<f64, AnyScheme>,
+    st: &'a mut AxisState<f64>,
+    theta_m: f64,
+}
+
+impl Learned for Learning<'_> {
+    fn snapshot(&self, key: &SnapshotKey) -> [u8; SNAPSHOT_BYTES] {
+        self.axis.snapshot(self.st, key)
+    }
+
+    fn restore(&mut self, record: &[u8], key: &SnapshotKey) -> Result<(), hafc_core::Error> {
+        *self.st = self.axis.restore(record, key, self.theta_m)?;
+        Ok(())
+    }
+}
+
 impl Objects for DriveApp {
     fn read(&mut self, index: u16, sub: u8, buf: &mut [u8]) -> Result<usize, u32> {
-        if (index, sub) == (0x2004, 0) {
-            let record = self.axis.snapshot(&self.st, self.bus.key());
-            buf[..record.len()].copy_from_slice(&record);
-            return Ok(record.len());
-        }
-        self.bus.read(index, sub, buf)
+        let learned = Learning {
+            axis: &self.axis,
+            st: &mut self.st,
+            theta_m: self.rig.state().theta_m,
+        };
+        let record = self.bus.read_record(index, sub, &learned, buf);
+        record.unwrap_or_else(|| self.bus.read(index, sub, buf))
     }
 
     fn write(&mut self, index: u16, sub: u8, data: &[u8]) -> Result<(), u32> {
-        if (index, sub) == (0x2004, 0) {
-            // a learned-state record, at rest only, checked as restore
-            // checks it (configuration, identity, version, checksum)
-            if self.bus.profile().torque_enabled() {
-                return Err(abort::STATE);
-            }
-            self.st = self
-                .axis
-                .restore(data, self.bus.key(), self.rig.state().theta_m)
-                .map_err(|_| cia402::ABORT_VALUE_RANGE)?;
-            return Ok(());
-        }
-        self.bus.write(index, sub, data)
+        let mut learned = Learning {
+            axis: &self.axis,
+            st: &mut self.st,
+            theta_m: self.rig.state().theta_m,
+        };
+        let record = self.bus.write_record(index, sub, &mut learned, data);
+        record.unwrap_or_else(|| self.bus.write(index, sub, data))
     }
 
     fn sync(&mut self, fresh: bool) {

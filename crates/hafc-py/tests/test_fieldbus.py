@@ -223,3 +223,63 @@ def test_the_friction_map_and_the_gains_are_written_over_the_bus() -> None:
     assert drive.friction_map["fc"] == pytest.approx(0.09)
     assert write_real(0x2011, 1, 35.0)[0] == 0x60
     assert read_real(0x2011, 1) == pytest.approx(35.0)
+
+
+def test_the_master_walks_every_transition_of_the_state_machine() -> None:
+    """python-canopen writes each controlword of CiA 402's power state
+    machine over SDO and reads the state back from the statusword: the
+    transitions 2 to 12 (13 to 15, the fault, are the encoder fault's test)."""
+    import hafc
+    from hafc.fieldbus import attach, wait_for
+
+    drive = hafc.VirtualDrive(node_id=6)
+    network = canopen.Network()
+    network.connect(interface="virtual", channel="hafc-test-transitions")
+    link = attach(drive, channel="hafc-test-transitions")
+    try:
+        node = canopen.BaseNode402(6, str(EDS))
+        network.add_node(node)
+        node.nmt.state = "OPERATIONAL"
+        assert wait_for(lambda: drive.nmt == "OPERATIONAL")
+        shutdown, switch_on, enable, disable_voltage, quick_stop = 0x06, 0x07, 0x0F, 0x00, 0x02
+
+        def state() -> str:
+            # python-canopen's decoding of the statusword, read over SDO
+            sw = node.sdo[0x6041].raw
+            for name, (mask, value) in canopen.profiles.p402.State402.SW_MASK.items():
+                if sw & mask == value:
+                    return name
+            raise AssertionError(hex(sw))
+
+        def command(cw: int, want: str, transition: int) -> None:
+            node.sdo[0x6040].raw = cw
+            if want == "SWITCH ON DISABLED" and drive.state == "QUICK STOP ACTIVE":
+                # transition 12 ends the quick stop once the motor is at rest
+                for _ in range(2000):
+                    network.sync.transmit()
+                assert wait_for(lambda: drive.state == want, timeout=10.0), drive.state
+            assert state() == want, (transition, state(), want)
+            assert drive.state == want, (transition, drive.state)
+
+        command(shutdown, "READY TO SWITCH ON", 2)
+        command(switch_on, "SWITCHED ON", 3)
+        command(enable, "OPERATION ENABLED", 4)
+        command(switch_on, "SWITCHED ON", 5)
+        command(shutdown, "READY TO SWITCH ON", 6)
+        command(disable_voltage, "SWITCH ON DISABLED", 7)
+        for cw, want in [(shutdown, "READY TO SWITCH ON"), (switch_on, "SWITCHED ON"), (enable, "OPERATION ENABLED")]:
+            command(cw, want, 0)
+        command(shutdown, "READY TO SWITCH ON", 8)
+        for cw, want in [(switch_on, "SWITCHED ON"), (enable, "OPERATION ENABLED")]:
+            command(cw, want, 0)
+        command(disable_voltage, "SWITCH ON DISABLED", 9)
+        for cw, want in [(shutdown, "READY TO SWITCH ON"), (switch_on, "SWITCHED ON")]:
+            command(cw, want, 0)
+        command(disable_voltage, "SWITCH ON DISABLED", 10)
+        for cw, want in [(shutdown, "READY TO SWITCH ON"), (switch_on, "SWITCHED ON"), (enable, "OPERATION ENABLED")]:
+            command(cw, want, 0)
+        command(quick_stop, "QUICK STOP ACTIVE", 11)
+        command(quick_stop, "SWITCH ON DISABLED", 12)
+    finally:
+        link.close()
+        network.disconnect()

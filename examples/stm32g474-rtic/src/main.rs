@@ -74,7 +74,6 @@ mod app {
     use hafc_core::{HybridOnly, StreamConfig, StreamState};
     use hafc_firmware::bus::BusDrive;
     use hafc_firmware::canopen::{abort, Node, Objects};
-    use hafc_firmware::cia402;
     use hafc_firmware::control::{ControlLoop, Encoder, Faults, Inertial};
     use stm32g4::stm32g474::{FLASH, GPIOA, TIM2, TIM6};
 
@@ -137,27 +136,19 @@ mod app {
 
     impl Objects for Objects402<'_> {
         fn read(&mut self, index: u16, sub: u8, buf: &mut [u8]) -> Result<usize, u32> {
-            match (index, sub, self.drive.as_ref()) {
-                (0x2004, 0, Some(d)) => {
-                    let record = d.control.snapshot(self.bus.key());
-                    buf[..record.len()].copy_from_slice(&record);
-                    Ok(record.len())
-                }
-                (0x2004, 0, None) => Err(abort::STATE),
-                _ => self.bus.read(index, sub, buf),
+            match self.drive.as_ref() {
+                Some(d) => self.bus.read_record(index, sub, &d.control, buf),
+                None => ((index, sub) == (0x2004, 0)).then_some(Err(abort::STATE)),
             }
+            .unwrap_or_else(|| self.bus.read(index, sub, buf))
         }
 
         fn write(&mut self, index: u16, sub: u8, data: &[u8]) -> Result<(), u32> {
-            match (index, sub, self.drive.as_mut()) {
-                // at rest only, checked as restore checks it
-                (0x2004, 0, Some(d)) if !self.bus.profile().torque_enabled() => d
-                    .control
-                    .restore(data, self.bus.key())
-                    .map_err(|_| cia402::ABORT_VALUE_RANGE),
-                (0x2004, 0, _) => Err(abort::STATE),
-                _ => self.bus.write(index, sub, data),
+            match self.drive.as_mut() {
+                Some(d) => self.bus.write_record(index, sub, &mut d.control, data),
+                None => ((index, sub) == (0x2004, 0)).then_some(Err(abort::STATE)),
             }
+            .unwrap_or_else(|| self.bus.write(index, sub, data))
         }
 
         fn sync(&mut self, fresh: bool) {

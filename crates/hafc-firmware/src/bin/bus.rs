@@ -17,7 +17,6 @@ use cortex_m_semihosting::debug;
 use hafc_core::{HybridOnly, Sensors, StreamConfig};
 use hafc_firmware::bus::BusDrive;
 use hafc_firmware::canopen::{Node, Objects};
-use hafc_firmware::cia402;
 use hafc_firmware::control::{ControlLoop, Encoder, Imu, Inertial, TorqueStage};
 use hafc_firmware::{drive, exit, paint_stack, AXIS};
 use panic_semihosting as _;
@@ -40,25 +39,16 @@ struct App {
 
 impl Objects for App {
     fn read(&mut self, index: u16, sub: u8, buf: &mut [u8]) -> Result<usize, u32> {
-        if (index, sub) == (0x2004, 0) {
-            let record = self.lp.snapshot(self.bus.key());
-            buf[..record.len()].copy_from_slice(&record);
-            return Ok(record.len());
-        }
-        self.bus.read(index, sub, buf)
+        let bus = &self.bus;
+        bus.read_record(index, sub, &self.lp, buf)
+            .unwrap_or_else(|| self.bus.read(index, sub, buf))
     }
 
     fn write(&mut self, index: u16, sub: u8, data: &[u8]) -> Result<(), u32> {
-        if (index, sub) == (0x2004, 0) {
-            if self.bus.profile().torque_enabled() {
-                return Err(hafc_firmware::canopen::abort::STATE);
-            }
-            return self
-                .lp
-                .restore(data, self.bus.key())
-                .map_err(|_| cia402::ABORT_VALUE_RANGE);
+        match self.bus.write_record(index, sub, &mut self.lp, data) {
+            Some(r) => r,
+            None => self.bus.write(index, sub, data),
         }
-        self.bus.write(index, sub, data)
     }
 
     fn sync(&mut self, fresh: bool) {

@@ -43,7 +43,7 @@
 
 use super::dynamics::Chain;
 use crate::error::SimError;
-use crate::world::plant::{PlantParams, PlantState};
+use crate::world::plant::{state, vector, PlantParams, PlantState};
 use nalgebra::DVector;
 
 /// An arm's plant: the chain and a drive per joint.
@@ -76,25 +76,9 @@ impl ArmState {
     }
 }
 
-/// Per joint `[th_m, th_m', q, q', z_m, z_h, z_l]`.
+/// Per joint `[th_m, th_m', q, q', z_m, z_h, z_l]` (the single joint's
+/// vector, its load the link).
 type Joint = [f64; 7];
-
-fn vector(s: &PlantState) -> Joint {
-    [
-        s.theta_m, s.omega_m, s.theta_l, s.omega_l, s.z[0], s.z[1], s.z[2],
-    ]
-}
-
-fn state(y: &Joint, temperature: f64) -> PlantState {
-    PlantState {
-        theta_m: y[0],
-        omega_m: y[1],
-        theta_l: y[2],
-        omega_l: y[3],
-        z: [y[4], y[5], y[6]],
-        temperature,
-    }
-}
 
 impl ArmPlant {
     /// The plant of `chain` with `drives`, one per joint.

@@ -404,7 +404,7 @@ impl Fast<'_> {
 
 /// `[th_m, th_m', th_l, th_l', z0, z1, z2]` of `s`.
 #[inline]
-pub(super) fn vector(s: &PlantState) -> [f64; 7] {
+pub(crate) fn vector(s: &PlantState) -> [f64; 7] {
     [
         s.theta_m, s.omega_m, s.theta_l, s.omega_l, s.z[0], s.z[1], s.z[2],
     ]
@@ -413,7 +413,7 @@ pub(super) fn vector(s: &PlantState) -> [f64; 7] {
 /// The state of `[th_m, th_m', th_l, th_l', z0, z1, z2]` at the temperature
 /// rise `temperature`.
 #[inline]
-pub(super) fn state(y: &[f64; 7], temperature: f64) -> PlantState {
+pub(crate) fn state(y: &[f64; 7], temperature: f64) -> PlantState {
     PlantState {
         theta_m: y[0],
         omega_m: y[1],

@@ -135,6 +135,7 @@ mod integrate;
 
 pub use friction::{FrictionElement, Thermal};
 pub use integrate::Integration;
+pub(crate) use integrate::{state, vector};
 
 use friction::{Curves, FastLuGre};
 use integrate::{Allow, Fast};

@@ -4,6 +4,8 @@
 //! holds under gravity, and an arm of one joint against the single joint's
 //! plant.
 
+mod common;
+
 use hafc_sim::world::arm::{ArmPlant, ArmSpec, Body, Chain};
 use hafc_sim::world::plant::{FrictionElement, Integration, PlantState, GRAVITY};
 use hafc_sim::Testbed;
@@ -161,4 +163,42 @@ fn a_chain_and_drives_that_do_not_match_are_refused() {
     let p = manutec();
     let e = ArmPlant::new(p.chain.clone(), p.drives[..5].to_vec()).unwrap_err();
     assert!(e.to_string().contains("arm.joints"), "{e}");
+}
+
+/// The single joint's plant takes the substeps its stiffest mode needs
+/// (`PlantParams::resolving`): unchanged on the testbed's plants, raised on
+/// a joint whose light link sits on a stiff joint with a damped bristle (the
+/// Manutec r3's wrist roll as a single-joint testbed), which its eight
+/// substeps would let diverge.
+#[test]
+fn a_joint_takes_the_substeps_its_stiffest_mode_needs() {
+    let family =
+        std::iter::once(("default".to_string(), Testbed::default())).chain(common::family());
+    for (name, tb) in family {
+        let i = tb.timing.integration();
+        assert_eq!(tb.plant().resolving(i, tb.timing.dt), i, "{name}");
+    }
+    let wrist = &ArmSpec::shipped("manutec_r3").unwrap().joints[5];
+    let i = wrist.timing.integration();
+    let raised = wrist.plant().resolving(i, wrist.timing.dt);
+    assert!(
+        raised.slow_substeps > i.slow_substeps
+            && raised.substeps.is_multiple_of(raised.slow_substeps)
+    );
+    let map = wrist.lumped_static_map();
+    let run = hafc_sim::runs::experiment::run_scheme(
+        wrist,
+        &map,
+        hafc_core::Scheme::NoComp,
+        hafc_sim::runs::experiment::RunOptions {
+            executions: 1,
+            seed: 1,
+        },
+        &mut |_| Ok(()),
+        &|| {},
+    )
+    .unwrap();
+    let norm = run.executions[0].norms.load_2norm;
+    eprintln!("Manutec r3 wrist as a single joint: {raised:?}, load 2-norm {norm:.3e} rad");
+    assert!(norm.is_finite() && norm < 0.1, "{norm}");
 }

@@ -30,20 +30,20 @@
 //! joint's treatment [`crate::world::plant::Integration::split`].
 //!
 //! The substeps are at least the configured number, and enough that the
-//! arm's stiffest linear mode at the period's start is resolved (`w h <=
-//! 1`, [`ArmPlant::substeps`]): each link's joint stiffness and the
-//! stiction stiffness of its bearing (`k_j + sigma0_l`) and damping (`d_j +
-//! sigma1_l + sigma2_l`) against the inertia it moves (`(M^-1)_ii`), each
-//! motor's against its rotor. A light link on a stiff joint (the Manutec
-//! r3's wrist, 0.0035 kg m^2 on 1e5 N m/rad) needs several times the
-//! single joint's eight substeps; explicit RK4 is unstable past `w h` of
-//! about 2.8. The single joint's shortcuts (slaved states, fewer substeps in sliding) are
+//! arm's stiffest linear mode at the period's start is resolved
+//! ([`ArmPlant::substeps`], the single joint's rule,
+//! `PlantParams::mode_rates` against the inertia each joint moves,
+//! `(M^-1)_ii`, with `w h <= 2`): a light link on a stiff joint with a
+//! damped bristle (the Manutec r3's wrist, 0.0035 kg m^2 on 1e5 N m/rad,
+//! its bearing's bristle damping 100 N m s/rad) needs twice the single
+//! joint's eight substeps; explicit RK4 is unstable past `w h` of about
+//! 2.8. The single joint's shortcuts (slaved states, fewer substeps in sliding) are
 //! not taken here: with the inertia a matrix, a slaved state's impulse and
 //! its lag's inertia act through `M(q)^-1` on every link.
 
 use super::dynamics::Chain;
 use crate::error::SimError;
-use crate::world::plant::{state, vector, PlantParams, PlantState};
+use crate::world::plant::{state, substeps_for, vector, PlantParams, PlantState};
 use nalgebra::DVector;
 
 /// An arm's plant: the chain and a drive per joint.
@@ -198,32 +198,24 @@ impl ArmPlant {
 
     /// The substeps a period of `dt` from `s` takes: `at_least` (at least
     /// 1), or more where a mode's rate `w` (a stiffness's `sqrt(k / J)`, a
-    /// damping's `d / J`) exceeds `1 / h`.
+    /// damping's `d / J`) exceeds 2 / h.
     pub fn substeps(&self, s: &ArmState, dt: f64, at_least: u32) -> u32 {
         let inverse = self
             .chain
             .mass_matrix(&s.q())
             .cholesky()
             .map(|c| c.inverse());
-        let mut rate: f64 = 0.0;
-        for (i, d) in self.drives.iter().enumerate() {
-            let link = inverse.as_ref().map_or(0.0, |m| m[(i, i)]);
-            let l = &d.load;
-            rate = rate
-                .max(((d.k_j + l.sigma0) * link).sqrt())
-                .max((d.d_j + l.sigma1 + l.sigma2) * link);
-            let (m, g, n2) = (&d.motor, &d.gear, d.n * d.n);
-            rate = rate
-                .max(((d.k_j / n2 + m.sigma0 + g.sigma0) / d.j_m).sqrt())
-                .max((d.d_j / n2 + m.sigma1 + m.sigma2 + g.sigma1 + g.sigma2) / d.j_m);
-        }
-        let needed = (rate * dt).ceil();
-        let needed = if needed.is_finite() && needed < 1e6 {
-            needed as u32
-        } else {
-            1
-        };
-        needed.max(at_least).max(1)
+        let rate = self
+            .drives
+            .iter()
+            .enumerate()
+            .map(|(i, d)| {
+                // the inertia a link's joint moves: (M^-1)_ii
+                let link = inverse.as_ref().map_or(f64::INFINITY, |m| 1.0 / m[(i, i)]);
+                d.mode_rates(link).1
+            })
+            .fold(0.0, f64::max);
+        substeps_for(rate, dt).max(at_least)
     }
 
     fn substep(&self, s: &mut ArmState, u: &[f64], h: f64) -> Option<()> {

@@ -2,7 +2,7 @@
 //! state slow, fast or slaved by its rate (the [plant's
 //! documentation](super), "Integration").
 
-use super::friction::{Curves, FastLuGre, Level, NOMINAL};
+use super::friction::{Curves, FastLuGre, FrictionElement, Level, NOMINAL};
 use super::{PlantForces, PlantParams, PlantState};
 use hafc_core::lugre;
 
@@ -421,6 +421,71 @@ pub(crate) fn state(y: &[f64; 7], temperature: f64) -> PlantState {
         omega_l: y[3],
         z: [y[4], y[5], y[6]],
         temperature,
+    }
+}
+
+/// The largest `w h` of a linear mode that a substep `h` takes (a
+/// stiffness's `w = sqrt(k / J)`, a damping's `w = d / J`): RK4 is stable
+/// to about 2.8 on either axis; 2 leaves a margin.
+pub(crate) const RESOLVED: f64 = 2.0;
+
+/// The substeps of a period `dt` that resolve a mode of rate `rate` (1/s):
+/// at least 1.
+pub(crate) fn substeps_for(rate: f64, dt: f64) -> u32 {
+    let n = (rate * dt / RESOLVED).ceil();
+    if (1.0..1e6).contains(&n) {
+        n as u32
+    } else {
+        1
+    }
+}
+
+impl PlantParams {
+    /// The rates of the joint's stiffest linear modes against the link
+    /// inertia `j_link` (kg m^2), 1/s: the structure's (the joint's
+    /// stiffness and damping, the viscous frictions), which every regime
+    /// integrates, and with the bristles' stiffness and damping (stick and
+    /// pre-sliding, where the states are not slaved), each on the motor's
+    /// side and the link's.
+    pub(crate) fn mode_rates(&self, j_link: f64) -> (f64, f64) {
+        let (m, g, l) = (&self.motor, &self.gear, &self.load);
+        let b = |e: &FrictionElement| if e.has_bristles() { 1.0 } else { 0.0 };
+        let n2 = self.n * self.n;
+        let rate = |k: f64, d: f64, j: f64| (k / j).sqrt().max(d / j);
+        let structure = rate(self.k_j, self.d_j + l.sigma2, j_link).max(rate(
+            self.k_j / n2,
+            self.d_j / n2 + m.sigma2 + g.sigma2,
+            self.j_m,
+        ));
+        let bristles = rate(
+            self.k_j + b(l) * l.sigma0,
+            self.d_j + b(l) * l.sigma1 + l.sigma2,
+            j_link,
+        )
+        .max(rate(
+            self.k_j / n2 + b(m) * m.sigma0 + b(g) * g.sigma0,
+            self.d_j / n2 + b(m) * m.sigma1 + m.sigma2 + b(g) * g.sigma1 + g.sigma2,
+            self.j_m,
+        ));
+        (structure, structure.max(bristles))
+    }
+
+    /// `integration` with at least the substeps that resolve the joint's
+    /// modes over a period `dt` ([`RESOLVED`]): sliding periods the
+    /// structure's, the others every mode's (as it was where it already
+    /// does).
+    pub fn resolving(&self, integration: Integration, dt: f64) -> Integration {
+        let (structure, all) = self.mode_rates(self.j_l);
+        let need = |rate: f64| substeps_for(rate, dt);
+        let slow = integration.slow_substeps.max(need(all));
+        let fine = integration.substeps.max(need(all));
+        Integration {
+            // a multiple of the slow count, which must divide it
+            substeps: fine.div_ceil(slow) * slow,
+            slow_substeps: slow,
+            sliding_substeps: integration.sliding_substeps.max(need(structure)),
+            ..integration
+        }
     }
 }
 

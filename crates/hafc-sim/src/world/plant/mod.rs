@@ -135,7 +135,7 @@ mod integrate;
 
 pub use friction::{FrictionElement, Thermal};
 pub use integrate::Integration;
-pub(crate) use integrate::{state, vector};
+pub(crate) use integrate::{state, substeps_for, vector};
 
 use friction::{Curves, FastLuGre};
 use integrate::{Allow, Fast};
@@ -257,6 +257,7 @@ impl PlantParams {
     /// `integration` says (see the module documentation); returns the RK4
     /// substeps it took (those of a sliding attempt given up included).
     pub fn advance(&self, s: &mut PlantState, u: f64, dt: f64, integration: Integration) -> u32 {
+        let integration = self.resolving(integration, dt);
         let u = u.clamp(-self.u_max, self.u_max);
         let k = Fast {
             slopes: integration.lag,

@@ -340,3 +340,107 @@ impl Arm {
         )
     }
 }
+
+/// Runs an arm in closed loop: a hafc axis in every joint on its own task,
+/// the motion controller giving each the joint torque of the rigid-body
+/// model along the desired motion (method section 12;
+/// ``hafc_sim::runs::arm``, docs/arm.md).
+///
+/// Parameters
+/// ----------
+/// arm : Arm
+///     An arm with drives (``Arm.shipped("manutec_r3")``,
+///     ``Arm.from_file(path)``).
+/// scheme : {"No-Comp", "FF-C", "FF-S", "DOB", "FB-A", "FF-A", "Hybrid"}
+///     Every joint's scheme.
+/// executions : int
+///     Executions of the joints' tasks.
+/// joint_torque : bool
+///     Send each joint the rigid-body model's joint torque (``False``: each
+///     axis runs on its own load model).
+/// seed : int
+///     The sensor noise's seed (joint ``i`` draws from ``seed + i``).
+/// substeps : int
+///     RK4 substeps per control period at least (more where the arm's
+///     stiffest mode needs them).
+///
+/// Returns
+/// -------
+/// Result
+///     Per execution: ``tool_rms`` and ``tool_max`` (m, the tool point's
+///     distance from where the desired motion puts it), and per execution
+///     and joint (rows and columns of 2-D arrays) ``load_2norm``,
+///     ``load_infnorm`` (rad) and ``mode`` (the supervisor's at the
+///     execution's end, 0 for q0 and 1 for q1).
+///
+/// Raises
+/// ------
+/// HafcError
+///     An arm without drives, a configuration the core refuses (named
+///     ``arm.joints[i]``), joints whose tasks differ in period.
+#[pyfunction]
+#[pyo3(signature = (arm, *, scheme="Hybrid", executions=2, joint_torque=true, seed=1, substeps=8))]
+pub(crate) fn simulate_arm<'py>(
+    py: Python<'py>,
+    arm: &Arm,
+    scheme: &str,
+    executions: u32,
+    joint_torque: bool,
+    seed: u64,
+    substeps: u32,
+) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+    if arm.joints.is_empty() {
+        return Err(HafcError::new_err(
+            "arm: this arm has no drives (its URDF alone): take Arm.shipped(\"manutec_r3\") or Arm.from_file(path)",
+        ));
+    }
+    let spec = hafc_sim::world::arm::ArmSpec {
+        urdf: arm.urdf.clone(),
+        chain: arm.chain.clone(),
+        // (the arm's payload is in its chain already, which the run reads)
+        payload: hafc_sim::world::arm::Payload::point(0.0, Vector3::zeros()),
+        joints: arm.joints.clone(),
+    };
+    let opts = hafc_sim::runs::arm::ArmOptions {
+        scheme: crate::errors::scheme_of(scheme)?,
+        executions,
+        seed,
+        joint_torque,
+        substeps,
+    };
+    let runs = py
+        .detach(|| hafc_sim::runs::arm::run(&spec, &opts))
+        .map_err(sim_err)?;
+    let rows = |f: &dyn Fn(&hafc_sim::runs::arm::ArmExecution) -> Vec<f64>| -> Vec<Vec<f64>> {
+        runs.iter().map(f).collect()
+    };
+    let d = pyo3::types::PyDict::new(py);
+    d.set_item("scheme", scheme)?;
+    d.set_item(
+        "tool_rms",
+        PyArray1::from_vec(py, runs.iter().map(|r| r.tool_rms).collect()),
+    )?;
+    d.set_item(
+        "tool_max",
+        PyArray1::from_vec(py, runs.iter().map(|r| r.tool_max).collect()),
+    )?;
+    d.set_item(
+        "load_2norm",
+        numpy::PyArray2::from_vec2(py, &rows(&|r| r.load_2norm.clone()))?,
+    )?;
+    d.set_item(
+        "load_infnorm",
+        numpy::PyArray2::from_vec2(py, &rows(&|r| r.load_infnorm.clone()))?,
+    )?;
+    d.set_item(
+        "mode",
+        numpy::PyArray2::from_vec2(
+            py,
+            &runs
+                .iter()
+                .map(|r| r.mode.iter().map(|&m| i64::from(m)).collect())
+                .collect::<Vec<Vec<i64>>>(),
+        )?,
+    )?;
+    Ok(d)
+}

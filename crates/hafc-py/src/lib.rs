@@ -55,6 +55,7 @@ fn _hafc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<fieldbus::VirtualDrive>()?;
     m.add_function(wrap_pyfunction!(simulation::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(follow::follow, m)?)?;
+    m.add_function(wrap_pyfunction!(arm::simulate_arm, m)?)?;
     m.add_function(wrap_pyfunction!(simulation::reproduce, m)?)?;
     m.add_function(wrap_pyfunction!(simulation::stress, m)?)?;
     m.add_function(wrap_pyfunction!(identification::identify_static_map, m)?)?;

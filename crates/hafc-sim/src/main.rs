@@ -41,6 +41,23 @@ enum Command {
         /// Write the model as a URDF to this file (atomically).
         #[arg(long)]
         export_urdf: Option<PathBuf>,
+        /// Run the arm in closed loop with these schemes (comma separated:
+        /// No-Comp, FF-C, FF-S, DOB, FB-A, FF-A, Hybrid), a hafc axis in
+        /// every joint; the arm's drives from --arm (manutec_r3) or
+        /// --testbed.
+        #[arg(long, value_delimiter = ',')]
+        run: Vec<String>,
+        /// An arm file (a testbed TOML with [arm] and [[arm.joints]]) for
+        /// --run.
+        #[arg(long, conflicts_with_all = ["arm", "urdf"])]
+        testbed: Option<PathBuf>,
+        /// Executions of the joints' tasks for --run.
+        #[arg(long, default_value_t = 2)]
+        executions: u32,
+        /// --run without the motion controller's joint torque (each axis on
+        /// its own load model).
+        #[arg(long)]
+        no_joint_torque: bool,
     },
     /// Runs the paper's comparison (its five schemes and two industrial
     /// baselines) and prints its Table 2.
@@ -310,7 +327,17 @@ fn main() -> ExitCode {
             payload_mass,
             payload_com,
             export_urdf,
-        } => commands::arm(arm, urdf, payload_mass, &payload_com, export_urdf),
+            run,
+            testbed,
+            executions,
+            no_joint_torque,
+        } => {
+            if run.is_empty() {
+                commands::arm(arm, urdf, payload_mass, &payload_com, export_urdf)
+            } else {
+                commands::arm_run(arm, testbed, &run, executions, !no_joint_torque)
+            }
+        }
         Command::Stress {
             testbed,
             executions,

@@ -34,6 +34,7 @@ from ._hafc import (
 )
 from . import _hafc
 from .result import (
+    ArmResult,
     ControllerOutput,
     Following,
     FrictionMap,
@@ -52,6 +53,7 @@ from .sweep import SweepResult, sweep
 # the module functions that return a dict return a Result (attribute access)
 simulate = returning(SimulationResult)(_hafc.simulate)
 follow = returning(Following)(_hafc.follow)
+simulate_arm = returning(ArmResult)(_hafc.simulate_arm)
 identify_static_map = returning(FrictionMap)(_hafc.identify_static_map)
 points_from_log = returning(LogPoints)(_hafc.points_from_log)
 replay_log = returning(Replay)(_hafc.replay_log)
@@ -60,6 +62,7 @@ from .tables import SchemeTable, StressResult, reproduce, stress
 __all__ = [
     "AdaptiveObserver",
     "Arm",
+    "ArmResult",
     "Axis",
     "Compensator",
     "Controller",
@@ -95,6 +98,7 @@ __all__ = [
     "replay_log",
     "reproduce",
     "simulate",
+    "simulate_arm",
     "stress",
     "sweep",
 ]

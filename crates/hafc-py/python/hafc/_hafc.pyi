@@ -58,6 +58,15 @@ def follow(
     starts: Optional[npt.ArrayLike] = None,
     seed: int = 1,
 ) -> Dict[str, Any]: ...
+def simulate_arm(
+    arm: Arm,
+    *,
+    scheme: _Scheme = "Hybrid",
+    executions: int = 2,
+    joint_torque: bool = True,
+    seed: int = 1,
+    substeps: int = 8,
+) -> Dict[str, Any]: ...
 def sweep_plan(spec: Dict[str, Any]) -> Tuple[str, List[str], Any, List[Tuple[int, int]]]: ...
 def sweep_task(spec: str, plant: int, seed: int) -> Dict[str, List[Any]]: ...
 def reproduce(

@@ -6,6 +6,7 @@ import functools
 from typing import TYPE_CHECKING, Any, Callable, Dict, List, NamedTuple, Type, TypeVar
 
 __all__ = [
+    "ArmResult",
     "ControllerOutput",
     "Following",
     "FrictionMap",
@@ -102,6 +103,19 @@ class SimulationResult(Result):
     supervisor_states: List[Any]
     non_finite_torque: int
     torque_limit_violations: int
+
+
+class ArmResult(Result):
+    """:func:`hafc.simulate_arm`'s result: per execution ``tool_rms`` and
+    ``tool_max`` (m); per execution and joint (2-D arrays, a row per
+    execution) ``load_2norm``, ``load_infnorm`` (rad) and ``mode``."""
+
+    scheme: str
+    tool_rms: Any
+    tool_max: Any
+    load_2norm: Any
+    load_infnorm: Any
+    mode: Any
 
 
 class Following(Result):

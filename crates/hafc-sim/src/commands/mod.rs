@@ -7,7 +7,7 @@ mod identification;
 mod log_args;
 mod replay_log;
 
-pub use arm::arm;
+pub use arm::{arm, arm_run};
 pub use identification::{identify, Source};
 pub use log_args::LogArgs;
 use log_args::{FitFrom, GravityArg};

@@ -45,3 +45,50 @@ fn joints_whose_tasks_differ_in_period_are_refused() {
     let e = run(&spec, &options(Scheme::NoComp, true)).unwrap_err();
     assert!(e.to_string().contains("arm.joints[3].task"), "{e}");
 }
+
+/// `hafc arm --run`: one line per scheme and execution with the tool
+/// point's error in mm; an arm without drives and an unknown scheme are
+/// refused by name.
+#[test]
+fn the_command_line_runs_the_arm_and_refuses_what_it_cannot() {
+    let exe = env!("CARGO_BIN_EXE_hafc");
+    let run = |args: &[&str]| std::process::Command::new(exe).args(args).output().unwrap();
+    let o = run(&[
+        "arm",
+        "--arm",
+        "manutec_r3",
+        "--run",
+        "No-Comp",
+        "--executions",
+        "1",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let row = text
+        .lines()
+        .find(|l| l.starts_with("No-Comp"))
+        .unwrap_or_else(|| panic!("{text}"));
+    let fields: Vec<&str> = row.split_whitespace().collect();
+    let rms: f64 = fields[2].parse().unwrap();
+    // the library's run (above): 5.6 mm
+    assert!((rms - 5.595).abs() < 0.01, "{row}");
+    assert_eq!(fields.len(), 4 + 6, "{row}");
+    for (args, says) in [
+        (
+            &["arm", "--arm", "iiwa14", "--run", "Hybrid"][..],
+            "no shipped arm with drives",
+        ),
+        (
+            &["arm", "--arm", "manutec_r3", "--run", "PID"][..],
+            "--run: unknown scheme",
+        ),
+        (
+            &["arm", "--run", "Hybrid"][..],
+            "--run needs an arm with drives",
+        ),
+    ] {
+        let o = run(args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains(says), "{args:?}: {err}");
+    }
+}

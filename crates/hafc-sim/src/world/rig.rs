@@ -46,12 +46,13 @@ impl Rig {
     /// it stands at the start: its events are left out.
     pub fn new(tb: &Testbed, seed: u64) -> Self {
         let world = tb.without_events();
+        let plant = world.plant();
         Rig {
-            plant: world.plant(),
+            integration: plant.resolving(world.timing.integration(), world.timing.dt),
+            plant,
             sensors: SensorModel::new(&world, seed),
             faults: FaultInjector::new(&world, &u64::from),
             stages: Vec::new(),
-            integration: world.timing.integration(),
             dt: world.timing.dt,
             world,
             x: PlantState::default(),
@@ -88,7 +89,9 @@ impl Rig {
             self.plant = self.world.plant();
             self.plant.u_max = self.factor * self.world.drive.u_max;
             self.plant.load_torque = self.load_torque;
-            self.integration = self.world.timing.integration();
+            self.integration = self
+                .plant
+                .resolving(self.world.timing.integration(), self.world.timing.dt);
         }
     }
 

@@ -473,7 +473,9 @@ impl PlantParams {
     /// `integration` with at least the substeps that resolve the joint's
     /// modes over a period `dt` ([`RESOLVED`]): sliding periods the
     /// structure's, the others every mode's (as it was where it already
-    /// does).
+    /// does). The rig ([`crate::world::rig`]) steps its plant so, computed
+    /// when the plant is made or changed; [`PlantParams::advance`] takes
+    /// the integration it is given.
     pub fn resolving(&self, integration: Integration, dt: f64) -> Integration {
         let (structure, all) = self.mode_rates(self.j_l);
         let need = |rate: f64| substeps_for(rate, dt);

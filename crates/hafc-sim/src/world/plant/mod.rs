@@ -257,7 +257,6 @@ impl PlantParams {
     /// `integration` says (see the module documentation); returns the RK4
     /// substeps it took (those of a sliding attempt given up included).
     pub fn advance(&self, s: &mut PlantState, u: f64, dt: f64, integration: Integration) -> u32 {
-        let integration = self.resolving(integration, dt);
         let u = u.clamp(-self.u_max, self.u_max);
         let k = Fast {
             slopes: integration.lag,

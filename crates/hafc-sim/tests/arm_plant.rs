@@ -202,3 +202,29 @@ fn a_joint_takes_the_substeps_its_stiffest_mode_needs() {
     eprintln!("Manutec r3 wrist as a single joint: {raised:?}, load 2-norm {norm:.3e} rad");
     assert!(norm.is_finite() && norm < 0.1, "{norm}");
 }
+
+/// A plant no integration of the testbed's can hold (a modes' rate that
+/// would take more than a million substeps a period) is refused when it
+/// diverges, naming `timing.substeps`, instead of giving non-finite norms.
+#[test]
+fn a_plant_that_diverges_is_refused_naming_the_substeps() {
+    let tb = Testbed::default()
+        .overridden(toml::from_str("[drive]\nj_l = 1e-14\n").unwrap())
+        .unwrap();
+    let e = hafc_sim::runs::experiment::run_scheme(
+        &tb,
+        &tb.lumped_static_map(),
+        hafc_core::Scheme::NoComp,
+        hafc_sim::runs::experiment::RunOptions {
+            executions: 1,
+            seed: 1,
+        },
+        &mut |_| Ok(()),
+        &|| {},
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string().contains("timing.substeps") && e.to_string().contains("diverged"),
+        "{e}"
+    );
+}

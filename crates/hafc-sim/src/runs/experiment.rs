@@ -391,6 +391,17 @@ pub fn run_scheme(
         let a = drive.step(tb, &reading, rig.state().theta_l, motion.as_ref());
         run.paper_form |= flags.paper_form;
         if let Some((k, done)) = closing {
+            let x = rig.state();
+            let state = [x.theta_m, x.omega_m, x.theta_l, x.omega_l];
+            if !state.iter().chain(&x.z).all(|v| v.is_finite()) {
+                return Err(SimError::invalid(
+                    "timing.substeps",
+                    format!(
+                        "the simulated plant diverged in execution {k} (its state is not finite): \
+                         a mode of this joint is faster than its integration resolves"
+                    ),
+                ));
+            }
             let d = drive.decision();
             run.executions.push(done.execution(&d, source.task_of(k)));
             progress();

@@ -6,7 +6,10 @@
 //! bristle state is not slaved) and with the integration before slaving (8
 //! substeps, stiff bristle states split, never slaved) in the same run,
 //! and the default seven-scheme reproduction (`hafc reproduce` without
-//! writing files).
+//! writing files); an arm: the Manutec r3's elastic-joint plant over one
+//! control period, and one execution of its joints' tasks in closed loop
+//! with an axis in every joint (`hafc_sim::runs::arm`, the joint torque
+//! sent).
 //!
 //! `cargo bench --bench sim`.
 
@@ -87,6 +90,43 @@ fn benches(c: &mut Criterion) {
             })
         });
     }
+    g.finish();
+
+    let mut g = c.benchmark_group("arm");
+    let spec = hafc_sim::world::arm::ArmSpec::shipped("manutec_r3").unwrap();
+    let arm = spec.plant();
+    g.bench_function("manutec_r3_advance_one_period", |b| {
+        let q = [0.3, -0.5, 0.8, 0.2, 0.4, -0.3];
+        let mut s = arm.at_rest(&q);
+        let mut k = 0u32;
+        b.iter(|| {
+            k = k.wrapping_add(1);
+            let u = if k % 2000 < 1000 { 0.2 } else { -0.2 };
+            arm.advance(&mut s, black_box(&[u; 6]), dt, 8).unwrap();
+            black_box(s.joints[0].omega_m)
+        })
+    });
+    g.sample_size(10);
+    g.measurement_time(Duration::from_secs(20));
+    let arm_per = spec.joints[0].task().unwrap().period();
+    g.bench_function(
+        format!("manutec_r3_one_execution_{arm_per:.2}s_no_comp"),
+        |b| {
+            b.iter(|| {
+                hafc_sim::runs::arm::run(
+                    &spec,
+                    &hafc_sim::runs::arm::ArmOptions {
+                        scheme: Scheme::NoComp,
+                        executions: 1,
+                        seed: 1,
+                        joint_torque: true,
+                        substeps: 8,
+                    },
+                )
+                .unwrap()
+            })
+        },
+    );
     g.finish();
 
     let mut g = c.benchmark_group("reproduce");

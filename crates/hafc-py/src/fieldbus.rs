@@ -9,7 +9,7 @@ use crate::cia402::{self, State};
 use crate::errors::{core_err, sim_err, HafcError};
 use crate::testbed::{testbed_or_default, Testbed};
 use hafc_core::compensator::{SnapshotKey, SNAPSHOT_BYTES};
-use hafc_core::{AnyScheme, Axis, AxisState, Scheme, Sensors, Stream, StreamState};
+use hafc_core::{AnyScheme, Axis, AxisState, Scheme, Stream, StreamState};
 use hafc_sim::control::map::FrictionMap;
 use hafc_sim::world::program::CAPACITY;
 use hafc_sim::world::rig::Rig;
@@ -81,13 +81,7 @@ impl DriveApp {
         if c.clear_trip {
             self.rejected_run = 0;
         }
-        let sensors = Sensors {
-            theta_m: reading.encoder_m,
-            gyro: reading.gyro,
-            accel_plus: reading.accel_plus,
-            accel_minus: reading.accel_minus,
-            theta_l: None,
-        };
+        let sensors = reading.sensors(None);
         let out = self.axis.step_motion(&mut self.st, &sensors, &motion);
         let flags = &out.compensator.flags;
         self.rejected_run = if flags.rejected {

@@ -5,7 +5,7 @@
 use crate::convert::real_vector;
 use crate::errors::{core_err, scheme_of, sim_err, HafcError};
 use crate::testbed::{testbed_or_default, Testbed};
-use hafc_core::{AnyScheme, Sensors, Setpoint};
+use hafc_core::{AnyScheme, Setpoint};
 use hafc_sim::world::program::CAPACITY;
 use hafc_sim::world::rig::Rig;
 use numpy::PyArray1;
@@ -219,14 +219,9 @@ fn run(
         // at the motion's end the stream holds its last setpoint
         stream.push(&mut sst, &sp.at((i + depth).min(n - 1)))?;
         let (motion, _) = stream.next(&mut sst);
-        let r = rig.read();
-        let sensors = Sensors {
-            theta_m: r.encoder_m,
-            gyro: r.gyro,
-            accel_plus: r.accel_plus,
-            accel_minus: r.accel_minus,
-            theta_l: tb.estimator.oracle.then_some(rig.state().theta_l),
-        };
+        let sensors = rig
+            .read()
+            .sensors(tb.estimator.oracle.then_some(rig.state().theta_l));
         let out = axis.step_motion(&mut st, &sensors, &motion);
         // the joint as it stood when the sample was read (as the
         // experiment's norms take it)

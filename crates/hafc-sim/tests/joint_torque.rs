@@ -5,7 +5,9 @@
 //! the axis runs as with its own load model; a non-finite torque is
 //! ignored and flagged.
 
-use hafc_core::{AnyScheme, Axis, Scheme, Sensors};
+use hafc_core::{AnyScheme, Axis, Scheme};
+mod common;
+
 use hafc_sim::world::rig::Rig;
 use hafc_sim::Testbed;
 
@@ -14,8 +16,8 @@ use hafc_sim::Testbed;
 const G: f64 = 20.0;
 const ALPHA: f64 = 0.3;
 
-fn loaded() -> Testbed {
-    Testbed::default()
+fn loaded(tb: &Testbed) -> Testbed {
+    tb.clone()
         .overridden(
             toml::from_str(&format!(
                 "[drive]\ngravity_torque = {G}\ngravity_offset = {ALPHA}\n"
@@ -67,14 +69,7 @@ fn run(tb: &Testbed, scheme: Scheme, told: Told, executions: u32) -> (Vec<f64>, 
                 Told::InertiaAndGravity => Some(std::array::from_fn(|i| inertia[i] + gravity[i])),
                 Told::NotFinite => Some([f64::NAN, 0.0, 0.0]),
             };
-            let reading = rig.read();
-            let sensors = Sensors {
-                theta_m: reading.encoder_m,
-                gyro: reading.gyro,
-                accel_plus: reading.accel_plus,
-                accel_minus: reading.accel_minus,
-                theta_l: None,
-            };
+            let sensors = rig.read().sensors(None);
             let e = rig.state().theta_l - r.theta;
             sum += e * e;
             let out = axis.step_motion(&mut st, &sensors, &motion);
@@ -87,17 +82,24 @@ fn run(tb: &Testbed, scheme: Scheme, told: Told, executions: u32) -> (Vec<f64>, 
     (norms, ignored)
 }
 
+/// On the default plant and the family's (the gear ratio, the payload, the
+/// friction levels, the delay varied): the told joint does not sag.
 #[test]
 fn a_gravity_torque_the_axis_is_told_of_does_not_sag_the_joint() {
-    let tb = loaded();
-    let (blind, _) = run(&tb, Scheme::NoComp, Told::Nothing, 2);
-    let (told, _) = run(&tb, Scheme::NoComp, Told::InertiaAndGravity, 2);
-    eprintln!(
-        "No-Comp, m g l = {G} N m: load 2-norm {:.3e} rad untold, {:.3e} told",
-        blind[1], told[1]
-    );
-    // the sag G/k_j is what the untold joint carries through the task
-    assert!(told[1] < 0.3 * blind[1], "{told:?} against {blind:?}");
+    for (name, plant) in common::family() {
+        let tb = loaded(&plant);
+        let (j_l, blind) = (tb.drive.j_l, run(&tb, Scheme::NoComp, Told::Nothing, 2).0);
+        let told = run(&tb, Scheme::NoComp, Told::InertiaAndGravity, 2).0;
+        eprintln!(
+            "{name} (Jl {j_l:.3}), No-Comp, m g l = {G} N m: load 2-norm {:.3e} rad untold, {:.3e} told",
+            blind[1], told[1]
+        );
+        // the sag G/k_j is what the untold joint carries through the task
+        assert!(
+            told[1] < 0.3 * blind[1],
+            "{name}: {told:?} against {blind:?}"
+        );
+    }
 }
 
 #[test]

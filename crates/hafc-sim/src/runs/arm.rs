@@ -30,7 +30,7 @@ use crate::world::arm::spec::of_joint;
 use crate::world::arm::ArmSpec;
 use crate::world::plant::PlantForces;
 use crate::world::sensors::SensorModel;
-use hafc_core::{AnyScheme, Axis, Scheme, Sensors};
+use hafc_core::{AnyScheme, Axis, Scheme};
 
 /// How an arm runs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -159,17 +159,7 @@ pub fn run(spec: &ArmSpec, opts: &ArmOptions) -> Result<Vec<ArmExecution>, SimEr
                     motion.joint_torque =
                         Some([b, (c - a) / (2.0 * dt), (c - 2.0 * b + a) / (dt * dt)]);
                 }
-                let o = axes[i].step_motion(
-                    &mut st[i],
-                    &Sensors {
-                        theta_m: reading.encoder_m,
-                        gyro: reading.gyro,
-                        accel_plus: reading.accel_plus,
-                        accel_minus: reading.accel_minus,
-                        theta_l: None,
-                    },
-                    &motion,
-                );
+                let o = axes[i].step_motion(&mut st[i], &reading.sensors(None), &motion);
                 u[i] = o.compensator.u;
             }
             plant.advance(&mut s, &u, dt, opts.substeps)?;

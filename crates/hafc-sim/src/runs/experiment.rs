@@ -24,7 +24,7 @@ use crate::world::scenario::PowerCycle;
 use crate::world::sensors::Reading;
 use crate::world::testbed::Testbed;
 use hafc_core::supervisor::{Mode, Transition};
-use hafc_core::{AnyScheme, Axis, AxisOutput, Scheme, Sensors, Stream, StreamConfig, StreamState};
+use hafc_core::{AnyScheme, Axis, AxisOutput, Scheme, Stream, StreamConfig, StreamState};
 use serde::Serialize;
 
 /// The four norms of one execution (30), rad.
@@ -508,13 +508,7 @@ impl Drive {
         theta_l: f64,
         motion: Option<&hafc_core::Motion<f64>>,
     ) -> AxisOutput<f64> {
-        let sensors = Sensors {
-            theta_m: reading.encoder_m,
-            gyro: reading.gyro,
-            accel_plus: reading.accel_plus,
-            accel_minus: reading.accel_minus,
-            theta_l: tb.estimator.oracle.then_some(theta_l),
-        };
+        let sensors = reading.sensors(tb.estimator.oracle.then_some(theta_l));
         let a = match motion {
             None => self.axis.step(&mut self.st, &sensors),
             Some(mo) => self.axis.step_motion(&mut self.st, &sensors, mo),

@@ -18,6 +18,21 @@ use rand_distr::{Distribution, Normal};
 
 pub use crate::world::plant::GRAVITY;
 
+impl Reading {
+    /// The reading as an axis takes it (`hafc_core::Sensors`), with the true
+    /// load angle `theta_l` where the estimator is bypassed (the testbed's
+    /// `estimator.oracle`), else none: the load encoder is evaluation only.
+    pub fn sensors(&self, theta_l: Option<f64>) -> hafc_core::Sensors<f64> {
+        hafc_core::Sensors {
+            theta_m: self.encoder_m,
+            gyro: self.gyro,
+            accel_plus: self.accel_plus,
+            accel_minus: self.accel_minus,
+            theta_l,
+        }
+    }
+}
+
 crate::flat::signals! {
     /// What the sensors read at one sample (logged as `sensors.*`).
     pub struct Reading {
